@@ -1,0 +1,64 @@
+// Direct lighting from the frame's one light, per SPEC §3.
+#ifndef LIGHTING_GLSL
+#define LIGHTING_GLSL
+#include "frame.glsl"
+
+uint light_type() {
+    return uint(frame.light_position.w + 0.5);
+}
+
+// Irradiance at p (unit normal n) from the light, without visibility; `l` is
+// the unit direction from p towards the light.
+vec3 light_irradiance(vec3 p, vec3 n, out vec3 l) {
+    vec3 color = frame.light_color.rgb;
+    if (light_type() == LIGHT_DIRECTIONAL) {
+        l = -frame.light_direction.xyz;
+        return color * max(0.0, dot(n, l));
+    }
+    vec3 to_light = frame.light_position.xyz - p;
+    float dist2 = dot(to_light, to_light);
+    l = to_light * inversesqrt(max(dist2, 1e-30));
+    float attenuation = 1.0;
+    if (light_type() == LIGHT_SPOT) {
+        // KHR_lights_punctual cone falloff.
+        float cos_outer = frame.light_direction.w;
+        float cos_inner = frame.light_color.w;
+        float cd = dot(frame.light_direction.xyz, -l);
+        attenuation = clamp((cd - cos_outer) / max(0.001, cos_inner - cos_outer), 0.0, 1.0);
+        attenuation *= attenuation;
+    }
+    float min_dist = frame.shadow.z;
+    return color * attenuation * max(0.0, dot(n, l)) / max(dist2, min_dist * min_dist);
+}
+
+// Shadow-map layer of a point light: the cube face of the major axis.
+uint shadow_layer(vec3 to_p) {
+    if (light_type() != LIGHT_POINT) return 0u;
+    vec3 a = abs(to_p);
+    if (a.x >= a.y && a.x >= a.z) return to_p.x > 0.0 ? 0u : 1u;
+    if (a.y >= a.z) return to_p.y > 0.0 ? 2u : 3u;
+    return to_p.z > 0.0 ? 4u : 5u;
+}
+
+// Fraction of a 3x3 PCF footprint (bilinear comparisons) that sees the light.
+float shadow_visibility(sampler2DArrayShadow shadow_map, vec3 p, vec3 n) {
+    vec3 to_p = p - frame.light_position.xyz;
+    uint layer = shadow_layer(to_p);
+    float texel = light_type() == LIGHT_DIRECTIONAL ? frame.shadow.y : frame.shadow.y * length(to_p);
+    // Normal offset: move the lookup off the surface by a few texels, so a
+    // surface never shadows itself (no acne), scaled with the texel size.
+    vec3 q = p + n * (frame.shadow.x * texel);
+    vec4 clip = frame.light_view_proj[layer] * vec4(q, 1.0);
+    if (clip.w <= 0.0) return 1.0;
+    vec3 ndc = clip.xyz / clip.w;
+    if (ndc.z >= 1.0) return 1.0;
+    vec2 uv = ndc.xy * 0.5 + 0.5;
+    vec2 step = 1.0 / vec2(textureSize(shadow_map, 0).xy);
+    float sum = 0.0;
+    for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx)
+            sum += texture(shadow_map, vec4(uv + vec2(dx, dy) * step, float(layer), ndc.z));
+    return sum / 9.0;
+}
+
+#endif

@@ -1,0 +1,34 @@
+#version 460
+// G-buffer: world position, unit normal facing the camera, linear albedo.
+#include "frame.glsl"
+
+layout(location = 0) in vec3 v_position;
+layout(location = 1) in vec3 v_normal;
+layout(location = 2) in vec2 v_uv;
+
+layout(set = 1, binding = 0) uniform sampler2D base_color_texture;
+layout(push_constant) uniform MaterialPush {
+    vec4 base_color;
+} material;
+
+// xyz: world position; w: distance to the camera.
+layout(location = 0) out vec4 out_position;
+// xyz: unit normal; w: 1 where there is geometry (cleared to 0).
+layout(location = 1) out vec4 out_normal;
+layout(location = 2) out vec4 out_albedo;
+
+void main() {
+    vec3 to_eye = frame.camera_position.xyz - v_position;
+    vec3 n = v_normal;
+    float len = length(n);
+    // Zero-length (degenerate) interpolated normals fall back to the
+    // geometric normal of the triangle.
+    n = len > 1e-12 ? n / len : normalize(cross(dFdx(v_position), dFdy(v_position)));
+    if (any(isnan(n))) n = normalize(to_eye);
+    // Scenes are double-sided: the normal faces the viewer.
+    if (dot(n, to_eye) < 0.0) n = -n;
+    out_position = vec4(v_position, length(to_eye));
+    out_normal = vec4(n, 1.0);
+    vec4 albedo = material.base_color * texture(base_color_texture, v_uv);
+    out_albedo = vec4(clamp(albedo.rgb, 0.0, 1.0), 1.0);
+}

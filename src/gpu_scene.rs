@@ -1,0 +1,131 @@
+//! The scene on the GPU: a position stream (read by every pass that draws the
+//! scene), an attribute stream (normal + uv, read by the G-buffer only), the
+//! index buffer, the base-colour textures and one descriptor set per material.
+use crate::scene::Scene;
+use crate::vk::{self, one_shot, write_set, Access, Buffer, DescriptorSets, Gpu, Image, ImageDesc, Owned, Resource, SetLayout};
+use crate::Result;
+use ash::vk as avk;
+use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
+
+pub struct GpuScene {
+    pub positions: Buffer,
+    pub attributes: Buffer,
+    pub indices: Buffer,
+    pub textures: Vec<Image>,
+    pub sampler: Owned<avk::Sampler>,
+    pub material_layout: SetLayout,
+    pub material_sets: DescriptorSets,
+}
+
+/// Device-local buffer filled through a staging copy.
+fn device_buffer<T: Copy>(gpu: &Arc<Gpu>, name: &str, usage: avk::BufferUsageFlags, data: &[T]) -> Result<Buffer> {
+    let staging = Buffer::with_data(gpu, &format!("{name}.staging"), avk::BufferUsageFlags::TRANSFER_SRC, data)?;
+    let buffer = Buffer::new(gpu, name, staging.size, usage | avk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?;
+    one_shot(gpu, &format!("{name}.upload"), |cb| unsafe {
+        gpu.device.cmd_copy_buffer(cb, staging.handle, buffer.handle, &[avk::BufferCopy { src_offset: 0, dst_offset: 0, size: staging.size }]);
+    })?;
+    Ok(buffer)
+}
+
+fn mip_count(w: u32, h: u32) -> u32 {
+    32 - w.max(h).max(1).leading_zeros()
+}
+
+/// Uploads an RGBA8 sRGB texture and builds its mip chain with linear blits
+/// (where the format allows; otherwise one level).
+fn upload_texture(gpu: &Arc<Gpu>, name: &str, width: u32, height: u32, rgba8: &[u8]) -> Result<Image> {
+    let format = avk::Format::R8G8B8A8_SRGB;
+    let props = unsafe { gpu.instance.get_physical_device_format_properties(gpu.physical_device, format) };
+    let blit = avk::FormatFeatureFlags::BLIT_SRC | avk::FormatFeatureFlags::BLIT_DST | avk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR;
+    let levels = if props.optimal_tiling_features.contains(blit) { mip_count(width, height) } else { 1 };
+    let mut desc = ImageDesc::new_2d(
+        format,
+        width,
+        height,
+        avk::ImageUsageFlags::SAMPLED | avk::ImageUsageFlags::TRANSFER_DST | avk::ImageUsageFlags::TRANSFER_SRC,
+    );
+    desc.mip_levels = levels;
+    let image = Image::new(gpu, name, desc)?;
+    let staging = Buffer::with_data(gpu, &format!("{name}.staging"), avk::BufferUsageFlags::TRANSFER_SRC, rgba8)?;
+    one_shot(gpu, &format!("{name}.upload"), |cb| unsafe {
+        let d = &gpu.device;
+        let level_barrier = |level: u32, old, new, src_access, dst_access, src_stage, dst_stage| {
+            let b = avk::ImageMemoryBarrier::default()
+                .image(image.handle)
+                .old_layout(old)
+                .new_layout(new)
+                .src_access_mask(src_access)
+                .dst_access_mask(dst_access)
+                .src_queue_family_index(avk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(avk::QUEUE_FAMILY_IGNORED)
+                .subresource_range(avk::ImageSubresourceRange {
+                    aspect_mask: avk::ImageAspectFlags::COLOR,
+                    base_mip_level: level,
+                    level_count: 1,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                });
+            d.cmd_pipeline_barrier(cb, src_stage, dst_stage, avk::DependencyFlags::empty(), &[], &[], &[b]);
+        };
+        use avk::{AccessFlags as A, ImageLayout as L, PipelineStageFlags as S};
+        image.transition(cb, Access::TransferDst);
+        let layer = avk::ImageSubresourceLayers { aspect_mask: avk::ImageAspectFlags::COLOR, mip_level: 0, base_array_layer: 0, layer_count: 1 };
+        let copy = avk::BufferImageCopy::default()
+            .image_subresource(layer)
+            .image_extent(avk::Extent3D { width, height, depth: 1 });
+        d.cmd_copy_buffer_to_image(cb, staging.handle, image.handle, L::TRANSFER_DST_OPTIMAL, &[copy]);
+        let (mut w, mut h) = (width as i32, height as i32);
+        for level in 1..levels {
+            level_barrier(level - 1, L::TRANSFER_DST_OPTIMAL, L::TRANSFER_SRC_OPTIMAL, A::TRANSFER_WRITE, A::TRANSFER_READ, S::TRANSFER, S::TRANSFER);
+            let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+            let blit = avk::ImageBlit {
+                src_subresource: avk::ImageSubresourceLayers { mip_level: level - 1, ..layer },
+                src_offsets: [avk::Offset3D::default(), avk::Offset3D { x: w, y: h, z: 1 }],
+                dst_subresource: avk::ImageSubresourceLayers { mip_level: level, ..layer },
+                dst_offsets: [avk::Offset3D::default(), avk::Offset3D { x: nw, y: nh, z: 1 }],
+            };
+            d.cmd_blit_image(cb, image.handle, L::TRANSFER_SRC_OPTIMAL, image.handle, L::TRANSFER_DST_OPTIMAL, &[blit], avk::Filter::LINEAR);
+            level_barrier(level - 1, L::TRANSFER_SRC_OPTIMAL, L::SHADER_READ_ONLY_OPTIMAL, A::TRANSFER_READ, A::SHADER_READ, S::TRANSFER, S::FRAGMENT_SHADER);
+            (w, h) = (nw, nh);
+        }
+        level_barrier(levels - 1, L::TRANSFER_DST_OPTIMAL, L::SHADER_READ_ONLY_OPTIMAL, A::TRANSFER_WRITE, A::SHADER_READ, S::TRANSFER, S::FRAGMENT_SHADER);
+    })?;
+    image.assume_state(Access::SampledFragment);
+    Ok(image)
+}
+
+impl GpuScene {
+    pub fn new(gpu: &Arc<Gpu>, scene: &Scene) -> Result<GpuScene> {
+        let usage_v = avk::BufferUsageFlags::VERTEX_BUFFER;
+        let positions = device_buffer(gpu, "scene.positions", usage_v, &scene.positions)?;
+        let attributes: Vec<[f32; 5]> = scene
+            .normals
+            .iter()
+            .zip(&scene.uvs)
+            .map(|(n, uv)| [n[0], n[1], n[2], uv[0], uv[1]])
+            .collect();
+        let attributes = device_buffer(gpu, "scene.attributes", usage_v, &attributes)?;
+        let indices = device_buffer(gpu, "scene.indices", avk::BufferUsageFlags::INDEX_BUFFER, &scene.indices)?;
+        let mut textures = Vec::new();
+        for (i, t) in scene.textures.iter().enumerate() {
+            let name = if t.name.is_empty() { format!("texture[{i}]") } else { format!("texture[{i}] {}", t.name) };
+            textures.push(upload_texture(gpu, &name, t.width, t.height, &t.rgba8)?);
+        }
+        // Materials without a texture sample a 1x1 white one.
+        let white_index = textures.len();
+        textures.push(upload_texture(gpu, "texture.white", 1, 1, &[255, 255, 255, 255])?);
+        let sampler = vk::sampler(gpu, "sampler.material", avk::Filter::LINEAR, avk::SamplerAddressMode::REPEAT, false)?;
+        let material_layout = SetLayout::new(
+            gpu,
+            "material.set_layout",
+            &[(0, avk::DescriptorType::COMBINED_IMAGE_SAMPLER, avk::ShaderStageFlags::FRAGMENT)],
+        )?;
+        let material_sets = DescriptorSets::new(gpu, "material.sets", &material_layout, scene.materials.len() as u32)?;
+        for (m, &set) in scene.materials.iter().zip(&material_sets.sets) {
+            let t = m.base_color_texture.map(|t| t as usize).unwrap_or(white_index);
+            write_set(gpu, set, &[(0, Resource::Sampled(textures[t].view, sampler.raw))]);
+        }
+        Ok(GpuScene { positions, attributes, indices, textures, sampler, material_layout, material_sets })
+    }
+}

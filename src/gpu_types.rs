@@ -1,0 +1,36 @@
+//! Structs shared between Rust and GLSL, `#[repr(C)]` with std140-compatible
+//! layouts (vec4-sized members only, so no implicit padding). The test in
+//! tests/gpu_layout.rs checks each against the SPIR-V member offsets.
+
+/// `FrameUniforms` of shaders/common/frame.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameUniforms {
+    pub view_proj: [[f32; 4]; 4],
+    pub light_view_proj: [[[f32; 4]; 4]; 6],
+    pub camera_position: [f32; 4],
+    pub light_position: [f32; 4],
+    pub light_direction: [f32; 4],
+    pub light_color: [f32; 4],
+    pub shadow: [f32; 4],
+    pub params: [f32; 4],
+    pub sizes: [u32; 4],
+}
+
+/// `MaterialPush` of shaders/gbuffer.frag.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MaterialPush {
+    pub base_color: [f32; 4],
+}
+
+/// `ShadowPush` of shaders/shadow.vert.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ShadowPush {
+    pub layer: u32,
+}
+
+pub const LIGHT_DIRECTIONAL: f32 = 0.0;
+pub const LIGHT_SPOT: f32 = 1.0;
+pub const LIGHT_POINT: f32 = 2.0;

@@ -1,0 +1,17 @@
+//! vplab: a low-level Vulkan research renderer for one-bounce indirect
+//! illumination from virtual point lights. See ARCHITECTURE.md.
+pub mod cli;
+pub mod error;
+pub mod frame;
+pub mod gpu_scene;
+pub mod gpu_types;
+pub mod output;
+pub mod passes;
+pub mod render;
+pub mod renderer;
+pub mod scene;
+pub mod timings;
+pub mod view;
+pub mod vk;
+
+pub use error::{Error, Result};

@@ -1,0 +1,56 @@
+//! A pass that shades every pixel of its targets with one fragment shader
+//! over a full-screen triangle, reading sampled inputs from set 1.
+use crate::vk::{write_set, DescriptorSets, GraphicsDesc, Gpu, Image, Pipeline, RenderTarget, Resource, SetLayout, VertexInput};
+use crate::Result;
+use ash::vk;
+use std::sync::Arc;
+
+pub struct FullscreenPass {
+    pub target: RenderTarget,
+    pub pipeline: Pipeline,
+    _inputs_layout: SetLayout,
+    inputs: DescriptorSets,
+}
+
+impl FullscreenPass {
+    /// `inputs[i]` is bound at set 1, binding i.
+    pub fn new(
+        gpu: &Arc<Gpu>,
+        name: &str,
+        fragment: &str,
+        outputs: &[&Image],
+        frame_layout: &SetLayout,
+        inputs: &[(vk::ImageView, vk::Sampler)],
+    ) -> Result<FullscreenPass> {
+        let target = RenderTarget::new(gpu, name, outputs, None, None)?;
+        let bindings: Vec<_> = (0..inputs.len() as u32)
+            .map(|b| (b, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT))
+            .collect();
+        let inputs_layout = SetLayout::new(gpu, &format!("{name}.inputs_layout"), &bindings)?;
+        let sets = DescriptorSets::new(gpu, &format!("{name}.inputs"), &inputs_layout, 1)?;
+        let writes: Vec<_> = inputs.iter().enumerate().map(|(b, &(view, s))| (b as u32, Resource::Sampled(view, s))).collect();
+        write_set(gpu, sets.sets[0], &writes);
+        let pipeline = Pipeline::graphics(
+            gpu,
+            &target,
+            &GraphicsDesc {
+                name,
+                vertex: "fullscreen.vert",
+                fragment: Some(fragment),
+                input: VertexInput::None,
+                sets: &[frame_layout, &inputs_layout],
+                push_bytes: 0,
+                depth_test: false,
+                depth_bias: None,
+            },
+        )?;
+        Ok(FullscreenPass { target, pipeline, _inputs_layout: inputs_layout, inputs: sets })
+    }
+
+    pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet) {
+        self.target.begin(gpu, cb);
+        self.pipeline.bind(gpu, cb, &[frame_set, self.inputs.sets[0]]);
+        unsafe { gpu.device.cmd_draw(cb, 3, 1, 0, 0) };
+        self.target.end(gpu, cb);
+    }
+}

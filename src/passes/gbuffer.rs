@@ -1,0 +1,61 @@
+//! `gbuffer`: rasterises the scene from the camera into world position
+//! (RGBA32F: xyz, distance to camera), normal (RGBA16F: xyz, coverage) and
+//! albedo (RGBA8), with a D32 depth buffer.
+use crate::gpu_scene::GpuScene;
+use crate::gpu_types::MaterialPush;
+use crate::scene::Scene;
+use crate::vk::{GraphicsDesc, Gpu, Image, Pipeline, RenderTarget, SetLayout, VertexInput};
+use crate::Result;
+use ash::vk;
+use std::sync::Arc;
+
+pub struct GBufferPass {
+    pub target: RenderTarget,
+    pub pipeline: Pipeline,
+}
+
+impl GBufferPass {
+    pub fn new(gpu: &Arc<Gpu>, outputs: [&Image; 3], depth: &Image, frame_layout: &SetLayout, scene: &GpuScene) -> Result<Self> {
+        let target = RenderTarget::new(gpu, "gbuffer", &outputs, Some(depth), None)?;
+        let pipeline = Pipeline::graphics(
+            gpu,
+            &target,
+            &GraphicsDesc {
+                name: "gbuffer",
+                vertex: "gbuffer.vert",
+                fragment: Some("gbuffer.frag"),
+                input: VertexInput::PositionsAttributes,
+                sets: &[frame_layout, &scene.material_layout],
+                push_bytes: std::mem::size_of::<MaterialPush>() as u32,
+                depth_test: true,
+                depth_bias: None,
+            },
+        )?;
+        Ok(GBufferPass { target, pipeline })
+    }
+
+    pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, scene: &Scene, gpu_scene: &GpuScene) {
+        self.target.begin(gpu, cb);
+        self.pipeline.bind(gpu, cb, &[frame_set]);
+        unsafe {
+            gpu.device.cmd_bind_vertex_buffers(cb, 0, &[gpu_scene.positions.handle, gpu_scene.attributes.handle], &[0, 0]);
+            gpu.device.cmd_bind_index_buffer(cb, gpu_scene.indices.handle, 0, vk::IndexType::UINT32);
+        }
+        for draw in &scene.draws {
+            let material = &scene.materials[draw.material as usize];
+            self.pipeline.push(gpu, cb, &MaterialPush { base_color: material.base_color_factor });
+            unsafe {
+                gpu.device.cmd_bind_descriptor_sets(
+                    cb,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    self.pipeline.layout.raw,
+                    1,
+                    &[gpu_scene.material_sets.sets[draw.material as usize]],
+                    &[],
+                );
+                gpu.device.cmd_draw_indexed(cb, draw.index_count, 1, draw.first_index, 0, 0);
+            }
+        }
+        self.target.end(gpu, cb);
+    }
+}

@@ -1,0 +1,66 @@
+//! `shadow`: depth-only rendering of the scene from the light into the shadow
+//! map (one layer, or six cube faces for a point light), with slope-scaled
+//! depth bias.
+use crate::frame::{begin_label, end_label};
+use crate::gpu_scene::GpuScene;
+use crate::gpu_types::ShadowPush;
+use crate::scene::Scene;
+use crate::vk::{GraphicsDesc, Gpu, Image, Pipeline, RenderTarget, SetLayout, VertexInput};
+use crate::Result;
+use ash::vk;
+use std::sync::Arc;
+
+/// Rasteriser depth bias (constant, slope) of the shadow pass; recorded in
+/// timings.json. The lookup's normal offset does most of the work.
+pub const SHADOW_DEPTH_BIAS: (f32, f32) = (1.0, 1.5);
+
+pub struct ShadowPass {
+    targets: Vec<RenderTarget>,
+    pipeline: Pipeline,
+}
+
+impl ShadowPass {
+    pub fn new(gpu: &Arc<Gpu>, shadow_map: &Image, frame_layout: &SetLayout) -> Result<Self> {
+        let layers = shadow_map.desc.layers;
+        let targets = (0..layers)
+            .map(|l| RenderTarget::new(gpu, &format!("shadow.layer{l}"), &[], Some(shadow_map), Some(l)))
+            .collect::<Result<Vec<_>>>()?;
+        let pipeline = Pipeline::graphics(
+            gpu,
+            &targets[0],
+            &GraphicsDesc {
+                name: "shadow",
+                vertex: "shadow.vert",
+                fragment: None,
+                input: VertexInput::Positions,
+                sets: &[frame_layout],
+                push_bytes: std::mem::size_of::<ShadowPush>() as u32,
+                depth_test: true,
+                depth_bias: Some(SHADOW_DEPTH_BIAS),
+            },
+        )?;
+        Ok(ShadowPass { targets, pipeline })
+    }
+
+    pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, scene: &Scene, gpu_scene: &GpuScene) {
+        const FACES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
+        for (layer, target) in self.targets.iter().enumerate() {
+            if self.targets.len() > 1 {
+                begin_label(gpu, cb, &format!("shadow.face{}", FACES[layer]));
+            }
+            target.begin(gpu, cb);
+            self.pipeline.bind(gpu, cb, &[frame_set]);
+            self.pipeline.push(gpu, cb, &ShadowPush { layer: layer as u32 });
+            unsafe {
+                gpu.device.cmd_bind_vertex_buffers(cb, 0, &[gpu_scene.positions.handle], &[0]);
+                gpu.device.cmd_bind_index_buffer(cb, gpu_scene.indices.handle, 0, vk::IndexType::UINT32);
+                // Material does not matter to depth: one draw for the scene.
+                gpu.device.cmd_draw_indexed(cb, scene.indices.len() as u32, 1, 0, 0, 0);
+            }
+            target.end(gpu, cb);
+            if self.targets.len() > 1 {
+                end_label(gpu, cb);
+            }
+        }
+    }
+}

@@ -1,0 +1,194 @@
+//! `vplab render`: load the scene, render K frames after W warm-up, read the
+//! outputs back, and write them (SPEC §2).
+use crate::cli::RenderArgs;
+use crate::output::{write_exr, write_json, write_png};
+use crate::renderer::{Outputs, Renderer, Settings, ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT};
+use crate::scene::{self, builtin, Camera, Light, Scene};
+use crate::timings::Timings;
+use crate::vk::{DeviceInfo, Gpu, GpuOptions, Validation};
+use crate::{Error, Result};
+use serde_json::json;
+use std::path::Path;
+
+pub struct RenderRun {
+    pub outputs: Outputs,
+    pub timings: Timings,
+    pub device: DeviceInfo,
+    pub parameters: serde_json::Value,
+    pub validation_errors: u32,
+    pub validation_warnings: u32,
+    /// Allocations still alive after the renderer was dropped (a leak).
+    pub leaked: Vec<String>,
+    pub light: Light,
+    pub camera: Camera,
+}
+
+impl RenderRun {
+    pub fn timings_json(&self) -> serde_json::Value {
+        self.timings.to_json(&self.device, self.parameters.clone(), (self.validation_errors, self.validation_warnings))
+    }
+}
+
+/// The scene with its light and camera: the command line's, else the
+/// file's first, else a stated default sun and an automatic framing.
+pub fn prepare_scene(args: &RenderArgs, quiet: bool) -> Result<(Scene, Light, Camera)> {
+    let scene = Scene::load(&args.scene)?;
+    let light = if let Some(s) = &args.sun {
+        scene::parse_sun(s)?
+    } else if let Some(s) = &args.spot {
+        scene::parse_spot(s)?
+    } else if let Some(l) = scene.lights.first() {
+        *l
+    } else {
+        if !quiet {
+            println!("scene {} has no light: using the default sun (--sun 0.3,-1,-0.4:3)", args.scene);
+        }
+        Scene::default_light()
+    };
+    let camera = match &args.camera {
+        Some(c) => scene::parse_camera(c)?,
+        None => scene.camera.unwrap_or_else(|| scene.auto_camera()),
+    };
+    Ok((scene, light, camera))
+}
+
+fn light_json(light: &Light) -> serde_json::Value {
+    match *light {
+        Light::Directional { direction, irradiance } => {
+            json!({"type": "directional", "direction": direction.to_array(), "irradiance": irradiance.to_array()})
+        }
+        Light::Spot { position, direction, intensity, inner_cone, outer_cone } => json!({
+            "type": "spot", "position": position.to_array(), "direction": direction.to_array(),
+            "intensity": intensity.to_array(), "inner_cone_deg": inner_cone.to_degrees(), "outer_cone_deg": outer_cone.to_degrees(),
+        }),
+        Light::Point { position, intensity } => {
+            json!({"type": "point", "position": position.to_array(), "intensity": intensity.to_array()})
+        }
+    }
+}
+
+/// Renders as `args` says, with the given validation mode; prints progress
+/// unless `quiet`.
+pub fn render(args: &RenderArgs, validation: Validation, quiet: bool) -> Result<RenderRun> {
+    args.check()?;
+    let (scene, light, camera) = prepare_scene(args, quiet)?;
+    let validation = if args.gpu.validation { Validation::Required } else { validation };
+    let gpu = Gpu::new(&GpuOptions { validation, device: args.gpu.device.clone() })?;
+    let device = gpu.info.clone();
+    if !quiet {
+        println!(
+            "device {}: {} ({}, driver {} {}, Vulkan {}){}",
+            device.index,
+            device.name,
+            device.device_type,
+            device.driver_name,
+            device.driver_info,
+            device.vulkan_version,
+            if device.validation { ", validation on" } else { "" }
+        );
+        println!(
+            "render: scene {} ({} triangles), technique {}, size {}x{}, shadow map {}², {} frames after {} warm-up",
+            args.scene,
+            scene.triangle_count(),
+            args.technique.name(),
+            args.size.0,
+            args.size.1,
+            args.shadow_size,
+            args.frames,
+            args.warmup
+        );
+    }
+    let settings = Settings {
+        width: args.size.0,
+        height: args.size.1,
+        shadow_size: args.shadow_size,
+        exposure: args.exposure,
+        shadow_normal_offset: args.shadow_normal_offset,
+        ..Settings::default()
+    };
+    let diagonal = scene.bounds.diagonal();
+    let parameters = json!({
+        "scene": args.scene,
+        "scene_triangles": scene.triangle_count(),
+        "scene_bounds": { "min": scene.bounds.min.to_array(), "max": scene.bounds.max.to_array(), "diagonal": diagonal },
+        "technique": args.technique.name(),
+        "size": [args.size.0, args.size.1],
+        "indirect_size": [args.indirect_size.0, args.indirect_size.1],
+        "rsm_size": [args.rsm_size.0, args.rsm_size.1],
+        "vpls": args.vpls,
+        "pattern": format!("{}x{}", args.pattern.0, args.pattern.1),
+        "seed": args.seed,
+        "frames": args.frames,
+        "warmup": args.warmup,
+        "light": light_json(&light),
+        "light_source": if args.sun.is_some() || args.spot.is_some() { "command line" } else if scene.lights.is_empty() { "default sun" } else { "scene" },
+        "camera": { "eye": camera.eye.to_array(), "target": camera.target.to_array(), "up": camera.up.to_array(), "yfov_deg": camera.yfov.to_degrees() },
+        "builtin_cornell_light": if args.scene == "cornell" { light_json(&builtin::cornell_light()) } else { serde_json::Value::Null },
+        "exposure": settings.exposure,
+        "tone_map": "ACES (Narkowicz fit), sRGB",
+        "shadow_size": settings.shadow_size,
+        "shadow_normal_offset_texels": settings.shadow_normal_offset,
+        "shadow_depth_bias": { "constant": crate::passes::shadow::SHADOW_DEPTH_BIAS.0, "slope": crate::passes::shadow::SHADOW_DEPTH_BIAS.1 },
+        "shadow_pcf": "3x3 bilinear comparisons",
+        "direct_min_distance": settings.direct_min_distance * diagonal,
+        "direct_min_distance_fraction_of_diagonal": settings.direct_min_distance,
+        "formats": {
+            "position": format!("{POSITION_FORMAT:?}"), "normal": format!("{NORMAL_FORMAT:?}"), "albedo": format!("{ALBEDO_FORMAT:?}"),
+            "depth": format!("{DEPTH_FORMAT:?}"), "irradiance": format!("{IRRADIANCE_FORMAT:?}"), "final": format!("{FINAL_FORMAT:?}"),
+        },
+    });
+    let mut renderer = Renderer::new(&gpu, scene, light, camera, settings)?;
+    let frames = renderer.render(args.frames, args.warmup)?;
+    let outputs = renderer.read_back()?;
+    drop(renderer);
+    gpu.wait_idle()?;
+    let leaked = gpu.live_allocations();
+    let timings = Timings::from_frames(&frames, args.warmup);
+    Ok(RenderRun {
+        outputs,
+        timings,
+        device,
+        parameters,
+        validation_errors: gpu.validation_errors(),
+        validation_warnings: gpu.validation_warnings(),
+        leaked,
+        light,
+        camera,
+    })
+}
+
+/// Counts the NaN/Inf values of each float output; an empty list is clean.
+pub fn non_finite(outputs: &Outputs) -> Vec<(&'static str, usize)> {
+    outputs
+        .float_buffers()
+        .iter()
+        .map(|(name, v)| (*name, v.iter().filter(|x| !x.is_finite()).count()))
+        .filter(|(_, n)| *n > 0)
+        .collect()
+}
+
+/// Writes every output of SPEC §2 into `dir`, atomically.
+pub fn write_outputs(dir: &Path, run: &RenderRun) -> Result<()> {
+    let bad = non_finite(&run.outputs);
+    if !bad.is_empty() {
+        return Err(Error::Device(format!("internal error: non-finite values in the outputs {bad:?}; nothing written")));
+    }
+    let o = &run.outputs;
+    write_png(&dir.join("final.png"), o.width, o.height, &o.final_rgb8)?;
+    for (name, data) in o.float_buffers() {
+        write_exr(&dir.join(format!("{name}.exr")), o.width, o.height, data)?;
+    }
+    write_json(&dir.join("timings.json"), &run.timings_json())
+}
+
+/// Prints the per-stage table of a run.
+pub fn print_timings(t: &Timings) {
+    println!("{:<12} {:>10} {:>10} {:>10} {:>14} {:>14}", "stage", "median ms", "min ms", "max ms", "vertex inv.", "fragment inv.");
+    for s in &t.stages {
+        let (v, f) = s.statistics.map(|st| (st.vertex_shader_invocations, st.fragment_shader_invocations)).unwrap_or_default();
+        println!("{:<12} {:>10.3} {:>10.3} {:>10.3} {:>14} {:>14}", s.name, s.ms.median, s.ms.min, s.ms.max, v, f);
+    }
+    if let Some(f) = t.frame_ms {
+        println!("{:<12} {:>10.3} {:>10.3} {:>10.3}", "frame", f.median, f.min, f.max);
+    }
+}

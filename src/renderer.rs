@@ -1,0 +1,381 @@
+//! The frame: the resources between passes, and the ordered list of passes
+//! that fills them. `Renderer::record` is the whole frame, top to bottom.
+use crate::frame::Recorder;
+use crate::gpu_scene::GpuScene;
+use crate::gpu_types::{FrameUniforms, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
+use crate::passes::{self, fullscreen::FullscreenPass, gbuffer::GBufferPass, shadow::ShadowPass};
+use crate::scene::{Camera, Light, Scene};
+use crate::view;
+use crate::vk::{self, one_shot, write_set, Access, Buffer, DescriptorSets, FrameRing, Gpu, Image, ImageDesc, Owned, Profiler, Resource, SetLayout, StageSample};
+use crate::{Error, Result};
+use ash::vk as avk;
+use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
+
+/// Frames recorded ahead of the GPU.
+pub const FRAMES_IN_FLIGHT: usize = 2;
+
+/// Formats of the images between passes (the smallest that keep the error
+/// down: position needs float32 on large scenes; normals and irradiance fit
+/// half floats; albedo is 8-bit like the textures it comes from).
+pub const POSITION_FORMAT: avk::Format = avk::Format::R32G32B32A32_SFLOAT;
+pub const NORMAL_FORMAT: avk::Format = avk::Format::R16G16B16A16_SFLOAT;
+pub const ALBEDO_FORMAT: avk::Format = avk::Format::R8G8B8A8_UNORM;
+pub const DEPTH_FORMAT: avk::Format = avk::Format::D32_SFLOAT;
+pub const IRRADIANCE_FORMAT: avk::Format = avk::Format::R16G16B16A16_SFLOAT;
+pub const FINAL_FORMAT: avk::Format = avk::Format::R8G8B8A8_SRGB;
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Settings {
+    pub width: u32,
+    pub height: u32,
+    pub shadow_size: u32,
+    /// Multiplier on outgoing radiance before the tone map.
+    pub exposure: f32,
+    /// Shadow lookup offset along the normal, in shadow-map texels.
+    pub shadow_normal_offset: f32,
+    /// Nearest light distance the direct term's 1/d² sees, as a fraction of
+    /// the scene's bounding-box diagonal.
+    pub direct_min_distance: f32,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            width: 1280,
+            height: 768,
+            shadow_size: 2048,
+            exposure: 1.0,
+            shadow_normal_offset: 1.5,
+            direct_min_distance: 1e-4,
+        }
+    }
+}
+
+/// Everything `render` writes, read back from the GPU; RGB, row 0 at the top.
+pub struct Outputs {
+    pub width: u32,
+    pub height: u32,
+    pub final_rgb8: Vec<u8>,
+    pub direct: Vec<f32>,
+    pub indirect: Vec<f32>,
+    pub position: Vec<f32>,
+    pub normal: Vec<f32>,
+    pub albedo: Vec<f32>,
+}
+
+impl Outputs {
+    /// The float buffers by output name, for writing and checking.
+    pub fn float_buffers(&self) -> [(&'static str, &[f32]); 5] {
+        [
+            ("direct", &self.direct),
+            ("indirect", &self.indirect),
+            ("position", &self.position),
+            ("normal", &self.normal),
+            ("albedo", &self.albedo),
+        ]
+    }
+}
+
+pub struct Renderer {
+    pub gpu: Arc<Gpu>,
+    pub scene: Scene,
+    pub light: Light,
+    pub camera: Camera,
+    pub settings: Settings,
+    pub uniforms: FrameUniforms,
+    gpu_scene: GpuScene,
+    _frame_layout: SetLayout,
+    frame_sets: DescriptorSets,
+    _frame_ubo: Buffer,
+    pub position: Image,
+    pub normal: Image,
+    pub albedo: Image,
+    pub depth: Image,
+    pub shadow_map: Image,
+    pub direct: Image,
+    pub indirect: Image,
+    pub final_color: Image,
+    _nearest: Owned<avk::Sampler>,
+    _shadow_compare: Owned<avk::Sampler>,
+    shadow_pass: ShadowPass,
+    gbuffer_pass: GBufferPass,
+    direct_pass: FullscreenPass,
+    composite_pass: FullscreenPass,
+    profiler: Profiler,
+    ring: FrameRing,
+}
+
+fn mat(m: glam::Mat4) -> [[f32; 4]; 4] {
+    m.to_cols_array_2d()
+}
+
+/// The uniforms of a frame: camera, light and its frustum, parameters.
+pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Settings) -> FrameUniforms {
+    let bounds = &scene.bounds;
+    let frustum = view::light_frustum(light, bounds, s.shadow_size);
+    let mut light_view_proj = [[[0.0; 4]; 4]; 6];
+    for (dst, m) in light_view_proj.iter_mut().zip(&frustum.view_proj) {
+        *dst = mat(*m);
+    }
+    let (position, direction, color) = match *light {
+        Light::Directional { direction, irradiance } => {
+            ([0.0, 0.0, 0.0, LIGHT_DIRECTIONAL], direction.extend(-1.0).to_array(), irradiance.extend(1.0).to_array())
+        }
+        Light::Spot { position, direction, intensity, inner_cone, outer_cone } => (
+            position.extend(LIGHT_SPOT).to_array(),
+            direction.normalize().extend(outer_cone.cos()).to_array(),
+            intensity.extend(inner_cone.min(outer_cone).cos()).to_array(),
+        ),
+        Light::Point { position, intensity } => {
+            (position.extend(LIGHT_POINT).to_array(), [0.0, -1.0, 0.0, -1.0], intensity.extend(1.0).to_array())
+        }
+    };
+    let diagonal = bounds.diagonal();
+    FrameUniforms {
+        view_proj: mat(view::camera_view_proj(camera, s.width as f32 / s.height as f32, bounds)),
+        light_view_proj,
+        camera_position: camera.eye.extend(1.0).to_array(),
+        light_position: position,
+        light_direction: direction,
+        light_color: color,
+        shadow: [s.shadow_normal_offset, frustum.texel_size, s.direct_min_distance * diagonal, 0.0],
+        params: [s.exposure, diagonal, 0.0, 0.0],
+        sizes: [s.width, s.height, s.shadow_size, s.shadow_size],
+    }
+}
+
+fn target(gpu: &Arc<Gpu>, name: &str, format: avk::Format, w: u32, h: u32, extra: avk::ImageUsageFlags) -> Result<Image> {
+    let usage = avk::ImageUsageFlags::COLOR_ATTACHMENT | avk::ImageUsageFlags::SAMPLED | avk::ImageUsageFlags::TRANSFER_SRC | extra;
+    Image::new(gpu, name, ImageDesc::new_2d(format, w, h, usage))
+}
+
+impl Renderer {
+    pub fn new(gpu: &Arc<Gpu>, scene: Scene, light: Light, camera: Camera, settings: Settings) -> Result<Renderer> {
+        let (w, h) = (settings.width, settings.height);
+        let max = gpu.limits.max_image_dimension2_d;
+        if w > max || h > max || settings.shadow_size > max {
+            return Err(Error::arg("--size", format!("{w}x{h} (shadow {}) exceeds the device's limit of {max}", settings.shadow_size)));
+        }
+        let gpu_scene = GpuScene::new(gpu, &scene)?;
+        let uniforms = frame_uniforms(&scene, &light, &camera, &settings);
+        let frame_layout = SetLayout::new(
+            gpu,
+            "frame.set_layout",
+            &[(0, avk::DescriptorType::UNIFORM_BUFFER, avk::ShaderStageFlags::ALL_GRAPHICS | avk::ShaderStageFlags::COMPUTE)],
+        )?;
+        let frame_ubo = Buffer::with_data(gpu, "frame.uniforms", avk::BufferUsageFlags::UNIFORM_BUFFER, &[uniforms])?;
+        let frame_sets = DescriptorSets::new(gpu, "frame.set", &frame_layout, 1)?;
+        write_set(gpu, frame_sets.sets[0], &[(0, Resource::Uniform(frame_ubo.handle))]);
+
+        let none = avk::ImageUsageFlags::empty();
+        let position = target(gpu, "gbuffer.position", POSITION_FORMAT, w, h, none)?;
+        let normal = target(gpu, "gbuffer.normal", NORMAL_FORMAT, w, h, none)?;
+        let albedo = target(gpu, "gbuffer.albedo", ALBEDO_FORMAT, w, h, none)?;
+        let depth = Image::new(
+            gpu,
+            "gbuffer.depth",
+            ImageDesc::new_2d(DEPTH_FORMAT, w, h, avk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT),
+        )?;
+        let mut shadow_desc = ImageDesc::new_2d(
+            DEPTH_FORMAT,
+            settings.shadow_size,
+            settings.shadow_size,
+            avk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | avk::ImageUsageFlags::SAMPLED,
+        );
+        shadow_desc.layers = if matches!(light, Light::Point { .. }) { 6 } else { 1 };
+        shadow_desc.array = true;
+        let shadow_map = Image::new(gpu, "shadow.map", shadow_desc)?;
+        let direct = target(gpu, "direct.irradiance", IRRADIANCE_FORMAT, w, h, none)?;
+        let indirect = target(gpu, "indirect.irradiance", IRRADIANCE_FORMAT, w, h, avk::ImageUsageFlags::TRANSFER_DST)?;
+        let final_color = target(gpu, "composite.final", FINAL_FORMAT, w, h, none)?;
+
+        let nearest = vk::sampler(gpu, "sampler.nearest", avk::Filter::NEAREST, avk::SamplerAddressMode::CLAMP_TO_EDGE, false)?;
+        let shadow_compare =
+            vk::sampler(gpu, "sampler.shadow_compare", avk::Filter::LINEAR, avk::SamplerAddressMode::CLAMP_TO_BORDER, true)?;
+
+        let shadow_pass = ShadowPass::new(gpu, &shadow_map, &frame_layout)?;
+        let gbuffer_pass = GBufferPass::new(gpu, [&position, &normal, &albedo], &depth, &frame_layout, &gpu_scene)?;
+        let direct_pass = passes::direct::new(gpu, &direct, &frame_layout, &position, &normal, &shadow_map, nearest.raw, shadow_compare.raw)?;
+        let composite_pass =
+            passes::composite::new(gpu, &final_color, &frame_layout, &direct, &indirect, &albedo, &normal, nearest.raw)?;
+
+        // The direct technique has no indirect light: the buffer stays zero.
+        one_shot(gpu, "indirect.clear", |cb| unsafe {
+            indirect.transition(cb, Access::TransferDst);
+            gpu.device.cmd_clear_color_image(
+                cb,
+                indirect.handle,
+                avk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &avk::ClearColorValue { float32: [0.0; 4] },
+                &[indirect.full_range()],
+            );
+        })?;
+
+        let profiler = Profiler::new(gpu, FRAMES_IN_FLIGHT)?;
+        let ring = FrameRing::new(gpu, "frame", FRAMES_IN_FLIGHT)?;
+        Ok(Renderer {
+            gpu: gpu.clone(),
+            scene,
+            light,
+            camera,
+            settings,
+            uniforms,
+            gpu_scene,
+            _frame_layout: frame_layout,
+            frame_sets,
+            _frame_ubo: frame_ubo,
+            position,
+            normal,
+            albedo,
+            depth,
+            shadow_map,
+            direct,
+            indirect,
+            final_color,
+            _nearest: nearest,
+            _shadow_compare: shadow_compare,
+            shadow_pass,
+            gbuffer_pass,
+            direct_pass,
+            composite_pass,
+            profiler,
+            ring,
+        })
+    }
+
+    /// Records one frame: every stage, in order.
+    fn record(&mut self, cb: avk::CommandBuffer) {
+        let set = self.frame_sets.sets[0];
+        let (scene, gs) = (&self.scene, &self.gpu_scene);
+        let mut rec = Recorder::new(&self.gpu, cb, &mut self.profiler);
+        use Access::*;
+        rec.pass("shadow", &[(&self.shadow_map, DepthAttachment)], |g, cb| self.shadow_pass.record(g, cb, set, scene, gs));
+        rec.pass(
+            "gbuffer",
+            &[(&self.position, ColorAttachment), (&self.normal, ColorAttachment), (&self.albedo, ColorAttachment), (&self.depth, DepthAttachment)],
+            |g, cb| self.gbuffer_pass.record(g, cb, set, scene, gs),
+        );
+        rec.pass(
+            "direct",
+            &[
+                (&self.position, SampledFragment),
+                (&self.normal, SampledFragment),
+                (&self.shadow_map, SampledFragment),
+                (&self.direct, ColorAttachment),
+            ],
+            |g, cb| self.direct_pass.record(g, cb, set),
+        );
+        rec.pass(
+            "composite",
+            &[
+                (&self.direct, SampledFragment),
+                (&self.indirect, SampledFragment),
+                (&self.albedo, SampledFragment),
+                (&self.normal, SampledFragment),
+                (&self.final_color, ColorAttachment),
+            ],
+            |g, cb| self.composite_pass.record(g, cb, set),
+        );
+    }
+
+    /// Renders `warmup + frames` frames with `FRAMES_IN_FLIGHT` in flight and
+    /// returns the stage samples of the last `frames`, in frame order.
+    pub fn render(&mut self, frames: u32, warmup: u32) -> Result<Vec<Vec<StageSample>>> {
+        let slots = self.ring.slots();
+        let mut in_slot: Vec<Option<u32>> = vec![None; slots];
+        let mut results: Vec<(u32, Vec<StageSample>)> = Vec::new();
+        let mut collect = |this: &mut Self, slot: usize, in_slot: &mut Vec<Option<u32>>| -> Result<()> {
+            if this.ring.wait(slot)?.is_some() {
+                let samples = this.profiler.resolve(slot)?;
+                let i = in_slot[slot].take().expect("slot had a frame");
+                if i >= warmup {
+                    results.push((i, samples));
+                }
+            }
+            Ok(())
+        };
+        for i in 0..warmup + frames {
+            let slot = i as usize % slots;
+            collect(self, slot, &mut in_slot)?;
+            let frame = self.gpu.advance_frame();
+            let cb = self.ring.begin(slot)?;
+            self.profiler.begin_frame(cb, slot);
+            self.record(cb);
+            self.ring.submit(slot, frame)?;
+            in_slot[slot] = Some(i);
+        }
+        for k in 0..slots {
+            let slot = (warmup + frames) as usize % slots + k;
+            collect(self, slot % slots, &mut in_slot)?;
+        }
+        results.sort_by_key(|(i, _)| *i);
+        Ok(results.into_iter().map(|(_, s)| s).collect())
+    }
+
+    /// Copies the output images to the host and converts them to RGB.
+    pub fn read_back(&self) -> Result<Outputs> {
+        let gpu = &self.gpu;
+        let (w, h) = (self.settings.width, self.settings.height);
+        let images: [(&Image, u64); 6] = [
+            (&self.final_color, 4),
+            (&self.direct, 8),
+            (&self.indirect, 8),
+            (&self.position, 16),
+            (&self.normal, 8),
+            (&self.albedo, 4),
+        ];
+        let buffers = images
+            .iter()
+            .map(|(img, bpp)| {
+                Buffer::new(
+                    gpu,
+                    &format!("readback.{}", img.name),
+                    w as u64 * h as u64 * bpp,
+                    avk::BufferUsageFlags::TRANSFER_DST,
+                    MemoryLocation::GpuToCpu,
+                )
+            })
+            .collect::<Result<Vec<_>>>()?;
+        one_shot(gpu, "readback", |cb| {
+            crate::frame::begin_label(gpu, cb, "readback");
+            for ((img, _), buf) in images.iter().zip(&buffers) {
+                img.transition(cb, Access::TransferSrc);
+                let copy = avk::BufferImageCopy::default()
+                    .image_subresource(avk::ImageSubresourceLayers {
+                        aspect_mask: avk::ImageAspectFlags::COLOR,
+                        mip_level: 0,
+                        base_array_layer: 0,
+                        layer_count: 1,
+                    })
+                    .image_extent(avk::Extent3D { width: w, height: h, depth: 1 });
+                unsafe { gpu.device.cmd_copy_image_to_buffer(cb, img.handle, avk::ImageLayout::TRANSFER_SRC_OPTIMAL, buf.handle, &[copy]) };
+            }
+            crate::frame::end_label(gpu, cb);
+        })?;
+        let rgba8 = |b: &Buffer| b.read_bytes().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect::<Vec<u8>>();
+        let unorm8 = |b: &Buffer| b.read_bytes().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]].map(|c| c as f32 / 255.0)).collect();
+        let half4 = |b: &Buffer| {
+            b.read_bytes()
+                .chunks_exact(8)
+                .flat_map(|p| [0, 2, 4].map(|o| half::f16::from_le_bytes([p[o], p[o + 1]]).to_f32()))
+                .collect()
+        };
+        let float4 = |b: &Buffer| {
+            b.read_bytes()
+                .chunks_exact(16)
+                .flat_map(|p| [0, 4, 8].map(|o| f32::from_le_bytes([p[o], p[o + 1], p[o + 2], p[o + 3]])))
+                .collect()
+        };
+        Ok(Outputs {
+            width: w,
+            height: h,
+            final_rgb8: rgba8(&buffers[0]),
+            direct: half4(&buffers[1]),
+            indirect: half4(&buffers[2]),
+            position: float4(&buffers[3]),
+            normal: half4(&buffers[4]),
+            albedo: unorm8(&buffers[5]),
+        })
+    }
+}

@@ -1,0 +1,235 @@
+//! Scenes: the built-in Cornell box and corner, and glTF 2.0 files, all
+//! flattened into one world-space triangle list. Only the attributes the passes
+//! read are kept: position, normal, TEXCOORD_0 and the base colour.
+use glam::Vec3;
+use std::path::Path;
+
+pub mod builtin;
+pub mod gltf;
+pub mod overrides;
+
+pub use overrides::{parse_camera, parse_spot, parse_sun};
+
+/// One draw: a contiguous index range sharing a material.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Draw {
+    pub first_index: u32,
+    pub index_count: u32,
+    pub material: u32,
+}
+
+/// Lambertian material: albedo = base_color_factor × texture (sRGB-decoded).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    pub name: String,
+    /// Linear RGBA.
+    pub base_color_factor: [f32; 4],
+    /// Index into `Scene::textures`.
+    pub base_color_texture: Option<u32>,
+}
+
+/// An 8-bit RGBA texture whose colour channels are sRGB-encoded (glTF
+/// baseColorTexture); the GPU decodes them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Texture {
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    pub rgba8: Vec<u8>,
+}
+
+/// Light sources, with the radiometric meaning of SPEC §3.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Light {
+    /// `irradiance` (intensity × colour) on a surface facing the light;
+    /// `direction` is the unit direction the light travels.
+    Directional { direction: Vec3, irradiance: Vec3 },
+    /// Radiant intensity (per steradian) along `direction` (unit), with the
+    /// glTF cone falloff between `inner_cone` and `outer_cone` (radians).
+    Spot { position: Vec3, direction: Vec3, intensity: Vec3, inner_cone: f32, outer_cone: f32 },
+    /// Isotropic radiant intensity.
+    Point { position: Vec3, intensity: Vec3 },
+}
+
+impl Light {
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Light::Directional { .. } => "directional",
+            Light::Spot { .. } => "spot",
+            Light::Point { .. } => "point",
+        }
+    }
+}
+
+/// A perspective camera. `yfov` is the vertical field of view in radians.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    pub eye: Vec3,
+    pub target: Vec3,
+    pub up: Vec3,
+    pub yfov: f32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    pub min: Vec3,
+    pub max: Vec3,
+}
+
+impl Aabb {
+    pub fn empty() -> Self {
+        Aabb { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) }
+    }
+    pub fn from_points(points: &[[f32; 3]]) -> Self {
+        let mut b = Aabb::empty();
+        for p in points {
+            b.min = b.min.min(Vec3::from(*p));
+            b.max = b.max.max(Vec3::from(*p));
+        }
+        b
+    }
+    pub fn center(&self) -> Vec3 {
+        (self.min + self.max) * 0.5
+    }
+    pub fn extent(&self) -> Vec3 {
+        self.max - self.min
+    }
+    /// Length of the diagonal: the scene's scale for offsets and clamps.
+    pub fn diagonal(&self) -> f32 {
+        self.extent().length()
+    }
+    pub fn corners(&self) -> [Vec3; 8] {
+        let (a, b) = (self.min, self.max);
+        [
+            Vec3::new(a.x, a.y, a.z),
+            Vec3::new(b.x, a.y, a.z),
+            Vec3::new(a.x, b.y, a.z),
+            Vec3::new(b.x, b.y, a.z),
+            Vec3::new(a.x, a.y, b.z),
+            Vec3::new(b.x, a.y, b.z),
+            Vec3::new(a.x, b.y, b.z),
+            Vec3::new(b.x, b.y, b.z),
+        ]
+    }
+}
+
+/// A scene flattened to world space. Invariants (checked by `validate`):
+/// `positions`, `normals` and `uvs` have the same length; every index is in
+/// range; `draws` cover `indices` without overlap; normals are unit length;
+/// every value is finite.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub name: String,
+    pub positions: Vec<[f32; 3]>,
+    pub normals: Vec<[f32; 3]>,
+    pub uvs: Vec<[f32; 2]>,
+    pub indices: Vec<u32>,
+    pub draws: Vec<Draw>,
+    pub materials: Vec<Material>,
+    pub textures: Vec<Texture>,
+    pub lights: Vec<Light>,
+    pub camera: Option<Camera>,
+    pub bounds: Aabb,
+}
+
+impl Scene {
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    /// Checks the invariants stated on [`Scene`], plus that draws and
+    /// materials reference existing materials and textures, and that each
+    /// texture holds width × height RGBA8 texels. Returns the first broken
+    /// one as a sentence.
+    pub fn validate(&self) -> Result<(), String> {
+        let n = self.positions.len();
+        if self.normals.len() != n || self.uvs.len() != n {
+            return Err(format!(
+                "{} positions, {} normals and {} uvs: the counts differ",
+                n,
+                self.normals.len(),
+                self.uvs.len()
+            ));
+        }
+        if self.indices.len() % 3 != 0 {
+            return Err(format!("{} indices is not a multiple of 3", self.indices.len()));
+        }
+        if let Some((i, v)) = self.indices.iter().enumerate().find(|(_, &v)| v as usize >= n) {
+            return Err(format!("index {i} is {v}, out of range for {n} vertices"));
+        }
+        let mut covered = 0u64;
+        for (d, draw) in self.draws.iter().enumerate() {
+            if draw.first_index as u64 != covered {
+                return Err(format!("draw {d} starts at index {}, expected {covered}", draw.first_index));
+            }
+            if draw.index_count % 3 != 0 {
+                return Err(format!("draw {d} has {} indices, not a multiple of 3", draw.index_count));
+            }
+            if draw.material as usize >= self.materials.len() {
+                return Err(format!("draw {d} uses material {}, but there are {}", draw.material, self.materials.len()));
+            }
+            covered += draw.index_count as u64;
+        }
+        if covered != self.indices.len() as u64 {
+            return Err(format!("the draws cover {covered} of {} indices", self.indices.len()));
+        }
+        for (m, material) in self.materials.iter().enumerate() {
+            if material.base_color_factor.iter().any(|v| !v.is_finite()) {
+                return Err(format!("material {m} has a non-finite base colour factor"));
+            }
+            if let Some(t) = material.base_color_texture {
+                if t as usize >= self.textures.len() {
+                    return Err(format!("material {m} uses texture {t}, but there are {}", self.textures.len()));
+                }
+            }
+        }
+        for (t, texture) in self.textures.iter().enumerate() {
+            if texture.rgba8.len() as u64 != texture.width as u64 * texture.height as u64 * 4 {
+                return Err(format!(
+                    "texture {t} is {}x{} but holds {} bytes",
+                    texture.width,
+                    texture.height,
+                    texture.rgba8.len()
+                ));
+            }
+        }
+        let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
+        if let Some(i) = self.positions.iter().position(|p| !finite(p)) {
+            return Err(format!("position {i} is not finite"));
+        }
+        if let Some(i) = self.uvs.iter().position(|p| !finite(p)) {
+            return Err(format!("uv {i} is not finite"));
+        }
+        if let Some(i) = self.normals.iter().position(|v| !finite(v) || (Vec3::from(*v).length() - 1.0).abs() > 1e-3) {
+            return Err(format!("normal {i} ({:?}) is not unit length", self.normals[i]));
+        }
+        Ok(())
+    }
+
+    /// Loads `cornell`, `corner` or a .gltf/.glb path.
+    pub fn load(spec: &str) -> crate::Result<Scene> {
+        match spec {
+            "cornell" => Ok(builtin::cornell_box()),
+            "corner" => Ok(builtin::corner()),
+            path => gltf::load(Path::new(path)),
+        }
+    }
+
+    /// A camera framing the whole scene: looking at the bounds' centre from
+    /// the -z side (glTF's front), slightly above, with the bounding sphere
+    /// filling the vertical field of view.
+    pub fn auto_camera(&self) -> Camera {
+        let yfov = 45f32.to_radians();
+        let center = self.bounds.center();
+        let radius = (self.bounds.diagonal() * 0.5).max(1e-6);
+        let dist = radius / (yfov * 0.5).sin();
+        let dir = Vec3::new(0.0, 0.35, 1.0).normalize();
+        Camera { eye: center + dir * dist, target: center, up: Vec3::Y, yfov }
+    }
+
+    /// The light to render with: the first light of the scene, or a stated
+    /// default sun (from above, slightly from the front-left).
+    pub fn default_light() -> Light {
+        Light::Directional { direction: Vec3::new(0.3, -1.0, -0.4).normalize(), irradiance: Vec3::splat(3.0) }
+    }
+}

@@ -1,0 +1,91 @@
+//! Command buffers: the ring of frames in flight (one command buffer and
+//! fence per slot) and one-shot submissions for uploads and readbacks.
+use super::owned::{destroy_command_pool, destroy_fence, Owned};
+use super::Gpu;
+use crate::Result;
+use ash::vk;
+use std::sync::Arc;
+
+pub struct FrameRing {
+    gpu: Arc<Gpu>,
+    _pool: Owned<vk::CommandPool>,
+    pub cbs: Vec<vk::CommandBuffer>,
+    fences: Vec<Owned<vk::Fence>>,
+    /// Which frame (Gpu frame counter) each slot last submitted, if any.
+    in_flight: Vec<Option<u64>>,
+}
+
+impl FrameRing {
+    pub fn new(gpu: &Arc<Gpu>, name: &str, slots: usize) -> Result<FrameRing> {
+        let info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(gpu.queue_family)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        let pool =
+            Owned::new(gpu, unsafe { gpu.device.create_command_pool(&info, None) }?, &format!("{name}.pool"), destroy_command_pool);
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(pool.raw)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(slots as u32);
+        let cbs = unsafe { gpu.device.allocate_command_buffers(&alloc) }?;
+        let mut fences = Vec::new();
+        for (i, &cb) in cbs.iter().enumerate() {
+            gpu.set_name(cb, &format!("{name}.cb[{i}]"));
+            let info = vk::FenceCreateInfo::default();
+            fences.push(Owned::new(gpu, unsafe { gpu.device.create_fence(&info, None) }?, &format!("{name}.fence[{i}]"), destroy_fence));
+        }
+        Ok(FrameRing { gpu: gpu.clone(), _pool: pool, cbs, fences, in_flight: vec![None; slots] })
+    }
+
+    pub fn slots(&self) -> usize {
+        self.cbs.len()
+    }
+
+    /// Waits until `slot` is free; returns the frame it had in flight, whose
+    /// results may now be read. Frees objects deferred up to that frame.
+    pub fn wait(&mut self, slot: usize) -> Result<Option<u64>> {
+        let Some(frame) = self.in_flight[slot].take() else { return Ok(None) };
+        let fence = self.fences[slot].raw;
+        unsafe {
+            self.gpu.device.wait_for_fences(&[fence], true, u64::MAX)?;
+            self.gpu.device.reset_fences(&[fence])?;
+        }
+        // One queue retires submissions in order: everything up to `frame` is done.
+        self.gpu.collect(frame);
+        Ok(Some(frame))
+    }
+
+    pub fn begin(&self, slot: usize) -> Result<vk::CommandBuffer> {
+        let cb = self.cbs[slot];
+        unsafe {
+            self.gpu.device.reset_command_buffer(cb, vk::CommandBufferResetFlags::empty())?;
+            self.gpu.device.begin_command_buffer(
+                cb,
+                &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+            )?;
+        }
+        Ok(cb)
+    }
+
+    /// Ends and submits `slot`'s command buffer as frame `frame`.
+    pub fn submit(&mut self, slot: usize, frame: u64) -> Result<()> {
+        let cb = self.cbs[slot];
+        unsafe {
+            self.gpu.device.end_command_buffer(cb)?;
+            let cbs = [cb];
+            let submit = vk::SubmitInfo::default().command_buffers(&cbs);
+            self.gpu.device.queue_submit(self.gpu.queue, &[submit], self.fences[slot].raw)?;
+        }
+        self.in_flight[slot] = Some(frame);
+        Ok(())
+    }
+}
+
+/// Records `f` into a fresh command buffer, submits it and waits.
+pub fn one_shot(gpu: &Arc<Gpu>, name: &str, f: impl FnOnce(vk::CommandBuffer)) -> Result<()> {
+    let mut ring = FrameRing::new(gpu, name, 1)?;
+    let cb = ring.begin(0)?;
+    f(cb);
+    ring.submit(0, gpu.current_frame())?;
+    ring.wait(0)?;
+    Ok(())
+}

@@ -1,0 +1,261 @@
+//! Buffers and images: RAII owners of a handle and its named gpu-allocator
+//! allocation. Drop queues both on the GPU's deferred-deletion list.
+use super::sync::{Access, ImageState};
+use super::Gpu;
+use crate::Result;
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+use std::cell::Cell;
+use std::sync::Arc;
+
+pub struct Buffer {
+    gpu: Arc<Gpu>,
+    pub handle: vk::Buffer,
+    allocation: Option<Allocation>,
+    pub size: u64,
+    pub name: String,
+}
+
+impl Buffer {
+    pub fn new(gpu: &Arc<Gpu>, name: &str, size: u64, usage: vk::BufferUsageFlags, location: MemoryLocation) -> Result<Buffer> {
+        let info = vk::BufferCreateInfo::default().size(size.max(4)).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE);
+        let handle = unsafe { gpu.device.create_buffer(&info, None) }?;
+        let requirements = unsafe { gpu.device.get_buffer_memory_requirements(handle) };
+        let allocation = gpu.allocator().allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location,
+            linear: true,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        });
+        let allocation = match allocation {
+            Ok(a) => a,
+            Err(e) => {
+                unsafe { gpu.device.destroy_buffer(handle, None) };
+                return Err(e.into());
+            }
+        };
+        unsafe { gpu.device.bind_buffer_memory(handle, allocation.memory(), allocation.offset()) }?;
+        gpu.set_name(handle, name);
+        Ok(Buffer { gpu: gpu.clone(), handle, allocation: Some(allocation), size, name: name.into() })
+    }
+
+    /// A host-visible buffer filled with `data`.
+    pub fn with_data<T: Copy>(gpu: &Arc<Gpu>, name: &str, usage: vk::BufferUsageFlags, data: &[T]) -> Result<Buffer> {
+        let bytes = std::mem::size_of_val(data) as u64;
+        let buffer = Buffer::new(gpu, name, bytes, usage, MemoryLocation::CpuToGpu)?;
+        buffer.write(0, data);
+        Ok(buffer)
+    }
+
+    /// Copies `data` into a host-visible buffer at byte `offset`.
+    pub fn write<T: Copy>(&self, offset: u64, data: &[T]) {
+        let bytes = std::mem::size_of_val(data);
+        let alloc = self.allocation.as_ref().expect("live buffer");
+        let ptr = alloc.mapped_ptr().expect("write to a host-visible buffer").as_ptr() as *mut u8;
+        assert!(offset + bytes as u64 <= self.size, "write past the end of {}", self.name);
+        // SAFETY: the mapping covers `size` bytes and the range was checked.
+        unsafe { std::ptr::copy_nonoverlapping(data.as_ptr() as *const u8, ptr.add(offset as usize), bytes) };
+    }
+
+    /// The contents of a host-visible buffer.
+    pub fn read_bytes(&self) -> &[u8] {
+        let alloc = self.allocation.as_ref().expect("live buffer");
+        &alloc.mapped_slice().expect("read of a host-visible buffer")[..self.size as usize]
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        let (handle, allocation) = (self.handle, self.allocation.take());
+        self.gpu.defer(move |device, allocator| unsafe {
+            device.destroy_buffer(handle, None);
+            if let Some(a) = allocation {
+                let _ = allocator.free(a);
+            }
+        });
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct ImageDesc {
+    pub format: vk::Format,
+    pub width: u32,
+    pub height: u32,
+    pub layers: u32,
+    pub mip_levels: u32,
+    pub usage: vk::ImageUsageFlags,
+    /// View the whole image as a 2D array even with one layer (shaders
+    /// that sample `sampler2DArray*`).
+    pub array: bool,
+}
+
+impl ImageDesc {
+    pub fn new_2d(format: vk::Format, width: u32, height: u32, usage: vk::ImageUsageFlags) -> Self {
+        ImageDesc { format, width, height, layers: 1, mip_levels: 1, usage, array: false }
+    }
+}
+
+pub fn is_depth_format(format: vk::Format) -> bool {
+    matches!(
+        format,
+        vk::Format::D16_UNORM | vk::Format::D32_SFLOAT | vk::Format::D24_UNORM_S8_UINT | vk::Format::D32_SFLOAT_S8_UINT
+    )
+}
+
+/// A 2D image (optionally layered and mipmapped) with one view over all of
+/// it and one view per layer (for rendering into a layer). Its current layout
+/// and last access live in `state`, so barriers are derived, not hand-written.
+pub struct Image {
+    gpu: Arc<Gpu>,
+    pub handle: vk::Image,
+    pub view: vk::ImageView,
+    pub layer_views: Vec<vk::ImageView>,
+    allocation: Option<Allocation>,
+    pub desc: ImageDesc,
+    pub aspect: vk::ImageAspectFlags,
+    pub name: String,
+    state: Cell<ImageState>,
+}
+
+impl Image {
+    pub fn new(gpu: &Arc<Gpu>, name: &str, desc: ImageDesc) -> Result<Image> {
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(desc.format)
+            .extent(vk::Extent3D { width: desc.width, height: desc.height, depth: 1 })
+            .mip_levels(desc.mip_levels)
+            .array_layers(desc.layers)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(desc.usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        let handle = unsafe { gpu.device.create_image(&info, None) }?;
+        let requirements = unsafe { gpu.device.get_image_memory_requirements(handle) };
+        let allocation = gpu.allocator().allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location: MemoryLocation::GpuOnly,
+            linear: false,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        });
+        let allocation = match allocation {
+            Ok(a) => a,
+            Err(e) => {
+                unsafe { gpu.device.destroy_image(handle, None) };
+                return Err(e.into());
+            }
+        };
+        unsafe { gpu.device.bind_image_memory(handle, allocation.memory(), allocation.offset()) }?;
+        gpu.set_name(handle, name);
+        let aspect = if is_depth_format(desc.format) { vk::ImageAspectFlags::DEPTH } else { vk::ImageAspectFlags::COLOR };
+        let make_view = |base_layer: u32, layers: u32, label: &str| -> Result<vk::ImageView> {
+            let view_type = if layers > 1 || (desc.array && layers == desc.layers) { vk::ImageViewType::TYPE_2D_ARRAY } else { vk::ImageViewType::TYPE_2D };
+            let info = vk::ImageViewCreateInfo::default()
+                .image(handle)
+                .view_type(view_type)
+                .format(desc.format)
+                .subresource_range(vk::ImageSubresourceRange {
+                    aspect_mask: aspect,
+                    base_mip_level: 0,
+                    level_count: desc.mip_levels,
+                    base_array_layer: base_layer,
+                    layer_count: layers,
+                });
+            let view = unsafe { gpu.device.create_image_view(&info, None) }?;
+            gpu.set_name(view, label);
+            Ok(view)
+        };
+        let view = make_view(0, desc.layers, &format!("{name}.view"))?;
+        let layer_views = if desc.layers > 1 {
+            (0..desc.layers).map(|l| make_view(l, 1, &format!("{name}.layer{l}"))).collect::<Result<Vec<_>>>()?
+        } else {
+            Vec::new()
+        };
+        Ok(Image {
+            gpu: gpu.clone(),
+            handle,
+            view,
+            layer_views,
+            allocation: Some(allocation),
+            desc,
+            aspect,
+            name: name.into(),
+            state: Cell::new(ImageState::UNDEFINED),
+        })
+    }
+
+    pub fn extent(&self) -> vk::Extent2D {
+        vk::Extent2D { width: self.desc.width, height: self.desc.height }
+    }
+
+    pub fn full_range(&self) -> vk::ImageSubresourceRange {
+        vk::ImageSubresourceRange {
+            aspect_mask: self.aspect,
+            base_mip_level: 0,
+            level_count: self.desc.mip_levels,
+            base_array_layer: 0,
+            layer_count: self.desc.layers,
+        }
+    }
+
+    /// Records the barrier that makes the image ready for `access`, from
+    /// whatever it was last used for. Read-after-read in the same layout
+    /// needs no barrier and records none.
+    pub fn transition(&self, cb: vk::CommandBuffer, access: Access) {
+        let from = self.state.get();
+        let to = access.state();
+        if from.layout == to.layout && from.is_read() && to.is_read() {
+            // Merge the stages so that a later write waits for every reader.
+            self.state.set(ImageState { stage: from.stage | to.stage, access: from.access | to.access, ..to });
+            return;
+        }
+        let barrier = vk::ImageMemoryBarrier::default()
+            .src_access_mask(from.access)
+            .dst_access_mask(to.access)
+            .old_layout(from.layout)
+            .new_layout(to.layout)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .image(self.handle)
+            .subresource_range(self.full_range());
+        // SAFETY: `cb` is recording, outside a render pass.
+        unsafe {
+            self.gpu.device.cmd_pipeline_barrier(
+                cb,
+                from.stage,
+                to.stage,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[barrier],
+            )
+        };
+        self.state.set(to);
+    }
+
+    /// Declares the state the image was left in by commands recorded outside
+    /// `transition` (the mip chain blits of a texture upload).
+    pub fn assume_state(&self, access: Access) {
+        self.state.set(access.state());
+    }
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        let (handle, view, layer_views, allocation) =
+            (self.handle, self.view, std::mem::take(&mut self.layer_views), self.allocation.take());
+        self.gpu.defer(move |device, allocator| unsafe {
+            for v in layer_views {
+                device.destroy_image_view(v, None);
+            }
+            device.destroy_image_view(view, None);
+            device.destroy_image(handle, None);
+            if let Some(a) = allocation {
+                let _ = allocator.free(a);
+            }
+        });
+    }
+}

@@ -1,0 +1,202 @@
+//! The GPU profiler: per stage, a timestamp pair and a pipeline-statistics
+//! query, in one query pool per frame in flight. Stages are allocated slots in
+//! the order they are recorded, never numbered by hand.
+use super::owned::{destroy_query_pool, Owned};
+use super::Gpu;
+use crate::Result;
+use ash::vk;
+use std::sync::Arc;
+
+/// Most stages one frame may record.
+pub const MAX_STAGES: u32 = 64;
+
+/// Pipeline statistics of one stage, in the order Vulkan returns them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct PipelineStats {
+    pub vertex_shader_invocations: u64,
+    pub clipping_primitives: u64,
+    pub fragment_shader_invocations: u64,
+    pub compute_shader_invocations: u64,
+}
+
+/// Statistics of graphics stages. Compute invocations are counted in a pool
+/// of their own, used only around compute stages: lavapipe 22.3 crashes when
+/// a query counting compute invocations spans an indexed draw.
+const GRAPHICS_STATS: vk::QueryPipelineStatisticFlags = vk::QueryPipelineStatisticFlags::from_raw(
+    vk::QueryPipelineStatisticFlags::VERTEX_SHADER_INVOCATIONS.as_raw()
+        | vk::QueryPipelineStatisticFlags::CLIPPING_PRIMITIVES.as_raw()
+        | vk::QueryPipelineStatisticFlags::FRAGMENT_SHADER_INVOCATIONS.as_raw(),
+);
+const COMPUTE_STATS: vk::QueryPipelineStatisticFlags = vk::QueryPipelineStatisticFlags::COMPUTE_SHADER_INVOCATIONS;
+
+/// What a stage runs: selects the statistics pool it is counted in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StageKind {
+    Graphics,
+    Compute,
+}
+
+/// One stage of one frame, as measured.
+#[derive(Clone, Debug)]
+pub struct StageSample {
+    pub name: String,
+    pub begin_ns: f64,
+    pub end_ns: f64,
+    pub stats: Option<PipelineStats>,
+}
+
+impl StageSample {
+    pub fn ms(&self) -> f64 {
+        (self.end_ns - self.begin_ns) * 1e-6
+    }
+}
+
+struct Slot {
+    timestamps: Owned<vk::QueryPool>,
+    /// Graphics and compute statistics pools (absent without the feature).
+    stats: Option<[Owned<vk::QueryPool>; 2]>,
+    stages: Vec<(String, StageKind)>,
+}
+
+pub struct Profiler {
+    gpu: Arc<Gpu>,
+    slots: Vec<Slot>,
+    current: usize,
+    period_ns: f64,
+    valid_mask: u64,
+}
+
+impl Profiler {
+    pub fn new(gpu: &Arc<Gpu>, frames_in_flight: usize) -> Result<Profiler> {
+        if gpu.info.timestamp_valid_bits == 0 {
+            return Err(crate::Error::Device(format!(
+                "device {} has no timestamp support on its graphics queue; vplab cannot time stages",
+                gpu.info.name
+            )));
+        }
+        let mut slots = Vec::new();
+        for i in 0..frames_in_flight {
+            let info = vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(2 * MAX_STAGES);
+            let timestamps = Owned::new(
+                gpu,
+                unsafe { gpu.device.create_query_pool(&info, None) }?,
+                &format!("profiler.timestamps[{i}]"),
+                destroy_query_pool,
+            );
+            let stats_pool = |flags, label: &str| -> Result<Owned<vk::QueryPool>> {
+                let info = vk::QueryPoolCreateInfo::default()
+                    .query_type(vk::QueryType::PIPELINE_STATISTICS)
+                    .query_count(MAX_STAGES)
+                    .pipeline_statistics(flags);
+                Ok(Owned::new(
+                    gpu,
+                    unsafe { gpu.device.create_query_pool(&info, None) }?,
+                    &format!("profiler.{label}_statistics[{i}]"),
+                    destroy_query_pool,
+                ))
+            };
+            let stats = if gpu.info.pipeline_statistics {
+                Some([stats_pool(GRAPHICS_STATS, "graphics")?, stats_pool(COMPUTE_STATS, "compute")?])
+            } else {
+                None
+            };
+            slots.push(Slot { timestamps, stats, stages: Vec::new() });
+        }
+        let bits = gpu.info.timestamp_valid_bits;
+        Ok(Profiler {
+            gpu: gpu.clone(),
+            slots,
+            current: 0,
+            period_ns: gpu.info.timestamp_period_ns as f64,
+            valid_mask: if bits >= 64 { u64::MAX } else { (1u64 << bits) - 1 },
+        })
+    }
+
+    /// Starts recording frame slot `slot`: resets its queries.
+    pub fn begin_frame(&mut self, cb: vk::CommandBuffer, slot: usize) {
+        self.current = slot;
+        let s = &mut self.slots[slot];
+        s.stages.clear();
+        unsafe {
+            self.gpu.device.cmd_reset_query_pool(cb, s.timestamps.raw, 0, 2 * MAX_STAGES);
+            for p in s.stats.iter().flatten() {
+                self.gpu.device.cmd_reset_query_pool(cb, p.raw, 0, MAX_STAGES);
+            }
+        }
+    }
+
+    /// Opens a stage's timestamp and statistics scope; returns its slot.
+    pub fn begin_stage(&mut self, cb: vk::CommandBuffer, name: &str, kind: StageKind) -> u32 {
+        let s = &mut self.slots[self.current];
+        let i = s.stages.len() as u32;
+        assert!(i < MAX_STAGES, "more than {MAX_STAGES} stages in one frame");
+        s.stages.push((name.to_string(), kind));
+        unsafe {
+            self.gpu.device.cmd_write_timestamp(cb, vk::PipelineStageFlags::TOP_OF_PIPE, s.timestamps.raw, 2 * i);
+            if let Some(pools) = &s.stats {
+                self.gpu.device.cmd_begin_query(cb, pools[kind as usize].raw, i, vk::QueryControlFlags::empty());
+            }
+        }
+        i
+    }
+
+    pub fn end_stage(&mut self, cb: vk::CommandBuffer, i: u32) {
+        let s = &self.slots[self.current];
+        let kind = s.stages[i as usize].1;
+        unsafe {
+            if let Some(pools) = &s.stats {
+                self.gpu.device.cmd_end_query(cb, pools[kind as usize].raw, i);
+            }
+            self.gpu.device.cmd_write_timestamp(cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, s.timestamps.raw, 2 * i + 1);
+        }
+    }
+
+    /// Reads the results of the frame recorded in `slot`, whose fence has
+    /// signalled. Times are relative to the frame's first timestamp.
+    pub fn resolve(&self, slot: usize) -> Result<Vec<StageSample>> {
+        let s = &self.slots[slot];
+        let n = s.stages.len();
+        if n == 0 {
+            return Ok(Vec::new());
+        }
+        let mut ticks = vec![0u64; 2 * n];
+        unsafe {
+            self.gpu.device.get_query_pool_results(s.timestamps.raw, 0, &mut ticks, vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT)
+        }?;
+        // Only the queries a stage began are available: read them one by one.
+        let mut stats = vec![PipelineStats::default(); n];
+        if let Some(pools) = &s.stats {
+            let flags = vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT;
+            for (i, (_, kind)) in s.stages.iter().enumerate() {
+                let pool = pools[*kind as usize].raw;
+                stats[i] = match kind {
+                    StageKind::Graphics => {
+                        let mut v = [[0u64; 3]];
+                        unsafe { self.gpu.device.get_query_pool_results(pool, i as u32, &mut v, flags) }?;
+                        PipelineStats {
+                            vertex_shader_invocations: v[0][0],
+                            clipping_primitives: v[0][1],
+                            fragment_shader_invocations: v[0][2],
+                            compute_shader_invocations: 0,
+                        }
+                    }
+                    StageKind::Compute => {
+                        let mut v = [0u64; 1];
+                        unsafe { self.gpu.device.get_query_pool_results(pool, i as u32, &mut v, flags) }?;
+                        PipelineStats { compute_shader_invocations: v[0], ..Default::default() }
+                    }
+                };
+            }
+        }
+        let t0 = ticks[0] & self.valid_mask;
+        let ns = |t: u64| ((t & self.valid_mask).wrapping_sub(t0) & self.valid_mask) as f64 * self.period_ns;
+        Ok((0..n)
+            .map(|i| StageSample {
+                name: s.stages[i].0.clone(),
+                begin_ns: ns(ticks[2 * i]),
+                end_ns: ns(ticks[2 * i + 1]),
+                stats: s.stats.as_ref().map(|_| stats[i]),
+            })
+            .collect())
+    }
+}
