@@ -59,10 +59,7 @@ fn main() {
             for c in &candidates {
                 if let Ok(content) = std::fs::read_to_string(c) {
                     println!("cargo:rerun-if-changed={}", c.display());
-                    return Ok(shaderc::ResolvedInclude {
-                        resolved_name: c.display().to_string(),
-                        content,
-                    });
+                    return Ok(shaderc::ResolvedInclude { resolved_name: c.display().to_string(), content });
                 }
             }
             Err(format!("{from}: cannot find include \"{name}\" (looked in the including file's folder and shaders/common/)"))

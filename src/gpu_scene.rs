@@ -23,7 +23,12 @@ fn device_buffer<T: Copy>(gpu: &Arc<Gpu>, name: &str, usage: avk::BufferUsageFla
     let staging = Buffer::with_data(gpu, &format!("{name}.staging"), avk::BufferUsageFlags::TRANSFER_SRC, data)?;
     let buffer = Buffer::new(gpu, name, staging.size, usage | avk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?;
     one_shot(gpu, &format!("{name}.upload"), |cb| unsafe {
-        gpu.device.cmd_copy_buffer(cb, staging.handle, buffer.handle, &[avk::BufferCopy { src_offset: 0, dst_offset: 0, size: staging.size }]);
+        gpu.device.cmd_copy_buffer(
+            cb,
+            staging.handle,
+            buffer.handle,
+            &[avk::BufferCopy { src_offset: 0, dst_offset: 0, size: staging.size }],
+        );
     })?;
     Ok(buffer)
 }
@@ -37,7 +42,9 @@ fn mip_count(w: u32, h: u32) -> u32 {
 fn upload_texture(gpu: &Arc<Gpu>, name: &str, width: u32, height: u32, rgba8: &[u8]) -> Result<Image> {
     let format = avk::Format::R8G8B8A8_SRGB;
     let props = unsafe { gpu.instance.get_physical_device_format_properties(gpu.physical_device, format) };
-    let blit = avk::FormatFeatureFlags::BLIT_SRC | avk::FormatFeatureFlags::BLIT_DST | avk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR;
+    let blit = avk::FormatFeatureFlags::BLIT_SRC
+        | avk::FormatFeatureFlags::BLIT_DST
+        | avk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR;
     let levels = if props.optimal_tiling_features.contains(blit) { mip_count(width, height) } else { 1 };
     let mut desc = ImageDesc::new_2d(
         format,
@@ -70,14 +77,26 @@ fn upload_texture(gpu: &Arc<Gpu>, name: &str, width: u32, height: u32, rgba8: &[
         };
         use avk::{AccessFlags as A, ImageLayout as L, PipelineStageFlags as S};
         image.transition(cb, Access::TransferDst);
-        let layer = avk::ImageSubresourceLayers { aspect_mask: avk::ImageAspectFlags::COLOR, mip_level: 0, base_array_layer: 0, layer_count: 1 };
-        let copy = avk::BufferImageCopy::default()
-            .image_subresource(layer)
-            .image_extent(avk::Extent3D { width, height, depth: 1 });
+        let layer = avk::ImageSubresourceLayers {
+            aspect_mask: avk::ImageAspectFlags::COLOR,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        let copy =
+            avk::BufferImageCopy::default().image_subresource(layer).image_extent(avk::Extent3D { width, height, depth: 1 });
         d.cmd_copy_buffer_to_image(cb, staging.handle, image.handle, L::TRANSFER_DST_OPTIMAL, &[copy]);
         let (mut w, mut h) = (width as i32, height as i32);
         for level in 1..levels {
-            level_barrier(level - 1, L::TRANSFER_DST_OPTIMAL, L::TRANSFER_SRC_OPTIMAL, A::TRANSFER_WRITE, A::TRANSFER_READ, S::TRANSFER, S::TRANSFER);
+            level_barrier(
+                level - 1,
+                L::TRANSFER_DST_OPTIMAL,
+                L::TRANSFER_SRC_OPTIMAL,
+                A::TRANSFER_WRITE,
+                A::TRANSFER_READ,
+                S::TRANSFER,
+                S::TRANSFER,
+            );
             let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
             let blit = avk::ImageBlit {
                 src_subresource: avk::ImageSubresourceLayers { mip_level: level - 1, ..layer },
@@ -85,11 +104,35 @@ fn upload_texture(gpu: &Arc<Gpu>, name: &str, width: u32, height: u32, rgba8: &[
                 dst_subresource: avk::ImageSubresourceLayers { mip_level: level, ..layer },
                 dst_offsets: [avk::Offset3D::default(), avk::Offset3D { x: nw, y: nh, z: 1 }],
             };
-            d.cmd_blit_image(cb, image.handle, L::TRANSFER_SRC_OPTIMAL, image.handle, L::TRANSFER_DST_OPTIMAL, &[blit], avk::Filter::LINEAR);
-            level_barrier(level - 1, L::TRANSFER_SRC_OPTIMAL, L::SHADER_READ_ONLY_OPTIMAL, A::TRANSFER_READ, A::SHADER_READ, S::TRANSFER, S::FRAGMENT_SHADER);
+            d.cmd_blit_image(
+                cb,
+                image.handle,
+                L::TRANSFER_SRC_OPTIMAL,
+                image.handle,
+                L::TRANSFER_DST_OPTIMAL,
+                &[blit],
+                avk::Filter::LINEAR,
+            );
+            level_barrier(
+                level - 1,
+                L::TRANSFER_SRC_OPTIMAL,
+                L::SHADER_READ_ONLY_OPTIMAL,
+                A::TRANSFER_READ,
+                A::SHADER_READ,
+                S::TRANSFER,
+                S::FRAGMENT_SHADER,
+            );
             (w, h) = (nw, nh);
         }
-        level_barrier(levels - 1, L::TRANSFER_DST_OPTIMAL, L::SHADER_READ_ONLY_OPTIMAL, A::TRANSFER_WRITE, A::SHADER_READ, S::TRANSFER, S::FRAGMENT_SHADER);
+        level_barrier(
+            levels - 1,
+            L::TRANSFER_DST_OPTIMAL,
+            L::SHADER_READ_ONLY_OPTIMAL,
+            A::TRANSFER_WRITE,
+            A::SHADER_READ,
+            S::TRANSFER,
+            S::FRAGMENT_SHADER,
+        );
     })?;
     image.assume_state(Access::SampledFragment);
     Ok(image)
@@ -99,12 +142,8 @@ impl GpuScene {
     pub fn new(gpu: &Arc<Gpu>, scene: &Scene) -> Result<GpuScene> {
         let usage_v = avk::BufferUsageFlags::VERTEX_BUFFER;
         let positions = device_buffer(gpu, "scene.positions", usage_v, &scene.positions)?;
-        let attributes: Vec<[f32; 5]> = scene
-            .normals
-            .iter()
-            .zip(&scene.uvs)
-            .map(|(n, uv)| [n[0], n[1], n[2], uv[0], uv[1]])
-            .collect();
+        let attributes: Vec<[f32; 5]> =
+            scene.normals.iter().zip(&scene.uvs).map(|(n, uv)| [n[0], n[1], n[2], uv[0], uv[1]]).collect();
         let attributes = device_buffer(gpu, "scene.attributes", usage_v, &attributes)?;
         let indices = device_buffer(gpu, "scene.indices", avk::BufferUsageFlags::INDEX_BUFFER, &scene.indices)?;
         let mut textures = Vec::new();

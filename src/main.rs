@@ -13,7 +13,10 @@ fn run_render(args: &RenderArgs) -> anyhow::Result<()> {
     if run.validation_errors > 0 {
         anyhow::bail!("{} validation error(s) were reported (messages above)", run.validation_errors);
     }
-    println!("wrote final.png, direct.exr, indirect.exr, position.exr, normal.exr, albedo.exr, timings.json to {}", args.out.display());
+    println!(
+        "wrote final.png, direct.exr, indirect.exr, position.exr, normal.exr, albedo.exr, timings.json to {}",
+        args.out.display()
+    );
     Ok(())
 }
 

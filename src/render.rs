@@ -2,7 +2,9 @@
 //! outputs back, and write them (SPEC §2).
 use crate::cli::RenderArgs;
 use crate::output::{write_exr, write_json, write_png};
-use crate::renderer::{Outputs, Renderer, Settings, ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT};
+use crate::renderer::{
+    Outputs, Renderer, Settings, ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT,
+};
 use crate::scene::{self, builtin, Camera, Light, Scene};
 use crate::timings::Timings;
 use crate::vk::{DeviceInfo, Gpu, GpuOptions, Validation};
@@ -183,7 +185,10 @@ pub fn write_outputs(dir: &Path, run: &RenderRun) -> Result<()> {
 
 /// Prints the per-stage table of a run.
 pub fn print_timings(t: &Timings) {
-    println!("{:<12} {:>10} {:>10} {:>10} {:>14} {:>14}", "stage", "median ms", "min ms", "max ms", "vertex inv.", "fragment inv.");
+    println!(
+        "{:<12} {:>10} {:>10} {:>10} {:>14} {:>14}",
+        "stage", "median ms", "min ms", "max ms", "vertex inv.", "fragment inv."
+    );
     for s in &t.stages {
         let (v, f) = s.statistics.map(|st| (st.vertex_shader_invocations, st.fragment_shader_invocations)).unwrap_or_default();
         println!("{:<12} {:>10.3} {:>10.3} {:>10.3} {:>14} {:>14}", s.name, s.ms.median, s.ms.min, s.ms.max, v, f);

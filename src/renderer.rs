@@ -3,10 +3,13 @@
 use crate::frame::Recorder;
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::{FrameUniforms, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
-use crate::passes::{self, fullscreen::FullscreenPass, gbuffer::GBufferPass, shadow::ShadowPass};
+use crate::passes::{self, fullscreen::FullscreenPass, gbuffer::GBufferPass, shadow::ShadowPass, Samplers};
 use crate::scene::{Camera, Light, Scene};
 use crate::view;
-use crate::vk::{self, one_shot, write_set, Access, Buffer, DescriptorSets, FrameRing, Gpu, Image, ImageDesc, Owned, Profiler, Resource, SetLayout, StageSample};
+use crate::vk::{
+    one_shot, write_set, Access, Buffer, DescriptorSets, FrameRing, Gpu, Image, ImageDesc, Profiler, Resource, SetLayout,
+    StageSample,
+};
 use crate::{Error, Result};
 use ash::vk as avk;
 use gpu_allocator::MemoryLocation;
@@ -96,8 +99,7 @@ pub struct Renderer {
     pub direct: Image,
     pub indirect: Image,
     pub final_color: Image,
-    _nearest: Owned<avk::Sampler>,
-    _shadow_compare: Owned<avk::Sampler>,
+    _samplers: Samplers,
     shadow_pass: ShadowPass,
     gbuffer_pass: GBufferPass,
     direct_pass: FullscreenPass,
@@ -146,7 +148,8 @@ pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Setting
 }
 
 fn target(gpu: &Arc<Gpu>, name: &str, format: avk::Format, w: u32, h: u32, extra: avk::ImageUsageFlags) -> Result<Image> {
-    let usage = avk::ImageUsageFlags::COLOR_ATTACHMENT | avk::ImageUsageFlags::SAMPLED | avk::ImageUsageFlags::TRANSFER_SRC | extra;
+    let usage =
+        avk::ImageUsageFlags::COLOR_ATTACHMENT | avk::ImageUsageFlags::SAMPLED | avk::ImageUsageFlags::TRANSFER_SRC | extra;
     Image::new(gpu, name, ImageDesc::new_2d(format, w, h, usage))
 }
 
@@ -155,7 +158,10 @@ impl Renderer {
         let (w, h) = (settings.width, settings.height);
         let max = gpu.limits.max_image_dimension2_d;
         if w > max || h > max || settings.shadow_size > max {
-            return Err(Error::arg("--size", format!("{w}x{h} (shadow {}) exceeds the device's limit of {max}", settings.shadow_size)));
+            return Err(Error::arg(
+                "--size",
+                format!("{w}x{h} (shadow {}) exceeds the device's limit of {max}", settings.shadow_size),
+            ));
         }
         let gpu_scene = GpuScene::new(gpu, &scene)?;
         let uniforms = frame_uniforms(&scene, &light, &camera, &settings);
@@ -190,15 +196,13 @@ impl Renderer {
         let indirect = target(gpu, "indirect.irradiance", IRRADIANCE_FORMAT, w, h, avk::ImageUsageFlags::TRANSFER_DST)?;
         let final_color = target(gpu, "composite.final", FINAL_FORMAT, w, h, none)?;
 
-        let nearest = vk::sampler(gpu, "sampler.nearest", avk::Filter::NEAREST, avk::SamplerAddressMode::CLAMP_TO_EDGE, false)?;
-        let shadow_compare =
-            vk::sampler(gpu, "sampler.shadow_compare", avk::Filter::LINEAR, avk::SamplerAddressMode::CLAMP_TO_BORDER, true)?;
+        let samplers = Samplers::new(gpu)?;
 
         let shadow_pass = ShadowPass::new(gpu, &shadow_map, &frame_layout)?;
         let gbuffer_pass = GBufferPass::new(gpu, [&position, &normal, &albedo], &depth, &frame_layout, &gpu_scene)?;
-        let direct_pass = passes::direct::new(gpu, &direct, &frame_layout, &position, &normal, &shadow_map, nearest.raw, shadow_compare.raw)?;
+        let direct_pass = passes::direct::new(gpu, &frame_layout, &samplers, &direct, [&position, &normal, &shadow_map])?;
         let composite_pass =
-            passes::composite::new(gpu, &final_color, &frame_layout, &direct, &indirect, &albedo, &normal, nearest.raw)?;
+            passes::composite::new(gpu, &frame_layout, &samplers, &final_color, [&direct, &indirect, &albedo, &normal])?;
 
         // The direct technique has no indirect light: the buffer stays zero.
         one_shot(gpu, "indirect.clear", |cb| unsafe {
@@ -233,8 +237,7 @@ impl Renderer {
             direct,
             indirect,
             final_color,
-            _nearest: nearest,
-            _shadow_compare: shadow_compare,
+            _samplers: samplers,
             shadow_pass,
             gbuffer_pass,
             direct_pass,
@@ -253,7 +256,12 @@ impl Renderer {
         rec.pass("shadow", &[(&self.shadow_map, DepthAttachment)], |g, cb| self.shadow_pass.record(g, cb, set, scene, gs));
         rec.pass(
             "gbuffer",
-            &[(&self.position, ColorAttachment), (&self.normal, ColorAttachment), (&self.albedo, ColorAttachment), (&self.depth, DepthAttachment)],
+            &[
+                (&self.position, ColorAttachment),
+                (&self.normal, ColorAttachment),
+                (&self.albedo, ColorAttachment),
+                (&self.depth, DepthAttachment),
+            ],
             |g, cb| self.gbuffer_pass.record(g, cb, set, scene, gs),
         );
         rec.pass(
@@ -349,12 +357,21 @@ impl Renderer {
                         layer_count: 1,
                     })
                     .image_extent(avk::Extent3D { width: w, height: h, depth: 1 });
-                unsafe { gpu.device.cmd_copy_image_to_buffer(cb, img.handle, avk::ImageLayout::TRANSFER_SRC_OPTIMAL, buf.handle, &[copy]) };
+                unsafe {
+                    gpu.device.cmd_copy_image_to_buffer(
+                        cb,
+                        img.handle,
+                        avk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                        buf.handle,
+                        &[copy],
+                    )
+                };
             }
             crate::frame::end_label(gpu, cb);
         })?;
         let rgba8 = |b: &Buffer| b.read_bytes().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect::<Vec<u8>>();
-        let unorm8 = |b: &Buffer| b.read_bytes().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]].map(|c| c as f32 / 255.0)).collect();
+        let unorm8 =
+            |b: &Buffer| b.read_bytes().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]].map(|c| c as f32 / 255.0)).collect();
         let half4 = |b: &Buffer| {
             b.read_bytes()
                 .chunks_exact(8)

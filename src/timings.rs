@@ -72,15 +72,8 @@ impl Timings {
             Some((end - begin) * 1e-6)
         };
         let frame: Vec<f64> = frames.iter().filter_map(|f| span(f, &|_| true)).collect();
-        let indirect: Vec<f64> =
-            frames.iter().filter_map(|f| span(f, &|s| INDIRECT_STAGES.contains(&s.name.as_str()))).collect();
-        Timings {
-            frames: frames.len(),
-            warmup,
-            stages,
-            frame_ms: Summary::of(&frame),
-            indirect_ms: Summary::of(&indirect),
-        }
+        let indirect: Vec<f64> = frames.iter().filter_map(|f| span(f, &|s| INDIRECT_STAGES.contains(&s.name.as_str()))).collect();
+        Timings { frames: frames.len(), warmup, stages, frame_ms: Summary::of(&frame), indirect_ms: Summary::of(&indirect) }
     }
 
     pub fn stage(&self, name: &str) -> Option<&StageTiming> {
@@ -121,8 +114,18 @@ mod tests {
     #[test]
     fn spans_are_measured_per_frame() {
         let frames = vec![
-            vec![sample("rsm", 0.0, 1.0), sample("gather", 1.0, 3.0), sample("upsample", 3.5, 4.0), sample("composite", 4.0, 5.0)],
-            vec![sample("rsm", 0.0, 2.0), sample("gather", 2.0, 3.0), sample("upsample", 3.0, 6.0), sample("composite", 6.0, 7.0)],
+            vec![
+                sample("rsm", 0.0, 1.0),
+                sample("gather", 1.0, 3.0),
+                sample("upsample", 3.5, 4.0),
+                sample("composite", 4.0, 5.0),
+            ],
+            vec![
+                sample("rsm", 0.0, 2.0),
+                sample("gather", 2.0, 3.0),
+                sample("upsample", 3.0, 6.0),
+                sample("composite", 6.0, 7.0),
+            ],
         ];
         let t = Timings::from_frames(&frames, 1);
         assert_eq!(t.indirect_ms.unwrap().min, 3.0);

@@ -24,30 +24,17 @@ fn check_scene(scene: &Scene, what: &str) {
     }
     for v in &scene.normals {
         let len = Vec3::from(*v).length();
-        assert!(
-            (len - 1.0).abs() < 1e-3,
-            "{what}: normal {v:?} has length {len}"
-        );
+        assert!((len - 1.0).abs() < 1e-3, "{what}: normal {v:?} has length {len}");
     }
-    assert!(
-        scene.indices.iter().all(|&i| (i as usize) < n),
-        "{what}: index out of range"
-    );
+    assert!(scene.indices.iter().all(|&i| (i as usize) < n), "{what}: index out of range");
     let mut next = 0u32;
     for d in &scene.draws {
         assert_eq!(d.first_index, next, "{what}: draws must be contiguous");
         assert!((d.material as usize) < scene.materials.len(), "{what}");
-        assert!(
-            d.index_count > 0 && d.index_count.is_multiple_of(3),
-            "{what}"
-        );
+        assert!(d.index_count > 0 && d.index_count.is_multiple_of(3), "{what}");
         next += d.index_count;
     }
-    assert_eq!(
-        next as usize,
-        scene.indices.len(),
-        "{what}: draws must cover the indices"
-    );
+    assert_eq!(next as usize, scene.indices.len(), "{what}: draws must cover the indices");
     for m in &scene.materials {
         if let Some(t) = m.base_color_texture {
             assert!((t as usize) < scene.textures.len(), "{what}");
@@ -57,10 +44,7 @@ fn check_scene(scene: &Scene, what: &str) {
         assert_eq!(t.rgba8.len(), (t.width * t.height * 4) as usize, "{what}");
     }
     let b = scene.bounds;
-    assert!(
-        b.min.is_finite() && b.max.is_finite() && b.min.cmple(b.max).all(),
-        "{what}: bounds {b:?}"
-    );
+    assert!(b.min.is_finite() && b.max.is_finite() && b.min.cmple(b.max).all(), "{what}: bounds {b:?}");
 }
 
 fn shared_scene(rel: &str) -> PathBuf {
@@ -112,8 +96,7 @@ impl Builder {
         while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
-        self.views
-            .push(json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()}));
+        self.views.push(json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()}));
         self.bin.extend_from_slice(bytes);
         self.views.len() - 1
     }
@@ -124,8 +107,7 @@ impl Builder {
     fn floats<const N: usize>(&mut self, v: &[[f32; N]], ty: &str) -> usize {
         let bytes: Vec<u8> = v.iter().flatten().flat_map(|f| f.to_le_bytes()).collect();
         let view = self.view(&bytes);
-        let mut a =
-            json!({"bufferView": view, "componentType": 5126, "count": v.len(), "type": ty});
+        let mut a = json!({"bufferView": view, "componentType": 5126, "count": v.len(), "type": ty});
         if N == 3 && !v.is_empty() {
             let mut min = [f32::INFINITY; 3];
             let mut max = [f32::NEG_INFINITY; 3];
@@ -239,23 +221,14 @@ fn load_ok(path: &Path) -> Scene {
 fn must_fail(path: &Path, keyword: &str) -> String {
     let result = std::panic::catch_unwind(|| gltf::load(path));
     let err = match result {
-        Ok(Ok(_)) => panic!(
-            "{} loaded, but should have failed with '{keyword}'",
-            path.display()
-        ),
+        Ok(Ok(_)) => panic!("{} loaded, but should have failed with '{keyword}'", path.display()),
         Ok(Err(e)) => e,
         Err(_) => panic!("{} panicked", path.display()),
     };
     let msg = format!("{err}");
-    assert!(
-        msg.contains(&path.display().to_string()),
-        "message does not name the file: {msg}"
-    );
+    assert!(msg.contains(&path.display().to_string()), "message does not name the file: {msg}");
     assert!(msg.contains(keyword), "message lacks '{keyword}': {msg}");
-    assert!(
-        !msg.contains("reader failed"),
-        "the loader relied on catching a panic: {msg}"
-    );
+    assert!(!msg.contains("reader failed"), "the loader relied on catching a panic: {msg}");
     assert!(!msg.contains('\n'), "the message must be one line: {msg}");
     msg
 }
@@ -302,23 +275,14 @@ fn bevy_color_floor() {
 fn bevy_fog_room_has_its_sun() {
     let s = load_shared("bevy_fog_room/VolumetricFogExample.glb", 360);
     assert_eq!(s.lights.len(), 1);
-    let Light::Directional {
-        direction,
-        irradiance,
-    } = s.lights[0]
-    else {
+    let Light::Directional { direction, irradiance } = s.lights[0] else {
         panic!("expected the directional 'Sun', got {:?}", s.lights[0]);
     };
     assert!((direction.length() - 1.0).abs() < 1e-5);
     // The sun shines down into the open-topped room.
     assert!(direction.y < 0.0, "{direction}");
     // intensity 68300 × colour (1, 0.9895, 0.8705).
-    assert_close3(
-        irradiance,
-        Vec3::new(68300.0, 68300.0 * 0.9895, 68300.0 * 0.870_525_5),
-        0.5,
-        "sun irradiance",
-    );
+    assert_close3(irradiance, Vec3::new(68300.0, 68300.0 * 0.9895, 68300.0 * 0.870_525_5), 0.5, "sun irradiance");
     // Its only image is a normal map: not a base colour texture, not kept.
     assert!(s.textures.is_empty());
     assert_eq!(s.materials.len(), 1);
@@ -366,18 +330,9 @@ fn generated_normals_equal_the_face_normal() {
     let dir = tempfile::tempdir().unwrap();
     // A tilted quad in the plane y = z: face normal (0,-1,1)/√2 (counter-clockwise).
     let mut b = Builder::default();
-    let pos = b.vec3(&[
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [1.0, 1.0, 1.0],
-        [0.0, 1.0, 1.0],
-    ]);
+    let pos = b.vec3(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 1.0], [0.0, 1.0, 1.0]]);
     let idx = b.indices(&[0, 1, 2, 0, 2, 3], 5123);
-    let path = b.write_gltf(
-        dir.path(),
-        "quad.gltf",
-        one_mesh(json!({"attributes": {"POSITION": pos}, "indices": idx})),
-    );
+    let path = b.write_gltf(dir.path(), "quad.gltf", one_mesh(json!({"attributes": {"POSITION": pos}, "indices": idx})));
     let s = load_ok(&path);
     assert_eq!(s.triangle_count(), 2);
     let expected = [0.0, -1.0 / 2f32.sqrt(), 1.0 / 2f32.sqrt()];
@@ -392,19 +347,8 @@ fn generated_normals_equal_the_face_normal() {
 
     // A single triangle, and a degenerate one sharing no vertex: +Z, then +Y.
     let mut b = Builder::default();
-    let pos = b.vec3(&[
-        [0.0, 0.0, 0.0],
-        [2.0, 0.0, 0.0],
-        [0.0, 3.0, 0.0],
-        [5.0, 5.0, 5.0],
-        [6.0, 6.0, 6.0],
-        [7.0, 7.0, 7.0],
-    ]);
-    let path = b.write_gltf(
-        dir.path(),
-        "tri.gltf",
-        one_mesh(json!({"attributes": {"POSITION": pos}})),
-    );
+    let pos = b.vec3(&[[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 3.0, 0.0], [5.0, 5.0, 5.0], [6.0, 6.0, 6.0], [7.0, 7.0, 7.0]]);
+    let path = b.write_gltf(dir.path(), "tri.gltf", one_mesh(json!({"attributes": {"POSITION": pos}})));
     let s = load_ok(&path);
     for n in &s.normals[..3] {
         assert_eq!(*n, [0.0, 0.0, 1.0]);
@@ -421,18 +365,9 @@ fn smooth_normals_are_area_weighted() {
     // vertices get (2·Z + 1·X) normalised; the others their face's normal.
     let dir = tempfile::tempdir().unwrap();
     let mut b = Builder::default();
-    let pos = b.vec3(&[
-        [0.0, 0.0, 0.0],
-        [0.0, 2.0, 0.0],
-        [-2.0, 0.0, 0.0],
-        [0.0, 0.0, 1.0],
-    ]);
+    let pos = b.vec3(&[[0.0, 0.0, 0.0], [0.0, 2.0, 0.0], [-2.0, 0.0, 0.0], [0.0, 0.0, 1.0]]);
     let idx = b.indices(&[0, 1, 2, 0, 1, 3], 5121);
-    let path = b.write_gltf(
-        dir.path(),
-        "hinge.gltf",
-        one_mesh(json!({"attributes": {"POSITION": pos}, "indices": idx})),
-    );
+    let path = b.write_gltf(dir.path(), "hinge.gltf", one_mesh(json!({"attributes": {"POSITION": pos}, "indices": idx})));
     let s = load_ok(&path);
     assert_eq!(face_normal(&s, 0), Vec3::Z);
     assert_eq!(face_normal(&s, 1), Vec3::X);
@@ -528,15 +463,9 @@ fn negative_scale_keeps_orientation() {
         let mut xs: Vec<f32> = s.positions.iter().map(|p| p[0]).collect();
         xs.sort_by(f32::total_cmp);
         assert_eq!(xs, [-1.0, 0.0, 0.0]);
-        assert!(
-            close3(face_normal(&s, 0).to_array(), [0.0, 0.0, 1.0], 1e-6),
-            "winding not flipped"
-        );
+        assert!(close3(face_normal(&s, 0).to_array(), [0.0, 0.0, 1.0], 1e-6), "winding not flipped");
         for n in &s.normals {
-            assert!(
-                close3(*n, [0.0, 0.0, 1.0], 1e-6),
-                "{n:?} (file normals: {with_normals})"
-            );
+            assert!(close3(*n, [0.0, 0.0, 1.0], 1e-6), "{n:?} (file normals: {with_normals})");
         }
     }
 }
@@ -562,28 +491,10 @@ fn instanced_mesh_is_duplicated() {
 fn non_indexed_triangles() {
     let dir = tempfile::tempdir().unwrap();
     let mut b = Builder::default();
-    let pts = [
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [0.0, 0.0, 2.0],
-        [1.0, 0.0, 2.0],
-        [0.0, 1.0, 2.0],
-    ];
+    let pts = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 2.0], [1.0, 0.0, 2.0], [0.0, 1.0, 2.0]];
     let pos = b.vec3(&pts);
-    let uv = b.vec2(&[
-        [0.0, 0.0],
-        [1.0, 0.0],
-        [0.0, 1.0],
-        [0.5, 0.5],
-        [0.25, 0.75],
-        [1.0, 1.0],
-    ]);
-    let path = b.write_gltf(
-        dir.path(),
-        "soup.gltf",
-        one_mesh(json!({"attributes": {"POSITION": pos, "TEXCOORD_0": uv}})),
-    );
+    let uv = b.vec2(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.5, 0.5], [0.25, 0.75], [1.0, 1.0]]);
+    let path = b.write_gltf(dir.path(), "soup.gltf", one_mesh(json!({"attributes": {"POSITION": pos, "TEXCOORD_0": uv}})));
     let s = load_ok(&path);
     assert_eq!(s.triangle_count(), 2);
     assert_eq!(s.positions, pts);
@@ -594,23 +505,15 @@ fn non_indexed_triangles() {
 #[test]
 fn u8_u16_u32_indices_agree() {
     let dir = tempfile::tempdir().unwrap();
-    let pts = [
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [0.0, 1.0, 0.0],
-    ];
+    let pts = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
     let idx = [0, 1, 2, 0, 2, 3];
     let mut scenes = Vec::new();
     for ct in [5121, 5123, 5125] {
         let mut b = Builder::default();
         let pos = b.vec3(&pts);
         let i = b.indices(&idx, ct);
-        let path = b.write_gltf(
-            dir.path(),
-            &format!("idx{ct}.gltf"),
-            one_mesh(json!({"attributes": {"POSITION": pos}, "indices": i})),
-        );
+        let path =
+            b.write_gltf(dir.path(), &format!("idx{ct}.gltf"), one_mesh(json!({"attributes": {"POSITION": pos}, "indices": i})));
         scenes.push(load_ok(&path));
     }
     for s in &scenes {
@@ -623,27 +526,12 @@ fn u8_u16_u32_indices_agree() {
 #[test]
 fn strips_and_fans_become_lists() {
     let dir = tempfile::tempdir().unwrap();
-    let strip = [
-        [0.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [2.0, 0.0, 0.0],
-    ];
-    let fan = [
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [-1.0, 1.0, 0.0],
-    ];
+    let strip = [[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [2.0, 0.0, 0.0]];
+    let fan = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 1.0, 0.0]];
     // Strip 0,1,2,3,4 (clockwise seen from +Z; every triangle must face the
     // same way): the glTF rule, triangle i = (i, i+1, i+2) for even i and
     // (i, i+2, i+1) for odd i. Fan around vertex 0: (i+1, i+2, 0).
-    for (mode, expected) in [
-        (5, vec![0, 1, 2, 1, 3, 2, 2, 3, 4]),
-        (6, vec![1, 2, 0, 2, 3, 0, 3, 4, 0]),
-    ] {
+    for (mode, expected) in [(5, vec![0, 1, 2, 1, 3, 2, 2, 3, 4]), (6, vec![1, 2, 0, 2, 3, 0, 3, 4, 0])] {
         let mut b = Builder::default();
         let pos = b.vec3(if mode == 5 { &strip } else { &fan });
         let path = b.write_gltf(
@@ -686,19 +574,11 @@ fn materials_group_draws() {
     let s = load_ok(&b.write_gltf(dir.path(), "materials.gltf", doc));
     assert_eq!(s.triangle_count(), 4);
     assert_eq!(s.draws.len(), 3);
-    let by_name = |n: &str| {
-        s.draws
-            .iter()
-            .find(|d| s.materials[d.material as usize].name == n)
-            .unwrap()
-    };
+    let by_name = |n: &str| s.draws.iter().find(|d| s.materials[d.material as usize].name == n).unwrap();
     assert_eq!(by_name("red").index_count, 6);
     assert_eq!(by_name("blue").index_count, 3);
     assert_eq!(by_name("default").index_count, 3);
-    assert_eq!(
-        s.materials[by_name("blue").material as usize].base_color_factor,
-        [0.0, 0.0, 1.0, 0.5]
-    );
+    assert_eq!(s.materials[by_name("blue").material as usize].base_color_factor, [0.0, 0.0, 1.0, 0.5]);
     assert!(s.materials.iter().all(|m| m.name != "unused"));
 }
 
@@ -710,14 +590,10 @@ fn glb_with_textures_and_sparse_positions() {
     // accessor on top of the dense one.
     let dense = b.vec3(&TRI);
     let sparse_idx = b.view(&[2u8]);
-    let sparse_val = b.view(
-        &[0f32, 5.0, 0.0]
-            .iter()
-            .flat_map(|f| f.to_le_bytes())
-            .collect::<Vec<_>>(),
-    );
+    let sparse_val = b.view(&[0f32, 5.0, 0.0].iter().flat_map(|f| f.to_le_bytes()).collect::<Vec<_>>());
     let mut pos = b.accessors[dense].clone();
-    pos["sparse"] = json!({"count": 1, "indices": {"bufferView": sparse_idx, "componentType": 5121}, "values": {"bufferView": sparse_val}});
+    pos["sparse"] =
+        json!({"count": 1, "indices": {"bufferView": sparse_idx, "componentType": 5121}, "values": {"bufferView": sparse_val}});
     pos["max"] = json!([1, 5, 0]);
     let pos = b.accessor(pos);
     let uv = b.vec2(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]);
@@ -827,46 +703,18 @@ fn lights_and_camera() {
     let s = load_ok(&b.write_gltf(dir.path(), "lights.gltf", doc));
     assert_eq!(s.lights.len(), 4);
     // Traversal order: node 1 (spot), 2 (directional), 7 (point, child of 3), 6 (spot).
-    let Light::Spot {
-        position,
-        direction,
-        intensity,
-        inner_cone,
-        outer_cone,
-    } = s.lights[0]
-    else {
-        panic!("{:?}", s.lights[0])
-    };
+    let Light::Spot { position, direction, intensity, inner_cone, outer_cone } = s.lights[0] else { panic!("{:?}", s.lights[0]) };
     assert_close3(position, Vec3::new(0.0, 5.0, 0.0), 1e-5, "spot position");
     assert_close3(direction, Vec3::new(0.0, 1.0, 0.0), 1e-5, "spot direction");
     assert_close3(intensity, Vec3::new(10.0, 5.0, 2.5), 1e-5, "spot intensity");
     assert_eq!((inner_cone, outer_cone), (0.2, 0.5));
-    let Light::Directional {
-        direction,
-        irradiance,
-    } = s.lights[1]
-    else {
-        panic!("{:?}", s.lights[1])
-    };
+    let Light::Directional { direction, irradiance } = s.lights[1] else { panic!("{:?}", s.lights[1]) };
     assert_close3(direction, Vec3::NEG_Z, 1e-6, "directional");
     assert_close3(irradiance, Vec3::splat(2.0), 1e-6, "irradiance");
-    let Light::Point {
-        position,
-        intensity,
-    } = s.lights[2]
-    else {
-        panic!("{:?}", s.lights[2])
-    };
+    let Light::Point { position, intensity } = s.lights[2] else { panic!("{:?}", s.lights[2]) };
     assert_close3(position, Vec3::new(1.0, 2.0, 2.0), 1e-6, "point position");
     assert_close3(intensity, Vec3::new(0.0, 1.0, 0.0), 1e-6, "point intensity");
-    let Light::Spot {
-        inner_cone,
-        outer_cone,
-        ..
-    } = s.lights[3]
-    else {
-        panic!("{:?}", s.lights[3])
-    };
+    let Light::Spot { inner_cone, outer_cone, .. } = s.lights[3] else { panic!("{:?}", s.lights[3]) };
     assert_eq!((inner_cone, outer_cone), (0.0, std::f32::consts::FRAC_PI_4));
 
     let c = s.camera.expect("the perspective camera");
@@ -916,16 +764,9 @@ fn nan_normals_are_regenerated() {
     let mut b = Builder::default();
     let pos = b.vec3(&TRI);
     let nrm = b.vec3(&[[0.0, 1.0, 0.0], [f32::NAN, 0.0, 0.0], [0.0, 0.0, 0.0]]);
-    let path = b.write_gltf(
-        dir.path(),
-        "nan_normal.gltf",
-        one_mesh(json!({"attributes": {"POSITION": pos, "NORMAL": nrm}})),
-    );
+    let path = b.write_gltf(dir.path(), "nan_normal.gltf", one_mesh(json!({"attributes": {"POSITION": pos, "NORMAL": nrm}})));
     let s = load_ok(&path);
-    assert_eq!(
-        s.normals,
-        [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]]
-    );
+    assert_eq!(s.normals, [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]]);
 }
 
 // ---------------------------------------------------------------------------
@@ -1006,11 +847,7 @@ fn bad_files_give_clear_errors() {
     must_fail(&p, "version 1");
 
     let p = d.join("nobin.gltf");
-    std::fs::write(
-        &p,
-        serde_json::to_vec(&b.doc(Some("missing.bin"), good.clone())).unwrap(),
-    )
-    .unwrap();
+    std::fs::write(&p, serde_json::to_vec(&b.doc(Some("missing.bin"), good.clone())).unwrap()).unwrap();
     let m = must_fail(&p, "not found");
     assert!(m.contains("missing.bin"), "{m}");
 
@@ -1049,26 +886,17 @@ fn bad_files_give_clear_errors() {
 
     let mut doc = b.doc(Some(&b.data_uri()), good.clone());
     doc["accessors"][0]["byteOffset"] = json!(4);
-    must_fail(
-        &write_json(d, "offset.gltf", &doc),
-        "reads past the end of buffer view 0",
-    );
+    must_fail(&write_json(d, "offset.gltf", &doc), "reads past the end of buffer view 0");
 
     // An accessor count near 2^63 must not overflow.
     let mut doc = b.doc(Some(&b.data_uri()), good.clone());
     doc["accessors"][1]["count"] = json!(1u64 << 62);
-    must_fail(
-        &write_json(d, "hugecount.gltf", &doc),
-        "reads past the end of buffer view 1",
-    );
+    must_fail(&write_json(d, "hugecount.gltf", &doc), "reads past the end of buffer view 1");
 
     // Buffer view 1 (the indices) lies outside the buffer.
     let mut doc = b.doc(Some(&b.data_uri()), good.clone());
     doc["bufferViews"][1]["byteOffset"] = json!(b.bin.len());
-    must_fail(
-        &write_json(d, "view.gltf", &doc),
-        "buffer view 1 (bytes 42..48) is out of range of buffer 0, which has 42 bytes",
-    );
+    must_fail(&write_json(d, "view.gltf", &doc), "buffer view 1 (bytes 42..48) is out of range of buffer 0, which has 42 bytes");
 
     let mut doc = b.doc(Some(&b.data_uri()), good.clone());
     doc["bufferViews"][0]["byteStride"] = json!(8);
@@ -1078,19 +906,10 @@ fn bad_files_give_clear_errors() {
     let mut bb = Builder::default();
     let pos = bb.vec3(&TRI);
     let idx = bb.indices(&[0, 1, 57], 5123);
-    let p = bb.write_gltf(
-        d,
-        "index.gltf",
-        one_mesh(json!({"attributes": {"POSITION": pos}, "indices": idx})),
-    );
+    let p = bb.write_gltf(d, "index.gltf", one_mesh(json!({"attributes": {"POSITION": pos}, "indices": idx})));
     must_fail(&p, "index 57 is out of range for 3 vertices in mesh 'tri'");
 
-    for (mode, name) in [
-        (0, "POINTS"),
-        (1, "LINES"),
-        (2, "LINE_LOOP"),
-        (3, "LINE_STRIP"),
-    ] {
+    for (mode, name) in [(0, "POINTS"), (1, "LINES"), (2, "LINE_LOOP"), (3, "LINE_STRIP")] {
         let mut doc = b.doc(Some(&b.data_uri()), good.clone());
         doc["meshes"][0]["primitives"][0]["mode"] = json!(mode);
         let m = must_fail(
@@ -1102,18 +921,13 @@ fn bad_files_give_clear_errors() {
 
     let mut doc = b.doc(Some(&b.data_uri()), good.clone());
     doc["meshes"][0]["primitives"][0]["mode"] = json!(9);
-    must_fail(
-        &write_json(d, "mode9.gltf", &doc),
-        "invalid glTF: meshes[0].primitives[0].mode",
-    );
+    must_fail(&write_json(d, "mode9.gltf", &doc), "invalid glTF: meshes[0].primitives[0].mode");
 
     // NaN (and infinity) in positions, normals and texture coordinates.
     // (NaN normals are repaired instead: see nan_normals_are_regenerated.)
-    for (attr, value, name) in [
-        ("POSITION", f32::NAN, "nan_pos"),
-        ("POSITION", f32::INFINITY, "inf_pos"),
-        ("TEXCOORD_0", f32::NAN, "nan_uv"),
-    ] {
+    for (attr, value, name) in
+        [("POSITION", f32::NAN, "nan_pos"), ("POSITION", f32::INFINITY, "inf_pos"), ("TEXCOORD_0", f32::NAN, "nan_uv")]
+    {
         let mut bb = Builder::default();
         let mut pts = TRI;
         let nrm = [[0.0, 0.0, 1.0]; 3];
@@ -1125,8 +939,7 @@ fn bad_files_give_clear_errors() {
         let pos = bb.vec3(&pts);
         let nrm = bb.vec3(&nrm);
         let uv = bb.vec2(&uv);
-        let doc =
-            one_mesh(json!({"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv}}));
+        let doc = one_mesh(json!({"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv}}));
         let p = bb.write_gltf(d, &format!("{name}.gltf"), doc);
         let m = must_fail(&p, "non-finite");
         assert!(m.contains(attr), "{m}");
@@ -1134,67 +947,40 @@ fn bad_files_give_clear_errors() {
 
     let mut bb = Builder::default();
     let nrm = bb.vec3(&[[0.0, 0.0, 1.0]; 3]);
-    let p = bb.write_gltf(
-        d,
-        "nopos.gltf",
-        one_mesh(json!({"attributes": {"NORMAL": nrm}})),
-    );
+    let p = bb.write_gltf(d, "nopos.gltf", one_mesh(json!({"attributes": {"NORMAL": nrm}})));
     must_fail(&p, "mesh 'tri' has no POSITION attribute");
 
     let mut bb = Builder::default();
     let pos = bb.vec3(&TRI);
     let idx = bb.indices(&[0, 1, 2, 0], 5121);
-    let p = bb.write_gltf(
-        d,
-        "four.gltf",
-        one_mesh(json!({"attributes": {"POSITION": pos}, "indices": idx})),
-    );
+    let p = bb.write_gltf(d, "four.gltf", one_mesh(json!({"attributes": {"POSITION": pos}, "indices": idx})));
     must_fail(&p, "4 indices, which is not a multiple of 3");
 
     let mut bb = Builder::default();
     let pos = bb.vec3(&[[0.0; 3]; 4]);
-    let p = bb.write_gltf(
-        d,
-        "fourverts.gltf",
-        one_mesh(json!({"attributes": {"POSITION": pos}})),
-    );
+    let p = bb.write_gltf(d, "fourverts.gltf", one_mesh(json!({"attributes": {"POSITION": pos}})));
     must_fail(&p, "not a multiple of 3");
 
     let mut doc = b.doc(Some(&b.data_uri()), good.clone());
     doc["accessors"][1]["componentType"] = json!(5126);
-    must_fail(
-        &write_json(d, "floatidx.gltf", &doc),
-        "indices must be unsigned integers",
-    );
+    must_fail(&write_json(d, "floatidx.gltf", &doc), "indices must be unsigned integers");
 
     let mut doc = b.doc(Some(&b.data_uri()), good.clone());
     doc["accessors"][0]["type"] = json!("VEC2");
-    must_fail(
-        &write_json(d, "vec2pos.gltf", &doc),
-        "has type VEC2, expected VEC3",
-    );
+    must_fail(&write_json(d, "vec2pos.gltf", &doc), "has type VEC2, expected VEC3");
 
     let mut doc = b.doc(Some(&b.data_uri()), good.clone());
     doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(7);
-    must_fail(
-        &write_json(d, "posindex.gltf", &doc),
-        "refers to accessor 7",
-    );
+    must_fail(&write_json(d, "posindex.gltf", &doc), "refers to accessor 7");
 
     let mut doc = b.doc(Some(&b.data_uri()), good.clone());
     doc["meshes"][0]["primitives"][0]["indices"] = json!(9);
-    must_fail(
-        &write_json(d, "idxindex.gltf", &doc),
-        "invalid glTF: meshes[0].primitives[0].indices",
-    );
+    must_fail(&write_json(d, "idxindex.gltf", &doc), "invalid glTF: meshes[0].primitives[0].indices");
 
     let mut doc = b.doc(Some(&b.data_uri()), good.clone());
     doc["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
     doc["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
-    must_fail(
-        &write_json(d, "draco.gltf", &doc),
-        "KHR_draco_mesh_compression",
-    );
+    must_fail(&write_json(d, "draco.gltf", &doc), "KHR_draco_mesh_compression");
 
     let mut doc = b.doc(Some(&b.data_uri()), good.clone());
     doc["scenes"][0]["nodes"] = json!([]);
@@ -1209,10 +995,7 @@ fn bad_files_give_clear_errors() {
 
     let mut doc = b.doc(Some(&b.data_uri()), good.clone());
     doc["nodes"] = json!([{"scale": [1e30, 1e30, 1e30], "children": [1]}, {"scale": [1e30, 1e30, 1e30], "mesh": 0}]);
-    must_fail(
-        &write_json(d, "overflow.gltf", &doc),
-        "non-finite transform",
-    );
+    must_fail(&write_json(d, "overflow.gltf", &doc), "non-finite transform");
 
     let mut doc = b.doc(Some(&b.data_uri()), good.clone());
     doc["images"] = json!([{"uri": "missing.png"}]);
@@ -1258,10 +1041,7 @@ fn corrupted_files_never_panic() {
     let text = serde_json::to_vec(&b.doc(Some(&b.data_uri()), doc)).unwrap();
     for (name, bytes) in [("c.glb", &glb_bytes), ("c.gltf", &text)] {
         let path = d.join(name);
-        let mut variants: Vec<Vec<u8>> = (0..bytes.len())
-            .step_by(3)
-            .map(|n| bytes[..n].to_vec())
-            .collect();
+        let mut variants: Vec<Vec<u8>> = (0..bytes.len()).step_by(3).map(|n| bytes[..n].to_vec()).collect();
         for i in (0..bytes.len()).step_by(3) {
             for v in [0u8, b'9', b'"'] {
                 let mut c = bytes.clone();
@@ -1277,15 +1057,9 @@ fn corrupted_files_never_panic() {
                 Ok(Err(e)) => {
                     let m = format!("{e}");
                     assert!(m.contains(&path.display().to_string()), "{m}");
-                    assert!(
-                        !m.contains("reader failed"),
-                        "relied on catching a panic: {m}"
-                    );
+                    assert!(!m.contains("reader failed"), "relied on catching a panic: {m}");
                 }
-                Err(_) => panic!(
-                    "{name}: loading a corrupted file panicked: {:?}",
-                    String::from_utf8_lossy(&v)
-                ),
+                Err(_) => panic!("{name}: loading a corrupted file panicked: {:?}", String::from_utf8_lossy(&v)),
             }
         }
     }

@@ -22,9 +22,8 @@ fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-env-changed=SHADERC_LIB_DIR");
     let dirs = ["/usr/lib/x86_64-linux-gnu", "/usr/lib/aarch64-linux-gnu", "/usr/lib64", "/usr/lib"];
-    let Some(dir) = dirs
-        .iter()
-        .find(|d| Path::new(d).join("libglslang.a").exists() && Path::new(d).join("libshaderc_combined.a").exists())
+    let Some(dir) =
+        dirs.iter().find(|d| Path::new(d).join("libglslang.a").exists() && Path::new(d).join("libshaderc_combined.a").exists())
     else {
         return;
     };

@@ -1,27 +1,19 @@
 //! `composite`: radiance ρ(E_direct + E_indirect)/π, exposure and ACES tone
 //! map into the sRGB final image (shaders/composite.frag).
 use super::fullscreen::FullscreenPass;
+use super::Samplers;
 use crate::vk::{Gpu, Image, SetLayout};
 use crate::Result;
-use ash::vk;
 use std::sync::Arc;
 
+/// `inputs`: direct irradiance, indirect irradiance, G-buffer albedo, G-buffer normal.
 pub fn new(
     gpu: &Arc<Gpu>,
-    output: &Image,
     frame_layout: &SetLayout,
-    direct: &Image,
-    indirect: &Image,
-    albedo: &Image,
-    normal: &Image,
-    nearest: vk::Sampler,
+    samplers: &Samplers,
+    output: &Image,
+    inputs: [&Image; 4],
 ) -> Result<FullscreenPass> {
-    FullscreenPass::new(
-        gpu,
-        "composite",
-        "composite.frag",
-        &[output],
-        frame_layout,
-        &[(direct.view, nearest), (indirect.view, nearest), (albedo.view, nearest), (normal.view, nearest)],
-    )
+    let views: Vec<_> = inputs.iter().map(|i| (i.view, samplers.nearest.raw)).collect();
+    FullscreenPass::new(gpu, "composite", "composite.frag", &[output], frame_layout, &views)
 }

@@ -2,27 +2,30 @@
 //! into an RGBA16F target (relative precision 2⁻¹¹, far below the 1% the
 //! analytic test allows).
 use super::fullscreen::FullscreenPass;
+use super::Samplers;
 use crate::vk::{Gpu, Image, SetLayout};
 use crate::Result;
-use ash::vk;
 use std::sync::Arc;
 
+/// `inputs`: G-buffer position, G-buffer normal, shadow map.
 pub fn new(
     gpu: &Arc<Gpu>,
-    output: &Image,
     frame_layout: &SetLayout,
-    position: &Image,
-    normal: &Image,
-    shadow_map: &Image,
-    nearest: vk::Sampler,
-    shadow_compare: vk::Sampler,
+    samplers: &Samplers,
+    output: &Image,
+    inputs: [&Image; 3],
 ) -> Result<FullscreenPass> {
+    let [position, normal, shadow_map] = inputs;
     FullscreenPass::new(
         gpu,
         "direct",
         "direct.frag",
         &[output],
         frame_layout,
-        &[(position.view, nearest), (normal.view, nearest), (shadow_map.view, shadow_compare)],
+        &[
+            (position.view, samplers.nearest.raw),
+            (normal.view, samplers.nearest.raw),
+            (shadow_map.view, samplers.shadow_compare.raw),
+        ],
     )
 }

@@ -5,3 +5,30 @@ pub mod direct;
 pub mod fullscreen;
 pub mod gbuffer;
 pub mod shadow;
+
+use crate::vk::{self, Gpu, Owned};
+use ash::vk as avk;
+use std::sync::Arc;
+
+/// Samplers shared by the passes.
+pub struct Samplers {
+    /// Exact texel reads of screen-sized buffers.
+    pub nearest: Owned<avk::Sampler>,
+    /// Depth comparison with bilinear PCF for shadow maps.
+    pub shadow_compare: Owned<avk::Sampler>,
+}
+
+impl Samplers {
+    pub fn new(gpu: &Arc<Gpu>) -> crate::Result<Samplers> {
+        Ok(Samplers {
+            nearest: vk::sampler(gpu, "sampler.nearest", avk::Filter::NEAREST, avk::SamplerAddressMode::CLAMP_TO_EDGE, false)?,
+            shadow_compare: vk::sampler(
+                gpu,
+                "sampler.shadow_compare",
+                avk::Filter::LINEAR,
+                avk::SamplerAddressMode::CLAMP_TO_BORDER,
+                true,
+            )?,
+        })
+    }
+}

@@ -5,7 +5,7 @@ use crate::frame::{begin_label, end_label};
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::ShadowPush;
 use crate::scene::Scene;
-use crate::vk::{GraphicsDesc, Gpu, Image, Pipeline, RenderTarget, SetLayout, VertexInput};
+use crate::vk::{Gpu, GraphicsDesc, Image, Pipeline, RenderTarget, SetLayout, VertexInput};
 use crate::Result;
 use ash::vk;
 use std::sync::Arc;

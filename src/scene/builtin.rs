@@ -157,10 +157,7 @@ pub fn corner_light() -> Light {
 /// z in [0, 1], normal +x) at a right angle along the z axis.
 pub fn corner() -> Scene {
     let s = CORNER_SIZE;
-    let mut b = Builder::new(vec![
-        material("floor", [CORNER_FLOOR_ALBEDO; 3]),
-        material("wall", [CORNER_WALL_ALBEDO; 3]),
-    ]);
+    let mut b = Builder::new(vec![material("floor", [CORNER_FLOOR_ALBEDO; 3]), material("wall", [CORNER_WALL_ALBEDO; 3])]);
     let above = Vec3::new(s, s, 0.5 * s);
     b.quad(0, [Vec3::new(0.0, 0.0, 0.0), Vec3::new(s, 0.0, 0.0), Vec3::new(s, 0.0, s), Vec3::new(0.0, 0.0, s)], above, false);
     b.quad(1, [Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.0, s, 0.0), Vec3::new(0.0, s, s), Vec3::new(0.0, 0.0, s)], above, false);

@@ -38,9 +38,7 @@ const MAX_ZERO_FILLED_ELEMENTS: usize = 1 << 24;
 /// Required extensions that can be honoured (or safely ignored by a
 /// Lambertian renderer). Any other required extension is rejected.
 fn extension_supported(name: &str) -> bool {
-    name == "KHR_lights_punctual"
-        || name == "KHR_mesh_quantization"
-        || name.starts_with("KHR_materials_")
+    name == "KHR_lights_punctual" || name == "KHR_mesh_quantization" || name.starts_with("KHR_materials_")
 }
 
 /// Loads a .gltf or .glb file into a world-space [`Scene`].
@@ -53,10 +51,7 @@ pub fn load(path: &Path) -> Result<Scene> {
                 .map(|s| s.to_string())
                 .or_else(|| payload.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown failure".to_string());
-            Err(Error::scene(
-                path,
-                format!("malformed glTF: the glTF reader failed ({what})"),
-            ))
+            Err(Error::scene(path, format!("malformed glTF: the glTF reader failed ({what})")))
         }
     }
 }
@@ -86,32 +81,20 @@ fn catch_unwind_silently<R>(f: impl FnOnce() -> R) -> std::thread::Result<R> {
 
 /// Splits a binary glTF into its JSON chunk and optional BIN chunk.
 fn split_glb(data: &[u8]) -> std::result::Result<(&[u8], Option<&[u8]>), String> {
-    let u32_at = |at: usize| {
-        u32::from_le_bytes([data[at], data[at + 1], data[at + 2], data[at + 3]]) as usize
-    };
+    let u32_at = |at: usize| u32::from_le_bytes([data[at], data[at + 1], data[at + 2], data[at + 3]]) as usize;
     if data.len() < 12 {
-        return Err(format!(
-            "truncated binary glTF: the file has {} bytes, fewer than the 12-byte header",
-            data.len()
-        ));
+        return Err(format!("truncated binary glTF: the file has {} bytes, fewer than the 12-byte header", data.len()));
     }
     let version = u32_at(4);
     if version != 2 {
-        return Err(format!(
-            "binary glTF version {version} is not supported (only version 2)"
-        ));
+        return Err(format!("binary glTF version {version} is not supported (only version 2)"));
     }
     let total = u32_at(8);
     if total > data.len() {
-        return Err(format!(
-            "truncated binary glTF: the header declares {total} bytes but the file has only {}",
-            data.len()
-        ));
+        return Err(format!("truncated binary glTF: the header declares {total} bytes but the file has only {}", data.len()));
     }
     if total < 20 {
-        return Err(format!(
-            "corrupt binary glTF: the header declares a total length of {total} bytes"
-        ));
+        return Err(format!("corrupt binary glTF: the header declares a total length of {total} bytes"));
     }
     let data = &data[..total];
     let mut at = 12;
@@ -119,17 +102,13 @@ fn split_glb(data: &[u8]) -> std::result::Result<(&[u8], Option<&[u8]>), String>
     let mut bin = None;
     while at < data.len() {
         if data.len() - at < 8 {
-            return Err(format!(
-                "truncated binary glTF: incomplete chunk header at byte {at}"
-            ));
+            return Err(format!("truncated binary glTF: incomplete chunk header at byte {at}"));
         }
         let len = u32_at(at);
         let kind = &data[at + 4..at + 8];
         let start = at + 8;
         if len > data.len() - start {
-            let name = String::from_utf8_lossy(kind)
-                .trim_end_matches('\0')
-                .to_string();
+            let name = String::from_utf8_lossy(kind).trim_end_matches('\0').to_string();
             return Err(format!(
                 "truncated binary glTF: the {name} chunk at byte {at} declares {len} bytes but only {} remain",
                 data.len() - start
@@ -182,9 +161,7 @@ fn has_scheme(uri: &str) -> bool {
         Some((scheme, _)) => {
             scheme.len() > 1
                 && scheme.starts_with(|c: char| c.is_ascii_alphabetic())
-                && scheme
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c))
+                && scheme.chars().all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c))
         }
         None => false,
     }
@@ -332,18 +309,12 @@ impl<'a> Loader<'a> {
         if bytes.is_empty() {
             return Err(Error::scene(path, "the file is empty"));
         }
-        let is_glb_ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+        let is_glb_ext = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("glb"));
         let (json_bytes, blob) = if bytes.starts_with(b"glTF") {
             split_glb(&bytes).map_err(|m| Error::scene(path, m))?
         } else if is_glb_ext {
             let head: String = bytes.iter().take(4).map(|b| format!("{b:02x}")).collect();
-            return Err(Error::scene(
-                path,
-                format!("not a binary glTF file: bad magic bytes 0x{head} (expected \"glTF\")"),
-            ));
+            return Err(Error::scene(path, format!("not a binary glTF file: bad magic bytes 0x{head} (expected \"glTF\")")));
         } else {
             (&bytes[..], None)
         };
@@ -398,18 +369,13 @@ impl<'a> Loader<'a> {
         use json::validation::Validate;
         let version = root.asset.version.as_str();
         if !version.starts_with("2.") && version != "2" {
-            return Err(Error::scene(
-                path,
-                format!("glTF version '{version}' is not supported (only 2.0)"),
-            ));
+            return Err(Error::scene(path, format!("glTF version '{version}' is not supported (only 2.0)")));
         }
         for ext in &root.extensions_required {
             if !extension_supported(ext) {
                 return Err(Error::scene(
                     path,
-                    format!(
-                        "the file requires the glTF extension {ext}, which vplab does not support"
-                    ),
+                    format!("the file requires the glTF extension {ext}, which vplab does not support"),
                 ));
             }
         }
@@ -439,14 +405,11 @@ impl<'a> Loader<'a> {
         root.validate(&root, json::Path::new, &mut |p, e| {
             let p = p();
             let s = p.as_str();
-            let lenient = (e == json::validation::Error::Unsupported
-                && s.starts_with("extensionsRequired"))
+            let lenient = (e == json::validation::Error::Unsupported && s.starts_with("extensionsRequired"))
                 || s.ends_with("[\"POSITION\"].min")
                 || s.ends_with("[\"POSITION\"].max")
                 || (e == json::validation::Error::Missing && s.ends_with("[\"POSITION\"]"))
-                || (e == json::validation::Error::Missing
-                    && s.starts_with("accessors")
-                    && s.ends_with("bufferView"));
+                || (e == json::validation::Error::Missing && s.starts_with("accessors") && s.ends_with("bufferView"));
             if !lenient {
                 problems.push(format!("{s}: {}", lower_first(&e.to_string())));
             }
@@ -469,15 +432,12 @@ impl<'a> Loader<'a> {
                 Err(e) => Err(self.err(format!("{what} has an invalid base64 data URI ({e})"))),
             };
         }
-        let rel = if let Some(rest) = uri
-            .strip_prefix("file://")
-            .or_else(|| uri.strip_prefix("file:"))
-        {
+        let rel = if let Some(rest) = uri.strip_prefix("file://").or_else(|| uri.strip_prefix("file:")) {
             rest
         } else if has_scheme(uri) {
-            return Err(self.err(format!(
-                "{what} has URI '{uri}', whose scheme is not supported (only relative files and data: URIs)"
-            )));
+            return Err(
+                self.err(format!("{what} has URI '{uri}', whose scheme is not supported (only relative files and data: URIs)"))
+            );
         } else {
             uri
         };
@@ -485,14 +445,8 @@ impl<'a> Loader<'a> {
         let rel = String::from_utf8_lossy(&decoded).to_string();
         let file = self.base.join(&rel);
         std::fs::read(&file).map_err(|e| match e.kind() {
-            std::io::ErrorKind::NotFound => self.err(format!(
-                "{what} file '{uri}' not found (looked for {})",
-                file.display()
-            )),
-            _ => self.err(format!(
-                "{what} file '{}' cannot be read: {e}",
-                file.display()
-            )),
+            std::io::ErrorKind::NotFound => self.err(format!("{what} file '{uri}' not found (looked for {})", file.display())),
+            _ => self.err(format!("{what} file '{}' cannot be read: {e}", file.display())),
         })
     }
 
@@ -504,11 +458,7 @@ impl<'a> Loader<'a> {
             let data = match buffer.source() {
                 gltf::buffer::Source::Bin => match blob.take() {
                     Some(b) => b.to_vec(),
-                    None => {
-                        return Err(self.err(format!(
-                            "{what} refers to the binary chunk, but the file has none"
-                        )))
-                    }
+                    None => return Err(self.err(format!("{what} refers to the binary chunk, but the file has none"))),
                 },
                 gltf::buffer::Source::Uri(uri) => self.read_uri(uri, &what)?,
             };
@@ -543,21 +493,12 @@ impl<'a> Loader<'a> {
 
     /// Reads an accessor as f64 components (count × components), checking
     /// every range first. `what` names its use, e.g. "POSITION of mesh 'box'".
-    fn read_accessor(
-        &self,
-        acc: &gltf::Accessor,
-        what: &str,
-        dims: &[Dimensions],
-    ) -> Result<(Vec<f64>, usize)> {
+    fn read_accessor(&self, acc: &gltf::Accessor, what: &str, dims: &[Dimensions]) -> Result<(Vec<f64>, usize)> {
         let label = format!("accessor {} ({what})", acc.index());
         let d = acc.dimensions();
         if !dims.contains(&d) {
             let expected: Vec<_> = dims.iter().map(|d| dims_name(*d)).collect();
-            return Err(self.err(format!(
-                "{label} has type {}, expected {}",
-                dims_name(d),
-                expected.join(" or ")
-            )));
+            return Err(self.err(format!("{label} has type {}, expected {}", dims_name(d), expected.join(" or "))));
         }
         let ncomp = dims_count(d);
         let ty = acc.data_type();
@@ -598,9 +539,7 @@ impl<'a> Loader<'a> {
             }
         } else {
             if count > MAX_ZERO_FILLED_ELEMENTS {
-                return Err(self.err(format!(
-                    "{label} has no buffer view and an implausible count of {count}"
-                )));
+                return Err(self.err(format!("{label} has no buffer view and an implausible count of {count}")));
             }
             out = vec![0.0; count * ncomp];
         }
@@ -616,27 +555,23 @@ impl<'a> Loader<'a> {
             let ibytes = self.view_bytes(&idx.view())?;
             let iend = idx.offset() as u128 + n as u128 * isize as u128;
             if iend > ibytes.len() as u128 {
-                return Err(self.err(format!(
-                    "the sparse indices of {label} read past the end of buffer view {}",
-                    idx.view().index()
-                )));
+                return Err(
+                    self.err(format!("the sparse indices of {label} read past the end of buffer view {}", idx.view().index()))
+                );
             }
             let vals = sparse.values();
             let vbytes = self.view_bytes(&vals.view())?;
             let vend = vals.offset() as u128 + n as u128 * elem as u128;
             if vend > vbytes.len() as u128 {
-                return Err(self.err(format!(
-                    "the sparse values of {label} read past the end of buffer view {}",
-                    vals.view().index()
-                )));
+                return Err(
+                    self.err(format!("the sparse values of {label} read past the end of buffer view {}", vals.view().index()))
+                );
             }
             for k in 0..n {
                 let at = idx.offset() + k * isize;
                 let target = read_component(&ibytes[at..at + isize], itype, false) as usize;
                 if target >= count {
-                    return Err(self.err(format!(
-                        "sparse index {target} of {label} is out of range for its {count} elements"
-                    )));
+                    return Err(self.err(format!("sparse index {target} of {label} is out of range for its {count} elements")));
                 }
                 let v = &vbytes[vals.offset() + k * elem..vals.offset() + (k + 1) * elem];
                 for c in 0..ncomp {
@@ -680,9 +615,9 @@ impl<'a> Loader<'a> {
             DataType::U8 | DataType::U16 | DataType::U32 => {}
             t => {
                 return Err(self.err(format!(
-                "accessor {} ({what}) has component type {t:?}; indices must be unsigned integers",
-                acc.index()
-            )))
+                    "accessor {} ({what}) has component type {t:?}; indices must be unsigned integers",
+                    acc.index()
+                )))
             }
         }
         let (flat, _) = self.read_accessor(acc, what, &[Dimensions::Scalar])?;
@@ -690,11 +625,7 @@ impl<'a> Loader<'a> {
     }
 
     fn roots(&self) -> Vec<gltf::Node<'a>> {
-        if let Some(scene) = self
-            .doc
-            .default_scene()
-            .or_else(|| self.doc.scenes().next())
-        {
+        if let Some(scene) = self.doc.default_scene().or_else(|| self.doc.scenes().next()) {
             return scene.nodes().collect();
         }
         let mut is_child = vec![false; self.doc.nodes().len()];
@@ -710,11 +641,7 @@ impl<'a> Loader<'a> {
         let doc = self.doc;
         let roots = self.roots();
         let mut visited = vec![false; doc.nodes().len()];
-        let mut stack: Vec<(gltf::Node, Mat4)> = roots
-            .into_iter()
-            .rev()
-            .map(|n| (n, Mat4::IDENTITY))
-            .collect();
+        let mut stack: Vec<(gltf::Node, Mat4)> = roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY)).collect();
         while let Some((node, parent)) = stack.pop() {
             let i = node.index();
             if visited[i] {
@@ -725,26 +652,15 @@ impl<'a> Loader<'a> {
             visited[i] = true;
             let local = match node.transform() {
                 gltf::scene::Transform::Matrix { matrix } => Mat4::from_cols_array_2d(&matrix),
-                gltf::scene::Transform::Decomposed {
-                    translation,
-                    rotation,
-                    scale,
-                } => {
+                gltf::scene::Transform::Decomposed { translation, rotation, scale } => {
                     let q = Quat::from_array(rotation);
-                    let q = if q.length_squared() > 0.0 {
-                        q.normalize()
-                    } else {
-                        Quat::IDENTITY
-                    };
+                    let q = if q.length_squared() > 0.0 { q.normalize() } else { Quat::IDENTITY };
                     Mat4::from_scale_rotation_translation(scale.into(), q, translation.into())
                 }
             };
             let world = parent * local;
             if !world.is_finite() {
-                return Err(self.err(format!(
-                    "node {} has a non-finite transform",
-                    node_label(&node)
-                )));
+                return Err(self.err(format!("node {} has a non-finite transform", node_label(&node))));
             }
             if let Some(camera) = node.camera() {
                 self.add_camera(&node, &camera, &world)?;
@@ -767,10 +683,7 @@ impl<'a> Loader<'a> {
         if self.camera.is_some() {
             return Ok(());
         }
-        let name = camera
-            .name()
-            .map(|n| format!("'{n}'"))
-            .unwrap_or_else(|| format!("{}", camera.index()));
+        let name = camera.name().map(|n| format!("'{n}'")).unwrap_or_else(|| format!("{}", camera.index()));
         match camera.projection() {
             gltf::camera::Projection::Orthographic(_) => {
                 if self.ignored_ortho.is_none() {
@@ -780,9 +693,9 @@ impl<'a> Loader<'a> {
             gltf::camera::Projection::Perspective(p) => {
                 let yfov = p.yfov();
                 if !(yfov > 0.0 && yfov < std::f32::consts::PI) {
-                    return Err(self.err(format!(
-                        "camera {name} has a vertical field of view of {yfov} radians (it must lie in (0, π))"
-                    )));
+                    return Err(
+                        self.err(format!("camera {name} has a vertical field of view of {yfov} radians (it must lie in (0, π))"))
+                    );
                 }
                 let eye = world.transform_point3(Vec3::ZERO);
                 let forward = world.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
@@ -794,48 +707,26 @@ impl<'a> Loader<'a> {
                     )));
                 }
                 if up == Vec3::ZERO || up.cross(forward).length() < 1e-4 {
-                    up = if forward.y.abs() < 0.99 {
-                        Vec3::Y
-                    } else {
-                        Vec3::Z
-                    };
+                    up = if forward.y.abs() < 0.99 { Vec3::Y } else { Vec3::Z };
                 }
-                self.camera = Some(Camera {
-                    eye,
-                    target: eye + forward,
-                    up,
-                    yfov,
-                });
+                self.camera = Some(Camera { eye, target: eye + forward, up, yfov });
             }
         }
         Ok(())
     }
 
-    fn add_light(
-        &mut self,
-        node: &gltf::Node,
-        light: &gltf::khr_lights_punctual::Light,
-        world: &Mat4,
-    ) -> Result<()> {
+    fn add_light(&mut self, node: &gltf::Node, light: &gltf::khr_lights_punctual::Light, world: &Mat4) -> Result<()> {
         use gltf::khr_lights_punctual::Kind;
-        let name = light
-            .name()
-            .map(|n| format!("'{n}'"))
-            .unwrap_or_else(|| format!("{}", light.index()));
+        let name = light.name().map(|n| format!("'{n}'")).unwrap_or_else(|| format!("{}", light.index()));
         let power = Vec3::from(light.color()) * light.intensity();
         if !power.is_finite() || power.min_element() < 0.0 {
-            return Err(self.err(format!(
-                "light {name} has a negative or non-finite colour × intensity {power}"
-            )));
+            return Err(self.err(format!("light {name} has a negative or non-finite colour × intensity {power}")));
         }
         let position = world.transform_point3(Vec3::ZERO);
         let direction = world.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
         let needs_direction = !matches!(light.kind(), Kind::Point);
         if needs_direction && direction == Vec3::ZERO {
-            return Err(self.err(format!(
-                "light {name} on node {} has a degenerate transform (no direction)",
-                node_label(node)
-            )));
+            return Err(self.err(format!("light {name} on node {} has a degenerate transform (no direction)", node_label(node))));
         }
         self.lights.push(match light.kind() {
             Kind::Directional => Light::Directional { direction, irradiance: power },
@@ -858,11 +749,7 @@ impl<'a> Loader<'a> {
             return Ok(m);
         }
         let m = match material.index() {
-            None => Material {
-                name: "default".to_string(),
-                base_color_factor: [1.0; 4],
-                base_color_texture: None,
-            },
+            None => Material { name: "default".to_string(), base_color_factor: [1.0; 4], base_color_texture: None },
             Some(i) => {
                 let pbr = material.pbr_metallic_roughness();
                 let factor = pbr.base_color_factor();
@@ -874,10 +761,7 @@ impl<'a> Loader<'a> {
                     None => None,
                 };
                 Material {
-                    name: material
-                        .name()
-                        .map(str::to_string)
-                        .unwrap_or_else(|| format!("material {i}")),
+                    name: material.name().map(str::to_string).unwrap_or_else(|| format!("material {i}")),
                     base_color_factor: factor,
                     base_color_texture: texture,
                 }
@@ -902,26 +786,15 @@ impl<'a> Loader<'a> {
         let (bytes, uri_name) = match image.source() {
             gltf::image::Source::View { view, .. } => (self.view_bytes(&view)?.to_vec(), None),
             gltf::image::Source::Uri { uri, .. } => {
-                let short = if uri.starts_with("data:") {
-                    None
-                } else {
-                    Some(uri.to_string())
-                };
+                let short = if uri.starts_with("data:") { None } else { Some(uri.to_string()) };
                 (self.read_uri(uri, &what)?, short)
             }
         };
-        let decoded = image::load_from_memory(&bytes).map_err(|e| {
-            self.err(format!(
-                "{what} cannot be decoded as a PNG or JPEG image: {e}"
-            ))
-        })?;
+        let decoded = image::load_from_memory(&bytes)
+            .map_err(|e| self.err(format!("{what} cannot be decoded as a PNG or JPEG image: {e}")))?;
         let rgba = decoded.to_rgba8();
         let texture = Texture {
-            name: image
-                .name()
-                .map(str::to_string)
-                .or(uri_name)
-                .unwrap_or_else(|| format!("image {i}")),
+            name: image.name().map(str::to_string).or(uri_name).unwrap_or_else(|| format!("image {i}")),
             width: rgba.width(),
             height: rgba.height(),
             rgba8: rgba.into_raw(),
@@ -937,11 +810,7 @@ impl<'a> Loader<'a> {
         let det = m3.determinant();
         // Cofactor matrix = det · inverse transpose; finite even when the
         // transform is singular. The sign keeps the inverse-transpose direction.
-        let cofactor = Mat3::from_cols(
-            m3.y_axis.cross(m3.z_axis),
-            m3.z_axis.cross(m3.x_axis),
-            m3.x_axis.cross(m3.y_axis),
-        );
+        let cofactor = Mat3::from_cols(m3.y_axis.cross(m3.z_axis), m3.z_axis.cross(m3.x_axis), m3.x_axis.cross(m3.y_axis));
         let normal_matrix = if det < 0.0 { -cofactor } else { cofactor };
         let flip = det < 0.0;
         let nprims = mesh.primitives().len();
@@ -963,24 +832,14 @@ impl<'a> Loader<'a> {
         shared: &mut HashMap<VertexKey, (u32, usize)>,
     ) -> Result<()> {
         let mode = prim.mode();
-        if matches!(
-            mode,
-            Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip
-        ) {
-            return Err(self.err(format!(
-                "unsupported primitive mode {} in {label} (only triangles are rendered)",
-                mode_name(mode)
-            )));
+        if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
+            return Err(
+                self.err(format!("unsupported primitive mode {} in {label} (only triangles are rendered)", mode_name(mode)))
+            );
         }
-        let pos_acc = prim
-            .get(&Semantic::Positions)
-            .ok_or_else(|| self.err(format!("{label} has no POSITION attribute")))?;
+        let pos_acc = prim.get(&Semantic::Positions).ok_or_else(|| self.err(format!("{label} has no POSITION attribute")))?;
         let material = prim.material();
-        let uv_set = material
-            .pbr_metallic_roughness()
-            .base_color_texture()
-            .map(|t| t.tex_coord())
-            .unwrap_or(0);
+        let uv_set = material.pbr_metallic_roughness().base_color_texture().map(|t| t.tex_coord()).unwrap_or(0);
         let normal_acc = prim.get(&Semantic::Normals);
         let uv_acc = prim.get(&Semantic::TexCoords(uv_set));
 
@@ -990,37 +849,20 @@ impl<'a> Loader<'a> {
             None => (0..n as u32).collect(),
         };
         if let Some(&bad) = raw.iter().find(|&&v| v as usize >= n) {
-            return Err(self.err(format!(
-                "index {bad} is out of range for {n} vertices in {label}"
-            )));
+            return Err(self.err(format!("index {bad} is out of range for {n} vertices in {label}")));
         }
         let mut tris: Vec<u32> = match mode {
             Mode::Triangles => {
                 if !raw.len().is_multiple_of(3) {
-                    let what = if prim.indices().is_some() {
-                        "indices"
-                    } else {
-                        "vertices (no indices)"
-                    };
-                    return Err(self.err(format!(
-                        "{label} has {} {what}, which is not a multiple of 3 for TRIANGLES",
-                        raw.len()
-                    )));
+                    let what = if prim.indices().is_some() { "indices" } else { "vertices (no indices)" };
+                    return Err(self.err(format!("{label} has {} {what}, which is not a multiple of 3 for TRIANGLES", raw.len())));
                 }
                 raw
             }
             Mode::TriangleStrip => (0..raw.len().saturating_sub(2))
-                .flat_map(|i| {
-                    if i % 2 == 0 {
-                        [raw[i], raw[i + 1], raw[i + 2]]
-                    } else {
-                        [raw[i], raw[i + 2], raw[i + 1]]
-                    }
-                })
+                .flat_map(|i| if i % 2 == 0 { [raw[i], raw[i + 1], raw[i + 2]] } else { [raw[i], raw[i + 2], raw[i + 1]] })
                 .collect(),
-            Mode::TriangleFan => (0..raw.len().saturating_sub(2))
-                .flat_map(|i| [raw[i + 1], raw[i + 2], raw[0]])
-                .collect(),
+            Mode::TriangleFan => (0..raw.len().saturating_sub(2)).flat_map(|i| [raw[i + 1], raw[i + 2], raw[0]]).collect(),
             _ => unreachable!("non-triangle modes are rejected above"),
         };
         if tris.is_empty() {
@@ -1034,13 +876,7 @@ impl<'a> Loader<'a> {
 
         // Vertices: shared with an earlier primitive of this instance when it
         // reads the same accessors (its normals do not depend on triangles).
-        let key = normal_acc.as_ref().map(|na| {
-            (
-                pos_acc.index(),
-                na.index(),
-                uv_acc.as_ref().map(|a| a.index()),
-            )
-        });
+        let key = normal_acc.as_ref().map(|na| (pos_acc.index(), na.index(), uv_acc.as_ref().map(|a| a.index())));
         let base = match key.and_then(|k| shared.get(&k).copied()) {
             Some((base, count)) => {
                 debug_assert_eq!(count, n);
@@ -1082,42 +918,23 @@ impl<'a> Loader<'a> {
         normal_matrix: &Mat3,
         tris: &[u32],
     ) -> Result<u32> {
-        let local = self.read_vec::<3>(
-            pos_acc,
-            &format!("POSITION of {label}"),
-            Dimensions::Vec3,
-            false,
-        )?;
+        let local = self.read_vec::<3>(pos_acc, &format!("POSITION of {label}"), Dimensions::Vec3, false)?;
         let n = local.len();
-        let positions: Vec<Vec3> = local
-            .iter()
-            .map(|p| world.transform_point3(Vec3::from(*p)))
-            .collect();
+        let positions: Vec<Vec3> = local.iter().map(|p| world.transform_point3(Vec3::from(*p))).collect();
         if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
-            return Err(self.err(format!(
-                "vertex {i} of {label} is not finite once transformed to world space"
-            )));
+            return Err(self.err(format!("vertex {i} of {label} is not finite once transformed to world space")));
         }
         let mut normals: Vec<Vec3> = match normal_acc {
             Some(acc) => {
-                let file =
-                    self.read_vec::<3>(acc, &format!("NORMAL of {label}"), Dimensions::Vec3, true)?;
+                let file = self.read_vec::<3>(acc, &format!("NORMAL of {label}"), Dimensions::Vec3, true)?;
                 if file.len() != n {
-                    return Err(self.err(format!(
-                        "NORMAL of {label} has {} elements but POSITION has {n}",
-                        file.len()
-                    )));
+                    return Err(self.err(format!("NORMAL of {label} has {} elements but POSITION has {n}", file.len())));
                 }
-                let bad = file
-                    .iter()
-                    .filter(|v| !v.iter().all(|c| c.is_finite()))
-                    .count();
+                let bad = file.iter().filter(|v| !v.iter().all(|c| c.is_finite())).count();
                 if bad > 0 {
                     self.repaired_normals.push((label.to_string(), bad));
                 }
-                file.iter()
-                    .map(|v| (*normal_matrix * Vec3::from(*v)).normalize_or_zero())
-                    .collect()
+                file.iter().map(|v| (*normal_matrix * Vec3::from(*v)).normalize_or_zero()).collect()
             }
             None => vec![Vec3::ZERO; n],
         };
@@ -1134,10 +951,7 @@ impl<'a> Loader<'a> {
                 let name = format!("TEXCOORD_{set} of {label}");
                 let uv = self.read_vec::<2>(acc, &name, Dimensions::Vec2, false)?;
                 if uv.len() != n {
-                    return Err(self.err(format!(
-                        "{name} has {} elements but POSITION has {n}",
-                        uv.len()
-                    )));
+                    return Err(self.err(format!("{name} has {} elements but POSITION has {n}", uv.len())));
                 }
                 uv
             }
@@ -1147,8 +961,7 @@ impl<'a> Loader<'a> {
         if base + n > u32::MAX as usize {
             return Err(self.err("the scene has more than 2^32 vertices"));
         }
-        self.positions
-            .extend(positions.iter().map(|p| p.to_array()));
+        self.positions.extend(positions.iter().map(|p| p.to_array()));
         self.normals.extend(normals.iter().map(|v| v.to_array()));
         self.uvs.extend(uvs);
         Ok(base as u32)
@@ -1170,9 +983,7 @@ impl<'a> Loader<'a> {
         }
         let total: usize = self.triangles.iter().map(Vec::len).sum();
         if total == 0 {
-            let count = |n: usize, one: &str, many: &str| {
-                format!("{n} {}", if n == 1 { one } else { many })
-            };
+            let count = |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
             return Err(self.err(format!(
                 "the scene contains no triangles (the file has {} and {})",
                 count(self.doc.meshes().len(), "mesh", "meshes"),
@@ -1188,19 +999,11 @@ impl<'a> Loader<'a> {
             if tris.is_empty() {
                 continue;
             }
-            draws.push(Draw {
-                first_index: indices.len() as u32,
-                index_count: tris.len() as u32,
-                material: m as u32,
-            });
+            draws.push(Draw { first_index: indices.len() as u32, index_count: tris.len() as u32, material: m as u32 });
             indices.extend_from_slice(tris);
         }
         let bounds = Aabb::from_points(&self.positions);
-        let name = self
-            .path
-            .file_stem()
-            .map(|s| s.to_string_lossy().to_string())
-            .unwrap_or_default();
+        let name = self.path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
         Ok(Scene {
             name,
             positions: self.positions,

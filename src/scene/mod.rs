@@ -144,55 +144,29 @@ impl Scene {
     pub fn validate(&self) -> Result<(), String> {
         let n = self.positions.len();
         if self.normals.len() != n || self.uvs.len() != n {
-            return Err(format!(
-                "{} positions, {} normals and {} uvs: the counts differ",
-                n,
-                self.normals.len(),
-                self.uvs.len()
-            ));
+            return Err(format!("{} positions, {} normals and {} uvs: the counts differ", n, self.normals.len(), self.uvs.len()));
         }
         if !self.indices.len().is_multiple_of(3) {
-            return Err(format!(
-                "{} indices is not a multiple of 3",
-                self.indices.len()
-            ));
+            return Err(format!("{} indices is not a multiple of 3", self.indices.len()));
         }
-        if let Some((i, v)) = self
-            .indices
-            .iter()
-            .enumerate()
-            .find(|(_, &v)| v as usize >= n)
-        {
+        if let Some((i, v)) = self.indices.iter().enumerate().find(|(_, &v)| v as usize >= n) {
             return Err(format!("index {i} is {v}, out of range for {n} vertices"));
         }
         let mut covered = 0u64;
         for (d, draw) in self.draws.iter().enumerate() {
             if draw.first_index as u64 != covered {
-                return Err(format!(
-                    "draw {d} starts at index {}, expected {covered}",
-                    draw.first_index
-                ));
+                return Err(format!("draw {d} starts at index {}, expected {covered}", draw.first_index));
             }
             if !draw.index_count.is_multiple_of(3) {
-                return Err(format!(
-                    "draw {d} has {} indices, not a multiple of 3",
-                    draw.index_count
-                ));
+                return Err(format!("draw {d} has {} indices, not a multiple of 3", draw.index_count));
             }
             if draw.material as usize >= self.materials.len() {
-                return Err(format!(
-                    "draw {d} uses material {}, but there are {}",
-                    draw.material,
-                    self.materials.len()
-                ));
+                return Err(format!("draw {d} uses material {}, but there are {}", draw.material, self.materials.len()));
             }
             covered += draw.index_count as u64;
         }
         if covered != self.indices.len() as u64 {
-            return Err(format!(
-                "the draws cover {covered} of {} indices",
-                self.indices.len()
-            ));
+            return Err(format!("the draws cover {covered} of {} indices", self.indices.len()));
         }
         for (m, material) in self.materials.iter().enumerate() {
             if material.base_color_factor.iter().any(|v| !v.is_finite()) {
@@ -200,10 +174,7 @@ impl Scene {
             }
             if let Some(t) = material.base_color_texture {
                 if t as usize >= self.textures.len() {
-                    return Err(format!(
-                        "material {m} uses texture {t}, but there are {}",
-                        self.textures.len()
-                    ));
+                    return Err(format!("material {m} uses texture {t}, but there are {}", self.textures.len()));
                 }
             }
         }
@@ -224,15 +195,8 @@ impl Scene {
         if let Some(i) = self.uvs.iter().position(|p| !finite(p)) {
             return Err(format!("uv {i} is not finite"));
         }
-        if let Some(i) = self
-            .normals
-            .iter()
-            .position(|v| !finite(v) || (Vec3::from(*v).length() - 1.0).abs() > 1e-3)
-        {
-            return Err(format!(
-                "normal {i} ({:?}) is not unit length",
-                self.normals[i]
-            ));
+        if let Some(i) = self.normals.iter().position(|v| !finite(v) || (Vec3::from(*v).length() - 1.0).abs() > 1e-3) {
+            return Err(format!("normal {i} ({:?}) is not unit length", self.normals[i]));
         }
         Ok(())
     }

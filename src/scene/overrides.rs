@@ -12,8 +12,7 @@ use super::{Camera, Light};
 use crate::{Error, Result};
 use glam::Vec3;
 
-const SUN_FORM: &str =
-    "DIR[:E] (DIR = x,y,z, the direction the light travels; E = irradiance, a number or r,g,b)";
+const SUN_FORM: &str = "DIR[:E] (DIR = x,y,z, the direction the light travels; E = irradiance, a number or r,g,b)";
 const SPOT_FORM: &str = "POS:DIR:ANGLE[:I] (POS and DIR = x,y,z; ANGLE = outer cone half-angle in degrees, 0 < ANGLE < 90; I = intensity, a number or r,g,b)";
 const CAMERA_FORM: &str = "EYE:TARGET[:FOV] (EYE and TARGET = x,y,z; FOV = vertical field of view in degrees, 0 < FOV < 180)";
 
@@ -67,11 +66,7 @@ fn colour(part: &str, what: &str) -> std::result::Result<Vec3, String> {
     let c = match v.len() {
         1 => Vec3::splat(v[0]),
         3 => Vec3::new(v[0], v[1], v[2]),
-        n => {
-            return Err(format!(
-                "{what} needs 1 number or 3 numbers r,g,b, found {n}"
-            ))
-        }
+        n => return Err(format!("{what} needs 1 number or 3 numbers r,g,b, found {n}")),
     };
     if c.min_element() < 0.0 {
         return Err(format!("{what} must not be negative"));
@@ -85,20 +80,14 @@ pub fn parse_sun(s: &str) -> Result<Light> {
     let fail = |why: String| fail("--sun", SUN_FORM, s, &why);
     let parts: Vec<&str> = s.split(':').collect();
     if parts.len() > 2 {
-        return Err(fail(format!(
-            "{} ':'-separated parts, at most 2 allowed",
-            parts.len()
-        )));
+        return Err(fail(format!("{} ':'-separated parts, at most 2 allowed", parts.len())));
     }
     let direction = direction(parts[0]).map_err(fail)?;
     let irradiance = match parts.get(1) {
         Some(e) => colour(e, "the irradiance").map_err(fail)?,
         None => Vec3::splat(DEFAULT_SUN_IRRADIANCE),
     };
-    Ok(Light::Directional {
-        direction,
-        irradiance,
-    })
+    Ok(Light::Directional { direction, irradiance })
 }
 
 /// `--spot POS:DIR:ANGLE[:I]`: a spot light at POS along DIR, outer cone
@@ -108,39 +97,22 @@ pub fn parse_spot(s: &str) -> Result<Light> {
     let fail = |why: String| fail("--spot", SPOT_FORM, s, &why);
     let parts: Vec<&str> = s.split(':').collect();
     if !(3..=4).contains(&parts.len()) {
-        return Err(fail(format!(
-            "{} ':'-separated parts, expected 3 or 4",
-            parts.len()
-        )));
+        return Err(fail(format!("{} ':'-separated parts, expected 3 or 4", parts.len())));
     }
     let position = vec3(parts[0], "the position").map_err(fail)?;
     let direction = direction(parts[1]).map_err(fail)?;
     let angle = numbers(parts[2]).map_err(fail)?;
     let angle = match angle[..] {
         [a] if a > 0.0 && a < 90.0 => a,
-        [a] => {
-            return Err(fail(format!(
-                "the cone angle {a} must lie strictly between 0 and 90 degrees"
-            )))
-        }
-        _ => {
-            return Err(fail(
-                "the cone angle must be one number of degrees".to_string(),
-            ))
-        }
+        [a] => return Err(fail(format!("the cone angle {a} must lie strictly between 0 and 90 degrees"))),
+        _ => return Err(fail("the cone angle must be one number of degrees".to_string())),
     };
     let intensity = match parts.get(3) {
         Some(i) => colour(i, "the intensity").map_err(fail)?,
         None => Vec3::splat(DEFAULT_SPOT_INTENSITY),
     };
     let outer_cone = angle.to_radians();
-    Ok(Light::Spot {
-        position,
-        direction,
-        intensity,
-        inner_cone: SPOT_INNER_FRACTION * outer_cone,
-        outer_cone,
-    })
+    Ok(Light::Spot { position, direction, intensity, inner_cone: SPOT_INNER_FRACTION * outer_cone, outer_cone })
 }
 
 /// `--camera EYE:TARGET[:FOV]`: a perspective camera at EYE looking at
@@ -150,10 +122,7 @@ pub fn parse_camera(s: &str) -> Result<Camera> {
     let fail = |why: String| fail("--camera", CAMERA_FORM, s, &why);
     let parts: Vec<&str> = s.split(':').collect();
     if !(2..=3).contains(&parts.len()) {
-        return Err(fail(format!(
-            "{} ':'-separated parts, expected 2 or 3",
-            parts.len()
-        )));
+        return Err(fail(format!("{} ':'-separated parts, expected 2 or 3", parts.len())));
     }
     let eye = vec3(parts[0], "the eye").map_err(fail)?;
     let target = vec3(parts[1], "the target").map_err(fail)?;
@@ -164,30 +133,13 @@ pub fn parse_camera(s: &str) -> Result<Camera> {
     let fov = match parts.get(2) {
         Some(f) => match numbers(f).map_err(fail)?[..] {
             [f] if f > 0.0 && f < 180.0 => f,
-            [f] => {
-                return Err(fail(format!(
-                    "the field of view {f} must lie strictly between 0 and 180 degrees"
-                )))
-            }
-            _ => {
-                return Err(fail(
-                    "the field of view must be one number of degrees".to_string(),
-                ))
-            }
+            [f] => return Err(fail(format!("the field of view {f} must lie strictly between 0 and 180 degrees"))),
+            _ => return Err(fail("the field of view must be one number of degrees".to_string())),
         },
         None => DEFAULT_CAMERA_FOV_DEG,
     };
-    let up = if view.cross(Vec3::Y).length() < 1e-4 {
-        Vec3::Z
-    } else {
-        Vec3::Y
-    };
-    Ok(Camera {
-        eye,
-        target,
-        up,
-        yfov: fov.to_radians(),
-    })
+    let up = if view.cross(Vec3::Y).length() < 1e-4 { Vec3::Z } else { Vec3::Y };
+    Ok(Camera { eye, target, up, yfov: fov.to_radians() })
 }
 
 #[cfg(test)]
@@ -204,31 +156,17 @@ mod tests {
 
     #[test]
     fn sun_direction_and_default_irradiance() {
-        let Light::Directional {
-            direction,
-            irradiance,
-        } = parse_sun("0,-2,0").unwrap()
-        else {
-            panic!()
-        };
+        let Light::Directional { direction, irradiance } = parse_sun("0,-2,0").unwrap() else { panic!() };
         assert!(close(direction, Vec3::NEG_Y));
         assert_eq!(irradiance, Vec3::splat(3.0));
     }
 
     #[test]
     fn sun_scalar_and_rgb_irradiance() {
-        let Light::Directional {
-            direction,
-            irradiance,
-        } = parse_sun("0.3,-1,-0.4:2.5").unwrap()
-        else {
-            panic!()
-        };
+        let Light::Directional { direction, irradiance } = parse_sun("0.3,-1,-0.4:2.5").unwrap() else { panic!() };
         assert!(close(direction, Vec3::new(0.3, -1.0, -0.4).normalize()));
         assert_eq!(irradiance, Vec3::splat(2.5));
-        let Light::Directional { irradiance, .. } = parse_sun(" 1, 0 ,0 : 1,2,3").unwrap() else {
-            panic!()
-        };
+        let Light::Directional { irradiance, .. } = parse_sun(" 1, 0 ,0 : 1,2,3").unwrap() else { panic!() };
         assert_eq!(irradiance, Vec3::new(1.0, 2.0, 3.0));
     }
 
@@ -259,13 +197,7 @@ mod tests {
 
     #[test]
     fn spot_parses() {
-        let Light::Spot {
-            position,
-            direction,
-            intensity,
-            inner_cone,
-            outer_cone,
-        } = parse_spot("1,2,3:0,0,-5:30").unwrap()
+        let Light::Spot { position, direction, intensity, inner_cone, outer_cone } = parse_spot("1,2,3:0,0,-5:30").unwrap()
         else {
             panic!()
         };
@@ -274,13 +206,9 @@ mod tests {
         assert_eq!(intensity, Vec3::ONE);
         assert!((outer_cone - 30f32.to_radians()).abs() < 1e-6);
         assert!((inner_cone - 0.8 * 30f32.to_radians()).abs() < 1e-6);
-        let Light::Spot { intensity, .. } = parse_spot("0,0,0:1,0,0:45:10,20,30").unwrap() else {
-            panic!()
-        };
+        let Light::Spot { intensity, .. } = parse_spot("0,0,0:1,0,0:45:10,20,30").unwrap() else { panic!() };
         assert_eq!(intensity, Vec3::new(10.0, 20.0, 30.0));
-        let Light::Spot { intensity, .. } = parse_spot("0,0,0:1,0,0:45:7").unwrap() else {
-            panic!()
-        };
+        let Light::Spot { intensity, .. } = parse_spot("0,0,0:1,0,0:45:7").unwrap() else { panic!() };
         assert_eq!(intensity, Vec3::splat(7.0));
     }
 

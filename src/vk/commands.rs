@@ -20,8 +20,12 @@ impl FrameRing {
         let info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(gpu.queue_family)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
-        let pool =
-            Owned::new(gpu, unsafe { gpu.device.create_command_pool(&info, None) }?, &format!("{name}.pool"), destroy_command_pool);
+        let pool = Owned::new(
+            gpu,
+            unsafe { gpu.device.create_command_pool(&info, None) }?,
+            &format!("{name}.pool"),
+            destroy_command_pool,
+        );
         let alloc = vk::CommandBufferAllocateInfo::default()
             .command_pool(pool.raw)
             .level(vk::CommandBufferLevel::PRIMARY)
@@ -31,7 +35,12 @@ impl FrameRing {
         for (i, &cb) in cbs.iter().enumerate() {
             gpu.set_name(cb, &format!("{name}.cb[{i}]"));
             let info = vk::FenceCreateInfo::default();
-            fences.push(Owned::new(gpu, unsafe { gpu.device.create_fence(&info, None) }?, &format!("{name}.fence[{i}]"), destroy_fence));
+            fences.push(Owned::new(
+                gpu,
+                unsafe { gpu.device.create_fence(&info, None) }?,
+                &format!("{name}.fence[{i}]"),
+                destroy_fence,
+            ));
         }
         Ok(FrameRing { gpu: gpu.clone(), _pool: pool, cbs, fences, in_flight: vec![None; slots] })
     }

@@ -151,18 +151,13 @@ impl Gpu {
             }
         };
         let app_name = c"vplab";
-        let app = vk::ApplicationInfo::default()
-            .application_name(app_name)
-            .engine_name(app_name)
-            .api_version(vk::API_VERSION_1_2);
-        let layer_ptrs: Vec<*const std::ffi::c_char> =
-            if validation { vec![VALIDATION_LAYER.as_ptr()] } else { vec![] };
+        let app =
+            vk::ApplicationInfo::default().application_name(app_name).engine_name(app_name).api_version(vk::API_VERSION_1_2);
+        let layer_ptrs: Vec<*const std::ffi::c_char> = if validation { vec![VALIDATION_LAYER.as_ptr()] } else { vec![] };
         let ext_ptrs = [ash::ext::debug_utils::NAME.as_ptr()];
         let counts = Box::new(MessageCounts::default());
         let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
-            .message_severity(
-                vk::DebugUtilsMessageSeverityFlagsEXT::ERROR | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
-            )
+            .message_severity(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING)
             .message_type(
                 vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
                     | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
@@ -193,18 +188,18 @@ impl Gpu {
             Some(sel) => {
                 if let Ok(i) = sel.parse::<usize>() {
                     if i >= physical.len() {
-                        return Err(Error::arg("--device", format!("index {i} out of range: {} device(s) found", physical.len())));
+                        return Err(Error::arg(
+                            "--device",
+                            format!("index {i} out of range: {} device(s) found", physical.len()),
+                        ));
                     }
                     i
                 } else {
                     let needle = sel.to_lowercase();
-                    props
-                        .iter()
-                        .position(|p| cstr_field(&p.device_name).to_lowercase().contains(&needle))
-                        .ok_or_else(|| {
-                            let names: Vec<_> = props.iter().map(|p| cstr_field(&p.device_name)).collect();
-                            Error::arg("--device", format!("no device named '{sel}' (found: {})", names.join(", ")))
-                        })?
+                    props.iter().position(|p| cstr_field(&p.device_name).to_lowercase().contains(&needle)).ok_or_else(|| {
+                        let names: Vec<_> = props.iter().map(|p| cstr_field(&p.device_name)).collect();
+                        Error::arg("--device", format!("no device named '{sel}' (found: {})", names.join(", ")))
+                    })?
                 }
             }
             None => (0..physical.len()).min_by_key(|&i| (type_rank(props[i].device_type), i)).unwrap(),

@@ -152,18 +152,21 @@ impl Image {
         gpu.set_name(handle, name);
         let aspect = if is_depth_format(desc.format) { vk::ImageAspectFlags::DEPTH } else { vk::ImageAspectFlags::COLOR };
         let make_view = |base_layer: u32, layers: u32, label: &str| -> Result<vk::ImageView> {
-            let view_type = if layers > 1 || (desc.array && layers == desc.layers) { vk::ImageViewType::TYPE_2D_ARRAY } else { vk::ImageViewType::TYPE_2D };
-            let info = vk::ImageViewCreateInfo::default()
-                .image(handle)
-                .view_type(view_type)
-                .format(desc.format)
-                .subresource_range(vk::ImageSubresourceRange {
-                    aspect_mask: aspect,
-                    base_mip_level: 0,
-                    level_count: desc.mip_levels,
-                    base_array_layer: base_layer,
-                    layer_count: layers,
-                });
+            let view_type = if layers > 1 || (desc.array && layers == desc.layers) {
+                vk::ImageViewType::TYPE_2D_ARRAY
+            } else {
+                vk::ImageViewType::TYPE_2D
+            };
+            let info =
+                vk::ImageViewCreateInfo::default().image(handle).view_type(view_type).format(desc.format).subresource_range(
+                    vk::ImageSubresourceRange {
+                        aspect_mask: aspect,
+                        base_mip_level: 0,
+                        level_count: desc.mip_levels,
+                        base_array_layer: base_layer,
+                        layer_count: layers,
+                    },
+                );
             let view = unsafe { gpu.device.create_image_view(&info, None) }?;
             gpu.set_name(view, label);
             Ok(view)
@@ -223,15 +226,7 @@ impl Image {
             .subresource_range(self.full_range());
         // SAFETY: `cb` is recording, outside a render pass.
         unsafe {
-            self.gpu.device.cmd_pipeline_barrier(
-                cb,
-                from.stage,
-                to.stage,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[barrier],
-            )
+            self.gpu.device.cmd_pipeline_barrier(cb, from.stage, to.stage, vk::DependencyFlags::empty(), &[], &[], &[barrier])
         };
         self.state.set(to);
     }

@@ -32,9 +32,8 @@ pub struct Pipeline {
 
 /// Stages that see push constants. Not `ALL`: lavapipe 22.3 crashes on
 /// the ray-tracing and mesh bits that `ALL` includes.
-const PUSH_STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
-    vk::ShaderStageFlags::ALL_GRAPHICS.as_raw() | vk::ShaderStageFlags::COMPUTE.as_raw(),
-);
+const PUSH_STAGES: vk::ShaderStageFlags =
+    vk::ShaderStageFlags::from_raw(vk::ShaderStageFlags::ALL_GRAPHICS.as_raw() | vk::ShaderStageFlags::COMPUTE.as_raw());
 
 fn pipeline_layout(gpu: &Arc<Gpu>, name: &str, sets: &[&SetLayout], push_bytes: u32) -> Result<Owned<vk::PipelineLayout>> {
     let set_layouts: Vec<_> = sets.iter().map(|s| s.raw.raw).collect();
@@ -79,10 +78,8 @@ impl Pipeline {
         let layout = pipeline_layout(gpu, desc.name, desc.sets, desc.push_bytes)?;
         let vs = shader_module(gpu, desc.vertex)?;
         let fs = desc.fragment.map(|f| shader_module(gpu, f)).transpose()?;
-        let mut stages = vec![vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::VERTEX)
-            .module(vs.raw)
-            .name(c"main")];
+        let mut stages =
+            vec![vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs.raw).name(c"main")];
         if let Some(fs) = &fs {
             stages.push(
                 vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs.raw).name(c"main"),
@@ -132,7 +129,8 @@ impl Pipeline {
             .depth_write_enable(desc.depth_test)
             .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
         let blend_attachments = vec![
-            vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA);
+            vk::PipelineColorBlendAttachmentState::default()
+                .color_write_mask(vk::ColorComponentFlags::RGBA);
             target.color_count as usize
         ];
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
@@ -153,8 +151,8 @@ impl Pipeline {
         if target.has_depth {
             info = info.depth_stencil_state(&depth);
         }
-        let raw = unsafe { gpu.device.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }
-            .map_err(|(_, e)| e)?[0];
+        let raw =
+            unsafe { gpu.device.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }.map_err(|(_, e)| e)?[0];
         Ok(Pipeline {
             raw: Owned::new(gpu, raw, desc.name, destroy_pipeline),
             layout,
@@ -165,10 +163,11 @@ impl Pipeline {
     pub fn compute(gpu: &Arc<Gpu>, name: &str, shader: &str, sets: &[&SetLayout], push_bytes: u32) -> Result<Pipeline> {
         let layout = pipeline_layout(gpu, name, sets, push_bytes)?;
         let cs = shader_module(gpu, shader)?;
-        let stage = vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::COMPUTE).module(cs.raw).name(c"main");
+        let stage =
+            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::COMPUTE).module(cs.raw).name(c"main");
         let info = vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout.raw);
-        let raw = unsafe { gpu.device.create_compute_pipelines(vk::PipelineCache::null(), &[info], None) }
-            .map_err(|(_, e)| e)?[0];
+        let raw =
+            unsafe { gpu.device.create_compute_pipelines(vk::PipelineCache::null(), &[info], None) }.map_err(|(_, e)| e)?[0];
         Ok(Pipeline { raw: Owned::new(gpu, raw, name, destroy_pipeline), layout, bind_point: vk::PipelineBindPoint::COMPUTE })
     }
 
@@ -189,7 +188,13 @@ impl Pipeline {
 }
 
 /// A sampler. `compare` makes a depth-comparison sampler (shadow maps).
-pub fn sampler(gpu: &Arc<Gpu>, name: &str, filter: vk::Filter, address: vk::SamplerAddressMode, compare: bool) -> Result<Owned<vk::Sampler>> {
+pub fn sampler(
+    gpu: &Arc<Gpu>,
+    name: &str,
+    filter: vk::Filter,
+    address: vk::SamplerAddressMode,
+    compare: bool,
+) -> Result<Owned<vk::Sampler>> {
     let mipmap = if filter == vk::Filter::LINEAR { vk::SamplerMipmapMode::LINEAR } else { vk::SamplerMipmapMode::NEAREST };
     let info = vk::SamplerCreateInfo::default()
         .mag_filter(filter)

@@ -161,7 +161,12 @@ impl Profiler {
         }
         let mut ticks = vec![0u64; 2 * n];
         unsafe {
-            self.gpu.device.get_query_pool_results(s.timestamps.raw, 0, &mut ticks, vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT)
+            self.gpu.device.get_query_pool_results(
+                s.timestamps.raw,
+                0,
+                &mut ticks,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+            )
         }?;
         // Only the queries a stage began are available: read them one by one.
         let mut stats = vec![PipelineStats::default(); n];

@@ -66,9 +66,8 @@ impl RenderTarget {
             views.push(view_of(img));
             clear.push(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } });
         }
-        let mut subpass = vk::SubpassDescription::default()
-            .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
-            .color_attachments(&color_refs);
+        let mut subpass =
+            vk::SubpassDescription::default().pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS).color_attachments(&color_refs);
         if depth.is_some() {
             subpass = subpass.depth_stencil_attachment(&depth_ref);
         }

@@ -1,0 +1,88 @@
+//! The binary: outputs of `render`, and one clear sentence with a non-zero
+//! exit (never a panic) for every user error.
+use std::process::Command;
+
+fn vplab(args: &[&str], dir: &std::path::Path) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_vplab")).args(args).current_dir(dir).output().expect("run vplab");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn validation_flag() -> Vec<&'static str> {
+    let installed =
+        ["/usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json"].iter().any(|p| std::path::Path::new(p).exists());
+    if installed {
+        vec!["--validation"]
+    } else {
+        vec![]
+    }
+}
+
+#[test]
+fn render_writes_every_output_atomically() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut args = vec!["render", "--size", "96x64", "--frames", "3", "--warmup", "1", "--shadow-size", "256", "--out", "o"];
+    args.extend(validation_flag());
+    let (code, stdout, stderr) = vplab(&args, dir.path());
+    assert_eq!(code, 0, "stdout:\n{stdout}\nstderr:\n{stderr}");
+    assert!(!stdout.contains("validation error") && !stderr.contains("validation error"), "{stderr}");
+    let out = dir.path().join("o");
+    for name in ["position", "normal", "albedo", "direct", "indirect"] {
+        let img = image::open(out.join(format!("{name}.exr"))).unwrap_or_else(|e| panic!("{name}.exr: {e}"));
+        assert_eq!((img.width(), img.height()), (96, 64), "{name}.exr");
+        assert!(img.to_rgb32f().iter().all(|v| v.is_finite()), "{name}.exr has non-finite values");
+    }
+    let png = image::open(out.join("final.png")).unwrap();
+    assert_eq!((png.width(), png.height()), (96, 64));
+    // No temporary file is left behind.
+    let leftovers: Vec<_> =
+        std::fs::read_dir(&out).unwrap().flatten().filter(|e| e.file_name().to_string_lossy().starts_with('.')).collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+
+    let t: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("timings.json")).unwrap()).unwrap();
+    assert_eq!(t["frames"], 3);
+    assert_eq!(t["warmup"], 1);
+    assert!(t["device"]["name"].as_str().is_some_and(|n| !n.is_empty()));
+    assert!(t["device"]["vulkan_version"].as_str().is_some());
+    assert_eq!(t["parameters"]["size"], serde_json::json!([96, 64]));
+    let names: Vec<_> = t["stages"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap().to_string()).collect();
+    assert_eq!(names, ["shadow", "gbuffer", "direct", "composite"]);
+    for s in t["stages"].as_array().unwrap() {
+        let ms = &s["ms"];
+        let (lo, med, hi) = (ms["min"].as_f64().unwrap(), ms["median"].as_f64().unwrap(), ms["max"].as_f64().unwrap());
+        assert!(0.0 <= lo && lo <= med && med <= hi, "{s}");
+    }
+    // Every pixel is shaded once by the full-screen passes.
+    let direct = t["stages"].as_array().unwrap().iter().find(|s| s["name"] == "direct").unwrap();
+    if let Some(f) = direct["statistics"]["fragment_shader_invocations"].as_u64() {
+        assert!(f >= 96 * 64, "direct shaded {f} fragments");
+    }
+    assert!(t["indirect_ms"].is_null(), "direct has no indirect span");
+}
+
+#[test]
+fn user_errors_are_one_sentence_and_a_non_zero_exit() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("missing.gltf");
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (vec!["render".into(), "--scene".into(), missing.display().to_string()], "missing.gltf"),
+        (vec!["render".into(), "--size".into(), "0x10".into()], "WxH"),
+        (vec!["render".into(), "--technique".into(), "rsm".into()], "not implemented"),
+        (vec!["render".into(), "--device".into(), "no-such-gpu".into()], "no-such-gpu"),
+        (vec!["render".into(), "--sun".into(), "0,0,0".into()], "--sun"),
+        (vec!["render".into(), "--frames".into(), "0".into()], "frames"),
+        (vec!["bench".into()], "not implemented"),
+        (vec!["compare".into(), "a.exr".into(), "b.exr".into()], "not implemented"),
+        (vec!["view".into()], "not implemented"),
+    ];
+    for (args, needle) in cases {
+        let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (code, stdout, stderr) = vplab(&argv, dir.path());
+        assert_ne!(code, 0, "{args:?} succeeded");
+        assert!(!stderr.contains("panicked") && !stderr.contains("RUST_BACKTRACE"), "{args:?} panicked: {stderr}");
+        assert!(stderr.contains(needle), "{args:?}: stderr does not mention '{needle}':\n{stderr}\nstdout:\n{stdout}");
+    }
+}

@@ -1,0 +1,55 @@
+//! Shared by the GPU tests: render through the library with the validation
+//! layer on where it is installed, and fail on any validation error, leak or
+//! non-finite output value.
+#![allow(dead_code)]
+use vplab::cli::RenderArgs;
+use vplab::render::{non_finite, render, RenderRun};
+use vplab::vk::Validation;
+
+pub fn shared_scene(rel: &str) -> String {
+    format!("{}/../shared/scenes/{rel}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Renders `vplab render ARGS` and checks the invariants every GPU test shares.
+pub fn render_checked(args: &[&str]) -> RenderRun {
+    let args = RenderArgs::parse_args(args).expect("test arguments parse");
+    let run = render(&args, Validation::IfAvailable, true).unwrap_or_else(|e| panic!("render failed: {e}"));
+    assert_eq!(run.validation_errors, 0, "validation errors were reported (see stderr)");
+    assert!(run.leaked.is_empty(), "GPU allocations leaked: {:?}", run.leaked);
+    assert!(non_finite(&run.outputs).is_empty(), "non-finite outputs: {:?}", non_finite(&run.outputs));
+    run
+}
+
+pub fn px3(v: &[f32], i: usize) -> [f32; 3] {
+    [v[3 * i], v[3 * i + 1], v[3 * i + 2]]
+}
+
+/// Möller–Trumbore: does the segment from `o` to `o + d` (t in (eps, 1 - eps))
+/// hit the triangle?
+pub fn segment_hits(o: glam::Vec3, d: glam::Vec3, a: glam::Vec3, b: glam::Vec3, c: glam::Vec3) -> bool {
+    let (e1, e2) = (b - a, c - a);
+    let p = d.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() < 1e-12 {
+        return false;
+    }
+    let inv = 1.0 / det;
+    let s = o - a;
+    let u = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return false;
+    }
+    let q = s.cross(e1);
+    let v = d.dot(q) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return false;
+    }
+    let t = e2.dot(q) * inv;
+    t > 1e-4 && t < 1.0 - 1e-4
+}
+
+/// Whether `p` sees the point `light` (no triangle of `scene` in between).
+pub fn visible(scene: &vplab::scene::Scene, p: glam::Vec3, light: glam::Vec3) -> bool {
+    let v = |i: u32| glam::Vec3::from(scene.positions[i as usize]);
+    !scene.indices.chunks(3).any(|t| segment_hits(p, light - p, v(t[0]), v(t[1]), v(t[2])))
+}

@@ -1,0 +1,132 @@
+//! Direct irradiance against closed-form values (SPEC §3), on lavapipe with
+//! validation: the Cornell floor under the spot light, the corner scene under
+//! a sun and under a point light (whose six cube faces must not shadow
+//! anything they should not).
+mod common;
+use common::{px3, render_checked, visible};
+use glam::Vec3;
+use vplab::scene::{builtin, Light, Scene};
+
+/// Spot irradiance I·cosθ/d² × the glTF cone falloff, computed here
+/// independently of the shaders.
+fn spot_irradiance(p: Vec3, n: Vec3, light: &Light) -> f32 {
+    let Light::Spot { position, direction, intensity, inner_cone, outer_cone } = *light else { unreachable!() };
+    let to_light = position - p;
+    let d2 = to_light.length_squared();
+    let l = to_light / d2.sqrt();
+    let cd = direction.dot(-l);
+    let t = ((cd - outer_cone.cos()) / (inner_cone.cos() - outer_cone.cos())).clamp(0.0, 1.0);
+    intensity.x * t * t * n.dot(l).max(0.0) / d2
+}
+
+#[test]
+fn cornell_floor_matches_the_spot_light_analytically() {
+    let run = render_checked(&["--scene", "cornell", "--size", "480x288", "--frames", "2", "--warmup", "1"]);
+    let scene = Scene::load("cornell").unwrap();
+    let light = builtin::cornell_light();
+    let Light::Spot { position: light_pos, .. } = light else { unreachable!() };
+    let o = &run.outputs;
+    let max_e = builtin::CORNELL_SPOT_INTENSITY / (light_pos.y * light_pos.y);
+    let (mut lit, mut shadowed, mut worst) = (0, 0, 0.0f32);
+    for i in 0..(o.width * o.height) as usize {
+        let n = Vec3::from(px3(&o.normal, i));
+        let p = Vec3::from(px3(&o.position, i));
+        // Floor pixels only: normal +y, on the plane y = 0.
+        if (n - Vec3::Y).length() > 1e-2 || p.y.abs() > 1e-4 {
+            continue;
+        }
+        let expected = spot_irradiance(p, Vec3::Y, &light);
+        if expected < 0.02 * max_e {
+            continue;
+        }
+        let e = px3(&o.direct, i)[0];
+        // Classify by ray casts from p and four points 1 cm around it: skip
+        // the penumbra, where the shadow map's filtering legitimately blurs.
+        let probes = [Vec3::ZERO, Vec3::X, -Vec3::X, Vec3::Z, -Vec3::Z].map(|d| visible(&scene, p + d * 0.01, light_pos));
+        if probes.iter().all(|&v| v) {
+            let rel = (e - expected).abs() / expected;
+            worst = worst.max(rel);
+            assert!(rel < 0.01, "pixel {i} at {p}: direct {e}, analytic {expected} ({:.2}% off)", rel * 100.0);
+            lit += 1;
+        } else if probes.iter().all(|&v| !v) {
+            assert!(e < 0.01 * expected, "pixel {i} at {p} is behind a block but has irradiance {e} (unshadowed {expected})");
+            shadowed += 1;
+        }
+    }
+    eprintln!("checked {lit} lit floor pixels (worst {:.3}% off) and {shadowed} shadowed ones", worst * 100.0);
+    assert!(lit > 1500, "only {lit} lit floor pixels were checked");
+    assert!(shadowed > 200, "only {shadowed} shadowed floor pixels were checked");
+    // The walls are outside the cone: no direct light reaches them.
+    for i in 0..(o.width * o.height) as usize {
+        let n = Vec3::from(px3(&o.normal, i));
+        if n.x.abs() > 0.99 || n.z.abs() > 0.99 {
+            let p = Vec3::from(px3(&o.position, i));
+            let on_wall = p.x < 1e-3 || p.x > 0.549 || p.z > 0.559;
+            if on_wall {
+                assert_eq!(px3(&o.direct, i), [0.0; 3], "wall pixel {i} at {p} is lit directly");
+            }
+        }
+    }
+}
+
+#[test]
+fn corner_under_a_sun_receives_e_cos_theta_everywhere() {
+    let run = render_checked(&["--scene", "corner", "--size", "256x160", "--frames", "1", "--warmup", "0"]);
+    let o = &run.outputs;
+    let expected = std::f32::consts::FRAC_1_SQRT_2; // E_L = 1, cos 45° on both planes
+    let mut checked = 0;
+    for i in 0..(o.width * o.height) as usize {
+        if o.normal[3 * i..3 * i + 3] == [0.0; 3] {
+            assert_eq!(px3(&o.direct, i), [0.0; 3], "background pixel {i} has irradiance");
+            continue;
+        }
+        let e = px3(&o.direct, i);
+        for c in e {
+            assert!((c - expected).abs() < 0.01 * expected, "pixel {i}: {e:?}, expected {expected}");
+        }
+        checked += 1;
+    }
+    assert!(checked > 5000, "only {checked} pixels covered");
+}
+
+#[test]
+fn corner_under_a_point_light_is_unshadowed_on_every_cube_face() {
+    // A point light inside the corner: every floor and wall point sees it, so
+    // any darkening would be a wrong cube face or a biased lookup.
+    let light_pos = Vec3::new(0.3, 0.25, 0.5);
+    let light = Light::Point { position: light_pos, intensity: Vec3::ONE };
+    let scene = Scene::load("corner").unwrap();
+    let gpu =
+        vplab::vk::Gpu::new(&vplab::vk::GpuOptions { validation: vplab::vk::Validation::IfAvailable, device: None }).unwrap();
+    let camera = scene.camera.unwrap();
+    let settings = vplab::renderer::Settings { width: 256, height: 160, shadow_size: 512, ..Default::default() };
+    let mut r = vplab::renderer::Renderer::new(&gpu, scene, light, camera, settings).unwrap();
+    r.render(1, 0).unwrap();
+    let o = r.read_back().unwrap();
+    drop(r);
+    gpu.wait_idle().unwrap();
+    assert_eq!(gpu.validation_errors(), 0);
+    assert!(gpu.live_allocations().is_empty());
+    assert!(vplab::render::non_finite(&o).is_empty());
+    let mut checked = 0;
+    for i in 0..(o.width * o.height) as usize {
+        let n = Vec3::from(px3(&o.normal, i));
+        if n == Vec3::ZERO {
+            continue;
+        }
+        let p = Vec3::from(px3(&o.position, i));
+        let to_light = light_pos - p;
+        let d2 = to_light.length_squared();
+        let expected = n.dot(to_light / d2.sqrt()).max(0.0) / d2;
+        let e = px3(&o.direct, i)[0];
+        assert!(e.is_finite());
+        // Skip the corner line itself, where the lookup offset of one plane
+        // reaches into the other.
+        if p.x.max(p.y) < 0.02 {
+            continue;
+        }
+        assert!((e - expected).abs() < 0.01 * expected, "pixel {i} at {p} (n {n}): {e}, expected {expected}");
+        checked += 1;
+    }
+    assert!(checked > 5000, "only {checked} pixels checked");
+}

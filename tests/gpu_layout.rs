@@ -1,0 +1,46 @@
+//! Every struct shared between Rust and GLSL has the layout the shader
+//! compiler gave its block: member offsets read from the SPIR-V.
+use std::mem::{offset_of, size_of};
+use vplab::gpu_types::{FrameUniforms, MaterialPush, ShadowPush};
+use vplab::vk::pipeline::spirv;
+use vplab::vk::reflect::member_offsets;
+
+fn offsets(shader: &str, block: &str) -> Vec<u32> {
+    member_offsets(&spirv(shader).unwrap(), block).unwrap_or_else(|| panic!("{shader} has no block {block}"))
+}
+
+#[test]
+fn frame_uniforms_match_every_shader_that_reads_them() {
+    let rust = vec![
+        offset_of!(FrameUniforms, view_proj),
+        offset_of!(FrameUniforms, light_view_proj),
+        offset_of!(FrameUniforms, camera_position),
+        offset_of!(FrameUniforms, light_position),
+        offset_of!(FrameUniforms, light_direction),
+        offset_of!(FrameUniforms, light_color),
+        offset_of!(FrameUniforms, shadow),
+        offset_of!(FrameUniforms, params),
+        offset_of!(FrameUniforms, sizes),
+    ]
+    .into_iter()
+    .map(|o| o as u32)
+    .collect::<Vec<_>>();
+    for shader in ["gbuffer.vert", "shadow.vert", "direct.frag", "composite.frag"] {
+        assert_eq!(offsets(shader, "FrameUniforms"), rust, "{shader}");
+    }
+    // The last member is a uvec4: the block ends 16 bytes after it.
+    assert_eq!(size_of::<FrameUniforms>(), *rust.last().unwrap() as usize + 16);
+}
+
+#[test]
+fn push_constants_match() {
+    assert_eq!(offsets("gbuffer.frag", "MaterialPush"), vec![offset_of!(MaterialPush, base_color) as u32]);
+    assert_eq!(size_of::<MaterialPush>(), 16);
+    assert_eq!(offsets("shadow.vert", "ShadowPush"), vec![offset_of!(ShadowPush, layer) as u32]);
+    assert_eq!(size_of::<ShadowPush>(), 4);
+}
+
+#[test]
+fn reflection_finds_nothing_for_unknown_blocks() {
+    assert_eq!(member_offsets(&spirv("gbuffer.vert").unwrap(), "NoSuchBlock"), None);
+}
