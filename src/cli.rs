@@ -69,6 +69,21 @@ fn parse_positive_f32(s: &str) -> std::result::Result<f32, String> {
     }
 }
 
+/// How final.png is exposed (EXR outputs are never affected).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Exposure {
+    Auto,
+    Fixed(f32),
+}
+
+fn parse_exposure(s: &str) -> std::result::Result<Exposure, String> {
+    if s == "auto" {
+        Ok(Exposure::Auto)
+    } else {
+        parse_positive_f32(s).map(Exposure::Fixed).map_err(|e| format!("{e} or 'auto'"))
+    }
+}
+
 fn parse_nonneg_f32(s: &str) -> std::result::Result<f32, String> {
     match s.parse::<f32>() {
         Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
@@ -133,9 +148,9 @@ pub struct RenderArgs {
     /// Camera EYE:TARGET[:FOV] replacing the scene's: vertical field of view in degrees (default 45).
     #[arg(long)]
     pub camera: Option<String>,
-    /// Multiplier on radiance before the tone map.
-    #[arg(long, default_value_t = 1.0, value_parser = parse_positive_f32)]
-    pub exposure: f32,
+    /// Multiplier on radiance before the tone map, or auto: the 95th percentile of directly lit radiance maps to 0.8.
+    #[arg(long, default_value = "auto", value_parser = parse_exposure)]
+    pub exposure: Exposure,
     /// Shadow lookup offset along the surface normal, in shadow-map texels.
     #[arg(long, default_value_t = 1.5, value_parser = parse_nonneg_f32)]
     pub shadow_normal_offset: f32,

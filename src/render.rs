@@ -1,6 +1,6 @@
 //! `vplab render`: load the scene, render K frames after W warm-up, read the
 //! outputs back, and write them (SPEC §2).
-use crate::cli::RenderArgs;
+use crate::cli::{Exposure, RenderArgs};
 use crate::output::{write_exr, write_json, write_png};
 use crate::renderer::{
     Outputs, Renderer, Settings, ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT,
@@ -104,7 +104,10 @@ pub fn render(args: &RenderArgs, validation: Validation, quiet: bool) -> Result<
         width: args.size.0,
         height: args.size.1,
         shadow_size: args.shadow_size,
-        exposure: args.exposure,
+        exposure: match args.exposure {
+            Exposure::Fixed(e) => e,
+            Exposure::Auto => 1.0,
+        },
         shadow_normal_offset: args.shadow_normal_offset,
         ..Settings::default()
     };
@@ -126,7 +129,6 @@ pub fn render(args: &RenderArgs, validation: Validation, quiet: bool) -> Result<
         "light_source": if args.sun.is_some() || args.spot.is_some() { "command line" } else if scene.lights.is_empty() { "default sun" } else { "scene" },
         "camera": { "eye": camera.eye.to_array(), "target": camera.target.to_array(), "up": camera.up.to_array(), "yfov_deg": camera.yfov.to_degrees() },
         "builtin_cornell_light": if args.scene == "cornell" { light_json(&builtin::cornell_light()) } else { serde_json::Value::Null },
-        "exposure": settings.exposure,
         "tone_map": "ACES (Narkowicz fit), sRGB",
         "shadow_size": settings.shadow_size,
         "shadow_normal_offset_texels": settings.shadow_normal_offset,
@@ -140,6 +142,14 @@ pub fn render(args: &RenderArgs, validation: Validation, quiet: bool) -> Result<
         },
     });
     let mut renderer = Renderer::new(&gpu, scene, light, camera, settings)?;
+    let exposure = match args.exposure {
+        Exposure::Fixed(e) => e,
+        Exposure::Auto => renderer.auto_expose()?,
+    };
+    let mut parameters = parameters;
+    parameters["exposure"] = json!(exposure);
+    parameters["exposure_mode"] =
+        json!(if args.exposure == Exposure::Auto { "auto (95th percentile of direct radiance → 0.8)" } else { "fixed" });
     let frames = renderer.render(args.frames, args.warmup)?;
     let outputs = renderer.read_back()?;
     drop(renderer);

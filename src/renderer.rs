@@ -90,7 +90,7 @@ pub struct Renderer {
     gpu_scene: GpuScene,
     _frame_layout: SetLayout,
     frame_sets: DescriptorSets,
-    _frame_ubo: Buffer,
+    frame_ubo: Buffer,
     pub position: Image,
     pub normal: Image,
     pub albedo: Image,
@@ -228,7 +228,7 @@ impl Renderer {
             gpu_scene,
             _frame_layout: frame_layout,
             frame_sets,
-            _frame_ubo: frame_ubo,
+            frame_ubo,
             position,
             normal,
             albedo,
@@ -319,6 +319,37 @@ impl Renderer {
         }
         results.sort_by_key(|(i, _)| *i);
         Ok(results.into_iter().map(|(_, s)| s).collect())
+    }
+
+    /// Sets the exposure of final.png from the next frame on. Call between
+    /// `render` calls only: no frame may be in flight.
+    pub fn set_exposure(&mut self, exposure: f32) {
+        self.settings.exposure = exposure;
+        self.uniforms.params[0] = exposure;
+        self.frame_ubo.write(0, &[self.uniforms]);
+    }
+
+    /// Renders one unmeasured frame and sets the exposure that maps the 95th
+    /// percentile of directly lit outgoing radiance (luminance) to 0.8;
+    /// returns it (1 when nothing is lit).
+    pub fn auto_expose(&mut self) -> Result<f32> {
+        self.render(1, 0)?;
+        let o = self.read_back()?;
+        let mut lum: Vec<f32> = (0..(o.width * o.height) as usize)
+            .map(|i| {
+                let c = |k: usize| o.albedo[3 * i + k] * o.direct[3 * i + k] / std::f32::consts::PI;
+                0.2126 * c(0) + 0.7152 * c(1) + 0.0722 * c(2)
+            })
+            .filter(|&l| l > 0.0 && l.is_finite())
+            .collect();
+        let exposure = if lum.is_empty() {
+            1.0
+        } else {
+            lum.sort_by(f32::total_cmp);
+            0.8 / lum[(lum.len() - 1) * 95 / 100]
+        };
+        self.set_exposure(exposure);
+        Ok(exposure)
     }
 
     /// Copies the output images to the host and converts them to RGB.
