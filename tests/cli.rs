@@ -86,3 +86,21 @@ fn user_errors_are_one_sentence_and_a_non_zero_exit() {
         assert!(stderr.contains(needle), "{args:?}: stderr does not mention '{needle}':\n{stderr}\nstdout:\n{stdout}");
     }
 }
+
+#[test]
+fn a_missing_vulkan_driver_is_one_sentence() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_vplab"))
+        .args(["render", "--size", "8x8", "--out", "o"])
+        .env("VK_DRIVER_FILES", dir.path().join("no-such-icd.json"))
+        .env("VK_ICD_FILENAMES", dir.path().join("no-such-icd.json"))
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_ne!(out.status.code(), Some(0));
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let last = stderr.lines().last().unwrap_or_default();
+    assert!(last.starts_with("vplab: ") && last.contains("Vulkan"), "{stderr}");
+    assert!(!dir.path().join("o").exists(), "outputs were written without a device");
+}

@@ -95,9 +95,10 @@ unsafe extern "system" fn debug_callback(
         CStr::from_ptr((*data).p_message).to_string_lossy()
     };
     let is_validation = kind.intersects(vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION);
+    let source = if is_validation { "validation" } else { "loader/driver" };
     if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
         counts.errors.fetch_add(1, Ordering::Relaxed);
-        eprintln!("vulkan validation error: {message}");
+        eprintln!("vulkan {source} error: {message}");
     } else if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING) && is_validation {
         counts.warnings.fetch_add(1, Ordering::Relaxed);
         eprintln!("vulkan validation warning: {message}");
@@ -269,6 +270,7 @@ impl Gpu {
             frame: AtomicU64::new(0),
         };
         gpu.set_name(gpu.queue, "main_queue");
+        gpu.set_name(gpu.device.handle(), &format!("device {}", gpu.info.name));
         Ok(Arc::new(gpu))
     }
 
