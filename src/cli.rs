@@ -42,24 +42,23 @@ impl Technique {
     }
 }
 
+/// `AxB` with both numbers in 1..=max; `form` names the two for messages.
+fn parse_pair(s: &str, form: &str, max: u32) -> std::result::Result<(u32, u32), String> {
+    let parse = |v: &str| v.trim().parse::<u32>().ok().filter(|&n| (1..=max).contains(&n));
+    match s.split_once(['x', 'X']).map(|(a, b)| (parse(a), parse(b))) {
+        Some((Some(a), Some(b))) => Ok((a, b)),
+        _ => Err(format!("expected {form} with both numbers in 1..={max}, got '{s}'")),
+    }
+}
+
 /// `WxH`, both in 1..=16384.
 pub fn parse_size(s: &str) -> std::result::Result<(u32, u32), String> {
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("expected WxH, got '{s}'"))?;
-    let parse = |v: &str| v.trim().parse::<u32>().ok().filter(|&n| (1..=16384).contains(&n));
-    match (parse(w), parse(h)) {
-        (Some(w), Some(h)) => Ok((w, h)),
-        _ => Err(format!("expected WxH with W and H in 1..=16384, got '{s}'")),
-    }
+    parse_pair(s, "WxH", 16384)
 }
 
 /// `NxM` interleaving pattern: N columns by M rows, both in 1..=64.
 pub fn parse_pattern(s: &str) -> std::result::Result<(u32, u32), String> {
-    let (n, m) = s.split_once(['x', 'X']).ok_or_else(|| format!("expected NxM, got '{s}'"))?;
-    let parse = |v: &str| v.trim().parse::<u32>().ok().filter(|&k| (1..=64).contains(&k));
-    match (parse(n), parse(m)) {
-        (Some(n), Some(m)) => Ok((n, m)),
-        _ => Err(format!("expected NxM with N and M in 1..=64, got '{s}'")),
-    }
+    parse_pair(s, "NxM", 64)
 }
 
 fn parse_positive_f32(s: &str) -> std::result::Result<f32, String> {

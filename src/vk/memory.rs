@@ -9,6 +9,19 @@ use gpu_allocator::MemoryLocation;
 use std::cell::Cell;
 use std::sync::Arc;
 
+/// A named allocation (the name shows in leak reports).
+fn allocate(
+    gpu: &Gpu,
+    name: &str,
+    requirements: vk::MemoryRequirements,
+    location: MemoryLocation,
+    linear: bool,
+) -> Result<Allocation> {
+    let desc =
+        AllocationCreateDesc { name, requirements, location, linear, allocation_scheme: AllocationScheme::GpuAllocatorManaged };
+    Ok(gpu.allocator().allocate(&desc)?)
+}
+
 pub struct Buffer {
     gpu: Arc<Gpu>,
     pub handle: vk::Buffer,
@@ -22,20 +35,9 @@ impl Buffer {
         let info = vk::BufferCreateInfo::default().size(size.max(4)).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE);
         let handle = unsafe { gpu.device.create_buffer(&info, None) }?;
         let requirements = unsafe { gpu.device.get_buffer_memory_requirements(handle) };
-        let allocation = gpu.allocator().allocate(&AllocationCreateDesc {
-            name,
-            requirements,
-            location,
-            linear: true,
-            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-        });
-        let allocation = match allocation {
-            Ok(a) => a,
-            Err(e) => {
-                unsafe { gpu.device.destroy_buffer(handle, None) };
-                return Err(e.into());
-            }
-        };
+        let allocation = allocate(gpu, name, requirements, location, true).inspect_err(|_| unsafe {
+            gpu.device.destroy_buffer(handle, None);
+        })?;
         unsafe { gpu.device.bind_buffer_memory(handle, allocation.memory(), allocation.offset()) }?;
         gpu.set_name(handle, name);
         Ok(Buffer { gpu: gpu.clone(), handle, allocation: Some(allocation), size, name: name.into() })
@@ -134,20 +136,9 @@ impl Image {
             .initial_layout(vk::ImageLayout::UNDEFINED);
         let handle = unsafe { gpu.device.create_image(&info, None) }?;
         let requirements = unsafe { gpu.device.get_image_memory_requirements(handle) };
-        let allocation = gpu.allocator().allocate(&AllocationCreateDesc {
-            name,
-            requirements,
-            location: MemoryLocation::GpuOnly,
-            linear: false,
-            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-        });
-        let allocation = match allocation {
-            Ok(a) => a,
-            Err(e) => {
-                unsafe { gpu.device.destroy_image(handle, None) };
-                return Err(e.into());
-            }
-        };
+        let allocation = allocate(gpu, name, requirements, MemoryLocation::GpuOnly, false).inspect_err(|_| unsafe {
+            gpu.device.destroy_image(handle, None);
+        })?;
         unsafe { gpu.device.bind_image_memory(handle, allocation.memory(), allocation.offset()) }?;
         gpu.set_name(handle, name);
         let aspect = if is_depth_format(desc.format) { vk::ImageAspectFlags::DEPTH } else { vk::ImageAspectFlags::COLOR };

@@ -8,6 +8,19 @@ use crate::Result;
 use ash::vk;
 use std::sync::Arc;
 
+/// An attachment cleared on load, stored, and kept in `layout` throughout.
+fn attachment(format: vk::Format, layout: vk::ImageLayout) -> vk::AttachmentDescription {
+    vk::AttachmentDescription::default()
+        .format(format)
+        .samples(vk::SampleCountFlags::TYPE_1)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(layout)
+        .final_layout(layout)
+}
+
 pub struct RenderTarget {
     pub render_pass: Owned<vk::RenderPass>,
     pub framebuffer: Owned<vk::Framebuffer>,
@@ -30,17 +43,7 @@ impl RenderTarget {
             _ => img.view,
         };
         for img in colors {
-            attachments.push(
-                vk::AttachmentDescription::default()
-                    .format(img.desc.format)
-                    .samples(vk::SampleCountFlags::TYPE_1)
-                    .load_op(vk::AttachmentLoadOp::CLEAR)
-                    .store_op(vk::AttachmentStoreOp::STORE)
-                    .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-                    .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-                    .initial_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                    .final_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL),
-            );
+            attachments.push(attachment(img.desc.format, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL));
             views.push(view_of(img));
             clear.push(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } });
         }
@@ -52,17 +55,7 @@ impl RenderTarget {
             layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
         };
         if let Some(img) = depth {
-            attachments.push(
-                vk::AttachmentDescription::default()
-                    .format(img.desc.format)
-                    .samples(vk::SampleCountFlags::TYPE_1)
-                    .load_op(vk::AttachmentLoadOp::CLEAR)
-                    .store_op(vk::AttachmentStoreOp::STORE)
-                    .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-                    .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-                    .initial_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
-                    .final_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL),
-            );
+            attachments.push(attachment(img.desc.format, vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
             views.push(view_of(img));
             clear.push(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } });
         }
