@@ -155,7 +155,14 @@ impl Gpu {
         let app =
             vk::ApplicationInfo::default().application_name(app_name).engine_name(app_name).api_version(vk::API_VERSION_1_2);
         let layer_ptrs: Vec<*const std::ffi::c_char> = if validation { vec![VALIDATION_LAYER.as_ptr()] } else { vec![] };
-        let ext_ptrs = [ash::ext::debug_utils::NAME.as_ptr()];
+        let mut ext_ptrs = vec![ash::ext::debug_utils::NAME.as_ptr()];
+        // With validation, also check synchronisation (barriers derived by
+        // `Image::transition`, hazards between frames in flight).
+        let sync_validation = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&sync_validation);
+        if validation {
+            ext_ptrs.push(ash::ext::validation_features::NAME.as_ptr());
+        }
         let counts = Box::new(MessageCounts::default());
         let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
             .message_severity(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING)
@@ -166,11 +173,14 @@ impl Gpu {
             )
             .pfn_user_callback(Some(debug_callback))
             .user_data(&*counts as *const MessageCounts as *mut c_void);
-        let instance_info = vk::InstanceCreateInfo::default()
+        let mut instance_info = vk::InstanceCreateInfo::default()
             .application_info(&app)
             .enabled_layer_names(&layer_ptrs)
             .enabled_extension_names(&ext_ptrs)
             .push_next(&mut messenger_info);
+        if validation {
+            instance_info = instance_info.push_next(&mut features);
+        }
         let instance = unsafe { entry.create_instance(&instance_info, None) }.map_err(|e| match e {
             vk::Result::ERROR_INCOMPATIBLE_DRIVER | vk::Result::ERROR_INITIALIZATION_FAILED => {
                 Error::NoVulkan(format!("vkCreateInstance: {e}"))

@@ -15,6 +15,7 @@ pub fn render_checked(args: &[&str]) -> RenderRun {
     let args = RenderArgs::parse_args(args).expect("test arguments parse");
     let run = render(&args, Validation::IfAvailable, true).unwrap_or_else(|e| panic!("render failed: {e}"));
     assert_eq!(run.validation_errors, 0, "validation errors were reported (see stderr)");
+    assert_eq!(run.validation_warnings, 0, "validation warnings were reported (see stderr)");
     assert!(run.leaked.is_empty(), "GPU allocations leaked: {:?}", run.leaked);
     assert!(non_finite(&run.outputs).is_empty(), "non-finite outputs: {:?}", non_finite(&run.outputs));
     run
