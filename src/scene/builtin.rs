@@ -191,6 +191,7 @@ mod tests {
     #[test]
     fn cornell_walls_face_inward_and_blocks_outward() {
         let s = cornell_box();
+        s.validate().unwrap();
         assert_eq!(s.triangle_count(), 5 * 2 + 2 * 5 * 2);
         check_normals_face(&s, Vec3::ZERO);
         // Floor normal is +y, ceiling -y, green wall (x = 0) +x.
@@ -211,6 +212,7 @@ mod tests {
     #[test]
     fn corner_is_two_unit_quads() {
         let s = corner();
+        s.validate().unwrap();
         assert_eq!(s.triangle_count(), 4);
         check_normals_face(&s, Vec3::ZERO);
         assert_eq!(s.normals[0], [0.0, 1.0, 0.0]);

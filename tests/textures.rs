@@ -1,0 +1,111 @@
+//! baseColorTexture reaches the G-buffer: a quad textured with four sRGB
+//! colours (an external PNG), times baseColorFactor, must appear in
+//! albedo.exr as the linear colours, on the right quadrants. No shared scene
+//! has a base-colour texture, so this is the GPU path's only check
+//! (upload, mip chain by blits, sRGB decode, glTF's top-left uv origin).
+mod common;
+use common::{px3, render_checked};
+
+fn srgb_to_linear(c: u8) -> f32 {
+    let c = c as f32 / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+const QUADRANTS: [[u8; 3]; 4] = [[255, 0, 0], [0, 255, 0], [0, 0, 255], [128, 128, 128]]; // TL, TR, BL, BR
+const FACTOR: [f32; 3] = [1.0, 0.5, 1.0];
+
+fn write_scene(dir: &std::path::Path) -> std::path::PathBuf {
+    // 16x16 texture, four 8x8 quadrants.
+    let img = image::RgbImage::from_fn(16, 16, |x, y| image::Rgb(QUADRANTS[(x / 8 + 2 * (y / 8)) as usize]));
+    img.save(dir.join("quadrants.png")).unwrap();
+    let positions: [[f32; 3]; 4] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+    let normals = [[0.0f32, 0.0, 1.0]; 4];
+    // glTF's uv origin is the image's top-left corner.
+    let uvs: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
+    let indices: [u16; 6] = [0, 1, 2, 0, 2, 3];
+    let mut bin = Vec::new();
+    positions
+        .iter()
+        .flatten()
+        .chain(normals.iter().flatten())
+        .chain(uvs.iter().flatten())
+        .for_each(|f| bin.extend(f.to_le_bytes()));
+    indices.iter().for_each(|i| bin.extend(i.to_le_bytes()));
+    std::fs::write(dir.join("quad.bin"), &bin).unwrap();
+    let gltf = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0]}], "scene": 0,
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, "indices": 3, "material": 0}]}],
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [FACTOR[0], FACTOR[1], FACTOR[2], 1.0], "baseColorTexture": {"index": 0}}}],
+        "textures": [{"source": 0}],
+        "images": [{"uri": "quadrants.png"}],
+        "buffers": [{"uri": "quad.bin", "byteLength": bin.len()}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 48},
+            {"buffer": 0, "byteOffset": 48, "byteLength": 48},
+            {"buffer": 0, "byteOffset": 96, "byteLength": 32},
+            {"buffer": 0, "byteOffset": 128, "byteLength": 12}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
+            {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
+            {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
+            {"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}
+        ]
+    });
+    let path = dir.join("quad.gltf");
+    std::fs::write(&path, serde_json::to_vec_pretty(&gltf).unwrap()).unwrap();
+    path
+}
+
+#[test]
+fn base_color_texture_times_factor_lands_in_the_albedo_buffer() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_scene(dir.path());
+    let run = render_checked(&[
+        "--scene",
+        path.to_str().unwrap(),
+        "--size",
+        "200x200",
+        "--frames",
+        "1",
+        "--warmup",
+        "0",
+        "--camera",
+        "0.5,0.5,2:0.5,0.5,0:30",
+        "--sun",
+        "0,0,-1:1",
+    ]);
+    let o = &run.outputs;
+    let mut checked = [0usize; 4];
+    for i in 0..(o.width * o.height) as usize {
+        if o.normal[3 * i + 2] < 0.5 {
+            continue;
+        }
+        let p = px3(&o.position, i);
+        let (u, v) = (p[0], 1.0 - p[1]);
+        // Stay clear of the quadrant borders, where filtering mixes colours.
+        if [u, v].iter().any(|&t| !(0.05..=0.95).contains(&t) || (t - 0.5).abs() < 0.08) {
+            continue;
+        }
+        let q = (u >= 0.5) as usize + 2 * (v >= 0.5) as usize;
+        let expected: Vec<f32> = (0..3).map(|c| srgb_to_linear(QUADRANTS[q][c]) * FACTOR[c]).collect();
+        let got = px3(&o.albedo, i);
+        for c in 0..3 {
+            // albedo is stored in 8 bits: half a step of rounding, plus one of filtering.
+            assert!(
+                (got[c] - expected[c]).abs() <= 1.5 / 255.0,
+                "pixel {i} (uv {u:.2},{v:.2}): albedo {got:?}, expected {expected:?}"
+            );
+        }
+        // Facing the sun: direct irradiance 1.
+        assert!((px3(&o.direct, i)[0] - 1.0).abs() < 1e-3);
+        checked[q] += 1;
+    }
+    assert!(checked.iter().all(|&n| n > 500), "pixels checked per quadrant: {checked:?}");
+}
