@@ -23,7 +23,9 @@ void main() {
     float len = length(n);
     // Zero-length (degenerate) interpolated normals fall back to the
     // geometric normal of the triangle.
-    n = len > 1e-12 ? n / len : normalize(cross(dFdx(v_position), dFdy(v_position)));
+    // Derivatives in uniform control flow, used only where needed.
+    vec3 geometric = normalize(cross(dFdx(v_position), dFdy(v_position)));
+    n = len > 1e-12 ? n / len : geometric;
     if (any(isnan(n))) n = normalize(to_eye);
     // Scenes are double-sided: the normal faces the viewer.
     if (dot(n, to_eye) < 0.0) n = -n;

@@ -130,7 +130,7 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=100000))]
     pub frames: u32,
     /// Warm-up frames W, rendered but not measured.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=100000))]
     pub warmup: u32,
     /// Output folder.
     #[arg(long, default_value = "out")]
@@ -144,6 +144,9 @@ pub struct RenderArgs {
     /// Spot light POS:DIR:ANGLE[:I] replacing the scene's: outer half-angle in degrees, I the intensity (scalar or r,g,b; default 1).
     #[arg(long)]
     pub spot: Option<String>,
+    /// Point light POS[:I] replacing the scene's: I the radiant intensity (scalar or r,g,b; default 1).
+    #[arg(long, conflicts_with_all = ["sun", "spot"])]
+    pub point: Option<String>,
     /// Camera EYE:TARGET[:FOV] replacing the scene's: vertical field of view in degrees (default 45).
     #[arg(long)]
     pub camera: Option<String>,

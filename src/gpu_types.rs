@@ -1,10 +1,12 @@
 //! Structs shared between Rust and GLSL, `#[repr(C)]` with std140-compatible
 //! layouts (vec4-sized members only, so no implicit padding). The test in
 //! tests/gpu_layout.rs checks each against the SPIR-V member offsets.
+//! `bytemuck::Pod` proves there is no padding to leak into push constants
+//! or buffers.
 
 /// `FrameUniforms` of shaders/common/frame.glsl.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct FrameUniforms {
     pub view_proj: [[f32; 4]; 4],
     pub light_view_proj: [[[f32; 4]; 4]; 6],
@@ -19,14 +21,14 @@ pub struct FrameUniforms {
 
 /// `MaterialPush` of shaders/gbuffer.frag.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct MaterialPush {
     pub base_color: [f32; 4],
 }
 
 /// `ShadowPush` of shaders/shadow.vert.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct ShadowPush {
     pub layer: u32,
 }

@@ -39,6 +39,8 @@ pub fn prepare_scene(args: &RenderArgs, quiet: bool) -> Result<(Scene, Light, Ca
         scene::parse_sun(s)?
     } else if let Some(s) = &args.spot {
         scene::parse_spot(s)?
+    } else if let Some(s) = &args.point {
+        scene::parse_point(s)?
     } else if let Some(l) = scene.lights.first() {
         *l
     } else {
@@ -126,7 +128,7 @@ pub fn render(args: &RenderArgs, validation: Validation, quiet: bool) -> Result<
         "frames": args.frames,
         "warmup": args.warmup,
         "light": light_json(&light),
-        "light_source": if args.sun.is_some() || args.spot.is_some() { "command line" } else if scene.lights.is_empty() { "default sun" } else { "scene" },
+        "light_source": if args.sun.is_some() || args.spot.is_some() || args.point.is_some() { "command line" } else if scene.lights.is_empty() { "default sun" } else { "scene" },
         "camera": { "eye": camera.eye.to_array(), "target": camera.target.to_array(), "up": camera.up.to_array(), "yfov_deg": camera.yfov.to_degrees() },
         "builtin_cornell_light": if args.scene == "cornell" { light_json(&builtin::cornell_light()) } else { serde_json::Value::Null },
         "tone_map": "ACES (Narkowicz fit), sRGB",

@@ -19,13 +19,15 @@ use std::sync::Arc;
 pub const FRAMES_IN_FLIGHT: usize = 2;
 
 /// Formats of the images between passes (the smallest that keep the error
-/// down: position needs float32 on large scenes; normals and irradiance fit
-/// half floats; albedo is 8-bit like the textures it comes from).
+/// down: position needs float32 on large scenes; normals fit half floats;
+/// irradiance is float32 because physical units overflow half floats (a sun
+/// of 10⁵ lux, 65504 being the largest half); albedo is 8-bit like the
+/// textures it comes from).
 pub const POSITION_FORMAT: avk::Format = avk::Format::R32G32B32A32_SFLOAT;
 pub const NORMAL_FORMAT: avk::Format = avk::Format::R16G16B16A16_SFLOAT;
 pub const ALBEDO_FORMAT: avk::Format = avk::Format::R8G8B8A8_UNORM;
 pub const DEPTH_FORMAT: avk::Format = avk::Format::D32_SFLOAT;
-pub const IRRADIANCE_FORMAT: avk::Format = avk::Format::R16G16B16A16_SFLOAT;
+pub const IRRADIANCE_FORMAT: avk::Format = avk::Format::R32G32B32A32_SFLOAT;
 pub const FINAL_FORMAT: avk::Format = avk::Format::R8G8B8A8_SRGB;
 
 #[derive(Clone, Debug, serde::Serialize)]
@@ -141,7 +143,7 @@ pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Setting
         light_position: position,
         light_direction: direction,
         light_color: color,
-        shadow: [s.shadow_normal_offset, frustum.texel_size, s.direct_min_distance * diagonal, 0.0],
+        shadow: [s.shadow_normal_offset, frustum.texel_size, s.direct_min_distance * diagonal, frustum.view_proj.len() as f32],
         params: [s.exposure, diagonal, 0.0, 0.0],
         sizes: [s.width, s.height, s.shadow_size, s.shadow_size],
     }
@@ -189,7 +191,7 @@ impl Renderer {
             settings.shadow_size,
             avk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | avk::ImageUsageFlags::SAMPLED,
         );
-        shadow_desc.layers = if matches!(light, Light::Point { .. }) { 6 } else { 1 };
+        shadow_desc.layers = view::shadow_layers(&light);
         shadow_desc.array = true;
         let shadow_map = Image::new(gpu, "shadow.map", shadow_desc)?;
         let direct = target(gpu, "direct.irradiance", IRRADIANCE_FORMAT, w, h, none)?;
@@ -358,8 +360,8 @@ impl Renderer {
         let (w, h) = (self.settings.width, self.settings.height);
         let images: [(&Image, u64); 6] = [
             (&self.final_color, 4),
-            (&self.direct, 8),
-            (&self.indirect, 8),
+            (&self.direct, 16),
+            (&self.indirect, 16),
             (&self.position, 16),
             (&self.normal, 8),
             (&self.albedo, 4),
@@ -398,6 +400,21 @@ impl Renderer {
                     )
                 };
             }
+            // Make the copies visible to the host (a fence alone does not).
+            let to_host = avk::MemoryBarrier::default()
+                .src_access_mask(avk::AccessFlags::TRANSFER_WRITE)
+                .dst_access_mask(avk::AccessFlags::HOST_READ);
+            unsafe {
+                gpu.device.cmd_pipeline_barrier(
+                    cb,
+                    avk::PipelineStageFlags::TRANSFER,
+                    avk::PipelineStageFlags::HOST,
+                    avk::DependencyFlags::empty(),
+                    &[to_host],
+                    &[],
+                    &[],
+                )
+            };
             crate::frame::end_label(gpu, cb);
         })?;
         let rgba8 = |b: &Buffer| b.read_bytes().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect::<Vec<u8>>();
@@ -419,8 +436,8 @@ impl Renderer {
             width: w,
             height: h,
             final_rgb8: rgba8(&buffers[0]),
-            direct: half4(&buffers[1]),
-            indirect: half4(&buffers[2]),
+            direct: float4(&buffers[1]),
+            indirect: float4(&buffers[2]),
             position: float4(&buffers[3]),
             normal: half4(&buffers[4]),
             albedo: unorm8(&buffers[5]),

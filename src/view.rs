@@ -63,36 +63,58 @@ pub fn light_frustum(light: &Light, bounds: &Aabb, shadow_size: u32) -> LightFru
                 lo = lo.min(v);
                 hi = hi.max(v);
             }
-            // One texel of margin so that PCF taps at the edge stay inside.
+            // Two texels of margin so that PCF taps at the edge stay inside.
             let width = (hi.x - lo.x).max(hi.y - lo.y).max(1e-6);
             let pad = width / size * 2.0;
             let proj = Mat4::orthographic_rh(lo.x - pad, hi.x + pad, lo.y - pad, hi.y + pad, -hi.z - pad, -lo.z + pad);
             LightFrustum { view_proj: vec![proj * view], texel_size: (width + 2.0 * pad) / size }
         }
-        Light::Spot { position, direction, outer_cone, .. } => {
-            let fov = (2.0 * outer_cone * 1.02).clamp(1f32.to_radians(), 170f32.to_radians());
+        Light::Spot { position, direction, outer_cone, .. } if shadow_layers(light) == 1 => {
+            let fov = (2.0 * outer_cone * 1.02).max(1f32.to_radians());
             let view = Mat4::look_at_rh(position, position + direction, up_for(direction));
             let (near, far) = depth_range(&view, bounds, 1e-3);
             let proj = Mat4::perspective_rh(fov, 1.0, near, far);
             LightFrustum { view_proj: vec![proj * view], texel_size: 2.0 * (fov * 0.5).tan() / size }
         }
-        Light::Point { position, .. } => {
-            let faces = [
-                (Vec3::X, Vec3::NEG_Y),
-                (Vec3::NEG_X, Vec3::NEG_Y),
-                (Vec3::Y, Vec3::Z),
-                (Vec3::NEG_Y, Vec3::NEG_Z),
-                (Vec3::Z, Vec3::NEG_Y),
-                (Vec3::NEG_Z, Vec3::NEG_Y),
-            ];
-            let far = bounds.corners().iter().map(|c| (*c - position).length()).fold(0.0, f32::max) * 1.01;
-            let far = far.max(1e-6);
-            let near = far * 1e-3;
-            let proj = Mat4::perspective_rh(std::f32::consts::FRAC_PI_2, 1.0, near, far);
-            let view_proj = faces.iter().map(|&(dir, up)| proj * Mat4::look_at_rh(position, position + dir, up)).collect();
-            LightFrustum { view_proj, texel_size: 2.0 / size }
-        }
+        Light::Spot { position, .. } | Light::Point { position, .. } => cube_frustum(position, bounds, size),
     }
+}
+
+/// Widest spot cone (half-angle) one perspective shadow map covers well;
+/// wider spots use the six cube faces of a point light.
+pub const MAX_SINGLE_MAP_SPOT_CONE_DEG: f32 = 60.0;
+
+/// Shadow-map layers a light needs: six cube faces for a point light or a
+/// spot wider than `MAX_SINGLE_MAP_SPOT_CONE_DEG`, else one.
+pub fn shadow_layers(light: &Light) -> u32 {
+    match *light {
+        Light::Directional { .. } => 1,
+        Light::Spot { outer_cone, .. } if outer_cone <= MAX_SINGLE_MAP_SPOT_CONE_DEG.to_radians() => 1,
+        _ => 6,
+    }
+}
+
+/// Six cube faces (+x, -x, +y, -y, +z, -z, the order shaders/common/lighting.glsl
+/// selects them in), each a little wider than 90° so that the 3x3 PCF taps and
+/// the normal offset of a lookup near a seam stay inside its face.
+fn cube_frustum(position: Vec3, bounds: &Aabb, size: f32) -> LightFrustum {
+    const MARGIN_TEXELS: f32 = 4.0;
+    let faces = [
+        (Vec3::X, Vec3::NEG_Y),
+        (Vec3::NEG_X, Vec3::NEG_Y),
+        (Vec3::Y, Vec3::Z),
+        (Vec3::NEG_Y, Vec3::NEG_Z),
+        (Vec3::Z, Vec3::NEG_Y),
+        (Vec3::NEG_Z, Vec3::NEG_Y),
+    ];
+    let far = bounds.corners().iter().map(|c| (*c - position).length()).fold(0.0, f32::max) * 1.01;
+    let far = far.max(1e-6);
+    let near = far * 1e-3;
+    // tan(half-angle) such that the 90° face ends MARGIN_TEXELS inside the map.
+    let tan_half = size / (size - 2.0 * MARGIN_TEXELS);
+    let proj = Mat4::perspective_rh(2.0 * tan_half.atan(), 1.0, near, far);
+    let view_proj = faces.iter().map(|&(dir, up)| proj * Mat4::look_at_rh(position, position + dir, up)).collect();
+    LightFrustum { view_proj, texel_size: 2.0 * tan_half / size }
 }
 
 #[cfg(test)]

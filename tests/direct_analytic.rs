@@ -7,26 +7,48 @@ use common::{px3, render_checked, visible};
 use glam::Vec3;
 use vplab::scene::{builtin, Light, Scene};
 
-/// Spot irradiance I·cosθ/d² × the glTF cone falloff, computed here
+/// Irradiance I·cosθ/d² (× the glTF cone falloff for a spot), computed here
 /// independently of the shaders.
-fn spot_irradiance(p: Vec3, n: Vec3, light: &Light) -> f32 {
-    let Light::Spot { position, direction, intensity, inner_cone, outer_cone } = *light else { unreachable!() };
+fn point_or_spot_irradiance(p: Vec3, n: Vec3, light: &Light) -> f32 {
+    let (position, intensity, cone) = match *light {
+        Light::Spot { position, direction, intensity, inner_cone, outer_cone } => {
+            (position, intensity.x, Some((direction, inner_cone, outer_cone)))
+        }
+        Light::Point { position, intensity } => (position, intensity.x, None),
+        Light::Directional { .. } => unreachable!(),
+    };
     let to_light = position - p;
     let d2 = to_light.length_squared();
     let l = to_light / d2.sqrt();
-    let cd = direction.dot(-l);
-    let t = ((cd - outer_cone.cos()) / (inner_cone.cos() - outer_cone.cos())).clamp(0.0, 1.0);
-    intensity.x * t * t * n.dot(l).max(0.0) / d2
+    let falloff = match cone {
+        Some((direction, inner, outer)) => {
+            let t = ((direction.dot(-l) - outer.cos()) / (inner.cos() - outer.cos())).clamp(0.0, 1.0);
+            t * t
+        }
+        None => 1.0,
+    };
+    intensity * falloff * n.dot(l).max(0.0) / d2
 }
 
-#[test]
-fn cornell_floor_matches_the_spot_light_analytically() {
-    let run = render_checked(&["--scene", "cornell", "--size", "480x288", "--frames", "2", "--warmup", "1"]);
+fn light_position(light: &Light) -> Vec3 {
+    match *light {
+        Light::Spot { position, .. } | Light::Point { position, .. } => position,
+        Light::Directional { .. } => unreachable!(),
+    }
+}
+
+/// Renders the Cornell box with `extra` light arguments and checks every
+/// floor pixel: within 1% of the closed form where a ray cast says it is lit
+/// (and lit 1 cm around it), dark where it is occluded (and around it);
+/// penumbrae are skipped. Returns (lit, shadowed) pixel counts.
+fn check_cornell_floor(extra: &[&str], light: Light) -> (usize, usize) {
+    let mut args = vec!["--scene", "cornell", "--size", "480x288", "--frames", "2", "--warmup", "1"];
+    args.extend(extra);
+    let run = render_checked(&args);
     let scene = Scene::load("cornell").unwrap();
-    let light = builtin::cornell_light();
-    let Light::Spot { position: light_pos, .. } = light else { unreachable!() };
+    let light_pos = light_position(&light);
     let o = &run.outputs;
-    let max_e = builtin::CORNELL_SPOT_INTENSITY / (light_pos.y * light_pos.y);
+    let max_e = point_or_spot_irradiance(Vec3::new(light_pos.x, 0.0, light_pos.z), Vec3::Y, &light);
     let (mut lit, mut shadowed, mut worst) = (0, 0, 0.0f32);
     for i in 0..(o.width * o.height) as usize {
         let n = Vec3::from(px3(&o.normal, i));
@@ -35,38 +57,70 @@ fn cornell_floor_matches_the_spot_light_analytically() {
         if (n - Vec3::Y).length() > 1e-2 || p.y.abs() > 1e-4 {
             continue;
         }
-        let expected = spot_irradiance(p, Vec3::Y, &light);
+        let expected = point_or_spot_irradiance(p, Vec3::Y, &light);
         if expected < 0.02 * max_e {
             continue;
         }
         let e = px3(&o.direct, i)[0];
-        // Classify by ray casts from p and four points 1 cm around it: skip
-        // the penumbra, where the shadow map's filtering legitimately blurs.
         let probes = [Vec3::ZERO, Vec3::X, -Vec3::X, Vec3::Z, -Vec3::Z].map(|d| visible(&scene, p + d * 0.01, light_pos));
         if probes.iter().all(|&v| v) {
             let rel = (e - expected).abs() / expected;
             worst = worst.max(rel);
-            assert!(rel < 0.01, "pixel {i} at {p}: direct {e}, analytic {expected} ({:.2}% off)", rel * 100.0);
+            assert!(rel < 0.01, "{extra:?}: pixel {i} at {p}: direct {e}, analytic {expected} ({:.2}% off)", rel * 100.0);
             lit += 1;
         } else if probes.iter().all(|&v| !v) {
-            assert!(e < 0.01 * expected, "pixel {i} at {p} is behind a block but has irradiance {e} (unshadowed {expected})");
+            assert!(
+                e < 0.01 * expected,
+                "{extra:?}: pixel {i} at {p} is behind a block but has irradiance {e} (unshadowed {expected})"
+            );
             shadowed += 1;
         }
     }
-    eprintln!("checked {lit} lit floor pixels (worst {:.3}% off) and {shadowed} shadowed ones", worst * 100.0);
+    eprintln!("{extra:?}: checked {lit} lit floor pixels (worst {:.3}% off) and {shadowed} shadowed ones", worst * 100.0);
+    (lit, shadowed)
+}
+
+#[test]
+fn cornell_floor_matches_the_spot_light_analytically() {
+    let (lit, shadowed) = check_cornell_floor(&[], builtin::cornell_light());
     assert!(lit > 1500, "only {lit} lit floor pixels were checked");
     assert!(shadowed > 200, "only {shadowed} shadowed floor pixels were checked");
     // The walls are outside the cone: no direct light reaches them.
+    let run = render_checked(&["--scene", "cornell", "--size", "240x144", "--frames", "1", "--warmup", "0"]);
+    let o = &run.outputs;
     for i in 0..(o.width * o.height) as usize {
         let n = Vec3::from(px3(&o.normal, i));
-        if n.x.abs() > 0.99 || n.z.abs() > 0.99 {
-            let p = Vec3::from(px3(&o.position, i));
-            let on_wall = p.x < 1e-3 || p.x > 0.549 || p.z > 0.559;
-            if on_wall {
-                assert_eq!(px3(&o.direct, i), [0.0; 3], "wall pixel {i} at {p} is lit directly");
-            }
+        let p = Vec3::from(px3(&o.position, i));
+        let on_wall = (n.x.abs() > 0.99 || n.z.abs() > 0.99) && (p.x < 1e-3 || p.x > 0.549 || p.z > 0.559);
+        if on_wall {
+            assert_eq!(px3(&o.direct, i), [0.0; 3], "wall pixel {i} at {p} is lit directly");
         }
     }
+}
+
+#[test]
+fn cornell_floor_under_a_point_light_across_cube_seams() {
+    // Six shadow-map faces; the seams between the -y face and the side faces
+    // cross the floor at 45° from the light, among the blocks' shadows.
+    let light = Light::Point { position: builtin::CORNELL_SPOT_POSITION, intensity: Vec3::ONE };
+    let (lit, shadowed) = check_cornell_floor(&["--point", "0.278,0.5478,0.2795:1", "--shadow-size", "1024"], light);
+    assert!(lit > 1500 && shadowed > 500, "lit {lit}, shadowed {shadowed}");
+}
+
+#[test]
+fn cornell_floor_under_a_wide_spot_uses_the_cube_map() {
+    // 75° is wider than one perspective shadow map covers well.
+    let outer = 75f32.to_radians();
+    let light = Light::Spot {
+        position: builtin::CORNELL_SPOT_POSITION,
+        direction: Vec3::NEG_Y,
+        intensity: Vec3::ONE,
+        inner_cone: 0.8 * outer,
+        outer_cone: outer,
+    };
+    assert_eq!(vplab::view::shadow_layers(&light), 6);
+    let (lit, shadowed) = check_cornell_floor(&["--spot", "0.278,0.5478,0.2795:0,-1,0:75:1", "--shadow-size", "1024"], light);
+    assert!(lit > 1500 && shadowed > 500, "lit {lit}, shadowed {shadowed}");
 }
 
 #[test]

@@ -21,7 +21,8 @@ layout(set = 0, binding = 0, std140) uniform FrameUniforms {
     vec4 light_color;
     // x: normal offset in shadow texels; y: world size of a shadow texel
     // (directional) or per unit distance (spot, point); z: minimum light
-    // distance (clamps 1/d² of the direct term); w: unused.
+    // distance (clamps 1/d² of the direct term); w: shadow-map layers (1, or
+    // 6 cube faces for point lights and wide spots).
     vec4 shadow;
     // x: exposure; y: scene bounding-box diagonal; zw: unused.
     vec4 params;

@@ -31,9 +31,10 @@ vec3 light_irradiance(vec3 p, vec3 n, out vec3 l) {
     return color * attenuation * max(0.0, dot(n, l)) / max(dist2, min_dist * min_dist);
 }
 
-// Shadow-map layer of a point light: the cube face of the major axis.
+// Shadow-map layer for a point `to_p` from the light: the cube face of the
+// major axis when the map has six layers (point lights, wide spots).
 uint shadow_layer(vec3 to_p) {
-    if (light_type() != LIGHT_POINT) return 0u;
+    if (frame.shadow.w < 1.5) return 0u;
     vec3 a = abs(to_p);
     if (a.x >= a.y && a.x >= a.z) return to_p.x > 0.0 ? 0u : 1u;
     if (a.y >= a.z) return to_p.y > 0.0 ? 2u : 3u;
@@ -43,11 +44,12 @@ uint shadow_layer(vec3 to_p) {
 // Fraction of a 3x3 PCF footprint (bilinear comparisons) that sees the light.
 float shadow_visibility(sampler2DArrayShadow shadow_map, vec3 p, vec3 n) {
     vec3 to_p = p - frame.light_position.xyz;
-    uint layer = shadow_layer(to_p);
     float texel = light_type() == LIGHT_DIRECTIONAL ? frame.shadow.y : frame.shadow.y * length(to_p);
     // Normal offset: move the lookup off the surface by a few texels, so a
     // surface never shadows itself (no acne), scaled with the texel size.
     vec3 q = p + n * (frame.shadow.x * texel);
+    // The face of the point actually looked up (the offset may cross a seam).
+    uint layer = shadow_layer(q - frame.light_position.xyz);
     vec4 clip = frame.light_view_proj[layer] * vec4(q, 1.0);
     if (clip.w <= 0.0) return 1.0;
     vec3 ndc = clip.xyz / clip.w;

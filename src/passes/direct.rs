@@ -1,6 +1,5 @@
 //! `direct`: deferred direct irradiance with shadows (shaders/direct.frag),
-//! into an RGBA16F target (relative precision 2⁻¹¹, far below the 1% the
-//! analytic test allows).
+//! into a float32 target (`renderer::IRRADIANCE_FORMAT`).
 use super::fullscreen::FullscreenPass;
 use super::Samplers;
 use crate::vk::{Gpu, Image, SetLayout};

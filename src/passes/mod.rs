@@ -18,6 +18,17 @@ pub struct Samplers {
     pub shadow_compare: Owned<avk::Sampler>,
 }
 
+/// Bilinear comparisons where the depth format supports linear filtering
+/// (Vulkan does not guarantee it for D32_SFLOAT), else nearest.
+fn shadow_filter(gpu: &Gpu) -> avk::Filter {
+    let props = unsafe { gpu.instance.get_physical_device_format_properties(gpu.physical_device, crate::renderer::DEPTH_FORMAT) };
+    if props.optimal_tiling_features.contains(avk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR) {
+        avk::Filter::LINEAR
+    } else {
+        avk::Filter::NEAREST
+    }
+}
+
 impl Samplers {
     pub fn new(gpu: &Arc<Gpu>) -> crate::Result<Samplers> {
         Ok(Samplers {
@@ -25,7 +36,7 @@ impl Samplers {
             shadow_compare: vk::sampler(
                 gpu,
                 "sampler.shadow_compare",
-                avk::Filter::LINEAR,
+                shadow_filter(gpu),
                 avk::SamplerAddressMode::CLAMP_TO_BORDER,
                 true,
             )?,

@@ -8,7 +8,7 @@ pub mod builtin;
 pub mod gltf;
 pub mod overrides;
 
-pub use overrides::{parse_camera, parse_spot, parse_sun};
+pub use overrides::{parse_camera, parse_point, parse_spot, parse_sun};
 
 /// One draw: a contiguous index range sharing a material.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

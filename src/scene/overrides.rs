@@ -115,6 +115,24 @@ pub fn parse_spot(s: &str) -> Result<Light> {
     Ok(Light::Spot { position, direction, intensity, inner_cone: SPOT_INNER_FRACTION * outer_cone, outer_cone })
 }
 
+const POINT_FORM: &str = "POS[:I] (position x,y,z; intensity a scalar or r,g,b)";
+
+/// `--point POS[:I]`: an isotropic point light of radiant intensity I
+/// (default 1) replacing the scene's light.
+pub fn parse_point(s: &str) -> Result<Light> {
+    let fail = |why: String| fail("--point", POINT_FORM, s, &why);
+    let parts: Vec<&str> = s.split(':').collect();
+    if !(1..=2).contains(&parts.len()) {
+        return Err(fail(format!("{} ':'-separated parts, expected 1 or 2", parts.len())));
+    }
+    let position = vec3(parts[0], "the position").map_err(fail)?;
+    let intensity = match parts.get(1) {
+        Some(i) => colour(i, "the intensity").map_err(fail)?,
+        None => Vec3::splat(DEFAULT_SPOT_INTENSITY),
+    };
+    Ok(Light::Point { position, intensity })
+}
+
 /// `--camera EYE:TARGET[:FOV]`: a perspective camera at EYE looking at
 /// TARGET, with a vertical field of view of FOV degrees (default
 /// [`DEFAULT_CAMERA_FOV_DEG`]); up is +Y, or +Z when looking along Y.
@@ -270,5 +288,15 @@ mod tests {
             assert!(m.contains("expected EYE:TARGET[:FOV]"), "{m}");
         }
         assert!(message(parse_camera("1,2,3:1,2,3").unwrap_err()).contains("must differ"));
+    }
+
+    #[test]
+    fn point_lights() {
+        assert_eq!(parse_point("1,2,3").unwrap(), Light::Point { position: Vec3::new(1.0, 2.0, 3.0), intensity: Vec3::ONE });
+        assert_eq!(parse_point("0,1,0:2,3,4").unwrap(), Light::Point { position: Vec3::Y, intensity: Vec3::new(2.0, 3.0, 4.0) });
+        for bad in ["", "1,2", "1,2,3:", "1,2,3:x", "nan,0,0", "1,2,3:1:2"] {
+            let e = parse_point(bad).unwrap_err().to_string();
+            assert!(e.contains("--point"), "{bad}: {e}");
+        }
     }
 }

@@ -39,7 +39,8 @@ impl DescriptorSets {
         for &(_, ty, _) in &layout.bindings {
             match sizes.iter_mut().find(|s| s.ty == ty) {
                 Some(s) => s.descriptor_count += count,
-                None => sizes.push(vk::DescriptorPoolSize { ty, descriptor_count: count }),
+                // A pool size of zero is invalid: a pool for no sets still holds one.
+                None => sizes.push(vk::DescriptorPoolSize { ty, descriptor_count: count.max(1) }),
             }
         }
         let info = vk::DescriptorPoolCreateInfo::default().max_sets(count.max(1)).pool_sizes(&sizes);

@@ -44,7 +44,7 @@ impl Buffer {
     }
 
     /// A host-visible buffer filled with `data`.
-    pub fn with_data<T: Copy>(gpu: &Arc<Gpu>, name: &str, usage: vk::BufferUsageFlags, data: &[T]) -> Result<Buffer> {
+    pub fn with_data<T: bytemuck::Pod>(gpu: &Arc<Gpu>, name: &str, usage: vk::BufferUsageFlags, data: &[T]) -> Result<Buffer> {
         let bytes = std::mem::size_of_val(data) as u64;
         let buffer = Buffer::new(gpu, name, bytes, usage, MemoryLocation::CpuToGpu)?;
         buffer.write(0, data);
@@ -52,13 +52,13 @@ impl Buffer {
     }
 
     /// Copies `data` into a host-visible buffer at byte `offset`.
-    pub fn write<T: Copy>(&self, offset: u64, data: &[T]) {
-        let bytes = std::mem::size_of_val(data);
+    pub fn write<T: bytemuck::Pod>(&self, offset: u64, data: &[T]) {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
         let alloc = self.allocation.as_ref().expect("live buffer");
         let ptr = alloc.mapped_ptr().expect("write to a host-visible buffer").as_ptr() as *mut u8;
-        assert!(offset + bytes as u64 <= self.size, "write past the end of {}", self.name);
+        assert!(offset + bytes.len() as u64 <= self.size, "write past the end of {}", self.name);
         // SAFETY: the mapping covers `size` bytes and the range was checked.
-        unsafe { std::ptr::copy_nonoverlapping(data.as_ptr() as *const u8, ptr.add(offset as usize), bytes) };
+        unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr(), ptr.add(offset as usize), bytes.len()) };
     }
 
     /// The contents of a host-visible buffer.
@@ -142,43 +142,48 @@ impl Image {
         unsafe { gpu.device.bind_image_memory(handle, allocation.memory(), allocation.offset()) }?;
         gpu.set_name(handle, name);
         let aspect = if is_depth_format(desc.format) { vk::ImageAspectFlags::DEPTH } else { vk::ImageAspectFlags::COLOR };
-        let make_view = |base_layer: u32, layers: u32, label: &str| -> Result<vk::ImageView> {
-            let view_type = if layers > 1 || (desc.array && layers == desc.layers) {
-                vk::ImageViewType::TYPE_2D_ARRAY
-            } else {
-                vk::ImageViewType::TYPE_2D
-            };
-            let info =
-                vk::ImageViewCreateInfo::default().image(handle).view_type(view_type).format(desc.format).subresource_range(
-                    vk::ImageSubresourceRange {
-                        aspect_mask: aspect,
-                        base_mip_level: 0,
-                        level_count: desc.mip_levels,
-                        base_array_layer: base_layer,
-                        layer_count: layers,
-                    },
-                );
-            let view = unsafe { gpu.device.create_image_view(&info, None) }?;
-            gpu.set_name(view, label);
-            Ok(view)
-        };
-        let view = make_view(0, desc.layers, &format!("{name}.view"))?;
-        let layer_views = if desc.layers > 1 {
-            (0..desc.layers).map(|l| make_view(l, 1, &format!("{name}.layer{l}"))).collect::<Result<Vec<_>>>()?
-        } else {
-            Vec::new()
-        };
-        Ok(Image {
+        // Owned from here on: if a view fails, Drop frees what exists.
+        let mut image = Image {
             gpu: gpu.clone(),
             handle,
-            view,
-            layer_views,
+            view: vk::ImageView::null(),
+            layer_views: Vec::new(),
             allocation: Some(allocation),
             desc,
             aspect,
             name: name.into(),
             state: Cell::new(ImageState::UNDEFINED),
-        })
+        };
+        image.view = image.make_view(0, image.desc.layers, &format!("{name}.view"))?;
+        if image.desc.layers > 1 {
+            for l in 0..image.desc.layers {
+                let view = image.make_view(l, 1, &format!("{name}.layer{l}"))?;
+                image.layer_views.push(view);
+            }
+        }
+        Ok(image)
+    }
+
+    fn make_view(&self, base_layer: u32, layers: u32, label: &str) -> Result<vk::ImageView> {
+        let desc = &self.desc;
+        let view_type = if layers > 1 || (desc.array && layers == desc.layers) {
+            vk::ImageViewType::TYPE_2D_ARRAY
+        } else {
+            vk::ImageViewType::TYPE_2D
+        };
+        let info =
+            vk::ImageViewCreateInfo::default().image(self.handle).view_type(view_type).format(desc.format).subresource_range(
+                vk::ImageSubresourceRange {
+                    aspect_mask: self.aspect,
+                    base_mip_level: 0,
+                    level_count: desc.mip_levels,
+                    base_array_layer: base_layer,
+                    layer_count: layers,
+                },
+            );
+        let view = unsafe { self.gpu.device.create_image_view(&info, None) }?;
+        self.gpu.set_name(view, label);
+        Ok(view)
     }
 
     pub fn extent(&self) -> vk::Extent2D {
@@ -202,6 +207,32 @@ impl Image {
         let from = self.state.get();
         let to = access.state();
         if from.layout == to.layout && from.is_read() && to.is_read() {
+            if !from.stage.contains(to.stage) {
+                // The barrier after the last write only made it visible to
+                // the earlier readers' stages: chain a dependency from them
+                // to the new reader's stage (no layout change, no flush).
+                let barrier = vk::ImageMemoryBarrier::default()
+                    .src_access_mask(vk::AccessFlags::empty())
+                    .dst_access_mask(to.access)
+                    .old_layout(from.layout)
+                    .new_layout(to.layout)
+                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .image(self.handle)
+                    .subresource_range(self.full_range());
+                // SAFETY: `cb` is recording, outside a render pass.
+                unsafe {
+                    self.gpu.device.cmd_pipeline_barrier(
+                        cb,
+                        from.stage,
+                        to.stage,
+                        vk::DependencyFlags::empty(),
+                        &[],
+                        &[],
+                        &[barrier],
+                    )
+                };
+            }
             // Merge the stages so that a later write waits for every reader.
             self.state.set(ImageState { stage: from.stage | to.stage, access: from.access | to.access, ..to });
             return;
@@ -237,7 +268,9 @@ impl Drop for Image {
             for v in layer_views {
                 device.destroy_image_view(v, None);
             }
-            device.destroy_image_view(view, None);
+            if view != vk::ImageView::null() {
+                device.destroy_image_view(view, None);
+            }
             device.destroy_image(handle, None);
             if let Some(a) = allocation {
                 let _ = allocator.free(a);

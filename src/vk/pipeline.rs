@@ -180,10 +180,8 @@ impl Pipeline {
         }
     }
 
-    pub fn push<T: Copy>(&self, gpu: &Gpu, cb: vk::CommandBuffer, data: &T) {
-        // SAFETY: T is a plain #[repr(C)] struct; its bytes are read as-is.
-        let bytes = unsafe { std::slice::from_raw_parts(data as *const T as *const u8, std::mem::size_of::<T>()) };
-        unsafe { gpu.device.cmd_push_constants(cb, self.layout.raw, PUSH_STAGES, 0, bytes) };
+    pub fn push<T: bytemuck::Pod>(&self, gpu: &Gpu, cb: vk::CommandBuffer, data: &T) {
+        unsafe { gpu.device.cmd_push_constants(cb, self.layout.raw, PUSH_STAGES, 0, bytemuck::bytes_of(data)) };
     }
 }
 

@@ -132,7 +132,12 @@ impl Profiler {
         assert!(i < MAX_STAGES, "more than {MAX_STAGES} stages in one frame");
         s.stages.push((name.to_string(), kind));
         unsafe {
-            self.gpu.device.cmd_write_timestamp(cb, vk::PipelineStageFlags::TOP_OF_PIPE, s.timestamps.raw, 2 * i);
+            // BOTTOM_OF_PIPE at both ends: a stage's span starts when all
+            // earlier work has finished, so spans tile the frame and no stage
+            // is charged for the tail of the one before it (TOP_OF_PIPE would
+            // be written as soon as the command is reached). A stage's time
+            // includes its barriers.
+            self.gpu.device.cmd_write_timestamp(cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, s.timestamps.raw, 2 * i);
             if let Some(pools) = &s.stats {
                 self.gpu.device.cmd_begin_query(cb, pools[kind as usize].raw, i, vk::QueryControlFlags::empty());
             }
