@@ -100,10 +100,13 @@ fn cornell_floor_matches_the_spot_light_analytically() {
 
 #[test]
 fn cornell_floor_under_a_point_light_across_cube_seams() {
-    // Six shadow-map faces; the seams between the -y face and the side faces
-    // cross the floor at 45° from the light, among the blocks' shadows.
-    let light = Light::Point { position: builtin::CORNELL_SPOT_POSITION, intensity: Vec3::ONE };
-    let (lit, shadowed) = check_cornell_floor(&["--point", "0.278,0.5478,0.2795:1", "--shadow-size", "1024"], light);
+    // Six shadow-map faces. The light hangs 0.2 m above the floor, just in
+    // front of the tall block, so the seams between the -y face and the side
+    // faces cross the floor (45° from the light, 0.2 m from its foot) right
+    // through the blocks' shadows.
+    let position = Vec3::new(0.278, 0.2, 0.2795);
+    let light = Light::Point { position, intensity: Vec3::ONE };
+    let (lit, shadowed) = check_cornell_floor(&["--point", "0.278,0.2,0.2795:1", "--shadow-size", "512"], light);
     assert!(lit > 1500 && shadowed > 500, "lit {lit}, shadowed {shadowed}");
 }
 
