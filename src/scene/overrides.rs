@@ -30,6 +30,16 @@ fn fail(arg: &str, form: &str, s: &str, why: &str) -> Error {
 }
 
 /// Parses comma-separated finite numbers.
+/// The ':'-separated parts of `s`, between `min` and `max` of them.
+fn split_parts(s: &str, min: usize, max: usize) -> std::result::Result<Vec<&str>, String> {
+    let parts: Vec<&str> = s.split(':').collect();
+    if (min..=max).contains(&parts.len()) {
+        Ok(parts)
+    } else {
+        Err(format!("{} ':'-separated parts, expected {min} to {max}", parts.len()))
+    }
+}
+
 fn numbers(part: &str) -> std::result::Result<Vec<f32>, String> {
     part.split(',')
         .map(|t| {
@@ -78,10 +88,7 @@ fn colour(part: &str, what: &str) -> std::result::Result<Vec3, String> {
 /// irradiance E (default [`DEFAULT_SUN_IRRADIANCE`]).
 pub fn parse_sun(s: &str) -> Result<Light> {
     let fail = |why: String| fail("--sun", SUN_FORM, s, &why);
-    let parts: Vec<&str> = s.split(':').collect();
-    if parts.len() > 2 {
-        return Err(fail(format!("{} ':'-separated parts, at most 2 allowed", parts.len())));
-    }
+    let parts = split_parts(s, 1, 2).map_err(fail)?;
     let direction = direction(parts[0]).map_err(fail)?;
     let irradiance = match parts.get(1) {
         Some(e) => colour(e, "the irradiance").map_err(fail)?,
@@ -95,10 +102,7 @@ pub fn parse_sun(s: &str) -> Result<Light> {
 /// radiant intensity I (default [`DEFAULT_SPOT_INTENSITY`]).
 pub fn parse_spot(s: &str) -> Result<Light> {
     let fail = |why: String| fail("--spot", SPOT_FORM, s, &why);
-    let parts: Vec<&str> = s.split(':').collect();
-    if !(3..=4).contains(&parts.len()) {
-        return Err(fail(format!("{} ':'-separated parts, expected 3 or 4", parts.len())));
-    }
+    let parts = split_parts(s, 3, 4).map_err(fail)?;
     let position = vec3(parts[0], "the position").map_err(fail)?;
     let direction = direction(parts[1]).map_err(fail)?;
     let angle = numbers(parts[2]).map_err(fail)?;
@@ -121,10 +125,7 @@ const POINT_FORM: &str = "POS[:I] (position x,y,z; intensity a scalar or r,g,b)"
 /// (default 1) replacing the scene's light.
 pub fn parse_point(s: &str) -> Result<Light> {
     let fail = |why: String| fail("--point", POINT_FORM, s, &why);
-    let parts: Vec<&str> = s.split(':').collect();
-    if !(1..=2).contains(&parts.len()) {
-        return Err(fail(format!("{} ':'-separated parts, expected 1 or 2", parts.len())));
-    }
+    let parts = split_parts(s, 1, 2).map_err(fail)?;
     let position = vec3(parts[0], "the position").map_err(fail)?;
     let intensity = match parts.get(1) {
         Some(i) => colour(i, "the intensity").map_err(fail)?,
@@ -138,10 +139,7 @@ pub fn parse_point(s: &str) -> Result<Light> {
 /// [`DEFAULT_CAMERA_FOV_DEG`]); up is +Y, or +Z when looking along Y.
 pub fn parse_camera(s: &str) -> Result<Camera> {
     let fail = |why: String| fail("--camera", CAMERA_FORM, s, &why);
-    let parts: Vec<&str> = s.split(':').collect();
-    if !(2..=3).contains(&parts.len()) {
-        return Err(fail(format!("{} ':'-separated parts, expected 2 or 3", parts.len())));
-    }
+    let parts = split_parts(s, 2, 3).map_err(fail)?;
     let eye = vec3(parts[0], "the eye").map_err(fail)?;
     let target = vec3(parts[1], "the target").map_err(fail)?;
     let view = (target - eye).normalize_or_zero();

@@ -201,44 +201,27 @@ impl Image {
     }
 
     /// Records the barrier that makes the image ready for `access`, from
-    /// whatever it was last used for. Read-after-read in the same layout
-    /// needs no barrier and records none.
+    /// whatever it was last used for. A read after a read in the same layout
+    /// records none when the new reader's stage already waited, and otherwise
+    /// only chains the new stage after the earlier readers (the barrier after
+    /// the last write made it visible to those stages only; nothing to flush).
     pub fn transition(&self, cb: vk::CommandBuffer, access: Access) {
         let from = self.state.get();
         let to = access.state();
-        if from.layout == to.layout && from.is_read() && to.is_read() {
-            if !from.stage.contains(to.stage) {
-                // The barrier after the last write only made it visible to
-                // the earlier readers' stages: chain a dependency from them
-                // to the new reader's stage (no layout change, no flush).
-                let barrier = vk::ImageMemoryBarrier::default()
-                    .src_access_mask(vk::AccessFlags::empty())
-                    .dst_access_mask(to.access)
-                    .old_layout(from.layout)
-                    .new_layout(to.layout)
-                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                    .image(self.handle)
-                    .subresource_range(self.full_range());
-                // SAFETY: `cb` is recording, outside a render pass.
-                unsafe {
-                    self.gpu.device.cmd_pipeline_barrier(
-                        cb,
-                        from.stage,
-                        to.stage,
-                        vk::DependencyFlags::empty(),
-                        &[],
-                        &[],
-                        &[barrier],
-                    )
-                };
-            }
+        let read_after_read = from.layout == to.layout && from.is_read() && to.is_read();
+        let src_access = if read_after_read {
             // Merge the stages so that a later write waits for every reader.
             self.state.set(ImageState { stage: from.stage | to.stage, access: from.access | to.access, ..to });
-            return;
-        }
+            if from.stage.contains(to.stage) {
+                return;
+            }
+            vk::AccessFlags::empty()
+        } else {
+            self.state.set(to);
+            from.access
+        };
         let barrier = vk::ImageMemoryBarrier::default()
-            .src_access_mask(from.access)
+            .src_access_mask(src_access)
             .dst_access_mask(to.access)
             .old_layout(from.layout)
             .new_layout(to.layout)
@@ -250,7 +233,6 @@ impl Image {
         unsafe {
             self.gpu.device.cmd_pipeline_barrier(cb, from.stage, to.stage, vk::DependencyFlags::empty(), &[], &[], &[barrier])
         };
-        self.state.set(to);
     }
 
     /// Declares the state the image was left in by commands recorded outside
