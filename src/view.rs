@@ -70,7 +70,15 @@ pub fn light_frustum(light: &Light, bounds: &Aabb, shadow_size: u32) -> LightFru
             LightFrustum { view_proj: vec![proj * view], texel_size: (width + 2.0 * pad) / size }
         }
         Light::Spot { position, direction, outer_cone, .. } if shadow_layers(light) == 1 => {
-            let fov = (2.0 * outer_cone * 1.02).max(1f32.to_radians());
+            // The cone, or the narrower cone around the axis that holds the
+            // whole scene (its box's corners) when the scene is smaller.
+            let scene_half_angle = bounds
+                .corners()
+                .iter()
+                .map(|c| (*c - position).normalize_or_zero())
+                .map(|d| if d.dot(direction) > 0.0 { d.dot(direction).clamp(-1.0, 1.0).acos() } else { f32::INFINITY })
+                .fold(0.0, f32::max);
+            let fov = (2.0 * outer_cone.min(scene_half_angle) * 1.02).max(1f32.to_radians());
             let view = Mat4::look_at_rh(position, position + direction, up_for(direction));
             let (near, far) = depth_range(&view, bounds, 1e-3);
             let proj = Mat4::perspective_rh(fov, 1.0, near, far);
@@ -153,6 +161,29 @@ mod tests {
                 c.w > 0.0 && n.x.abs() <= 1.0 && n.y.abs() <= 1.0 && (0.0..=1.0).contains(&n.z)
             });
             assert!(inside, "direction {dir} not covered");
+        }
+    }
+
+    #[test]
+    fn spot_frustum_narrows_to_a_small_scene() {
+        // A 0.2-wide box 10 units below a spot with a 50° cone: the frustum
+        // follows the box (about ±0.8°), not the cone.
+        let bounds = Aabb { min: Vec3::new(-0.1, -10.1, -0.1), max: Vec3::new(0.1, -9.9, 0.1) };
+        let spot = |cone: f32| Light::Spot {
+            position: Vec3::ZERO,
+            direction: Vec3::NEG_Y,
+            intensity: Vec3::ONE,
+            inner_cone: 0.0,
+            outer_cone: cone.to_radians(),
+        };
+        let narrow = light_frustum(&spot(50.0), &bounds, 512);
+        let wide_scene = Aabb { min: Vec3::splat(-100.0), max: Vec3::new(100.0, -1.0, 100.0) };
+        let cone = light_frustum(&spot(50.0), &wide_scene, 512);
+        assert!(narrow.texel_size < cone.texel_size / 20.0, "{} vs {}", narrow.texel_size, cone.texel_size);
+        // Every corner of the small box is inside the narrowed frustum.
+        for c in bounds.corners() {
+            let p = narrow.view_proj[0].project_point3(c);
+            assert!(p.x.abs() <= 1.0 && p.y.abs() <= 1.0 && (0.0..=1.0).contains(&p.z), "{c} → {p}");
         }
     }
 }
