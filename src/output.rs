@@ -54,13 +54,6 @@ pub fn write_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<()>
     })
 }
 
-/// Reads an RGB(A) EXR as RGB float32 (alpha dropped).
-pub fn read_exr(path: &Path) -> Result<(u32, u32, Vec<f32>)> {
-    let img = image::open(path).map_err(|e| Error::Read { path: path.to_path_buf(), msg: e.to_string() })?;
-    let rgb = img.to_rgb32f();
-    Ok((rgb.width(), rgb.height(), rgb.into_raw()))
-}
-
 pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
     write_atomic(path, |w| {
         serde_json::to_writer_pretty(&mut *w, value).map_err(std::io::Error::other)?;

@@ -51,16 +51,6 @@ pub enum Light {
     Point { position: Vec3, intensity: Vec3 },
 }
 
-impl Light {
-    pub fn kind(&self) -> &'static str {
-        match self {
-            Light::Directional { .. } => "directional",
-            Light::Spot { .. } => "spot",
-            Light::Point { .. } => "point",
-        }
-    }
-}
-
 /// A perspective camera. `yfov` is the vertical field of view in radians.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
