@@ -106,10 +106,7 @@ pub fn render(args: &RenderArgs, validation: Validation, quiet: bool) -> Result<
         width: args.size.0,
         height: args.size.1,
         shadow_size: args.shadow_size,
-        exposure: match args.exposure {
-            Exposure::Fixed(e) => e,
-            Exposure::Auto => 1.0,
-        },
+        exposure: if let Exposure::Fixed(e) = args.exposure { e } else { 1.0 },
         shadow_normal_offset: args.shadow_normal_offset,
         ..Settings::default()
     };
@@ -144,10 +141,10 @@ pub fn render(args: &RenderArgs, validation: Validation, quiet: bool) -> Result<
         },
     });
     let mut renderer = Renderer::new(&gpu, scene, light, camera, settings)?;
-    let exposure = match args.exposure {
-        Exposure::Fixed(e) => e,
-        Exposure::Auto => renderer.auto_expose()?,
-    };
+    if args.exposure == Exposure::Auto {
+        renderer.auto_expose()?;
+    }
+    let exposure = renderer.settings.exposure;
     let mut parameters = parameters;
     parameters["exposure"] = json!(exposure);
     parameters["exposure_mode"] =

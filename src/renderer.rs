@@ -149,6 +149,31 @@ pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Setting
     }
 }
 
+/// Bytes per texel of the formats read back.
+fn texel_bytes(format: avk::Format) -> u64 {
+    match format {
+        avk::Format::R32G32B32A32_SFLOAT => 16,
+        avk::Format::R16G16B16A16_SFLOAT => 8,
+        avk::Format::R8G8B8A8_UNORM | avk::Format::R8G8B8A8_SRGB => 4,
+        f => unreachable!("no readback for {f:?}"),
+    }
+}
+
+/// The RGB channels of tightly packed RGBA texels of `format`, as f32.
+fn decode_rgb(format: avk::Format, bytes: &[u8]) -> Vec<f32> {
+    let texels = bytes.chunks_exact(texel_bytes(format) as usize);
+    match format {
+        avk::Format::R32G32B32A32_SFLOAT => {
+            texels.flat_map(|p| [0, 4, 8].map(|o| f32::from_le_bytes([p[o], p[o + 1], p[o + 2], p[o + 3]]))).collect()
+        }
+        avk::Format::R16G16B16A16_SFLOAT => {
+            texels.flat_map(|p| [0, 2, 4].map(|o| half::f16::from_le_bytes([p[o], p[o + 1]]).to_f32())).collect()
+        }
+        avk::Format::R8G8B8A8_UNORM => texels.flat_map(|p| [p[0], p[1], p[2]].map(|c| c as f32 / 255.0)).collect(),
+        f => unreachable!("no float decoding for {f:?}"),
+    }
+}
+
 fn target(gpu: &Arc<Gpu>, name: &str, format: avk::Format, w: u32, h: u32, extra: avk::ImageUsageFlags) -> Result<Image> {
     let usage =
         avk::ImageUsageFlags::COLOR_ATTACHMENT | avk::ImageUsageFlags::SAMPLED | avk::ImageUsageFlags::TRANSFER_SRC | extra;
@@ -358,21 +383,14 @@ impl Renderer {
     pub fn read_back(&self) -> Result<Outputs> {
         let gpu = &self.gpu;
         let (w, h) = (self.settings.width, self.settings.height);
-        let images: [(&Image, u64); 6] = [
-            (&self.final_color, 4),
-            (&self.direct, 16),
-            (&self.indirect, 16),
-            (&self.position, 16),
-            (&self.normal, 8),
-            (&self.albedo, 4),
-        ];
+        let images = [&self.final_color, &self.direct, &self.indirect, &self.position, &self.normal, &self.albedo];
         let buffers = images
             .iter()
-            .map(|(img, bpp)| {
+            .map(|img| {
                 Buffer::new(
                     gpu,
                     &format!("readback.{}", img.name),
-                    w as u64 * h as u64 * bpp,
+                    w as u64 * h as u64 * texel_bytes(img.desc.format),
                     avk::BufferUsageFlags::TRANSFER_DST,
                     MemoryLocation::GpuToCpu,
                 )
@@ -380,7 +398,7 @@ impl Renderer {
             .collect::<Result<Vec<_>>>()?;
         one_shot(gpu, "readback", |cb| {
             crate::frame::begin_label(gpu, cb, "readback");
-            for ((img, _), buf) in images.iter().zip(&buffers) {
+            for (img, buf) in images.iter().zip(&buffers) {
                 img.transition(cb, Access::TransferSrc);
                 let copy = avk::BufferImageCopy::default()
                     .image_subresource(avk::ImageSubresourceLayers {
@@ -417,30 +435,17 @@ impl Renderer {
             };
             crate::frame::end_label(gpu, cb);
         })?;
-        let rgba8 = |b: &Buffer| b.read_bytes().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect::<Vec<u8>>();
-        let unorm8 =
-            |b: &Buffer| b.read_bytes().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]].map(|c| c as f32 / 255.0)).collect();
-        let half4 = |b: &Buffer| {
-            b.read_bytes()
-                .chunks_exact(8)
-                .flat_map(|p| [0, 2, 4].map(|o| half::f16::from_le_bytes([p[o], p[o + 1]]).to_f32()))
-                .collect()
-        };
-        let float4 = |b: &Buffer| {
-            b.read_bytes()
-                .chunks_exact(16)
-                .flat_map(|p| [0, 4, 8].map(|o| f32::from_le_bytes([p[o], p[o + 1], p[o + 2], p[o + 3]])))
-                .collect()
-        };
+        let rgb = |i: usize| decode_rgb(images[i].desc.format, buffers[i].read_bytes());
+        let final_rgb8 = buffers[0].read_bytes().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
         Ok(Outputs {
             width: w,
             height: h,
-            final_rgb8: rgba8(&buffers[0]),
-            direct: float4(&buffers[1]),
-            indirect: float4(&buffers[2]),
-            position: float4(&buffers[3]),
-            normal: half4(&buffers[4]),
-            albedo: unorm8(&buffers[5]),
+            final_rgb8,
+            direct: rgb(1),
+            indirect: rgb(2),
+            position: rgb(3),
+            normal: rgb(4),
+            albedo: rgb(5),
         })
     }
 }
