@@ -1,4 +1,6 @@
 //! The command line (SPEC §1). Every flag lists its default in --help.
+use crate::passes::gather::GatherWeights;
+use crate::passes::Precision;
 use crate::{Error, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
@@ -39,6 +41,12 @@ impl Technique {
             Technique::Sii => "sii",
             Technique::Exhaustive => "exhaustive",
         }
+    }
+
+    /// Whether the technique renders a reflective shadow map (whose depth
+    /// then also shadows the direct light).
+    pub fn uses_rsm(self) -> bool {
+        self != Technique::Direct
     }
 }
 
@@ -108,9 +116,33 @@ pub struct RenderArgs {
     pub scene: String,
     #[arg(long, value_enum, default_value = "direct")]
     pub technique: Technique,
-    /// Number of VPLs (rsm, sii).
-    #[arg(long, default_value_t = 256)]
+    /// Number of VPLs: samples per pixel of the RSM gather, splats of SII.
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub vpls: u32,
+    /// RSM gather disc radius r_max as a fraction of the RSM's diagonal (1 covers the whole map from any texel).
+    #[arg(long, default_value_t = 0.25, value_parser = parse_positive_f32)]
+    pub rsm_radius: f32,
+    /// RSM gather weights: consistent (2π r_max² ξ1 / N, SPEC §4) or the paper's ξ1².
+    #[arg(long, value_enum, default_value = "consistent")]
+    pub rsm_weights: GatherWeights,
+    /// Precision of the stored gather offsets (1D texture R16G16_SFLOAT or R32G32_SFLOAT).
+    #[arg(long, value_enum, default_value = "f16")]
+    pub rsm_offsets: Precision,
+    /// Precision of the RSM's flux image (RGBA16F or RGBA32F).
+    #[arg(long, value_enum, default_value = "f16")]
+    pub rsm_flux: Precision,
+    /// k of the regularised VPL kernel Φ cosθp cosθ / (π d² + k·A), A the area of the VPL's patch; 0 is the point kernel.
+    #[arg(long, default_value_t = 1.0, value_parser = parse_nonneg_f32)]
+    pub vpl_disc_scale: f32,
+    /// Smallest VPL-to-receiver distance the kernel's d² sees, as a fraction of the scene's bounding-box diagonal.
+    #[arg(long, default_value_t = 1e-5, value_parser = parse_positive_f32)]
+    pub vpl_min_distance: f32,
+    /// Upsampling: least cosine between the normals of a pixel and a low-resolution sample it interpolates.
+    #[arg(long, default_value_t = 0.9)]
+    pub upsample_normal_cos: f32,
+    /// Upsampling: largest distance of a sample from the pixel's tangent plane, as a fraction of the pixel's camera distance.
+    #[arg(long, default_value_t = 0.02, value_parser = parse_nonneg_f32)]
+    pub upsample_plane_tolerance: f32,
     /// Interleaving pattern NxM (N columns by M rows); 1x1 is not interleaved.
     #[arg(long, default_value = "1x1", value_parser = parse_pattern)]
     pub pattern: (u32, u32),
@@ -126,12 +158,12 @@ pub struct RenderArgs {
     /// Shadow map resolution (square).
     #[arg(long, default_value_t = 2048, value_parser = clap::value_parser!(u32).range(16..=16384))]
     pub shadow_size: u32,
-    /// Measured frames K.
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=100000))]
-    pub frames: u32,
-    /// Warm-up frames W, rendered but not measured.
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=100000))]
-    pub warmup: u32,
+    /// Measured frames K (default 10; 1 for exhaustive).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100000))]
+    pub frames: Option<u32>,
+    /// Warm-up frames W, rendered but not measured (default 3; 0 for exhaustive).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=100000))]
+    pub warmup: Option<u32>,
     /// Output folder.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
@@ -170,11 +202,21 @@ impl RenderArgs {
         }
     }
 
+    /// K and W: as given, else 10 and 3 (1 and 0 for exhaustive, whose
+    /// frames are all alike and expensive).
+    pub fn frames_and_warmup(&self) -> (u32, u32) {
+        let exhaustive = self.technique == Technique::Exhaustive;
+        (self.frames.unwrap_or(if exhaustive { 1 } else { 10 }), self.warmup.unwrap_or(if exhaustive { 0 } else { 3 }))
+    }
+
     /// Checks what clap cannot: the technique is one that exists.
     pub fn check(&self) -> Result<()> {
-        if self.technique != Technique::Direct {
+        if !(-1.0..=1.0).contains(&self.upsample_normal_cos) {
+            return Err(Error::arg("--upsample-normal-cos", format!("{} is not a cosine in [-1, 1]", self.upsample_normal_cos)));
+        }
+        if self.technique == Technique::Sii {
             return Err(Error::Unsupported(format!(
-                "--technique {} is not implemented yet (only direct is); see the open issues",
+                "--technique {} is not implemented yet (direct, rsm and exhaustive are); see the open issues",
                 self.technique.name()
             )));
         }

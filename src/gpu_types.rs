@@ -17,6 +17,10 @@ pub struct FrameUniforms {
     pub shadow: [f32; 4],
     pub params: [f32; 4],
     pub sizes: [u32; 4],
+    pub rsm: [f32; 4],
+    pub gather: [f32; 4],
+    pub upsample: [f32; 4],
+    pub indirect_sizes: [u32; 4],
 }
 
 /// `MaterialPush` of shaders/gbuffer.frag.
@@ -32,6 +36,38 @@ pub struct MaterialPush {
 pub struct ShadowPush {
     pub layer: u32,
 }
+
+/// `RsmPush` of shaders/rsm.vert and shaders/rsm.frag.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct RsmPush {
+    pub base_color: [f32; 4],
+    pub layer: u32,
+    pub _pad: [u32; 3],
+}
+
+/// `ExhaustivePush` of shaders/exhaustive.comp: the RSM rows one dispatch
+/// sums, and whether it adds to what earlier dispatches wrote.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ExhaustivePush {
+    pub layer: u32,
+    pub row_begin: u32,
+    pub row_end: u32,
+    pub accumulate: u32,
+}
+
+/// `UpsamplePush` of shaders/upsample.comp: the frame slot whose counter of
+/// recomputed pixels it increments.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct UpsamplePush {
+    pub slot: u32,
+}
+
+/// Indirect estimators, as `FrameUniforms::gather[3]` names them to shaders.
+pub const ESTIMATOR_GATHER: f32 = 0.0;
+pub const ESTIMATOR_EXHAUSTIVE: f32 = 1.0;
 
 pub const LIGHT_DIRECTIONAL: f32 = 0.0;
 pub const LIGHT_SPOT: f32 = 1.0;

@@ -2,11 +2,13 @@
 //! outputs back, and write them (SPEC §2).
 use crate::cli::{Exposure, RenderArgs};
 use crate::output::{write_exr, write_json, write_png};
+use crate::cli::Technique;
+use crate::passes::rsm::{RSM_NORMAL_FORMAT, RSM_POSITION_FORMAT};
 use crate::renderer::{
-    Outputs, Renderer, Settings, ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT,
+    Outputs, Renderer, RsmReadback, Settings, ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT,
 };
 use crate::scene::{self, builtin, Camera, Light, Scene};
-use crate::timings::Timings;
+use crate::timings::{Summary, Timings};
 use crate::vk::{DeviceInfo, Gpu, GpuOptions, Validation};
 use crate::{Error, Result};
 use serde_json::json;
@@ -23,6 +25,8 @@ pub struct RenderRun {
     pub leaked: Vec<String>,
     pub light: Light,
     pub camera: Camera,
+    /// The RSM, read back when asked for (tests).
+    pub rsm: Option<RsmReadback>,
 }
 
 impl RenderRun {
@@ -74,7 +78,13 @@ fn light_json(light: &Light) -> serde_json::Value {
 /// Renders as `args` says, with the given validation mode; prints progress
 /// unless `quiet`.
 pub fn render(args: &RenderArgs, validation: Validation, quiet: bool) -> Result<RenderRun> {
+    render_with(args, validation, quiet, false)
+}
+
+/// `render`, also reading the RSM back when `keep_rsm`.
+pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_rsm: bool) -> Result<RenderRun> {
     args.check()?;
+    let (frames, warmup) = args.frames_and_warmup();
     let (scene, light, camera) = prepare_scene(args, quiet)?;
     let validation = if args.gpu.validation { Validation::Required } else { validation };
     let gpu = Gpu::new(&GpuOptions { validation, device: args.gpu.device.clone() })?;
@@ -90,22 +100,48 @@ pub fn render(args: &RenderArgs, validation: Validation, quiet: bool) -> Result<
             device.vulkan_version,
             if device.validation { ", validation on" } else { "" }
         );
+        let maps = if args.technique.uses_rsm() {
+            format!(
+                "RSM {}x{} (its depth shadows), indirect buffer {}x{}",
+                args.rsm_size.0, args.rsm_size.1, args.indirect_size.0, args.indirect_size.1
+            )
+        } else {
+            format!("shadow map {}²", args.shadow_size)
+        };
         println!(
-            "render: scene {} ({} triangles), technique {}, size {}x{}, shadow map {}², {} frames after {} warm-up",
+            "render: scene {} ({} triangles), technique {}, size {}x{}, {maps}, {frames} frames after {warmup} warm-up",
             args.scene,
             scene.triangle_count(),
             args.technique.name(),
             args.size.0,
             args.size.1,
-            args.shadow_size,
-            args.frames,
-            args.warmup
         );
+        if args.technique == Technique::Rsm {
+            println!(
+                "gather: {} samples, r_max {} of the RSM diagonal, {:?} weights, {:?} offsets, {:?} flux",
+                args.vpls, args.rsm_radius, args.rsm_weights, args.rsm_offsets, args.rsm_flux
+            );
+        }
     }
     let settings = Settings {
+        technique: args.technique,
         width: args.size.0,
         height: args.size.1,
         shadow_size: args.shadow_size,
+        indirect_width: args.indirect_size.0,
+        indirect_height: args.indirect_size.1,
+        rsm_width: args.rsm_size.0,
+        rsm_height: args.rsm_size.1,
+        vpls: args.vpls,
+        rsm_radius: args.rsm_radius,
+        gather_weights: args.rsm_weights,
+        offsets_precision: args.rsm_offsets,
+        flux_precision: args.rsm_flux,
+        seed: args.seed,
+        vpl_disc_scale: args.vpl_disc_scale,
+        vpl_min_distance: args.vpl_min_distance,
+        upsample_normal_cos: args.upsample_normal_cos,
+        upsample_plane_tolerance: args.upsample_plane_tolerance,
         exposure: if let Exposure::Fixed(e) = args.exposure { e } else { 1.0 },
         shadow_normal_offset: args.shadow_normal_offset,
         ..Settings::default()
@@ -122,8 +158,8 @@ pub fn render(args: &RenderArgs, validation: Validation, quiet: bool) -> Result<
         "vpls": args.vpls,
         "pattern": format!("{}x{}", args.pattern.0, args.pattern.1),
         "seed": args.seed,
-        "frames": args.frames,
-        "warmup": args.warmup,
+        "frames": frames,
+        "warmup": warmup,
         "light": light_json(&light),
         "light_source": if args.sun.is_some() || args.spot.is_some() || args.point.is_some() { "command line" } else if scene.lights.is_empty() { "default sun" } else { "scene" },
         "camera": { "eye": camera.eye.to_array(), "target": camera.target.to_array(), "up": camera.up.to_array(), "yfov_deg": camera.yfov.to_degrees() },
@@ -138,23 +174,55 @@ pub fn render(args: &RenderArgs, validation: Validation, quiet: bool) -> Result<
         "formats": {
             "position": format!("{POSITION_FORMAT:?}"), "normal": format!("{NORMAL_FORMAT:?}"), "albedo": format!("{ALBEDO_FORMAT:?}"),
             "depth": format!("{DEPTH_FORMAT:?}"), "irradiance": format!("{IRRADIANCE_FORMAT:?}"), "final": format!("{FINAL_FORMAT:?}"),
+            "rsm_position": format!("{RSM_POSITION_FORMAT:?}"), "rsm_normal": format!("{RSM_NORMAL_FORMAT:?}"),
+            "rsm_flux": format!("{:?}", settings.flux_precision.rgba()), "rsm_offsets": format!("{:?}", settings.offsets_precision.rg()),
         },
     });
+    let mut parameters = parameters;
+    if settings.technique.uses_rsm() {
+        let frustum = crate::view::light_frustum(&light, &scene.bounds, settings.rsm_width, settings.rsm_height);
+        let u = crate::renderer::frame_uniforms(&scene, &light, &camera, &settings);
+        parameters["indirect"] = json!({
+            "rsm_layers": crate::view::shadow_layers(&light),
+            "rsm_texel_measure": frustum.texel_measure,
+            "rsm_texel_measure_unit": if matches!(light, Light::Directional { .. }) { "m² perpendicular to the light" } else { "m² on the plane at 1 m along the layer's axis (Ω = measure·cos³θ sr)" },
+            "rsm_flux_unit_w": u.rsm[1],
+            "gather_samples": settings.vpls,
+            "gather_radius_fraction_of_rsm_diagonal": settings.rsm_radius,
+            "gather_radius_texels": settings.rsm_radius_texels(),
+            "gather_weights": settings.gather_weights,
+            "gather_offsets": settings.offsets_precision,
+            "gather_seed": settings.seed,
+            "gather_disc_centre_behind_spot": "RSM centre",
+            "vpl_kernel": "Φ·max(0,cosθp)·max(0,cosθx) / (π·max(d², d_min²) + k·A_patch)",
+            "vpl_disc_scale_k": settings.vpl_disc_scale,
+            "vpl_patch_area": "texel footprint / max(cos(light, normal), 0.01), in rsm.position.w",
+            "vpl_min_distance_m": settings.vpl_min_distance * diagonal,
+            "vpl_min_distance_fraction_of_diagonal": settings.vpl_min_distance,
+            "vpl_offset_along_normal": 0.0,
+            "indirect_source_pixel": "the output pixel under each indirect pixel's centre",
+            "upsample": "bilinear over the 4 nearest indirect samples on the same surface; recompute where none",
+            "upsample_normal_cos": settings.upsample_normal_cos,
+            "upsample_plane_tolerance_fraction_of_camera_distance": settings.upsample_plane_tolerance,
+        });
+    }
     let mut renderer = Renderer::new(&gpu, scene, light, camera, settings)?;
     if args.exposure == Exposure::Auto {
         renderer.auto_expose()?;
     }
     let exposure = renderer.settings.exposure;
-    let mut parameters = parameters;
     parameters["exposure"] = json!(exposure);
     parameters["exposure_mode"] =
         json!(if args.exposure == Exposure::Auto { "auto (95th percentile of direct radiance → 0.8)" } else { "fixed" });
-    let frames = renderer.render(args.frames, args.warmup)?;
+    let measured = renderer.render(frames, warmup)?;
     let outputs = renderer.read_back()?;
+    let rsm = if keep_rsm { renderer.read_rsm()? } else { None };
     drop(renderer);
     gpu.wait_idle()?;
     let leaked = gpu.live_allocations();
-    let timings = Timings::from_frames(&frames, args.warmup);
+    let mut timings = Timings::from_frames(&measured.stages, warmup);
+    timings.upsample_recomputed_pixels =
+        Summary::of(&measured.recomputed_pixels.iter().map(|&n| n as f64).collect::<Vec<_>>());
     Ok(RenderRun {
         outputs,
         timings,
@@ -165,6 +233,7 @@ pub fn render(args: &RenderArgs, validation: Validation, quiet: bool) -> Result<
         leaked,
         light,
         camera,
+        rsm,
     })
 }
 
@@ -202,7 +271,13 @@ pub fn print_timings(t: &Timings) {
         let (v, f) = s.statistics.map(|st| (st.vertex_shader_invocations, st.fragment_shader_invocations)).unwrap_or_default();
         println!("{:<12} {:>10.3} {:>10.3} {:>10.3} {:>14} {:>14}", s.name, s.ms.median, s.ms.min, s.ms.max, v, f);
     }
+    if let Some(f) = t.indirect_ms {
+        println!("{:<12} {:>10.3} {:>10.3} {:>10.3}", "indirect", f.median, f.min, f.max);
+    }
     if let Some(f) = t.frame_ms {
         println!("{:<12} {:>10.3} {:>10.3} {:>10.3}", "frame", f.median, f.min, f.max);
+    }
+    if let Some(r) = t.upsample_recomputed_pixels {
+        println!("upsample recomputed {} pixels per frame (median; min {}, max {})", r.median, r.min, r.max);
     }
 }

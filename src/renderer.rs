@@ -1,9 +1,14 @@
 //! The frame: the resources between passes, and the ordered list of passes
 //! that fills them. `Renderer::record` is the whole frame, top to bottom.
+use crate::cli::Technique;
 use crate::frame::Recorder;
 use crate::gpu_scene::GpuScene;
-use crate::gpu_types::{FrameUniforms, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
-use crate::passes::{self, fullscreen::FullscreenPass, gbuffer::GBufferPass, shadow::ShadowPass, Samplers};
+use crate::gpu_types::{FrameUniforms, ESTIMATOR_EXHAUSTIVE, ESTIMATOR_GATHER, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
+use crate::passes::exhaustive::ExhaustivePass;
+use crate::passes::gather::{self, GatherWeights};
+use crate::passes::rsm::{RsmImages, RsmPass};
+use crate::passes::upsample::UpsamplePass;
+use crate::passes::{self, fullscreen::FullscreenPass, gbuffer::GBufferPass, shadow::ShadowPass, Precision, Samplers};
 use crate::scene::{Camera, Light, Scene};
 use crate::view;
 use crate::vk::{
@@ -32,9 +37,35 @@ pub const FINAL_FORMAT: avk::Format = avk::Format::R8G8B8A8_SRGB;
 
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Settings {
+    pub technique: Technique,
     pub width: u32,
     pub height: u32,
+    /// Shadow map size of the direct technique (the others shadow with the RSM's depth).
     pub shadow_size: u32,
+    pub indirect_width: u32,
+    pub indirect_height: u32,
+    pub rsm_width: u32,
+    pub rsm_height: u32,
+    /// Samples per pixel of the RSM gather.
+    pub vpls: u32,
+    /// Gather disc radius r_max as a fraction of the RSM's diagonal (1
+    /// covers the whole map from any texel).
+    pub rsm_radius: f32,
+    pub gather_weights: GatherWeights,
+    pub offsets_precision: Precision,
+    pub flux_precision: Precision,
+    pub seed: u64,
+    /// k of the regularised VPL kernel Φ cos cos / (π d² + k·A_patch).
+    pub vpl_disc_scale: f32,
+    /// Smallest VPL-to-receiver distance the kernel's d² sees, as a
+    /// fraction of the scene's bounding-box diagonal.
+    pub vpl_min_distance: f32,
+    /// Least cosine between the normals of a pixel and a low-resolution
+    /// neighbour it interpolates from.
+    pub upsample_normal_cos: f32,
+    /// Largest distance of such a neighbour from the pixel's tangent plane,
+    /// as a fraction of the pixel's distance to the camera.
+    pub upsample_plane_tolerance: f32,
     /// Multiplier on outgoing radiance before the tone map.
     pub exposure: f32,
     /// Shadow lookup offset along the normal, in shadow-map texels.
@@ -47,9 +78,24 @@ pub struct Settings {
 impl Default for Settings {
     fn default() -> Self {
         Settings {
+            technique: Technique::Direct,
             width: 1280,
             height: 768,
             shadow_size: 2048,
+            indirect_width: 512,
+            indirect_height: 512,
+            rsm_width: 1280,
+            rsm_height: 768,
+            vpls: 256,
+            rsm_radius: 0.25,
+            gather_weights: GatherWeights::Consistent,
+            offsets_precision: Precision::F16,
+            flux_precision: Precision::F16,
+            seed: 1,
+            vpl_disc_scale: 1.0,
+            vpl_min_distance: 1e-5,
+            upsample_normal_cos: 0.9,
+            upsample_plane_tolerance: 0.02,
             exposure: 1.0,
             shadow_normal_offset: 1.5,
             direct_min_distance: 1e-4,
@@ -82,6 +128,58 @@ impl Outputs {
     }
 }
 
+impl Settings {
+    /// The light map's size: the RSM's for the indirect techniques (its depth
+    /// is their shadow map), else the square shadow map's.
+    pub fn light_map_size(&self) -> (u32, u32) {
+        if self.technique.uses_rsm() {
+            (self.rsm_width, self.rsm_height)
+        } else {
+            (self.shadow_size, self.shadow_size)
+        }
+    }
+
+    /// r_max in RSM texels.
+    pub fn rsm_radius_texels(&self) -> f32 {
+        self.rsm_radius * (self.rsm_width as f32).hypot(self.rsm_height as f32)
+    }
+}
+
+/// The passes and images of the indirect techniques.
+struct Indirect {
+    rsm: RsmImages,
+    rsm_pass: RsmPass,
+    offsets: Image,
+    /// The indirect buffer at indirect resolution.
+    lowres: Image,
+    estimator: Estimator,
+    upsample: UpsamplePass,
+}
+
+enum Estimator {
+    Gather(FullscreenPass),
+    Exhaustive(ExhaustivePass),
+}
+
+/// What `Renderer::render` measured: per frame, its stage samples and the
+/// pixels the upsample recomputed (absent without an upsample).
+pub struct Frames {
+    pub stages: Vec<Vec<StageSample>>,
+    pub recomputed_pixels: Vec<u32>,
+}
+
+/// The RSM read back: per texel of every layer (layer-major, row 0 first).
+pub struct RsmReadback {
+    pub width: u32,
+    pub height: u32,
+    pub layers: u32,
+    /// xyz: world position; w: patch area (m²).
+    pub position: Vec<[f32; 4]>,
+    pub normal: Vec<[f32; 3]>,
+    /// Flux Φ in W (the stored value times the flux unit).
+    pub flux: Vec<[f32; 3]>,
+}
+
 pub struct Renderer {
     pub gpu: Arc<Gpu>,
     pub scene: Scene,
@@ -97,12 +195,14 @@ pub struct Renderer {
     pub normal: Image,
     pub albedo: Image,
     pub depth: Image,
-    pub shadow_map: Image,
+    /// The direct technique's shadow map (the others use the RSM's depth).
+    shadow_map: Option<Image>,
     pub direct: Image,
     pub indirect: Image,
     pub final_color: Image,
     _samplers: Samplers,
-    shadow_pass: ShadowPass,
+    shadow_pass: Option<ShadowPass>,
+    indirect_passes: Option<Indirect>,
     gbuffer_pass: GBufferPass,
     direct_pass: FullscreenPass,
     composite_pass: FullscreenPass,
@@ -117,7 +217,8 @@ fn mat(m: glam::Mat4) -> [[f32; 4]; 4] {
 /// The uniforms of a frame: camera, light and its frustum, parameters.
 pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Settings) -> FrameUniforms {
     let bounds = &scene.bounds;
-    let frustum = view::light_frustum(light, bounds, s.shadow_size);
+    let (map_w, map_h) = s.light_map_size();
+    let frustum = view::light_frustum(light, bounds, map_w, map_h);
     let mut light_view_proj = [[[0.0; 4]; 4]; 6];
     for (dst, m) in light_view_proj.iter_mut().zip(&frustum.view_proj) {
         *dst = mat(*m);
@@ -136,6 +237,10 @@ pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Setting
         }
     };
     let diagonal = bounds.diagonal();
+    let strength = color[0].max(color[1]).max(color[2]);
+    let estimator = if s.technique == Technique::Exhaustive { ESTIMATOR_EXHAUSTIVE } else { ESTIMATOR_GATHER };
+    let weights = if s.gather_weights == GatherWeights::Paper { 1.0 } else { 0.0 };
+    let min_distance = s.vpl_min_distance * diagonal;
     FrameUniforms {
         view_proj: mat(view::camera_view_proj(camera, s.width as f32 / s.height as f32, bounds)),
         light_view_proj,
@@ -145,7 +250,11 @@ pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Setting
         light_color: color,
         shadow: [s.shadow_normal_offset, frustum.texel_size, s.direct_min_distance * diagonal, frustum.view_proj.len() as f32],
         params: [s.exposure, diagonal, 0.0, 0.0],
-        sizes: [s.width, s.height, s.shadow_size, s.shadow_size],
+        sizes: [s.width, s.height, map_w, map_h],
+        rsm: [frustum.texel_measure, strength * frustum.texel_measure, s.vpl_disc_scale, min_distance * min_distance],
+        gather: [s.vpls as f32, s.rsm_radius_texels(), weights, estimator],
+        upsample: [s.upsample_normal_cos, s.upsample_plane_tolerance, 0.0, 0.0],
+        indirect_sizes: [s.indirect_width, s.indirect_height, s.rsm_width, s.rsm_height],
     }
 }
 
@@ -159,18 +268,33 @@ fn texel_bytes(format: avk::Format) -> u64 {
     }
 }
 
-/// The RGB channels of tightly packed RGBA texels of `format`, as f32.
-fn decode_rgb(format: avk::Format, bytes: &[u8]) -> Vec<f32> {
+/// The RGBA channels of tightly packed texels of `format`, as f32.
+fn decode_rgba(format: avk::Format, bytes: &[u8]) -> Vec<f32> {
     let texels = bytes.chunks_exact(texel_bytes(format) as usize);
     match format {
         avk::Format::R32G32B32A32_SFLOAT => {
-            texels.flat_map(|p| [0, 4, 8].map(|o| f32::from_le_bytes([p[o], p[o + 1], p[o + 2], p[o + 3]]))).collect()
+            texels.flat_map(|p| [0, 4, 8, 12].map(|o| f32::from_le_bytes([p[o], p[o + 1], p[o + 2], p[o + 3]]))).collect()
         }
         avk::Format::R16G16B16A16_SFLOAT => {
-            texels.flat_map(|p| [0, 2, 4].map(|o| half::f16::from_le_bytes([p[o], p[o + 1]]).to_f32())).collect()
+            texels.flat_map(|p| [0, 2, 4, 6].map(|o| half::f16::from_le_bytes([p[o], p[o + 1]]).to_f32())).collect()
         }
-        avk::Format::R8G8B8A8_UNORM => texels.flat_map(|p| [p[0], p[1], p[2]].map(|c| c as f32 / 255.0)).collect(),
+        avk::Format::R8G8B8A8_UNORM => texels.flat_map(|p| [p[0], p[1], p[2], p[3]].map(|c| c as f32 / 255.0)).collect(),
         f => unreachable!("no float decoding for {f:?}"),
+    }
+}
+
+/// The RGB channels of tightly packed RGBA texels of `format`, as f32.
+fn decode_rgb(format: avk::Format, bytes: &[u8]) -> Vec<f32> {
+    decode_rgba(format, bytes).chunks_exact(4).flat_map(|c| [c[0], c[1], c[2]]).collect()
+}
+
+/// The depth image the direct pass shadows with: the direct technique's
+/// shadow map, else the RSM's depth.
+fn shadow_depth<'a>(shadow_map: &'a Option<Image>, indirect: &'a Option<Indirect>) -> &'a Image {
+    match (shadow_map, indirect) {
+        (Some(map), _) => map,
+        (None, Some(ind)) => &ind.rsm.depth,
+        (None, None) => unreachable!("a shadow map or an RSM"),
     }
 }
 
@@ -184,11 +308,20 @@ impl Renderer {
     pub fn new(gpu: &Arc<Gpu>, scene: Scene, light: Light, camera: Camera, settings: Settings) -> Result<Renderer> {
         let (w, h) = (settings.width, settings.height);
         let max = gpu.limits.max_image_dimension2_d;
-        if w > max || h > max || settings.shadow_size > max {
-            return Err(Error::arg(
-                "--size",
-                format!("{w}x{h} (shadow {}) exceeds the device's limit of {max}", settings.shadow_size),
-            ));
+        let s = &settings;
+        for (flag, (a, b)) in [
+            ("--size", (w, h)),
+            ("--shadow-size", (s.shadow_size, s.shadow_size)),
+            ("--indirect-size", (s.indirect_width, s.indirect_height)),
+            ("--rsm-size", (s.rsm_width, s.rsm_height)),
+        ] {
+            if a > max || b > max {
+                return Err(Error::arg(flag, format!("{a}x{b} exceeds the device's 2D image limit of {max}")));
+            }
+        }
+        if s.technique.uses_rsm() && s.vpls > gpu.limits.max_image_dimension1_d {
+            let limit = gpu.limits.max_image_dimension1_d;
+            return Err(Error::arg("--vpls", format!("{} exceeds the device's 1D image limit of {limit}", s.vpls)));
         }
         let gpu_scene = GpuScene::new(gpu, &scene)?;
         let uniforms = frame_uniforms(&scene, &light, &camera, &settings);
@@ -210,38 +343,52 @@ impl Renderer {
             "gbuffer.depth",
             ImageDesc::new_2d(DEPTH_FORMAT, w, h, avk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT),
         )?;
-        let mut shadow_desc = ImageDesc::new_2d(
-            DEPTH_FORMAT,
-            settings.shadow_size,
-            settings.shadow_size,
-            avk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | avk::ImageUsageFlags::SAMPLED,
-        );
-        shadow_desc.layers = view::shadow_layers(&light);
-        shadow_desc.array = true;
-        let shadow_map = Image::new(gpu, "shadow.map", shadow_desc)?;
         let direct = target(gpu, "direct.irradiance", IRRADIANCE_FORMAT, w, h, none)?;
-        let indirect = target(gpu, "indirect.irradiance", IRRADIANCE_FORMAT, w, h, avk::ImageUsageFlags::TRANSFER_DST)?;
+        let indirect = target(
+            gpu,
+            "indirect.irradiance",
+            IRRADIANCE_FORMAT,
+            w,
+            h,
+            avk::ImageUsageFlags::TRANSFER_DST | avk::ImageUsageFlags::STORAGE,
+        )?;
         let final_color = target(gpu, "composite.final", FINAL_FORMAT, w, h, none)?;
 
         let samplers = Samplers::new(gpu)?;
 
-        let shadow_pass = ShadowPass::new(gpu, &shadow_map, &frame_layout)?;
         let gbuffer_pass = GBufferPass::new(gpu, [&position, &normal, &albedo], &depth, &frame_layout, &gpu_scene)?;
-        let direct_pass = passes::direct::new(gpu, &frame_layout, &samplers, &direct, [&position, &normal, &shadow_map])?;
+        let layers = view::shadow_layers(&light);
+        let (shadow_map, shadow_pass, indirect_passes) = if settings.technique.uses_rsm() {
+            let ind = Indirect::new(gpu, &settings, layers, &frame_layout, &samplers, &gpu_scene, [&position, &normal], &indirect)?;
+            (None, None, Some(ind))
+        } else {
+            let mut desc = ImageDesc::new_2d(
+                DEPTH_FORMAT,
+                settings.shadow_size,
+                settings.shadow_size,
+                avk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | avk::ImageUsageFlags::SAMPLED,
+            );
+            desc.layers = layers;
+            desc.array = true;
+            let map = Image::new(gpu, "shadow.map", desc)?;
+            let pass = ShadowPass::new(gpu, &map, &frame_layout)?;
+            // The direct technique has no indirect light: the buffer stays zero.
+            one_shot(gpu, "indirect.clear", |cb| unsafe {
+                indirect.transition(cb, Access::TransferDst);
+                gpu.device.cmd_clear_color_image(
+                    cb,
+                    indirect.handle,
+                    avk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &avk::ClearColorValue { float32: [0.0; 4] },
+                    &[indirect.full_range()],
+                );
+            })?;
+            (Some(map), Some(pass), None)
+        };
+        let shadow_view = shadow_depth(&shadow_map, &indirect_passes);
+        let direct_pass = passes::direct::new(gpu, &frame_layout, &samplers, &direct, [&position, &normal, shadow_view])?;
         let composite_pass =
             passes::composite::new(gpu, &frame_layout, &samplers, &final_color, [&direct, &indirect, &albedo, &normal])?;
-
-        // The direct technique has no indirect light: the buffer stays zero.
-        one_shot(gpu, "indirect.clear", |cb| unsafe {
-            indirect.transition(cb, Access::TransferDst);
-            gpu.device.cmd_clear_color_image(
-                cb,
-                indirect.handle,
-                avk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &avk::ClearColorValue { float32: [0.0; 4] },
-                &[indirect.full_range()],
-            );
-        })?;
 
         let profiler = Profiler::new(gpu, FRAMES_IN_FLIGHT)?;
         let ring = FrameRing::new(gpu, "frame", FRAMES_IN_FLIGHT)?;
@@ -266,6 +413,7 @@ impl Renderer {
             final_color,
             _samplers: samplers,
             shadow_pass,
+            indirect_passes,
             gbuffer_pass,
             direct_pass,
             composite_pass,
@@ -274,13 +422,29 @@ impl Renderer {
         })
     }
 
-    /// Records one frame: every stage, in order.
-    fn record(&mut self, cb: avk::CommandBuffer) {
+    /// Records one frame into `cb` (frame slot `slot`): every stage, in order.
+    fn record(&mut self, cb: avk::CommandBuffer, slot: usize) {
         let set = self.frame_sets.sets[0];
         let (scene, gs) = (&self.scene, &self.gpu_scene);
+        let shadow_depth = shadow_depth(&self.shadow_map, &self.indirect_passes);
         let mut rec = Recorder::new(&self.gpu, cb, &mut self.profiler);
         use Access::*;
-        rec.pass("shadow", &[(&self.shadow_map, DepthAttachment)], |g, cb| self.shadow_pass.record(g, cb, set, scene, gs));
+        if let Some(shadow) = &self.shadow_pass {
+            rec.pass("shadow", &[(shadow_depth, DepthAttachment)], |g, cb| shadow.record(g, cb, set, scene, gs));
+        }
+        if let Some(ind) = &self.indirect_passes {
+            let r = &ind.rsm;
+            rec.pass(
+                "rsm",
+                &[
+                    (&r.position, ColorAttachment),
+                    (&r.normal, ColorAttachment),
+                    (&r.flux, ColorAttachment),
+                    (&r.depth, DepthAttachment),
+                ],
+                |g, cb| ind.rsm_pass.record(g, cb, set, scene, gs),
+            );
+        }
         rec.pass(
             "gbuffer",
             &[
@@ -296,11 +460,55 @@ impl Renderer {
             &[
                 (&self.position, SampledFragment),
                 (&self.normal, SampledFragment),
-                (&self.shadow_map, SampledFragment),
+                (shadow_depth, SampledFragment),
                 (&self.direct, ColorAttachment),
             ],
             |g, cb| self.direct_pass.record(g, cb, set),
         );
+        if let Some(ind) = &self.indirect_passes {
+            let r = &ind.rsm;
+            match &ind.estimator {
+                Estimator::Gather(pass) => rec.pass(
+                    "gather",
+                    &[
+                        (&self.position, SampledFragment),
+                        (&self.normal, SampledFragment),
+                        (&r.position, SampledFragment),
+                        (&r.normal, SampledFragment),
+                        (&r.flux, SampledFragment),
+                        (&ind.offsets, SampledFragment),
+                        (&ind.lowres, ColorAttachment),
+                    ],
+                    |g, cb| pass.record(g, cb, set),
+                ),
+                Estimator::Exhaustive(pass) => rec.compute_pass(
+                    "exhaustive",
+                    &[
+                        (&self.position, SampledCompute),
+                        (&self.normal, SampledCompute),
+                        (&r.position, SampledCompute),
+                        (&r.normal, SampledCompute),
+                        (&r.flux, SampledCompute),
+                        (&ind.lowres, StorageCompute),
+                    ],
+                    |g, cb| pass.record(g, cb, set, &ind.lowres),
+                ),
+            }
+            rec.compute_pass(
+                "upsample",
+                &[
+                    (&self.position, SampledCompute),
+                    (&self.normal, SampledCompute),
+                    (&r.position, SampledCompute),
+                    (&r.normal, SampledCompute),
+                    (&r.flux, SampledCompute),
+                    (&ind.offsets, SampledCompute),
+                    (&ind.lowres, SampledCompute),
+                    (&self.indirect, StorageCompute),
+                ],
+                |g, cb| ind.upsample.record(g, cb, set, slot),
+            );
+        }
         rec.pass(
             "composite",
             &[
@@ -315,17 +523,18 @@ impl Renderer {
     }
 
     /// Renders `warmup + frames` frames with `FRAMES_IN_FLIGHT` in flight and
-    /// returns the stage samples of the last `frames`, in frame order.
-    pub fn render(&mut self, frames: u32, warmup: u32) -> Result<Vec<Vec<StageSample>>> {
+    /// returns what the last `frames` measured, in frame order.
+    pub fn render(&mut self, frames: u32, warmup: u32) -> Result<Frames> {
         let slots = self.ring.slots();
         let mut in_slot: Vec<Option<u32>> = vec![None; slots];
-        let mut results: Vec<(u32, Vec<StageSample>)> = Vec::new();
+        let mut results: Vec<(u32, Vec<StageSample>, Option<u32>)> = Vec::new();
         let mut collect = |this: &mut Self, slot: usize, in_slot: &mut Vec<Option<u32>>| -> Result<()> {
             if this.ring.wait(slot)?.is_some() {
                 let samples = this.profiler.resolve(slot)?;
+                let recomputed = this.indirect_passes.as_ref().map(|ind| ind.upsample.recomputed(slot));
                 let i = in_slot[slot].take().expect("slot had a frame");
                 if i >= warmup {
-                    results.push((i, samples));
+                    results.push((i, samples, recomputed));
                 }
             }
             Ok(())
@@ -336,7 +545,7 @@ impl Renderer {
             let frame = self.gpu.advance_frame();
             let cb = self.ring.begin(slot)?;
             self.profiler.begin_frame(cb, slot);
-            self.record(cb);
+            self.record(cb, slot);
             self.ring.submit(slot, frame)?;
             in_slot[slot] = Some(i);
         }
@@ -344,8 +553,9 @@ impl Renderer {
             let slot = (warmup + frames) as usize % slots + k;
             collect(self, slot % slots, &mut in_slot)?;
         }
-        results.sort_by_key(|(i, _)| *i);
-        Ok(results.into_iter().map(|(_, s)| s).collect())
+        results.sort_by_key(|(i, ..)| *i);
+        let recomputed_pixels = results.iter().filter_map(|r| r.2).collect();
+        Ok(Frames { stages: results.into_iter().map(|r| r.1).collect(), recomputed_pixels })
     }
 
     /// Sets the exposure of final.png from the next frame on. Call between
@@ -379,18 +589,18 @@ impl Renderer {
         Ok(exposure)
     }
 
-    /// Copies the output images to the host and converts them to RGB.
-    pub fn read_back(&self) -> Result<Outputs> {
+    /// Copies every layer of `images` to the host: tightly packed texels,
+    /// layer after layer, row 0 first.
+    fn download(&self, images: &[&Image]) -> Result<Vec<Vec<u8>>> {
         let gpu = &self.gpu;
-        let (w, h) = (self.settings.width, self.settings.height);
-        let images = [&self.final_color, &self.direct, &self.indirect, &self.position, &self.normal, &self.albedo];
         let buffers = images
             .iter()
             .map(|img| {
+                let d = &img.desc;
                 Buffer::new(
                     gpu,
                     &format!("readback.{}", img.name),
-                    w as u64 * h as u64 * texel_bytes(img.desc.format),
+                    d.width as u64 * d.height as u64 * d.layers as u64 * texel_bytes(d.format),
                     avk::BufferUsageFlags::TRANSFER_DST,
                     MemoryLocation::GpuToCpu,
                 )
@@ -405,9 +615,9 @@ impl Renderer {
                         aspect_mask: avk::ImageAspectFlags::COLOR,
                         mip_level: 0,
                         base_array_layer: 0,
-                        layer_count: 1,
+                        layer_count: img.desc.layers,
                     })
-                    .image_extent(avk::Extent3D { width: w, height: h, depth: 1 });
+                    .image_extent(avk::Extent3D { width: img.desc.width, height: img.desc.height, depth: 1 });
                 unsafe {
                     gpu.device.cmd_copy_image_to_buffer(
                         cb,
@@ -435,8 +645,16 @@ impl Renderer {
             };
             crate::frame::end_label(gpu, cb);
         })?;
-        let rgb = |i: usize| decode_rgb(images[i].desc.format, buffers[i].read_bytes());
-        let final_rgb8 = buffers[0].read_bytes().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        Ok(buffers.iter().map(|b| b.read_bytes().to_vec()).collect())
+    }
+
+    /// Copies the output images to the host and converts them to RGB.
+    pub fn read_back(&self) -> Result<Outputs> {
+        let (w, h) = (self.settings.width, self.settings.height);
+        let images = [&self.final_color, &self.direct, &self.indirect, &self.position, &self.normal, &self.albedo];
+        let bytes = self.download(&images)?;
+        let rgb = |i: usize| decode_rgb(images[i].desc.format, &bytes[i]);
+        let final_rgb8 = bytes[0].chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
         Ok(Outputs {
             width: w,
             height: h,
@@ -447,5 +665,63 @@ impl Renderer {
             normal: rgb(4),
             albedo: rgb(5),
         })
+    }
+
+    /// Copies the RSM to the host (None for the direct technique), flux in W.
+    pub fn read_rsm(&self) -> Result<Option<RsmReadback>> {
+        let Some(ind) = &self.indirect_passes else { return Ok(None) };
+        let r = &ind.rsm;
+        let bytes = self.download(&[&r.position, &r.normal, &r.flux])?;
+        let rgba = |format: avk::Format, b: &[u8]| -> Vec<[f32; 4]> {
+            decode_rgba(format, b).chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect()
+        };
+        let unit = self.uniforms.rsm[1];
+        let d = &r.position.desc;
+        Ok(Some(RsmReadback {
+            width: d.width,
+            height: d.height,
+            layers: d.layers,
+            position: rgba(r.position.desc.format, &bytes[0]),
+            normal: rgba(r.normal.desc.format, &bytes[1]).iter().map(|c| [c[0], c[1], c[2]]).collect(),
+            flux: rgba(r.flux.desc.format, &bytes[2]).iter().map(|c| [c[0] * unit, c[1] * unit, c[2] * unit]).collect(),
+        }))
+    }
+}
+
+impl Indirect {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        gpu: &Arc<Gpu>,
+        s: &Settings,
+        layers: u32,
+        frame_layout: &SetLayout,
+        samplers: &Samplers,
+        gpu_scene: &GpuScene,
+        gbuffer: [&Image; 2],
+        indirect: &Image,
+    ) -> Result<Indirect> {
+        let rsm = RsmImages::new(gpu, s.rsm_width, s.rsm_height, layers, s.flux_precision)?;
+        let rsm_pass = RsmPass::new(gpu, &rsm, frame_layout, gpu_scene)?;
+        let offsets = gather::upload_offsets(gpu, &gather::disc_offsets(s.vpls, s.seed), s.offsets_precision)?;
+        let lowres = target(
+            gpu,
+            "indirect.lowres",
+            IRRADIANCE_FORMAT,
+            s.indirect_width,
+            s.indirect_height,
+            avk::ImageUsageFlags::STORAGE,
+        )?;
+        let estimator = match s.technique {
+            Technique::Rsm => {
+                Estimator::Gather(gather::new(gpu, frame_layout, samplers, &lowres, gbuffer, &rsm, &offsets)?)
+            }
+            Technique::Exhaustive => {
+                Estimator::Exhaustive(ExhaustivePass::new(gpu, frame_layout, samplers, &lowres, gbuffer, &rsm)?)
+            }
+            t => return Err(Error::Unsupported(format!("--technique {} is not implemented yet", t.name()))),
+        };
+        let upsample =
+            UpsamplePass::new(gpu, frame_layout, samplers, &lowres, indirect, gbuffer, &rsm, &offsets, FRAMES_IN_FLIGHT)?;
+        Ok(Indirect { rsm, rsm_pass, offsets, lowres, estimator, upsample })
     }
 }

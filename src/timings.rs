@@ -50,6 +50,9 @@ pub struct Timings {
     /// First indirect stage's start to the last one's end, per frame; null
     /// when the technique has no indirect stages.
     pub indirect_ms: Option<Summary>,
+    /// Pixels the upsample recomputed at full resolution, per frame; null
+    /// without an upsample.
+    pub upsample_recomputed_pixels: Option<Summary>,
 }
 
 impl Timings {
@@ -73,7 +76,14 @@ impl Timings {
         };
         let frame: Vec<f64> = frames.iter().filter_map(|f| span(f, &|_| true)).collect();
         let indirect: Vec<f64> = frames.iter().filter_map(|f| span(f, &|s| INDIRECT_STAGES.contains(&s.name.as_str()))).collect();
-        Timings { frames: frames.len(), warmup, stages, frame_ms: Summary::of(&frame), indirect_ms: Summary::of(&indirect) }
+        Timings {
+            frames: frames.len(),
+            warmup,
+            stages,
+            frame_ms: Summary::of(&frame),
+            indirect_ms: Summary::of(&indirect),
+            upsample_recomputed_pixels: None,
+        }
     }
 
     pub fn stage(&self, name: &str) -> Option<&StageTiming> {
@@ -91,6 +101,7 @@ impl Timings {
             "stages": self.stages,
             "frame_ms": self.frame_ms,
             "indirect_ms": self.indirect_ms,
+            "upsample_recomputed_pixels": self.upsample_recomputed_pixels,
             "validation": { "enabled": device.validation, "errors": validation.0, "warnings": validation.1 },
         })
     }

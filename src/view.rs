@@ -39,19 +39,28 @@ pub fn camera_view_proj(camera: &Camera, aspect: f32, bounds: &Aabb) -> Mat4 {
     flip_y(Mat4::perspective_rh(camera.yfov, aspect, near, far)) * view
 }
 
-/// The light's view-projections (one per shadow-map layer) and the world size
-/// of a shadow texel: absolute for a directional light, per unit distance
-/// from the light otherwise.
+/// The light's view-projections (one per layer of its shadow map or RSM),
+/// and what a texel of the map measures.
 pub struct LightFrustum {
     pub view_proj: Vec<Mat4>,
+    /// World size of the longer side of a texel: absolute for a directional
+    /// light, per unit distance from the light otherwise (shadow offsets).
     pub texel_size: f32,
+    /// Area of one texel: m² perpendicular to a directional light, or the
+    /// area on the plane at unit distance along the layer's axis for a spot
+    /// or point light (a texel at angle θ off the axis subtends Ω = area·cos³θ).
+    pub texel_measure: f32,
+    /// Unit view axis of each layer (cos θ above is measured against it).
+    pub axes: Vec<Vec3>,
 }
 
-/// Fits the light's frustum tightly to the scene's bounds: an orthographic
-/// box around the bounds for a directional light, a perspective cone of the
-/// spot's outer angle, or six 90° cube faces for a point light.
-pub fn light_frustum(light: &Light, bounds: &Aabb, shadow_size: u32) -> LightFrustum {
-    let size = shadow_size as f32;
+/// Fits the light's frustum tightly to the scene's bounds for a map of
+/// `width`×`height` texels: an orthographic box around the bounds for a
+/// directional light (each axis fitted on its own), a perspective frustum
+/// holding the spot's outer cone (or the narrower cone that holds the
+/// scene) on its shorter axis, or six cube faces for a point light.
+pub fn light_frustum(light: &Light, bounds: &Aabb, width: u32, height: u32) -> LightFrustum {
+    let (w, h) = (width as f32, height as f32);
     match *light {
         Light::Directional { direction, .. } => {
             let centre = bounds.center();
@@ -63,11 +72,14 @@ pub fn light_frustum(light: &Light, bounds: &Aabb, shadow_size: u32) -> LightFru
                 lo = lo.min(v);
                 hi = hi.max(v);
             }
+            // A flat scene seen edge-on still gets a frustum of some width.
+            let floor = (hi - lo).max_element().max(1e-6) * 1e-3;
+            let (sx, sy) = ((hi.x - lo.x).max(floor), (hi.y - lo.y).max(floor));
             // Two texels of margin so that PCF taps at the edge stay inside.
-            let width = (hi.x - lo.x).max(hi.y - lo.y).max(1e-6);
-            let pad = width / size * 2.0;
-            let proj = Mat4::orthographic_rh(lo.x - pad, hi.x + pad, lo.y - pad, hi.y + pad, -hi.z - pad, -lo.z + pad);
-            LightFrustum { view_proj: vec![proj * view], texel_size: (width + 2.0 * pad) / size }
+            let (px, py, pz) = (sx / w * 2.0, sy / h * 2.0, (sx / w).max(sy / h) * 2.0);
+            let proj = Mat4::orthographic_rh(lo.x - px, hi.x + px, lo.y - py, hi.y + py, -hi.z - pz, -lo.z + pz);
+            let (tx, ty) = ((sx + 2.0 * px) / w, (sy + 2.0 * py) / h);
+            LightFrustum { view_proj: vec![proj * view], texel_size: tx.max(ty), texel_measure: tx * ty, axes: vec![direction] }
         }
         Light::Spot { position, direction, outer_cone, .. } if shadow_layers(light) == 1 => {
             // The cone, or the narrower cone around the axis that holds the
@@ -78,13 +90,28 @@ pub fn light_frustum(light: &Light, bounds: &Aabb, shadow_size: u32) -> LightFru
                 .map(|c| (*c - position).normalize_or_zero())
                 .map(|d| if d.dot(direction) > 0.0 { d.dot(direction).clamp(-1.0, 1.0).acos() } else { f32::INFINITY })
                 .fold(0.0, f32::max);
-            let fov = (2.0 * outer_cone.min(scene_half_angle) * 1.02).max(1f32.to_radians());
+            let half = (outer_cone.min(scene_half_angle) * 1.02).max(0.5f32.to_radians());
             let view = Mat4::look_at_rh(position, position + direction, up_for(direction));
             let (near, far) = depth_range(&view, bounds, 1e-3);
-            let proj = Mat4::perspective_rh(fov, 1.0, near, far);
-            LightFrustum { view_proj: vec![proj * view], texel_size: 2.0 * (fov * 0.5).tan() / size }
+            perspective_frustum(half.tan(), w, h, near, far, &[(direction, view)])
         }
-        Light::Spot { position, .. } | Light::Point { position, .. } => cube_frustum(position, bounds, size),
+        Light::Spot { position, .. } | Light::Point { position, .. } => cube_frustum(position, bounds, w, h),
+    }
+}
+
+/// A perspective frustum per (axis, view) whose shorter side spans
+/// ±atan(`tan_half`), with square texels in angle.
+fn perspective_frustum(tan_half: f32, w: f32, h: f32, near: f32, far: f32, views: &[(Vec3, Mat4)]) -> LightFrustum {
+    let aspect = w / h;
+    let tan_y = if aspect >= 1.0 { tan_half } else { tan_half / aspect };
+    let tan_x = tan_y * aspect;
+    let proj = Mat4::perspective_rh(2.0 * tan_y.atan(), aspect, near, far);
+    let (tx, ty) = (2.0 * tan_x / w, 2.0 * tan_y / h);
+    LightFrustum {
+        view_proj: views.iter().map(|(_, v)| proj * *v).collect(),
+        texel_size: tx.max(ty),
+        texel_measure: tx * ty,
+        axes: views.iter().map(|(a, _)| *a).collect(),
     }
 }
 
@@ -103,9 +130,11 @@ pub fn shadow_layers(light: &Light) -> u32 {
 }
 
 /// Six cube faces (+x, -x, +y, -y, +z, -z, the order shaders/common/lighting.glsl
-/// selects them in), each a little wider than 90° so that the 3x3 PCF taps and
-/// the normal offset of a lookup near a seam stay inside its face.
-fn cube_frustum(position: Vec3, bounds: &Aabb, size: f32) -> LightFrustum {
+/// selects them in), each a little wider than 90° on its shorter side so that
+/// the 3x3 PCF taps and the normal offset of a lookup near a seam stay inside
+/// its face. Texels beyond a face's 90° belong to its neighbour: the RSM
+/// gives them no flux, so no surface is counted twice.
+fn cube_frustum(position: Vec3, bounds: &Aabb, w: f32, h: f32) -> LightFrustum {
     const MARGIN_TEXELS: f32 = 4.0;
     let faces = [
         (Vec3::X, Vec3::NEG_Y),
@@ -119,10 +148,10 @@ fn cube_frustum(position: Vec3, bounds: &Aabb, size: f32) -> LightFrustum {
     let far = far.max(1e-6);
     let near = far * 1e-3;
     // tan(half-angle) such that the 90° face ends MARGIN_TEXELS inside the map.
-    let tan_half = size / (size - 2.0 * MARGIN_TEXELS);
-    let proj = Mat4::perspective_rh(2.0 * tan_half.atan(), 1.0, near, far);
-    let view_proj = faces.iter().map(|&(dir, up)| proj * Mat4::look_at_rh(position, position + dir, up)).collect();
-    LightFrustum { view_proj, texel_size: 2.0 * tan_half / size }
+    let s = w.min(h);
+    let tan_half = s / (s - 2.0 * MARGIN_TEXELS).max(1.0);
+    let views: Vec<_> = faces.iter().map(|&(dir, up)| (dir, Mat4::look_at_rh(position, position + dir, up))).collect();
+    perspective_frustum(tan_half, w, h, near, far, &views)
 }
 
 #[cfg(test)]
@@ -136,7 +165,7 @@ mod tests {
     #[test]
     fn directional_frustum_contains_the_scene_tightly() {
         let light = Light::Directional { direction: Vec3::new(-1.0, -1.0, 0.0).normalize(), irradiance: Vec3::ONE };
-        let f = light_frustum(&light, &unit_box(), 1024);
+        let f = light_frustum(&light, &unit_box(), 1024, 1024);
         let mut lo = Vec3::splat(f32::INFINITY);
         let mut hi = Vec3::splat(f32::NEG_INFINITY);
         for c in unit_box().corners() {
@@ -152,7 +181,7 @@ mod tests {
     #[test]
     fn point_light_faces_cover_every_direction() {
         let light = Light::Point { position: Vec3::splat(0.5), intensity: Vec3::ONE };
-        let f = light_frustum(&light, &unit_box(), 512);
+        let f = light_frustum(&light, &unit_box(), 512, 512);
         for dir in [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z, Vec3::ONE.normalize()] {
             let p = Vec3::splat(0.5) + dir * 0.4;
             let inside = f.view_proj.iter().any(|vp| {
@@ -176,9 +205,9 @@ mod tests {
             inner_cone: 0.0,
             outer_cone: cone.to_radians(),
         };
-        let narrow = light_frustum(&spot(50.0), &bounds, 512);
+        let narrow = light_frustum(&spot(50.0), &bounds, 512, 512);
         let wide_scene = Aabb { min: Vec3::splat(-100.0), max: Vec3::new(100.0, -1.0, 100.0) };
-        let cone = light_frustum(&spot(50.0), &wide_scene, 512);
+        let cone = light_frustum(&spot(50.0), &wide_scene, 512, 512);
         assert!(narrow.texel_size < cone.texel_size / 20.0, "{} vs {}", narrow.texel_size, cone.texel_size);
         // Every corner of the small box is inside the narrowed frustum.
         for c in bounds.corners() {

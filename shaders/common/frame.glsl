@@ -7,6 +7,8 @@
 #define LIGHT_SPOT 1u
 #define LIGHT_POINT 2u
 #define PI 3.14159265358979
+#define ESTIMATOR_GATHER 0u
+#define ESTIMATOR_EXHAUSTIVE 1u
 
 layout(set = 0, binding = 0, std140) uniform FrameUniforms {
     mat4 view_proj;
@@ -26,8 +28,25 @@ layout(set = 0, binding = 0, std140) uniform FrameUniforms {
     vec4 shadow;
     // x: exposure; y: scene bounding-box diagonal; zw: unused.
     vec4 params;
-    // xy: output size; zw: shadow map size.
+    // xy: output size; zw: shadow map (or RSM) size.
     uvec4 sizes;
+    // x: area of an RSM texel (m² perpendicular to a directional light; on
+    //    the plane at unit distance along the layer's axis for a spot or
+    //    point light, where a texel θ off the axis subtends x·cos³θ sr);
+    // y: flux unit Φ_unit in W (the RSM's flux image holds Φ/Φ_unit);
+    // z: VPL disc-area scale k of the regularised kernel (vpl.glsl);
+    // w: VPL minimum distance squared (m², the kernel's d² clamp).
+    vec4 rsm;
+    // x: samples N per pixel; y: disc radius r_max in RSM texels;
+    // z: weights (0: consistent 2π r_max² ξ1, 1: the paper's ξ1²);
+    // w: estimator (ESTIMATOR_*) the upsample recomputes pixels with.
+    vec4 gather;
+    // x: least cosine between the normals of a pixel and a neighbour it
+    //    interpolates from; y: largest distance of the neighbour from the
+    //    pixel's tangent plane, as a fraction of the pixel's camera distance.
+    vec4 upsample;
+    // xy: indirect buffer size; zw: RSM size.
+    uvec4 indirect_sizes;
 } frame;
 
 #endif

@@ -1,14 +1,43 @@
 //! One file per pass. Each pass owns its pipeline, render target and
 //! descriptor sets, and records itself through `frame::Recorder::pass`.
 pub mod composite;
+pub mod compute;
 pub mod direct;
+pub mod exhaustive;
 pub mod fullscreen;
+pub mod gather;
 pub mod gbuffer;
+pub mod rsm;
 pub mod shadow;
+pub mod upsample;
 
 use crate::vk::{self, Gpu, Owned};
 use ash::vk as avk;
 use std::sync::Arc;
+
+/// Precision of a stored quantity (the RSM's flux, the gather's offsets).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    F16,
+    F32,
+}
+
+impl Precision {
+    pub fn rgba(self) -> avk::Format {
+        match self {
+            Precision::F16 => avk::Format::R16G16B16A16_SFLOAT,
+            Precision::F32 => avk::Format::R32G32B32A32_SFLOAT,
+        }
+    }
+
+    pub fn rg(self) -> avk::Format {
+        match self {
+            Precision::F16 => avk::Format::R16G16_SFLOAT,
+            Precision::F32 => avk::Format::R32G32_SFLOAT,
+        }
+    }
+}
 
 /// Samplers shared by the passes.
 pub struct Samplers {

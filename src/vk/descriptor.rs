@@ -68,6 +68,17 @@ pub enum Resource {
     StorageImage(vk::ImageView),
 }
 
+impl Resource {
+    pub fn descriptor_type(&self) -> vk::DescriptorType {
+        match self {
+            Resource::Uniform(_) => vk::DescriptorType::UNIFORM_BUFFER,
+            Resource::Storage(_) => vk::DescriptorType::STORAGE_BUFFER,
+            Resource::Sampled(..) => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            Resource::StorageImage(_) => vk::DescriptorType::STORAGE_IMAGE,
+        }
+    }
+}
+
 /// Writes `resources` (binding, resource) into `set`.
 pub fn write_set(gpu: &Gpu, set: vk::DescriptorSet, resources: &[(u32, Resource)]) {
     let mut buffer_infos = Vec::with_capacity(resources.len());
@@ -94,24 +105,15 @@ pub fn write_set(gpu: &Gpu, set: vk::DescriptorSet, resources: &[(u32, Resource)
         .iter()
         .map(|(binding, r)| {
             let w = vk::WriteDescriptorSet::default().dst_set(set).dst_binding(*binding);
+            let w = w.descriptor_type(r.descriptor_type());
             match r {
                 Resource::Uniform(_) | Resource::Storage(_) => {
-                    let ty = if matches!(r, Resource::Uniform(_)) {
-                        vk::DescriptorType::UNIFORM_BUFFER
-                    } else {
-                        vk::DescriptorType::STORAGE_BUFFER
-                    };
                     bi += 1;
-                    w.descriptor_type(ty).buffer_info(&buffer_infos[bi - 1])
+                    w.buffer_info(&buffer_infos[bi - 1])
                 }
                 Resource::Sampled(..) | Resource::StorageImage(_) => {
-                    let ty = if matches!(r, Resource::Sampled(..)) {
-                        vk::DescriptorType::COMBINED_IMAGE_SAMPLER
-                    } else {
-                        vk::DescriptorType::STORAGE_IMAGE
-                    };
                     ii += 1;
-                    w.descriptor_type(ty).image_info(&image_infos[ii - 1])
+                    w.image_info(&image_infos[ii - 1])
                 }
             }
         })

@@ -55,6 +55,10 @@ pub struct DeviceInfo {
     pub timestamp_period_ns: f32,
     pub timestamp_valid_bits: u32,
     pub pipeline_statistics: bool,
+    /// Whether compute-shader invocations are queried: not on lavapipe,
+    /// whose queue thread (Mesa 22.3) crashes when a compute-statistics
+    /// query spans a dispatch. Compute stages then report no statistics.
+    pub compute_statistics: bool,
     pub validation: bool,
 }
 
@@ -252,6 +256,8 @@ impl Gpu {
             timestamp_period_ns: p.limits.timestamp_period,
             timestamp_valid_bits,
             pipeline_statistics: supported.pipeline_statistics_query == vk::TRUE,
+            compute_statistics: supported.pipeline_statistics_query == vk::TRUE
+                && driver.driver_id != vk::DriverId::MESA_LLVMPIPE,
             validation,
         };
         let allocator = Allocator::new(&AllocatorCreateDesc {

@@ -91,11 +91,17 @@ pub struct ImageDesc {
     /// View the whole image as a 2D array even with one layer (shaders
     /// that sample `sampler2DArray*`).
     pub array: bool,
+    /// A 1D image (`height` 1; shaders sample `sampler1D`).
+    pub one_d: bool,
 }
 
 impl ImageDesc {
     pub fn new_2d(format: vk::Format, width: u32, height: u32, usage: vk::ImageUsageFlags) -> Self {
-        ImageDesc { format, width, height, layers: 1, mip_levels: 1, usage, array: false }
+        ImageDesc { format, width, height, layers: 1, mip_levels: 1, usage, array: false, one_d: false }
+    }
+
+    pub fn new_1d(format: vk::Format, width: u32, usage: vk::ImageUsageFlags) -> Self {
+        ImageDesc { one_d: true, ..Self::new_2d(format, width, 1, usage) }
     }
 }
 
@@ -124,7 +130,7 @@ pub struct Image {
 impl Image {
     pub fn new(gpu: &Arc<Gpu>, name: &str, desc: ImageDesc) -> Result<Image> {
         let info = vk::ImageCreateInfo::default()
-            .image_type(vk::ImageType::TYPE_2D)
+            .image_type(if desc.one_d { vk::ImageType::TYPE_1D } else { vk::ImageType::TYPE_2D })
             .format(desc.format)
             .extent(vk::Extent3D { width: desc.width, height: desc.height, depth: 1 })
             .mip_levels(desc.mip_levels)
@@ -166,7 +172,9 @@ impl Image {
 
     fn make_view(&self, base_layer: u32, layers: u32, label: &str) -> Result<vk::ImageView> {
         let desc = &self.desc;
-        let view_type = if layers > 1 || (desc.array && layers == desc.layers) {
+        let view_type = if desc.one_d {
+            vk::ImageViewType::TYPE_1D
+        } else if layers > 1 || (desc.array && layers == desc.layers) {
             vk::ImageViewType::TYPE_2D_ARRAY
         } else {
             vk::ImageViewType::TYPE_2D

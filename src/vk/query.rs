@@ -20,8 +20,9 @@ pub struct PipelineStats {
 }
 
 /// Statistics of graphics stages. Compute invocations are counted in a pool
-/// of their own, used only around compute stages: lavapipe 22.3 crashes when
-/// a query counting compute invocations spans an indexed draw.
+/// of their own, used only around compute stages and only where
+/// `DeviceInfo::compute_statistics` says so: lavapipe 22.3 crashes when a
+/// query counting compute invocations spans an indexed draw or a dispatch.
 const GRAPHICS_STATS: vk::QueryPipelineStatisticFlags = vk::QueryPipelineStatisticFlags::from_raw(
     vk::QueryPipelineStatisticFlags::VERTEX_SHADER_INVOCATIONS.as_raw()
         | vk::QueryPipelineStatisticFlags::CLIPPING_PRIMITIVES.as_raw()
@@ -125,8 +126,14 @@ impl Profiler {
         }
     }
 
+    /// Whether stages of `kind` are counted (see `GRAPHICS_STATS`).
+    fn counts(&self, kind: StageKind) -> bool {
+        kind == StageKind::Graphics || self.gpu.info.compute_statistics
+    }
+
     /// Opens a stage's timestamp and statistics scope; returns its slot.
     pub fn begin_stage(&mut self, cb: vk::CommandBuffer, name: &str, kind: StageKind) -> u32 {
+        let counted = self.counts(kind);
         let s = &mut self.slots[self.current];
         let i = s.stages.len() as u32;
         assert!(i < MAX_STAGES, "more than {MAX_STAGES} stages in one frame");
@@ -138,7 +145,7 @@ impl Profiler {
             // be written as soon as the command is reached). A stage's time
             // includes its barriers.
             self.gpu.device.cmd_write_timestamp(cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, s.timestamps.raw, 2 * i);
-            if let Some(pools) = &s.stats {
+            if let Some(pools) = s.stats.as_ref().filter(|_| counted) {
                 self.gpu.device.cmd_begin_query(cb, pools[kind as usize].raw, i, vk::QueryControlFlags::empty());
             }
         }
@@ -149,7 +156,7 @@ impl Profiler {
         let s = &self.slots[self.current];
         let kind = s.stages[i as usize].1;
         unsafe {
-            if let Some(pools) = &s.stats {
+            if let Some(pools) = s.stats.as_ref().filter(|_| self.counts(kind)) {
                 self.gpu.device.cmd_end_query(cb, pools[kind as usize].raw, i);
             }
             self.gpu.device.cmd_write_timestamp(cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, s.timestamps.raw, 2 * i + 1);
@@ -174,12 +181,15 @@ impl Profiler {
             )
         }?;
         // Only the queries a stage began are available: read them one by one.
-        let mut stats = vec![PipelineStats::default(); n];
+        let mut stats = vec![None; n];
         if let Some(pools) = &s.stats {
             let flags = vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT;
             for (i, (_, kind)) in s.stages.iter().enumerate() {
+                if !self.counts(*kind) {
+                    continue;
+                }
                 let pool = pools[*kind as usize].raw;
-                stats[i] = match kind {
+                stats[i] = Some(match kind {
                     StageKind::Graphics => {
                         let mut v = [[0u64; 3]];
                         unsafe { self.gpu.device.get_query_pool_results(pool, i as u32, &mut v, flags) }?;
@@ -195,7 +205,7 @@ impl Profiler {
                         unsafe { self.gpu.device.get_query_pool_results(pool, i as u32, &mut v, flags) }?;
                         PipelineStats { compute_shader_invocations: v[0], ..Default::default() }
                     }
-                };
+                });
             }
         }
         let t0 = ticks[0] & self.valid_mask;
@@ -205,7 +215,7 @@ impl Profiler {
                 name: s.stages[i].0.clone(),
                 begin_ns: ns(ticks[2 * i]),
                 end_ns: ns(ticks[2 * i + 1]),
-                stats: s.stats.as_ref().map(|_| stats[i]),
+                stats: stats[i],
             })
             .collect())
     }

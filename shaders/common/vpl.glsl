@@ -1,0 +1,106 @@
+// Virtual point lights of the RSM and the estimators of the indirect
+// irradiance they cause (SPEC §3, §4). The including shader binds the
+// G-buffer and the RSM at set 1, bindings 0–4 (and the disc offsets at 5
+// when it defines USE_RSM_OFFSETS).
+#ifndef VPL_GLSL
+#define VPL_GLSL
+#include "frame.glsl"
+#include "lighting.glsl"
+
+layout(set = 1, binding = 0) uniform sampler2D gbuffer_position;
+layout(set = 1, binding = 1) uniform sampler2D gbuffer_normal;
+// xyz: world position; w: patch area (m²).
+layout(set = 1, binding = 2) uniform sampler2DArray rsm_position;
+layout(set = 1, binding = 3) uniform sampler2DArray rsm_normal;
+// rgb: Φ / Φ_unit.
+layout(set = 1, binding = 4) uniform sampler2DArray rsm_flux;
+#ifdef USE_RSM_OFFSETS
+// Offsets (ξ1 sin 2πξ2, ξ1 cos 2πξ2) in the unit disc, one per sample.
+layout(set = 1, binding = 5) uniform sampler1D rsm_offsets;
+#endif
+
+// The full-resolution G-buffer pixel an indirect-buffer pixel stands for:
+// the one under its centre.
+ivec2 indirect_source_pixel(ivec2 q) {
+    uvec2 full = frame.sizes.xy;
+    uvec2 low = frame.indirect_sizes.xy;
+    return ivec2((2u * uvec2(q) + 1u) * full / (2u * low));
+}
+
+// E_p(x) = Φ cosθ_p cosθ_x / (π d² + k·A_p) in units of Φ_unit, with d² no
+// smaller than frame.rsm.w. k·A_p spreads the VPL over a disc of its patch's
+// area: exact on the axis of a Lambertian disc, it bounds a VPL next to the
+// receiver (corners) where the point kernel's 1/d² diverges, and changes a
+// VPL d away by a relative k·A_p/(π d²).
+vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel) {
+    vec3 flux = texelFetch(rsm_flux, texel, 0).rgb;
+    if (max(flux.r, max(flux.g, flux.b)) <= 0.0) return vec3(0.0);
+    vec4 position = texelFetch(rsm_position, texel, 0);
+    vec3 np = texelFetch(rsm_normal, texel, 0).xyz;
+    vec3 v = x - position.xyz;
+    float d2 = dot(v, v);
+    // Unit cosines from the unnormalised vector: |v·n| ≤ |v|, so both are
+    // at most 1 (and 0 when x is the VPL itself).
+    float inv_d = inversesqrt(max(d2, 1e-37));
+    float cos_p = clamp(dot(np, v) * inv_d, 0.0, 1.0);
+    float cos_x = clamp(-dot(n, v) * inv_d, 0.0, 1.0);
+    float denominator = PI * max(d2, frame.rsm.w) + frame.rsm.z * position.w;
+    return flux * (cos_p * cos_x / max(denominator, 1e-37));
+}
+
+// The RSM layer and the continuous texel coordinates x projects to.
+vec2 rsm_project(vec3 x, out uint layer) {
+    layer = light_type() == LIGHT_DIRECTIONAL ? 0u : shadow_layer(x - frame.light_position.xyz);
+    vec4 clip = frame.light_view_proj[layer] * vec4(x, 1.0);
+    vec2 size = vec2(frame.indirect_sizes.zw);
+    // Behind a spot light there is no projection: the disc is centred.
+    if (clip.w <= 0.0) return 0.5 * size;
+    return (clip.xy / clip.w * 0.5 + 0.5) * size;
+}
+
+// Sum of E_p(x) over the RSM rows [row_begin, row_end) of `layer`, in W units.
+vec3 rsm_sum_rows(vec3 x, vec3 n, uint layer, uint row_begin, uint row_end) {
+    vec3 sum = vec3(0.0);
+    int width = int(frame.indirect_sizes.z);
+    for (int t = int(row_begin); t < int(row_end); ++t)
+        for (int s = 0; s < width; ++s)
+            sum += vpl_irradiance(x, n, ivec3(s, t, layer));
+    return sum * frame.rsm.y;
+}
+
+// The exhaustive sum: every RSM texel of every layer is a VPL.
+vec3 rsm_exhaustive(vec3 x, vec3 n) {
+    vec3 sum = vec3(0.0);
+    for (uint layer = 0u; layer < uint(frame.shadow.w + 0.5); ++layer)
+        sum += rsm_sum_rows(x, n, layer, 0u, frame.indirect_sizes.w);
+    return sum;
+}
+
+#ifdef USE_RSM_OFFSETS
+// RSM gather (Dachsbacher & Stamminger 2005): N texels of a disc of radius
+// r_max texels around x's projection. A stored offset o has density
+// 1/(2π r_max² |o|) per texel, so the consistent weight of a sample is
+// 2π r_max² |o| / N and the sum estimates, without bias, every texel inside
+// the disc (SPEC §4). The paper's ξ1² weights, normalised to the same total
+// (3π r_max² ξ1² / N), over-weight the rim: kept as a mode.
+vec3 rsm_gather(vec3 x, vec3 n) {
+    uint layer;
+    vec2 centre = rsm_project(x, layer);
+    uint count = uint(frame.gather.x);
+    float radius = frame.gather.y;
+    bool paper = frame.gather.z > 0.5;
+    ivec2 size = ivec2(frame.indirect_sizes.zw);
+    vec3 sum = vec3(0.0);
+    for (uint i = 0u; i < count; ++i) {
+        vec2 o = texelFetch(rsm_offsets, int(i), 0).xy;
+        ivec2 t = ivec2(floor(centre + radius * o));
+        if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, size))) continue;
+        float r = length(o);
+        float weight = paper ? 3.0 * r * r : 2.0 * r;
+        sum += weight * vpl_irradiance(x, n, ivec3(t, layer));
+    }
+    return sum * (PI * radius * radius / float(max(count, 1u)) * frame.rsm.y);
+}
+#endif
+
+#endif

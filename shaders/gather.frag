@@ -1,0 +1,18 @@
+#version 460
+// `gather`: RSM gather per indirect-buffer pixel, at the G-buffer pixel it
+// stands for.
+#define USE_RSM_OFFSETS
+#include "vpl.glsl"
+
+layout(location = 0) out vec4 out_indirect;
+
+void main() {
+    ivec2 src = indirect_source_pixel(ivec2(gl_FragCoord.xy));
+    vec4 normal = texelFetch(gbuffer_normal, src, 0);
+    if (normal.w == 0.0) {
+        out_indirect = vec4(0.0);
+        return;
+    }
+    vec3 x = texelFetch(gbuffer_position, src, 0).xyz;
+    out_indirect = vec4(rsm_gather(x, normalize(normal.xyz)), 1.0);
+}

@@ -1,0 +1,23 @@
+#version 460
+// The scene from the light, into one RSM layer.
+#include "frame.glsl"
+
+layout(location = 0) in vec3 in_position;
+layout(location = 1) in vec3 in_normal;
+layout(location = 2) in vec2 in_uv;
+
+layout(push_constant) uniform RsmPush {
+    vec4 base_color;
+    uint layer;
+} push;
+
+layout(location = 0) out vec3 v_position;
+layout(location = 1) out vec3 v_normal;
+layout(location = 2) out vec2 v_uv;
+
+void main() {
+    v_position = in_position;
+    v_normal = in_normal;
+    v_uv = in_uv;
+    gl_Position = frame.light_view_proj[push.layer] * vec4(in_position, 1.0);
+}

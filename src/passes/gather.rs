@@ -1,0 +1,118 @@
+//! `gather`: the RSM gather (shaders/gather.frag) into the indirect buffer,
+//! with its disc offsets precomputed once and stored in a 1D texture
+//! (R16G16_SFLOAT as the thesis does, or R32G32_SFLOAT).
+use super::fullscreen::FullscreenPass;
+use super::rsm::RsmImages;
+use super::{Precision, Samplers};
+use crate::vk::{one_shot, Access, Buffer, Gpu, Image, ImageDesc, SetLayout};
+use crate::Result;
+use ash::vk;
+use std::sync::Arc;
+
+/// The weights of the gather's samples (SPEC §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GatherWeights {
+    /// 2π r_max² ξ1 / N: the inverse of the density the offsets are drawn
+    /// with, a consistent (and unbiased) estimator of the sum over the disc.
+    Consistent,
+    /// The paper's ξ1², normalised to the same total (3π r_max² ξ1² / N).
+    Paper,
+}
+
+/// SplitMix64: a small, well-mixed generator, so that offsets depend only
+/// on the seed (no platform RNG).
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+}
+
+/// `count` offsets (ξ1 sin 2πξ2, ξ1 cos 2πξ2) in the unit disc (SPEC §4).
+pub fn disc_offsets(count: u32, seed: u64) -> Vec<[f32; 2]> {
+    let mut rng = SplitMix64(seed);
+    (0..count)
+        .map(|_| {
+            let (xi1, xi2) = (rng.next_f64(), rng.next_f64());
+            let a = std::f64::consts::TAU * xi2;
+            [(xi1 * a.sin()) as f32, (xi1 * a.cos()) as f32]
+        })
+        .collect()
+}
+
+/// The offsets as the texture stores them (bytes of `precision.rg()` texels).
+pub fn offset_texels(offsets: &[[f32; 2]], precision: Precision) -> Vec<u8> {
+    match precision {
+        Precision::F32 => bytemuck::cast_slice(offsets).to_vec(),
+        Precision::F16 => offsets.iter().flatten().flat_map(|&v| half::f16::from_f32(v).to_le_bytes()).collect(),
+    }
+}
+
+/// Uploads the offsets into a 1D texture named `rsm.offsets`.
+pub fn upload_offsets(gpu: &Arc<Gpu>, offsets: &[[f32; 2]], precision: Precision) -> Result<Image> {
+    let width = offsets.len().max(1) as u32;
+    let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
+    let image = Image::new(gpu, "rsm.offsets", ImageDesc::new_1d(precision.rg(), width, usage))?;
+    let mut bytes = offset_texels(offsets, precision);
+    bytes.resize(width as usize * if precision == Precision::F16 { 4 } else { 8 }, 0);
+    let staging = Buffer::with_data(gpu, "rsm.offsets.staging", vk::BufferUsageFlags::TRANSFER_SRC, &bytes)?;
+    one_shot(gpu, "rsm.offsets.upload", |cb| {
+        image.transition(cb, Access::TransferDst);
+        let copy = vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D { width, height: 1, depth: 1 });
+        unsafe {
+            gpu.device.cmd_copy_buffer_to_image(cb, staging.handle, image.handle, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &[copy])
+        };
+        image.transition(cb, Access::SampledFragment);
+    })?;
+    Ok(image)
+}
+
+/// Binds the G-buffer, the RSM and the offsets as shaders/common/vpl.glsl
+/// expects them.
+pub fn vpl_inputs(
+    samplers: &Samplers,
+    gbuffer: [&Image; 2],
+    rsm: &RsmImages,
+    offsets: &Image,
+) -> [(vk::ImageView, vk::Sampler); 6] {
+    let s = samplers.nearest.raw;
+    [
+        (gbuffer[0].view, s),
+        (gbuffer[1].view, s),
+        (rsm.position.view, s),
+        (rsm.normal.view, s),
+        (rsm.flux.view, s),
+        (offsets.view, s),
+    ]
+}
+
+/// `output`: the indirect buffer at indirect resolution.
+pub fn new(
+    gpu: &Arc<Gpu>,
+    frame_layout: &SetLayout,
+    samplers: &Samplers,
+    output: &Image,
+    gbuffer: [&Image; 2],
+    rsm: &RsmImages,
+    offsets: &Image,
+) -> Result<FullscreenPass> {
+    FullscreenPass::new(gpu, "gather", "gather.frag", &[output], frame_layout, &vpl_inputs(samplers, gbuffer, rsm, offsets))
+}

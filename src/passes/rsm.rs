@@ -1,0 +1,113 @@
+//! `rsm`: the scene from the light into a reflective shadow map (SPEC §3):
+//! world position (float32: half floats fail on large scenes; w holds the
+//! patch area the VPL kernel is regularised with), normal (half floats),
+//! flux in units of `FrameUniforms::rsm[1]` (half floats by default, float32
+//! as an option) and depth, which is also the direct light's shadow map.
+//! One layer, or six cube faces for point lights and wide spots.
+use crate::frame::{begin_label, end_label};
+use crate::gpu_scene::GpuScene;
+use crate::gpu_types::RsmPush;
+use crate::scene::Scene;
+use super::Precision;
+use crate::vk::{Gpu, GraphicsDesc, Image, ImageDesc, Pipeline, RenderTarget, SetLayout, VertexInput};
+use crate::Result;
+use ash::vk;
+use std::sync::Arc;
+
+pub const RSM_POSITION_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+pub const RSM_NORMAL_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+pub const RSM_DEPTH_FORMAT: vk::Format = crate::renderer::DEPTH_FORMAT;
+
+pub struct RsmImages {
+    pub position: Image,
+    pub normal: Image,
+    pub flux: Image,
+    pub depth: Image,
+}
+
+impl RsmImages {
+    pub fn new(gpu: &Arc<Gpu>, width: u32, height: u32, layers: u32, flux: Precision) -> Result<RsmImages> {
+        let color = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC;
+        let image = |name: &str, format, usage| {
+            let mut desc = ImageDesc::new_2d(format, width, height, usage);
+            desc.layers = layers;
+            desc.array = true;
+            Image::new(gpu, name, desc)
+        };
+        Ok(RsmImages {
+            position: image("rsm.position", RSM_POSITION_FORMAT, color)?,
+            normal: image("rsm.normal", RSM_NORMAL_FORMAT, color)?,
+            flux: image("rsm.flux", flux.rgba(), color)?,
+            depth: image(
+                "rsm.depth",
+                RSM_DEPTH_FORMAT,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+            )?,
+        })
+    }
+}
+
+pub struct RsmPass {
+    targets: Vec<RenderTarget>,
+    pipeline: Pipeline,
+}
+
+impl RsmPass {
+    pub fn new(gpu: &Arc<Gpu>, images: &RsmImages, frame_layout: &SetLayout, scene: &GpuScene) -> Result<Self> {
+        let colors = [&images.position, &images.normal, &images.flux];
+        let targets = (0..images.depth.desc.layers)
+            .map(|l| RenderTarget::new(gpu, &format!("rsm.layer{l}"), &colors, Some(&images.depth), Some(l)))
+            .collect::<Result<Vec<_>>>()?;
+        let pipeline = Pipeline::graphics(
+            gpu,
+            &targets[0],
+            &GraphicsDesc {
+                name: "rsm",
+                vertex: "rsm.vert",
+                fragment: Some("rsm.frag"),
+                input: VertexInput::PositionsAttributes,
+                sets: &[frame_layout, &scene.material_layout],
+                push_bytes: std::mem::size_of::<RsmPush>() as u32,
+                depth_test: true,
+                // The same bias as the shadow pass: this depth is the shadow map.
+                depth_bias: Some(super::shadow::SHADOW_DEPTH_BIAS),
+            },
+        )?;
+        Ok(RsmPass { targets, pipeline })
+    }
+
+    pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, scene: &Scene, gpu_scene: &GpuScene) {
+        const FACES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
+        for (layer, target) in self.targets.iter().enumerate() {
+            if self.targets.len() > 1 {
+                begin_label(gpu, cb, &format!("rsm.face{}", FACES[layer]));
+            }
+            target.begin(gpu, cb);
+            self.pipeline.bind(gpu, cb, &[frame_set]);
+            unsafe {
+                gpu.device.cmd_bind_vertex_buffers(cb, 0, &[gpu_scene.positions.handle, gpu_scene.attributes.handle], &[0, 0]);
+                gpu.device.cmd_bind_index_buffer(cb, gpu_scene.indices.handle, 0, vk::IndexType::UINT32);
+            }
+            for draw in &scene.draws {
+                let material = &scene.materials[draw.material as usize];
+                let push = RsmPush { base_color: material.base_color_factor, layer: layer as u32, _pad: [0; 3] };
+                self.pipeline.push(gpu, cb, &push);
+                unsafe {
+                    gpu.device.cmd_bind_descriptor_sets(
+                        cb,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        self.pipeline.layout.raw,
+                        1,
+                        &[gpu_scene.material_sets.sets[draw.material as usize]],
+                        &[],
+                    );
+                    gpu.device.cmd_draw_indexed(cb, draw.index_count, 1, draw.first_index, 0, 0);
+                }
+            }
+            target.end(gpu, cb);
+            if self.targets.len() > 1 {
+                end_label(gpu, cb);
+            }
+        }
+    }
+}
