@@ -132,7 +132,7 @@ pub struct RenderArgs {
     #[arg(long, value_enum, default_value = "f16")]
     pub rsm_flux: Precision,
     /// k of the regularised VPL kernel Φ cosθp cosθ / (π d² + k·A), A the area of the VPL's patch; 0 is the point kernel.
-    #[arg(long, default_value_t = 1.0, value_parser = parse_nonneg_f32)]
+    #[arg(long, default_value_t = 2.0, value_parser = parse_nonneg_f32)]
     pub vpl_disc_scale: f32,
     /// Smallest VPL-to-receiver distance the kernel's d² sees, as a fraction of the scene's bounding-box diagonal.
     #[arg(long, default_value_t = 1e-5, value_parser = parse_positive_f32)]

@@ -92,7 +92,7 @@ impl Default for Settings {
             offsets_precision: Precision::F16,
             flux_precision: Precision::F16,
             seed: 1,
-            vpl_disc_scale: 1.0,
+            vpl_disc_scale: 2.0,
             vpl_min_distance: 1e-5,
             upsample_normal_cos: 0.9,
             upsample_plane_tolerance: 0.02,

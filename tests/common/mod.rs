@@ -3,7 +3,7 @@
 //! non-finite output value.
 #![allow(dead_code)]
 use vplab::cli::RenderArgs;
-use vplab::render::{non_finite, render, RenderRun};
+use vplab::render::{non_finite, render_with, RenderRun};
 use vplab::vk::Validation;
 
 pub fn shared_scene(rel: &str) -> String {
@@ -12,8 +12,13 @@ pub fn shared_scene(rel: &str) -> String {
 
 /// Renders `vplab render ARGS` and checks the invariants every GPU test shares.
 pub fn render_checked(args: &[&str]) -> RenderRun {
+    render_checked_with(args, false)
+}
+
+/// `render_checked`, with the RSM read back into `run.rsm` when `keep_rsm`.
+pub fn render_checked_with(args: &[&str], keep_rsm: bool) -> RenderRun {
     let args = RenderArgs::parse_args(args).expect("test arguments parse");
-    let run = render(&args, Validation::IfAvailable, true).unwrap_or_else(|e| panic!("render failed: {e}"));
+    let run = render_with(&args, Validation::IfAvailable, true, keep_rsm).unwrap_or_else(|e| panic!("render failed: {e}"));
     assert_eq!(run.validation_errors, 0, "validation errors were reported (see stderr)");
     assert_eq!(run.validation_warnings, 0, "validation warnings were reported (see stderr)");
     assert!(run.leaked.is_empty(), "GPU allocations leaked: {:?}", run.leaked);
