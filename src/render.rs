@@ -207,6 +207,7 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
         });
     }
     let mut renderer = Renderer::new(&gpu, scene, light, camera, settings)?;
+    let measured = renderer.render(frames, warmup)?;
     if args.exposure == Exposure::Auto {
         renderer.auto_expose()?;
     }
@@ -214,7 +215,6 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
     parameters["exposure"] = json!(exposure);
     parameters["exposure_mode"] =
         json!(if args.exposure == Exposure::Auto { "auto (95th percentile of direct radiance → 0.8)" } else { "fixed" });
-    let measured = renderer.render(frames, warmup)?;
     let outputs = renderer.read_back()?;
     let rsm = if keep_rsm { renderer.read_rsm()? } else { None };
     drop(renderer);
@@ -268,7 +268,11 @@ pub fn print_timings(t: &Timings) {
         "stage", "median ms", "min ms", "max ms", "vertex inv.", "fragment inv."
     );
     for s in &t.stages {
-        let (v, f) = s.statistics.map(|st| (st.vertex_shader_invocations, st.fragment_shader_invocations)).unwrap_or_default();
+        // Compute stages count no vertices or fragments; "-" where nothing was queried.
+        let (v, f) = match s.statistics {
+            Some(st) => (st.vertex_shader_invocations.to_string(), st.fragment_shader_invocations.to_string()),
+            None => ("-".into(), "-".into()),
+        };
         println!("{:<12} {:>10.3} {:>10.3} {:>10.3} {:>14} {:>14}", s.name, s.ms.median, s.ms.min, s.ms.max, v, f);
     }
     if let Some(f) = t.indirect_ms {

@@ -566,11 +566,10 @@ impl Renderer {
         self.frame_ubo.write(0, &[self.uniforms]);
     }
 
-    /// Renders one unmeasured frame and sets the exposure that maps the 95th
-    /// percentile of directly lit outgoing radiance (luminance) to 0.8;
-    /// returns it (1 when nothing is lit).
+    /// After `render`: sets the exposure that maps the 95th percentile of
+    /// directly lit outgoing radiance (luminance) to 0.8 (1 when nothing is
+    /// lit), and composites the last frame again with it; returns it.
     pub fn auto_expose(&mut self) -> Result<f32> {
-        self.render(1, 0)?;
         let o = self.read_back()?;
         let mut lum: Vec<f32> = (0..(o.width * o.height) as usize)
             .map(|i| {
@@ -586,7 +585,22 @@ impl Renderer {
             0.8 / lum[(lum.len() - 1) * 95 / 100]
         };
         self.set_exposure(exposure);
+        self.recomposite()?;
         Ok(exposure)
+    }
+
+    /// Runs the composite pass alone on the images of the last frame.
+    fn recomposite(&self) -> Result<()> {
+        let gpu = &self.gpu;
+        one_shot(gpu, "recomposite", |cb| {
+            crate::frame::begin_label(gpu, cb, "composite");
+            for image in [&self.direct, &self.indirect, &self.albedo, &self.normal] {
+                image.transition(cb, Access::SampledFragment);
+            }
+            self.final_color.transition(cb, Access::ColorAttachment);
+            self.composite_pass.record(gpu, cb, self.frame_sets.sets[0]);
+            crate::frame::end_label(gpu, cb);
+        })
     }
 
     /// Copies every layer of `images` to the host: tightly packed texels,

@@ -70,7 +70,11 @@ fn user_errors_are_one_sentence_and_a_non_zero_exit() {
     let cases: Vec<(Vec<String>, &str)> = vec![
         (vec!["render".into(), "--scene".into(), missing.display().to_string()], "missing.gltf"),
         (vec!["render".into(), "--size".into(), "0x10".into()], "WxH"),
-        (vec!["render".into(), "--technique".into(), "rsm".into()], "not implemented"),
+        (vec!["render".into(), "--technique".into(), "sii".into()], "not implemented"),
+        (vec!["render".into(), "--vpls".into(), "0".into()], "--vpls"),
+        (vec!["render".into(), "--rsm-radius".into(), "0".into()], "--rsm-radius"),
+        (vec!["render".into(), "--upsample-normal-cos".into(), "2".into()], "cosine"),
+        (vec!["render".into(), "--rsm-weights".into(), "fancy".into()], "--rsm-weights"),
         (vec!["render".into(), "--device".into(), "no-such-gpu".into()], "no-such-gpu"),
         (vec!["render".into(), "--sun".into(), "0,0,0".into()], "--sun"),
         (vec!["render".into(), "--frames".into(), "0".into()], "frames"),

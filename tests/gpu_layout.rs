@@ -1,7 +1,7 @@
 //! Every struct shared between Rust and GLSL has the layout the shader
 //! compiler gave its block: member offsets read from the SPIR-V.
 use std::mem::{offset_of, size_of};
-use vplab::gpu_types::{FrameUniforms, MaterialPush, ShadowPush};
+use vplab::gpu_types::{ExhaustivePush, FrameUniforms, MaterialPush, RsmPush, ShadowPush, UpsamplePush};
 use vplab::vk::pipeline::spirv;
 use vplab::vk::reflect::member_offsets;
 
@@ -21,11 +21,25 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
         offset_of!(FrameUniforms, shadow),
         offset_of!(FrameUniforms, params),
         offset_of!(FrameUniforms, sizes),
+        offset_of!(FrameUniforms, rsm),
+        offset_of!(FrameUniforms, gather),
+        offset_of!(FrameUniforms, upsample),
+        offset_of!(FrameUniforms, indirect_sizes),
     ]
     .into_iter()
     .map(|o| o as u32)
     .collect::<Vec<_>>();
-    for shader in ["gbuffer.vert", "shadow.vert", "direct.frag", "composite.frag"] {
+    for shader in [
+        "gbuffer.vert",
+        "shadow.vert",
+        "direct.frag",
+        "composite.frag",
+        "rsm.vert",
+        "rsm.frag",
+        "gather.frag",
+        "exhaustive.comp",
+        "upsample.comp",
+    ] {
         assert_eq!(offsets(shader, "FrameUniforms"), rust, "{shader}");
     }
     // The last member is a uvec4: the block ends 16 bytes after it.
@@ -38,6 +52,18 @@ fn push_constants_match() {
     assert_eq!(size_of::<MaterialPush>(), 16);
     assert_eq!(offsets("shadow.vert", "ShadowPush"), vec![offset_of!(ShadowPush, layer) as u32]);
     assert_eq!(size_of::<ShadowPush>(), 4);
+    let rsm = vec![offset_of!(RsmPush, base_color) as u32, offset_of!(RsmPush, layer) as u32];
+    assert_eq!(offsets("rsm.vert", "RsmPush"), rsm);
+    assert_eq!(offsets("rsm.frag", "RsmPush"), rsm);
+    let exhaustive = [
+        offset_of!(ExhaustivePush, layer),
+        offset_of!(ExhaustivePush, row_begin),
+        offset_of!(ExhaustivePush, row_end),
+        offset_of!(ExhaustivePush, accumulate),
+    ];
+    assert_eq!(offsets("exhaustive.comp", "ExhaustivePush"), exhaustive.map(|o| o as u32).to_vec());
+    assert_eq!(size_of::<ExhaustivePush>(), 16);
+    assert_eq!(offsets("upsample.comp", "UpsamplePush"), vec![offset_of!(UpsamplePush, slot) as u32]);
 }
 
 #[test]
