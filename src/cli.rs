@@ -138,7 +138,7 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 1e-5, value_parser = parse_positive_f32)]
     pub vpl_min_distance: f32,
     /// Upsampling: least cosine between the normals of a pixel and a low-resolution sample it interpolates.
-    #[arg(long, default_value_t = 0.9)]
+    #[arg(long, default_value_t = 0.9, allow_negative_numbers = true)]
     pub upsample_normal_cos: f32,
     /// Upsampling: largest distance of a sample from the pixel's tangent plane, as a fraction of the pixel's camera distance.
     #[arg(long, default_value_t = 0.02, value_parser = parse_nonneg_f32)]
@@ -171,16 +171,16 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Directional light DIR[:E] replacing the scene's: x,y,z is the direction the light travels, E the irradiance (scalar or r,g,b; default 3).
-    #[arg(long, conflicts_with = "spot")]
+    #[arg(long, conflicts_with = "spot", allow_hyphen_values = true)]
     pub sun: Option<String>,
     /// Spot light POS:DIR:ANGLE[:I] replacing the scene's: outer half-angle in degrees, I the intensity (scalar or r,g,b; default 1).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub spot: Option<String>,
     /// Point light POS[:I] replacing the scene's: I the radiant intensity (scalar or r,g,b; default 1).
-    #[arg(long, conflicts_with_all = ["sun", "spot"])]
+    #[arg(long, conflicts_with_all = ["sun", "spot"], allow_hyphen_values = true)]
     pub point: Option<String>,
     /// Camera EYE:TARGET[:FOV] replacing the scene's: vertical field of view in degrees (default 45).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub camera: Option<String>,
     /// Multiplier on radiance before the tone map, or auto: the 95th percentile of directly lit radiance maps to 0.8.
     #[arg(long, default_value = "auto", value_parser = parse_exposure)]

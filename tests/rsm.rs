@@ -313,3 +313,73 @@ fn hard_cases_stay_finite_and_bounded() {
         }
     }
 }
+
+#[test]
+fn upsampling_keeps_surfaces_apart() {
+    // Away from the corner line the upsampled image follows the full-resolution one.
+    let sizes = |indirect: &'static str| ["--size", "96x72", "--indirect-size", indirect, "--rsm-size", "96x96"];
+    let full = corner("exhaustive", &sizes("96x72")).outputs.indirect;
+    let up = corner("exhaustive", &sizes("32x24")).outputs;
+    let mut rel: Vec<f32> = (0..(up.width * up.height) as usize)
+        // Within 0.02 (two RSM texels) of the corner line the full-resolution
+        // sum itself is off (the nearest VPLs sit on the other plane at cos θ → 0).
+        .filter(|&i| px3(&up.normal, i) != [0.0; 3] && px3(&up.position, i)[0].max(px3(&up.position, i)[1]) > 0.02)
+        .map(|i| ((up.indirect[3 * i] - full[3 * i]) / full[3 * i]).abs())
+        .collect();
+    rel.sort_by(f32::total_cmp);
+    assert!(rel[rel.len() / 2] < 0.02, "median relative error of the upsampled image {}", rel[rel.len() / 2]);
+    // With the sun behind the wall the floor receives nothing and the wall
+    // plenty (see floor_receives_nothing_from_the_floor): plain bilinear
+    // interpolation bleeds the wall into the floor along the corner line,
+    // the geometry test keeps the floor dark.
+    let behind = ["--sun", "0.3,-1,0:1", "--rsm-radius", "1", "--vpls", "64"];
+    let floor_and_wall = |extra: &[&str]| {
+        let run = corner("rsm", &[&sizes("32x24")[..], &behind, extra].concat());
+        let o = &run.outputs;
+        let (mut floor, mut wall) = (0.0f32, 0.0f32);
+        for i in 0..(o.width * o.height) as usize {
+            let n = Vec3::from(px3(&o.normal, i));
+            if (n - Vec3::Y).length() < 1e-2 {
+                floor = floor.max(o.indirect[3 * i]);
+            } else if (n - Vec3::X).length() < 1e-2 {
+                wall = wall.max(o.indirect[3 * i]);
+            }
+        }
+        (floor, wall)
+    };
+    let (floor, wall) = floor_and_wall(&[]);
+    assert!(wall > 1e-3 && floor <= 1e-6 * wall, "geometry-aware: floor {floor}, wall {wall}");
+    let (floor, wall) = floor_and_wall(&["--upsample-normal-cos", "-1", "--upsample-plane-tolerance", "1000"]);
+    assert!(floor > 0.1 * wall, "plain bilinear: floor {floor}, wall {wall} (expected bleeding)");
+}
+
+#[test]
+fn upsample_recomputes_pixels_with_no_valid_neighbour() {
+    // One indirect sample, at the pixel under the image's centre: pixels on
+    // its surface interpolate it, every other pixel has no valid neighbour.
+    let sizes = |indirect: &'static str| ["--size", "48x36", "--indirect-size", indirect, "--rsm-size", "48x48"];
+    let one = corner("exhaustive", &sizes("1x1"));
+    let full = corner("exhaustive", &sizes("48x36")).outputs.indirect;
+    let o = &one.outputs;
+    let centre = 18 * 48 + 24;
+    let centre_n = Vec3::from(px3(&o.normal, centre));
+    let centre_e = px3(&o.indirect, centre);
+    let mut others = 0;
+    for i in 0..(o.width * o.height) as usize {
+        let n = Vec3::from(px3(&o.normal, i));
+        if n == Vec3::ZERO {
+            continue;
+        }
+        let e = px3(&o.indirect, i);
+        if (n - centre_n).length() < 1e-3 {
+            // Bilinear weights of one sample sum to it, up to rounding.
+            assert!((e[0] - centre_e[0]).abs() <= 1e-6 * centre_e[0], "pixel {i} on the sample's surface: {e:?} vs {centre_e:?}");
+        } else {
+            others += 1;
+            let f = px3(&full, i);
+            assert!((e[0] - f[0]).abs() <= 1e-5 * f[0].abs() + 1e-9, "pixel {i}: recomputed {} vs full resolution {}", e[0], f[0]);
+        }
+    }
+    assert!(others > 100);
+    assert_eq!(one.timings.upsample_recomputed_pixels.unwrap().median, others as f64);
+}

@@ -99,3 +99,95 @@ fn one_metre() {
 fn ten_kilometres() {
     check(1e4);
 }
+
+/// The `corner` scene (floor y = 0 and wall x = 0, unit quads) multiplied by
+/// `scale`, as glTF.
+fn write_corner(dir: &std::path::Path, scale: f32) -> std::path::PathBuf {
+    let vertices: Vec<[f32; 3]> = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 0.0, 1.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 1.0, 1.0],
+        [0.0, 0.0, 1.0],
+    ]
+    .into_iter()
+    .map(|v: [f32; 3]| v.map(|c| c * scale))
+    .collect();
+    let indices: [u16; 12] = [0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7];
+    let mut bin = Vec::new();
+    vertices.iter().flatten().for_each(|f| bin.extend(f.to_le_bytes()));
+    indices.iter().for_each(|i| bin.extend(i.to_le_bytes()));
+    let gltf = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0]}], "scene": 0,
+        "nodes": [{"mesh": 0}],
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.7, 0.7, 0.7, 1.0]}}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}],
+        "buffers": [{"uri": "corner.bin", "byteLength": bin.len()}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 96},
+            {"buffer": 0, "byteOffset": 96, "byteLength": 24}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 8, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [scale, scale, scale]},
+            {"bufferView": 1, "componentType": 5123, "count": 12, "type": "SCALAR"}
+        ]
+    });
+    std::fs::write(dir.join("corner.bin"), &bin).unwrap();
+    let path = dir.join("corner.gltf");
+    std::fs::write(&path, serde_json::to_vec(&gltf).unwrap()).unwrap();
+    path
+}
+
+/// The indirect irradiance of the corner at `scale`, by `technique`.
+fn corner_indirect(scale: f32, technique: &str) -> Vec<f32> {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_corner(dir.path(), scale);
+    let camera = format!("{},{},{}:{},{},{}:45", 1.9 * scale, 1.3 * scale, -1.1 * scale, 0.35 * scale, 0.3 * scale, 0.5 * scale);
+    let run = render_checked(&[
+        "--scene",
+        path.to_str().unwrap(),
+        "--technique",
+        technique,
+        "--size",
+        "64x48",
+        "--indirect-size",
+        "32x24",
+        "--rsm-size",
+        "64x64",
+        "--vpls",
+        "128",
+        "--frames",
+        "1",
+        "--warmup",
+        "0",
+        "--sun",
+        "-1,-1,0:1",
+        "--camera",
+        &camera,
+    ]);
+    run.outputs.indirect
+}
+
+#[test]
+fn indirect_light_is_the_same_from_one_millimetre_to_ten_kilometres() {
+    // Irradiance under a unit sun does not depend on the scene's scale: the
+    // light frustum, the VPL regularisation and the upsampling tolerances
+    // all scale with the scene.
+    for technique in ["exhaustive", "rsm"] {
+        let reference = corner_indirect(1.0, technique);
+        let lit = reference.iter().filter(|&&e| e > 1e-3).count();
+        assert!(lit > 1000, "{technique}: only {lit} lit values");
+        for scale in [1e-3, 1e4] {
+            let e = corner_indirect(scale, technique);
+            let mut rel: Vec<f32> =
+                reference.iter().zip(&e).filter(|(r, _)| **r > 1e-3).map(|(r, x)| ((x - r) / r).abs()).collect();
+            rel.sort_by(f32::total_cmp);
+            let median = rel[rel.len() / 2];
+            assert!(median < 1e-3, "{technique} at scale {scale}: median relative difference {median} from 1 m");
+        }
+    }
+}
