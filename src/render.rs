@@ -193,7 +193,7 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
             "gather_weights": settings.gather_weights,
             "gather_offsets": settings.offsets_precision,
             "gather_seed": settings.seed,
-            "gather_disc_centre_behind_spot": "RSM centre",
+            "gather_disc_centre": "the receiver's projection into the RSM, clamped to the map; the map's centre behind a spot",
             "vpl_kernel": "Φ·max(0,cosθp)·max(0,cosθx) / (π·max(d², d_min²) + k·A_patch)",
             "vpl_disc_scale_k": settings.vpl_disc_scale,
             "vpl_patch_area": "texel footprint / max(cos(light, normal), 0.01), in rsm.position.w",

@@ -258,21 +258,32 @@ fn rmse(a: &[f32], b: &[f32]) -> f64 {
 
 #[test]
 fn gather_converges_to_exhaustive() {
-    let sizes = ["--size", "48x40", "--indirect-size", "48x40", "--rsm-size", "64x64"];
-    let reference = corner("exhaustive", &sizes).outputs.indirect;
-    let gather = |vpls: &str, weights: &str, radius: &str| {
-        let mut args = sizes.to_vec();
-        args.extend(["--vpls", vpls, "--rsm-weights", weights, "--rsm-radius", radius]);
-        rmse(&corner("rsm", &args).outputs.indirect, &reference)
-    };
-    // r_max covering the whole RSM: the consistent estimator is unbiased,
-    // its error falls as 1/√N (÷4 from 64 to 1024 samples).
-    let e: Vec<f64> = ["64", "256", "1024"].iter().map(|n| gather(n, "consistent", "1")).collect();
-    assert!(e[0] > e[1] && e[1] > e[2], "errors do not fall with N: {e:?}");
-    assert!(e[2] < 0.5 * e[0], "error at 1024 samples is not well below 64's: {e:?}");
-    // The paper's ξ1² weights over-weight the rim: a bias more samples do not remove.
-    let paper = gather("1024", "paper", "1");
-    assert!(paper > 2.0 * e[2], "paper weights {paper} vs consistent {}", e[2]);
+    // The corner under its sun, and the Cornell box under its spot, whose
+    // walls lie outside the light's frustum (their discs start at the RSM's edge).
+    let scenes: [(&str, [&str; 6]); 2] = [
+        ("corner", ["--size", "48x40", "--indirect-size", "48x40", "--rsm-size", "64x64"]),
+        ("cornell", ["--size", "48x40", "--indirect-size", "48x40", "--rsm-size", "64x48"]),
+    ];
+    for (scene, sizes) in scenes {
+        let run = |technique: &str, extra: &[&str]| {
+            let mut args = vec!["--scene", scene, "--technique", technique, "--frames", "1", "--warmup", "0"];
+            args.extend(sizes);
+            args.extend(extra);
+            render_checked(&args).outputs.indirect
+        };
+        let reference = run("exhaustive", &[]);
+        let gather = |vpls: &str, weights: &str| {
+            rmse(&run("rsm", &["--vpls", vpls, "--rsm-weights", weights, "--rsm-radius", "1"]), &reference)
+        };
+        // r_max covering the whole RSM: the consistent estimator is unbiased,
+        // its error falls as 1/√N (÷4 from 64 to 1024 samples).
+        let e: Vec<f64> = ["64", "256", "1024"].iter().map(|n| gather(n, "consistent")).collect();
+        assert!(e[0] > e[1] && e[1] > e[2], "{scene}: errors do not fall with N: {e:?}");
+        assert!(e[2] < 0.5 * e[0], "{scene}: error at 1024 samples is not well below 64's: {e:?}");
+        // The paper's ξ1² weights over-weight the rim: a bias more samples do not remove.
+        let paper = gather("1024", "paper");
+        assert!(paper > 2.0 * e[2], "{scene}: paper weights {paper} vs consistent {}", e[2]);
+    }
 }
 
 #[test]

@@ -48,14 +48,16 @@ vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel) {
     return flux * (cos_p * cos_x / max(denominator, 1e-37));
 }
 
-// The RSM layer and the continuous texel coordinates x projects to.
+// The RSM layer and the continuous texel coordinates x projects to,
+// clamped to the map: a receiver outside the light's frustum gathers around
+// the nearest edge (so that a disc of the map's diagonal still covers it all).
 vec2 rsm_project(vec3 x, out uint layer) {
     layer = light_type() == LIGHT_DIRECTIONAL ? 0u : shadow_layer(x - frame.light_position.xyz);
     vec4 clip = frame.light_view_proj[layer] * vec4(x, 1.0);
     vec2 size = vec2(frame.indirect_sizes.zw);
     // Behind a spot light there is no projection: the disc is centred.
     if (clip.w <= 0.0) return 0.5 * size;
-    return (clip.xy / clip.w * 0.5 + 0.5) * size;
+    return clamp((clip.xy / clip.w * 0.5 + 0.5) * size, vec2(0.0), size);
 }
 
 // Sum of E_p(x) over the RSM rows [row_begin, row_end) of `layer`, in W units.
