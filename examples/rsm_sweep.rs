@@ -41,10 +41,22 @@ fn main() {
     println!("exhaustive: {exhaustive_ms:.0} ms for one frame\n");
     println!("| N | r_max | weights | gather ms | upsample ms | indirect_ms | recomputed px | RMSE | relMSE |");
     println!("|---|---|---|---|---|---|---|---|---|");
-    let mut row = |vpls: &str, radius: &str, weights: &str, frames: &str| {
+    let row = |vpls: &str, radius: &str, weights: &str, frames: &str| {
         let r = go(with(&[
-            "--technique", "rsm", "--rsm-size", rsm, "--vpls", vpls, "--rsm-radius", radius, "--rsm-weights", weights, "--frames",
-            frames, "--warmup", "2",
+            "--technique",
+            "rsm",
+            "--rsm-size",
+            rsm,
+            "--vpls",
+            vpls,
+            "--rsm-radius",
+            radius,
+            "--rsm-weights",
+            weights,
+            "--frames",
+            frames,
+            "--warmup",
+            "2",
         ]));
         let t = &r.timings;
         println!(
@@ -82,14 +94,28 @@ fn main() {
             .map(|&v| (half::f16::from_f32(v).to_f32() - v).abs() as f64 * radius_texels)
             .fold(0.0, f64::max);
         let g = |precision: &str| {
-            go(with(&["--technique", "rsm", "--rsm-size", &rsm, "--vpls", "256", "--rsm-offsets", precision, "--frames", "1", "--warmup", "0"]))
-                .outputs
-                .indirect
+            go(with(&[
+                "--technique",
+                "rsm",
+                "--rsm-size",
+                &rsm,
+                "--vpls",
+                "256",
+                "--rsm-offsets",
+                precision,
+                "--frames",
+                "1",
+                "--warmup",
+                "0",
+            ]))
+            .outputs
+            .indirect
         };
         let (f16, f32) = (g("f16"), g("f32"));
-        // The exhaustive sum at 4096² is hours on a CPU: only where cheap.
-        let vs_exhaustive = if s <= 1024 || quick {
-            let e = go(with(&["--technique", "exhaustive", "--rsm-size", &rsm, "--frames", "1", "--warmup", "0"])).outputs.indirect;
+        // The exhaustive sum beyond 512² takes tens of minutes on a CPU: only where cheap.
+        let vs_exhaustive = if s <= 512 || quick {
+            let e =
+                go(with(&["--technique", "exhaustive", "--rsm-size", &rsm, "--frames", "1", "--warmup", "0"])).outputs.indirect;
             format!("{:.4e}", rmse(&f32, &e))
         } else {
             "–".into()

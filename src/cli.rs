@@ -13,6 +13,8 @@ pub struct Cli {
 }
 
 #[derive(Subcommand, Debug)]
+// Parsed once per run: the size of the render variant does not matter.
+#[allow(clippy::large_enum_variant)]
 pub enum Command {
     /// Render a scene, write final.png, the irradiance and G-buffer EXRs and timings.json.
     Render(RenderArgs),
@@ -213,6 +215,12 @@ impl RenderArgs {
     pub fn check(&self) -> Result<()> {
         if !(-1.0..=1.0).contains(&self.upsample_normal_cos) {
             return Err(Error::arg("--upsample-normal-cos", format!("{} is not a cosine in [-1, 1]", self.upsample_normal_cos)));
+        }
+        if self.pattern != (1, 1) {
+            return Err(Error::Unsupported(format!(
+                "--pattern {}x{}: interleaved sampling is not implemented yet (only 1x1 is); see the open issues",
+                self.pattern.0, self.pattern.1
+            )));
         }
         if self.technique == Technique::Sii {
             return Err(Error::Unsupported(format!(

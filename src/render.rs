@@ -1,11 +1,12 @@
 //! `vplab render`: load the scene, render K frames after W warm-up, read the
 //! outputs back, and write them (SPEC §2).
+use crate::cli::Technique;
 use crate::cli::{Exposure, RenderArgs};
 use crate::output::{write_exr, write_json, write_png};
-use crate::cli::Technique;
 use crate::passes::rsm::{RSM_NORMAL_FORMAT, RSM_POSITION_FORMAT};
 use crate::renderer::{
-    Outputs, Renderer, RsmReadback, Settings, ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT,
+    Outputs, Renderer, RsmReadback, Settings, ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT, NORMAL_FORMAT,
+    POSITION_FORMAT,
 };
 use crate::scene::{self, builtin, Camera, Light, Scene};
 use crate::timings::{Summary, Timings};
@@ -221,8 +222,7 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
     gpu.wait_idle()?;
     let leaked = gpu.live_allocations();
     let mut timings = Timings::from_frames(&measured.stages, warmup);
-    timings.upsample_recomputed_pixels =
-        Summary::of(&measured.recomputed_pixels.iter().map(|&n| n as f64).collect::<Vec<_>>());
+    timings.upsample_recomputed_pixels = Summary::of(&measured.recomputed_pixels.iter().map(|&n| n as f64).collect::<Vec<_>>());
     Ok(RenderRun {
         outputs,
         timings,

@@ -359,7 +359,8 @@ impl Renderer {
         let gbuffer_pass = GBufferPass::new(gpu, [&position, &normal, &albedo], &depth, &frame_layout, &gpu_scene)?;
         let layers = view::shadow_layers(&light);
         let (shadow_map, shadow_pass, indirect_passes) = if settings.technique.uses_rsm() {
-            let ind = Indirect::new(gpu, &settings, layers, &frame_layout, &samplers, &gpu_scene, [&position, &normal], &indirect)?;
+            let ind =
+                Indirect::new(gpu, &settings, layers, &frame_layout, &samplers, &gpu_scene, [&position, &normal], &indirect)?;
             (None, None, Some(ind))
         } else {
             let mut desc = ImageDesc::new_2d(
@@ -726,9 +727,7 @@ impl Indirect {
             avk::ImageUsageFlags::STORAGE,
         )?;
         let estimator = match s.technique {
-            Technique::Rsm => {
-                Estimator::Gather(gather::new(gpu, frame_layout, samplers, &lowres, gbuffer, &rsm, &offsets)?)
-            }
+            Technique::Rsm => Estimator::Gather(gather::new(gpu, frame_layout, samplers, &lowres, gbuffer, &rsm, &offsets)?),
             Technique::Exhaustive => {
                 Estimator::Exhaustive(ExhaustivePass::new(gpu, frame_layout, samplers, &lowres, gbuffer, &rsm)?)
             }

@@ -64,6 +64,60 @@ fn render_writes_every_output_atomically() {
 }
 
 #[test]
+fn rsm_timings_name_every_stage_and_parameter() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut args = vec![
+        "render",
+        "--technique",
+        "rsm",
+        "--size",
+        "80x48",
+        "--indirect-size",
+        "40x24",
+        "--rsm-size",
+        "64x32",
+        "--vpls",
+        "32",
+        "--frames",
+        "2",
+        "--warmup",
+        "1",
+        "--out",
+        "o",
+    ];
+    args.extend(validation_flag());
+    let (code, stdout, stderr) = vplab(&args, dir.path());
+    assert_eq!(code, 0, "stdout:\n{stdout}\nstderr:\n{stderr}");
+    assert!(stdout.contains("upsample recomputed"), "{stdout}");
+    let t: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("o/timings.json")).unwrap()).unwrap();
+    let names: Vec<_> = t["stages"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap().to_string()).collect();
+    assert_eq!(names, ["rsm", "gbuffer", "direct", "gather", "upsample", "composite"]);
+    // The indirect span is gather → upsample, no longer than the frame.
+    let (indirect, frame) = (t["indirect_ms"]["median"].as_f64().unwrap(), t["frame_ms"]["median"].as_f64().unwrap());
+    assert!(indirect > 0.0 && indirect <= frame, "indirect {indirect} frame {frame}");
+    assert!(t["upsample_recomputed_pixels"]["median"].as_f64().is_some());
+    // Every clamp and offset of the indirect light is recorded.
+    let p = &t["parameters"]["indirect"];
+    for key in [
+        "rsm_flux_unit_w",
+        "rsm_texel_measure",
+        "gather_radius_texels",
+        "vpl_disc_scale_k",
+        "vpl_min_distance_m",
+        "upsample_normal_cos",
+        "upsample_plane_tolerance_fraction_of_camera_distance",
+    ] {
+        assert!(p[key].as_f64().is_some_and(f64::is_finite), "parameters.indirect.{key}: {}", p[key]);
+    }
+    assert_eq!(p["gather_samples"], 32);
+    // The gather shades each indirect pixel once.
+    let gather = t["stages"].as_array().unwrap().iter().find(|s| s["name"] == "gather").unwrap();
+    if let Some(f) = gather["statistics"]["fragment_shader_invocations"].as_u64() {
+        assert!(f >= 40 * 24, "gather shaded {f} fragments");
+    }
+}
+
+#[test]
 fn user_errors_are_one_sentence_and_a_non_zero_exit() {
     let dir = tempfile::tempdir().unwrap();
     let missing = dir.path().join("missing.gltf");
@@ -72,6 +126,7 @@ fn user_errors_are_one_sentence_and_a_non_zero_exit() {
         (vec!["render".into(), "--size".into(), "0x10".into()], "WxH"),
         (vec!["render".into(), "--technique".into(), "sii".into()], "not implemented"),
         (vec!["render".into(), "--vpls".into(), "0".into()], "--vpls"),
+        (vec!["render".into(), "--pattern".into(), "2x2".into()], "not implemented"),
         (vec!["render".into(), "--rsm-radius".into(), "0".into()], "--rsm-radius"),
         (vec!["render".into(), "--upsample-normal-cos".into(), "2".into()], "cosine"),
         (vec!["render".into(), "--rsm-weights".into(), "fancy".into()], "--rsm-weights"),

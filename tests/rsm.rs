@@ -140,7 +140,10 @@ fn rectangle_solid_angle(x0: f64, x1: f64, z0: f64, z1: f64, h: f64) -> f64 {
 fn rsm_cube_faces_count_every_surface_once() {
     // A point light at (0.5, 0.3, 0.5) sees the floor from 0.3 above and
     // the wall from 0.5 in front: ΣΦ = I(ρ_floor Ω_floor + ρ_wall Ω_wall).
-    let run = corner("exhaustive", &["--point", "0.5,0.3,0.5:1", "--size", "16x16", "--indirect-size", "16x16", "--rsm-size", "192x192"]);
+    let run = corner(
+        "exhaustive",
+        &["--point", "0.5,0.3,0.5:1", "--size", "16x16", "--indirect-size", "16x16", "--rsm-size", "192x192"],
+    );
     let rsm = run.rsm.as_ref().unwrap();
     assert_eq!(rsm.layers, 6);
     let floor = rectangle_solid_angle(-0.5, 0.5, -0.5, 0.5, 0.3);
@@ -161,10 +164,8 @@ fn check_exhaustive_exact(run: &vplab::render::RenderRun) -> usize {
     let mut largest = 0.0f64;
     let mut worst = 0.0f64;
     let pixels: Vec<usize> = (0..(o.width * o.height) as usize).filter(|&i| dvec(px3(&o.normal, i)).length() > 0.5).collect();
-    let expected: Vec<DVec3> = pixels
-        .iter()
-        .map(|&i| vpl_sum(rsm, dvec(px3(&o.position, i)), dvec(px3(&o.normal, i)).normalize(), k, d_min))
-        .collect();
+    let expected: Vec<DVec3> =
+        pixels.iter().map(|&i| vpl_sum(rsm, dvec(px3(&o.position, i)), dvec(px3(&o.normal, i)).normalize(), k, d_min)).collect();
     for e in &expected {
         largest = largest.max(e.max_element());
     }
@@ -188,7 +189,16 @@ fn exhaustive_is_the_exact_sum_over_its_rsm() {
     assert_eq!(sun.timings.upsample_recomputed_pixels.unwrap().max, 0.0);
     let spot = render_checked_with(
         &[
-            "--scene", "cornell", "--technique", "exhaustive", "--size", "40x32", "--indirect-size", "40x32", "--rsm-size", "40x40",
+            "--scene",
+            "cornell",
+            "--technique",
+            "exhaustive",
+            "--size",
+            "40x32",
+            "--indirect-size",
+            "40x32",
+            "--rsm-size",
+            "40x40",
         ],
         true,
     );
@@ -388,7 +398,12 @@ fn upsample_recomputes_pixels_with_no_valid_neighbour() {
         } else {
             others += 1;
             let f = px3(&full, i);
-            assert!((e[0] - f[0]).abs() <= 1e-5 * f[0].abs() + 1e-9, "pixel {i}: recomputed {} vs full resolution {}", e[0], f[0]);
+            assert!(
+                (e[0] - f[0]).abs() <= 1e-5 * f[0].abs() + 1e-9,
+                "pixel {i}: recomputed {} vs full resolution {}",
+                e[0],
+                f[0]
+            );
         }
     }
     assert!(others > 100);

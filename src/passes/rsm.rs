@@ -4,11 +4,11 @@
 //! flux in units of `FrameUniforms::rsm[1]` (half floats by default, float32
 //! as an option) and depth, which is also the direct light's shadow map.
 //! One layer, or six cube faces for point lights and wide spots.
+use super::Precision;
 use crate::frame::{begin_label, end_label};
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::RsmPush;
 use crate::scene::Scene;
-use super::Precision;
 use crate::vk::{Gpu, GraphicsDesc, Image, ImageDesc, Pipeline, RenderTarget, SetLayout, VertexInput};
 use crate::Result;
 use ash::vk;
