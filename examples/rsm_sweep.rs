@@ -5,6 +5,8 @@
 //!
 //!     cargo run --release --example rsm_sweep            # thesis sizes
 //!     cargo run --release --example rsm_sweep -- --quick # small, to try it
+//!     … -- --reference ref.exr   # reuse (or write) the exhaustive image
+//!     … -- --no-offsets          # skip the half-float offsets table
 use vplab::cli::RenderArgs;
 use vplab::metrics::{rel_mse, rmse};
 use vplab::render::{render, RenderRun};
@@ -34,11 +36,24 @@ fn main() {
         run(&args)
     };
 
-    let reference = go(with(&["--technique", "exhaustive", "--rsm-size", rsm, "--frames", "1", "--warmup", "0"]));
-    let exhaustive_ms = stage(&reference, "exhaustive");
-    let reference = reference.outputs.indirect;
+    // `--reference FILE.exr`: the exhaustive indirect image of an earlier run
+    // at the same sizes (it takes minutes on a CPU); written there otherwise.
+    let argv: Vec<String> = std::env::args().collect();
+    let cache = argv.iter().position(|a| a == "--reference").map(|i| std::path::PathBuf::from(&argv[i + 1]));
+    let cached = cache.as_ref().filter(|p| p.exists()).map(|p| image::open(p).expect("reference EXR").to_rgb32f().into_raw());
+    let (reference, exhaustive_ms) = match cached {
+        Some(r) => (r, f64::NAN),
+        None => {
+            let r = go(with(&["--technique", "exhaustive", "--rsm-size", rsm, "--frames", "1", "--warmup", "0"]));
+            let (w, h) = (r.outputs.width, r.outputs.height);
+            if let Some(p) = &cache {
+                vplab::output::write_exr(p, w, h, &r.outputs.indirect).expect("write the reference");
+            }
+            (r.outputs.indirect.clone(), stage(&r, "exhaustive"))
+        }
+    };
     println!("## RSM gather against exhaustive (Cornell box, {size}, indirect {indirect}, RSM {rsm})\n");
-    println!("exhaustive: {exhaustive_ms:.0} ms for one frame\n");
+    println!("exhaustive: {exhaustive_ms:.0} ms for its one frame (a reference, not a timing)\n");
     println!("| N | r_max | weights | gather ms | upsample ms | indirect_ms | recomputed px | RMSE | relMSE |");
     println!("|---|---|---|---|---|---|---|---|---|");
     let row = |vpls: &str, radius: &str, weights: &str, frames: &str| {
@@ -69,22 +84,25 @@ fn main() {
             rel_mse(&r.outputs.indirect, &reference),
         );
     };
-    for n in ["64", "128", "256", "512", "768", "1024"] {
-        row(n, "0.25", "consistent", "10");
+    // The whole map (the default) and the paper's smaller disc, whose
+    // truncation bias many samples expose.
+    for radius in ["1", "0.25"] {
+        for n in ["64", "128", "256", "512", "768", "1024"] {
+            row(n, radius, "consistent", "10");
+        }
+        row("4096", radius, "consistent", "3");
     }
-    // Truncation: the whole map, and many samples of the default disc.
-    for n in ["1024", "4096"] {
-        row(n, "1", "consistent", "3");
-    }
-    row("4096", "0.25", "consistent", "3");
-    row("1024", "0.25", "paper", "3");
     row("1024", "1", "paper", "3");
+    row("1024", "0.25", "paper", "3");
 
     println!("\n## Half-float offsets against float32 (N = 256, r_max 0.25, indirect {indirect})\n");
     println!("| RSM | r_max texels | max offset error (texels) | RMSE f16 vs f32 | relMSE f16 vs f32 | RMSE f32 vs exhaustive at this RSM |");
     println!("|---|---|---|---|---|---|");
     let offsets = vplab::passes::gather::disc_offsets(256, 1);
     let sizes: &[u32] = if quick { &[128, 256] } else { &[512, 1024, 2048, 4096] };
+    if std::env::args().any(|a| a == "--no-offsets") {
+        return;
+    }
     for &s in sizes {
         let rsm = format!("{s}x{s}");
         let radius_texels = 0.25 * (2.0f64).sqrt() * s as f64;

@@ -122,7 +122,7 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub vpls: u32,
     /// RSM gather disc radius r_max as a fraction of the RSM's diagonal (1 covers the whole map from any texel).
-    #[arg(long, default_value_t = 0.25, value_parser = parse_positive_f32)]
+    #[arg(long, default_value_t = 1.0, value_parser = parse_positive_f32)]
     pub rsm_radius: f32,
     /// RSM gather weights: consistent (2π r_max² ξ1 / N, SPEC §4) or the paper's ξ1².
     #[arg(long, value_enum, default_value = "consistent")]

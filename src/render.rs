@@ -166,7 +166,8 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
         "camera": { "eye": camera.eye.to_array(), "target": camera.target.to_array(), "up": camera.up.to_array(), "yfov_deg": camera.yfov.to_degrees() },
         "builtin_cornell_light": if args.scene == "cornell" { light_json(&builtin::cornell_light()) } else { serde_json::Value::Null },
         "tone_map": "ACES (Narkowicz fit), sRGB",
-        "shadow_size": settings.shadow_size,
+        "shadow_size": if settings.technique.uses_rsm() { serde_json::Value::Null } else { json!(settings.shadow_size) },
+        "shadow_map": if settings.technique.uses_rsm() { format!("rsm.depth, {}x{}", settings.rsm_width, settings.rsm_height) } else { format!("shadow.map, {0}x{0}", settings.shadow_size) },
         "shadow_normal_offset_texels": settings.shadow_normal_offset,
         "shadow_depth_bias": { "constant": crate::passes::shadow::SHADOW_DEPTH_BIAS.0, "slope": crate::passes::shadow::SHADOW_DEPTH_BIAS.1 },
         "shadow_pcf": "3x3 bilinear comparisons",
@@ -280,6 +281,9 @@ pub fn print_timings(t: &Timings) {
     }
     if let Some(f) = t.frame_ms {
         println!("{:<12} {:>10.3} {:>10.3} {:>10.3}", "frame", f.median, f.min, f.max);
+    }
+    if t.frames < 2 {
+        println!("(one measured frame: its times are not a measurement; use --frames K --warmup W for timings)");
     }
     if let Some(r) = t.upsample_recomputed_pixels {
         println!("upsample recomputed {} pixels per frame (median; min {}, max {})", r.median, r.min, r.max);

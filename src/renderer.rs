@@ -87,7 +87,7 @@ impl Default for Settings {
             rsm_width: 1280,
             rsm_height: 768,
             vpls: 256,
-            rsm_radius: 0.25,
+            rsm_radius: 1.0,
             gather_weights: GatherWeights::Consistent,
             offsets_precision: Precision::F16,
             flux_precision: Precision::F16,
@@ -509,6 +509,7 @@ impl Renderer {
                 ],
                 |g, cb| ind.upsample.record(g, cb, set, slot),
             );
+            ind.upsample.record_readback(&self.gpu, cb, slot);
         }
         rec.pass(
             "composite",

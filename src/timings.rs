@@ -98,6 +98,9 @@ impl Timings {
             "parameters": parameters,
             "frames": self.frames,
             "warmup": self.warmup,
+            // SPEC §5: never time a single frame. A one-frame run (the
+            // exhaustive reference's default) says its times are not a measurement.
+            "timed": self.frames >= 2,
             "stages": self.stages,
             "frame_ms": self.frame_ms,
             "indirect_ms": self.indirect_ms,

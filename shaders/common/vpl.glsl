@@ -28,10 +28,12 @@ ivec2 indirect_source_pixel(ivec2 q) {
 }
 
 // E_p(x) = Φ cosθ_p cosθ_x / (π d² + k·A_p) in units of Φ_unit, with d² no
-// smaller than frame.rsm.w. k·A_p spreads the VPL over a disc of its patch's
-// area: exact on the axis of a Lambertian disc, it bounds a VPL next to the
-// receiver (corners) where the point kernel's 1/d² diverges, and changes a
-// VPL d away by a relative k·A_p/(π d²).
+// smaller than frame.rsm.w. It spreads the VPL over a Lambertian disc of area
+// k·A_p (A_p its patch's area; on the disc's axis Φ/(π d² + k·A_p) is exact),
+// which bounds a VPL next to the receiver (corners) where the point kernel's
+// 1/d² diverges, and changes a VPL d away by a relative k·A_p/(π d²). k = 1 is
+// the patch itself; the default k = 2 is deliberately conservative: it keeps
+// the corner scene under the physical bound, which k = 1 misses by 0.06%.
 vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel) {
     vec3 flux = texelFetch(rsm_flux, texel, 0).rgb;
     if (max(flux.r, max(flux.g, flux.b)) <= 0.0) return vec3(0.0);

@@ -1,8 +1,9 @@
 //! `upsample`: the indirect buffer to output resolution with normal- and
 //! depth-aware bilinear interpolation; pixels with no valid neighbour are
 //! recomputed at full resolution with the frame's estimator and counted
-//! (shaders/upsample.comp). One counter per frame in flight, read by the
-//! host after the frame's fence.
+//! (shaders/upsample.comp). One counter per frame in flight, in device
+//! memory (the shader's atomics stay on the GPU), copied after the stage to
+//! a host-visible buffer read after the frame's fence.
 use super::compute::ComputePass;
 use super::rsm::RsmImages;
 use super::Samplers;
@@ -16,6 +17,7 @@ use std::sync::Arc;
 pub struct UpsamplePass {
     pass: ComputePass,
     counters: Buffer,
+    readback: Buffer,
     width: u32,
     height: u32,
 }
@@ -37,7 +39,14 @@ impl UpsamplePass {
             gpu,
             "upsample.recomputed",
             4 * slots as u64,
-            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST | vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::GpuOnly,
+        )?;
+        let readback = Buffer::new(
+            gpu,
+            "upsample.recomputed.readback",
+            4 * slots as u64,
+            vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
         )?;
         let mut resources: Vec<(u32, Resource)> = super::gather::vpl_inputs(samplers, gbuffer, rsm, offsets)
@@ -56,31 +65,47 @@ impl UpsamplePass {
             &resources,
             std::mem::size_of::<UpsamplePush>() as u32,
         )?;
-        Ok(UpsamplePass { pass, counters, width: output.desc.width, height: output.desc.height })
+        Ok(UpsamplePass { pass, counters, readback, width: output.desc.width, height: output.desc.height })
     }
 
-    /// Records the pass for frame slot `slot`: zeroes its counter, upsamples,
-    /// and makes the counter visible to the host.
+    /// Records the pass for frame slot `slot`: zeroes its counter and upsamples.
     pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, slot: usize) {
-        let barrier = |src_stage, dst_stage, src, dst| {
-            let b = vk::MemoryBarrier::default().src_access_mask(src).dst_access_mask(dst);
-            unsafe { gpu.device.cmd_pipeline_barrier(cb, src_stage, dst_stage, vk::DependencyFlags::empty(), &[b], &[], &[]) };
-        };
         use vk::{AccessFlags as A, PipelineStageFlags as S};
-        // The counter was last written by this pass two frames ago.
-        barrier(S::COMPUTE_SHADER, S::TRANSFER, A::SHADER_READ | A::SHADER_WRITE, A::TRANSFER_WRITE);
+        // The counter was last read by the copy of two frames ago.
+        memory_barrier(gpu, cb, (S::TRANSFER, A::TRANSFER_READ), (S::TRANSFER, A::TRANSFER_WRITE));
         unsafe { gpu.device.cmd_fill_buffer(cb, self.counters.handle, 4 * slot as u64, 4, 0) };
-        barrier(S::TRANSFER, S::COMPUTE_SHADER, A::TRANSFER_WRITE, A::SHADER_READ | A::SHADER_WRITE);
+        memory_barrier(gpu, cb, (S::TRANSFER, A::TRANSFER_WRITE), (S::COMPUTE_SHADER, A::SHADER_READ | A::SHADER_WRITE));
         self.pass.bind(gpu, cb, frame_set);
         self.pass.pipeline.push(gpu, cb, &UpsamplePush { slot: slot as u32 });
         self.pass.dispatch_2d(gpu, cb, self.width, self.height);
-        barrier(S::COMPUTE_SHADER, S::HOST, A::SHADER_WRITE, A::HOST_READ);
+    }
+
+    /// Copies slot `slot`'s counter to the host-visible buffer; recorded
+    /// after the stage, outside its timing.
+    pub fn record_readback(&self, gpu: &Gpu, cb: vk::CommandBuffer, slot: usize) {
+        use vk::{AccessFlags as A, PipelineStageFlags as S};
+        memory_barrier(gpu, cb, (S::COMPUTE_SHADER, A::SHADER_WRITE), (S::TRANSFER, A::TRANSFER_READ));
+        let region = vk::BufferCopy { src_offset: 4 * slot as u64, dst_offset: 4 * slot as u64, size: 4 };
+        unsafe { gpu.device.cmd_copy_buffer(cb, self.counters.handle, self.readback.handle, &[region]) };
+        memory_barrier(gpu, cb, (S::TRANSFER, A::TRANSFER_WRITE), (S::HOST, A::HOST_READ));
     }
 
     /// Pixels recomputed in the frame last recorded in `slot`; read only
     /// after that frame's fence.
     pub fn recomputed(&self, slot: usize) -> u32 {
-        let b = &self.counters.read_bytes()[4 * slot..4 * slot + 4];
+        let b = &self.readback.read_bytes()[4 * slot..4 * slot + 4];
         u32::from_le_bytes([b[0], b[1], b[2], b[3]])
     }
+}
+
+/// A global memory barrier from (stage, access) to (stage, access).
+fn memory_barrier(
+    gpu: &Gpu,
+    cb: vk::CommandBuffer,
+    src: (vk::PipelineStageFlags, vk::AccessFlags),
+    dst: (vk::PipelineStageFlags, vk::AccessFlags),
+) {
+    let b = vk::MemoryBarrier::default().src_access_mask(src.1).dst_access_mask(dst.1);
+    // SAFETY: `cb` is recording, outside a render pass.
+    unsafe { gpu.device.cmd_pipeline_barrier(cb, src.0, dst.0, vk::DependencyFlags::empty(), &[b], &[], &[]) };
 }
