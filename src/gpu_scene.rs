@@ -139,6 +139,37 @@ fn upload_texture(gpu: &Arc<Gpu>, name: &str, width: u32, height: u32, rgba8: &[
 }
 
 impl GpuScene {
+    /// Binds both vertex streams and the indices, then records every draw of
+    /// `scene` with its material's set at set 1 of `pipeline`, after
+    /// `push(material)` has set the push constants it needs.
+    pub fn draw_by_material(
+        &self,
+        gpu: &Gpu,
+        cb: avk::CommandBuffer,
+        scene: &Scene,
+        pipeline: &vk::Pipeline,
+        mut push: impl FnMut(&crate::scene::Material),
+    ) {
+        unsafe {
+            gpu.device.cmd_bind_vertex_buffers(cb, 0, &[self.positions.handle, self.attributes.handle], &[0, 0]);
+            gpu.device.cmd_bind_index_buffer(cb, self.indices.handle, 0, avk::IndexType::UINT32);
+        }
+        for draw in &scene.draws {
+            push(&scene.materials[draw.material as usize]);
+            unsafe {
+                gpu.device.cmd_bind_descriptor_sets(
+                    cb,
+                    avk::PipelineBindPoint::GRAPHICS,
+                    pipeline.layout.raw,
+                    1,
+                    &[self.material_sets.sets[draw.material as usize]],
+                    &[],
+                );
+                gpu.device.cmd_draw_indexed(cb, draw.index_count, 1, draw.first_index, 0, 0);
+            }
+        }
+    }
+
     pub fn new(gpu: &Arc<Gpu>, scene: &Scene) -> Result<GpuScene> {
         let usage_v = avk::BufferUsageFlags::VERTEX_BUFFER;
         let positions = device_buffer(gpu, "scene.positions", usage_v, &scene.positions)?;

@@ -468,45 +468,30 @@ impl Renderer {
         );
         if let Some(ind) = &self.indirect_passes {
             let r = &ind.rsm;
+            // What every estimator reads: the G-buffer and the RSM.
+            let vpl_reads = |access| {
+                [(&self.position, access), (&self.normal, access), (&r.position, access), (&r.normal, access), (&r.flux, access)]
+            };
             match &ind.estimator {
                 Estimator::Gather(pass) => rec.pass(
                     "gather",
-                    &[
-                        (&self.position, SampledFragment),
-                        (&self.normal, SampledFragment),
-                        (&r.position, SampledFragment),
-                        (&r.normal, SampledFragment),
-                        (&r.flux, SampledFragment),
-                        (&ind.offsets, SampledFragment),
-                        (&ind.lowres, ColorAttachment),
-                    ],
+                    &[&vpl_reads(SampledFragment)[..], &[(&ind.offsets, SampledFragment), (&ind.lowres, ColorAttachment)]]
+                        .concat(),
                     |g, cb| pass.record(g, cb, set),
                 ),
                 Estimator::Exhaustive(pass) => rec.compute_pass(
                     "exhaustive",
-                    &[
-                        (&self.position, SampledCompute),
-                        (&self.normal, SampledCompute),
-                        (&r.position, SampledCompute),
-                        (&r.normal, SampledCompute),
-                        (&r.flux, SampledCompute),
-                        (&ind.lowres, StorageCompute),
-                    ],
+                    &[&vpl_reads(SampledCompute)[..], &[(&ind.lowres, StorageCompute)]].concat(),
                     |g, cb| pass.record(g, cb, set, &ind.lowres),
                 ),
             }
             rec.compute_pass(
                 "upsample",
                 &[
-                    (&self.position, SampledCompute),
-                    (&self.normal, SampledCompute),
-                    (&r.position, SampledCompute),
-                    (&r.normal, SampledCompute),
-                    (&r.flux, SampledCompute),
-                    (&ind.offsets, SampledCompute),
-                    (&ind.lowres, SampledCompute),
-                    (&self.indirect, StorageCompute),
-                ],
+                    &vpl_reads(SampledCompute)[..],
+                    &[(&ind.offsets, SampledCompute), (&ind.lowres, SampledCompute), (&self.indirect, StorageCompute)],
+                ]
+                .concat(),
                 |g, cb| ind.upsample.record(g, cb, set, slot),
             );
             ind.upsample.record_readback(&self.gpu, cb, slot);

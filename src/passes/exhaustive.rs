@@ -31,20 +31,14 @@ impl ExhaustivePass {
         gbuffer: [&Image; 2],
         rsm: &RsmImages,
     ) -> Result<Self> {
-        let s = samplers.nearest.raw;
+        let mut resources: Vec<(u32, Resource)> = super::gather::vpl_resources(samplers, gbuffer, rsm);
+        resources.push((7, Resource::StorageImage(output.view)));
         let pass = ComputePass::new(
             gpu,
             "exhaustive",
             "exhaustive.comp",
             frame_layout,
-            &[
-                (0, Resource::Sampled(gbuffer[0].view, s)),
-                (1, Resource::Sampled(gbuffer[1].view, s)),
-                (2, Resource::Sampled(rsm.position.view, s)),
-                (3, Resource::Sampled(rsm.normal.view, s)),
-                (4, Resource::Sampled(rsm.flux.view, s)),
-                (7, Resource::StorageImage(output.view)),
-            ],
+            &resources,
             std::mem::size_of::<ExhaustivePush>() as u32,
         )?;
         let (width, height) = (output.desc.width, output.desc.height);

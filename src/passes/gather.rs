@@ -4,7 +4,7 @@
 use super::fullscreen::FullscreenPass;
 use super::rsm::RsmImages;
 use super::{Precision, Samplers};
-use crate::vk::{one_shot, Access, Buffer, Gpu, Image, ImageDesc, SetLayout};
+use crate::vk::{one_shot, Access, Buffer, Gpu, Image, ImageDesc, Resource, SetLayout};
 use crate::Result;
 use ash::vk;
 use std::sync::Arc;
@@ -85,23 +85,16 @@ pub fn upload_offsets(gpu: &Arc<Gpu>, offsets: &[[f32; 2]], precision: Precision
     Ok(image)
 }
 
-/// Binds the G-buffer, the RSM and the offsets as shaders/common/vpl.glsl
-/// expects them.
-pub fn vpl_inputs(
-    samplers: &Samplers,
-    gbuffer: [&Image; 2],
-    rsm: &RsmImages,
-    offsets: &Image,
-) -> [(vk::ImageView, vk::Sampler); 6] {
+/// The G-buffer and the RSM as shaders/common/vpl.glsl binds them (set 1,
+/// bindings 0–4); the disc offsets go at binding 5.
+pub fn vpl_inputs(samplers: &Samplers, gbuffer: [&Image; 2], rsm: &RsmImages) -> [(vk::ImageView, vk::Sampler); 5] {
     let s = samplers.nearest.raw;
-    [
-        (gbuffer[0].view, s),
-        (gbuffer[1].view, s),
-        (rsm.position.view, s),
-        (rsm.normal.view, s),
-        (rsm.flux.view, s),
-        (offsets.view, s),
-    ]
+    [(gbuffer[0].view, s), (gbuffer[1].view, s), (rsm.position.view, s), (rsm.normal.view, s), (rsm.flux.view, s)]
+}
+
+/// `vpl_inputs` as descriptor resources (compute passes).
+pub fn vpl_resources(samplers: &Samplers, gbuffer: [&Image; 2], rsm: &RsmImages) -> Vec<(u32, Resource)> {
+    vpl_inputs(samplers, gbuffer, rsm).iter().enumerate().map(|(b, &(view, s))| (b as u32, Resource::Sampled(view, s))).collect()
 }
 
 /// `output`: the indirect buffer at indirect resolution.
@@ -114,5 +107,7 @@ pub fn new(
     rsm: &RsmImages,
     offsets: &Image,
 ) -> Result<FullscreenPass> {
-    FullscreenPass::new(gpu, "gather", "gather.frag", &[output], frame_layout, &vpl_inputs(samplers, gbuffer, rsm, offsets))
+    let mut inputs = vpl_inputs(samplers, gbuffer, rsm).to_vec();
+    inputs.push((offsets.view, samplers.nearest.raw));
+    FullscreenPass::new(gpu, "gather", "gather.frag", &[output], frame_layout, &inputs)
 }

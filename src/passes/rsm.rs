@@ -84,26 +84,10 @@ impl RsmPass {
             }
             target.begin(gpu, cb);
             self.pipeline.bind(gpu, cb, &[frame_set]);
-            unsafe {
-                gpu.device.cmd_bind_vertex_buffers(cb, 0, &[gpu_scene.positions.handle, gpu_scene.attributes.handle], &[0, 0]);
-                gpu.device.cmd_bind_index_buffer(cb, gpu_scene.indices.handle, 0, vk::IndexType::UINT32);
-            }
-            for draw in &scene.draws {
-                let material = &scene.materials[draw.material as usize];
+            gpu_scene.draw_by_material(gpu, cb, scene, &self.pipeline, |material| {
                 let push = RsmPush { base_color: material.base_color_factor, layer: layer as u32, _pad: [0; 3] };
-                self.pipeline.push(gpu, cb, &push);
-                unsafe {
-                    gpu.device.cmd_bind_descriptor_sets(
-                        cb,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        self.pipeline.layout.raw,
-                        1,
-                        &[gpu_scene.material_sets.sets[draw.material as usize]],
-                        &[],
-                    );
-                    gpu.device.cmd_draw_indexed(cb, draw.index_count, 1, draw.first_index, 0, 0);
-                }
-            }
+                self.pipeline.push(gpu, cb, &push)
+            });
             target.end(gpu, cb);
             if self.targets.len() > 1 {
                 end_label(gpu, cb);

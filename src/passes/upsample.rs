@@ -49,11 +49,8 @@ impl UpsamplePass {
             vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
         )?;
-        let mut resources: Vec<(u32, Resource)> = super::gather::vpl_inputs(samplers, gbuffer, rsm, offsets)
-            .iter()
-            .enumerate()
-            .map(|(b, &(view, s))| (b as u32, Resource::Sampled(view, s)))
-            .collect();
+        let mut resources: Vec<(u32, Resource)> = super::gather::vpl_resources(samplers, gbuffer, rsm);
+        resources.push((5, Resource::Sampled(offsets.view, samplers.nearest.raw)));
         resources.push((6, Resource::Sampled(lowres.view, samplers.nearest.raw)));
         resources.push((7, Resource::StorageImage(output.view)));
         resources.push((8, Resource::Storage(counters.handle)));
