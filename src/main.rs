@@ -26,9 +26,9 @@ fn main() -> ExitCode {
         Some(Command::Render(args)) => run_render(args),
         None => {
             // Until `bench` exists (issue 6), the main job renders the
-            // built-in Cornell box with direct light into ./vplab-report/.
-            println!("vplab: the bench (the main job) is not implemented yet; rendering the Cornell box with direct light into ./vplab-report/ instead");
-            let args = RenderArgs::parse_args(&["--out", "vplab-report"]).expect("default arguments parse");
+            // built-in Cornell box with the RSM gather into ./vplab-report/.
+            println!("vplab: the bench (the main job) is not implemented yet; rendering the Cornell box with the RSM gather (--technique rsm) into ./vplab-report/ instead");
+            let args = RenderArgs::parse_args(&["--technique", "rsm", "--out", "vplab-report"]).expect("default arguments parse");
             run_render(&args)
         }
         Some(Command::Bench(_)) => Err(anyhow::anyhow!("vplab bench is not implemented yet (issue 6)")),
