@@ -180,13 +180,14 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
             "rsm_flux": format!("{:?}", settings.flux_precision.rgba()), "rsm_offsets": format!("{:?}", settings.offsets_precision.rg()),
         },
     });
+    let mut renderer = Renderer::new(&gpu, scene, light, camera, settings)?;
     let mut parameters = parameters;
+    // What the renderer derived (texel measure, flux unit, layers), from its uniforms.
+    let (settings, u) = (&renderer.settings, &renderer.uniforms);
     if settings.technique.uses_rsm() {
-        let frustum = crate::view::light_frustum(&light, &scene.bounds, settings.rsm_width, settings.rsm_height);
-        let u = crate::renderer::frame_uniforms(&scene, &light, &camera, &settings);
         parameters["indirect"] = json!({
-            "rsm_layers": crate::view::shadow_layers(&light),
-            "rsm_texel_measure": frustum.texel_measure,
+            "rsm_layers": u.shadow[3] as u32,
+            "rsm_texel_measure": u.rsm[0],
             "rsm_texel_measure_unit": if matches!(light, Light::Directional { .. }) { "m² perpendicular to the light" } else { "m² on the plane at 1 m along the layer's axis (Ω = measure·cos³θ sr)" },
             "rsm_flux_unit_w": u.rsm[1],
             "gather_samples": settings.vpls,
@@ -208,7 +209,6 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
             "upsample_plane_tolerance_fraction_of_camera_distance": settings.upsample_plane_tolerance,
         });
     }
-    let mut renderer = Renderer::new(&gpu, scene, light, camera, settings)?;
     let measured = renderer.render(frames, warmup)?;
     if args.exposure == Exposure::Auto {
         renderer.auto_expose()?;

@@ -129,6 +129,9 @@ pub fn shadow_layers(light: &Light) -> u32 {
     }
 }
 
+/// Names of the six cube faces in layer order (debug labels).
+pub const CUBE_FACE_NAMES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
+
 /// Six cube faces (+x, -x, +y, -y, +z, -z, the order shaders/common/lighting.glsl
 /// selects them in), each a little wider than 90° on its shorter side so that
 /// the 3x3 PCF taps and the normal offset of a lookup near a seam stay inside

@@ -77,10 +77,9 @@ impl RsmPass {
     }
 
     pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, scene: &Scene, gpu_scene: &GpuScene) {
-        const FACES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
         for (layer, target) in self.targets.iter().enumerate() {
             if self.targets.len() > 1 {
-                begin_label(gpu, cb, &format!("rsm.face{}", FACES[layer]));
+                begin_label(gpu, cb, &format!("rsm.face{}", crate::view::CUBE_FACE_NAMES[layer]));
             }
             target.begin(gpu, cb);
             self.pipeline.bind(gpu, cb, &[frame_set]);

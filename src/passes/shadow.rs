@@ -43,10 +43,9 @@ impl ShadowPass {
     }
 
     pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, scene: &Scene, gpu_scene: &GpuScene) {
-        const FACES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
         for (layer, target) in self.targets.iter().enumerate() {
             if self.targets.len() > 1 {
-                begin_label(gpu, cb, &format!("shadow.face{}", FACES[layer]));
+                begin_label(gpu, cb, &format!("shadow.face{}", crate::view::CUBE_FACE_NAMES[layer]));
             }
             target.begin(gpu, cb);
             self.pipeline.bind(gpu, cb, &[frame_set]);
