@@ -1,5 +1,7 @@
 //! The command line (SPEC §1). Every flag lists its default in --help.
 use crate::passes::gather::GatherWeights;
+use crate::passes::splat::SplatDraws;
+use crate::passes::vpl_select::{PositionFormat, VplSampling};
 use crate::passes::Precision;
 use crate::{Error, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -145,6 +147,21 @@ pub struct RenderArgs {
     /// Upsampling: largest distance of a sample from the pixel's tangent plane, as a fraction of the pixel's camera distance.
     #[arg(long, default_value_t = 0.02, value_parser = parse_nonneg_f32)]
     pub upsample_plane_tolerance: f32,
+    /// SII: how the VPLs are chosen from the RSM: a regular grid, or importance sampling of the flux by hierarchical warping.
+    #[arg(long, value_enum, default_value = "importance")]
+    pub vpl_sampling: VplSampling,
+    /// SII: format of the VPL positions texture (auto: R16G16_SFLOAT where it addresses every RSM texel, else R32G32_SFLOAT).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub vpl_positions: PositionFormat,
+    /// SII: one instanced draw for all splats, or one draw call per VPL.
+    #[arg(long, value_enum, default_value = "instanced")]
+    pub splat_draws: SplatDraws,
+    /// SII: t, where a splat stops: its VPL adds less than t × its 1/N share of the bounce's mean irradiance over the scene's surface (0: unbounded splats).
+    #[arg(long, default_value_t = 1.0, value_parser = parse_nonneg_f32)]
+    pub splat_threshold: f32,
+    /// SII: depth-test the splats against the receivers (true or false).
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    pub splat_depth_test: bool,
     /// Interleaving pattern NxM (N columns by M rows); 1x1 is not interleaved.
     #[arg(long, default_value = "1x1", value_parser = parse_pattern)]
     pub pattern: (u32, u32),
@@ -220,12 +237,6 @@ impl RenderArgs {
             return Err(Error::Unsupported(format!(
                 "--pattern {}x{}: interleaved sampling is not implemented yet (only 1x1 is); see the open issues",
                 self.pattern.0, self.pattern.1
-            )));
-        }
-        if self.technique == Technique::Sii {
-            return Err(Error::Unsupported(format!(
-                "--technique {} is not implemented yet (direct, rsm and exhaustive are); see the open issues",
-                self.technique.name()
             )));
         }
         Ok(())

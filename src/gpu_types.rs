@@ -21,6 +21,7 @@ pub struct FrameUniforms {
     pub gather: [f32; 4],
     pub upsample: [f32; 4],
     pub indirect_sizes: [u32; 4],
+    pub splat: [f32; 4],
 }
 
 /// `MaterialPush` of shaders/gbuffer.frag.
@@ -63,6 +64,31 @@ pub struct ExhaustivePush {
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct UpsamplePush {
     pub slot: u32,
+}
+
+/// `HierarchyPush` of shaders/vpl_hierarchy.comp: the RSM atlas (width,
+/// height × layers), one layer's height, and the level one dispatch builds.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct HierarchyPush {
+    pub atlas: [u32; 2],
+    pub layer_height: u32,
+    pub level: u32,
+}
+
+/// `SelectPush` of shaders/vpl_select.comp.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct SelectPush {
+    pub atlas: [u32; 2],
+    pub count: u32,
+    /// Index of the hierarchy's root level.
+    pub top: u32,
+    /// 0: grid, 1: importance.
+    pub importance: u32,
+    /// 1: R16G16_SFLOAT positions, 0: R32G32_SFLOAT.
+    pub half_positions: u32,
+    pub _pad: [u32; 2],
 }
 
 /// Indirect estimators, as `FrameUniforms::gather[3]` names them to shaders.

@@ -4,8 +4,9 @@ use crate::cli::Technique;
 use crate::cli::{Exposure, RenderArgs};
 use crate::output::{write_exr, write_json, write_png};
 use crate::passes::rsm::{RSM_NORMAL_FORMAT, RSM_POSITION_FORMAT};
+use crate::passes::vpl_select::VplSampling;
 use crate::renderer::{
-    Outputs, Renderer, RsmReadback, Settings, ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT, NORMAL_FORMAT,
+    Outputs, Renderer, RsmReadback, Settings, VplReadback, ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT, NORMAL_FORMAT,
     POSITION_FORMAT,
 };
 use crate::scene::{self, builtin, Camera, Light, Scene};
@@ -28,6 +29,8 @@ pub struct RenderRun {
     pub camera: Camera,
     /// The RSM, read back when asked for (tests).
     pub rsm: Option<RsmReadback>,
+    /// SII's VPLs, read back with the RSM.
+    pub vpls: Option<VplReadback>,
 }
 
 impl RenderRun {
@@ -82,7 +85,7 @@ pub fn render(args: &RenderArgs, validation: Validation, quiet: bool) -> Result<
     render_with(args, validation, quiet, false)
 }
 
-/// `render`, also reading the RSM back when `keep_rsm`.
+/// `render`, also reading the RSM (and SII's VPLs) back when `keep_rsm`.
 pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_rsm: bool) -> Result<RenderRun> {
     args.check()?;
     let (frames, warmup) = args.frames_and_warmup();
@@ -143,6 +146,11 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
         vpl_min_distance: args.vpl_min_distance,
         upsample_normal_cos: args.upsample_normal_cos,
         upsample_plane_tolerance: args.upsample_plane_tolerance,
+        vpl_sampling: args.vpl_sampling,
+        vpl_positions: args.vpl_positions,
+        splat_draws: args.splat_draws,
+        splat_threshold: args.splat_threshold,
+        splat_depth_test: args.splat_depth_test,
         exposure: if let Exposure::Fixed(e) = args.exposure { e } else { 1.0 },
         shadow_normal_offset: args.shadow_normal_offset,
         ..Settings::default()
@@ -208,6 +216,25 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
             "upsample_normal_cos": settings.upsample_normal_cos,
             "upsample_plane_tolerance_fraction_of_camera_distance": settings.upsample_plane_tolerance,
         });
+        if settings.technique == Technique::Sii {
+            let sii = json!({
+                "vpl_sampling": settings.vpl_sampling,
+                "vpl_sampling_density": match settings.vpl_sampling {
+                    VplSampling::Grid => "uniform over the RSM atlas (layers stacked), the texel under each of N grid cells; weight = the cell's area in texels",
+                    VplSampling::Importance => "∝ the texel's largest flux channel, by hierarchical warping of the grid; weight = cell measure × S / L_p",
+                },
+                "vpl_positions_format": if renderer.vpl_half_positions() { "R16G16_SFLOAT" } else { "R32G32_SFLOAT" },
+                "splat_draws": settings.splat_draws,
+                "splat_threshold": settings.splat_threshold,
+                "splat_cut": "a bounded splat drops its VPL where w·max(Φ)·cosθp/(π d²) < τ = t·S/(N·A_scene), t = splat_threshold",
+                "splat_shape": "screen rectangle over the lobe's box [-0.621R,0.621R]²×[0,R] in the VPL's frame, padded by one output pixel",
+                "splat_depth_test": settings.splat_depth_test,
+                "scene_surface_area_m2": u.splat[1],
+            });
+            if let (Some(dst), Some(src)) = (parameters["indirect"].as_object_mut(), sii.as_object()) {
+                dst.extend(src.clone());
+            }
+        }
     }
     let measured = renderer.render(frames, warmup)?;
     if args.exposure == Exposure::Auto {
@@ -219,6 +246,13 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
         json!(if args.exposure == Exposure::Auto { "auto (95th percentile of direct radiance → 0.8)" } else { "fixed" });
     let outputs = renderer.read_back()?;
     let rsm = if keep_rsm { renderer.read_rsm()? } else { None };
+    let vpls = renderer.read_vpls()?;
+    if let Some(v) = &vpls {
+        // The total the last frame's VPLs were chosen from, and its cut-off.
+        parameters["indirect"]["vpl_total_flux_w"] = json!(v.total_flux);
+        parameters["indirect"]["splat_cut_irradiance_w_m2"] = json!(v.cut_irradiance);
+    }
+    let vpls = if keep_rsm { vpls } else { None };
     drop(renderer);
     gpu.wait_idle()?;
     let leaked = gpu.live_allocations();
@@ -235,6 +269,7 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
         light,
         camera,
         rsm,
+        vpls,
     })
 }
 

@@ -7,7 +7,9 @@ use crate::gpu_types::{FrameUniforms, ESTIMATOR_EXHAUSTIVE, ESTIMATOR_GATHER, LI
 use crate::passes::exhaustive::ExhaustivePass;
 use crate::passes::gather::{self, GatherWeights};
 use crate::passes::rsm::{RsmImages, RsmPass};
-use crate::passes::upsample::UpsamplePass;
+use crate::passes::splat::{SplatDraws, SplatPass};
+use crate::passes::upsample::{UpsampleInputs, UpsamplePass};
+use crate::passes::vpl_select::{PositionFormat, VplSampling, VplSelectPass};
 use crate::passes::{self, fullscreen::FullscreenPass, gbuffer::GBufferPass, shadow::ShadowPass, Precision, Samplers};
 use crate::scene::{Camera, Light, Scene};
 use crate::view;
@@ -66,6 +68,18 @@ pub struct Settings {
     /// Largest distance of such a neighbour from the pixel's tangent plane,
     /// as a fraction of the pixel's distance to the camera.
     pub upsample_plane_tolerance: f32,
+    /// How SII chooses its VPLs.
+    pub vpl_sampling: VplSampling,
+    /// Format of SII's VPL positions texture.
+    pub vpl_positions: PositionFormat,
+    /// One instanced draw of all splats, or one draw per VPL.
+    pub splat_draws: SplatDraws,
+    /// t: a splat covers its VPL's lobe where the VPL adds at least t × its
+    /// share (1/N) of the bounce's mean irradiance over the scene's surface;
+    /// 0 draws every splat over the whole buffer (unbounded).
+    pub splat_threshold: f32,
+    /// Depth-test splats against the receivers (`splat_depth`).
+    pub splat_depth_test: bool,
     /// Multiplier on outgoing radiance before the tone map.
     pub exposure: f32,
     /// Shadow lookup offset along the normal, in shadow-map texels.
@@ -96,6 +110,11 @@ impl Default for Settings {
             vpl_min_distance: 1e-5,
             upsample_normal_cos: 0.9,
             upsample_plane_tolerance: 0.02,
+            vpl_sampling: VplSampling::Importance,
+            vpl_positions: PositionFormat::Auto,
+            splat_draws: SplatDraws::Instanced,
+            splat_threshold: 1.0,
+            splat_depth_test: true,
             exposure: 1.0,
             shadow_normal_offset: 1.5,
             direct_min_distance: 1e-4,
@@ -149,7 +168,9 @@ impl Settings {
 struct Indirect {
     rsm: RsmImages,
     rsm_pass: RsmPass,
-    offsets: Image,
+    /// The gather's disc offsets (the RSM gather and the exhaustive sum,
+    /// whose upsample recomputes with the gather's code).
+    offsets: Option<Image>,
     /// The indirect buffer at indirect resolution.
     lowres: Image,
     estimator: Estimator,
@@ -159,6 +180,19 @@ struct Indirect {
 enum Estimator {
     Gather(FullscreenPass),
     Exhaustive(ExhaustivePass),
+    Splat(VplSelectPass, SplatPass),
+}
+
+/// SII's VPLs read back: per VPL its RSM texel and weight.
+pub struct VplReadback {
+    /// (s, t, layer) of each VPL's texel, decoded from the positions texture.
+    pub texels: Vec<[u32; 3]>,
+    pub weights: Vec<f32>,
+    /// S: Σ over the RSM of each texel's largest flux channel, in W.
+    pub total_flux: f64,
+    /// τ: the irradiance below which a bounded splat cuts its VPL off (W/m²;
+    /// 0 for unbounded splats).
+    pub cut_irradiance: f64,
 }
 
 /// What `Renderer::render` measured: per frame, its stage samples and the
@@ -255,6 +289,7 @@ pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Setting
         gather: [s.vpls as f32, s.rsm_radius_texels(), weights, estimator],
         upsample: [s.upsample_normal_cos, s.upsample_plane_tolerance, 0.0, 0.0],
         indirect_sizes: [s.indirect_width, s.indirect_height, s.rsm_width, s.rsm_height],
+        splat: [s.splat_threshold, scene.surface_area() as f32, 0.0, 0.0],
     }
 }
 
@@ -263,7 +298,8 @@ fn texel_bytes(format: avk::Format) -> u64 {
     match format {
         avk::Format::R32G32B32A32_SFLOAT => 16,
         avk::Format::R16G16B16A16_SFLOAT => 8,
-        avk::Format::R8G8B8A8_UNORM | avk::Format::R8G8B8A8_SRGB => 4,
+        avk::Format::R8G8B8A8_UNORM | avk::Format::R8G8B8A8_SRGB | avk::Format::R16G16_SFLOAT => 4,
+        avk::Format::R32G32_SFLOAT => 8,
         f => unreachable!("no readback for {f:?}"),
     }
 }
@@ -472,24 +508,53 @@ impl Renderer {
             let vpl_reads = |access| {
                 [(&self.position, access), (&self.normal, access), (&r.position, access), (&r.normal, access), (&r.flux, access)]
             };
+            // The estimator's own inputs, which the upsample reads again.
+            let mut estimator_reads = Vec::new();
             match &ind.estimator {
-                Estimator::Gather(pass) => rec.pass(
-                    "gather",
-                    &[&vpl_reads(SampledFragment)[..], &[(&ind.offsets, SampledFragment), (&ind.lowres, ColorAttachment)]]
+                Estimator::Gather(pass) => {
+                    let offsets = ind.offsets.as_ref().expect("the gather has offsets");
+                    rec.pass(
+                        "gather",
+                        &[&vpl_reads(SampledFragment)[..], &[(offsets, SampledFragment), (&ind.lowres, ColorAttachment)]]
+                            .concat(),
+                        |g, cb| pass.record(g, cb, set),
+                    );
+                }
+                Estimator::Splat(select, splat) => {
+                    rec.compute_pass("vpl_select", &select.accesses(r), |g, cb| select.record(g, cb, set));
+                    if let Some(depth) = splat.depth_image() {
+                        rec.pass(
+                            "splat_depth",
+                            &[(&self.position, SampledGraphics), (&self.normal, SampledGraphics), (depth, DepthAttachment)],
+                            |g, cb| splat.record_depth(g, cb, set),
+                        );
+                    }
+                    rec.pass(
+                        "splat",
+                        &[
+                            &vpl_reads(SampledGraphics)[..],
+                            &[(&select.positions, SampledGraphics)],
+                            &splat.accesses(&ind.lowres)[..],
+                        ]
                         .concat(),
-                    |g, cb| pass.record(g, cb, set),
-                ),
+                        |g, cb| splat.record(g, cb, set),
+                    );
+                    estimator_reads.push(&select.positions);
+                }
                 Estimator::Exhaustive(pass) => rec.compute_pass(
                     "exhaustive",
                     &[&vpl_reads(SampledCompute)[..], &[(&ind.lowres, StorageCompute)]].concat(),
                     |g, cb| pass.record(g, cb, set, &ind.lowres),
                 ),
             }
+            estimator_reads.extend(&ind.offsets);
+            let estimator_reads: Vec<_> = estimator_reads.into_iter().map(|i| (i, SampledCompute)).collect();
             rec.compute_pass(
                 "upsample",
                 &[
                     &vpl_reads(SampledCompute)[..],
-                    &[(&ind.offsets, SampledCompute), (&ind.lowres, SampledCompute), (&self.indirect, StorageCompute)],
+                    &estimator_reads[..],
+                    &[(&ind.lowres, SampledCompute), (&self.indirect, StorageCompute)],
                 ]
                 .concat(),
                 |g, cb| ind.upsample.record(g, cb, set, slot),
@@ -687,6 +752,63 @@ impl Renderer {
             flux: rgba(r.flux.desc.format, &bytes[2]).iter().map(|c| [c[0] * unit, c[1] * unit, c[2] * unit]).collect(),
         }))
     }
+    /// Whether SII's VPL positions are half floats (false for other techniques).
+    pub fn vpl_half_positions(&self) -> bool {
+        matches!(&self.indirect_passes, Some(Indirect { estimator: Estimator::Splat(select, _), .. }) if select.half_positions())
+    }
+
+    /// SII's VPLs as the last frame chose them (None for other techniques).
+    pub fn read_vpls(&self) -> Result<Option<VplReadback>> {
+        let Some(Indirect { estimator: Estimator::Splat(select, _), .. }) = &self.indirect_passes else { return Ok(None) };
+        let gpu = &self.gpu;
+        let positions = &self.download(&[&select.positions])?[0];
+        let weights = &select.weights;
+        let readback = Buffer::new(
+            gpu,
+            "readback.vpl.weights",
+            weights.size,
+            avk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        one_shot(gpu, "readback.vpl", |cb| {
+            use avk::{AccessFlags as A, PipelineStageFlags as S};
+            crate::vk::memory_barrier(&gpu.device, cb, (S::ALL_COMMANDS, A::SHADER_WRITE), (S::TRANSFER, A::TRANSFER_READ));
+            let region = avk::BufferCopy { src_offset: 0, dst_offset: 0, size: weights.size };
+            unsafe { gpu.device.cmd_copy_buffer(cb, weights.handle, readback.handle, &[region]) };
+            crate::vk::memory_barrier(&gpu.device, cb, (S::TRANSFER, A::TRANSFER_WRITE), (S::HOST, A::HOST_READ));
+        })?;
+        let words: Vec<f32> =
+            readback.read_bytes().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+        let (w, h, layers) = (self.settings.rsm_width, self.settings.rsm_height, self.uniforms.shadow[3] as u32);
+        let uv: Vec<[f32; 2]> = match select.positions.desc.format {
+            avk::Format::R16G16_SFLOAT => positions
+                .chunks_exact(4)
+                .map(|p| [half::f16::from_le_bytes([p[0], p[1]]).to_f32(), half::f16::from_le_bytes([p[2], p[3]]).to_f32()])
+                .collect(),
+            _ => positions
+                .chunks_exact(8)
+                .map(|p| [f32::from_le_bytes([p[0], p[1], p[2], p[3]]), f32::from_le_bytes([p[4], p[5], p[6], p[7]])])
+                .collect(),
+        };
+        // As shaders/common/sii.glsl decodes them.
+        let texels = uv
+            .iter()
+            .map(|&[u, v]| {
+                let s = ((u * w as f32) as u32).min(w - 1);
+                let row = ((v * (h * layers) as f32) as u32).min(h * layers - 1);
+                [s, row % h, row / h]
+            })
+            .collect();
+        let unit = self.uniforms.rsm[1] as f64;
+        let total_flux = words[0] as f64 * unit;
+        let (t, area, n) = (self.uniforms.splat[0] as f64, self.uniforms.splat[1] as f64, self.settings.vpls as f64);
+        Ok(Some(VplReadback {
+            texels,
+            weights: words[1..].to_vec(),
+            total_flux,
+            cut_irradiance: if area > 0.0 { t * total_flux / (n * area) } else { 0.0 },
+        }))
+    }
 }
 
 impl Indirect {
@@ -703,7 +825,12 @@ impl Indirect {
     ) -> Result<Indirect> {
         let rsm = RsmImages::new(gpu, s.rsm_width, s.rsm_height, layers, s.flux_precision)?;
         let rsm_pass = RsmPass::new(gpu, &rsm, frame_layout, gpu_scene)?;
-        let offsets = gather::upload_offsets(gpu, &gather::disc_offsets(s.vpls, s.seed), s.offsets_precision)?;
+        let offsets = match s.technique {
+            Technique::Rsm | Technique::Exhaustive => {
+                Some(gather::upload_offsets(gpu, &gather::disc_offsets(s.vpls, s.seed), s.offsets_precision)?)
+            }
+            _ => None,
+        };
         let lowres = target(
             gpu,
             "indirect.lowres",
@@ -712,15 +839,41 @@ impl Indirect {
             s.indirect_height,
             avk::ImageUsageFlags::STORAGE,
         )?;
-        let estimator = match s.technique {
-            Technique::Rsm => Estimator::Gather(gather::new(gpu, frame_layout, samplers, &lowres, gbuffer, &rsm, &offsets)?),
-            Technique::Exhaustive => {
+        let estimator = match (s.technique, &offsets) {
+            (Technique::Rsm, Some(offsets)) => {
+                Estimator::Gather(gather::new(gpu, frame_layout, samplers, &lowres, gbuffer, &rsm, offsets)?)
+            }
+            (Technique::Exhaustive, _) => {
                 Estimator::Exhaustive(ExhaustivePass::new(gpu, frame_layout, samplers, &lowres, gbuffer, &rsm)?)
             }
-            t => return Err(Error::Unsupported(format!("--technique {} is not implemented yet", t.name()))),
+            (Technique::Sii, _) => {
+                let select =
+                    VplSelectPass::new(gpu, frame_layout, samplers, &rsm, s.vpls, s.vpl_sampling, s.vpl_positions)?;
+                let splat = SplatPass::new(
+                    gpu,
+                    frame_layout,
+                    samplers,
+                    &lowres,
+                    gbuffer,
+                    &rsm,
+                    &select.positions,
+                    &select.weights,
+                    s.vpls,
+                    s.splat_draws,
+                    s.splat_depth_test,
+                )?;
+                Estimator::Splat(select, splat)
+            }
+            (t, _) => return Err(Error::Unsupported(format!("--technique {} is not implemented yet", t.name()))),
         };
-        let upsample =
-            UpsamplePass::new(gpu, frame_layout, samplers, &lowres, indirect, gbuffer, &rsm, &offsets, FRAMES_IN_FLIGHT)?;
+        let inputs = match (&estimator, &offsets) {
+            (Estimator::Splat(select, _), _) => {
+                UpsampleInputs::Sii { positions: &select.positions, weights: &select.weights }
+            }
+            (_, Some(offsets)) => UpsampleInputs::Rsm { offsets },
+            _ => unreachable!("the gather and the exhaustive sum have offsets"),
+        };
+        let upsample = UpsamplePass::new(gpu, frame_layout, samplers, &lowres, indirect, gbuffer, &rsm, inputs, FRAMES_IN_FLIGHT)?;
         Ok(Indirect { rsm, rsm_pass, offsets, lowres, estimator, upsample })
     }
 }

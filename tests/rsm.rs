@@ -4,7 +4,7 @@
 //! double-precision sum over the RSM read back, the corner scene against
 //! the exact one-bounce irradiance, and the gather's convergence.
 mod common;
-use common::{px3, render_checked, render_checked_with};
+use common::{dvec, form_factor, px3, render_checked, render_checked_with, FLOOR, WALL};
 use glam::{DVec3, Vec3};
 use std::f64::consts::PI;
 use vplab::renderer::RsmReadback;
@@ -32,35 +32,9 @@ fn vpl_sum(rsm: &RsmReadback, x: DVec3, n: DVec3, k: f64, d_min: f64) -> DVec3 {
     sum
 }
 
-fn dvec(v: [f32; 3]) -> DVec3 {
-    DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64)
-}
-
 fn total_flux(rsm: &RsmReadback) -> f64 {
     rsm.flux.iter().map(|f| f[0] as f64).sum()
 }
-
-/// Point-to-polygon form factor by Lambert's contour integral: the exact
-/// fraction of a Lambertian polygon's radiosity B that reaches x as
-/// irradiance, E = B·F (the polygon wholly above x's tangent plane).
-fn form_factor(x: DVec3, n: DVec3, polygon: &[DVec3]) -> f64 {
-    let mut sum = 0.0;
-    for i in 0..polygon.len() {
-        let (a, b) = (polygon[i] - x, polygon[(i + 1) % polygon.len()] - x);
-        let c = a.cross(b);
-        if c.length() < 1e-300 {
-            continue;
-        }
-        let angle = a.angle_between(b);
-        sum += angle * n.dot(c.normalize());
-    }
-    (sum / (2.0 * PI)).abs()
-}
-
-const FLOOR: [DVec3; 4] =
-    [DVec3::new(0.0, 0.0, 0.0), DVec3::new(1.0, 0.0, 0.0), DVec3::new(1.0, 0.0, 1.0), DVec3::new(0.0, 0.0, 1.0)];
-const WALL: [DVec3; 4] =
-    [DVec3::new(0.0, 0.0, 0.0), DVec3::new(0.0, 1.0, 0.0), DVec3::new(0.0, 1.0, 1.0), DVec3::new(0.0, 0.0, 1.0)];
 
 #[test]
 fn contour_form_factor_agrees_with_a_quadrature() {
@@ -241,7 +215,7 @@ fn corner_exhaustive_matches_the_exact_one_bounce_irradiance() {
 fn floor_receives_nothing_from_the_floor() {
     // The sun from behind the wall: the RSM sees the floor (coplanar with
     // every floor receiver) and the wall's back (facing away from the floor).
-    for technique in ["exhaustive", "rsm"] {
+    for technique in ["exhaustive", "rsm", "sii"] {
         let run = corner(
             technique,
             &["--sun", "0.3,-1,0:1", "--size", "64x48", "--indirect-size", "64x48", "--rsm-size", "96x96", "--rsm-radius", "1"],
@@ -319,9 +293,11 @@ fn hard_cases_stay_finite_and_bounded() {
         // The point kernel, unregularised.
         &["--vpl-disc-scale", "0"],
     ];
-    for technique in ["rsm", "exhaustive"] {
+    let techniques: [&[&str]; 4] = [&["rsm"], &["exhaustive"], &["sii"], &["sii", "--vpl-sampling", "grid"]];
+    for technique in techniques {
         for extra in cases {
-            let mut args = vec!["--scene", "corner", "--technique", technique, "--frames", "1", "--warmup", "0"];
+            let mut args = vec!["--scene", "corner", "--frames", "1", "--warmup", "0", "--technique"];
+            args.extend(technique);
             args.extend(small);
             args.extend(*extra);
             // render_checked fails on any NaN or Inf.

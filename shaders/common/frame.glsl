@@ -47,6 +47,9 @@ layout(set = 0, binding = 0, std140) uniform FrameUniforms {
     vec4 upsample;
     // xy: indirect buffer size; zw: RSM size.
     uvec4 indirect_sizes;
+    // x: splat threshold t (0: unbounded splats; see sii.glsl); y: the
+    //    scene's surface area (m²); zw: unused.
+    vec4 splat;
 } frame;
 
 #endif

@@ -27,27 +27,32 @@ ivec2 indirect_source_pixel(ivec2 q) {
     return ivec2((2u * uvec2(q) + 1u) * full / (2u * low));
 }
 
-// E_p(x) = Φ cosθ_p cosθ_x / (π d² + k·A_p) in units of Φ_unit, with d² no
-// smaller than frame.rsm.w. It spreads the VPL over a Lambertian disc of area
+// E_p(x)/Φ_p = cosθ_p cosθ_x / (π d² + k·A_p), with d² no smaller than
+// frame.rsm.w, for a VPL at xp (normal np, patch area A_p). It spreads the VPL over a Lambertian disc of area
 // k·A_p (A_p its patch's area; on the disc's axis Φ/(π d² + k·A_p) is exact),
 // which bounds a VPL next to the receiver (corners) where the point kernel's
 // 1/d² diverges, and changes a VPL d away by a relative k·A_p/(π d²). k = 1 is
 // the patch itself; the default k = 2 is deliberately conservative: it keeps
 // the corner scene under the physical bound, which k = 1 misses by 0.06%.
-vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel) {
-    vec3 flux = texelFetch(rsm_flux, texel, 0).rgb;
-    if (max(flux.r, max(flux.g, flux.b)) <= 0.0) return vec3(0.0);
-    vec4 position = texelFetch(rsm_position, texel, 0);
-    vec3 np = texelFetch(rsm_normal, texel, 0).xyz;
-    vec3 v = x - position.xyz;
+float vpl_kernel(vec3 x, vec3 n, vec3 xp, float area, vec3 np) {
+    vec3 v = x - xp;
     float d2 = dot(v, v);
     // Unit cosines from the unnormalised vector: |v·n| ≤ |v|, so both are
     // at most 1 (and 0 when x is the VPL itself).
     float inv_d = inversesqrt(max(d2, 1e-37));
     float cos_p = clamp(dot(np, v) * inv_d, 0.0, 1.0);
     float cos_x = clamp(-dot(n, v) * inv_d, 0.0, 1.0);
-    float denominator = PI * max(d2, frame.rsm.w) + frame.rsm.z * position.w;
-    return flux * (cos_p * cos_x / max(denominator, 1e-37));
+    float denominator = PI * max(d2, frame.rsm.w) + frame.rsm.z * area;
+    return cos_p * cos_x / max(denominator, 1e-37);
+}
+
+// E_p(x) of the VPL of RSM texel `texel`, in units of Φ_unit.
+vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel) {
+    vec3 flux = texelFetch(rsm_flux, texel, 0).rgb;
+    if (max(flux.r, max(flux.g, flux.b)) <= 0.0) return vec3(0.0);
+    vec4 position = texelFetch(rsm_position, texel, 0);
+    vec3 np = texelFetch(rsm_normal, texel, 0).xyz;
+    return flux * vpl_kernel(x, n, position.xyz, position.w, np);
 }
 
 // The RSM layer and the continuous texel coordinates x projects to,

@@ -1,6 +1,6 @@
 //! A pass that shades every pixel of its targets with one fragment shader
 //! over a full-screen triangle, reading sampled inputs from set 1.
-use crate::vk::{write_set, DescriptorSets, Gpu, GraphicsDesc, Image, Pipeline, RenderTarget, Resource, SetLayout, VertexInput};
+use crate::vk::{write_set, Blend, DescriptorSets, Gpu, GraphicsDesc, Image, Pipeline, RenderTarget, Resource, SetLayout, VertexInput};
 use crate::Result;
 use ash::vk;
 use std::sync::Arc;
@@ -40,7 +40,8 @@ impl FullscreenPass {
                 input: VertexInput::None,
                 sets: &[frame_layout, &inputs_layout],
                 push_bytes: 0,
-                depth_test: false,
+                depth: None,
+                blend: Blend::Replace,
                 depth_bias: None,
             },
         )?;

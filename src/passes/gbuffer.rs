@@ -4,7 +4,7 @@
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::MaterialPush;
 use crate::scene::Scene;
-use crate::vk::{Gpu, GraphicsDesc, Image, Pipeline, RenderTarget, SetLayout, VertexInput};
+use crate::vk::{Blend, DepthTest, Gpu, GraphicsDesc, Image, Pipeline, RenderTarget, SetLayout, VertexInput};
 use crate::Result;
 use ash::vk;
 use std::sync::Arc;
@@ -27,7 +27,8 @@ impl GBufferPass {
                 input: VertexInput::PositionsAttributes,
                 sets: &[frame_layout, &scene.material_layout],
                 push_bytes: std::mem::size_of::<MaterialPush>() as u32,
-                depth_test: true,
+                depth: DepthTest::NEAREST,
+                blend: Blend::Replace,
                 depth_bias: None,
             },
         )?;

@@ -9,7 +9,9 @@ pub mod gather;
 pub mod gbuffer;
 pub mod rsm;
 pub mod shadow;
+pub mod splat;
 pub mod upsample;
+pub mod vpl_select;
 
 use crate::vk::{self, Gpu, Owned};
 use ash::vk as avk;

@@ -9,7 +9,7 @@ use crate::frame::{begin_label, end_label};
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::RsmPush;
 use crate::scene::Scene;
-use crate::vk::{Gpu, GraphicsDesc, Image, ImageDesc, Pipeline, RenderTarget, SetLayout, VertexInput};
+use crate::vk::{Blend, DepthTest, Gpu, GraphicsDesc, Image, ImageDesc, Pipeline, RenderTarget, SetLayout, VertexInput};
 use crate::Result;
 use ash::vk;
 use std::sync::Arc;
@@ -68,7 +68,8 @@ impl RsmPass {
                 input: VertexInput::PositionsAttributes,
                 sets: &[frame_layout, &scene.material_layout],
                 push_bytes: std::mem::size_of::<RsmPush>() as u32,
-                depth_test: true,
+                depth: DepthTest::NEAREST,
+                blend: Blend::Replace,
                 // The same bias as the shadow pass: this depth is the shadow map.
                 depth_bias: Some(super::shadow::SHADOW_DEPTH_BIAS),
             },

@@ -5,7 +5,7 @@ use crate::frame::{begin_label, end_label};
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::ShadowPush;
 use crate::scene::Scene;
-use crate::vk::{Gpu, GraphicsDesc, Image, Pipeline, RenderTarget, SetLayout, VertexInput};
+use crate::vk::{Blend, DepthTest, Gpu, GraphicsDesc, Image, Pipeline, RenderTarget, SetLayout, VertexInput};
 use crate::Result;
 use ash::vk;
 use std::sync::Arc;
@@ -35,7 +35,8 @@ impl ShadowPass {
                 input: VertexInput::Positions,
                 sets: &[frame_layout],
                 push_bytes: std::mem::size_of::<ShadowPush>() as u32,
-                depth_test: true,
+                depth: DepthTest::NEAREST,
+                blend: Blend::Replace,
                 depth_bias: Some(SHADOW_DEPTH_BIAS),
             },
         )?;

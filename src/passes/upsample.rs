@@ -3,16 +3,27 @@
 //! recomputed at full resolution with the frame's estimator and counted
 //! (shaders/upsample.comp). One counter per frame in flight, in device
 //! memory (the shader's atomics stay on the GPU), copied after the stage to
-//! a host-visible buffer read after the frame's fence.
+//! a host-visible buffer read after the frame's fence. The RSM gather and
+//! the exhaustive sum recompute with shaders/upsample.comp (binding 5: the
+//! gather's offsets), SII with shaders/upsample_sii.comp (binding 5: the VPL
+//! positions; 9: their weights).
 use super::compute::ComputePass;
 use super::rsm::RsmImages;
 use super::Samplers;
 use crate::gpu_types::UpsamplePush;
-use crate::vk::{Buffer, Gpu, Image, Resource, SetLayout};
+use crate::vk::{memory_barrier, Buffer, Gpu, Image, Resource, SetLayout};
 use crate::Result;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use std::sync::Arc;
+
+/// What the recomputation of an estimator reads besides the G-buffer and RSM.
+pub enum UpsampleInputs<'a> {
+    /// The gather's disc offsets (the RSM gather and the exhaustive sum).
+    Rsm { offsets: &'a Image },
+    /// SII's VPL positions and weights.
+    Sii { positions: &'a Image, weights: &'a Buffer },
+}
 
 pub struct UpsamplePass {
     pass: ComputePass,
@@ -32,7 +43,7 @@ impl UpsamplePass {
         output: &Image,
         gbuffer: [&Image; 2],
         rsm: &RsmImages,
-        offsets: &Image,
+        estimator: UpsampleInputs,
         slots: usize,
     ) -> Result<Self> {
         let counters = Buffer::new(
@@ -50,14 +61,24 @@ impl UpsamplePass {
             MemoryLocation::GpuToCpu,
         )?;
         let mut resources: Vec<(u32, Resource)> = super::gather::vpl_resources(samplers, gbuffer, rsm);
-        resources.push((5, Resource::Sampled(offsets.view, samplers.nearest.raw)));
+        let shader = match estimator {
+            UpsampleInputs::Rsm { offsets } => {
+                resources.push((5, Resource::Sampled(offsets.view, samplers.nearest.raw)));
+                "upsample.comp"
+            }
+            UpsampleInputs::Sii { positions, weights } => {
+                resources.push((5, Resource::Sampled(positions.view, samplers.nearest.raw)));
+                resources.push((9, Resource::Storage(weights.handle)));
+                "upsample_sii.comp"
+            }
+        };
         resources.push((6, Resource::Sampled(lowres.view, samplers.nearest.raw)));
         resources.push((7, Resource::StorageImage(output.view)));
         resources.push((8, Resource::Storage(counters.handle)));
         let pass = ComputePass::new(
             gpu,
             "upsample",
-            "upsample.comp",
+            shader,
             frame_layout,
             &resources,
             std::mem::size_of::<UpsamplePush>() as u32,
@@ -69,9 +90,9 @@ impl UpsamplePass {
     pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, slot: usize) {
         use vk::{AccessFlags as A, PipelineStageFlags as S};
         // The counter was last read by the copy of two frames ago.
-        memory_barrier(gpu, cb, (S::TRANSFER, A::TRANSFER_READ), (S::TRANSFER, A::TRANSFER_WRITE));
+        memory_barrier(&gpu.device, cb, (S::TRANSFER, A::TRANSFER_READ), (S::TRANSFER, A::TRANSFER_WRITE));
         unsafe { gpu.device.cmd_fill_buffer(cb, self.counters.handle, 4 * slot as u64, 4, 0) };
-        memory_barrier(gpu, cb, (S::TRANSFER, A::TRANSFER_WRITE), (S::COMPUTE_SHADER, A::SHADER_READ | A::SHADER_WRITE));
+        memory_barrier(&gpu.device, cb, (S::TRANSFER, A::TRANSFER_WRITE), (S::COMPUTE_SHADER, A::SHADER_READ | A::SHADER_WRITE));
         self.pass.bind(gpu, cb, frame_set);
         self.pass.pipeline.push(gpu, cb, &UpsamplePush { slot: slot as u32 });
         self.pass.dispatch_2d(gpu, cb, self.width, self.height);
@@ -81,10 +102,10 @@ impl UpsamplePass {
     /// after the stage, outside its timing.
     pub fn record_readback(&self, gpu: &Gpu, cb: vk::CommandBuffer, slot: usize) {
         use vk::{AccessFlags as A, PipelineStageFlags as S};
-        memory_barrier(gpu, cb, (S::COMPUTE_SHADER, A::SHADER_WRITE), (S::TRANSFER, A::TRANSFER_READ));
+        memory_barrier(&gpu.device, cb, (S::COMPUTE_SHADER, A::SHADER_WRITE), (S::TRANSFER, A::TRANSFER_READ));
         let region = vk::BufferCopy { src_offset: 4 * slot as u64, dst_offset: 4 * slot as u64, size: 4 };
         unsafe { gpu.device.cmd_copy_buffer(cb, self.counters.handle, self.readback.handle, &[region]) };
-        memory_barrier(gpu, cb, (S::TRANSFER, A::TRANSFER_WRITE), (S::HOST, A::HOST_READ));
+        memory_barrier(&gpu.device, cb, (S::TRANSFER, A::TRANSFER_WRITE), (S::HOST, A::HOST_READ));
     }
 
     /// Pixels recomputed in the frame last recorded in `slot`; read only
@@ -93,16 +114,4 @@ impl UpsamplePass {
         let b = &self.readback.read_bytes()[4 * slot..4 * slot + 4];
         u32::from_le_bytes([b[0], b[1], b[2], b[3]])
     }
-}
-
-/// A global memory barrier from (stage, access) to (stage, access).
-fn memory_barrier(
-    gpu: &Gpu,
-    cb: vk::CommandBuffer,
-    src: (vk::PipelineStageFlags, vk::AccessFlags),
-    dst: (vk::PipelineStageFlags, vk::AccessFlags),
-) {
-    let b = vk::MemoryBarrier::default().src_access_mask(src.1).dst_access_mask(dst.1);
-    // SAFETY: `cb` is recording, outside a render pass.
-    unsafe { gpu.device.cmd_pipeline_barrier(cb, src.0, dst.0, vk::DependencyFlags::empty(), &[b], &[], &[]) };
 }

@@ -127,6 +127,12 @@ impl Scene {
         self.indices.len() / 3
     }
 
+    /// The total area of the scene's triangles, m² (one side each).
+    pub fn surface_area(&self) -> f64 {
+        let p = |i: u32| glam::DVec3::from(self.positions[i as usize].map(|c| c as f64));
+        self.indices.chunks_exact(3).map(|t| 0.5 * (p(t[1]) - p(t[0])).cross(p(t[2]) - p(t[0])).length()).sum()
+    }
+
     /// Checks the invariants stated on [`Scene`], plus that draws and
     /// materials reference existing materials and textures, and that each
     /// texture holds width × height RGBA8 texels. Returns the first broken

@@ -61,6 +61,29 @@ pub enum VertexInput {
     PositionsAttributes,
 }
 
+/// How a graphics pipeline tests and writes depth.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DepthTest {
+    pub compare: vk::CompareOp,
+    pub write: bool,
+}
+
+impl DepthTest {
+    /// Nearest surface wins, and is written (scene geometry).
+    pub const NEAREST: Option<DepthTest> = Some(DepthTest { compare: vk::CompareOp::LESS_OR_EQUAL, write: true });
+}
+
+/// What a graphics pipeline does with its colour outputs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Blend {
+    /// Outputs replace the attachments' contents.
+    Replace,
+    /// Outputs are added to them (ONE, ONE, ADD).
+    Additive,
+    /// Colour attachments are left untouched (a depth-only draw).
+    NoColor,
+}
+
 pub struct GraphicsDesc<'a> {
     pub name: &'a str,
     pub vertex: &'a str,
@@ -68,7 +91,9 @@ pub struct GraphicsDesc<'a> {
     pub input: VertexInput,
     pub sets: &'a [&'a SetLayout],
     pub push_bytes: u32,
-    pub depth_test: bool,
+    /// The depth test, where the target has depth (None: off).
+    pub depth: Option<DepthTest>,
+    pub blend: Blend,
     /// Constant and slope depth bias (shadow maps), or none.
     pub depth_bias: Option<(f32, f32)>,
 }
@@ -125,14 +150,24 @@ impl Pipeline {
         }
         let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
-            .depth_test_enable(desc.depth_test)
-            .depth_write_enable(desc.depth_test)
-            .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
-        let blend_attachments = vec![
-            vk::PipelineColorBlendAttachmentState::default()
-                .color_write_mask(vk::ColorComponentFlags::RGBA);
-            target.color_count as usize
-        ];
+            .depth_test_enable(desc.depth.is_some())
+            .depth_write_enable(desc.depth.is_some_and(|d| d.write))
+            .depth_compare_op(desc.depth.map_or(vk::CompareOp::ALWAYS, |d| d.compare));
+        let one = vk::BlendFactor::ONE;
+        let attachment = match desc.blend {
+            Blend::Replace => vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA),
+            Blend::Additive => vk::PipelineColorBlendAttachmentState::default()
+                .color_write_mask(vk::ColorComponentFlags::RGBA)
+                .blend_enable(true)
+                .src_color_blend_factor(one)
+                .dst_color_blend_factor(one)
+                .color_blend_op(vk::BlendOp::ADD)
+                .src_alpha_blend_factor(one)
+                .dst_alpha_blend_factor(one)
+                .alpha_blend_op(vk::BlendOp::ADD),
+            Blend::NoColor => vk::PipelineColorBlendAttachmentState::default(),
+        };
+        let blend_attachments = vec![attachment; target.color_count as usize];
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
         let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);

@@ -8,12 +8,12 @@ use crate::Result;
 use ash::vk;
 use std::sync::Arc;
 
-/// An attachment cleared on load, stored, and kept in `layout` throughout.
-fn attachment(format: vk::Format, layout: vk::ImageLayout) -> vk::AttachmentDescription {
+/// An attachment cleared (or loaded) on load, stored, and kept in `layout` throughout.
+fn attachment(format: vk::Format, layout: vk::ImageLayout, load: vk::AttachmentLoadOp) -> vk::AttachmentDescription {
     vk::AttachmentDescription::default()
         .format(format)
         .samples(vk::SampleCountFlags::TYPE_1)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .load_op(load)
         .store_op(vk::AttachmentStoreOp::STORE)
         .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
         .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
@@ -35,6 +35,23 @@ impl RenderTarget {
     /// optional `depth` (cleared to 1). `layer` picks one layer of layered
     /// attachments.
     pub fn new(gpu: &Arc<Gpu>, name: &str, colors: &[&Image], depth: Option<&Image>, layer: Option<u32>) -> Result<RenderTarget> {
+        Self::build(gpu, name, colors, depth, layer, vk::AttachmentLoadOp::CLEAR)
+    }
+
+    /// Like `new`, but the depth attachment keeps what an earlier pass wrote
+    /// (colours are still cleared).
+    pub fn with_loaded_depth(gpu: &Arc<Gpu>, name: &str, colors: &[&Image], depth: &Image) -> Result<RenderTarget> {
+        Self::build(gpu, name, colors, Some(depth), None, vk::AttachmentLoadOp::LOAD)
+    }
+
+    fn build(
+        gpu: &Arc<Gpu>,
+        name: &str,
+        colors: &[&Image],
+        depth: Option<&Image>,
+        layer: Option<u32>,
+        depth_load: vk::AttachmentLoadOp,
+    ) -> Result<RenderTarget> {
         let mut attachments = Vec::new();
         let mut views = Vec::new();
         let mut clear = Vec::new();
@@ -43,7 +60,7 @@ impl RenderTarget {
             _ => img.view,
         };
         for img in colors {
-            attachments.push(attachment(img.desc.format, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL));
+            attachments.push(attachment(img.desc.format, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL, vk::AttachmentLoadOp::CLEAR));
             views.push(view_of(img));
             clear.push(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } });
         }
@@ -55,7 +72,7 @@ impl RenderTarget {
             layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
         };
         if let Some(img) = depth {
-            attachments.push(attachment(img.desc.format, vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
+            attachments.push(attachment(img.desc.format, vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL, depth_load));
             views.push(view_of(img));
             clear.push(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } });
         }

@@ -35,6 +35,8 @@ pub enum Access {
     SampledFragment,
     /// Sampled by a compute shader.
     SampledCompute,
+    /// Sampled by vertex and fragment shaders.
+    SampledGraphics,
     /// Read and written as a storage image by a compute shader.
     StorageCompute,
     TransferSrc,
@@ -55,10 +57,26 @@ impl Access {
             ),
             Access::SampledFragment => (L::SHADER_READ_ONLY_OPTIMAL, S::FRAGMENT_SHADER, A::SHADER_READ),
             Access::SampledCompute => (L::SHADER_READ_ONLY_OPTIMAL, S::COMPUTE_SHADER, A::SHADER_READ),
+            Access::SampledGraphics => {
+                (L::SHADER_READ_ONLY_OPTIMAL, S::VERTEX_SHADER | S::FRAGMENT_SHADER, A::SHADER_READ)
+            }
             Access::StorageCompute => (L::GENERAL, S::COMPUTE_SHADER, A::SHADER_READ | A::SHADER_WRITE),
             Access::TransferSrc => (L::TRANSFER_SRC_OPTIMAL, S::TRANSFER, A::TRANSFER_READ),
             Access::TransferDst => (L::TRANSFER_DST_OPTIMAL, S::TRANSFER, A::TRANSFER_WRITE),
         };
         ImageState { layout, stage, access }
     }
+}
+
+/// A global memory barrier from (stages, accesses) to (stages, accesses),
+/// for buffers (images use `Image::transition`).
+pub fn memory_barrier(
+    device: &ash::Device,
+    cb: vk::CommandBuffer,
+    src: (vk::PipelineStageFlags, vk::AccessFlags),
+    dst: (vk::PipelineStageFlags, vk::AccessFlags),
+) {
+    let b = vk::MemoryBarrier::default().src_access_mask(src.1).dst_access_mask(dst.1);
+    // SAFETY: `cb` is recording, outside a render pass.
+    unsafe { device.cmd_pipeline_barrier(cb, src.0, dst.0, vk::DependencyFlags::empty(), &[b], &[], &[]) };
 }

@@ -4,6 +4,7 @@
 #![allow(dead_code)]
 use vplab::cli::RenderArgs;
 use vplab::render::{non_finite, render_with, RenderRun};
+use glam::DVec3;
 use vplab::vk::Validation;
 
 pub fn shared_scene(rel: &str) -> String {
@@ -59,3 +60,30 @@ pub fn visible(scene: &vplab::scene::Scene, p: glam::Vec3, light: glam::Vec3) ->
     let v = |i: u32| glam::Vec3::from(scene.positions[i as usize]);
     !scene.indices.chunks(3).any(|t| segment_hits(p, light - p, v(t[0]), v(t[1]), v(t[2])))
 }
+
+pub fn dvec(v: [f32; 3]) -> DVec3 {
+    DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64)
+}
+
+/// Point-to-polygon form factor by Lambert's contour integral: the exact
+/// fraction of a Lambertian polygon's radiosity B that reaches x as
+/// irradiance, E = B·F (the polygon wholly above x's tangent plane).
+pub fn form_factor(x: DVec3, n: DVec3, polygon: &[DVec3]) -> f64 {
+    let mut sum = 0.0;
+    for i in 0..polygon.len() {
+        let (a, b) = (polygon[i] - x, polygon[(i + 1) % polygon.len()] - x);
+        let c = a.cross(b);
+        if c.length() < 1e-300 {
+            continue;
+        }
+        let angle = a.angle_between(b);
+        sum += angle * n.dot(c.normalize());
+    }
+    (sum / (2.0 * std::f64::consts::PI)).abs()
+}
+
+/// The corner scene's two unit quads.
+pub const FLOOR: [DVec3; 4] =
+    [DVec3::new(0.0, 0.0, 0.0), DVec3::new(1.0, 0.0, 0.0), DVec3::new(1.0, 0.0, 1.0), DVec3::new(0.0, 0.0, 1.0)];
+pub const WALL: [DVec3; 4] =
+    [DVec3::new(0.0, 0.0, 0.0), DVec3::new(0.0, 1.0, 0.0), DVec3::new(0.0, 1.0, 1.0), DVec3::new(0.0, 0.0, 1.0)];

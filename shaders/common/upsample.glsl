@@ -1,0 +1,61 @@
+// `upsample`: the indirect buffer to output resolution. Each pixel
+// interpolates the four nearest indirect samples bilinearly, keeping only
+// those on the same surface (normals within frame.upsample.x, and within
+// frame.upsample.y of the pixel's tangent plane); where none is kept it
+// recomputes its own estimate at full resolution with the frame's
+// estimator, `upsample_recompute(x, n)`, which the including shader
+// defines, and counts itself.
+#ifndef UPSAMPLE_GLSL
+#define UPSAMPLE_GLSL
+
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(set = 1, binding = 6) uniform sampler2D indirect_lowres;
+layout(set = 1, binding = 7, rgba32f) uniform writeonly image2D indirect;
+layout(set = 1, binding = 8, std430) buffer Recomputed {
+    uint recomputed[];
+};
+layout(push_constant) uniform UpsamplePush {
+    uint slot;
+} push;
+
+void main() {
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    if (any(greaterThanEqual(uvec2(p), frame.sizes.xy))) return;
+    vec4 normal = texelFetch(gbuffer_normal, p, 0);
+    if (normal.w == 0.0) {
+        imageStore(indirect, p, vec4(0.0));
+        return;
+    }
+    vec3 n = normalize(normal.xyz);
+    vec4 position = texelFetch(gbuffer_position, p, 0);
+    ivec2 low = ivec2(frame.indirect_sizes.xy);
+    vec2 u = (vec2(p) + 0.5) * vec2(low) / vec2(frame.sizes.xy) - 0.5;
+    ivec2 base = ivec2(floor(u));
+    vec2 f = u - vec2(base);
+    vec3 sum = vec3(0.0);
+    float total = 0.0;
+    for (int j = 0; j <= 1; ++j) {
+        for (int i = 0; i <= 1; ++i) {
+            float w = (i == 0 ? 1.0 - f.x : f.x) * (j == 0 ? 1.0 - f.y : f.y);
+            ivec2 q = clamp(base + ivec2(i, j), ivec2(0), low - 1);
+            if (w <= 0.0) continue;
+            ivec2 src = indirect_source_pixel(q);
+            vec4 nq = texelFetch(gbuffer_normal, src, 0);
+            if (nq.w == 0.0 || dot(normalize(nq.xyz), n) < frame.upsample.x) continue;
+            vec3 xq = texelFetch(gbuffer_position, src, 0).xyz;
+            if (abs(dot(n, xq - position.xyz)) > frame.upsample.y * position.w) continue;
+            sum += w * texelFetch(indirect_lowres, q, 0).rgb;
+            total += w;
+        }
+    }
+    vec3 e;
+    if (total > 0.0) {
+        e = sum / total;
+    } else {
+        e = upsample_recompute(position.xyz, n);
+        atomicAdd(recomputed[push.slot], 1u);
+    }
+    imageStore(indirect, p, vec4(e, 1.0));
+}
+
+#endif

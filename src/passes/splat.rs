@@ -1,0 +1,168 @@
+//! `splat_depth` and `splat`: SII's scatter into the indirect buffer
+//! (shaders/splat.vert, splat.frag, splat_depth.frag).
+//!
+//! Each VPL is one screen-space rectangle over its lobe (see splat.vert);
+//! the fragment shader evaluates it at the G-buffer pixel each indirect
+//! pixel stands for, and the blend stage adds it in. One instanced draw for
+//! all VPLs, or one draw per VPL as the thesis did (`--splat-draws`): the
+//! same shader either way (gl_InstanceIndex counts from `firstInstance`),
+//! so the two differ in draw calls only, and blend in the same order.
+//! With the depth test on, `splat_depth` first writes each indirect pixel's
+//! receiver depth, and each rectangle, drawn at its lobe's farthest depth,
+//! passes only where the receiver is not behind the lobe.
+use super::rsm::RsmImages;
+use super::Samplers;
+use crate::vk::{
+    write_set, Access, Blend, Buffer, DepthTest, DescriptorSets, Gpu, GraphicsDesc, Image, ImageDesc, Pipeline, RenderTarget,
+    Resource, SetLayout, VertexInput,
+};
+use crate::{Error, Result};
+use ash::vk;
+use std::sync::Arc;
+
+/// How the splats are drawn (`--splat-draws`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SplatDraws {
+    /// One instanced draw of all VPLs.
+    Instanced,
+    /// One draw call per VPL (the thesis' implementation).
+    PerVpl,
+}
+
+/// Vertices of one splat: a rectangle as two triangles.
+const SPLAT_VERTICES: u32 = 6;
+
+pub struct SplatPass {
+    target: RenderTarget,
+    pipeline: Pipeline,
+    /// The receivers' depths at indirect resolution, when depth-testing.
+    depth: Option<(Image, RenderTarget, Pipeline)>,
+    _layout: SetLayout,
+    set: DescriptorSets,
+    count: u32,
+    draws: SplatDraws,
+}
+
+impl SplatPass {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        gpu: &Arc<Gpu>,
+        frame_layout: &SetLayout,
+        samplers: &Samplers,
+        output: &Image,
+        gbuffer: [&Image; 2],
+        rsm: &RsmImages,
+        positions: &Image,
+        weights: &Buffer,
+        count: u32,
+        draws: SplatDraws,
+        depth_test: bool,
+    ) -> Result<Self> {
+        let props = unsafe { gpu.instance.get_physical_device_format_properties(gpu.physical_device, output.desc.format) };
+        if !props.optimal_tiling_features.contains(vk::FormatFeatureFlags::COLOR_ATTACHMENT_BLEND) {
+            return Err(Error::Unsupported(format!(
+                "the device cannot blend into {:?}, which SII accumulates its splats in",
+                output.desc.format
+            )));
+        }
+        let mut resources = super::gather::vpl_resources(samplers, gbuffer, rsm);
+        resources.push((5, Resource::Sampled(positions.view, samplers.nearest.raw)));
+        resources.push((9, Resource::Storage(weights.handle)));
+        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let bindings: Vec<_> = resources.iter().map(|(b, r)| (*b, r.descriptor_type(), stages)).collect();
+        let layout = SetLayout::new(gpu, "splat.inputs_layout", &bindings)?;
+        let set = DescriptorSets::new(gpu, "splat.inputs", &layout, 1)?;
+        write_set(gpu, set.sets[0], &resources);
+        let sets = [frame_layout, &layout];
+        let depth = if depth_test {
+            let (w, h) = (output.desc.width, output.desc.height);
+            let usage = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
+            let image = Image::new(gpu, "splat.depth", ImageDesc::new_2d(crate::renderer::DEPTH_FORMAT, w, h, usage))?;
+            let target = RenderTarget::new(gpu, "splat_depth", &[], Some(&image), None)?;
+            let pipeline = Pipeline::graphics(
+                gpu,
+                &target,
+                &GraphicsDesc {
+                    name: "splat_depth",
+                    vertex: "fullscreen.vert",
+                    fragment: Some("splat_depth.frag"),
+                    input: VertexInput::None,
+                    sets: &sets,
+                    push_bytes: 0,
+                    depth: Some(DepthTest { compare: vk::CompareOp::ALWAYS, write: true }),
+                    blend: Blend::NoColor,
+                    depth_bias: None,
+                },
+            )?;
+            Some((image, target, pipeline))
+        } else {
+            None
+        };
+        let target = match &depth {
+            Some((image, ..)) => RenderTarget::with_loaded_depth(gpu, "splat", &[output], image)?,
+            None => RenderTarget::new(gpu, "splat", &[output], None, None)?,
+        };
+        let pipeline = Pipeline::graphics(
+            gpu,
+            &target,
+            &GraphicsDesc {
+                name: "splat",
+                vertex: "splat.vert",
+                fragment: Some("splat.frag"),
+                input: VertexInput::None,
+                sets: &sets,
+                push_bytes: 0,
+                // Receivers inside the lobe are no farther than its far depth.
+                depth: depth_test.then_some(DepthTest { compare: vk::CompareOp::GREATER_OR_EQUAL, write: false }),
+                blend: Blend::Additive,
+                depth_bias: None,
+            },
+        )?;
+        Ok(SplatPass { target, pipeline, depth, _layout: layout, set, count, draws })
+    }
+
+    /// The receivers' depth image, when the splats are depth-tested.
+    pub fn depth_image(&self) -> Option<&Image> {
+        self.depth.as_ref().map(|d| &d.0)
+    }
+
+    /// Records `splat_depth` (only with the depth test); its depth image
+    /// must be a `DepthAttachment` and the G-buffer `SampledGraphics`.
+    pub fn record_depth(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet) {
+        if let Some((_, target, pipeline)) = &self.depth {
+            target.begin(gpu, cb);
+            pipeline.bind(gpu, cb, &[frame_set, self.set.sets[0]]);
+            // SAFETY: inside the render pass `target.begin` opened.
+            unsafe { gpu.device.cmd_draw(cb, 3, 1, 0, 0) };
+            target.end(gpu, cb);
+        }
+    }
+
+    /// Records the splats, additively, into the cleared indirect buffer.
+    pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet) {
+        self.target.begin(gpu, cb);
+        self.pipeline.bind(gpu, cb, &[frame_set, self.set.sets[0]]);
+        // SAFETY: inside the render pass `target.begin` opened.
+        unsafe {
+            match self.draws {
+                SplatDraws::Instanced => gpu.device.cmd_draw(cb, SPLAT_VERTICES, self.count, 0, 0),
+                SplatDraws::PerVpl => {
+                    for i in 0..self.count {
+                        gpu.device.cmd_draw(cb, SPLAT_VERTICES, 1, 0, i);
+                    }
+                }
+            }
+        }
+        self.target.end(gpu, cb);
+    }
+
+    /// The image accesses of `splat` besides its inputs.
+    pub fn accesses<'a>(&'a self, output: &'a Image) -> Vec<(&'a Image, Access)> {
+        let mut a = vec![(output, Access::ColorAttachment)];
+        if let Some((depth, ..)) = &self.depth {
+            a.push((depth, Access::DepthAttachment));
+        }
+        a
+    }
+}

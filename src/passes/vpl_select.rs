@@ -1,0 +1,320 @@
+//! `vpl_select`: the N VPLs of SII, chosen on the GPU each frame from the
+//! RSM (shaders/vpl_hierarchy.comp, shaders/vpl_select.comp).
+//!
+//! The RSM is seen as one atlas, its layers stacked one under the other
+//! (W × H·L texels). The input is a regular grid of N cells over [0,1)²
+//! (`grid_points`, constant, uploaded once). `grid` takes the atlas texel
+//! under each cell's centre; `importance` warps the centre through a
+//! hierarchy of the flux (largest channel), built on the GPU, so that each
+//! texel is chosen with probability proportional to its flux. Each VPL
+//! carries the weight that makes Σ w_i E_{p_i} a consistent estimate of the
+//! exhaustive sum (`grid`: the cell's area in texels; `importance`: m_i / pmf).
+//! The chosen texels' atlas coordinates go to a 1D texture (`vpl.positions`,
+//! R16G16_SFLOAT as the thesis does, or R32G32_SFLOAT), the weights and the
+//! total flux to a storage buffer (`vpl.weights`).
+use super::compute::ComputePass;
+use super::rsm::RsmImages;
+use super::Samplers;
+use crate::gpu_types::{HierarchyPush, SelectPush};
+use crate::vk::{memory_barrier, Access, Buffer, Gpu, Image, ImageDesc, Resource, SetLayout};
+use crate::{Error, Result};
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
+
+/// How SII chooses its VPLs (`--vpl-sampling`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VplSampling {
+    /// The texels under a regular grid of N cells.
+    Grid,
+    /// The grid warped through the flux hierarchy (probability ∝ flux).
+    Importance,
+}
+
+/// The format of the VPL positions texture (`--vpl-positions`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PositionFormat {
+    /// R16G16_SFLOAT where it addresses every texel of the atlas (both
+    /// sides at most 2048 texels), else R32G32_SFLOAT.
+    Auto,
+    F16,
+    F32,
+}
+
+/// Largest atlas side whose texels R16G16_SFLOAT coordinates in [0,1) tell
+/// apart: a half float's spacing in [0.5, 1) is 2⁻¹¹, so each texel of a side
+/// of 2048 still holds one value.
+pub const HALF_POSITIONS_MAX_SIDE: u32 = 2048;
+
+impl PositionFormat {
+    /// Whether positions are half floats for an atlas of `atlas` texels; an
+    /// error when f16 is asked for an atlas it cannot address.
+    pub fn half_for(self, atlas: (u32, u32)) -> Result<bool> {
+        let fits = atlas.0 <= HALF_POSITIONS_MAX_SIDE && atlas.1 <= HALF_POSITIONS_MAX_SIDE;
+        match self {
+            PositionFormat::Auto => Ok(fits),
+            PositionFormat::F32 => Ok(false),
+            PositionFormat::F16 if fits => Ok(true),
+            PositionFormat::F16 => Err(Error::arg(
+                "--vpl-positions",
+                format!(
+                    "f16 cannot address an RSM atlas of {}x{} texels (half floats tell apart at most {HALF_POSITIONS_MAX_SIDE} \
+                     texels a side; layers stack vertically): use f32 or auto",
+                    atlas.0, atlas.1
+                ),
+            )),
+        }
+    }
+}
+
+/// The regular grid of `count` cells over [0,1)² for an atlas of aspect
+/// `atlas`: rows of nearly equal counts (the row count chosen so cells are
+/// nearly square in texels), each cell as (u, v, measure, 0) with its centre
+/// and its area. The measures sum to 1; with one cell per texel the centres
+/// are the texel centres.
+pub fn grid_points(count: u32, atlas: (u32, u32)) -> Vec<[f32; 4]> {
+    let n = count.max(1) as u64;
+    let rows = ((n as f64 * atlas.1 as f64 / atlas.0 as f64).sqrt().round() as u64).clamp(1, n);
+    let mut points = Vec::with_capacity(n as usize);
+    for r in 0..rows {
+        let (begin, end) = (r * n / rows, (r + 1) * n / rows);
+        let columns = end - begin;
+        for c in 0..columns {
+            let u = (c as f64 + 0.5) / columns as f64;
+            let v = (r as f64 + 0.5) / rows as f64;
+            points.push([u as f32, v as f32, (1.0 / (rows * columns) as f64) as f32, 0.0]);
+        }
+    }
+    points
+}
+
+/// Levels of the flux hierarchy of an atlas (level 0 to the 1×1 root).
+pub fn hierarchy_levels(atlas: (u32, u32)) -> Vec<(u32, u32)> {
+    let mut levels = vec![atlas];
+    while *levels.last().unwrap() != (1, 1) {
+        let (w, h) = *levels.last().unwrap();
+        levels.push((w.div_ceil(2), h.div_ceil(2)));
+    }
+    levels
+}
+
+pub struct VplSelectPass {
+    hierarchy_pass: ComputePass,
+    select_pass: ComputePass,
+    _hierarchy: Buffer,
+    _grid: Buffer,
+    /// Header (total flux) and one weight per VPL, read by `splat` and the upsample.
+    pub weights: Buffer,
+    staging: Buffer,
+    /// Atlas coordinates of each VPL's texel (`vpl.positions`).
+    pub positions: Image,
+    levels: Vec<(u32, u32)>,
+    atlas: (u32, u32),
+    layer_height: u32,
+    push: SelectPush,
+}
+
+impl VplSelectPass {
+    pub fn new(
+        gpu: &Arc<Gpu>,
+        frame_layout: &SetLayout,
+        samplers: &Samplers,
+        rsm: &RsmImages,
+        count: u32,
+        sampling: VplSampling,
+        format: PositionFormat,
+    ) -> Result<Self> {
+        let d = &rsm.flux.desc;
+        let atlas = (d.width, d.height * d.layers);
+        let half = format.half_for(atlas)?;
+        let levels = hierarchy_levels(atlas);
+        let nodes: u64 = levels.iter().map(|&(w, h)| w as u64 * h as u64).sum();
+        let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let hierarchy = Buffer::new(gpu, "vpl.flux_hierarchy", 4 * nodes, storage, MemoryLocation::GpuOnly)?;
+        let grid = Buffer::with_data(gpu, "vpl.grid", storage, &grid_points(count, atlas))?;
+        let weights = Buffer::new(
+            gpu,
+            "vpl.weights",
+            4 * (count as u64 + 1),
+            storage | vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::GpuOnly,
+        )?;
+        let texel_bytes = if half { 4 } else { 8 };
+        let staging = Buffer::new(
+            gpu,
+            "vpl.positions_staging",
+            texel_bytes * count as u64,
+            storage | vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::GpuOnly,
+        )?;
+        let precision = if half { super::Precision::F16 } else { super::Precision::F32 };
+        let positions = Image::new(
+            gpu,
+            "vpl.positions",
+            ImageDesc::new_1d(
+                precision.rg(),
+                count,
+                vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC,
+            ),
+        )?;
+        let hierarchy_pass = ComputePass::new(
+            gpu,
+            "vpl_hierarchy",
+            "vpl_hierarchy.comp",
+            frame_layout,
+            &[(4, Resource::Sampled(rsm.flux.view, samplers.nearest.raw)), (10, Resource::Storage(hierarchy.handle))],
+            std::mem::size_of::<HierarchyPush>() as u32,
+        )?;
+        let select_pass = ComputePass::new(
+            gpu,
+            "vpl_select",
+            "vpl_select.comp",
+            frame_layout,
+            &[
+                (9, Resource::Storage(weights.handle)),
+                (10, Resource::Storage(hierarchy.handle)),
+                (11, Resource::Storage(grid.handle)),
+                (12, Resource::Storage(staging.handle)),
+            ],
+            std::mem::size_of::<SelectPush>() as u32,
+        )?;
+        let push = SelectPush {
+            atlas: [atlas.0, atlas.1],
+            count,
+            top: levels.len() as u32 - 1,
+            importance: (sampling == VplSampling::Importance) as u32,
+            half_positions: half as u32,
+            _pad: [0; 2],
+        };
+        Ok(VplSelectPass {
+            hierarchy_pass,
+            select_pass,
+            _hierarchy: hierarchy,
+            _grid: grid,
+            weights,
+            staging,
+            positions,
+            levels,
+            atlas,
+            layer_height: d.height,
+            push,
+        })
+    }
+
+    /// Whether the positions are R16G16_SFLOAT.
+    pub fn half_positions(&self) -> bool {
+        self.push.half_positions != 0
+    }
+
+    /// Records the hierarchy, the selection and the copy into the positions
+    /// texture; the RSM's flux must be `SampledCompute` and the positions
+    /// `TransferDst` already.
+    pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet) {
+        use vk::{AccessFlags as A, PipelineStageFlags as S};
+        let dev = &gpu.device;
+        // The previous frame's splats, upsample and copy read what this overwrites.
+        memory_barrier(
+            dev,
+            cb,
+            (S::VERTEX_SHADER | S::COMPUTE_SHADER | S::TRANSFER, A::SHADER_READ | A::TRANSFER_READ),
+            (S::COMPUTE_SHADER, A::SHADER_WRITE),
+        );
+        let compute_raw = (S::COMPUTE_SHADER, A::SHADER_WRITE);
+        let compute_read = (S::COMPUTE_SHADER, A::SHADER_READ | A::SHADER_WRITE);
+        self.hierarchy_pass.bind(gpu, cb, frame_set);
+        for (level, &(w, h)) in self.levels.iter().enumerate() {
+            if level > 0 {
+                memory_barrier(dev, cb, compute_raw, compute_read);
+            }
+            let push = HierarchyPush { atlas: [self.atlas.0, self.atlas.1], layer_height: self.layer_height, level: level as u32 };
+            self.hierarchy_pass.pipeline.push(gpu, cb, &push);
+            self.hierarchy_pass.dispatch_2d(gpu, cb, w, h);
+        }
+        memory_barrier(dev, cb, compute_raw, compute_read);
+        self.select_pass.bind(gpu, cb, frame_set);
+        self.select_pass.pipeline.push(gpu, cb, &self.push);
+        // SAFETY: `cb` is recording outside a render pass; one invocation per VPL.
+        unsafe { dev.cmd_dispatch(cb, self.push.count.div_ceil(64), 1, 1) };
+        memory_barrier(
+            dev,
+            cb,
+            compute_raw,
+            (S::TRANSFER | S::VERTEX_SHADER | S::COMPUTE_SHADER, A::TRANSFER_READ | A::SHADER_READ),
+        );
+        let copy = vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D { width: self.push.count, height: 1, depth: 1 });
+        // SAFETY: the positions texture is in TRANSFER_DST_OPTIMAL (the stage's declared access).
+        unsafe {
+            dev.cmd_copy_buffer_to_image(
+                cb,
+                self.staging.handle,
+                self.positions.handle,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[copy],
+            )
+        };
+    }
+
+    /// The image accesses `record` needs.
+    pub fn accesses<'a>(&'a self, rsm: &'a RsmImages) -> [(&'a Image, Access); 2] {
+        [(&rsm.flux, Access::SampledCompute), (&self.positions, Access::TransferDst)]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_cells_partition_the_square() {
+        for (count, atlas) in [(1, (8, 8)), (7, (16, 4)), (768, (1280, 768)), (1000, (64, 384)), (4096, (64, 64))] {
+            let g = grid_points(count, atlas);
+            assert_eq!(g.len(), count as usize);
+            let total: f64 = g.iter().map(|p| p[2] as f64).sum();
+            assert!((total - 1.0).abs() < 1e-5, "{count} {atlas:?}: measures sum to {total}");
+            assert!(g.iter().all(|p| (0.0..1.0).contains(&p[0]) && (0.0..1.0).contains(&p[1]) && p[2] > 0.0));
+        }
+        // One cell per texel: the cells are the texels, centre on centre.
+        let g = grid_points(64 * 48, (64, 48));
+        for (i, p) in g.iter().enumerate() {
+            let (s, t) = ((i % 64) as f32, (i / 64) as f32);
+            assert_eq!([p[0], p[1]], [(s + 0.5) / 64.0, (t + 0.5) / 48.0]);
+        }
+    }
+
+    #[test]
+    fn hierarchy_halves_to_a_root() {
+        assert_eq!(hierarchy_levels((5, 3)), vec![(5, 3), (3, 2), (2, 1), (1, 1)]);
+        assert_eq!(hierarchy_levels((1, 1)), vec![(1, 1)]);
+        assert_eq!(hierarchy_levels((1280, 4608)).len(), 14);
+    }
+
+    #[test]
+    fn half_positions_only_where_they_address_every_texel() {
+        assert!(PositionFormat::Auto.half_for((1280, 768)).unwrap());
+        assert!(!PositionFormat::Auto.half_for((1280, 4608)).unwrap());
+        assert!(PositionFormat::F16.half_for((1280, 4608)).is_err());
+        assert!(!PositionFormat::F32.half_for((16, 16)).unwrap());
+        // Every texel of a 2048-texel side holds a half float that decodes
+        // to it (the shader picks the nearest such value to the centre).
+        for n in [2048u32, 1280, 1000, 3] {
+            for i in 0..n {
+                let lo = i as f32 / n as f32;
+                let hi = (i + 1) as f32 / n as f32;
+                let c = half::f16::from_f32((i as f32 + 0.5) / n as f32);
+                let found = [c, half::f16::from_bits(c.to_bits() - 1), half::f16::from_bits(c.to_bits() + 1)]
+                    .iter()
+                    .any(|h| (h.to_f32() * n as f32).floor() as u32 == i && h.to_f32() >= lo && h.to_f32() < hi);
+                assert!(found, "texel {i} of {n}");
+            }
+        }
+    }
+}

@@ -1,0 +1,313 @@
+//! Splatting indirect illumination against the exhaustive sum and the
+//! exact corner irradiance, and the properties of its VPL selection
+//! (hierarchical warping) and of its bounded splats (SPEC §4).
+mod common;
+use common::{dvec, form_factor, px3, render_checked, render_checked_with, FLOOR, WALL};
+use glam::DVec3;
+use vplab::render::RenderRun;
+use vplab::scene::builtin::{CORNER_FLOOR_ALBEDO, CORNER_WALL_ALBEDO};
+
+fn render(scene: &str, technique: &str, args: &[&str], keep: bool) -> RenderRun {
+    let mut all = vec!["--scene", scene, "--technique", technique, "--frames", "1", "--warmup", "0"];
+    all.extend(args);
+    render_checked_with(&all, keep)
+}
+
+/// Largest per-pixel difference of `a` from `b`, relative to b's pixel
+/// (floored at 1e-4 of b's largest value).
+fn worst_relative(a: &[f32], b: &[f32]) -> f64 {
+    let largest = b.iter().cloned().fold(0.0f32, f32::max) as f64;
+    assert!(largest > 0.0, "no indirect light at all");
+    a.chunks(3)
+        .zip(b.chunks(3))
+        .map(|(x, y)| {
+            let scale = y.iter().cloned().fold(0.0f32, f32::max) as f64 + 1e-4 * largest;
+            x.iter().zip(y).map(|(p, q)| (*p as f64 - *q as f64).abs()).fold(0.0, f64::max) / scale
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn sii_with_every_texel_selected_equals_exhaustive() {
+    // Scatter and gather compute the same sum: a sun, the Cornell box's
+    // spot, and a point light's six cube faces (stacked in the atlas).
+    let cases: [(&str, &str, &[&str]); 3] = [
+        ("corner", "32x24", &[]),
+        ("cornell", "24x24", &[]),
+        ("corner", "12x12", &["--point", "0.5,0.3,0.5:1"]),
+    ];
+    for (scene, rsm, extra) in cases {
+        let (w, h): (u32, u32) = rsm.split_once('x').map(|(a, b)| (a.parse().unwrap(), b.parse().unwrap())).unwrap();
+        let sizes = [&["--size", "40x32", "--indirect-size", "40x32", "--rsm-size", rsm][..], extra].concat();
+        let exhaustive = render(scene, "exhaustive", &sizes, false);
+        let layers = exhaustive.parameters["indirect"]["rsm_layers"].as_u64().unwrap() as u32;
+        let count = (w * h * layers).to_string();
+        let grid = [&sizes[..], &["--vpls", &count, "--vpl-sampling", "grid", "--splat-threshold", "0"]].concat();
+        let sii = render(scene, "sii", &grid, true);
+        let worst = worst_relative(&sii.outputs.indirect, &exhaustive.outputs.indirect);
+        assert!(worst < 2e-5, "{scene} {rsm}×{layers}: SII differs from exhaustive by {worst:e} (relative)");
+        // Every texel once, in order, with weight 1.
+        let vpls = sii.vpls.as_ref().unwrap();
+        for (i, (texel, weight)) in vpls.texels.iter().zip(&vpls.weights).enumerate() {
+            let i = i as u32;
+            let row = i / w;
+            assert_eq!(*texel, [i % w, row % h, row / h], "{scene}: VPL {i}");
+            assert!((weight - 1.0).abs() < 1e-6, "{scene}: VPL {i} weighs {weight}");
+        }
+    }
+}
+
+#[test]
+fn importance_warping_shares_samples_as_the_flux() {
+    // The sun from behind the wall's top: the floor and the wall's back
+    // share the RSM unevenly. 64² texels, so the hierarchy's halves are the
+    // map's halves; 1024 = 32 × 32 grid cells.
+    let run = render(
+        "corner",
+        "sii",
+        &["--sun", "0.3,-1,0.2:1", "--size", "16x16", "--indirect-size", "16x16", "--rsm-size", "64x64", "--vpls", "1024"],
+        true,
+    );
+    let rsm = run.rsm.as_ref().unwrap();
+    let vpls = run.vpls.as_ref().unwrap();
+    let flux = |s: u32, t: u32| rsm.flux[(t * 64 + s) as usize].iter().cloned().fold(0.0f32, f32::max) as f64;
+    let total: f64 = (0..64).flat_map(|t| (0..64).map(move |s| (s, t))).map(|(s, t)| flux(s, t)).sum();
+    assert!((vpls.total_flux - total).abs() < 1e-4 * total, "GPU total {} vs {total}", vpls.total_flux);
+    let region = |s0: u32, s1: u32, t0: u32, t1: u32| -> (f64, f64) {
+        let f: f64 = (t0..t1).flat_map(|t| (s0..s1).map(move |s| (s, t))).map(|(s, t)| flux(s, t)).sum();
+        let n = vpls.texels.iter().filter(|p| (s0..s1).contains(&p[0]) && (t0..t1).contains(&p[1])).count();
+        (f / total, n as f64 / 1024.0)
+    };
+    // Vertically first: the upper and lower halves get their share of the
+    // grid's 32 rows.
+    let (f_upper, n_upper) = region(0, 64, 0, 32);
+    assert!(f_upper > 0.05 && f_upper < 0.95, "the test needs flux in both halves ({f_upper})");
+    assert!((f_upper - n_upper).abs() <= 1.0 / 32.0, "upper half: flux {f_upper}, samples {n_upper}");
+    // Then within each half, its left and right parts, to a column of 32.
+    for (t0, t1, f_half, n_half) in [(0, 32, f_upper, n_upper), (32, 64, 1.0 - f_upper, 1.0 - n_upper)] {
+        let (f_left, n_left) = region(0, 32, t0, t1);
+        let expected = f_left / f_half * n_half;
+        assert!((n_left - expected).abs() <= n_half / 32.0 + 1e-9, "rows {t0}..{t1}: left {n_left} vs {expected}");
+    }
+    // Each sample is the texel's flux over its probability: with equal
+    // cells every VPL carries S/N, and the weights sum to S over the flux.
+    let mut sum = 0.0;
+    for (p, w) in vpls.texels.iter().zip(&vpls.weights) {
+        let l = flux(p[0], p[1]);
+        assert!(l > 0.0, "a texel without flux was chosen: {p:?}");
+        let carried = *w as f64 * l;
+        assert!((carried - total / 1024.0).abs() < 1e-3 * total / 1024.0, "{p:?} carries {carried}");
+        sum += carried;
+    }
+    assert!((sum - total).abs() < 1e-4 * total, "Σ w·L = {sum}, S = {total}");
+}
+
+#[test]
+fn importance_with_uniform_flux_is_the_grid() {
+    // The sun straight down on the floor: every floor texel reflects alike,
+    // and the wall (edge-on) nothing. Warping the grid over the floor's
+    // texels then chooses them as evenly as the grid does over the map.
+    let args = ["--sun", "0,-1,0:1", "--size", "16x16", "--indirect-size", "16x16", "--rsm-size", "32x32", "--vpls", "256"];
+    let run = render("corner", "sii", &args, true);
+    let vpls = run.vpls.as_ref().unwrap();
+    let rsm = run.rsm.as_ref().unwrap();
+    let lit: Vec<f32> =
+        rsm.flux.iter().map(|f| f.iter().cloned().fold(0.0f32, f32::max)).filter(|&l| l > 0.0).collect();
+    let spread = lit.iter().cloned().fold(0.0f32, f32::max) / lit.iter().cloned().fold(f32::MAX, f32::min);
+    assert!(spread < 1.01, "the floor's texels differ by {spread}");
+    let expected = lit.len() as f64 / 256.0;
+    for w in &vpls.weights {
+        assert!((*w as f64 - expected).abs() < 0.01 * expected, "weight {w}, expected the cell's {expected} texels");
+    }
+    let mut distinct = vpls.texels.clone();
+    distinct.sort();
+    distinct.dedup();
+    assert_eq!(distinct.len(), 256, "grid cells of equal flux share texels");
+}
+
+#[test]
+fn corner_importance_1024_within_5_percent_of_the_exact_irradiance() {
+    let run = render(
+        "corner",
+        "sii",
+        &["--size", "96x72", "--indirect-size", "96x72", "--rsm-size", "160x160", "--vpls", "1024"],
+        false,
+    );
+    let o = &run.outputs;
+    let e_sun = 1.0 / 2f64.sqrt();
+    let (b_floor, b_wall) = (CORNER_FLOOR_ALBEDO as f64 * e_sun, CORNER_WALL_ALBEDO as f64 * e_sun);
+    let mut rel = Vec::new();
+    for i in 0..(o.width * o.height) as usize {
+        let n = dvec(px3(&o.normal, i));
+        let x = dvec(px3(&o.position, i));
+        let got = px3(&o.indirect, i)[0] as f64;
+        // Away from the corner line, where both quads are at least 0.05 apart.
+        let exact = if (n - DVec3::X).length() < 1e-2 && x.y > 0.05 {
+            b_floor * form_factor(x, DVec3::X, &FLOOR)
+        } else if (n - DVec3::Y).length() < 1e-2 && x.x > 0.05 {
+            b_wall * form_factor(x, DVec3::Y, &WALL)
+        } else {
+            continue;
+        };
+        rel.push((got - exact).abs() / exact);
+    }
+    assert!(rel.len() > 2000, "{} pixels compared", rel.len());
+    rel.sort_by(f64::total_cmp);
+    let median = rel[rel.len() / 2];
+    assert!(median < 0.05, "median relative error {median} over {} pixels", rel.len());
+}
+
+fn rmse(a: &[f32], b: &[f32]) -> f64 {
+    (a.iter().zip(b).map(|(x, y)| ((x - y) as f64).powi(2)).sum::<f64>() / a.len() as f64).sqrt()
+}
+
+#[test]
+fn sii_converges_to_exhaustive() {
+    let sizes = ["--size", "48x40", "--indirect-size", "48x40", "--rsm-size", "64x48"];
+    let reference = render("cornell", "exhaustive", &sizes, false).outputs.indirect;
+    for sampling in ["grid", "importance"] {
+        let e: Vec<f64> = ["64", "256", "1024"]
+            .iter()
+            .map(|n| {
+                let args = [&sizes[..], &["--vpls", n, "--vpl-sampling", sampling]].concat();
+                rmse(&render("cornell", "sii", &args, false).outputs.indirect, &reference)
+            })
+            .collect();
+        assert!(e[0] > e[1] && e[1] > e[2], "{sampling}: errors do not fall with N: {e:?}");
+        assert!(e[2] < 0.5 * e[0], "{sampling}: error at 1024 VPLs is not well below 64's: {e:?}");
+    }
+}
+
+#[test]
+fn bounded_splats_lose_at_most_their_cut() {
+    // One VPL carrying the whole bounce: where it adds at least τ the
+    // bounded splat is exactly the unbounded one; elsewhere it loses < τ.
+    for (scene, extra) in [("corner", &[][..]), ("cornell", &["--vpl-sampling", "grid"][..])] {
+        let sizes = [&["--size", "64x48", "--indirect-size", "64x48", "--rsm-size", "64x64", "--vpls", "1"][..], extra].concat();
+        let bounded = render(scene, "sii", &[&sizes[..], &["--splat-threshold", "4"]].concat(), false);
+        let unbounded = render(scene, "sii", &[&sizes[..], &["--splat-threshold", "0"]].concat(), false);
+        let tau = bounded.parameters["indirect"]["splat_cut_irradiance_w_m2"].as_f64().unwrap();
+        assert!(tau > 0.0);
+        let (mut exact, mut cut) = (0, 0);
+        for (b, u) in bounded.outputs.indirect.iter().zip(&unbounded.outputs.indirect) {
+            let (b, u) = (*b as f64, *u as f64);
+            assert!(b <= u && u - b <= tau * (1.0 + 1e-5), "{scene}: bounded {b}, unbounded {u}, τ {tau}");
+            if u >= tau * (1.0 + 1e-3) {
+                assert_eq!(b, u, "{scene}: a pixel the VPL lights above τ was cut");
+                exact += 1;
+            } else if b < u {
+                cut += 1;
+            }
+        }
+        assert!(exact > 100 && cut > 100, "{scene}: {exact} pixels kept and {cut} cut (the test needs both)");
+    }
+}
+
+#[test]
+fn bounded_splats_shade_fewer_fragments_and_lose_little_energy() {
+    // The Cornell box at the default threshold: the energy cut off is at
+    // most what the README states, and the splats shade fewer fragments.
+    let sizes = ["--size", "80x64", "--indirect-size", "80x64", "--rsm-size", "64x48", "--vpls", "256"];
+    let run = |extra: &[&str]| render("cornell", "sii", &[&sizes[..], extra].concat(), false);
+    let bounded = run(&[]);
+    let unbounded = run(&["--splat-threshold", "0"]);
+    let energy = |r: &RenderRun| r.outputs.indirect.iter().map(|&v| v as f64).sum::<f64>();
+    let lost = 1.0 - energy(&bounded) / energy(&unbounded);
+    assert!((0.0..=0.01).contains(&lost), "bounded splats lose {lost} of the energy (README: at most 1%)");
+    let fragments = |r: &RenderRun| {
+        let s = r.timings.stages.iter().find(|s| s.name == "splat").unwrap();
+        s.statistics.map(|st| st.fragment_shader_invocations)
+    };
+    if let (Some(b), Some(u)) = (fragments(&bounded), fragments(&unbounded)) {
+        assert!(b < u, "bounded splats shade {b} fragments, unbounded {u}");
+    }
+}
+
+#[test]
+fn draw_modes_and_the_depth_test_change_the_work_not_the_image() {
+    let sizes = ["--size", "64x48", "--indirect-size", "32x24", "--rsm-size", "48x32", "--vpls", "128"];
+    let run = |extra: &[&str]| render("cornell", "sii", &[&sizes[..], extra].concat(), false);
+    let instanced = run(&[]);
+    for extra in [&["--splat-draws", "per-vpl"][..], &["--splat-depth-test", "false"]] {
+        let other = run(extra);
+        assert!(other.outputs.indirect == instanced.outputs.indirect, "{extra:?} changes the image");
+    }
+    let no_depth = run(&["--splat-depth-test", "false"]);
+    let stages = |r: &RenderRun| r.timings.stages.iter().map(|s| s.name.clone()).collect::<Vec<_>>();
+    assert!(stages(&instanced).contains(&"splat_depth".to_string()));
+    assert!(!stages(&no_depth).contains(&"splat_depth".to_string()));
+}
+
+#[test]
+fn half_float_positions_address_every_texel_of_a_2048_wide_map() {
+    // Every texel of a 2048×4 RSM as its own VPL, positions in R16G16_SFLOAT.
+    let args = [
+        "--size",
+        "16x16",
+        "--indirect-size",
+        "16x16",
+        "--rsm-size",
+        "2048x4",
+        "--vpls",
+        "8192",
+        "--vpl-sampling",
+        "grid",
+        "--vpl-positions",
+        "f16",
+    ];
+    let run = render("corner", "sii", &args, true);
+    assert_eq!(run.parameters["indirect"]["vpl_positions_format"], "R16G16_SFLOAT");
+    let vpls = run.vpls.as_ref().unwrap();
+    for (i, texel) in vpls.texels.iter().enumerate() {
+        assert_eq!(*texel, [i as u32 % 2048, i as u32 / 2048, 0], "VPL {i}");
+    }
+}
+
+#[test]
+fn sii_upsample_recomputes_with_the_same_vpls() {
+    // One indirect sample: every pixel off its surface is recomputed, and
+    // equals the full-resolution splats there.
+    let sizes = |indirect: &'static str| ["--size", "48x36", "--indirect-size", indirect, "--rsm-size", "48x48", "--vpls", "64"];
+    let one = render("corner", "sii", &sizes("1x1"), false);
+    let full = render("corner", "sii", &sizes("48x36"), false).outputs.indirect;
+    let o = &one.outputs;
+    let centre_n = px3(&o.normal, 18 * 48 + 24);
+    let mut others = 0;
+    for i in 0..(o.width * o.height) as usize {
+        let n = px3(&o.normal, i);
+        if n == [0.0; 3] || n == centre_n {
+            continue;
+        }
+        others += 1;
+        let (e, f) = (px3(&o.indirect, i)[0], px3(&full, i)[0]);
+        assert!((e - f).abs() <= 1e-5 * f.abs() + 1e-9, "pixel {i}: recomputed {e} vs splatted {f}");
+    }
+    assert!(others > 100);
+    assert_eq!(one.timings.upsample_recomputed_pixels.unwrap().median, others as f64);
+}
+
+#[test]
+fn sii_stages_are_timed_in_order() {
+    let run = render_checked(&[
+        "--technique",
+        "sii",
+        "--size",
+        "32x24",
+        "--indirect-size",
+        "16x16",
+        "--rsm-size",
+        "32x24",
+        "--vpls",
+        "16",
+        "--frames",
+        "2",
+        "--warmup",
+        "1",
+    ]);
+    let names: Vec<_> = run.timings.stages.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(names, ["rsm", "gbuffer", "direct", "vpl_select", "splat_depth", "splat", "upsample", "composite"]);
+    let p = &run.parameters["indirect"];
+    assert_eq!(p["vpl_sampling"], "importance");
+    assert_eq!(p["splat_draws"], "instanced");
+    assert!(p["vpl_total_flux_w"].as_f64().unwrap() > 0.0);
+}
