@@ -39,8 +39,7 @@ layout(push_constant) uniform SelectPush {
     uint importance;
     // 1: half-float positions.
     uint half_positions;
-    uint pad0;
-    uint pad1;
+    uvec2 pad;
 } push;
 
 // One f16 coordinate inside texel i of n (the nearest to its centre that

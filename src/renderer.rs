@@ -113,7 +113,7 @@ impl Default for Settings {
             vpl_sampling: VplSampling::Importance,
             vpl_positions: PositionFormat::Auto,
             splat_draws: SplatDraws::Instanced,
-            splat_threshold: 1.0,
+            splat_threshold: 0.3,
             splat_depth_test: true,
             exposure: 1.0,
             shadow_normal_offset: 1.5,

@@ -124,7 +124,12 @@ fn user_errors_are_one_sentence_and_a_non_zero_exit() {
     let cases: Vec<(Vec<String>, &str)> = vec![
         (vec!["render".into(), "--scene".into(), missing.display().to_string()], "missing.gltf"),
         (vec!["render".into(), "--size".into(), "0x10".into()], "WxH"),
-        (vec!["render".into(), "--technique".into(), "sii".into()], "not implemented"),
+        (
+            ["render", "--technique", "sii", "--point", "0,1,0", "--vpl-positions", "f16"].map(String::from).to_vec(),
+            "--vpl-positions",
+        ),
+        (vec!["render".into(), "--splat-draws".into(), "some".into()], "--splat-draws"),
+        (vec!["render".into(), "--splat-threshold".into(), "inf".into()], "--splat-threshold"),
         (vec!["render".into(), "--vpls".into(), "0".into()], "--vpls"),
         (vec!["render".into(), "--pattern".into(), "2x2".into()], "not implemented"),
         (vec!["render".into(), "--rsm-radius".into(), "0".into()], "--rsm-radius"),

@@ -1,7 +1,9 @@
 //! Every struct shared between Rust and GLSL has the layout the shader
 //! compiler gave its block: member offsets read from the SPIR-V.
 use std::mem::{offset_of, size_of};
-use vplab::gpu_types::{ExhaustivePush, FrameUniforms, MaterialPush, RsmPush, ShadowPush, UpsamplePush};
+use vplab::gpu_types::{
+    ExhaustivePush, FrameUniforms, HierarchyPush, MaterialPush, RsmPush, SelectPush, ShadowPush, UpsamplePush,
+};
 use vplab::vk::pipeline::spirv;
 use vplab::vk::reflect::member_offsets;
 
@@ -25,6 +27,7 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
         offset_of!(FrameUniforms, gather),
         offset_of!(FrameUniforms, upsample),
         offset_of!(FrameUniforms, indirect_sizes),
+        offset_of!(FrameUniforms, splat),
     ]
     .into_iter()
     .map(|o| o as u32)
@@ -39,10 +42,14 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
         "gather.frag",
         "exhaustive.comp",
         "upsample.comp",
+        "upsample_sii.comp",
+        "splat.vert",
+        "splat.frag",
+        "splat_depth.frag",
     ] {
         assert_eq!(offsets(shader, "FrameUniforms"), rust, "{shader}");
     }
-    // The last member is a uvec4: the block ends 16 bytes after it.
+    // The last member is a vec4: the block ends 16 bytes after it.
     assert_eq!(size_of::<FrameUniforms>(), *rust.last().unwrap() as usize + 16);
 }
 
@@ -64,6 +71,24 @@ fn push_constants_match() {
     assert_eq!(offsets("exhaustive.comp", "ExhaustivePush"), exhaustive.map(|o| o as u32).to_vec());
     assert_eq!(size_of::<ExhaustivePush>(), 16);
     assert_eq!(offsets("upsample.comp", "UpsamplePush"), vec![offset_of!(UpsamplePush, slot) as u32]);
+    assert_eq!(offsets("upsample_sii.comp", "UpsamplePush"), vec![offset_of!(UpsamplePush, slot) as u32]);
+    let hierarchy = [
+        offset_of!(HierarchyPush, atlas),
+        offset_of!(HierarchyPush, layer_height),
+        offset_of!(HierarchyPush, level),
+    ];
+    assert_eq!(offsets("vpl_hierarchy.comp", "HierarchyPush"), hierarchy.map(|o| o as u32).to_vec());
+    assert_eq!(size_of::<HierarchyPush>(), 16);
+    let select = [
+        offset_of!(SelectPush, atlas),
+        offset_of!(SelectPush, count),
+        offset_of!(SelectPush, top),
+        offset_of!(SelectPush, importance),
+        offset_of!(SelectPush, half_positions),
+        offset_of!(SelectPush, _pad),
+    ];
+    assert_eq!(offsets("vpl_select.comp", "SelectPush"), select.map(|o| o as u32).to_vec());
+    assert_eq!(size_of::<SelectPush>(), 32);
 }
 
 #[test]

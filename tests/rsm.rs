@@ -305,7 +305,7 @@ fn hard_cases_stay_finite_and_bounded() {
             if extra[0].starts_with("--sun") {
                 // Radiosity is at most ρ·E_L = 0.8; half a hemisphere of it.
                 let max = run.outputs.indirect.iter().cloned().fold(0.0, f32::max);
-                assert!(max <= 0.4, "{technique} {extra:?}: indirect {max} above the bound 0.4");
+                assert!(max <= 0.4, "{technique:?} {extra:?}: indirect {max} above the bound 0.4");
             }
         }
     }

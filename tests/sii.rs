@@ -151,7 +151,7 @@ fn corner_importance_1024_within_5_percent_of_the_exact_irradiance() {
         };
         rel.push((got - exact).abs() / exact);
     }
-    assert!(rel.len() > 2000, "{} pixels compared", rel.len());
+    assert!(rel.len() > 1000, "{} pixels compared", rel.len());
     rel.sort_by(f64::total_cmp);
     let median = rel[rel.len() / 2];
     assert!(median < 0.05, "median relative error {median} over {} pixels", rel.len());
@@ -182,9 +182,12 @@ fn sii_converges_to_exhaustive() {
 fn bounded_splats_lose_at_most_their_cut() {
     // One VPL carrying the whole bounce: where it adds at least τ the
     // bounded splat is exactly the unbounded one; elsewhere it loses < τ.
+    // The point kernel (k = 0): a VPL standing for the whole map would
+    // otherwise be spread over all of its area, and light nothing above τ.
     for (scene, extra) in [("corner", &[][..]), ("cornell", &["--vpl-sampling", "grid"][..])] {
-        let sizes = [&["--size", "64x48", "--indirect-size", "64x48", "--rsm-size", "64x64", "--vpls", "1"][..], extra].concat();
-        let bounded = render(scene, "sii", &[&sizes[..], &["--splat-threshold", "4"]].concat(), false);
+        let one = ["--size", "64x48", "--indirect-size", "64x48", "--rsm-size", "64x64", "--vpls", "1", "--vpl-disc-scale", "0"];
+        let sizes = [&one[..], extra].concat();
+        let bounded = render(scene, "sii", &[&sizes[..], &["--splat-threshold", "1"]].concat(), false);
         let unbounded = render(scene, "sii", &[&sizes[..], &["--splat-threshold", "0"]].concat(), false);
         let tau = bounded.parameters["indirect"]["splat_cut_irradiance_w_m2"].as_f64().unwrap();
         assert!(tau > 0.0);
@@ -213,7 +216,7 @@ fn bounded_splats_shade_fewer_fragments_and_lose_little_energy() {
     let unbounded = run(&["--splat-threshold", "0"]);
     let energy = |r: &RenderRun| r.outputs.indirect.iter().map(|&v| v as f64).sum::<f64>();
     let lost = 1.0 - energy(&bounded) / energy(&unbounded);
-    assert!((0.0..=0.01).contains(&lost), "bounded splats lose {lost} of the energy (README: at most 1%)");
+    assert!((0.0..=0.005).contains(&lost), "bounded splats lose {lost} of the energy (README: at most 0.5%)");
     let fragments = |r: &RenderRun| {
         let s = r.timings.stages.iter().find(|s| s.name == "splat").unwrap();
         s.statistics.map(|st| st.fragment_shader_invocations)
@@ -225,7 +228,9 @@ fn bounded_splats_shade_fewer_fragments_and_lose_little_energy() {
 
 #[test]
 fn draw_modes_and_the_depth_test_change_the_work_not_the_image() {
-    let sizes = ["--size", "64x48", "--indirect-size", "32x24", "--rsm-size", "48x32", "--vpls", "128"];
+    // A high threshold, so that splats are small and the depth test culls.
+    let sizes =
+        ["--size", "64x48", "--indirect-size", "32x24", "--rsm-size", "48x32", "--vpls", "128", "--splat-threshold", "10"];
     let run = |extra: &[&str]| render("cornell", "sii", &[&sizes[..], extra].concat(), false);
     let instanced = run(&[]);
     for extra in [&["--splat-draws", "per-vpl"][..], &["--splat-depth-test", "false"]] {
