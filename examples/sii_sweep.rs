@@ -44,10 +44,11 @@ fn main() {
     let quick = argv.iter().any(|a| a == "--quick");
     let (size, indirect, rsm) = if quick { ("320x192", "128x128", "320x192") } else { ("1280x768", "512x512", "1280x768") };
     let scene = argv.iter().position(|a| a == "--scene").map(|i| argv[i + 1].clone()).unwrap_or_else(|| "cornell".into());
-    let common: Vec<String> = ["--scene", &scene, "--size", size, "--indirect-size", indirect, "--rsm-size", rsm, "--exposure", "1"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let common: Vec<String> =
+        ["--scene", &scene, "--size", size, "--indirect-size", indirect, "--rsm-size", rsm, "--exposure", "1"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
     let go = |extra: &[&str]| run(&[&common[..], &extra.iter().map(|s| s.to_string()).collect::<Vec<_>>()].concat());
 
     println!("## Splat bound against unbounded splats ({scene}, {size}, indirect {indirect}, RSM {rsm}, importance)\n");
@@ -71,11 +72,9 @@ fn main() {
         row("0", "on", &unbounded);
         for t in ["0.001", "0.003", "0.01", "0.03", "0.1", "0.3", "1"] {
             for depth in ["true", "false"] {
-                let r = go(&[
-                    &["--technique", "sii", "--vpls", n, "--splat-threshold", t, "--splat-depth-test", depth][..],
-                    &frames,
-                ]
-                .concat());
+                let r =
+                    go(&[&["--technique", "sii", "--vpls", n, "--splat-threshold", t, "--splat-depth-test", depth][..], &frames]
+                        .concat());
                 row(t, if depth == "true" { "on" } else { "off" }, &r);
             }
         }

@@ -157,7 +157,7 @@ pub struct RenderArgs {
     #[arg(long, value_enum, default_value = "instanced")]
     pub splat_draws: SplatDraws,
     /// SII: t, where a splat stops: its VPL adds less than t × its 1/N share of the bounce's mean irradiance over the scene's surface (0: unbounded splats).
-    #[arg(long, default_value_t = 0.3, value_parser = parse_nonneg_f32)]
+    #[arg(long, default_value_t = 0.1, value_parser = parse_nonneg_f32)]
     pub splat_threshold: f32,
     /// SII: depth-test the splats against the receivers (true or false).
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]

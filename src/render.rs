@@ -6,8 +6,8 @@ use crate::output::{write_exr, write_json, write_png};
 use crate::passes::rsm::{RSM_NORMAL_FORMAT, RSM_POSITION_FORMAT};
 use crate::passes::vpl_select::VplSampling;
 use crate::renderer::{
-    Outputs, Renderer, RsmReadback, Settings, VplReadback, ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT, NORMAL_FORMAT,
-    POSITION_FORMAT,
+    Outputs, Renderer, RsmReadback, Settings, VplReadback, ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT,
+    NORMAL_FORMAT, POSITION_FORMAT,
 };
 use crate::scene::{self, builtin, Camera, Light, Scene};
 use crate::timings::{Summary, Timings};

@@ -113,7 +113,7 @@ impl Default for Settings {
             vpl_sampling: VplSampling::Importance,
             vpl_positions: PositionFormat::Auto,
             splat_draws: SplatDraws::Instanced,
-            splat_threshold: 0.3,
+            splat_threshold: 0.1,
             splat_depth_test: true,
             exposure: 1.0,
             shadow_normal_offset: 1.5,
@@ -847,8 +847,7 @@ impl Indirect {
                 Estimator::Exhaustive(ExhaustivePass::new(gpu, frame_layout, samplers, &lowres, gbuffer, &rsm)?)
             }
             (Technique::Sii, _) => {
-                let select =
-                    VplSelectPass::new(gpu, frame_layout, samplers, &rsm, s.vpls, s.vpl_sampling, s.vpl_positions)?;
+                let select = VplSelectPass::new(gpu, frame_layout, samplers, &rsm, s.vpls, s.vpl_sampling, s.vpl_positions)?;
                 let splat = SplatPass::new(
                     gpu,
                     frame_layout,
@@ -867,13 +866,12 @@ impl Indirect {
             (t, _) => return Err(Error::Unsupported(format!("--technique {} is not implemented yet", t.name()))),
         };
         let inputs = match (&estimator, &offsets) {
-            (Estimator::Splat(select, _), _) => {
-                UpsampleInputs::Sii { positions: &select.positions, weights: &select.weights }
-            }
+            (Estimator::Splat(select, _), _) => UpsampleInputs::Sii { positions: &select.positions, weights: &select.weights },
             (_, Some(offsets)) => UpsampleInputs::Rsm { offsets },
             _ => unreachable!("the gather and the exhaustive sum have offsets"),
         };
-        let upsample = UpsamplePass::new(gpu, frame_layout, samplers, &lowres, indirect, gbuffer, &rsm, inputs, FRAMES_IN_FLIGHT)?;
+        let upsample =
+            UpsamplePass::new(gpu, frame_layout, samplers, &lowres, indirect, gbuffer, &rsm, inputs, FRAMES_IN_FLIGHT)?;
         Ok(Indirect { rsm, rsm_pass, offsets, lowres, estimator, upsample })
     }
 }

@@ -72,11 +72,7 @@ fn push_constants_match() {
     assert_eq!(size_of::<ExhaustivePush>(), 16);
     assert_eq!(offsets("upsample.comp", "UpsamplePush"), vec![offset_of!(UpsamplePush, slot) as u32]);
     assert_eq!(offsets("upsample_sii.comp", "UpsamplePush"), vec![offset_of!(UpsamplePush, slot) as u32]);
-    let hierarchy = [
-        offset_of!(HierarchyPush, atlas),
-        offset_of!(HierarchyPush, layer_height),
-        offset_of!(HierarchyPush, level),
-    ];
+    let hierarchy = [offset_of!(HierarchyPush, atlas), offset_of!(HierarchyPush, layer_height), offset_of!(HierarchyPush, level)];
     assert_eq!(offsets("vpl_hierarchy.comp", "HierarchyPush"), hierarchy.map(|o| o as u32).to_vec());
     assert_eq!(size_of::<HierarchyPush>(), 16);
     let select = [

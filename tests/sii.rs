@@ -31,11 +31,8 @@ fn worst_relative(a: &[f32], b: &[f32]) -> f64 {
 fn sii_with_every_texel_selected_equals_exhaustive() {
     // Scatter and gather compute the same sum: a sun, the Cornell box's
     // spot, and a point light's six cube faces (stacked in the atlas).
-    let cases: [(&str, &str, &[&str]); 3] = [
-        ("corner", "32x24", &[]),
-        ("cornell", "24x24", &[]),
-        ("corner", "12x12", &["--point", "0.5,0.3,0.5:1"]),
-    ];
+    let cases: [(&str, &str, &[&str]); 3] =
+        [("corner", "32x24", &[]), ("cornell", "24x24", &[]), ("corner", "12x12", &["--point", "0.5,0.3,0.5:1"])];
     for (scene, rsm, extra) in cases {
         let (w, h): (u32, u32) = rsm.split_once('x').map(|(a, b)| (a.parse().unwrap(), b.parse().unwrap())).unwrap();
         let sizes = [&["--size", "40x32", "--indirect-size", "40x32", "--rsm-size", rsm][..], extra].concat();
@@ -111,8 +108,7 @@ fn importance_with_uniform_flux_is_the_grid() {
     let run = render("corner", "sii", &args, true);
     let vpls = run.vpls.as_ref().unwrap();
     let rsm = run.rsm.as_ref().unwrap();
-    let lit: Vec<f32> =
-        rsm.flux.iter().map(|f| f.iter().cloned().fold(0.0f32, f32::max)).filter(|&l| l > 0.0).collect();
+    let lit: Vec<f32> = rsm.flux.iter().map(|f| f.iter().cloned().fold(0.0f32, f32::max)).filter(|&l| l > 0.0).collect();
     let spread = lit.iter().cloned().fold(0.0f32, f32::max) / lit.iter().cloned().fold(f32::MAX, f32::min);
     assert!(spread < 1.01, "the floor's texels differ by {spread}");
     let expected = lit.len() as f64 / 256.0;
@@ -207,35 +203,38 @@ fn bounded_splats_lose_at_most_their_cut() {
 }
 
 #[test]
-fn bounded_splats_shade_fewer_fragments_and_lose_little_energy() {
-    // The Cornell box at the default threshold: the energy cut off is at
-    // most what the README states, and the splats shade fewer fragments.
-    let sizes = ["--size", "80x64", "--indirect-size", "80x64", "--rsm-size", "64x48", "--vpls", "256"];
-    let run = |extra: &[&str]| render("cornell", "sii", &[&sizes[..], extra].concat(), false);
-    let bounded = run(&[]);
-    let unbounded = run(&["--splat-threshold", "0"]);
-    let energy = |r: &RenderRun| r.outputs.indirect.iter().map(|&v| v as f64).sum::<f64>();
-    let lost = 1.0 - energy(&bounded) / energy(&unbounded);
-    assert!((0.0..=0.005).contains(&lost), "bounded splats lose {lost} of the energy (README: at most 0.5%)");
-    let fragments = |r: &RenderRun| {
-        let s = r.timings.stages.iter().find(|s| s.name == "splat").unwrap();
-        s.statistics.map(|st| st.fragment_shader_invocations)
-    };
-    if let (Some(b), Some(u)) = (fragments(&bounded), fragments(&unbounded)) {
-        assert!(b < u, "bounded splats shade {b} fragments, unbounded {u}");
+fn bounded_splats_lose_little_energy_at_the_default_threshold() {
+    // The energy cut off at the default t, at most what the README states:
+    // 0.1% in the closed Cornell box, 1% in the open corner (most of whose
+    // bounce escapes, so that τ, set by the reflected power, is high there).
+    for (scene, stated) in [("cornell", 0.001), ("corner", 0.01)] {
+        let sizes = ["--size", "80x64", "--indirect-size", "80x64", "--rsm-size", "64x48", "--vpls", "256"];
+        let run = |extra: &[&str]| render(scene, "sii", &[&sizes[..], extra].concat(), false);
+        let energy = |r: &RenderRun| r.outputs.indirect.iter().map(|&v| v as f64).sum::<f64>();
+        let lost = 1.0 - energy(&run(&[])) / energy(&run(&["--splat-threshold", "0"]));
+        assert!((0.0..=stated).contains(&lost), "{scene}: bounded splats lose {lost} of the energy (README: at most {stated})");
     }
+}
+
+fn splat_fragments(r: &RenderRun) -> Option<u64> {
+    r.timings.stages.iter().find(|s| s.name == "splat").unwrap().statistics.map(|st| st.fragment_shader_invocations)
 }
 
 #[test]
 fn draw_modes_and_the_depth_test_change_the_work_not_the_image() {
     // A high threshold, so that splats are small and the depth test culls.
-    let sizes =
-        ["--size", "64x48", "--indirect-size", "32x24", "--rsm-size", "48x32", "--vpls", "128", "--splat-threshold", "10"];
-    let run = |extra: &[&str]| render("cornell", "sii", &[&sizes[..], extra].concat(), false);
+    let sizes = ["--size", "64x48", "--indirect-size", "32x24", "--rsm-size", "48x32", "--vpls", "128"];
+    let with = |threshold: &str, extra: &[&str]| {
+        render("cornell", "sii", &[&sizes[..], &["--splat-threshold", threshold], extra].concat(), false)
+    };
+    let run = |extra: &[&str]| with("10", extra);
     let instanced = run(&[]);
     for extra in [&["--splat-draws", "per-vpl"][..], &["--splat-depth-test", "false"]] {
         let other = run(extra);
         assert!(other.outputs.indirect == instanced.outputs.indirect, "{extra:?} changes the image");
+    }
+    if let (Some(b), Some(u)) = (splat_fragments(&instanced), splat_fragments(&with("0", &[]))) {
+        assert!(b < u / 2, "bounded splats shade {b} fragments, unbounded {u}");
     }
     let no_depth = run(&["--splat-depth-test", "false"]);
     let stages = |r: &RenderRun| r.timings.stages.iter().map(|s| s.name.clone()).collect::<Vec<_>>();

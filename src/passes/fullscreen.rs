@@ -1,6 +1,8 @@
 //! A pass that shades every pixel of its targets with one fragment shader
 //! over a full-screen triangle, reading sampled inputs from set 1.
-use crate::vk::{write_set, Blend, DescriptorSets, Gpu, GraphicsDesc, Image, Pipeline, RenderTarget, Resource, SetLayout, VertexInput};
+use crate::vk::{
+    write_set, Blend, DescriptorSets, Gpu, GraphicsDesc, Image, Pipeline, RenderTarget, Resource, SetLayout, VertexInput,
+};
 use crate::Result;
 use ash::vk;
 use std::sync::Arc;

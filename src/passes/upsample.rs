@@ -75,14 +75,8 @@ impl UpsamplePass {
         resources.push((6, Resource::Sampled(lowres.view, samplers.nearest.raw)));
         resources.push((7, Resource::StorageImage(output.view)));
         resources.push((8, Resource::Storage(counters.handle)));
-        let pass = ComputePass::new(
-            gpu,
-            "upsample",
-            shader,
-            frame_layout,
-            &resources,
-            std::mem::size_of::<UpsamplePush>() as u32,
-        )?;
+        let pass =
+            ComputePass::new(gpu, "upsample", shader, frame_layout, &resources, std::mem::size_of::<UpsamplePush>() as u32)?;
         Ok(UpsamplePass { pass, counters, readback, width: output.desc.width, height: output.desc.height })
     }
 

@@ -228,7 +228,8 @@ impl VplSelectPass {
             if level > 0 {
                 memory_barrier(dev, cb, compute_raw, compute_read);
             }
-            let push = HierarchyPush { atlas: [self.atlas.0, self.atlas.1], layer_height: self.layer_height, level: level as u32 };
+            let push =
+                HierarchyPush { atlas: [self.atlas.0, self.atlas.1], layer_height: self.layer_height, level: level as u32 };
             self.hierarchy_pass.pipeline.push(gpu, cb, &push);
             self.hierarchy_pass.dispatch_2d(gpu, cb, w, h);
         }

@@ -57,9 +57,7 @@ impl Access {
             ),
             Access::SampledFragment => (L::SHADER_READ_ONLY_OPTIMAL, S::FRAGMENT_SHADER, A::SHADER_READ),
             Access::SampledCompute => (L::SHADER_READ_ONLY_OPTIMAL, S::COMPUTE_SHADER, A::SHADER_READ),
-            Access::SampledGraphics => {
-                (L::SHADER_READ_ONLY_OPTIMAL, S::VERTEX_SHADER | S::FRAGMENT_SHADER, A::SHADER_READ)
-            }
+            Access::SampledGraphics => (L::SHADER_READ_ONLY_OPTIMAL, S::VERTEX_SHADER | S::FRAGMENT_SHADER, A::SHADER_READ),
             Access::StorageCompute => (L::GENERAL, S::COMPUTE_SHADER, A::SHADER_READ | A::SHADER_WRITE),
             Access::TransferSrc => (L::TRANSFER_SRC_OPTIMAL, S::TRANSFER, A::TRANSFER_READ),
             Access::TransferDst => (L::TRANSFER_DST_OPTIMAL, S::TRANSFER, A::TRANSFER_WRITE),

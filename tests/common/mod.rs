@@ -2,9 +2,9 @@
 //! layer on where it is installed, and fail on any validation error, leak or
 //! non-finite output value.
 #![allow(dead_code)]
+use glam::DVec3;
 use vplab::cli::RenderArgs;
 use vplab::render::{non_finite, render_with, RenderRun};
-use glam::DVec3;
 use vplab::vk::Validation;
 
 pub fn shared_scene(rel: &str) -> String {
