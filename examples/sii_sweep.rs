@@ -70,7 +70,7 @@ fn main() {
             );
         };
         row("0", "on", &unbounded);
-        for t in ["0.001", "0.003", "0.01", "0.03", "0.1", "0.3", "1"] {
+        for t in ["0.01", "0.1", "0.3", "1", "10"] {
             for depth in ["true", "false"] {
                 let r =
                     go(&[&["--technique", "sii", "--vpls", n, "--splat-threshold", t, "--splat-depth-test", depth][..], &frames]

@@ -25,12 +25,13 @@ void main() {
         gl_Position = NOTHING;
         return;
     }
-    if (!sii_bounded()) {
-        // Unbounded: every pixel, at the far plane (passes any depth test).
+    float r = sqrt(v.radius2);
+    // Unbounded (or a lobe far larger than the scene): every pixel, at the
+    // far plane (passing any depth test).
+    if (!sii_bounded() || !(r < 1e3 * frame.params.y)) {
         gl_Position = vec4(at * 2.0 - 1.0, 1.0, 1.0);
         return;
     }
-    float r = sqrt(v.radius2);
     vec3 n = v.normal;
     // A tangent frame (Duff et al. 2017).
     float sign_z = n.z >= 0.0 ? 1.0 : -1.0;

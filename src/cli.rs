@@ -159,7 +159,7 @@ pub struct RenderArgs {
     /// SII: t, where a splat stops: its VPL adds less than t × its 1/N share of the bounce's mean irradiance over the scene's surface (0: unbounded splats).
     #[arg(long, default_value_t = 0.1, value_parser = parse_nonneg_f32)]
     pub splat_threshold: f32,
-    /// SII: depth-test the splats against the receivers (true or false).
+    /// SII: depth-test bounded splats against the receivers (true or false; unbounded splats never are).
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     pub splat_depth_test: bool,
     /// Interleaving pattern NxM (N columns by M rows); 1x1 is not interleaved.

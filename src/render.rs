@@ -126,6 +126,17 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
                 args.vpls, args.rsm_radius, args.rsm_weights, args.rsm_offsets, args.rsm_flux
             );
         }
+        if args.technique == Technique::Sii {
+            println!(
+                "sii: {} VPLs by {:?} sampling, {:?} draws, splat threshold {}{}, {:?} flux",
+                args.vpls,
+                args.vpl_sampling,
+                args.splat_draws,
+                args.splat_threshold,
+                if args.splat_depth_test { ", depth-tested" } else { "" },
+                args.rsm_flux
+            );
+        }
     }
     let settings = Settings {
         technique: args.technique,
@@ -198,14 +209,7 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
             "rsm_texel_measure": u.rsm[0],
             "rsm_texel_measure_unit": if matches!(light, Light::Directional { .. }) { "m² perpendicular to the light" } else { "m² on the plane at 1 m along the layer's axis (Ω = measure·cos³θ sr)" },
             "rsm_flux_unit_w": u.rsm[1],
-            "gather_samples": settings.vpls,
-            "gather_radius_fraction_of_rsm_diagonal": settings.rsm_radius,
-            "gather_radius_texels": settings.rsm_radius_texels(),
-            "gather_weights": settings.gather_weights,
-            "gather_offsets": settings.offsets_precision,
-            "gather_seed": settings.seed,
-            "gather_disc_centre": "the receiver's projection into the RSM, clamped to the map; the map's centre behind a spot",
-            "vpl_kernel": "Φ·max(0,cosθp)·max(0,cosθx) / (π·max(d², d_min²) + k·A_patch)",
+            "vpl_kernel": if settings.technique == Technique::Sii { "w·Φ·max(0,cosθp)·max(0,cosθx) / (π·max(d², d_min²) + k·w·A_patch), w the VPL's weight" } else { "Φ·max(0,cosθp)·max(0,cosθx) / (π·max(d², d_min²) + k·A_patch)" },
             "vpl_disc_scale_k": settings.vpl_disc_scale,
             "vpl_patch_area": "texel footprint / max(cos(light, normal), 0.01), in rsm.position.w",
             "vpl_min_distance_m": settings.vpl_min_distance * diagonal,
@@ -216,8 +220,18 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
             "upsample_normal_cos": settings.upsample_normal_cos,
             "upsample_plane_tolerance_fraction_of_camera_distance": settings.upsample_plane_tolerance,
         });
-        if settings.technique == Technique::Sii {
-            let sii = json!({
+        let technique_keys = if settings.technique == Technique::Rsm {
+            json!({
+                "gather_samples": settings.vpls,
+                "gather_radius_fraction_of_rsm_diagonal": settings.rsm_radius,
+                "gather_radius_texels": settings.rsm_radius_texels(),
+                "gather_weights": settings.gather_weights,
+                "gather_offsets": settings.offsets_precision,
+                "gather_seed": settings.seed,
+                "gather_disc_centre": "the receiver's projection into the RSM, clamped to the map; the map's centre behind a spot",
+            })
+        } else if settings.technique == Technique::Sii {
+            json!({
                 "vpl_sampling": settings.vpl_sampling,
                 "vpl_sampling_density": match settings.vpl_sampling {
                     VplSampling::Grid => "uniform over the RSM atlas (layers stacked), the texel under each of N grid cells; weight = the cell's area in texels",
@@ -228,12 +242,15 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
                 "splat_threshold": settings.splat_threshold,
                 "splat_cut": "a bounded splat drops its VPL where w·max(Φ)·cosθp/(π d²) < τ = t·S/(N·A_scene), t = splat_threshold",
                 "splat_shape": "screen rectangle over the lobe's box [-0.621R,0.621R]²×[0,R] in the VPL's frame, padded by one output pixel",
-                "splat_depth_test": settings.splat_depth_test,
+                // Unbounded splats lie at the far plane: no depth test can drop one.
+                "splat_depth_test": settings.splat_depth_test && settings.splat_threshold > 0.0,
                 "scene_surface_area_m2": u.splat[1],
-            });
-            if let (Some(dst), Some(src)) = (parameters["indirect"].as_object_mut(), sii.as_object()) {
-                dst.extend(src.clone());
-            }
+            })
+        } else {
+            json!({})
+        };
+        if let (Some(dst), Some(src)) = (parameters["indirect"].as_object_mut(), technique_keys.as_object()) {
+            dst.extend(src.clone());
         }
     }
     let measured = renderer.render(frames, warmup)?;

@@ -78,7 +78,8 @@ pub struct Settings {
     /// share (1/N) of the bounce's mean irradiance over the scene's surface;
     /// 0 draws every splat over the whole buffer (unbounded).
     pub splat_threshold: f32,
-    /// Depth-test splats against the receivers (`splat_depth`).
+    /// Depth-test bounded splats against the receivers (`splat_depth`);
+    /// unbounded splats (threshold 0) never are.
     pub splat_depth_test: bool,
     /// Multiplier on outgoing radiance before the tone map.
     pub exposure: f32,
@@ -180,7 +181,13 @@ struct Indirect {
 enum Estimator {
     Gather(FullscreenPass),
     Exhaustive(ExhaustivePass),
-    Splat(VplSelectPass, SplatPass),
+    Splat(Box<Sii>),
+}
+
+/// SII's two passes: the VPL selection and the splats.
+struct Sii {
+    select: VplSelectPass,
+    splat: SplatPass,
 }
 
 /// SII's VPLs read back: per VPL its RSM texel and weight.
@@ -520,7 +527,8 @@ impl Renderer {
                         |g, cb| pass.record(g, cb, set),
                     );
                 }
-                Estimator::Splat(select, splat) => {
+                Estimator::Splat(sii) => {
+                    let (select, splat) = (&sii.select, &sii.splat);
                     rec.compute_pass("vpl_select", &select.accesses(r), |g, cb| select.record(g, cb, set));
                     if let Some(depth) = splat.depth_image() {
                         rec.pass(
@@ -754,12 +762,13 @@ impl Renderer {
     }
     /// Whether SII's VPL positions are half floats (false for other techniques).
     pub fn vpl_half_positions(&self) -> bool {
-        matches!(&self.indirect_passes, Some(Indirect { estimator: Estimator::Splat(select, _), .. }) if select.half_positions())
+        matches!(&self.indirect_passes, Some(Indirect { estimator: Estimator::Splat(sii), .. }) if sii.select.half_positions())
     }
 
     /// SII's VPLs as the last frame chose them (None for other techniques).
     pub fn read_vpls(&self) -> Result<Option<VplReadback>> {
-        let Some(Indirect { estimator: Estimator::Splat(select, _), .. }) = &self.indirect_passes else { return Ok(None) };
+        let Some(Indirect { estimator: Estimator::Splat(sii), .. }) = &self.indirect_passes else { return Ok(None) };
+        let select = &sii.select;
         let gpu = &self.gpu;
         let positions = &self.download(&[&select.positions])?[0];
         let weights = &select.weights;
@@ -859,14 +868,14 @@ impl Indirect {
                     &select.weights,
                     s.vpls,
                     s.splat_draws,
-                    s.splat_depth_test,
+                    s.splat_depth_test && s.splat_threshold > 0.0,
                 )?;
-                Estimator::Splat(select, splat)
+                Estimator::Splat(Box::new(Sii { select, splat }))
             }
             (t, _) => return Err(Error::Unsupported(format!("--technique {} is not implemented yet", t.name()))),
         };
         let inputs = match (&estimator, &offsets) {
-            (Estimator::Splat(select, _), _) => UpsampleInputs::Sii { positions: &select.positions, weights: &select.weights },
+            (Estimator::Splat(sii), _) => UpsampleInputs::Sii { positions: &sii.select.positions, weights: &sii.select.weights },
             (_, Some(offsets)) => UpsampleInputs::Rsm { offsets },
             _ => unreachable!("the gather and the exhaustive sum have offsets"),
         };

@@ -7,7 +7,7 @@ use serde::Serialize;
 /// Stages that make up `indirect_ms`: everything after `rsm` up to and
 /// including `blur` or `upsample` (SPEC §5).
 pub const INDIRECT_STAGES: &[&str] =
-    &["vpl_select", "split", "gather", "splat", "merge", "discontinuity", "blur", "upsample", "exhaustive"];
+    &["vpl_select", "split", "gather", "splat_depth", "splat", "merge", "discontinuity", "blur", "upsample", "exhaustive"];
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Summary {
