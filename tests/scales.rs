@@ -176,8 +176,8 @@ fn corner_indirect(scale: f32, technique: &str) -> Vec<f32> {
 fn indirect_light_is_the_same_from_one_millimetre_to_ten_kilometres() {
     // Irradiance under a unit sun does not depend on the scene's scale: the
     // light frustum, the VPL regularisation and the upsampling tolerances
-    // all scale with the scene.
-    for technique in ["exhaustive", "rsm"] {
+    // all scale with the scene, as do SII's splat bounds.
+    for technique in ["exhaustive", "rsm", "sii"] {
         let reference = corner_indirect(1.0, technique);
         let lit = reference.iter().filter(|&&e| e > 1e-3).count();
         assert!(lit > 1000, "{technique}: only {lit} lit values");

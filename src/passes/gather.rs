@@ -69,17 +69,7 @@ pub fn upload_offsets(gpu: &Arc<Gpu>, offsets: &[[f32; 2]], precision: Precision
     let staging = Buffer::with_data(gpu, "rsm.offsets.staging", vk::BufferUsageFlags::TRANSFER_SRC, &bytes)?;
     one_shot(gpu, "rsm.offsets.upload", |cb| {
         image.transition(cb, Access::TransferDst);
-        let copy = vk::BufferImageCopy::default()
-            .image_subresource(vk::ImageSubresourceLayers {
-                aspect_mask: vk::ImageAspectFlags::COLOR,
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            })
-            .image_extent(vk::Extent3D { width, height: 1, depth: 1 });
-        unsafe {
-            gpu.device.cmd_copy_buffer_to_image(cb, staging.handle, image.handle, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &[copy])
-        };
+        image.copy_from(cb, &staging);
         image.transition(cb, Access::SampledFragment);
     })?;
     Ok(image)

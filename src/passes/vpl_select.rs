@@ -244,24 +244,8 @@ impl VplSelectPass {
             compute_raw,
             (S::TRANSFER | S::VERTEX_SHADER | S::COMPUTE_SHADER, A::TRANSFER_READ | A::SHADER_READ),
         );
-        let copy = vk::BufferImageCopy::default()
-            .image_subresource(vk::ImageSubresourceLayers {
-                aspect_mask: vk::ImageAspectFlags::COLOR,
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            })
-            .image_extent(vk::Extent3D { width: self.push.count, height: 1, depth: 1 });
-        // SAFETY: the positions texture is in TRANSFER_DST_OPTIMAL (the stage's declared access).
-        unsafe {
-            dev.cmd_copy_buffer_to_image(
-                cb,
-                self.staging.handle,
-                self.positions.handle,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &[copy],
-            )
-        };
+        // The positions texture is in TRANSFER_DST_OPTIMAL (the stage's declared access).
+        self.positions.copy_from(cb, &self.staging);
     }
 
     /// The image accesses `record` needs.

@@ -243,6 +243,30 @@ impl Image {
         };
     }
 
+    /// Records a copy of tightly packed texels from `buffer` into mip 0,
+    /// layer 0 of the whole image, which must be in `TransferDst` already.
+    pub fn copy_from(&self, cb: vk::CommandBuffer, buffer: &Buffer) {
+        let copy = vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: self.aspect,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D { width: self.desc.width, height: self.desc.height, depth: 1 });
+        // SAFETY: `cb` is recording outside a render pass; the caller put
+        // the image in TRANSFER_DST_OPTIMAL.
+        unsafe {
+            self.gpu.device.cmd_copy_buffer_to_image(
+                cb,
+                buffer.handle,
+                self.handle,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[copy],
+            )
+        };
+    }
+
     /// Declares the state the image was left in by commands recorded outside
     /// `transition` (the mip chain blits of a texture upload).
     pub fn assume_state(&self, access: Access) {
