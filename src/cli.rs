@@ -1,7 +1,7 @@
 //! The command line (SPEC §1). Every flag lists its default in --help.
 use crate::passes::gather::GatherWeights;
 use crate::passes::splat::SplatDraws;
-use crate::passes::vpl_select::{PositionFormat, VplSampling};
+use crate::passes::vpl_select::{PositionFormat, VplDiscArea, VplSampling};
 use crate::passes::Precision;
 use crate::{Error, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -153,6 +153,9 @@ pub struct RenderArgs {
     /// SII: format of the VPL positions texture (auto: R16G16_SFLOAT where it addresses every RSM texel, else R32G32_SFLOAT).
     #[arg(long, value_enum, default_value = "auto")]
     pub vpl_positions: PositionFormat,
+    /// SII: the kernel's disc k·area for a VPL carrying w texels' flux: represented (w·A_p, bounded) or texel (A_p, unbiased, brighter near receivers).
+    #[arg(long, value_enum, default_value = "represented")]
+    pub vpl_disc_area: VplDiscArea,
     /// SII: one instanced draw for all splats, or one draw call per VPL.
     #[arg(long, value_enum, default_value = "instanced")]
     pub splat_draws: SplatDraws,

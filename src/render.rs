@@ -4,7 +4,7 @@ use crate::cli::Technique;
 use crate::cli::{Exposure, RenderArgs};
 use crate::output::{write_exr, write_json, write_png};
 use crate::passes::rsm::{RSM_NORMAL_FORMAT, RSM_POSITION_FORMAT};
-use crate::passes::vpl_select::VplSampling;
+use crate::passes::vpl_select::{VplDiscArea, VplSampling};
 use crate::renderer::{
     Outputs, Renderer, RsmReadback, Settings, VplReadback, ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT,
     NORMAL_FORMAT, POSITION_FORMAT,
@@ -159,6 +159,7 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
         upsample_plane_tolerance: args.upsample_plane_tolerance,
         vpl_sampling: args.vpl_sampling,
         vpl_positions: args.vpl_positions,
+        vpl_disc_area: args.vpl_disc_area,
         splat_draws: args.splat_draws,
         splat_threshold: args.splat_threshold,
         splat_depth_test: args.splat_depth_test,
@@ -209,7 +210,7 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
             "rsm_texel_measure": u.rsm[0],
             "rsm_texel_measure_unit": if matches!(light, Light::Directional { .. }) { "m² perpendicular to the light" } else { "m² on the plane at 1 m along the layer's axis (Ω = measure·cos³θ sr)" },
             "rsm_flux_unit_w": u.rsm[1],
-            "vpl_kernel": if settings.technique == Technique::Sii { "w·Φ·max(0,cosθp)·max(0,cosθx) / (π·max(d², d_min²) + k·w·A_patch), w the VPL's weight" } else { "Φ·max(0,cosθp)·max(0,cosθx) / (π·max(d², d_min²) + k·A_patch)" },
+            "vpl_kernel": if settings.technique == Technique::Sii && settings.vpl_disc_area == VplDiscArea::Represented { "w·Φ·max(0,cosθp)·max(0,cosθx) / (π·max(d², d_min²) + k·w·A_patch), w the VPL's weight" } else if settings.technique == Technique::Sii { "w·Φ·max(0,cosθp)·max(0,cosθx) / (π·max(d², d_min²) + k·A_patch), w the VPL's weight" } else { "Φ·max(0,cosθp)·max(0,cosθx) / (π·max(d², d_min²) + k·A_patch)" },
             "vpl_disc_scale_k": settings.vpl_disc_scale,
             "vpl_patch_area": "texel footprint / max(cos(light, normal), 0.01), in rsm.position.w",
             "vpl_min_distance_m": settings.vpl_min_distance * diagonal,
@@ -237,6 +238,7 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
                     VplSampling::Grid => "uniform over the RSM atlas (layers stacked), the texel under each of N grid cells; weight = the cell's area in texels",
                     VplSampling::Importance => "∝ the texel's largest flux channel, by hierarchical warping of the grid; weight = cell measure × S / L_p",
                 },
+                "vpl_disc_area": settings.vpl_disc_area,
                 "vpl_positions_format": if renderer.vpl_half_positions() { "R16G16_SFLOAT" } else { "R32G32_SFLOAT" },
                 "splat_draws": settings.splat_draws,
                 "splat_threshold": settings.splat_threshold,

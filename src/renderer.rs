@@ -9,7 +9,7 @@ use crate::passes::gather::{self, GatherWeights};
 use crate::passes::rsm::{RsmImages, RsmPass};
 use crate::passes::splat::{SplatDraws, SplatPass};
 use crate::passes::upsample::{UpsampleInputs, UpsamplePass};
-use crate::passes::vpl_select::{PositionFormat, VplSampling, VplSelectPass};
+use crate::passes::vpl_select::{PositionFormat, VplDiscArea, VplSampling, VplSelectPass};
 use crate::passes::{self, fullscreen::FullscreenPass, gbuffer::GBufferPass, shadow::ShadowPass, Precision, Samplers};
 use crate::scene::{Camera, Light, Scene};
 use crate::view;
@@ -72,6 +72,8 @@ pub struct Settings {
     pub vpl_sampling: VplSampling,
     /// Format of SII's VPL positions texture.
     pub vpl_positions: PositionFormat,
+    /// The disc SII's kernel spreads a selected VPL over.
+    pub vpl_disc_area: VplDiscArea,
     /// One instanced draw of all splats, or one draw per VPL.
     pub splat_draws: SplatDraws,
     /// t: a splat covers its VPL's lobe where the VPL adds at least t × its
@@ -113,6 +115,7 @@ impl Default for Settings {
             upsample_plane_tolerance: 0.02,
             vpl_sampling: VplSampling::Importance,
             vpl_positions: PositionFormat::Auto,
+            vpl_disc_area: VplDiscArea::Represented,
             splat_draws: SplatDraws::Instanced,
             splat_threshold: 0.1,
             splat_depth_test: true,
@@ -296,7 +299,7 @@ pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Setting
         gather: [s.vpls as f32, s.rsm_radius_texels(), weights, estimator],
         upsample: [s.upsample_normal_cos, s.upsample_plane_tolerance, 0.0, 0.0],
         indirect_sizes: [s.indirect_width, s.indirect_height, s.rsm_width, s.rsm_height],
-        splat: [s.splat_threshold, scene.surface_area() as f32, 0.0, 0.0],
+        splat: [s.splat_threshold, scene.surface_area() as f32, (s.vpl_disc_area == VplDiscArea::Texel) as u32 as f32, 0.0],
     }
 }
 

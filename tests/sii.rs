@@ -315,3 +315,32 @@ fn sii_stages_are_timed_in_order() {
     assert_eq!(p["splat_draws"], "instanced");
     assert!(p["vpl_total_flux_w"].as_f64().unwrap() > 0.0);
 }
+
+#[test]
+fn the_represented_disc_is_bounded_and_the_texel_disc_unbiased() {
+    // Energy against exhaustive (importance, 64 VPLs, unbounded splats):
+    // the texel disc is the exhaustive kernel, so only sampling noise
+    // remains (measured −0.2%); the represented disc spreads a VPL over the
+    // w texels it stands for, and is biased low near VPLs (measured −3.3%).
+    let sizes = ["--size", "80x64", "--indirect-size", "80x64", "--rsm-size", "80x48"];
+    let energy = |r: &RenderRun| r.outputs.indirect.iter().map(|&v| v as f64).sum::<f64>();
+    let reference = energy(&render("cornell", "exhaustive", &sizes, false));
+    let ratio = |disc: &str| {
+        let args = [&sizes[..], &["--vpls", "64", "--splat-threshold", "0", "--vpl-disc-area", disc]].concat();
+        energy(&render("cornell", "sii", &args, false)) / reference - 1.0
+    };
+    let (texel, represented) = (ratio("texel"), ratio("represented"));
+    eprintln!("energy bias: texel {texel:+e}, represented {represented:+e}");
+    assert!(texel.abs() < 0.01, "texel disc: energy off by {texel}");
+    assert!((-0.05..-0.01).contains(&represented), "represented disc: energy off by {represented}");
+    // The grazing sun on the corner with 64 grid VPLs: the represented disc
+    // stays under the physical bound ρE/2 = 0.4 that the texel disc breaks.
+    let grazing = ["--sun=-1,-0.01,0:1", "--size", "48x32", "--indirect-size", "24x16", "--rsm-size", "48x48", "--vpls", "64"];
+    let max = |disc: &str| {
+        let args = [&grazing[..], &["--vpl-sampling", "grid", "--vpl-disc-area", disc]].concat();
+        render("corner", "sii", &args, false).outputs.indirect.iter().cloned().fold(0.0f32, f32::max)
+    };
+    let (texel, represented) = (max("texel"), max("represented"));
+    eprintln!("grazing sun maximum: texel {texel}, represented {represented}");
+    assert!(represented <= 0.4 && texel > 0.4, "represented {represented}, texel {texel} (bound 0.4)");
+}

@@ -48,7 +48,8 @@ layout(set = 0, binding = 0, std140) uniform FrameUniforms {
     // xy: indirect buffer size; zw: RSM size.
     uvec4 indirect_sizes;
     // x: splat threshold t (0: unbounded splats; see sii.glsl); y: the
-    //    scene's surface area (m²); zw: unused.
+    //    scene's surface area (m²); z: SII's VPL disc (0: the area a VPL
+    //    stands for, 1: its texel's); w: unused.
     vec4 splat;
 } frame;
 

@@ -32,6 +32,20 @@ pub enum VplSampling {
     Importance,
 }
 
+/// The disc a selected VPL's kernel spreads it over (`--vpl-disc-area`):
+/// k × this area in the denominator of Φ cos cos / (π d² + k·area).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VplDiscArea {
+    /// w·A_p: the area of the w texels the VPL stands for. Bounded near the
+    /// receiver as the texels are (no VPL brighter than its texel's disc),
+    /// biased low within about √(k·w·A_p) of a VPL.
+    Represented,
+    /// A_p: the texel's own patch, as the exhaustive sum. Unbiased, but a VPL
+    /// carrying w texels' flux next to a receiver is w times too bright there.
+    Texel,
+}
+
 /// The format of the VPL positions texture (`--vpl-positions`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
