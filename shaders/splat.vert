@@ -25,14 +25,17 @@ void main() {
         gl_Position = NOTHING;
         return;
     }
-    float r = sqrt(v.radius2);
-    // Unbounded (or a lobe far larger than the scene): every pixel, at the
-    // far plane (passing any depth test).
-    if (!sii_bounded() || !(r < 1e3 * frame.params.y)) {
+    // 1.001: the stored half-float normal's length is 1 ± 2.4·10⁻⁴, and the
+    // lobe test's tip reaches R·√|n|; the box is built on the unit normal.
+    float r = 1.001 * sqrt(v.radius2);
+    // Unbounded (or a lobe far larger than the scene, or the whole buffer
+    // asked for with --splat-coverage screen): every pixel, at the far plane
+    // (passing any depth test).
+    if (!sii_bounded() || !(r < 1e3 * frame.params.y) || frame.splat.w > 0.5) {
         gl_Position = vec4(at * 2.0 - 1.0, 1.0, 1.0);
         return;
     }
-    vec3 n = v.normal;
+    vec3 n = normalize(v.normal);
     // A tangent frame (Duff et al. 2017).
     float sign_z = n.z >= 0.0 ? 1.0 : -1.0;
     float a = -1.0 / (sign_z + n.z);

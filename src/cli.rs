@@ -1,6 +1,6 @@
 //! The command line (SPEC §1). Every flag lists its default in --help.
 use crate::passes::gather::GatherWeights;
-use crate::passes::splat::SplatDraws;
+use crate::passes::splat::{SplatCoverage, SplatDraws};
 use crate::passes::vpl_select::{PositionFormat, VplDiscArea, VplSampling};
 use crate::passes::Precision;
 use crate::{Error, Result};
@@ -165,6 +165,9 @@ pub struct RenderArgs {
     /// SII: depth-test bounded splats against the receivers (true or false; unbounded splats never are).
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     pub splat_depth_test: bool,
+    /// SII: what a bounded splat covers: its lobe's screen rectangle, or the whole buffer (the same image; for measuring what the bound saves).
+    #[arg(long, value_enum, default_value = "lobe")]
+    pub splat_coverage: SplatCoverage,
     /// Interleaving pattern NxM (N columns by M rows); 1x1 is not interleaved.
     #[arg(long, default_value = "1x1", value_parser = parse_pattern)]
     pub pattern: (u32, u32),

@@ -163,6 +163,7 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
         splat_draws: args.splat_draws,
         splat_threshold: args.splat_threshold,
         splat_depth_test: args.splat_depth_test,
+        splat_coverage: args.splat_coverage,
         exposure: if let Exposure::Fixed(e) = args.exposure { e } else { 1.0 },
         shadow_normal_offset: args.shadow_normal_offset,
         ..Settings::default()
@@ -246,6 +247,7 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
                 "splat_shape": "screen rectangle over the lobe's box [-0.621R,0.621R]²×[0,R] in the VPL's frame, padded by one output pixel",
                 // Unbounded splats lie at the far plane: no depth test can drop one.
                 "splat_depth_test": settings.splat_depth_test && settings.splat_threshold > 0.0,
+                "splat_coverage": settings.splat_coverage,
                 "scene_surface_area_m2": u.splat[1],
             })
         } else {

@@ -7,7 +7,7 @@ use crate::gpu_types::{FrameUniforms, ESTIMATOR_EXHAUSTIVE, ESTIMATOR_GATHER, LI
 use crate::passes::exhaustive::ExhaustivePass;
 use crate::passes::gather::{self, GatherWeights};
 use crate::passes::rsm::{RsmImages, RsmPass};
-use crate::passes::splat::{SplatDraws, SplatPass};
+use crate::passes::splat::{SplatCoverage, SplatDraws, SplatPass};
 use crate::passes::upsample::{UpsampleInputs, UpsamplePass};
 use crate::passes::vpl_select::{PositionFormat, VplDiscArea, VplSampling, VplSelectPass};
 use crate::passes::{self, fullscreen::FullscreenPass, gbuffer::GBufferPass, shadow::ShadowPass, Precision, Samplers};
@@ -83,6 +83,8 @@ pub struct Settings {
     /// Depth-test bounded splats against the receivers (`splat_depth`);
     /// unbounded splats (threshold 0) never are.
     pub splat_depth_test: bool,
+    /// What a bounded splat's geometry covers (the image is the same).
+    pub splat_coverage: SplatCoverage,
     /// Multiplier on outgoing radiance before the tone map.
     pub exposure: f32,
     /// Shadow lookup offset along the normal, in shadow-map texels.
@@ -119,6 +121,7 @@ impl Default for Settings {
             splat_draws: SplatDraws::Instanced,
             splat_threshold: 0.1,
             splat_depth_test: true,
+            splat_coverage: SplatCoverage::Lobe,
             exposure: 1.0,
             shadow_normal_offset: 1.5,
             direct_min_distance: 1e-4,
@@ -299,7 +302,12 @@ pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Setting
         gather: [s.vpls as f32, s.rsm_radius_texels(), weights, estimator],
         upsample: [s.upsample_normal_cos, s.upsample_plane_tolerance, 0.0, 0.0],
         indirect_sizes: [s.indirect_width, s.indirect_height, s.rsm_width, s.rsm_height],
-        splat: [s.splat_threshold, scene.surface_area() as f32, (s.vpl_disc_area == VplDiscArea::Texel) as u32 as f32, 0.0],
+        splat: [
+            s.splat_threshold,
+            scene.surface_area() as f32,
+            (s.vpl_disc_area == VplDiscArea::Texel) as u32 as f32,
+            (s.splat_coverage == SplatCoverage::Screen) as u32 as f32,
+        ],
     }
 }
 

@@ -243,6 +243,62 @@ fn draw_modes_and_the_depth_test_change_the_work_not_the_image() {
 }
 
 #[test]
+fn bounded_splats_cover_their_lobes() {
+    // The rectangles give the image that full-buffer splats give (the
+    // fragment shader tests each lobe either way): bit for bit, at several
+    // thresholds, indirect sizes, with and without the depth test, from a
+    // camera inside the Cornell box and from one close to the corner line.
+    let cases: [(&str, &[&str]); 6] = [
+        ("cornell", &["--splat-threshold", "1", "--indirect-size", "64x48"]),
+        ("cornell", &["--splat-threshold", "10", "--indirect-size", "21x16"]),
+        ("cornell", &["--splat-threshold", "100", "--indirect-size", "37x23", "--splat-depth-test", "false"]),
+        ("cornell", &["--splat-threshold", "10", "--indirect-size", "64x48", "--camera", "0.28,0.27,0.2:0.1,0.05,0.5:80"]),
+        ("corner", &["--splat-threshold", "10", "--indirect-size", "32x24", "--camera", "0.1,0.04,0.3:0,0,0.6:70"]),
+        ("corner", &["--splat-threshold", "3", "--indirect-size", "64x48", "--point", "0.5,0.3,0.5:1"]),
+    ];
+    for (scene, extra) in cases {
+        let run = |coverage: &str| {
+            let args = [&["--size", "64x48", "--rsm-size", "48x32", "--vpls", "256", "--splat-coverage", coverage][..], extra];
+            render(scene, "sii", &args.concat(), false)
+        };
+        let (lobe, screen) = (run("lobe"), run("screen"));
+        let lit = screen.outputs.indirect.iter().filter(|&&v| v > 0.0).count();
+        assert!(lit > 150, "{scene} {extra:?}: only {lit} lit values");
+        assert!(lobe.outputs.indirect == screen.outputs.indirect, "{scene} {extra:?}: the rectangles miss lit pixels");
+        if let (Some(l), Some(s)) = (splat_fragments(&lobe), splat_fragments(&screen)) {
+            assert!(l < s, "{scene} {extra:?}: rectangles shade {l} fragments, the whole buffer {s}");
+        }
+    }
+}
+
+#[test]
+fn half_float_positions_address_every_texel_of_a_tall_atlas() {
+    // A point light's six 4×341 faces stacked: 2046 atlas rows, each VPL its own texel.
+    let args = [
+        "--point",
+        "0.5,0.3,0.5:1",
+        "--size",
+        "16x16",
+        "--indirect-size",
+        "16x16",
+        "--rsm-size",
+        "4x341",
+        "--vpls",
+        "8184",
+        "--vpl-sampling",
+        "grid",
+        "--vpl-positions",
+        "f16",
+    ];
+    let run = render("corner", "sii", &args, true);
+    assert_eq!(run.parameters["indirect"]["vpl_positions_format"], "R16G16_SFLOAT");
+    for (i, texel) in run.vpls.as_ref().unwrap().texels.iter().enumerate() {
+        let (s, row) = (i as u32 % 4, i as u32 / 4);
+        assert_eq!(*texel, [s, row % 341, row / 341], "VPL {i}");
+    }
+}
+
+#[test]
 fn half_float_positions_address_every_texel_of_a_2048_wide_map() {
     // Every texel of a 2048×4 RSM as its own VPL, positions in R16G16_SFLOAT.
     let args = [

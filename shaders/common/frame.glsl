@@ -49,7 +49,8 @@ layout(set = 0, binding = 0, std140) uniform FrameUniforms {
     uvec4 indirect_sizes;
     // x: splat threshold t (0: unbounded splats; see sii.glsl); y: the
     //    scene's surface area (m²); z: SII's VPL disc (0: the area a VPL
-    //    stands for, 1: its texel's); w: unused.
+    //    stands for, 1: its texel's); w: 1 draws every bounded splat over
+    //    the whole buffer (its lobe test unchanged: the same image).
     vec4 splat;
 } frame;
 

@@ -19,10 +19,10 @@ layout(set = 1, binding = 9, std430) readonly buffer VplWeights {
 struct Vpl {
     vec3 position;
     // The area of the kernel's disc (k times it): the area the VPL stands
-    // for, w_i·A_p (A_p its texel's patch area), so that a VPL carrying w_i
-    // texels' flux stays bounded near the receiver as its texel is; or A_p
-    // alone (frame.splat.z = 1), unbiased. With every texel selected w_i = 1
-    // and both are the exhaustive kernel.
+    // for, max(w_i, 1)·A_p (A_p its texel's patch area), so that a VPL
+    // carrying w_i texels' flux stays bounded near the receiver as its texel
+    // is; or A_p alone (frame.splat.z = 1), unbiased. With every texel
+    // selected w_i = 1 and both are the exhaustive kernel.
     float area;
     vec3 normal;
     // w_i Φ_p in W.
@@ -56,7 +56,9 @@ Vpl sii_vpl(int i) {
     vec3 flux = texelFetch(rsm_flux, texel, 0).rgb * w;
     Vpl v;
     v.position = position.xyz;
-    v.area = frame.splat.z > 0.5 ? position.w : position.w * w;
+    // max(w, 1): a texel chosen about 1/w times (w < 1) is spread over its
+    // own patch, not less, so that the copies add up to its exhaustive term.
+    v.area = frame.splat.z > 0.5 ? position.w : position.w * max(w, 1.0);
     v.normal = texelFetch(rsm_normal, texel, 0).xyz;
     v.flux = flux * frame.rsm.y;
     float peak = max(flux.r, max(flux.g, flux.b));

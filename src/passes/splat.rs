@@ -30,6 +30,18 @@ pub enum SplatDraws {
     PerVpl,
 }
 
+/// What a bounded splat's geometry covers (`--splat-coverage`). The image
+/// is the same either way (the fragment shader tests the lobe); `screen`
+/// measures what the bound saves, and checks that it covers the lobe.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SplatCoverage {
+    /// The screen rectangle over the lobe's box, at its far depth.
+    Lobe,
+    /// The whole buffer, at the far plane.
+    Screen,
+}
+
 /// Vertices of one splat: a rectangle as two triangles.
 const SPLAT_VERTICES: u32 = 6;
 
