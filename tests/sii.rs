@@ -87,7 +87,9 @@ fn importance_warping_shares_samples_as_the_flux() {
         assert!((n_left - expected).abs() <= n_half / 32.0 + 1e-9, "rows {t0}..{t1}: left {n_left} vs {expected}");
     }
     // Each sample is the texel's flux over its probability: with equal
-    // cells every VPL carries S/N, and the weights sum to S over the flux.
+    // cells every VPL carries S/N, and the weights sum to S over the flux
+    // (this catches a weight computed from another texel than the one
+    // stored, or from a hierarchy that disagrees with the RSM).
     let mut sum = 0.0;
     for (p, w) in vpls.texels.iter().zip(&vpls.weights) {
         let l = flux(p[0], p[1]);
