@@ -274,54 +274,22 @@ fn bounded_splats_cover_their_lobes() {
 }
 
 #[test]
-fn half_float_positions_address_every_texel_of_a_tall_atlas() {
-    // A point light's six 4×341 faces stacked: 2046 atlas rows, each VPL its own texel.
-    let args = [
-        "--point",
-        "0.5,0.3,0.5:1",
-        "--size",
-        "16x16",
-        "--indirect-size",
-        "16x16",
-        "--rsm-size",
-        "4x341",
-        "--vpls",
-        "8184",
-        "--vpl-sampling",
-        "grid",
-        "--vpl-positions",
-        "f16",
-    ];
-    let run = render("corner", "sii", &args, true);
-    assert_eq!(run.parameters["indirect"]["vpl_positions_format"], "R16G16_SFLOAT");
-    for (i, texel) in run.vpls.as_ref().unwrap().texels.iter().enumerate() {
-        let (s, row) = (i as u32 % 4, i as u32 / 4);
-        assert_eq!(*texel, [s, row % 341, row / 341], "VPL {i}");
-    }
-}
-
-#[test]
-fn half_float_positions_address_every_texel_of_a_2048_wide_map() {
-    // Every texel of a 2048×4 RSM as its own VPL, positions in R16G16_SFLOAT.
-    let args = [
-        "--size",
-        "16x16",
-        "--indirect-size",
-        "16x16",
-        "--rsm-size",
-        "2048x4",
-        "--vpls",
-        "8192",
-        "--vpl-sampling",
-        "grid",
-        "--vpl-positions",
-        "f16",
-    ];
-    let run = render("corner", "sii", &args, true);
-    assert_eq!(run.parameters["indirect"]["vpl_positions_format"], "R16G16_SFLOAT");
-    let vpls = run.vpls.as_ref().unwrap();
-    for (i, texel) in vpls.texels.iter().enumerate() {
-        assert_eq!(*texel, [i as u32 % 2048, i as u32 / 2048, 0], "VPL {i}");
+fn half_float_positions_address_every_texel_of_2048_wide_and_tall_atlases() {
+    // Every texel as its own VPL, positions in R16G16_SFLOAT: a 2048×4 RSM,
+    // and a point light's six 4×341 faces stacked into 2046 atlas rows.
+    for (rsm, (w, h), light) in [("2048x4", (2048, 4), &[][..]), ("4x341", (4, 341), &["--point", "0.5,0.3,0.5:1"][..])] {
+        let count = (w * h * if light.is_empty() { 1 } else { 6 }).to_string();
+        let args = [
+            &["--size", "16x16", "--indirect-size", "16x16", "--rsm-size", rsm, "--vpls", &count][..],
+            &["--vpl-sampling", "grid", "--vpl-positions", "f16"],
+            light,
+        ];
+        let run = render("corner", "sii", &args.concat(), true);
+        assert_eq!(run.parameters["indirect"]["vpl_positions_format"], "R16G16_SFLOAT");
+        for (i, texel) in run.vpls.as_ref().unwrap().texels.iter().enumerate() {
+            let (s, row) = (i as u32 % w, i as u32 / w);
+            assert_eq!(*texel, [s, row % h, row / h], "{rsm}: VPL {i}");
+        }
     }
 }
 
