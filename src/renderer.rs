@@ -77,8 +77,8 @@ pub struct Settings {
     /// One instanced draw of all splats, or one draw per VPL.
     pub splat_draws: SplatDraws,
     /// t: a splat covers its VPL's lobe where the VPL adds at least t × its
-    /// share (1/N) of the bounce's mean irradiance over the scene's surface;
-    /// 0 draws every splat over the whole buffer (unbounded).
+    /// share (1/N) of the bounce's mean exitance over the scene's surface
+    /// (τ = t·S/(N·A_scene)); 0 draws every splat over the whole buffer.
     pub splat_threshold: f32,
     /// Depth-test bounded splats against the receivers (`splat_depth`);
     /// unbounded splats (threshold 0) never are.
@@ -771,6 +771,7 @@ impl Renderer {
             flux: rgba(r.flux.desc.format, &bytes[2]).iter().map(|c| [c[0] * unit, c[1] * unit, c[2] * unit]).collect(),
         }))
     }
+
     /// Whether SII's VPL positions are half floats (false for other techniques).
     pub fn vpl_half_positions(&self) -> bool {
         matches!(&self.indirect_passes, Some(Indirect { estimator: Estimator::Splat(sii), .. }) if sii.select.half_positions())
@@ -794,6 +795,7 @@ impl Renderer {
             use avk::{AccessFlags as A, PipelineStageFlags as S};
             crate::vk::memory_barrier(&gpu.device, cb, (S::ALL_COMMANDS, A::SHADER_WRITE), (S::TRANSFER, A::TRANSFER_READ));
             let region = avk::BufferCopy { src_offset: 0, dst_offset: 0, size: weights.size };
+            // SAFETY: `cb` is recording outside a render pass; both buffers hold `weights.size` bytes.
             unsafe { gpu.device.cmd_copy_buffer(cb, weights.handle, readback.handle, &[region]) };
             crate::vk::memory_barrier(&gpu.device, cb, (S::TRANSFER, A::TRANSFER_WRITE), (S::HOST, A::HOST_READ));
         })?;
