@@ -46,9 +46,8 @@ bool sii_bounded() {
     return frame.splat.x > 0.0;
 }
 
-// VPL i, read from the RSM. τ = t · S Φ_unit / (N · A_scene): t times the
-// mean irradiance the bounce would cause spread over the scene's surface,
-// per VPL. Then R² = w_i max(Φ_p) / (π τ) = w_i max(Φ_p) N A_scene / (π t S).
+// VPL i, read from the RSM. τ = t · S Φ_unit / (N · A_scene): t times one
+// VPL's share of the bounce's mean exitance over the scene's surface. Then R² = w_i max(Φ_p) / (π τ) = w_i max(Φ_p) N A_scene / (π t S).
 Vpl sii_vpl(int i) {
     ivec3 texel = vpl_atlas_texel(texelFetch(vpl_positions, i, 0).xy);
     float w = vpl_weights.weight[i];
