@@ -126,17 +126,6 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
                 args.vpls, args.rsm_radius, args.rsm_weights, args.rsm_offsets, args.rsm_flux
             );
         }
-        if args.technique == Technique::Sii {
-            println!(
-                "sii: {} VPLs by {:?} sampling, {:?} draws, splat threshold {}{}, {:?} flux",
-                args.vpls,
-                args.vpl_sampling,
-                args.splat_draws,
-                args.splat_threshold,
-                if args.splat_depth_test { ", depth-tested" } else { "" },
-                args.rsm_flux
-            );
-        }
     }
     let settings = Settings {
         technique: args.technique,
@@ -168,6 +157,17 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
         shadow_normal_offset: args.shadow_normal_offset,
         ..Settings::default()
     };
+    if !quiet && settings.technique == Technique::Sii {
+        println!(
+            "sii: {} VPLs by {:?} sampling, {:?} draws, splat threshold {}{}, {:?} flux",
+            settings.vpls,
+            settings.vpl_sampling,
+            settings.splat_draws,
+            settings.splat_threshold,
+            if settings.splat_depth_tested() { ", depth-tested" } else { "" },
+            settings.flux_precision
+        );
+    }
     let diagonal = scene.bounds.diagonal();
     let parameters = json!({
         "scene": args.scene,
@@ -245,16 +245,15 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
                 "splat_threshold": settings.splat_threshold,
                 "splat_cut": "a bounded splat drops its VPL where w·max(Φ)·cosθp/(π d²) < τ = t·S/(N·A_scene), t = splat_threshold",
                 "splat_shape": "screen rectangle over the lobe's box [-0.621R,0.621R]²×[0,R] in the VPL's frame, padded by one output pixel",
-                // Unbounded splats lie at the far plane: no depth test can drop one.
-                "splat_depth_test": settings.splat_depth_test && settings.splat_threshold > 0.0,
+                "splat_depth_test": settings.splat_depth_tested(),
                 "splat_coverage": settings.splat_coverage,
                 "scene_surface_area_m2": u.splat[1],
             })
         } else {
             json!({})
         };
-        if let (Some(dst), Some(src)) = (parameters["indirect"].as_object_mut(), technique_keys.as_object()) {
-            dst.extend(src.clone());
+        if let (Some(dst), serde_json::Value::Object(src)) = (parameters["indirect"].as_object_mut(), technique_keys) {
+            dst.extend(src);
         }
     }
     let measured = renderer.render(frames, warmup)?;

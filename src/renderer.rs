@@ -165,6 +165,12 @@ impl Settings {
         }
     }
 
+    /// Whether SII's splats are depth-tested: asked for, and bounded
+    /// (unbounded splats lie at the far plane, where no test drops one).
+    pub fn splat_depth_tested(&self) -> bool {
+        self.splat_depth_test && self.splat_threshold > 0.0
+    }
+
     /// r_max in RSM texels.
     pub fn rsm_radius_texels(&self) -> f32 {
         self.rsm_radius * (self.rsm_width as f32).hypot(self.rsm_height as f32)
@@ -881,7 +887,7 @@ impl Indirect {
                     &select.weights,
                     s.vpls,
                     s.splat_draws,
-                    s.splat_depth_test && s.splat_threshold > 0.0,
+                    s.splat_depth_tested(),
                 )?;
                 Estimator::Splat(Box::new(Sii { select, splat }))
             }
