@@ -5,6 +5,7 @@ pub mod error;
 pub mod frame;
 pub mod gpu_scene;
 pub mod gpu_types;
+pub mod interleave;
 pub mod metrics;
 pub mod output;
 pub mod passes;
