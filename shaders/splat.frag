@@ -10,7 +10,7 @@ layout(location = 2) flat in vec4 in_flux;
 layout(location = 0) out vec4 out_indirect;
 
 void main() {
-    ivec2 src = indirect_source_pixel(ivec2(gl_FragCoord.xy));
+    ivec2 src = receiver_pixel(ivec2(gl_FragCoord.xy));
     vec4 normal = texelFetch(gbuffer_normal, src, 0);
     if (normal.w == 0.0) {
         out_indirect = vec4(0.0);

@@ -5,7 +5,10 @@
 // pixels behind it. The lobe d ≤ R √cosθ_p fits the box
 // [−0.621R, 0.621R]² × [0, R] in the VPL's frame (its widest point,
 // R·√cosθ·sinθ, is (1/3)^¼·√(2/3)·R = 0.6204R at cos²θ = 1/3).
+// Interleaved, each sub-buffer's draw is its subset's instances, through
+// a viewport that maps the whole view into the sub-buffer's tile.
 #include "sii.glsl"
+#include "subset.glsl"
 
 layout(location = 0) flat out vec4 out_position;
 layout(location = 1) flat out vec3 out_normal;
@@ -18,7 +21,9 @@ void main() {
     Vpl v = sii_vpl(gl_InstanceIndex);
     out_position = vec4(v.position, v.area);
     out_normal = v.normal;
-    out_flux = vec4(v.flux, v.radius2);
+    // The subset's scale weights the VPL, not its lobe: R, set by τ, stays
+    // the full estimate's (each of the subset's VPLs is one of N/scale).
+    out_flux = vec4(v.flux * subset.scale, v.radius2);
     int corner = gl_VertexIndex % 6;
     vec2 at = vec2(corner == 1 || corner == 2 || corner == 4 ? 1.0 : 0.0, corner >= 2 && corner != 3 ? 1.0 : 0.0);
     if (max(v.flux.r, max(v.flux.g, v.flux.b)) <= 0.0) {
@@ -70,8 +75,11 @@ void main() {
         hi = vec2(1.0);
     } else {
         // Each indirect pixel evaluates the output pixel under its centre,
-        // up to half an output pixel away: pad by a whole one.
+        // up to half an output pixel away: pad by a whole one; interleaved,
+        // by a whole tile pixel more, in case the device rounds the tile's
+        // fractional viewport.
         vec2 pad = 2.0 / vec2(frame.sizes.xy);
+        if (frame.interleave.z != 0u) pad += 2.0 * vec2(frame.interleave.xy) / vec2(frame.indirect_sizes.xy);
         lo = max(lo - pad, vec2(-1.0));
         hi = min(hi + pad, vec2(1.0));
         if (any(greaterThan(lo, hi))) {

@@ -4,7 +4,7 @@
 #include "vpl.glsl"
 
 void main() {
-    ivec2 src = indirect_source_pixel(ivec2(gl_FragCoord.xy));
+    ivec2 src = receiver_pixel(ivec2(gl_FragCoord.xy));
     if (texelFetch(gbuffer_normal, src, 0).w == 0.0) {
         gl_FragDepth = 1.0;
         return;

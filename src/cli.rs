@@ -1,4 +1,5 @@
 //! The command line (SPEC §1). Every flag lists its default in --help.
+use crate::interleave::{InterleaveStages, SplitMethod, SubsetWeights, VplAssign};
 use crate::passes::gather::GatherWeights;
 use crate::passes::splat::{SplatCoverage, SplatDraws};
 use crate::passes::vpl_select::{PositionFormat, VplDiscArea, VplSampling};
@@ -168,9 +169,24 @@ pub struct RenderArgs {
     /// SII: what a bounded splat covers: its lobe's screen rectangle, or the whole buffer (the same image; for measuring what the bound saves).
     #[arg(long, value_enum, default_value = "lobe")]
     pub splat_coverage: SplatCoverage,
-    /// Interleaving pattern NxM (N columns by M rows); 1x1 is not interleaved.
+    /// Interleaving pattern NxM (N columns by M rows); 1x1 is not interleaved (rsm, sii).
     #[arg(long, default_value = "1x1", value_parser = parse_pattern)]
     pub pattern: (u32, u32),
+    /// Interleaving: how the G-buffer is split and the lit buffer merged: remap (two lookup-texture passes, as the thesis) or direct (one compute pass).
+    #[arg(long, value_enum, default_value = "direct")]
+    pub split: SplitMethod,
+    /// Interleaving: which VPLs (SII) or gather samples (RSM) light each sub-buffer.
+    #[arg(long, value_enum, default_value = "strided")]
+    pub vpl_assign: VplAssign,
+    /// Interleaving: a subset's VPLs weigh N_vpl/|subset| times their full-estimate weight (scaled), or the same (unscaled, the thesis' SII).
+    #[arg(long, value_enum, default_value = "scaled")]
+    pub subset_weights: SubsetWeights,
+    /// Interleaving: run its stages for patterns other than 1x1 (auto), or always (1x1 too: their fixed cost; the same image).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub interleave: InterleaveStages,
+    /// Interleaving: σ of the geometry-aware blur, as a fraction of the pattern's size along each axis (truncated at 2σ).
+    #[arg(long, default_value_t = 0.5, value_parser = parse_positive_f32)]
+    pub blur_sigma: f32,
     /// Output resolution.
     #[arg(long, default_value = "1280x768", value_parser = parse_size)]
     pub size: (u32, u32),
@@ -239,11 +255,22 @@ impl RenderArgs {
         if !(-1.0..=1.0).contains(&self.upsample_normal_cos) {
             return Err(Error::arg("--upsample-normal-cos", format!("{} is not a cosine in [-1, 1]", self.upsample_normal_cos)));
         }
-        if self.pattern != (1, 1) {
-            return Err(Error::Unsupported(format!(
-                "--pattern {}x{}: interleaved sampling is not implemented yet (only 1x1 is); see the open issues",
-                self.pattern.0, self.pattern.1
-            )));
+        let interleaved = self.pattern != (1, 1) || self.interleave == InterleaveStages::Always;
+        if interleaved && !matches!(self.technique, Technique::Rsm | Technique::Sii) {
+            return Err(Error::arg(
+                "--pattern",
+                format!("{}x{}: only rsm and sii are interleaved, not {}", self.pattern.0, self.pattern.1, self.technique.name()),
+            ));
+        }
+        let sub_buffers = self.pattern.0 * self.pattern.1;
+        if interleaved && self.vpls < sub_buffers {
+            return Err(Error::arg(
+                "--vpls",
+                format!(
+                    "{} VPLs cannot light the {sub_buffers} sub-buffers of a {}x{} pattern (one at least each)",
+                    self.vpls, self.pattern.0, self.pattern.1
+                ),
+            ));
         }
         Ok(())
     }

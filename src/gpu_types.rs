@@ -22,6 +22,7 @@ pub struct FrameUniforms {
     pub upsample: [f32; 4],
     pub indirect_sizes: [u32; 4],
     pub splat: [f32; 4],
+    pub interleave: [u32; 4],
 }
 
 /// `MaterialPush` of shaders/gbuffer.frag.
@@ -89,6 +90,27 @@ pub struct SelectPush {
     /// 1: R16G16_SFLOAT positions, 0: R32G32_SFLOAT.
     pub half_positions: u32,
     pub _pad: [u32; 2],
+}
+
+/// `SubsetPush` of shaders/common/subset.glsl: the VPL slots a lighting
+/// draw uses and the scale of their weights.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct SubsetPush {
+    pub first: u32,
+    pub count: u32,
+    pub scale: f32,
+    pub _pad: u32,
+}
+
+/// `BlurPush` of shaders/blur.comp: the axis (one pixel along it), the
+/// radius in pixels and the Gaussian's σ.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct BlurPush {
+    pub step: [i32; 2],
+    pub radius: i32,
+    pub sigma: f32,
 }
 
 /// Indirect estimators, as `FrameUniforms::gather[3]` names them to shaders.

@@ -8,8 +8,10 @@
 //! (start_i + x/N, start_j + y/M). The sub-buffers tile a W×H buffer, so
 //! any W and H work; where N does not divide W the first W mod N columns of
 //! tiles are one pixel wider (partial blocks at the edges).
+use crate::gpu_types::SubsetPush;
 use crate::passes::gather::SplitMix64;
 use crate::{Error, Result};
+use ash::vk;
 
 /// How the G-buffer is split (`--split`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
@@ -242,6 +244,48 @@ impl Assignment {
             SubsetWeights::Scaled if len > 0.0 => self.order.len() as f32 / len,
             _ => 1.0,
         }
+    }
+}
+
+/// One draw of a lighting pass (gather or splat): where, and with which VPLs.
+#[derive(Clone, Copy, Debug)]
+pub struct LightingDraw {
+    pub viewport: vk::Viewport,
+    pub scissor: vk::Rect2D,
+    pub subset: SubsetPush,
+}
+
+/// The lighting draws of a `width`×`height` indirect buffer: one per
+/// sub-buffer of `layout` with its subset, or (None) one over the whole
+/// buffer with every VPL.
+pub fn lighting_draws(
+    layout: Option<&Layout>,
+    assignment: &Assignment,
+    weights: SubsetWeights,
+    width: u32,
+    height: u32,
+) -> Vec<LightingDraw> {
+    let draw = |rect: [u32; 4], viewport: [f32; 4], k: usize| {
+        let range = &assignment.subsets[k];
+        LightingDraw {
+            viewport: vk::Viewport {
+                x: viewport[0],
+                y: viewport[1],
+                width: viewport[2],
+                height: viewport[3],
+                min_depth: 0.0,
+                max_depth: 1.0,
+            },
+            scissor: vk::Rect2D {
+                offset: vk::Offset2D { x: rect[0] as i32, y: rect[1] as i32 },
+                extent: vk::Extent2D { width: rect[2], height: rect[3] },
+            },
+            subset: SubsetPush { first: range.start, count: range.len() as u32, scale: assignment.scale(k, weights), _pad: 0 },
+        }
+    };
+    match layout {
+        Some(l) => l.tiles().iter().map(|t| draw(t.rect, t.viewport, t.index as usize)).collect(),
+        None => vec![draw([0, 0, width, height], [0.0, 0.0, width as f32, height as f32], 0)],
     }
 }
 

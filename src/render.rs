@@ -153,6 +153,12 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
         splat_threshold: args.splat_threshold,
         splat_depth_test: args.splat_depth_test,
         splat_coverage: args.splat_coverage,
+        pattern: args.pattern,
+        interleave: args.interleave,
+        split: args.split,
+        vpl_assign: args.vpl_assign,
+        subset_weights: args.subset_weights,
+        blur_sigma: args.blur_sigma,
         exposure: if let Exposure::Fixed(e) = args.exposure { e } else { 1.0 },
         shadow_normal_offset: args.shadow_normal_offset,
         ..Settings::default()
@@ -166,6 +172,17 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
             settings.splat_threshold,
             if settings.splat_depth_tested() { ", depth-tested" } else { "" },
             settings.flux_precision
+        );
+    }
+    if !quiet && settings.interleaved() {
+        println!(
+            "interleave: pattern {}x{}, {:?} split, {:?} VPL assignment, {:?} subset weights, blur σ {} × the pattern",
+            settings.pattern.0,
+            settings.pattern.1,
+            settings.split,
+            settings.vpl_assign,
+            settings.subset_weights,
+            settings.blur_sigma
         );
     }
     let diagonal = scene.bounds.diagonal();
@@ -255,6 +272,7 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
         if let (Some(dst), serde_json::Value::Object(src)) = (parameters["indirect"].as_object_mut(), technique_keys) {
             dst.extend(src);
         }
+        parameters["interleave"] = interleave_json(&renderer);
     }
     let measured = renderer.render(frames, warmup)?;
     if args.exposure == Exposure::Auto {
@@ -290,6 +308,34 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
         camera,
         rsm,
         vpls,
+    })
+}
+
+/// timings.json's `interleave`: what the interleaving stages did (null when
+/// they did not run).
+fn interleave_json(renderer: &Renderer) -> serde_json::Value {
+    let s = &renderer.settings;
+    let Some(il) = renderer.interleave() else { return serde_json::Value::Null };
+    let (lookups, intermediates) = il.remap_memory();
+    let [(rx, sx), (ry, sy)] = il.blur.kernels();
+    let sizes: Vec<usize> = renderer.subsets().iter().map(|r| r.len()).collect();
+    json!({
+        "pattern": [s.pattern.0, s.pattern.1],
+        "sub_buffers": s.pattern.0 * s.pattern.1,
+        "stages": s.interleave,
+        "split": s.split,
+        "split_lookup_bytes": lookups,
+        "split_intermediate_bytes": intermediates,
+        "split_layout": "sub-buffer (i,j) holds the pixels x≡i mod N, y≡j mod M in order; tile i starts at i·⌊W/N⌋+min(i, W mod N)",
+        "split_region": if s.split == crate::interleave::SplitMethod::Remap { json!([il.layout.x.region(), il.layout.y.region()]) } else { serde_json::Value::Null },
+        "vpl_assign": s.vpl_assign,
+        "subset_weights": s.subset_weights,
+        "subset_sizes": { "min": sizes.iter().min(), "max": sizes.iter().max() },
+        "discontinuity": "another surface: normals apart by more than upsample_normal_cos, or either farther than upsample_plane_tolerance × its camera distance from the other's tangent plane; background; the buffer's edge",
+        "blur": "separable Gaussian, one pass per axis, walking out from each pixel until a discontinuity or the radius; normalised by the weights used",
+        "blur_sigma_fraction_of_pattern": s.blur_sigma,
+        "blur_radius_px": [rx, ry],
+        "blur_sigma_px": [sx, sy],
     })
 }
 

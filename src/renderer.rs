@@ -4,12 +4,16 @@ use crate::cli::Technique;
 use crate::frame::Recorder;
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::{FrameUniforms, ESTIMATOR_EXHAUSTIVE, ESTIMATOR_GATHER, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
+use crate::interleave::{self, Assignment, InterleaveStages, Layout, LightingDraw, SplitMethod, SubsetWeights, VplAssign};
+use crate::passes::blur::{self, BlurPass};
 use crate::passes::exhaustive::ExhaustivePass;
 use crate::passes::gather::{self, GatherWeights};
+use crate::passes::merge::MergePass;
 use crate::passes::rsm::{RsmImages, RsmPass};
 use crate::passes::splat::{SplatCoverage, SplatDraws, SplatPass};
+use crate::passes::split::SplitPass;
 use crate::passes::upsample::{UpsampleInputs, UpsamplePass};
-use crate::passes::vpl_select::{PositionFormat, VplDiscArea, VplSampling, VplSelectPass};
+use crate::passes::vpl_select::{self, PositionFormat, VplDiscArea, VplSampling, VplSelectPass};
 use crate::passes::{self, fullscreen::FullscreenPass, gbuffer::GBufferPass, shadow::ShadowPass, Precision, Samplers};
 use crate::scene::{Camera, Light, Scene};
 use crate::view;
@@ -85,6 +89,18 @@ pub struct Settings {
     pub splat_depth_test: bool,
     /// What a bounded splat's geometry covers (the image is the same).
     pub splat_coverage: SplatCoverage,
+    /// Interleaving pattern (N columns, M rows); 1x1 is not interleaved.
+    pub pattern: (u32, u32),
+    /// When the interleaving stages run (always: 1x1 too, to time them).
+    pub interleave: InterleaveStages,
+    /// How the G-buffer is split and the lit buffer merged.
+    pub split: SplitMethod,
+    /// Which VPLs (SII) or gather samples (RSM) light each sub-buffer.
+    pub vpl_assign: VplAssign,
+    /// What a subset's VPLs weigh.
+    pub subset_weights: SubsetWeights,
+    /// σ of the interleaving blur, as a fraction of the pattern's size along each axis.
+    pub blur_sigma: f32,
     /// Multiplier on outgoing radiance before the tone map.
     pub exposure: f32,
     /// Shadow lookup offset along the normal, in shadow-map texels.
@@ -122,6 +138,12 @@ impl Default for Settings {
             splat_threshold: 0.1,
             splat_depth_test: true,
             splat_coverage: SplatCoverage::Lobe,
+            pattern: (1, 1),
+            interleave: InterleaveStages::Auto,
+            split: SplitMethod::Direct,
+            vpl_assign: VplAssign::Strided,
+            subset_weights: SubsetWeights::Scaled,
+            blur_sigma: 0.5,
             exposure: 1.0,
             shadow_normal_offset: 1.5,
             direct_min_distance: 1e-4,
@@ -171,6 +193,12 @@ impl Settings {
         self.splat_depth_test && self.splat_threshold > 0.0
     }
 
+    /// Whether the indirect technique runs the interleaving stages.
+    pub fn interleaved(&self) -> bool {
+        matches!(self.technique, Technique::Rsm | Technique::Sii)
+            && (self.pattern != (1, 1) || self.interleave == InterleaveStages::Always)
+    }
+
     /// r_max in RSM texels.
     pub fn rsm_radius_texels(&self) -> f32 {
         self.rsm_radius * (self.rsm_width as f32).hypot(self.rsm_height as f32)
@@ -187,7 +215,37 @@ struct Indirect {
     /// The indirect buffer at indirect resolution.
     lowres: Image,
     estimator: Estimator,
+    /// The estimator's draws: one, or one per sub-buffer.
+    draws: Vec<LightingDraw>,
+    interleave: Option<Interleave>,
     upsample: UpsamplePass,
+}
+
+/// The interleaving stages and the images between them, all at indirect
+/// resolution: split → (lighting into `lit`) → merge → discontinuity →
+/// blur (into `indirect.lowres`).
+pub struct Interleave {
+    pub layout: Layout,
+    /// The split G-buffer (position, normal) the lighting reads.
+    pub receivers: [Image; 2],
+    split: SplitPass,
+    /// The lighting's output, in sub-buffers.
+    pub lit: Image,
+    merge: MergePass,
+    /// The lit buffer in pixel order, before the blur.
+    pub merged: Image,
+    /// Per pixel, an edge to the right (bit 0) and below (bit 1).
+    pub edges: Image,
+    discontinuity: FullscreenPass,
+    pub blur: BlurPass,
+}
+
+impl Interleave {
+    /// Bytes of the split's and merge's lookup tables, and of their intermediate images.
+    pub fn remap_memory(&self) -> (u64, u64) {
+        let (a, b) = (self.split.memory(), self.merge.memory());
+        (a.0 + b.0, a.1 + b.1)
+    }
 }
 
 enum Estimator {
@@ -314,6 +372,7 @@ pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Setting
             (s.vpl_disc_area == VplDiscArea::Texel) as u32 as f32,
             (s.splat_coverage == SplatCoverage::Screen) as u32 as f32,
         ],
+        interleave: [s.pattern.0, s.pattern.1, s.interleaved() as u32, 0],
     }
 }
 
@@ -322,7 +381,8 @@ fn texel_bytes(format: avk::Format) -> u64 {
     match format {
         avk::Format::R32G32B32A32_SFLOAT => 16,
         avk::Format::R16G16B16A16_SFLOAT => 8,
-        avk::Format::R8G8B8A8_UNORM | avk::Format::R8G8B8A8_SRGB | avk::Format::R16G16_SFLOAT => 4,
+        avk::Format::R8G8B8A8_UNORM | avk::Format::R8G8B8A8_SRGB | avk::Format::R16G16_SFLOAT | avk::Format::R16G16_UINT => 4,
+        avk::Format::R8_UINT => 1,
         avk::Format::R32G32_SFLOAT => 8,
         f => unreachable!("no readback for {f:?}"),
     }
@@ -346,6 +406,11 @@ fn decode_rgba(format: avk::Format, bytes: &[u8]) -> Vec<f32> {
 /// The RGB channels of tightly packed RGBA texels of `format`, as f32.
 fn decode_rgb(format: avk::Format, bytes: &[u8]) -> Vec<f32> {
     decode_rgba(format, bytes).chunks_exact(4).flat_map(|c| [c[0], c[1], c[2]]).collect()
+}
+
+/// What every estimator reads: its receivers (position, normal) and the RSM.
+fn vpl_reads<'a>(receivers: [&'a Image; 2], r: &'a RsmImages, access: Access) -> [(&'a Image, Access); 5] {
+    [(receivers[0], access), (receivers[1], access), (&r.position, access), (&r.normal, access), (&r.flux, access)]
 }
 
 /// The depth image the direct pass shadows with: the direct technique's
@@ -528,10 +593,27 @@ impl Renderer {
         );
         if let Some(ind) = &self.indirect_passes {
             let r = &ind.rsm;
-            // What every estimator reads: the G-buffer and the RSM.
-            let vpl_reads = |access| {
-                [(&self.position, access), (&self.normal, access), (&r.position, access), (&r.normal, access), (&r.flux, access)]
+            let gbuffer = [&self.position, &self.normal];
+            // What the lighting reads its receivers from, and writes.
+            let (receivers, lit) = match &ind.interleave {
+                Some(il) => ([&il.receivers[0], &il.receivers[1]], &il.lit),
+                None => (gbuffer, &ind.lowres),
             };
+            // What every estimator reads: its receivers and the RSM.
+            let vpl_reads = |receivers, access| vpl_reads(receivers, r, access);
+            if let Estimator::Splat(sii) = &ind.estimator {
+                rec.compute_pass("vpl_select", &sii.select.accesses(r), |g, cb| sii.select.record(g, cb, set));
+            }
+            if let Some(il) = &ind.interleave {
+                let split = &il.split;
+                let accesses = split.accesses(gbuffer, receivers);
+                let body = |g: &Gpu, cb| split.record(g, cb, set, receivers);
+                if split.is_compute() {
+                    rec.compute_pass("split", &accesses, body)
+                } else {
+                    rec.pass("split", &accesses, body)
+                }
+            }
             // The estimator's own inputs, which the upsample reads again.
             let mut estimator_reads = Vec::new();
             match &ind.estimator {
@@ -539,45 +621,62 @@ impl Renderer {
                     let offsets = ind.offsets.as_ref().expect("the gather has offsets");
                     rec.pass(
                         "gather",
-                        &[&vpl_reads(SampledFragment)[..], &[(offsets, SampledFragment), (&ind.lowres, ColorAttachment)]]
+                        &[&vpl_reads(receivers, SampledFragment)[..], &[(offsets, SampledFragment), (lit, ColorAttachment)]]
                             .concat(),
-                        |g, cb| pass.record(g, cb, set),
+                        |g, cb| pass.record_draws(g, cb, set, &ind.draws),
                     );
                 }
                 Estimator::Splat(sii) => {
                     let (select, splat) = (&sii.select, &sii.splat);
-                    rec.compute_pass("vpl_select", &select.accesses(r), |g, cb| select.record(g, cb, set));
                     if let Some(depth) = splat.depth_image() {
                         rec.pass(
                             "splat_depth",
-                            &[(&self.position, SampledGraphics), (&self.normal, SampledGraphics), (depth, DepthAttachment)],
+                            &[(receivers[0], SampledGraphics), (receivers[1], SampledGraphics), (depth, DepthAttachment)],
                             |g, cb| splat.record_depth(g, cb, set),
                         );
                     }
                     rec.pass(
                         "splat",
                         &[
-                            &vpl_reads(SampledGraphics)[..],
+                            &vpl_reads(receivers, SampledGraphics)[..],
                             &[(&select.positions, SampledGraphics)],
-                            &splat.accesses(&ind.lowres)[..],
+                            &splat.accesses(lit)[..],
                         ]
                         .concat(),
-                        |g, cb| splat.record(g, cb, set),
+                        |g, cb| splat.record(g, cb, set, &ind.draws),
                     );
                     estimator_reads.push(&select.positions);
                 }
                 Estimator::Exhaustive(pass) => rec.compute_pass(
                     "exhaustive",
-                    &[&vpl_reads(SampledCompute)[..], &[(&ind.lowres, StorageCompute)]].concat(),
+                    &[&vpl_reads(gbuffer, SampledCompute)[..], &[(&ind.lowres, StorageCompute)]].concat(),
                     |g, cb| pass.record(g, cb, set, &ind.lowres),
                 ),
+            }
+            if let Some(il) = &ind.interleave {
+                let merge = &il.merge;
+                let accesses = merge.accesses(lit, &il.merged);
+                let body = |g: &Gpu, cb| merge.record(g, cb, set, &il.merged);
+                if merge.is_compute() {
+                    rec.compute_pass("merge", &accesses, body)
+                } else {
+                    rec.pass("merge", &accesses, body)
+                }
+                rec.pass(
+                    "discontinuity",
+                    &[(gbuffer[0], SampledFragment), (gbuffer[1], SampledFragment), (&il.edges, ColorAttachment)],
+                    |g, cb| il.discontinuity.record(g, cb, set),
+                );
+                rec.compute_pass("blur", &il.blur.accesses(&il.merged, &il.edges), |g, cb| {
+                    il.blur.record(g, cb, set, &ind.lowres)
+                });
             }
             estimator_reads.extend(&ind.offsets);
             let estimator_reads: Vec<_> = estimator_reads.into_iter().map(|i| (i, SampledCompute)).collect();
             rec.compute_pass(
                 "upsample",
                 &[
-                    &vpl_reads(SampledCompute)[..],
+                    &vpl_reads(gbuffer, SampledCompute)[..],
                     &estimator_reads[..],
                     &[(&ind.lowres, SampledCompute), (&self.indirect, StorageCompute)],
                 ]
@@ -778,6 +877,17 @@ impl Renderer {
         }))
     }
 
+    /// The interleaving stages' images (None when they do not run).
+    pub fn interleave(&self) -> Option<&Interleave> {
+        self.indirect_passes.as_ref().and_then(|ind| ind.interleave.as_ref())
+    }
+
+    /// The lighting's VPL slot ranges, one per draw (one when not interleaved).
+    pub fn subsets(&self) -> Vec<std::ops::Range<u32>> {
+        let Some(ind) = &self.indirect_passes else { return vec![] };
+        ind.draws.iter().map(|d| d.subset.first..d.subset.first + d.subset.count).collect()
+    }
+
     /// Whether SII's VPL positions are half floats (false for other techniques).
     pub fn vpl_half_positions(&self) -> bool {
         matches!(&self.indirect_passes, Some(Indirect { estimator: Estimator::Splat(sii), .. }) if sii.select.half_positions())
@@ -853,39 +963,73 @@ impl Indirect {
     ) -> Result<Indirect> {
         let rsm = RsmImages::new(gpu, s.rsm_width, s.rsm_height, layers, s.flux_precision)?;
         let rsm_pass = RsmPass::new(gpu, &rsm, frame_layout, gpu_scene)?;
-        let offsets = match s.technique {
-            Technique::Rsm | Technique::Exhaustive => {
-                Some(gather::upload_offsets(gpu, &gather::disc_offsets(s.vpls, s.seed), s.offsets_precision)?)
-            }
-            _ => None,
+        let (w, h) = (s.indirect_width, s.indirect_height);
+        let layout = Layout::new(s.pattern, w, h);
+        // The points the VPLs stand at, in [0,1]² (for the coherent
+        // assignment): the gather's disc offsets, or SII's grid cells.
+        let disc = matches!(s.technique, Technique::Rsm | Technique::Exhaustive).then(|| gather::disc_offsets(s.vpls, s.seed));
+        let points: Vec<[f32; 2]> = match &disc {
+            Some(d) => d.iter().map(|o| [0.5 * (o[0] + 1.0), 0.5 * (o[1] + 1.0)]).collect(),
+            None => vpl_select::grid_points(s.vpls, (s.rsm_width, s.rsm_height * layers)).iter().map(|p| [p[0], p[1]]).collect(),
         };
-        let lowres = target(
-            gpu,
-            "indirect.lowres",
-            IRRADIANCE_FORMAT,
-            s.indirect_width,
-            s.indirect_height,
-            avk::ImageUsageFlags::STORAGE,
-        )?;
+        let assignment = if s.interleaved() {
+            interleave::assign(s.pattern, s.vpl_assign, s.seed, &points)?
+        } else {
+            Assignment::whole(s.vpls)
+        };
+        let offsets = match &disc {
+            Some(d) => {
+                let ordered: Vec<[f32; 2]> = assignment.order.iter().map(|&v| d[v as usize]).collect();
+                Some(gather::upload_offsets(gpu, &ordered, s.offsets_precision)?)
+            }
+            None => None,
+        };
+        let lowres = target(gpu, "indirect.lowres", IRRADIANCE_FORMAT, w, h, avk::ImageUsageFlags::STORAGE)?;
+        let interleave = if s.interleaved() {
+            if s.technique == Technique::Exhaustive {
+                return Err(Error::arg("--pattern", "exhaustive is the reference and is not interleaved"));
+            }
+            let storage = avk::ImageUsageFlags::STORAGE;
+            let receivers = [
+                target(gpu, "split.position", POSITION_FORMAT, w, h, storage)?,
+                target(gpu, "split.normal", NORMAL_FORMAT, w, h, storage)?,
+            ];
+            let split = SplitPass::new(gpu, frame_layout, samplers, s.split, &layout, gbuffer, [&receivers[0], &receivers[1]])?;
+            let lit = target(gpu, "interleave.lit", IRRADIANCE_FORMAT, w, h, avk::ImageUsageFlags::empty())?;
+            let merged = target(gpu, "interleave.merged", IRRADIANCE_FORMAT, w, h, storage)?;
+            let merge = MergePass::new(gpu, frame_layout, samplers, s.split, &layout, &lit, &merged)?;
+            let edges = target(gpu, "discontinuity.edges", blur::EDGES_FORMAT, w, h, avk::ImageUsageFlags::empty())?;
+            let discontinuity = blur::discontinuity(gpu, frame_layout, samplers, gbuffer, &edges)?;
+            let blur = BlurPass::new(gpu, frame_layout, samplers, s.pattern, s.blur_sigma, &merged, &edges, &lowres)?;
+            Some(Interleave { layout, receivers, split, lit, merge, merged, edges, discontinuity, blur })
+        } else {
+            None
+        };
+        let draws = interleave::lighting_draws(interleave.as_ref().map(|i| &i.layout), &assignment, s.subset_weights, w, h);
+        // What the lighting reads and writes: the split buffers when interleaving.
+        let (receivers, output) = match &interleave {
+            Some(i) => ([&i.receivers[0], &i.receivers[1]], &i.lit),
+            None => (gbuffer, &lowres),
+        };
         let estimator = match (s.technique, &offsets) {
             (Technique::Rsm, Some(offsets)) => {
-                Estimator::Gather(gather::new(gpu, frame_layout, samplers, &lowres, gbuffer, &rsm, offsets)?)
+                Estimator::Gather(gather::new(gpu, frame_layout, samplers, output, receivers, &rsm, offsets)?)
             }
             (Technique::Exhaustive, _) => {
                 Estimator::Exhaustive(ExhaustivePass::new(gpu, frame_layout, samplers, &lowres, gbuffer, &rsm)?)
             }
             (Technique::Sii, _) => {
-                let select = VplSelectPass::new(gpu, frame_layout, samplers, &rsm, s.vpls, s.vpl_sampling, s.vpl_positions)?;
+                let select =
+                    VplSelectPass::new(gpu, frame_layout, samplers, &rsm, &assignment.order, s.vpl_sampling, s.vpl_positions)?;
                 let splat = SplatPass::new(
                     gpu,
                     frame_layout,
                     samplers,
-                    &lowres,
-                    gbuffer,
+                    output,
+                    receivers,
                     &rsm,
                     &select.positions,
                     &select.weights,
-                    s.vpls,
                     s.splat_draws,
                     s.splat_depth_tested(),
                 )?;
@@ -900,6 +1044,6 @@ impl Indirect {
         };
         let upsample =
             UpsamplePass::new(gpu, frame_layout, samplers, &lowres, indirect, gbuffer, &rsm, inputs, FRAMES_IN_FLIGHT)?;
-        Ok(Indirect { rsm, rsm_pass, offsets, lowres, estimator, upsample })
+        Ok(Indirect { rsm, rsm_pass, offsets, lowres, estimator, draws, interleave, upsample })
     }
 }

@@ -52,6 +52,17 @@ layout(set = 0, binding = 0, std140) uniform FrameUniforms {
     //    stands for, 1: its texel's); w: 1 draws every bounded splat over
     //    the whole buffer (its lobe test unchanged: the same image).
     vec4 splat;
+    // x, y: interleaving pattern N, M (1x1: not interleaved); z: 1 when the
+    //    lighting reads the split G-buffer (interleave.glsl); w: unused.
+    uvec4 interleave;
 } frame;
+
+// The full-resolution G-buffer pixel an indirect-buffer pixel stands for:
+// the one under its centre.
+ivec2 indirect_source_pixel(ivec2 q) {
+    uvec2 full = frame.sizes.xy;
+    uvec2 low = frame.indirect_sizes.xy;
+    return ivec2((2u * uvec2(q) + 1u) * full / (2u * low));
+}
 
 #endif

@@ -19,12 +19,12 @@ layout(set = 1, binding = 4) uniform sampler2DArray rsm_flux;
 layout(set = 1, binding = 5) uniform sampler1D rsm_offsets;
 #endif
 
-// The full-resolution G-buffer pixel an indirect-buffer pixel stands for:
-// the one under its centre.
-ivec2 indirect_source_pixel(ivec2 q) {
-    uvec2 full = frame.sizes.xy;
-    uvec2 low = frame.indirect_sizes.xy;
-    return ivec2((2u * uvec2(q) + 1u) * full / (2u * low));
+// The G-buffer pixel a lighting pass's pixel q reads: q itself in the
+// split G-buffer (bound at 0–1 when interleaving; it holds the G-buffer as
+// the lighting reads it, at indirect resolution), else the output pixel
+// under the indirect pixel's centre.
+ivec2 receiver_pixel(ivec2 q) {
+    return frame.interleave.z != 0u ? q : indirect_source_pixel(q);
 }
 
 // E_p(x)/Φ_p = cosθ_p cosθ_x / (π d² + k·A_p), with d² no smaller than
@@ -91,16 +91,17 @@ vec3 rsm_exhaustive(vec3 x, vec3 n) {
 // 1/(2π r_max² |o|) per texel, so the consistent weight of a sample is
 // 2π r_max² |o| / N and the sum estimates, without bias, every texel inside
 // the disc (SPEC §4). The paper's ξ1² weights, normalised to the same total
-// (3π r_max² ξ1² / N), over-weight the rim: kept as a mode.
-vec3 rsm_gather(vec3 x, vec3 n) {
+// (3π r_max² ξ1² / N), over-weight the rim: kept as a mode. Interleaved,
+// a sub-buffer gathers only the samples [first, first + count) (its subset),
+// each `scale` times its weight in the full gather (SubsetPush).
+vec3 rsm_gather_subset(vec3 x, vec3 n, uint first, uint count, float scale) {
     uint layer;
     vec2 centre = rsm_project(x, layer);
-    uint count = uint(frame.gather.x);
     float radius = frame.gather.y;
     bool paper = frame.gather.z > 0.5;
     ivec2 size = ivec2(frame.indirect_sizes.zw);
     vec3 sum = vec3(0.0);
-    for (uint i = 0u; i < count; ++i) {
+    for (uint i = first; i < first + count; ++i) {
         vec2 o = texelFetch(rsm_offsets, int(i), 0).xy;
         ivec2 t = ivec2(floor(centre + radius * o));
         if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, size))) continue;
@@ -108,7 +109,12 @@ vec3 rsm_gather(vec3 x, vec3 n) {
         float weight = paper ? 3.0 * r * r : 2.0 * r;
         sum += weight * vpl_irradiance(x, n, ivec3(t, layer));
     }
-    return sum * (PI * radius * radius / float(max(count, 1u)) * frame.rsm.y);
+    return sum * (PI * radius * radius / float(max(uint(frame.gather.x), 1u)) * scale * frame.rsm.y);
+}
+
+// The gather of every sample.
+vec3 rsm_gather(vec3 x, vec3 n) {
+    return rsm_gather_subset(x, n, 0u, uint(frame.gather.x), 1.0);
 }
 #endif
 

@@ -1,5 +1,6 @@
 //! A pass that shades every pixel of its targets with one fragment shader
 //! over a full-screen triangle, reading sampled inputs from set 1.
+use crate::interleave::LightingDraw;
 use crate::vk::{
     write_set, Blend, DescriptorSets, Gpu, GraphicsDesc, Image, Pipeline, RenderTarget, Resource, SetLayout, VertexInput,
 };
@@ -24,6 +25,19 @@ impl FullscreenPass {
         frame_layout: &SetLayout,
         inputs: &[(vk::ImageView, vk::Sampler)],
     ) -> Result<FullscreenPass> {
+        Self::with_push(gpu, name, fragment, outputs, frame_layout, inputs, 0)
+    }
+
+    /// `new`, with `push_bytes` of push constants (`record_draws`).
+    pub fn with_push(
+        gpu: &Arc<Gpu>,
+        name: &str,
+        fragment: &str,
+        outputs: &[&Image],
+        frame_layout: &SetLayout,
+        inputs: &[(vk::ImageView, vk::Sampler)],
+        push_bytes: u32,
+    ) -> Result<FullscreenPass> {
         let target = RenderTarget::new(gpu, name, outputs, None, None)?;
         let bindings: Vec<_> = (0..inputs.len() as u32)
             .map(|b| (b, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT))
@@ -41,7 +55,7 @@ impl FullscreenPass {
                 fragment: Some(fragment),
                 input: VertexInput::None,
                 sets: &[frame_layout, &inputs_layout],
-                push_bytes: 0,
+                push_bytes,
                 depth: None,
                 blend: Blend::Replace,
                 depth_bias: None,
@@ -54,6 +68,24 @@ impl FullscreenPass {
         self.target.begin(gpu, cb);
         self.pipeline.bind(gpu, cb, &[frame_set, self.inputs.sets[0]]);
         unsafe { gpu.device.cmd_draw(cb, 3, 1, 0, 0) };
+        self.target.end(gpu, cb);
+    }
+
+    /// Records one full-viewport triangle per draw, each with its viewport,
+    /// scissor and subset (a lighting pass; see `interleave::lighting_draws`).
+    pub fn record_draws(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, draws: &[LightingDraw]) {
+        self.target.begin(gpu, cb);
+        self.pipeline.bind(gpu, cb, &[frame_set, self.inputs.sets[0]]);
+        for d in draws {
+            self.pipeline.push(gpu, cb, &d.subset);
+            // SAFETY: inside the render pass `target.begin` opened; the
+            // pipeline's viewport and scissor are dynamic.
+            unsafe {
+                gpu.device.cmd_set_viewport(cb, 0, &[d.viewport]);
+                gpu.device.cmd_set_scissor(cb, 0, &[d.scissor]);
+                gpu.device.cmd_draw(cb, 3, 1, 0, 0);
+            }
+        }
         self.target.end(gpu, cb);
     }
 }

@@ -87,17 +87,19 @@ pub fn vpl_resources(samplers: &Samplers, gbuffer: [&Image; 2], rsm: &RsmImages)
     vpl_inputs(samplers, gbuffer, rsm).iter().enumerate().map(|(b, &(view, s))| (b as u32, Resource::Sampled(view, s))).collect()
 }
 
-/// `output`: the indirect buffer at indirect resolution.
+/// `output`: the indirect buffer at indirect resolution, or the split one;
+/// `receivers`: the G-buffer, or the split G-buffer.
 pub fn new(
     gpu: &Arc<Gpu>,
     frame_layout: &SetLayout,
     samplers: &Samplers,
     output: &Image,
-    gbuffer: [&Image; 2],
+    receivers: [&Image; 2],
     rsm: &RsmImages,
     offsets: &Image,
 ) -> Result<FullscreenPass> {
-    let mut inputs = vpl_inputs(samplers, gbuffer, rsm).to_vec();
+    let mut inputs = vpl_inputs(samplers, receivers, rsm).to_vec();
     inputs.push((offsets.view, samplers.nearest.raw));
-    FullscreenPass::new(gpu, "gather", "gather.frag", &[output], frame_layout, &inputs)
+    let push = std::mem::size_of::<crate::gpu_types::SubsetPush>() as u32;
+    FullscreenPass::with_push(gpu, "gather", "gather.frag", &[output], frame_layout, &inputs, push)
 }

@@ -1,5 +1,6 @@
 //! One file per pass. Each pass owns its pipeline, render target and
 //! descriptor sets, and records itself through `frame::Recorder::pass`.
+pub mod blur;
 pub mod composite;
 pub mod compute;
 pub mod direct;
@@ -7,15 +8,23 @@ pub mod exhaustive;
 pub mod fullscreen;
 pub mod gather;
 pub mod gbuffer;
+pub mod merge;
 pub mod rsm;
 pub mod shadow;
 pub mod splat;
+pub mod split;
 pub mod upsample;
 pub mod vpl_select;
 
-use crate::vk::{self, Gpu, Owned};
+use crate::vk::{self, Gpu, Image, ImageDesc, Owned};
 use ash::vk as avk;
 use std::sync::Arc;
+
+/// An image passes render into and later passes sample (and copy back).
+pub fn target_image(gpu: &Arc<Gpu>, name: &str, format: avk::Format, width: u32, height: u32) -> crate::Result<Image> {
+    let usage = avk::ImageUsageFlags::COLOR_ATTACHMENT | avk::ImageUsageFlags::SAMPLED | avk::ImageUsageFlags::TRANSFER_SRC;
+    Image::new(gpu, name, ImageDesc::new_2d(format, width, height, usage))
+}
 
 /// Precision of a stored quantity (the RSM's flux, the gather's offsets).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]

@@ -12,6 +12,8 @@
 //! passes only where the receiver is not behind the lobe.
 use super::rsm::RsmImages;
 use super::Samplers;
+use crate::gpu_types::SubsetPush;
+use crate::interleave::LightingDraw;
 use crate::vk::{
     write_set, Access, Blend, Buffer, DepthTest, DescriptorSets, Gpu, GraphicsDesc, Image, ImageDesc, Pipeline, RenderTarget,
     Resource, SetLayout, VertexInput,
@@ -52,7 +54,6 @@ pub struct SplatPass {
     depth: Option<(Image, RenderTarget, Pipeline)>,
     _layout: SetLayout,
     set: DescriptorSets,
-    count: u32,
     draws: SplatDraws,
 }
 
@@ -63,11 +64,10 @@ impl SplatPass {
         frame_layout: &SetLayout,
         samplers: &Samplers,
         output: &Image,
-        gbuffer: [&Image; 2],
+        receivers: [&Image; 2],
         rsm: &RsmImages,
         positions: &Image,
         weights: &Buffer,
-        count: u32,
         draws: SplatDraws,
         depth_test: bool,
     ) -> Result<Self> {
@@ -78,7 +78,7 @@ impl SplatPass {
                 output.desc.format
             )));
         }
-        let mut resources = super::gather::vpl_resources(samplers, gbuffer, rsm);
+        let mut resources = super::gather::vpl_resources(samplers, receivers, rsm);
         resources.push((5, Resource::Sampled(positions.view, samplers.nearest.raw)));
         resources.push((9, Resource::Storage(weights.handle)));
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
@@ -124,14 +124,14 @@ impl SplatPass {
                 fragment: Some("splat.frag"),
                 input: VertexInput::None,
                 sets: &sets,
-                push_bytes: 0,
+                push_bytes: std::mem::size_of::<SubsetPush>() as u32,
                 // Receivers inside the lobe are no farther than its far depth.
                 depth: depth_test.then_some(DepthTest { compare: vk::CompareOp::GREATER_OR_EQUAL, write: false }),
                 blend: Blend::Additive,
                 depth_bias: None,
             },
         )?;
-        Ok(SplatPass { target, pipeline, depth, _layout: layout, set, count, draws })
+        Ok(SplatPass { target, pipeline, depth, _layout: layout, set, draws })
     }
 
     /// The receivers' depth image, when the splats are depth-tested.
@@ -151,17 +151,25 @@ impl SplatPass {
         }
     }
 
-    /// Records the splats, additively, into the cleared indirect buffer.
-    pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet) {
+    /// Records the splats, additively, into the cleared indirect buffer:
+    /// per lighting draw (one, or one per sub-buffer) its subset's VPLs.
+    pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, draws: &[LightingDraw]) {
         self.target.begin(gpu, cb);
         self.pipeline.bind(gpu, cb, &[frame_set, self.set.sets[0]]);
-        // SAFETY: inside the render pass `target.begin` opened.
-        unsafe {
-            match self.draws {
-                SplatDraws::Instanced => gpu.device.cmd_draw(cb, SPLAT_VERTICES, self.count, 0, 0),
-                SplatDraws::PerVpl => {
-                    for i in 0..self.count {
-                        gpu.device.cmd_draw(cb, SPLAT_VERTICES, 1, 0, i);
+        for d in draws {
+            let SubsetPush { first, count, .. } = d.subset;
+            self.pipeline.push(gpu, cb, &d.subset);
+            // SAFETY: inside the render pass `target.begin` opened; the
+            // pipeline's viewport and scissor are dynamic.
+            unsafe {
+                gpu.device.cmd_set_viewport(cb, 0, &[d.viewport]);
+                gpu.device.cmd_set_scissor(cb, 0, &[d.scissor]);
+                match self.draws {
+                    SplatDraws::Instanced => gpu.device.cmd_draw(cb, SPLAT_VERTICES, count, 0, first),
+                    SplatDraws::PerVpl => {
+                        for i in first..first + count {
+                            gpu.device.cmd_draw(cb, SPLAT_VERTICES, 1, 0, i);
+                        }
                     }
                 }
             }

@@ -3,7 +3,8 @@
 //!
 //! The RSM is seen as one atlas, its layers stacked one under the other
 //! (W × H·L texels). The input is a regular grid of N cells over [0,1)²
-//! (`grid_points`, constant, uploaded once). `grid` takes the atlas texel
+//! (`grid_points`, constant, uploaded once, in the order interleaving's
+//! subsets need; the identity otherwise). `grid` takes the atlas texel
 //! under each cell's centre; `importance` warps the centre through a
 //! hierarchy of the flux (largest channel), built on the GPU, so that each
 //! texel is chosen with probability proportional to its flux. Each VPL
@@ -136,10 +137,11 @@ impl VplSelectPass {
         frame_layout: &SetLayout,
         samplers: &Samplers,
         rsm: &RsmImages,
-        count: u32,
+        order: &[u32],
         sampling: VplSampling,
         format: PositionFormat,
     ) -> Result<Self> {
+        let count = order.len() as u32;
         let d = &rsm.flux.desc;
         let atlas = (d.width, d.height * d.layers);
         let half = format.half_for(atlas)?;
@@ -147,7 +149,10 @@ impl VplSelectPass {
         let nodes: u64 = levels.iter().map(|&(w, h)| w as u64 * h as u64).sum();
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let hierarchy = Buffer::new(gpu, "vpl.flux_hierarchy", 4 * nodes, storage, MemoryLocation::GpuOnly)?;
-        let grid = Buffer::with_data(gpu, "vpl.grid", storage, &grid_points(count, atlas))?;
+        // Slot s holds cell order[s] (interleaving's subsets are runs of slots).
+        let cells = grid_points(count, atlas);
+        let grid: Vec<[f32; 4]> = order.iter().map(|&c| cells[c as usize]).collect();
+        let grid = Buffer::with_data(gpu, "vpl.grid", storage, &grid)?;
         let weights = Buffer::new(
             gpu,
             "vpl.weights",

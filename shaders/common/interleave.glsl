@@ -1,0 +1,41 @@
+// The split layout of the interleaving pattern frame.interleave.xy on the
+// indirect buffer (src/interleave.rs, `Axis`): sub-buffer (i, j) holds the
+// pixels x ≡ i (mod N), y ≡ j (mod M) in order, its tile starting at
+// i·⌊W/N⌋ + min(i, W mod N) (the first W mod N tiles one pixel wider).
+#ifndef INTERLEAVE_GLSL
+#define INTERLEAVE_GLSL
+#include "frame.glsl"
+
+uint interleave_split(uint x, uint size, uint n) {
+    uint i = x % n;
+    return i * (size / n) + min(i, size % n) + x / n;
+}
+
+uint interleave_unsplit(uint s, uint size, uint n) {
+    uint q = size / n, r = size % n;
+    uint wide = r * (q + 1u);
+    uint i, a;
+    if (s < wide) {
+        i = s / (q + 1u);
+        a = s % (q + 1u);
+    } else {
+        uint narrow = max(q, 1u);
+        i = r + (s - wide) / narrow;
+        a = (s - wide) % narrow;
+    }
+    return a * n + i;
+}
+
+// Where indirect pixel p lies in the split buffer.
+ivec2 split_pixel(ivec2 p) {
+    uvec2 size = frame.indirect_sizes.xy, n = frame.interleave.xy;
+    return ivec2(interleave_split(uint(p.x), size.x, n.x), interleave_split(uint(p.y), size.y, n.y));
+}
+
+// The indirect pixel at split-buffer pixel s.
+ivec2 unsplit_pixel(ivec2 s) {
+    uvec2 size = frame.indirect_sizes.xy, n = frame.interleave.xy;
+    return ivec2(interleave_unsplit(uint(s.x), size.x, n.x), interleave_unsplit(uint(s.y), size.y, n.y));
+}
+
+#endif
