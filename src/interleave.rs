@@ -234,7 +234,7 @@ pub struct Assignment {
 impl Assignment {
     /// One subset of every VPL in order: the non-interleaved estimate.
     pub fn whole(count: u32) -> Assignment {
-        Assignment { order: (0..count).collect(), subsets: vec![0..count] }
+        Assignment { order: (0..count).collect(), subsets: std::iter::once(0..count).collect() }
     }
 
     /// The weight multiplier of sub-buffer k's VPLs.

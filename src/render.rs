@@ -6,8 +6,8 @@ use crate::output::{write_exr, write_json, write_png};
 use crate::passes::rsm::{RSM_NORMAL_FORMAT, RSM_POSITION_FORMAT};
 use crate::passes::vpl_select::{VplDiscArea, VplSampling};
 use crate::renderer::{
-    Outputs, Renderer, RsmReadback, Settings, VplReadback, ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT,
-    NORMAL_FORMAT, POSITION_FORMAT,
+    InterleaveReadback, Outputs, Renderer, RsmReadback, Settings, VplReadback, ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT,
+    IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT,
 };
 use crate::scene::{self, builtin, Camera, Light, Scene};
 use crate::timings::{Summary, Timings};
@@ -31,6 +31,8 @@ pub struct RenderRun {
     pub rsm: Option<RsmReadback>,
     /// SII's VPLs, read back with the RSM.
     pub vpls: Option<VplReadback>,
+    /// The interleaving stages' images, read back with the RSM.
+    pub interleave: Option<InterleaveReadback>,
 }
 
 impl RenderRun {
@@ -85,7 +87,8 @@ pub fn render(args: &RenderArgs, validation: Validation, quiet: bool) -> Result<
     render_with(args, validation, quiet, false)
 }
 
-/// `render`, also reading the RSM (and SII's VPLs) back when `keep_rsm`.
+/// `render`, also reading the RSM (and SII's VPLs, and the interleaving
+/// stages' images) back when `keep_rsm`.
 pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_rsm: bool) -> Result<RenderRun> {
     args.check()?;
     let (frames, warmup) = args.frames_and_warmup();
@@ -291,6 +294,7 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
         parameters["indirect"]["splat_cut_irradiance_w_m2"] = json!(v.cut_irradiance);
     }
     let vpls = if keep_rsm { vpls } else { None };
+    let interleave = if keep_rsm { renderer.read_interleave()? } else { None };
     drop(renderer);
     gpu.wait_idle()?;
     let leaked = gpu.live_allocations();
@@ -308,6 +312,7 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
         camera,
         rsm,
         vpls,
+        interleave,
     })
 }
 

@@ -272,6 +272,20 @@ pub struct VplReadback {
     pub cut_irradiance: f64,
 }
 
+/// The interleaving stages' images read back (RGBA; edges one byte per
+/// pixel), all at indirect resolution, row 0 first.
+pub struct InterleaveReadback {
+    pub width: u32,
+    pub height: u32,
+    pub split_position: Vec<f32>,
+    pub split_normal: Vec<f32>,
+    pub lit: Vec<f32>,
+    pub merged: Vec<f32>,
+    pub edges: Vec<u8>,
+    /// After the blur.
+    pub blurred: Vec<f32>,
+}
+
 /// What `Renderer::render` measured: per frame, its stage samples and the
 /// pixels the upsample recomputed (absent without an upsample).
 pub struct Frames {
@@ -874,6 +888,26 @@ impl Renderer {
             position: rgba(r.position.desc.format, &bytes[0]),
             normal: rgba(r.normal.desc.format, &bytes[1]).iter().map(|c| [c[0], c[1], c[2]]).collect(),
             flux: rgba(r.flux.desc.format, &bytes[2]).iter().map(|c| [c[0] * unit, c[1] * unit, c[2] * unit]).collect(),
+        }))
+    }
+
+    /// The interleaving stages' images as the last frame left them (None
+    /// when they do not run).
+    pub fn read_interleave(&self) -> Result<Option<InterleaveReadback>> {
+        let (Some(il), Some(ind)) = (self.interleave(), &self.indirect_passes) else { return Ok(None) };
+        let images = [&il.receivers[0], &il.receivers[1], &il.lit, &il.merged, &il.edges, &ind.lowres];
+        let mut bytes = self.download(&images)?;
+        let rgba = |i: usize| decode_rgba(images[i].desc.format, &bytes[i]);
+        let (split_position, split_normal, lit, merged, blurred) = (rgba(0), rgba(1), rgba(2), rgba(3), rgba(5));
+        Ok(Some(InterleaveReadback {
+            width: il.lit.desc.width,
+            height: il.lit.desc.height,
+            split_position,
+            split_normal,
+            lit,
+            merged,
+            edges: std::mem::take(&mut bytes[4]),
+            blurred,
         }))
     }
 

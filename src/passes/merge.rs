@@ -16,7 +16,14 @@ use std::sync::Arc;
 
 pub enum MergePass {
     Direct(ComputePass),
-    Remap { lookups: [Image; 2], regional: Image, tiles: FullscreenPass, regions: FullscreenPass },
+    Remap(Box<MergeRemap>),
+}
+
+pub struct MergeRemap {
+    lookups: [Image; 2],
+    regional: Image,
+    tiles: FullscreenPass,
+    regions: FullscreenPass,
 }
 
 impl MergePass {
@@ -63,7 +70,7 @@ impl MergePass {
                     frame_layout,
                     &[(lookups[1].view, s), (regional.view, s)],
                 )?;
-                Ok(MergePass::Remap { lookups, regional, tiles, regions })
+                Ok(MergePass::Remap(Box::new(MergeRemap { lookups, regional, tiles, regions })))
             }
         }
     }
@@ -75,8 +82,12 @@ impl MergePass {
     pub fn accesses<'a>(&'a self, lit: &'a Image, merged: &'a Image) -> Vec<(&'a Image, Access)> {
         match self {
             MergePass::Direct(_) => vec![(lit, Access::SampledCompute), (merged, Access::StorageCompute)],
-            MergePass::Remap { lookups, regional, .. } => {
-                vec![(lit, Access::SampledFragment), (&lookups[0], Access::SampledFragment), (regional, Access::ColorAttachment)]
+            MergePass::Remap(r) => {
+                vec![
+                    (lit, Access::SampledFragment),
+                    (&r.lookups[0], Access::SampledFragment),
+                    (&r.regional, Access::ColorAttachment),
+                ]
             }
         }
     }
@@ -87,7 +98,8 @@ impl MergePass {
                 pass.bind(gpu, cb, frame_set);
                 pass.dispatch_2d(gpu, cb, merged.desc.width, merged.desc.height);
             }
-            MergePass::Remap { lookups, regional, tiles, regions } => {
+            MergePass::Remap(r) => {
+                let MergeRemap { lookups, regional, tiles, regions } = &**r;
                 begin_label(gpu, cb, "merge.tiles");
                 tiles.record(gpu, cb, frame_set);
                 end_label(gpu, cb);
@@ -109,7 +121,7 @@ impl MergePass {
     pub fn memory(&self) -> (u64, u64) {
         match self {
             MergePass::Direct(_) => (0, 0),
-            MergePass::Remap { lookups, regional, .. } => (image_bytes(&[&lookups[0], &lookups[1]]), image_bytes(&[regional])),
+            MergePass::Remap(r) => (image_bytes(&[&r.lookups[0], &r.lookups[1]]), image_bytes(&[&r.regional])),
         }
     }
 }

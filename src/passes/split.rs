@@ -52,14 +52,16 @@ pub fn image_bytes(images: &[&Image]) -> u64 {
 
 pub enum SplitPass {
     Direct(ComputePass),
-    Remap {
-        /// Per regional pixel, the G-buffer texel; per split pixel, the regional one.
-        lookups: [Image; 2],
-        /// Position and normal in regional order.
-        regional: [Image; 2],
-        regions: FullscreenPass,
-        tiles: FullscreenPass,
-    },
+    Remap(Box<SplitRemap>),
+}
+
+pub struct SplitRemap {
+    /// Per regional pixel, the G-buffer texel; per split pixel, the regional one.
+    lookups: [Image; 2],
+    /// Position and normal in regional order.
+    regional: [Image; 2],
+    regions: FullscreenPass,
+    tiles: FullscreenPass,
 }
 
 impl SplitPass {
@@ -126,7 +128,7 @@ impl SplitPass {
                     frame_layout,
                     &inputs(&lookups[1], [&regional[0], &regional[1]]),
                 )?;
-                Ok(SplitPass::Remap { lookups, regional, regions, tiles })
+                Ok(SplitPass::Remap(Box::new(SplitRemap { lookups, regional, regions, tiles })))
             }
         }
     }
@@ -145,12 +147,12 @@ impl SplitPass {
                 (output[0], Access::StorageCompute),
                 (output[1], Access::StorageCompute),
             ],
-            SplitPass::Remap { lookups, regional, .. } => vec![
+            SplitPass::Remap(r) => vec![
                 (gbuffer[0], Access::SampledFragment),
                 (gbuffer[1], Access::SampledFragment),
-                (&lookups[0], Access::SampledFragment),
-                (&regional[0], Access::ColorAttachment),
-                (&regional[1], Access::ColorAttachment),
+                (&r.lookups[0], Access::SampledFragment),
+                (&r.regional[0], Access::ColorAttachment),
+                (&r.regional[1], Access::ColorAttachment),
             ],
         }
     }
@@ -161,7 +163,8 @@ impl SplitPass {
                 pass.bind(gpu, cb, frame_set);
                 pass.dispatch_2d(gpu, cb, output[0].desc.width, output[0].desc.height);
             }
-            SplitPass::Remap { lookups, regional, regions, tiles } => {
+            SplitPass::Remap(r) => {
+                let SplitRemap { lookups, regional, regions, tiles } = &**r;
                 begin_label(gpu, cb, "split.regions");
                 regions.record(gpu, cb, frame_set);
                 end_label(gpu, cb);
@@ -185,9 +188,7 @@ impl SplitPass {
     pub fn memory(&self) -> (u64, u64) {
         match self {
             SplitPass::Direct(_) => (0, 0),
-            SplitPass::Remap { lookups, regional, .. } => {
-                (image_bytes(&[&lookups[0], &lookups[1]]), image_bytes(&[&regional[0], &regional[1]]))
-            }
+            SplitPass::Remap(r) => (image_bytes(&[&r.lookups[0], &r.lookups[1]]), image_bytes(&[&r.regional[0], &r.regional[1]])),
         }
     }
 }
