@@ -2,7 +2,8 @@
 //! compiler gave its block: member offsets read from the SPIR-V.
 use std::mem::{offset_of, size_of};
 use vplab::gpu_types::{
-    ExhaustivePush, FrameUniforms, HierarchyPush, MaterialPush, RsmPush, SelectPush, ShadowPush, UpsamplePush,
+    BlurPush, ExhaustivePush, FrameUniforms, HierarchyPush, MaterialPush, RsmPush, SelectPush, ShadowPush, SubsetPush,
+    UpsamplePush,
 };
 use vplab::vk::pipeline::spirv;
 use vplab::vk::reflect::member_offsets;
@@ -28,6 +29,7 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
         offset_of!(FrameUniforms, upsample),
         offset_of!(FrameUniforms, indirect_sizes),
         offset_of!(FrameUniforms, splat),
+        offset_of!(FrameUniforms, interleave),
     ]
     .into_iter()
     .map(|o| o as u32)
@@ -46,6 +48,10 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
         "splat.vert",
         "splat.frag",
         "splat_depth.frag",
+        "split.comp",
+        "merge.comp",
+        "discontinuity.frag",
+        "blur.comp",
     ] {
         assert_eq!(offsets(shader, "FrameUniforms"), rust, "{shader}");
     }
@@ -85,6 +91,18 @@ fn push_constants_match() {
     ];
     assert_eq!(offsets("vpl_select.comp", "SelectPush"), select.map(|o| o as u32).to_vec());
     assert_eq!(size_of::<SelectPush>(), 32);
+    let subset = [
+        offset_of!(SubsetPush, first),
+        offset_of!(SubsetPush, count),
+        offset_of!(SubsetPush, scale),
+        offset_of!(SubsetPush, _pad),
+    ];
+    assert_eq!(offsets("gather.frag", "SubsetPush"), subset.map(|o| o as u32).to_vec());
+    assert_eq!(offsets("splat.vert", "SubsetPush"), subset.map(|o| o as u32).to_vec());
+    assert_eq!(size_of::<SubsetPush>(), 16);
+    let blur = [offset_of!(BlurPush, step), offset_of!(BlurPush, radius), offset_of!(BlurPush, sigma)];
+    assert_eq!(offsets("blur.comp", "BlurPush"), blur.map(|o| o as u32).to_vec());
+    assert_eq!(size_of::<BlurPush>(), 16);
 }
 
 #[test]
