@@ -1020,9 +1020,6 @@ impl Indirect {
         };
         let lowres = target(gpu, "indirect.lowres", IRRADIANCE_FORMAT, w, h, avk::ImageUsageFlags::STORAGE)?;
         let interleave = if s.interleaved() {
-            if s.technique == Technique::Exhaustive {
-                return Err(Error::arg("--pattern", "exhaustive is the reference and is not interleaved"));
-            }
             let storage = avk::ImageUsageFlags::STORAGE;
             let receivers = [
                 target(gpu, "split.position", POSITION_FORMAT, w, h, storage)?,

@@ -159,7 +159,7 @@ fn every_pattern_keeps_the_energy_and_unscaled_subsets_lose_it() {
 fn roughness(v: &[f32], width: u32) -> f64 {
     let (mut sum, mut count) = (0.0, 0);
     for (i, px) in v.chunks(4).enumerate() {
-        if (i as u32 + 1) % width == 0 {
+        if (i as u32 + 1).is_multiple_of(width) {
             continue;
         }
         let (a, b) = (px[0] as f64, v[4 * (i + 1)] as f64);
@@ -336,6 +336,39 @@ fn the_blur_never_crosses_a_depth_edge() {
             assert_eq!(leaked, 0, "{technique} {p}: {leaked} near-plane pixels took light from the far plane");
             assert!(mean(&far_lit) > 0.5 * mean(&far), "{technique} {p}: the far plane lost its light");
         }
+    }
+}
+
+#[test]
+fn interleaved_splats_do_not_depend_on_how_they_are_drawn() {
+    // Small lobes (t = 1) on an odd pattern and size: the tile viewports'
+    // rectangles, full-tile splats, per-VPL draws and the depth test all
+    // give the same image, bit for bit.
+    let base = [
+        "--technique",
+        "sii",
+        "--size",
+        "200x120",
+        "--indirect-size",
+        "101x67",
+        "--rsm-size",
+        "64x40",
+        "--vpls",
+        "150",
+        "--pattern",
+        "3x5",
+        "--splat-threshold",
+        "1",
+    ];
+    let reference = render(&base);
+    for extra in [
+        &["--splat-coverage", "screen"][..],
+        &["--splat-draws", "per-vpl"],
+        &["--splat-depth-test", "false"],
+        &["--split", "remap"],
+    ] {
+        let run = render(&[&base[..], extra].concat());
+        assert_eq!(bits(&run.outputs.indirect), bits(&reference.outputs.indirect), "{extra:?} changes the image");
     }
 }
 
