@@ -8,13 +8,13 @@ use crate::interleave::{self, Assignment, InterleaveStages, Layout, LightingDraw
 use crate::passes::blur::{self, BlurPass};
 use crate::passes::exhaustive::ExhaustivePass;
 use crate::passes::gather::{self, GatherWeights};
-use crate::passes::merge::MergePass;
 use crate::passes::rsm::{RsmImages, RsmPass};
 use crate::passes::splat::{SplatCoverage, SplatDraws, SplatPass};
-use crate::passes::split::SplitPass;
+use crate::passes::split::Rearrange;
 use crate::passes::upsample::{UpsampleInputs, UpsamplePass};
 use crate::passes::vpl_select::{self, PositionFormat, VplDiscArea, VplSampling, VplSelectPass};
 use crate::passes::{self, fullscreen::FullscreenPass, gbuffer::GBufferPass, shadow::ShadowPass, Precision, Samplers};
+use crate::passes::{merge, split};
 use crate::scene::{Camera, Light, Scene};
 use crate::view;
 use crate::vk::{
@@ -228,10 +228,10 @@ pub struct Interleave {
     pub layout: Layout,
     /// The split G-buffer (position, normal) the lighting reads.
     pub receivers: [Image; 2],
-    split: SplitPass,
+    split: Rearrange,
     /// The lighting's output, in sub-buffers.
     pub lit: Image,
-    merge: MergePass,
+    merge: Rearrange,
     /// The lit buffer in pixel order, before the blur.
     pub merged: Image,
     /// Per pixel, an edge to the right (bit 0) and below (bit 1).
@@ -620,8 +620,8 @@ impl Renderer {
             }
             if let Some(il) = &ind.interleave {
                 let split = &il.split;
-                let accesses = split.accesses(gbuffer, receivers);
-                let body = |g: &Gpu, cb| split.record(g, cb, set, receivers);
+                let accesses = split.accesses(&gbuffer, &receivers);
+                let body = |g: &Gpu, cb| split.record(g, cb, set, &receivers);
                 if split.is_compute() {
                     rec.compute_pass("split", &accesses, body)
                 } else {
@@ -669,8 +669,8 @@ impl Renderer {
             }
             if let Some(il) = &ind.interleave {
                 let merge = &il.merge;
-                let accesses = merge.accesses(lit, &il.merged);
-                let body = |g: &Gpu, cb| merge.record(g, cb, set, &il.merged);
+                let accesses = merge.accesses(&[lit], &[&il.merged]);
+                let body = |g: &Gpu, cb| merge.record(g, cb, set, &[&il.merged]);
                 if merge.is_compute() {
                     rec.compute_pass("merge", &accesses, body)
                 } else {
@@ -1025,10 +1025,10 @@ impl Indirect {
                 target(gpu, "split.position", POSITION_FORMAT, w, h, storage)?,
                 target(gpu, "split.normal", NORMAL_FORMAT, w, h, storage)?,
             ];
-            let split = SplitPass::new(gpu, frame_layout, samplers, s.split, &layout, gbuffer, [&receivers[0], &receivers[1]])?;
+            let split = split::split(gpu, frame_layout, samplers, s.split, &layout, gbuffer, [&receivers[0], &receivers[1]])?;
             let lit = target(gpu, "interleave.lit", IRRADIANCE_FORMAT, w, h, avk::ImageUsageFlags::empty())?;
             let merged = target(gpu, "interleave.merged", IRRADIANCE_FORMAT, w, h, storage)?;
-            let merge = MergePass::new(gpu, frame_layout, samplers, s.split, &layout, &lit, &merged)?;
+            let merge = merge::merge(gpu, frame_layout, samplers, s.split, &layout, &lit, &merged)?;
             let edges = target(gpu, "discontinuity.edges", blur::EDGES_FORMAT, w, h, avk::ImageUsageFlags::empty())?;
             let discontinuity = blur::discontinuity(gpu, frame_layout, samplers, gbuffer, &edges)?;
             let blur = BlurPass::new(gpu, frame_layout, samplers, s.pattern, s.blur_sigma, &merged, &edges, &lowres)?;

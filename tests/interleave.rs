@@ -5,7 +5,7 @@
 //! blur never crosses a depth or normal edge, and the splats shade about
 //! 1/(N·M) of the fragments.
 mod common;
-use common::render_checked_with;
+use common::{base64, render_checked_with};
 use vplab::interleave::Layout;
 use vplab::render::RenderRun;
 
@@ -154,6 +154,9 @@ fn every_pattern_keeps_the_energy_and_unscaled_subsets_lose_it() {
     }
 }
 
+/// Sizes of the two blur tests.
+const EDGE_SIZES: [&str; 8] = ["--size", "160x120", "--indirect-size", "80x60", "--rsm-size", "32x32", "--vpls", "128"];
+
 /// Mean relative jump between horizontal neighbours that are both lit
 /// (RGBA rows of `width`).
 fn roughness(v: &[f32], width: u32) -> f64 {
@@ -197,20 +200,7 @@ fn the_blur_never_crosses_a_normal_edge() {
     // The corner under a sun straight down: the wall is unlit, so only the
     // floor reflects, and only onto the wall (its own plane gets cos 0).
     // The floor's indirect light is exactly zero, next to a lit wall.
-    let base = [
-        "--scene",
-        "corner",
-        "--sun",
-        "0,-1,0:1",
-        "--size",
-        "160x120",
-        "--indirect-size",
-        "80x60",
-        "--rsm-size",
-        "32x32",
-        "--vpls",
-        "128",
-    ];
+    let base = [&["--scene", "corner", "--sun", "0,-1,0:1"][..], &EDGE_SIZES].concat();
     for technique in ["rsm", "sii"] {
         let plain = render(&[&["--technique", technique][..], &base].concat());
         let (floor, wall) = by_normal(&plain, [0.0, 1.0, 0.0]);
@@ -245,18 +235,7 @@ fn quads_gltf(quads: &[[[f32; 3]; 4]]) -> String {
             max[c] = max[c].max(p[c]);
         }
     }
-    let b64 = {
-        const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-        let mut out = String::new();
-        for c in bin.chunks(3) {
-            let b = [c[0], *c.get(1).unwrap_or(&0), *c.get(2).unwrap_or(&0)];
-            let v = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
-            for k in 0..4 {
-                out.push(if k <= c.len() { A[(v >> (18 - 6 * k) & 63) as usize] as char } else { '=' });
-            }
-        }
-        out
-    };
+    let b64 = base64(&bin);
     serde_json::json!({
         "asset": {"version": "2.0"},
         "scene": 0,
@@ -290,22 +269,7 @@ fn the_blur_never_crosses_a_depth_edge() {
     let path = dir.path().join("step.gltf");
     std::fs::write(&path, quads_gltf(&[near, far, strip])).unwrap();
     let path = path.display().to_string();
-    let base = [
-        "--scene",
-        &path,
-        "--sun",
-        "0,-1,0:1",
-        "--camera",
-        "0,0.5,3:0,0.5,0:40",
-        "--size",
-        "160x120",
-        "--indirect-size",
-        "80x60",
-        "--rsm-size",
-        "32x32",
-        "--vpls",
-        "128",
-    ];
+    let base = [&["--scene", &path, "--sun", "0,-1,0:1", "--camera", "0,0.5,3:0,0.5,0:40"][..], &EDGE_SIZES].concat();
     // The near plane's pixels: normal +z and depth z = 0.
     let near_plane = |run: &RenderRun| -> (Vec<f32>, Vec<f32>) {
         let o = &run.outputs;

@@ -1,6 +1,8 @@
 //! The glTF loader (src/scene/gltf.rs): the third-party scenes under
 //! ../shared/scenes/, small hand-written files checked against hand-computed
 //! values, and bad inputs that must give one clear error naming the file.
+mod common;
+use common::base64;
 use glam::Vec3;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -64,23 +66,6 @@ fn assert_close3(a: impl Into<Vec3>, b: impl Into<Vec3>, eps: f32, what: &str) {
 fn face_normal(scene: &Scene, t: usize) -> Vec3 {
     let p = |k: usize| Vec3::from(scene.positions[scene.indices[3 * t + k] as usize]);
     (p(1) - p(0)).cross(p(2) - p(0)).normalize()
-}
-
-fn base64(data: &[u8]) -> String {
-    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::new();
-    for c in data.chunks(3) {
-        let b = [c[0], *c.get(1).unwrap_or(&0), *c.get(2).unwrap_or(&0)];
-        let v = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
-        for k in 0..4 {
-            if k <= c.len() {
-                out.push(A[(v >> (18 - 6 * k) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
 }
 
 /// Binary data, buffer views and accessors of one hand-written glTF file.

@@ -10,7 +10,7 @@
 //! `split.tiles` moves each region's tiles into place (block copies).
 //! `--split direct` is one compute pass that computes every address from
 //! the pattern (shaders/common/interleave.glsl): no lookup textures and no
-//! intermediate images.
+//! intermediate images. `merge` (merge.rs) is the same kind of pass.
 use super::compute::ComputePass;
 use super::fullscreen::FullscreenPass;
 use super::Samplers;
@@ -36,7 +36,7 @@ pub fn upload_lookup(gpu: &Arc<Gpu>, name: &str, width: u32, height: u32, table:
 }
 
 /// Bytes of the images a pass owns (lookup tables and intermediates).
-pub fn image_bytes(images: &[&Image]) -> u64 {
+fn image_bytes(images: &[Image]) -> u64 {
     images
         .iter()
         .map(|i| {
@@ -50,135 +50,127 @@ pub fn image_bytes(images: &[&Image]) -> u64 {
         .sum()
 }
 
-pub enum SplitPass {
+/// A pass that moves pixels from its sources to its outputs (all of one
+/// size): `split` and `merge`.
+pub enum Rearrange {
+    /// One compute dispatch that computes the addresses.
     Direct(ComputePass),
-    Remap(Box<SplitRemap>),
+    /// Two copies driven by lookup textures.
+    Remap(Box<Remap>),
 }
 
-pub struct SplitRemap {
-    /// Per regional pixel, the G-buffer texel; per split pixel, the regional one.
+/// The remap: `first` copies the sources into `regional` at the texels
+/// `lookups[0]` names; `second` copies `regional` into the outputs at the
+/// texels `lookups[1]` names.
+pub struct Remap {
     lookups: [Image; 2],
-    /// Position and normal in regional order.
-    regional: [Image; 2],
-    regions: FullscreenPass,
-    tiles: FullscreenPass,
+    regional: Vec<Image>,
+    first: FullscreenPass,
+    second: FullscreenPass,
+    labels: [&'static str; 2],
 }
 
-impl SplitPass {
-    /// `gbuffer`: position and normal at output resolution; `output`: the
-    /// split position and normal, at indirect resolution.
+impl Remap {
+    /// `tables`: the two passes' names (also their labels) and lookup
+    /// tables; `regional`: the intermediate images' names, one per source;
+    /// `fragment`: the shader (lookup at binding 0, the sources after it).
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         gpu: &Arc<Gpu>,
         frame_layout: &SetLayout,
         samplers: &Samplers,
-        method: SplitMethod,
-        layout: &Layout,
-        gbuffer: [&Image; 2],
-        output: [&Image; 2],
-    ) -> Result<SplitPass> {
+        fragment: &str,
+        tables: [(&'static str, &[[u16; 2]]); 2],
+        regional: &[&str],
+        sources: &[&Image],
+        outputs: &[&Image],
+    ) -> Result<Remap> {
+        let (w, h) = (outputs[0].desc.width, outputs[0].desc.height);
         let s = samplers.nearest.raw;
-        match method {
-            SplitMethod::Direct => Ok(SplitPass::Direct(ComputePass::new(
-                gpu,
-                "split",
-                "split.comp",
-                frame_layout,
-                &[
-                    (0, Resource::Sampled(gbuffer[0].view, s)),
-                    (1, Resource::Sampled(gbuffer[1].view, s)),
-                    (2, Resource::StorageImage(output[0].view)),
-                    (3, Resource::StorageImage(output[1].view)),
-                ],
-                0,
-            )?)),
-            SplitMethod::Remap => {
-                let (w, h) = (layout.x.size, layout.y.size);
-                let (full_w, full_h) = (gbuffer[0].desc.width, gbuffer[0].desc.height);
-                // The output pixel under the centre of indirect pixel (x, y), as
-                // frame.glsl's indirect_source_pixel.
-                let source = |x: u32, y: u32| {
-                    [
-                        ((2 * x as u64 + 1) * full_w as u64 / (2 * w as u64)) as u32,
-                        ((2 * y as u64 + 1) * full_h as u64 / (2 * h as u64)) as u32,
-                    ]
-                };
-                let tables = layout.remap_tables(source);
-                let lookups = [
-                    upload_lookup(gpu, "split.lookup_regions", w, h, &tables.split_regions)?,
-                    upload_lookup(gpu, "split.lookup_tiles", w, h, &tables.split_tiles)?,
-                ];
-                let regional = [
-                    super::target_image(gpu, "split.regional_position", output[0].desc.format, w, h)?,
-                    super::target_image(gpu, "split.regional_normal", output[1].desc.format, w, h)?,
-                ];
-                let inputs = |lookup: &Image, src: [&Image; 2]| [(lookup.view, s), (src[0].view, s), (src[1].view, s)];
-                let regions = FullscreenPass::new(
-                    gpu,
-                    "split.regions",
-                    "remap_gbuffer.frag",
-                    &[&regional[0], &regional[1]],
-                    frame_layout,
-                    &inputs(&lookups[0], gbuffer),
-                )?;
-                let tiles = FullscreenPass::new(
-                    gpu,
-                    "split.tiles",
-                    "remap_gbuffer.frag",
-                    &output,
-                    frame_layout,
-                    &inputs(&lookups[1], [&regional[0], &regional[1]]),
-                )?;
-                Ok(SplitPass::Remap(Box::new(SplitRemap { lookups, regional, regions, tiles })))
-            }
-        }
+        let lookups = [
+            upload_lookup(gpu, &format!("{}.lookup", tables[0].0), w, h, tables[0].1)?,
+            upload_lookup(gpu, &format!("{}.lookup", tables[1].0), w, h, tables[1].1)?,
+        ];
+        let regional = regional
+            .iter()
+            .zip(outputs)
+            .map(|(name, out)| super::target_image(gpu, name, out.desc.format, w, h))
+            .collect::<Result<Vec<_>>>()?;
+        let inputs = |lookup: &Image, src: &[&Image]| {
+            std::iter::once((lookup.view, s)).chain(src.iter().map(|i| (i.view, s))).collect::<Vec<_>>()
+        };
+        let regional_refs: Vec<&Image> = regional.iter().collect();
+        let first = FullscreenPass::new(gpu, tables[0].0, fragment, &regional_refs, frame_layout, &inputs(&lookups[0], sources))?;
+        let second =
+            FullscreenPass::new(gpu, tables[1].0, fragment, outputs, frame_layout, &inputs(&lookups[1], &regional_refs))?;
+        Ok(Remap { lookups, regional, first, second, labels: [tables[0].0, tables[1].0] })
+    }
+}
+
+impl Rearrange {
+    /// The direct implementation: `shader` reads `sources` at bindings
+    /// 0, 1, … and writes the storage images `outputs` at the next ones.
+    pub fn direct(
+        gpu: &Arc<Gpu>,
+        frame_layout: &SetLayout,
+        samplers: &Samplers,
+        name: &str,
+        shader: &str,
+        sources: &[&Image],
+        outputs: &[&Image],
+    ) -> Result<Rearrange> {
+        let s = samplers.nearest.raw;
+        let resources: Vec<(u32, Resource)> = sources
+            .iter()
+            .map(|i| Resource::Sampled(i.view, s))
+            .chain(outputs.iter().map(|i| Resource::StorageImage(i.view)))
+            .enumerate()
+            .map(|(b, r)| (b as u32, r))
+            .collect();
+        Ok(Rearrange::Direct(ComputePass::new(gpu, name, shader, frame_layout, &resources, 0)?))
     }
 
     pub fn is_compute(&self) -> bool {
-        matches!(self, SplitPass::Direct(_))
+        matches!(self, Rearrange::Direct(_))
     }
 
     /// The accesses the stage opens with (the remap's second pass
     /// transitions its own).
-    pub fn accesses<'a>(&'a self, gbuffer: [&'a Image; 2], output: [&'a Image; 2]) -> Vec<(&'a Image, Access)> {
+    pub fn accesses<'a>(&'a self, sources: &[&'a Image], outputs: &[&'a Image]) -> Vec<(&'a Image, Access)> {
         match self {
-            SplitPass::Direct(_) => vec![
-                (gbuffer[0], Access::SampledCompute),
-                (gbuffer[1], Access::SampledCompute),
-                (output[0], Access::StorageCompute),
-                (output[1], Access::StorageCompute),
-            ],
-            SplitPass::Remap(r) => vec![
-                (gbuffer[0], Access::SampledFragment),
-                (gbuffer[1], Access::SampledFragment),
-                (&r.lookups[0], Access::SampledFragment),
-                (&r.regional[0], Access::ColorAttachment),
-                (&r.regional[1], Access::ColorAttachment),
-            ],
+            Rearrange::Direct(_) => sources
+                .iter()
+                .map(|&i| (i, Access::SampledCompute))
+                .chain(outputs.iter().map(|&i| (i, Access::StorageCompute)))
+                .collect(),
+            Rearrange::Remap(r) => sources
+                .iter()
+                .copied()
+                .chain([&r.lookups[0]])
+                .map(|i| (i, Access::SampledFragment))
+                .chain(r.regional.iter().map(|i| (i, Access::ColorAttachment)))
+                .collect(),
         }
     }
 
-    pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, output: [&Image; 2]) {
+    pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, outputs: &[&Image]) {
         match self {
-            SplitPass::Direct(pass) => {
+            Rearrange::Direct(pass) => {
                 pass.bind(gpu, cb, frame_set);
-                pass.dispatch_2d(gpu, cb, output[0].desc.width, output[0].desc.height);
+                pass.dispatch_2d(gpu, cb, outputs[0].desc.width, outputs[0].desc.height);
             }
-            SplitPass::Remap(r) => {
-                let SplitRemap { lookups, regional, regions, tiles } = &**r;
-                begin_label(gpu, cb, "split.regions");
-                regions.record(gpu, cb, frame_set);
+            Rearrange::Remap(r) => {
+                begin_label(gpu, cb, r.labels[0]);
+                r.first.record(gpu, cb, frame_set);
                 end_label(gpu, cb);
-                begin_label(gpu, cb, "split.tiles");
-                for (image, access) in [
-                    (&regional[0], Access::SampledFragment),
-                    (&regional[1], Access::SampledFragment),
-                    (&lookups[1], Access::SampledFragment),
-                    (output[0], Access::ColorAttachment),
-                    (output[1], Access::ColorAttachment),
-                ] {
-                    image.transition(cb, access);
+                begin_label(gpu, cb, r.labels[1]);
+                for image in r.regional.iter().chain([&r.lookups[1]]) {
+                    image.transition(cb, Access::SampledFragment);
                 }
-                tiles.record(gpu, cb, frame_set);
+                for image in outputs {
+                    image.transition(cb, Access::ColorAttachment);
+                }
+                r.second.record(gpu, cb, frame_set);
                 end_label(gpu, cb);
             }
         }
@@ -187,8 +179,45 @@ impl SplitPass {
     /// Bytes of the lookup tables, and of the intermediate images.
     pub fn memory(&self) -> (u64, u64) {
         match self {
-            SplitPass::Direct(_) => (0, 0),
-            SplitPass::Remap(r) => (image_bytes(&[&r.lookups[0], &r.lookups[1]]), image_bytes(&[&r.regional[0], &r.regional[1]])),
+            Rearrange::Direct(_) => (0, 0),
+            Rearrange::Remap(r) => (image_bytes(&r.lookups), image_bytes(&r.regional)),
+        }
+    }
+}
+
+/// The split of `gbuffer` (position and normal at output resolution) into
+/// `output` (the split position and normal, at indirect resolution).
+pub fn split(
+    gpu: &Arc<Gpu>,
+    frame_layout: &SetLayout,
+    samplers: &Samplers,
+    method: SplitMethod,
+    layout: &Layout,
+    gbuffer: [&Image; 2],
+    output: [&Image; 2],
+) -> Result<Rearrange> {
+    match method {
+        SplitMethod::Direct => Rearrange::direct(gpu, frame_layout, samplers, "split", "split.comp", &gbuffer, &output),
+        SplitMethod::Remap => {
+            let (w, h) = (layout.x.size, layout.y.size);
+            let (full_w, full_h) = (gbuffer[0].desc.width as u64, gbuffer[0].desc.height as u64);
+            // The output pixel under the centre of indirect pixel (x, y), as
+            // frame.glsl's indirect_source_pixel.
+            let source = |x: u32, y: u32| {
+                [((2 * x as u64 + 1) * full_w / (2 * w as u64)) as u32, ((2 * y as u64 + 1) * full_h / (2 * h as u64)) as u32]
+            };
+            let tables = layout.remap_tables(source);
+            let remap = Remap::new(
+                gpu,
+                frame_layout,
+                samplers,
+                "remap_gbuffer.frag",
+                [("split.regions", &tables.split_regions), ("split.tiles", &tables.split_tiles)],
+                &["split.regional_position", "split.regional_normal"],
+                &gbuffer,
+                &output,
+            )?;
+            Ok(Rearrange::Remap(Box::new(remap)))
         }
     }
 }
