@@ -178,7 +178,7 @@ pub struct RenderArgs {
     /// Interleaving: which VPLs (SII) or gather samples (RSM) light each sub-buffer.
     #[arg(long, value_enum, default_value = "strided")]
     pub vpl_assign: VplAssign,
-    /// Interleaving: a subset's VPLs weigh N_vpl/|subset| times their full-estimate weight (scaled), or the same (unscaled, the thesis' SII).
+    /// Interleaving: a subset's VPLs weigh (measure of all VPLs)/(measure of the subset's) times their full-estimate weight (scaled; N_vpl/|subset| for equal measures), or the same (unscaled, the thesis' SII).
     #[arg(long, value_enum, default_value = "scaled")]
     pub subset_weights: SubsetWeights,
     /// Interleaving: run its stages for patterns other than 1x1 (auto), or always (1x1 too: their fixed cost; the same image).

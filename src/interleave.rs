@@ -46,7 +46,8 @@ pub enum VplAssign {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SubsetWeights {
-    /// N_vpl/|S_k| times its weight in the full estimate: every pixel still
+    /// Σ_all m / Σ_{S_k} m times its weight in the full estimate (m: a
+    /// VPL's measure; N_vpl/|S_k| for equal measures): every pixel still
     /// estimates the full sum (SPEC §4).
     Scaled,
     /// Its weight in the full estimate (the thesis' SII): a pixel sees
@@ -224,24 +225,28 @@ pub struct RemapTables {
 }
 
 /// The VPLs of every sub-buffer: slot s of the reordered VPL list holds
-/// VPL `order[s]`; sub-buffer k's are the slots `subsets[k]`.
+/// VPL `order[s]`; sub-buffer k's are the slots `subsets[k]`, whose
+/// weights are scaled by `scales[k]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Assignment {
     pub order: Vec<u32>,
     pub subsets: Vec<std::ops::Range<u32>>,
+    /// The measure of every VPL over the measure of the subset's: Σ_all m /
+    /// Σ_{S_k} m (N/|S_k| for equal measures), so that the subset's scaled
+    /// weights cover the whole domain as the full estimate's do.
+    pub scales: Vec<f64>,
 }
 
 impl Assignment {
     /// One subset of every VPL in order: the non-interleaved estimate.
     pub fn whole(count: u32) -> Assignment {
-        Assignment { order: (0..count).collect(), subsets: std::iter::once(0..count).collect() }
+        Assignment { order: (0..count).collect(), subsets: std::iter::once(0..count).collect(), scales: vec![1.0] }
     }
 
     /// The weight multiplier of sub-buffer k's VPLs.
     pub fn scale(&self, k: usize, weights: SubsetWeights) -> f32 {
-        let len = self.subsets[k].len() as f32;
         match weights {
-            SubsetWeights::Scaled if len > 0.0 => self.order.len() as f32 / len,
+            SubsetWeights::Scaled if !self.subsets[k].is_empty() => self.scales[k] as f32,
             _ => 1.0,
         }
     }
@@ -316,8 +321,16 @@ fn curve_key(p: [f32; 2]) -> u64 {
 }
 
 /// Assigns `positions.len()` VPLs (each at a point of [0,1]²: its grid
-/// cell or disc offset) to the sub-buffers of `pattern`.
-pub fn assign(pattern: (u32, u32), strategy: VplAssign, seed: u64, positions: &[[f32; 2]]) -> Result<Assignment> {
+/// cell or disc offset; and of a measure: its grid cell's area, or 1 for
+/// the gather's equally weighted samples) to the sub-buffers of `pattern`.
+pub fn assign(
+    pattern: (u32, u32),
+    strategy: VplAssign,
+    seed: u64,
+    positions: &[[f32; 2]],
+    measures: &[f32],
+) -> Result<Assignment> {
+    assert_eq!(positions.len(), measures.len(), "a measure per VPL");
     let count = positions.len() as u32;
     let k = pattern.0 * pattern.1;
     if count < k {
@@ -364,12 +377,17 @@ pub fn assign(pattern: (u32, u32), strategy: VplAssign, seed: u64, positions: &[
     }
     let mut order = Vec::with_capacity(count as usize);
     let mut subsets = Vec::with_capacity(k as usize);
+    let mut scales = Vec::with_capacity(k as usize);
+    let measure = |vs: &mut dyn Iterator<Item = u32>| vs.map(|v| measures[v as usize] as f64).sum::<f64>();
+    let total = measure(&mut (0..count));
     for sub in 0..k {
         let first = order.len() as u32;
         order.extend((0..count).filter(|&v| of[v as usize] == sub));
+        let own = measure(&mut order[first as usize..].iter().copied());
         subsets.push(first..order.len() as u32);
+        scales.push(if own > 0.0 { total / own } else { 1.0 });
     }
-    Ok(Assignment { order, subsets })
+    Ok(Assignment { order, subsets, scales })
 }
 
 #[cfg(test)]
@@ -441,9 +459,12 @@ mod tests {
     #[test]
     fn every_assignment_partitions_the_vpls_in_near_equal_sorted_subsets() {
         let positions: Vec<[f32; 2]> = (0..1000).map(|i| [(i % 40) as f32 / 40.0, (i / 40) as f32 / 25.0]).collect();
+        // Unequal measures (as grid rows of different lengths have).
+        let measures: Vec<f32> = (0..1000).map(|i| if i % 7 == 0 { 2.0 } else { 1.0 }).collect();
+        let total: f64 = measures.iter().map(|&m| m as f64).sum();
         for strategy in [VplAssign::Contiguous, VplAssign::Strided, VplAssign::Random, VplAssign::Coherent] {
             for pattern in [(1, 1), (2, 2), (3, 5), (8, 8)] {
-                let a = assign(pattern, strategy, 7, &positions).unwrap();
+                let a = assign(pattern, strategy, 7, &positions, &measures).unwrap();
                 let mut sorted = a.order.clone();
                 sorted.sort();
                 assert_eq!(sorted, (0..1000).collect::<Vec<_>>(), "{strategy:?} {pattern:?}");
@@ -454,18 +475,38 @@ mod tests {
                     assert!(len == 1000 / k || len == 1000 / k + 1, "{strategy:?} {pattern:?}: subset of {len}");
                     assert!(a.order[s.start as usize..s.end as usize].windows(2).all(|w| w[0] < w[1]));
                 }
-                let total: f64 = (0..k).map(|s| a.scale(s, SubsetWeights::Scaled) as f64 * a.subsets[s].len() as f64).sum();
-                assert!((total / k as f64 - 1000.0).abs() < 1e-3, "each subset's weights sum to the whole");
+                for (sub, range) in a.subsets.iter().enumerate() {
+                    // The subset's scaled measures cover the whole, though
+                    // its share of the heavier VPLs varies.
+                    let scale = a.scale(sub, SubsetWeights::Scaled) as f64;
+                    let own: f64 =
+                        a.order[range.start as usize..range.end as usize].iter().map(|&v| measures[v as usize] as f64).sum();
+                    assert!((scale * own / total - 1.0).abs() < 1e-6, "{strategy:?} {pattern:?} subset {sub}: {scale} × {own}");
+                    assert_eq!(a.scale(sub, SubsetWeights::Unscaled), 1.0);
+                }
             }
         }
-        assert_eq!(assign((1, 1), VplAssign::Random, 3, &positions).unwrap(), Assignment::whole(1000));
-        assert!(assign((8, 8), VplAssign::Strided, 1, &positions[..63]).is_err());
+        assert_eq!(assign((1, 1), VplAssign::Random, 3, &positions, &measures).unwrap().order, (0..1000).collect::<Vec<_>>());
+        assert_eq!(assign((1, 1), VplAssign::Random, 3, &positions, &measures).unwrap().scales, vec![1.0]);
+        assert!(assign((8, 8), VplAssign::Strided, 1, &positions[..63], &measures[..63]).is_err());
+    }
+
+    #[test]
+    fn the_hilbert_curve_steps_to_a_neighbour() {
+        // The points of a 16×16 lattice in curve order: each is a 4-neighbour
+        // of the one before (true at every level of the curve).
+        let mut points: Vec<(u32, u32)> = (0..256).map(|i| (i % 16, i / 16)).collect();
+        points.sort_by_key(|&(x, y)| hilbert(x << 12, y << 12));
+        for w in points.windows(2) {
+            let d = w[0].0.abs_diff(w[1].0) + w[0].1.abs_diff(w[1].1);
+            assert_eq!(d, 1, "{:?} → {:?}", w[0], w[1]);
+        }
     }
 
     #[test]
     fn coherent_assignment_sends_curve_neighbours_to_neighbouring_pixels() {
         let positions: Vec<[f32; 2]> = (0..256).map(|i| [(i % 16) as f32 / 15.0, (i / 16) as f32 / 15.0]).collect();
-        let a = assign((4, 4), VplAssign::Coherent, 1, &positions).unwrap();
+        let a = assign((4, 4), VplAssign::Coherent, 1, &positions, &[1.0; 256]).unwrap();
         let sub_of = |v: u32| a.subsets.iter().position(|s| a.order[s.start as usize..s.end as usize].contains(&v)).unwrap();
         let mut by_curve: Vec<u32> = (0..256).collect();
         by_curve.sort_by_key(|&v| (curve_key(positions[v as usize]), v));

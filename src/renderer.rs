@@ -1000,14 +1000,17 @@ impl Indirect {
         let (w, h) = (s.indirect_width, s.indirect_height);
         let layout = Layout::new(s.pattern, w, h);
         // The points the VPLs stand at, in [0,1]² (for the coherent
-        // assignment): the gather's disc offsets, or SII's grid cells.
+        // assignment), and their measures (for the subsets' scales): the
+        // gather's disc offsets, equally weighted, or SII's grid cells.
         let disc = matches!(s.technique, Technique::Rsm | Technique::Exhaustive).then(|| gather::disc_offsets(s.vpls, s.seed));
-        let points: Vec<[f32; 2]> = match &disc {
-            Some(d) => d.iter().map(|o| [0.5 * (o[0] + 1.0), 0.5 * (o[1] + 1.0)]).collect(),
-            None => vpl_select::grid_points(s.vpls, (s.rsm_width, s.rsm_height * layers)).iter().map(|p| [p[0], p[1]]).collect(),
+        let (points, measures): (Vec<[f32; 2]>, Vec<f32>) = match &disc {
+            Some(d) => d.iter().map(|o| ([0.5 * (o[0] + 1.0), 0.5 * (o[1] + 1.0)], 1.0)).unzip(),
+            None => {
+                vpl_select::grid_points(s.vpls, (s.rsm_width, s.rsm_height * layers)).iter().map(|p| ([p[0], p[1]], p[2])).unzip()
+            }
         };
         let assignment = if s.interleaved() {
-            interleave::assign(s.pattern, s.vpl_assign, s.seed, &points)?
+            interleave::assign(s.pattern, s.vpl_assign, s.seed, &points, &measures)?
         } else {
             Assignment::whole(s.vpls)
         };

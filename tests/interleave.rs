@@ -346,7 +346,10 @@ fn splats_shade_about_one_in_n_m_fragments() {
     for threshold in ["0", "0.1"] {
         let base = [&["--technique", "sii", "--splat-threshold", threshold][..], &sizes].concat();
         let plain = render(&base);
-        let Some(full) = fragments(&plain, "splat") else { return };
+        let Some(full) = fragments(&plain, "splat") else {
+            eprintln!("skipped: the device reports no pipeline statistics");
+            return;
+        };
         for p in ["2x2", "4x4", "8x8"] {
             let (n, m) = pattern(p);
             let run = render(&[&base[..], &["--pattern", p]].concat());
