@@ -3,7 +3,7 @@
 // merged indirect buffer. From each pixel it walks out `radius` pixels
 // each way along `step`, stopping at the first discontinuity (a pixel on
 // another surface contributes nothing), and normalises by the weights it
-// used. The radius covers the pattern along the axis (passes.rs: blur).
+// used. The radius covers the pattern along the axis (src/passes/blur.rs).
 #include "frame.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;

@@ -38,7 +38,14 @@ impl<'a> Recorder<'a> {
         self.stage(name, StageKind::Compute, images, body)
     }
 
-    fn stage(&mut self, name: &str, kind: StageKind, images: &[(&Image, Access)], body: impl FnOnce(&Gpu, vk::CommandBuffer)) {
+    /// Records one stage of `kind` (for passes whose kind is chosen at run time).
+    pub fn stage(
+        &mut self,
+        name: &str,
+        kind: StageKind,
+        images: &[(&Image, Access)],
+        body: impl FnOnce(&Gpu, vk::CommandBuffer),
+    ) {
         begin_label(self.gpu, self.cb, name);
         let scope = self.profiler.begin_stage(self.cb, name, kind);
         for (image, access) in images {

@@ -620,13 +620,9 @@ impl Renderer {
             }
             if let Some(il) = &ind.interleave {
                 let split = &il.split;
-                let accesses = split.accesses(&gbuffer, &receivers);
-                let body = |g: &Gpu, cb| split.record(g, cb, set, &receivers);
-                if split.is_compute() {
-                    rec.compute_pass("split", &accesses, body)
-                } else {
-                    rec.pass("split", &accesses, body)
-                }
+                rec.stage("split", split.kind(), &split.accesses(&gbuffer, &receivers), |g, cb| {
+                    split.record(g, cb, set, &receivers)
+                });
             }
             // The estimator's own inputs, which the upsample reads again.
             let mut estimator_reads = Vec::new();
@@ -669,13 +665,9 @@ impl Renderer {
             }
             if let Some(il) = &ind.interleave {
                 let merge = &il.merge;
-                let accesses = merge.accesses(&[lit], &[&il.merged]);
-                let body = |g: &Gpu, cb| merge.record(g, cb, set, &[&il.merged]);
-                if merge.is_compute() {
-                    rec.compute_pass("merge", &accesses, body)
-                } else {
-                    rec.pass("merge", &accesses, body)
-                }
+                rec.stage("merge", merge.kind(), &merge.accesses(&[lit], &[&il.merged]), |g, cb| {
+                    merge.record(g, cb, set, &[&il.merged])
+                });
                 rec.pass(
                     "discontinuity",
                     &[(gbuffer[0], SampledFragment), (gbuffer[1], SampledFragment), (&il.edges, ColorAttachment)],

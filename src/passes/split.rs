@@ -16,7 +16,7 @@ use super::fullscreen::FullscreenPass;
 use super::Samplers;
 use crate::frame::{begin_label, end_label};
 use crate::interleave::{Layout, SplitMethod};
-use crate::vk::{one_shot, Access, Buffer, Gpu, Image, ImageDesc, Resource, SetLayout};
+use crate::vk::{one_shot, Access, Buffer, Gpu, Image, ImageDesc, Resource, SetLayout, StageKind};
 use crate::Result;
 use ash::vk;
 use std::sync::Arc;
@@ -130,8 +130,12 @@ impl Rearrange {
         Ok(Rearrange::Direct(ComputePass::new(gpu, name, shader, frame_layout, &resources, 0)?))
     }
 
-    pub fn is_compute(&self) -> bool {
-        matches!(self, Rearrange::Direct(_))
+    /// A compute stage (direct) or a graphics one (remap).
+    pub fn kind(&self) -> StageKind {
+        match self {
+            Rearrange::Direct(_) => StageKind::Compute,
+            Rearrange::Remap(_) => StageKind::Graphics,
+        }
     }
 
     /// The accesses the stage opens with (the remap's second pass
