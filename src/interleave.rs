@@ -260,6 +260,19 @@ pub struct LightingDraw {
     pub subset: SubsetPush,
 }
 
+impl LightingDraw {
+    /// Sets the draw's viewport, scissor and subset, inside a render pass
+    /// of `pipeline` (whose viewport and scissor are dynamic).
+    pub fn set(&self, gpu: &crate::vk::Gpu, cb: vk::CommandBuffer, pipeline: &crate::vk::Pipeline) {
+        pipeline.push(gpu, cb, &self.subset);
+        // SAFETY: `cb` is recording inside a render pass with `pipeline` bound.
+        unsafe {
+            gpu.device.cmd_set_viewport(cb, 0, &[self.viewport]);
+            gpu.device.cmd_set_scissor(cb, 0, &[self.scissor]);
+        }
+    }
+}
+
 /// The lighting draws of a `width`×`height` indirect buffer: one per
 /// sub-buffer of `layout` with its subset, or (None) one over the whole
 /// buffer with every VPL.

@@ -77,14 +77,9 @@ impl FullscreenPass {
         self.target.begin(gpu, cb);
         self.pipeline.bind(gpu, cb, &[frame_set, self.inputs.sets[0]]);
         for d in draws {
-            self.pipeline.push(gpu, cb, &d.subset);
-            // SAFETY: inside the render pass `target.begin` opened; the
-            // pipeline's viewport and scissor are dynamic.
-            unsafe {
-                gpu.device.cmd_set_viewport(cb, 0, &[d.viewport]);
-                gpu.device.cmd_set_scissor(cb, 0, &[d.scissor]);
-                gpu.device.cmd_draw(cb, 3, 1, 0, 0);
-            }
+            d.set(gpu, cb, &self.pipeline);
+            // SAFETY: inside the render pass `target.begin` opened.
+            unsafe { gpu.device.cmd_draw(cb, 3, 1, 0, 0) };
         }
         self.target.end(gpu, cb);
     }

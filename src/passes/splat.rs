@@ -158,12 +158,9 @@ impl SplatPass {
         self.pipeline.bind(gpu, cb, &[frame_set, self.set.sets[0]]);
         for d in draws {
             let SubsetPush { first, count, .. } = d.subset;
-            self.pipeline.push(gpu, cb, &d.subset);
-            // SAFETY: inside the render pass `target.begin` opened; the
-            // pipeline's viewport and scissor are dynamic.
+            d.set(gpu, cb, &self.pipeline);
+            // SAFETY: inside the render pass `target.begin` opened.
             unsafe {
-                gpu.device.cmd_set_viewport(cb, 0, &[d.viewport]);
-                gpu.device.cmd_set_scissor(cb, 0, &[d.scissor]);
                 match self.draws {
                     SplatDraws::Instanced => gpu.device.cmd_draw(cb, SPLAT_VERTICES, count, 0, first),
                     SplatDraws::PerVpl => {
