@@ -18,6 +18,24 @@ fn shader_kind(path: &Path) -> Option<shaderc::ShaderKind> {
     })
 }
 
+/// The bench's charts label their axes in DejaVu Sans, embedded in the
+/// binary (so a copied binary still draws text; its licence allows it):
+/// copied from the system's fonts-dejavu-core into $OUT_DIR/chart_font.ttf.
+fn embed_chart_font(out_dir: &Path) {
+    const CANDIDATES: [&str; 3] = [
+        "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+        "/usr/share/fonts/TTF/DejaVuSans.ttf",
+        "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    ];
+    let font = std::env::var("VPLAB_CHART_FONT").ok().into_iter().chain(CANDIDATES.map(String::from)).find(|p| Path::new(p).is_file());
+    println!("cargo:rerun-if-env-changed=VPLAB_CHART_FONT");
+    let Some(font) = font else {
+        panic!("no DejaVuSans.ttf for the bench's charts: install fonts-dejavu-core (tools/setup.sh does), or set VPLAB_CHART_FONT to a TTF file");
+    };
+    println!("cargo:rerun-if-changed={font}");
+    std::fs::copy(&font, out_dir.join("chart_font.ttf")).unwrap_or_else(|e| panic!("copying {font}: {e}"));
+}
+
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
     let shader_dir = root.join("shaders");
@@ -26,6 +44,7 @@ fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-changed={}", shader_dir.display());
     println!("cargo:rerun-if-changed={}", common_dir.display());
+    embed_chart_font(&out_dir);
 
     let mut sources: Vec<PathBuf> = std::fs::read_dir(&shader_dir)
         .expect("shaders/ directory")

@@ -29,7 +29,7 @@ pub enum Command {
     View(ViewArgs),
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Technique {
     Direct,
@@ -276,20 +276,87 @@ impl RenderArgs {
     }
 }
 
+/// The bench's presets (SPEC §7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// The thesis' sizes: 1280x768, indirect 512x512, RSM 1280x768; 10 frames after 3.
+    Thesis,
+    /// The same grid at 3/8 of the sizes (480x288, indirect 192x192, RSM 480x288); 5 frames after 2: about 80 s on 2 CPU cores.
+    Quick,
+}
+
+impl Preset {
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Thesis => "thesis",
+            Preset::Quick => "quick",
+        }
+    }
+}
+
 #[derive(Args, Debug, Clone)]
 pub struct BenchArgs {
-    #[arg(long, default_value = "quick")]
-    pub preset: String,
+    /// Sizes, grid and frame counts (SPEC §7); the options below override parts of it.
+    #[arg(long, value_enum, default_value = "quick")]
+    pub preset: Preset,
+    /// cornell, corner, or a .gltf/.glb path (its first light and camera, else the defaults of `render`).
     #[arg(long, default_value = "cornell")]
     pub scene: String,
+    /// Report folder; a bench already there with the same settings is resumed (finished configurations are kept).
     #[arg(long, default_value = "vplab-report")]
     pub out: PathBuf,
+    /// Techniques, comma-separated (default: the preset's, rsm,sii).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub techniques: Option<Vec<Technique>>,
+    /// VPL counts, comma-separated (default: the preset's, 64,128,256,512,768,1024).
+    #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub vpls: Option<Vec<u32>>,
+    /// Patterns NxM, comma-separated (default: the preset's, 1x1,2x2,2x4,4x4,8x8).
+    #[arg(long, value_delimiter = ',', value_parser = parse_pattern)]
+    pub patterns: Option<Vec<(u32, u32)>>,
+    /// Output resolution (default: the preset's).
+    #[arg(long, value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    /// Indirect buffer resolution (default: the preset's).
+    #[arg(long, value_parser = parse_size)]
+    pub indirect_size: Option<(u32, u32)>,
+    /// RSM resolution (default: the preset's).
+    #[arg(long, value_parser = parse_size)]
+    pub rsm_size: Option<(u32, u32)>,
+    /// Measured frames K per configuration (default: the preset's; 2 at least, SPEC §5).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(2..=100000))]
+    pub frames: Option<u32>,
+    /// Warm-up frames W per configuration (default: the preset's).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=100000))]
+    pub warmup: Option<u32>,
+    /// Random seed of every configuration's sampling.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[command(flatten)]
+    pub gpu: GpuArgs,
+}
+
+impl BenchArgs {
+    /// Parses `vplab bench ARGS…` (for the default job and tests).
+    pub fn parse_args(args: &[&str]) -> std::result::Result<BenchArgs, clap::Error> {
+        let argv = ["vplab", "bench"].iter().chain(args.iter());
+        match Cli::try_parse_from(argv)?.command {
+            Some(Command::Bench(b)) => Ok(b),
+            _ => unreachable!("the bench subcommand was given"),
+        }
+    }
 }
 
 #[derive(Args, Debug, Clone)]
 pub struct CompareArgs {
+    /// The image under test (an RGB EXR, e.g. a render's indirect.exr).
     pub a: PathBuf,
+    /// The reference (e.g. the exhaustive technique's indirect.exr), of the same size.
     pub b: PathBuf,
+    /// Display exposure for SSD, PSNR and FLIP (default: the one mapping B's 99th-percentile luminance to 1, as the bench does).
+    #[arg(long, value_parser = parse_positive_f32)]
+    pub exposure: Option<f32>,
 }
 
 #[derive(Args, Debug, Clone)]

@@ -1,5 +1,6 @@
 //! vplab: a low-level Vulkan research renderer for one-bounce indirect
 //! illumination from virtual point lights. See ARCHITECTURE.md.
+pub mod bench;
 pub mod cli;
 pub mod error;
 pub mod frame;

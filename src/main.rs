@@ -1,12 +1,15 @@
 //! The `vplab` binary: parses the command line and reports errors as one
 //! sentence with a non-zero exit.
 use clap::Parser;
+use std::io::IsTerminal;
 use std::process::ExitCode;
-use vplab::cli::{Cli, Command, RenderArgs};
+use std::sync::atomic::{AtomicBool, Ordering};
+use vplab::bench;
+use vplab::cli::{BenchArgs, Cli, Command, CompareArgs, RenderArgs};
 use vplab::render;
 use vplab::vk::Validation;
 
-fn run_render(args: &RenderArgs) -> anyhow::Result<()> {
+fn run_render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     let run = render::render(args, Validation::Off, false)?;
     render::print_timings(&run.timings);
     render::write_outputs(&args.out, &run)?;
@@ -17,26 +20,69 @@ fn run_render(args: &RenderArgs) -> anyhow::Result<()> {
         "wrote final.png, direct.exr, indirect.exr, position.exr, normal.exr, albedo.exr, timings.json to {}",
         args.out.display()
     );
-    Ok(())
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Set by the first Ctrl-C: the bench stops after the configuration it is
+/// measuring and writes its report; a second Ctrl-C exits at once.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+fn run_bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
+    ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            eprintln!("\nvplab bench: stopped at once; finished configurations are kept");
+            std::process::exit(130);
+        }
+        eprintln!("\nvplab bench: stopping after the current configuration (Ctrl-C again to stop at once)");
+    })?;
+    let outcome = bench::run(args, Validation::Off, &STOP, std::io::stderr().is_terminal())?;
+    println!(
+        "wrote report.md, results.csv, results.json, trace.json, charts/ and images/ ({} of {} configurations, {} measured now) to {}",
+        outcome.done,
+        outcome.total,
+        outcome.measured,
+        outcome.out.display()
+    );
+    if outcome.validation_errors > 0 {
+        anyhow::bail!("{} validation error(s) were reported (messages above)", outcome.validation_errors);
+    }
+    if outcome.interrupted {
+        eprintln!(
+            "vplab bench: interrupted with {} of {} configurations done; run the same command again to resume",
+            outcome.done, outcome.total
+        );
+        return Ok(ExitCode::from(130));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn run_compare(args: &CompareArgs) -> anyhow::Result<ExitCode> {
+    let (m, exposure, (w, h)) = bench::compare_files(&args.a, &args.b, args.exposure)?;
+    println!("{} against {} (the reference), {w}x{h}", args.a.display(), args.b.display());
+    println!(
+        "display exposure {exposure} ({})",
+        if args.exposure.is_some() { "--exposure" } else { "maps the reference's 99th-percentile luminance to 1" }
+    );
+    println!("thesis SSD  {:.6}", m.ssd);
+    println!("RMSE        {:.6e}", m.rmse);
+    println!("relMSE      {:.6e}", m.rel_mse);
+    println!("PSNR        {} dB", if m.psnr_db.is_infinite() { "inf".to_string() } else { format!("{:.4}", m.psnr_db) });
+    println!("mean FLIP   {:.6}", m.flip_mean);
+    Ok(ExitCode::SUCCESS)
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Some(Command::Render(args)) => run_render(args),
-        None => {
-            // Until `bench` exists (issue 6), the main job renders the
-            // built-in Cornell box with the RSM gather into ./vplab-report/.
-            println!("vplab: the bench (the main job) is not implemented yet; rendering the Cornell box with the RSM gather (--technique rsm) into ./vplab-report/ instead");
-            let args = RenderArgs::parse_args(&["--technique", "rsm", "--out", "vplab-report"]).expect("default arguments parse");
-            run_render(&args)
-        }
-        Some(Command::Bench(_)) => Err(anyhow::anyhow!("vplab bench is not implemented yet (issue 6)")),
-        Some(Command::Compare(_)) => Err(anyhow::anyhow!("vplab compare is not implemented yet (issue 6)")),
+        // The main job: the quick bench on the built-in Cornell box into ./vplab-report/.
+        None => run_bench(&BenchArgs::parse_args(&[]).expect("the default bench arguments parse")),
+        Some(Command::Bench(args)) => run_bench(args),
+        Some(Command::Compare(args)) => run_compare(args),
         Some(Command::View(_)) => Err(anyhow::anyhow!("vplab view is not implemented yet (issue 7)")),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("vplab: {e}");
             ExitCode::FAILURE

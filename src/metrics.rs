@@ -1,5 +1,115 @@
 //! Error metrics between two RGB float images of the same size (SPEC §6),
-//! over every channel of every pixel.
+//! over every channel of every pixel. RMSE and relMSE are taken on the
+//! linear values; SSD, PSNR and FLIP on the images as displayed: times a
+//! display exposure, clamped to [0, 1] (and sRGB-encoded to 8 bits for FLIP,
+//! which is defined on such images).
+use serde::{Deserialize, Serialize};
+
+/// Every metric of SPEC §6 between a test image and a reference.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// The thesis' SSD of displayed luminance.
+    pub ssd: f64,
+    pub rmse: f64,
+    pub rel_mse: f64,
+    /// PSNR of the displayed RGB, peak 1; infinite for identical images
+    /// (null in JSON, which has no infinity).
+    #[serde(with = "infinity_as_null")]
+    pub psnr_db: f64,
+    /// Mean LDR-FLIP of the displayed sRGB images at 67 pixels per degree.
+    pub flip_mean: f64,
+}
+
+mod infinity_as_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_f64(*v)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+    }
+}
+
+/// `a` against `reference` (both width·height·3 linear RGB values).
+pub fn compare(a: &[f32], reference: &[f32], width: u32, height: u32, exposure: f32) -> Metrics {
+    Metrics {
+        ssd: thesis_ssd(a, reference, exposure),
+        rmse: rmse(a, reference),
+        rel_mse: rel_mse(a, reference),
+        psnr_db: psnr(a, reference, exposure),
+        flip_mean: flip_mean(a, reference, width, height, exposure),
+    }
+}
+
+/// The display exposure of the bench and of `compare`: the one that maps
+/// the 99th percentile of the reference's nonzero luminance to 1 (the
+/// thesis' images are not calibrated, so its SSD needs some such choice).
+/// 1 for an image with no light.
+pub fn display_exposure(reference: &[f32]) -> f32 {
+    let mut y: Vec<f32> = reference.chunks_exact(3).map(luminance).filter(|&y| y > 0.0 && y.is_finite()).collect();
+    if y.is_empty() {
+        return 1.0;
+    }
+    y.sort_by(f32::total_cmp);
+    1.0 / y[(y.len() - 1) * 99 / 100]
+}
+
+fn luminance(p: &[f32]) -> f32 {
+    0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2]
+}
+
+/// A value as displayed: times the exposure, clamped to [0, 1].
+fn displayed(v: f32, exposure: f32) -> f64 {
+    (v * exposure).clamp(0.0, 1.0) as f64
+}
+
+/// PSNR in dB of the displayed RGB values, peak 1: 10·log10(1 / MSE).
+pub fn psnr(a: &[f32], reference: &[f32], exposure: f32) -> f64 {
+    assert_eq!(a.len(), reference.len(), "images of different sizes");
+    let sum: f64 = a.iter().zip(reference).map(|(&x, &y)| (displayed(x, exposure) - displayed(y, exposure)).powi(2)).sum();
+    let mse = sum / a.len().max(1) as f64;
+    if mse == 0.0 {
+        f64::INFINITY
+    } else {
+        -10.0 * mse.log10()
+    }
+}
+
+/// The displayed image as 8-bit sRGB (what FLIP, PNGs and viewers take).
+pub fn display_srgb8(rgb: &[f32], exposure: f32) -> Vec<u8> {
+    rgb.iter()
+        .map(|&v| {
+            let c = displayed(v, exposure) as f32;
+            let s = if c <= 0.0031308 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
+            (s * 255.0 + 0.5).clamp(0.0, 255.0) as u8
+        })
+        .collect()
+}
+
+/// Mean LDR-FLIP (NVIDIA's perceptual error, 0 = identical, 1 = most
+/// different) of the displayed sRGB images, at FLIP's default 67 pixels per
+/// degree (a 0.7 m viewing distance from a 24" 4K monitor).
+pub fn flip_mean(a: &[f32], reference: &[f32], width: u32, height: u32, exposure: f32) -> f64 {
+    assert_eq!(a.len(), reference.len(), "images of different sizes");
+    assert_eq!(a.len(), (width * height * 3) as usize, "image size");
+    let (test, refr) = (display_srgb8(a, exposure), display_srgb8(reference, exposure));
+    if test == refr {
+        // FLIP of identical images is 0; skip the filtering.
+        return 0.0;
+    }
+    let error = nv_flip::flip(
+        nv_flip::FlipImageRgb8::with_data(width, height, &refr),
+        nv_flip::FlipImageRgb8::with_data(width, height, &test),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    nv_flip::FlipPool::from_image(&error).mean() as f64
+}
 
 /// Root-mean-square error.
 pub fn rmse(a: &[f32], reference: &[f32]) -> f64 {
@@ -49,5 +159,36 @@ mod tests {
         let ssd = thesis_ssd(&[0.0, g as f32, 0.0, 5.0, 5.0, 5.0], &[0.0; 6], 2.0);
         assert!((ssd - 1.25).abs() < 1e-6, "{ssd}");
         assert_eq!(thesis_ssd(&[0.3; 6], &[0.3; 6], 1.0), 0.0);
+    }
+
+    #[test]
+    fn psnr_and_flip_of_known_pairs() {
+        // Two pixels, displayed values off by 0.1 in every channel: MSE 0.01, 20 dB.
+        let a = [0.5f32; 6];
+        let b = [0.25f32; 6];
+        // (0.4 · 0.5 and 0.4 · 0.25 are rounded to f32.)
+        assert!((psnr(&a, &b, 0.4) - 20.0).abs() < 1e-6, "{}", psnr(&a, &b, 0.4));
+        // Clamping: 10 and 2 both display as white.
+        assert_eq!(psnr(&[10.0; 3], &[2.0; 3], 1.0), f64::INFINITY);
+        // Black against white: MSE 1, 0 dB.
+        assert!(psnr(&[0.0; 3], &[1.0; 3], 1.0).abs() < 1e-12);
+        let (w, h) = (32u32, 16u32);
+        let grey = vec![0.18f32; (w * h * 3) as usize];
+        assert_eq!(flip_mean(&grey, &grey, w, h, 1.0), 0.0);
+        let white = vec![1.0f32; grey.len()];
+        let (near, far) = (flip_mean(&vec![0.2; grey.len()], &grey, w, h, 1.0), flip_mean(&white, &grey, w, h, 1.0));
+        assert!(near > 0.0 && near < far && far <= 1.0, "FLIP grows with the difference: {near} {far}");
+    }
+
+    #[test]
+    fn exposure_maps_the_99th_percentile_to_one() {
+        // 100 lit pixels of luminance 1..=100 and background: the 99th
+        // percentile of the lit ones is index 98 (value 99).
+        let mut img: Vec<f32> = (1..=100).flat_map(|i| [i as f32; 3]).collect();
+        img.extend([0.0; 30]);
+        assert!((display_exposure(&img) - 1.0 / 99.0).abs() < 1e-7);
+        assert_eq!(display_exposure(&[0.0; 9]), 1.0);
+        // sRGB encoding: 0 → 0, 1 → 255, 0.5 (displayed) → 188, 2 (clamped) → 255.
+        assert_eq!(display_srgb8(&[0.0, 0.5, 0.25, 1.0], 2.0), vec![0, 255, 188, 255]);
     }
 }

@@ -60,3 +60,14 @@ pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
         w.write_all(b"\n")
     })
 }
+
+/// Reads an RGB(A) image (EXR, PNG, …) as linear RGB floats: width, height
+/// and width·height·3 values, row 0 at the top. Errors name the file.
+pub fn read_rgb32f(path: &Path) -> Result<(u32, u32, Vec<f32>)> {
+    let err = |msg: String| Error::Read { path: path.to_path_buf(), msg };
+    if !path.exists() {
+        return Err(err("no such file".into()));
+    }
+    let img = image::open(path).map_err(|e| err(format!("not an image this build reads ({e})")))?.to_rgb32f();
+    Ok((img.width(), img.height(), img.into_raw()))
+}

@@ -11,7 +11,7 @@ use crate::renderer::{
 };
 use crate::scene::{self, builtin, Camera, Light, Scene};
 use crate::timings::{Summary, Timings};
-use crate::vk::{DeviceInfo, Gpu, GpuOptions, Validation};
+use crate::vk::{DeviceInfo, Gpu, GpuOptions, StageSample, Validation};
 use crate::{Error, Result};
 use serde_json::json;
 use std::path::Path;
@@ -33,6 +33,9 @@ pub struct RenderRun {
     pub vpls: Option<VplReadback>,
     /// The interleaving stages' images, read back with the RSM.
     pub interleave: Option<InterleaveReadback>,
+    /// Every measured frame's stage samples (timestamps from the frame's
+    /// first query), for traces.
+    pub samples: Vec<Vec<StageSample>>,
 }
 
 impl RenderRun {
@@ -91,22 +94,43 @@ pub fn render(args: &RenderArgs, validation: Validation, quiet: bool) -> Result<
 /// stages' images) back when `keep_rsm`.
 pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_rsm: bool) -> Result<RenderRun> {
     args.check()?;
+    let gpu = open_gpu(&args.gpu, validation)?;
+    if !quiet {
+        println!("{}", describe_device(&gpu.info));
+    }
+    render_on(&gpu, args, quiet, keep_rsm)
+}
+
+/// The device `gpu` asks for, with validation as `--validation` says, else
+/// as `validation`.
+pub fn open_gpu(gpu: &crate::cli::GpuArgs, validation: Validation) -> Result<std::sync::Arc<Gpu>> {
+    let validation = if gpu.validation { Validation::Required } else { validation };
+    Gpu::new(&GpuOptions { validation, device: gpu.device.clone() })
+}
+
+/// One line naming the device, its driver and whether validation is on.
+pub fn describe_device(device: &DeviceInfo) -> String {
+    format!(
+        "device {}: {} ({}, driver {} {}, Vulkan {}){}",
+        device.index,
+        device.name,
+        device.device_type,
+        device.driver_name,
+        device.driver_info,
+        device.vulkan_version,
+        if device.validation { ", validation on" } else { "" }
+    )
+}
+
+/// `render_with` on a device already open (the bench renders every
+/// configuration on one). The validation counts are this render's own.
+pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep_rsm: bool) -> Result<RenderRun> {
+    args.check()?;
     let (frames, warmup) = args.frames_and_warmup();
     let (scene, light, camera) = prepare_scene(args, quiet)?;
-    let validation = if args.gpu.validation { Validation::Required } else { validation };
-    let gpu = Gpu::new(&GpuOptions { validation, device: args.gpu.device.clone() })?;
     let device = gpu.info.clone();
+    let (errors_before, warnings_before) = (gpu.validation_errors(), gpu.validation_warnings());
     if !quiet {
-        println!(
-            "device {}: {} ({}, driver {} {}, Vulkan {}){}",
-            device.index,
-            device.name,
-            device.device_type,
-            device.driver_name,
-            device.driver_info,
-            device.vulkan_version,
-            if device.validation { ", validation on" } else { "" }
-        );
         let maps = if args.technique.uses_rsm() {
             format!(
                 "RSM {}x{} (its depth shadows), indirect buffer {}x{}",
@@ -221,7 +245,7 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
             "rsm_flux": format!("{:?}", settings.flux_precision.rgba()), "rsm_offsets": format!("{:?}", settings.offsets_precision.rg()),
         },
     });
-    let mut renderer = Renderer::new(&gpu, scene, light, camera, settings)?;
+    let mut renderer = Renderer::new(gpu, scene, light, camera, settings)?;
     let mut parameters = parameters;
     // What the renderer derived (texel measure, flux unit, layers), from its uniforms.
     let (settings, u) = (&renderer.settings, &renderer.uniforms);
@@ -305,14 +329,15 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
         timings,
         device,
         parameters,
-        validation_errors: gpu.validation_errors(),
-        validation_warnings: gpu.validation_warnings(),
+        validation_errors: gpu.validation_errors() - errors_before,
+        validation_warnings: gpu.validation_warnings() - warnings_before,
         leaked,
         light,
         camera,
         rsm,
         vpls,
         interleave,
+        samples: measured.stages,
     })
 }
 

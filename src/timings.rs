@@ -9,7 +9,7 @@ use serde::Serialize;
 pub const INDIRECT_STAGES: &[&str] =
     &["vpl_select", "split", "gather", "splat_depth", "splat", "merge", "discontinuity", "blur", "upsample", "exhaustive"];
 
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Summary {
     pub median: f64,
     pub min: f64,

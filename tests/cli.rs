@@ -121,6 +121,10 @@ fn rsm_timings_name_every_stage_and_parameter() {
 fn user_errors_are_one_sentence_and_a_non_zero_exit() {
     let dir = tempfile::tempdir().unwrap();
     let missing = dir.path().join("missing.gltf");
+    std::fs::create_dir(dir.path().join("occupied")).unwrap();
+    std::fs::write(dir.path().join("occupied/notes.txt"), "not a bench").unwrap();
+    vplab::output::write_exr(&dir.path().join("small.exr"), 2, 1, &[0.0; 6]).unwrap();
+    vplab::output::write_exr(&dir.path().join("big.exr"), 3, 1, &[0.0; 9]).unwrap();
     let cases: Vec<(Vec<String>, &str)> = vec![
         (vec!["render".into(), "--scene".into(), missing.display().to_string()], "missing.gltf"),
         (vec!["render".into(), "--size".into(), "0x10".into()], "WxH"),
@@ -143,8 +147,16 @@ fn user_errors_are_one_sentence_and_a_non_zero_exit() {
         (vec!["render".into(), "--device".into(), "no-such-gpu".into()], "no-such-gpu"),
         (vec!["render".into(), "--sun".into(), "0,0,0".into()], "--sun"),
         (vec!["render".into(), "--frames".into(), "0".into()], "frames"),
-        (vec!["bench".into()], "not implemented"),
-        (vec!["compare".into(), "a.exr".into(), "b.exr".into()], "not implemented"),
+        (["bench", "--techniques", "direct"].map(String::from).to_vec(), "--techniques"),
+        (["bench", "--vpls", "32", "--patterns", "1x1,8x8"].map(String::from).to_vec(), "--vpls"),
+        (["bench", "--preset", "fast"].map(String::from).to_vec(), "--preset"),
+        (["bench", "--patterns", "2x"].map(String::from).to_vec(), "--patterns"),
+        (["bench", "--frames", "1"].map(String::from).to_vec(), "frames"),
+        (["bench", "--out", "occupied"].map(String::from).to_vec(), "no bench.json"),
+        (["compare", "a.exr", "b.exr"].map(String::from).to_vec(), "a.exr: no such file"),
+        (["compare", "occupied/notes.txt", "b.exr"].map(String::from).to_vec(), "notes.txt"),
+        (["compare", "small.exr", "big.exr"].map(String::from).to_vec(), "small.exr: 2x1, but big.exr is 3x1"),
+        (["compare", "small.exr", "small.exr", "--exposure", "0"].map(String::from).to_vec(), "--exposure"),
         (vec!["view".into()], "not implemented"),
     ];
     for (args, needle) in cases {

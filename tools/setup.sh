@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Installs, idempotently, the Debian 12 packages vplab needs: the Vulkan
 # loader and headers, Mesa's lavapipe (a CPU Vulkan driver), the Khronos
-# validation layer, and the static glslang/shaderc libraries build.rs links.
+# validation layer, the static glslang/shaderc libraries build.rs links, and
+# the font the bench's charts embed.
 # Does nothing (and prints nothing) when all of them are installed.
 set -euo pipefail
 
 packages=(
   libvulkan1 libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers
-  glslang-dev libshaderc-dev spirv-tools
+  glslang-dev libshaderc-dev spirv-tools fonts-dejavu-core
 )
 
 missing=()

@@ -11,7 +11,7 @@ use std::sync::Arc;
 pub const MAX_STAGES: u32 = 64;
 
 /// Pipeline statistics of one stage, in the order Vulkan returns them.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct PipelineStats {
     pub vertex_shader_invocations: u64,
     pub clipping_primitives: u64,

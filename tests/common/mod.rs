@@ -7,6 +7,9 @@ use vplab::cli::RenderArgs;
 use vplab::render::{non_finite, render_with, RenderRun};
 use vplab::vk::Validation;
 
+/// Where Debian's vulkan-validationlayers installs the layer.
+pub const VALIDATION_MANIFEST: &str = "/usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json";
+
 pub fn shared_scene(rel: &str) -> String {
     format!("{}/../shared/scenes/{rel}", env!("CARGO_MANIFEST_DIR"))
 }

@@ -1,0 +1,266 @@
+//! The report's PNG charts (plotters, drawn into a buffer that the image
+//! crate encodes) and the side-by-side image of the indirect buffers.
+use super::plan::Plan;
+use super::report::pareto_front;
+use super::row::Row;
+use crate::cli::Technique;
+use crate::output::write_png;
+use crate::{Error, Result};
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// DejaVu Sans, copied from the system by build.rs.
+const FONT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/chart_font.ttf"));
+const FAMILY: &str = "sans-serif";
+
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // The font was parsed when it was embedded; failing here is a build defect.
+        plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).unwrap_or_else(|_| panic!("the embedded chart font does not parse"));
+    });
+}
+
+/// One colour per pattern, in plan order (Okabe–Ito, readable by the colour-blind).
+const PALETTE: [RGBColor; 7] = [
+    RGBColor(0, 0, 0),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(0, 158, 115),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 114, 178),
+    RGBColor(204, 121, 167),
+];
+
+/// A chart written to the report.
+pub struct Chart {
+    /// Relative to the report folder.
+    pub file: String,
+    pub title: String,
+}
+
+fn chart_err<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> Error + '_ {
+    move |e| Error::Write { path: path.to_path_buf(), source: std::io::Error::other(format!("drawing the chart: {e}")) }
+}
+
+/// Draws `w`×`h` with `draw` into a white RGB buffer and writes it as a PNG.
+fn png(path: &Path, (w, h): (u32, u32), draw: impl FnOnce(&DrawingArea<BitMapBackend, plotters::coord::Shift>) -> Result<()>) -> Result<()> {
+    register_font();
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        draw(&root)?;
+        root.present().map_err(chart_err(path))?;
+    }
+    write_png(path, w, h, &buf)
+}
+
+fn techniques(rows: &[Row]) -> Vec<Technique> {
+    let mut t: Vec<Technique> = Vec::new();
+    for r in rows {
+        if !t.contains(&r.config.technique) {
+            t.push(r.config.technique);
+        }
+    }
+    t
+}
+
+fn patterns(rows: &[Row]) -> Vec<String> {
+    let mut p: Vec<String> = Vec::new();
+    for r in rows {
+        let name = r.config.pattern_name();
+        if !p.contains(&name) {
+            p.push(name);
+        }
+    }
+    p
+}
+
+/// A value against VPL count, one panel per technique, one line per pattern
+/// (as the thesis' graphs). `skip_1x1` leaves out the non-interleaved line
+/// where it is zero by definition.
+fn per_pattern(path: &Path, rows: &[Row], y_desc: &str, value: &dyn Fn(&Row) -> f64, skip_1x1: bool) -> Result<()> {
+    let techniques = techniques(rows);
+    let patterns: Vec<String> = patterns(rows).into_iter().filter(|p| !(skip_1x1 && p == "1x1")).collect();
+    let size = (560 * techniques.len().max(1) as u32, 420);
+    png(path, size, |root| {
+        let e = chart_err(path);
+        root.fill(&WHITE).map_err(&e)?;
+        let panels = root.split_evenly((1, techniques.len().max(1)));
+        for (panel, t) in panels.iter().zip(&techniques) {
+            let mine: Vec<&Row> = rows.iter().filter(|r| r.config.technique == *t).collect();
+            let x_max = mine.iter().map(|r| r.config.vpls).max().unwrap_or(1) as f64 * 1.05;
+            let y_max = mine
+                .iter()
+                .filter(|r| patterns.contains(&r.config.pattern_name()))
+                .map(|r| value(r))
+                .filter(|v| v.is_finite())
+                .fold(0.0, f64::max);
+            let y_max = if y_max > 0.0 { y_max * 1.08 } else { 1.0 };
+            let mut chart = ChartBuilder::on(panel)
+                .caption(format!("{} — {y_desc}", t.name()), (FAMILY, 18))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(64)
+                .build_cartesian_2d(0.0..x_max, 0.0..y_max)
+                .map_err(&e)?;
+            chart
+                .configure_mesh()
+                .x_desc("VPLs")
+                .y_desc(y_desc)
+                .label_style((FAMILY, 13))
+                .axis_desc_style((FAMILY, 14))
+                .draw()
+                .map_err(&e)?;
+            for (k, p) in patterns.iter().enumerate() {
+                let mut pts: Vec<(f64, f64)> = mine
+                    .iter()
+                    .filter(|r| r.config.pattern_name() == *p)
+                    .map(|r| (r.config.vpls as f64, value(r)))
+                    .filter(|(_, v)| v.is_finite())
+                    .collect();
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let color = PALETTE[k % PALETTE.len()];
+                chart
+                    .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                    .map_err(&e)?
+                    .label(p.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+                chart.draw_series(pts.iter().map(|&q| Circle::new(q, 3, color.filled()))).map_err(&e)?;
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperLeft)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font((FAMILY, 13))
+                .draw()
+                .map_err(&e)?;
+        }
+        Ok(())
+    })
+}
+
+/// Every configuration's indirect time against its mean FLIP, with the
+/// Pareto front (no other configuration both faster and more accurate).
+fn speed_vs_error(path: &Path, rows: &[Row]) -> Result<()> {
+    let patterns = patterns(rows);
+    png(path, (900, 600), |root| {
+        let e = chart_err(path);
+        root.fill(&WHITE).map_err(&e)?;
+        let times: Vec<f64> = rows.iter().map(|r| r.indirect_ms.median).filter(|t| *t > 0.0).collect();
+        let (t_min, t_max) = (times.iter().copied().fold(f64::INFINITY, f64::min), times.iter().copied().fold(0.0, f64::max));
+        let (t_min, t_max) = if t_min.is_finite() && t_max > t_min { (t_min / 1.2, t_max * 1.2) } else { (0.1, 10.0) };
+        let f_max = rows.iter().map(|r| r.vs_exhaustive.flip_mean).fold(0.0, f64::max);
+        let f_max = if f_max > 0.0 { f_max * 1.1 } else { 1.0 };
+        let mut chart = ChartBuilder::on(root)
+            .caption("speed against error (every configuration)", (FAMILY, 20))
+            .margin(14)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d((t_min..t_max).log_scale(), 0.0..f_max)
+            .map_err(&e)?;
+        chart
+            .configure_mesh()
+            .x_desc("indirect_ms (median, log scale)")
+            .y_desc("mean FLIP against exhaustive")
+            .label_style((FAMILY, 13))
+            .axis_desc_style((FAMILY, 14))
+            .draw()
+            .map_err(&e)?;
+        let point = |r: &Row| (r.indirect_ms.median, r.vs_exhaustive.flip_mean);
+        for (k, p) in patterns.iter().enumerate() {
+            let color = PALETTE[k % PALETTE.len()];
+            let of = |t: Technique| rows.iter().filter(move |r| r.config.pattern_name() == *p && r.config.technique == t).map(point);
+            chart
+                .draw_series(of(Technique::Rsm).map(|q| Circle::new(q, 5, color.filled())))
+                .map_err(&e)?
+                .label(format!("{p}"))
+                .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.filled()));
+            chart.draw_series(of(Technique::Sii).map(|q| TriangleMarker::new(q, 6, color.filled()))).map_err(&e)?;
+        }
+        let front: Vec<(f64, f64)> = pareto_front(rows).into_iter().map(|i| point(&rows[i])).collect();
+        chart
+            .draw_series(LineSeries::new(front.clone(), BLACK.stroke_width(1)))
+            .map_err(&e)?
+            .label("Pareto front (● rsm, ▲ sii)")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(1)));
+        chart.draw_series(front.iter().map(|&q| Circle::new(q, 9, BLACK.stroke_width(1)))).map_err(&e)?;
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FAMILY, 13))
+            .draw()
+            .map_err(&e)?;
+        Ok(())
+    })
+}
+
+/// Writes every chart into DIR/charts/.
+pub fn write_all(dir: &Path, rows: &[Row]) -> Result<Vec<Chart>> {
+    let charts = dir.join("charts");
+    let mut out = Vec::new();
+    let mut add = |file: &str, title: &str| {
+        out.push(Chart { file: format!("charts/{file}"), title: title.to_string() });
+        charts.join(file)
+    };
+    per_pattern(&add("time_vs_vpls.png", "indirect time against VPL count"), rows, "indirect_ms (median)", &|r| r.indirect_ms.median, false)?;
+    per_pattern(&add("rmse_vs_vpls.png", "RMSE against exhaustive"), rows, "RMSE against exhaustive", &|r| r.vs_exhaustive.rmse, false)?;
+    per_pattern(&add("flip_vs_vpls.png", "mean FLIP against exhaustive"), rows, "mean FLIP against exhaustive", &|r| r.vs_exhaustive.flip_mean, false)?;
+    per_pattern(&add("ssd_vs_vpls.png", "thesis SSD against the same technique at 1x1"), rows, "SSD against 1x1 (thesis)", &|r| r.vs_not_interleaved.ssd, true)?;
+    speed_vs_error(&add("speed_vs_error.png", "speed against error, Pareto front marked"), rows)?;
+    Ok(out)
+}
+
+/// DIR/images/side_by_side.png: at the largest VPL count, one row per
+/// technique: the exhaustive reference, then each pattern, as displayed
+/// (the bench's exposure, clamped). None until one such image exists.
+pub fn side_by_side(dir: &Path, plan: &Plan, rows: &[Row]) -> Result<Option<String>> {
+    let Some(&max_vpls) = plan.vpls.iter().max() else { return Ok(None) };
+    let techniques: Vec<Technique> = techniques(rows);
+    let mut patterns = plan.patterns.clone();
+    patterns.sort_by_key(|&p| p != (1, 1));
+    let load = |id: &str| -> Option<image::RgbImage> { image::open(super::image_path(dir, id)).ok().map(|i| i.to_rgb8()) };
+    let reference = load("exhaustive");
+    let cell_w = 320u32.min(plan.size.0);
+    let cell_h = (plan.size.1 as u64 * cell_w as u64 / plan.size.0 as u64).max(1) as u32;
+    let label_h = 22;
+    let (cols, nrows) = (patterns.len() as u32 + 1, techniques.len() as u32);
+    if nrows == 0 {
+        return Ok(None);
+    }
+    let (w, h) = (cols * (cell_w + 4) + 4, nrows * (cell_h + label_h + 4) + 4);
+    let mut canvas = image::RgbImage::from_pixel(w, h, image::Rgb([255, 255, 255]));
+    let mut labels = Vec::new();
+    for (j, t) in techniques.iter().enumerate() {
+        let y = 4 + j as u32 * (cell_h + label_h + 4);
+        let mut cells = vec![(reference.clone(), "exhaustive".to_string())];
+        for p in &patterns {
+            let id = format!("{}-{max_vpls}-{}x{}", t.name(), p.0, p.1);
+            cells.push((load(&id), format!("{} {}x{}", t.name(), p.0, p.1)));
+        }
+        for (i, (img, label)) in cells.into_iter().enumerate() {
+            let x = 4 + i as u32 * (cell_w + 4);
+            labels.push((x, y, label));
+            if let Some(img) = img {
+                let small = image::imageops::resize(&img, cell_w, cell_h, image::imageops::FilterType::Triangle);
+                image::imageops::overlay(&mut canvas, &small, x as i64, (y + label_h) as i64);
+            }
+        }
+    }
+    let path: PathBuf = dir.join("images").join("side_by_side.png");
+    let mut buf = canvas.into_raw();
+    register_font();
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        let e = chart_err(&path);
+        for (x, y, label) in labels {
+            root.draw(&Text::new(label, (x as i32 + 2, y as i32 + 3), (FAMILY, 15).into_font().color(&BLACK))).map_err(&e)?;
+        }
+        root.present().map_err(&e)?;
+    }
+    write_png(&path, w, h, &buf)?;
+    Ok(Some("images/side_by_side.png".into()))
+}

@@ -1,0 +1,443 @@
+//! `vplab bench`: renders every configuration of a preset's grid on one
+//! device, measures its stages and its error, and writes the report
+//! (SPEC §1, §6, §7). The folder it writes is also its state: each finished
+//! configuration is a file of its own, so an interrupted bench resumes where
+//! it stopped and never measures a finished configuration again.
+//!
+//! DIR/bench.json            the plan and device (a resumed bench must match)
+//! DIR/reference/            the exhaustive reference: indirect.exr, timings.json
+//! DIR/configs/ID.json       one finished configuration (a results row)
+//! DIR/images/ID.png         indirect images, as displayed, at the largest VPL count
+//! DIR/results.csv|json, report.md, trace.json, charts/*.png, images/side_by_side.png
+pub mod charts;
+pub mod plan;
+pub mod report;
+pub mod row;
+pub mod trace;
+
+use crate::cli::BenchArgs;
+use crate::metrics::{self, Metrics};
+use crate::output::{read_rgb32f, write_atomic, write_exr, write_json, write_png};
+use crate::render::{describe_device, non_finite, open_gpu, render_on, RenderRun};
+use crate::vk::{Gpu, Validation};
+use crate::{Error, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use plan::{Config, Plan};
+use row::{hash_f32, Row, Slice, StageRow};
+use serde_json::json;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// How a bench ended.
+pub struct Outcome {
+    pub out: PathBuf,
+    pub done: usize,
+    pub total: usize,
+    /// Stopped (Ctrl-C) before the grid was done; rerunning resumes.
+    pub interrupted: bool,
+    /// Validation errors over every configuration measured.
+    pub validation_errors: u32,
+    /// Configurations measured by this run (the rest were resumed).
+    pub measured: usize,
+}
+
+/// The exhaustive reference: the converged value RSM and SII estimate.
+pub struct Reference {
+    pub width: u32,
+    pub height: u32,
+    pub indirect: Vec<f32>,
+    /// The exposure every displayed metric and image of the bench uses.
+    pub exposure: f32,
+    pub render_s: f64,
+}
+
+/// Runs (or resumes) the bench `args` describes. `stop` is polled between
+/// configurations; `progress` draws a progress bar on a terminal.
+pub fn run(args: &BenchArgs, validation: Validation, stop: &AtomicBool, progress: bool) -> Result<Outcome> {
+    let plan = Plan::new(args)?;
+    let dir = args.out.clone();
+    let started = Instant::now();
+    let previous = read_manifest(&dir)?;
+    if let Some(m) = &previous {
+        if m.plan != plan {
+            return Err(Error::arg(
+                "--out",
+                format!(
+                    "{} holds a bench of other settings ({}); give another --out, or remove the folder to start again",
+                    dir.display(),
+                    plan_difference(&m.plan, &plan)
+                ),
+            ));
+        }
+    }
+    let gpu = open_gpu(&args.gpu, validation)?;
+    println!("{}", describe_device(&gpu.info));
+    let device = format!("{} ({} {})", gpu.info.name, gpu.info.driver_name, gpu.info.driver_info);
+    if let Some(m) = &previous {
+        if m.device != device {
+            return Err(Error::arg(
+                "--out",
+                format!(
+                    "{} holds a bench measured on {}, not this device ({device}); times from two devices are not comparable, so give another --out",
+                    dir.display(),
+                    m.device
+                ),
+            ));
+        }
+    }
+    let configs = plan.configs();
+    let done: Vec<bool> = configs.iter().map(|c| config_path(&dir, c).exists()).collect();
+    let remaining = done.iter().filter(|d| !**d).count();
+    println!(
+        "bench: preset {}, scene {}, size {}x{}, indirect {}x{}, RSM {}x{}, {} frames after {} warm-up; {} configurations{}, into {}",
+        plan.preset.name(),
+        plan.scene,
+        plan.size.0,
+        plan.size.1,
+        plan.indirect_size.0,
+        plan.indirect_size.1,
+        plan.rsm_size.0,
+        plan.rsm_size.1,
+        plan.frames,
+        plan.warmup,
+        configs.len(),
+        if remaining < configs.len() { format!(" ({} finished earlier, {remaining} to go)", configs.len() - remaining) } else { String::new() },
+        dir.display()
+    );
+    write_json(
+        &dir.join("bench.json"),
+        &json!({ "vplab_version": env!("CARGO_PKG_VERSION"), "plan": plan, "device": device, "device_info": gpu.info }),
+    )?;
+
+    let reference = reference(&gpu, &plan, &dir, stop)?;
+    let total_cost: u64 = configs.iter().zip(&done).filter(|(_, d)| !**d).map(|(c, _)| c.cost()).sum();
+    let bar = if progress && remaining > 0 { ProgressBar::new(total_cost) } else { ProgressBar::hidden() };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {percent:>3}% {msg}, ETA {eta}")
+            .expect("progress template parses")
+            .progress_chars("=> "),
+    );
+    let max_vpls = plan.vpls.iter().copied().max().unwrap_or(0);
+    let mut baseline: Option<(Config, Vec<f32>)> = None;
+    let (mut measured, mut validation_errors, mut interrupted) = (0, 0, false);
+    for (c, finished) in configs.iter().zip(&done) {
+        if *finished {
+            continue;
+        }
+        if stop.load(Ordering::SeqCst) {
+            interrupted = true;
+            break;
+        }
+        bar.set_message(format!("{} {} VPLs {}", c.technique.name(), c.vpls, c.pattern_name()));
+        let t = Instant::now();
+        let run = render_on(&gpu, &plan.render_args(c, plan.frames, plan.warmup)?, true, false)?;
+        let render_s = t.elapsed().as_secs_f64();
+        check_run(&run, c)?;
+        let image = &run.outputs.indirect;
+        if !c.interleaved() {
+            baseline = Some((*c, image.clone()));
+        } else if baseline.as_ref().is_none_or(|(b, _)| *b != c.baseline()) {
+            baseline = Some((c.baseline(), baseline_image(&gpu, &plan, &dir, c)?));
+        }
+        let base = &baseline.as_ref().expect("baseline set above").1;
+        let (w, h) = (run.outputs.width, run.outputs.height);
+        let row = Row {
+            id: c.id(),
+            config: *c,
+            command: format!("vplab render {}", plan.render_argv(c, plan.frames, plan.warmup).join(" ")),
+            device: gpu.info.name.clone(),
+            driver: format!("{} {}", gpu.info.driver_name, gpu.info.driver_info),
+            frames: run.timings.frames,
+            warmup: run.timings.warmup,
+            indirect_ms: run.timings.indirect_ms.ok_or_else(|| internal(c, "no indirect stages were timed"))?,
+            frame_ms: run.timings.frame_ms.ok_or_else(|| internal(c, "no stages were timed"))?,
+            stages: run
+                .timings
+                .stages
+                .iter()
+                .map(|s| StageRow { name: s.name.clone(), ms: s.ms, statistics: s.statistics })
+                .collect(),
+            vs_not_interleaved: metrics::compare(image, base, w, h, reference.exposure),
+            vs_exhaustive: metrics::compare(image, &reference.indirect, w, h, reference.exposure),
+            upsample_recomputed_pixels: run.timings.upsample_recomputed_pixels.map(|s| s.median),
+            indirect_hash: hash_f32(image),
+            validation_errors: run.validation_errors,
+            validation_warnings: run.validation_warnings,
+            render_s,
+            trace: median_frame(&run),
+        };
+        validation_errors += run.validation_errors;
+        if c.vpls == max_vpls {
+            write_png(&image_path(&dir, &c.id()), w, h, &metrics::display_srgb8(image, reference.exposure))?;
+        }
+        if !c.interleaved() && configs.iter().any(|o| o.baseline() == *c && o != c) {
+            // Kept until the bench is done: a resumed bench needs it for the
+            // SSD of this group's interleaved rows.
+            write_exr(&cache_path(&dir, c), w, h, image)?;
+        }
+        write_json(&config_path(&dir, c), &serde_json::to_value(&row).expect("rows serialise"))?;
+        measured += 1;
+        bar.inc(c.cost());
+        bar.suspend(|| {
+            println!(
+                "{:<16} indirect {:>9.2} ms (min {:.2}, max {:.2})  RMSE {:.4e}  FLIP {:.4}  SSD vs 1x1 {:.1}",
+                row.id,
+                row.indirect_ms.median,
+                row.indirect_ms.min,
+                row.indirect_ms.max,
+                row.vs_exhaustive.rmse,
+                row.vs_exhaustive.flip_mean,
+                row.vs_not_interleaved.ssd
+            );
+        });
+    }
+    bar.finish_and_clear();
+    if !interrupted && stop.load(Ordering::SeqCst) {
+        interrupted = measured < remaining;
+    }
+    let rows = load_rows(&dir, &configs)?;
+    let complete = rows.len() == configs.len();
+    let info = report::BenchInfo {
+        plan: &plan,
+        device: &gpu.info,
+        reference: &reference,
+        complete,
+        wall_s: started.elapsed().as_secs_f64(),
+        measured,
+    };
+    write_results(&dir, &info, &rows)?;
+    if complete {
+        let _ = std::fs::remove_dir_all(dir.join(".cache"));
+    }
+    drop(gpu);
+    Ok(Outcome { out: dir, done: rows.len(), total: configs.len(), interrupted, validation_errors, measured })
+}
+
+/// The bench.json of an earlier run in `dir`, if any. A folder that holds
+/// files but no bench.json is not ours to write into.
+struct Manifest {
+    plan: Plan,
+    device: String,
+}
+
+fn read_manifest(dir: &Path) -> Result<Option<Manifest>> {
+    let path = dir.join("bench.json");
+    if !path.exists() {
+        let occupied = std::fs::read_dir(dir).map(|mut d| d.next().is_some()).unwrap_or(false);
+        if occupied {
+            return Err(Error::arg(
+                "--out",
+                format!("{} holds files but no bench.json, so it is not a bench's folder; give another --out", dir.display()),
+            ));
+        }
+        return Ok(None);
+    }
+    let bad = |msg: String| Error::Read { path: path.clone(), msg };
+    let text = std::fs::read_to_string(&path).map_err(|e| bad(e.to_string()))?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(format!("not JSON ({e})")))?;
+    let plan = serde_json::from_value(v["plan"].clone()).map_err(|e| bad(format!("no bench plan in it ({e})")))?;
+    let device = v["device"].as_str().ok_or_else(|| bad("no device in it".into()))?.to_string();
+    Ok(Some(Manifest { plan, device }))
+}
+
+/// The first setting in which two plans differ, for the resume error.
+fn plan_difference(old: &Plan, new: &Plan) -> String {
+    let (a, b) = (serde_json::to_value(old).expect("plans serialise"), serde_json::to_value(new).expect("plans serialise"));
+    let (Some(a), Some(b)) = (a.as_object(), b.as_object()) else { return String::new() };
+    a.iter()
+        .filter(|(k, v)| b.get(*k) != Some(v))
+        .map(|(k, v)| format!("{k} {v} there, {} here", b.get(k).unwrap_or(&serde_json::Value::Null)))
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+fn config_path(dir: &Path, c: &Config) -> PathBuf {
+    dir.join("configs").join(format!("{}.json", c.id()))
+}
+
+fn cache_path(dir: &Path, c: &Config) -> PathBuf {
+    dir.join(".cache").join(format!("{}.exr", c.id()))
+}
+
+pub fn image_path(dir: &Path, id: &str) -> PathBuf {
+    dir.join("images").join(format!("{id}.png"))
+}
+
+fn internal(c: &Config, msg: &str) -> Error {
+    Error::Device(format!("internal error in configuration {}: {msg}", c.id()))
+}
+
+/// Every output value finite and no allocation leaked.
+fn check_run(run: &RenderRun, c: &Config) -> Result<()> {
+    let bad = non_finite(&run.outputs);
+    if !bad.is_empty() {
+        return Err(internal(c, &format!("non-finite values in the outputs {bad:?}")));
+    }
+    if !run.leaked.is_empty() {
+        return Err(internal(c, &format!("GPU allocations leaked: {:?}", run.leaked)));
+    }
+    Ok(())
+}
+
+/// The not-interleaved image of `c`'s technique and VPL count: kept from
+/// an earlier run of this bench, else rendered now (one frame, not timed).
+fn baseline_image(gpu: &Arc<Gpu>, plan: &Plan, dir: &Path, c: &Config) -> Result<Vec<f32>> {
+    let b = c.baseline();
+    let cached = cache_path(dir, &b);
+    if cached.exists() {
+        let (w, h, v) = read_rgb32f(&cached)?;
+        if (w, h) == plan.size {
+            return Ok(v);
+        }
+    }
+    let run = render_on(gpu, &plan.render_args(&b, 1, 0)?, true, false)?;
+    check_run(&run, &b)?;
+    Ok(run.outputs.indirect)
+}
+
+/// The exhaustive reference at the plan's sizes: read from `dir` when an
+/// earlier run computed it, else rendered (the longest part of a bench).
+fn reference(gpu: &Arc<Gpu>, plan: &Plan, dir: &Path, stop: &AtomicBool) -> Result<Reference> {
+    let path = dir.join("reference").join("indirect.exr");
+    let timings_path = dir.join("reference").join("timings.json");
+    if path.exists() && timings_path.exists() {
+        let (width, height, indirect) = read_rgb32f(&path)?;
+        if (width, height) != plan.size {
+            return Err(Error::Read {
+                path,
+                msg: format!("{width}x{height}, not the bench's {}x{}; remove it to recompute", plan.size.0, plan.size.1),
+            });
+        }
+        let render_s = std::fs::read_to_string(&timings_path)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .and_then(|v| v["render_s"].as_f64())
+            .unwrap_or(f64::NAN);
+        let exposure = metrics::display_exposure(&indirect);
+        return Ok(Reference { width, height, indirect, exposure, render_s });
+    }
+    if stop.load(Ordering::SeqCst) {
+        return Err(Error::Unsupported("interrupted before the exhaustive reference was computed".into()));
+    }
+    let argv = plan.reference_argv();
+    println!(
+        "bench: the exhaustive reference (every one of the RSM's {} texels a VPL, once per scene): vplab render {}",
+        plan.rsm_size.0 * plan.rsm_size.1,
+        argv.join(" ")
+    );
+    let spinner = ProgressBar::new_spinner();
+    spinner.set_message("rendering the exhaustive reference");
+    spinner.enable_steady_tick(std::time::Duration::from_millis(250));
+    let parsed = crate::cli::RenderArgs::parse_args(&argv.iter().map(String::as_str).collect::<Vec<_>>())
+        .map_err(|e| Error::arg("bench", e.to_string()))?;
+    let t = Instant::now();
+    let run = render_on(gpu, &parsed, true, false)?;
+    let render_s = t.elapsed().as_secs_f64();
+    spinner.finish_and_clear();
+    let c = Config { technique: crate::cli::Technique::Exhaustive, vpls: 0, pattern: (1, 1) };
+    check_run(&run, &c)?;
+    let o = run.outputs;
+    println!("bench: the exhaustive reference took {render_s:.1} s");
+    write_exr(&path, o.width, o.height, &o.indirect)?;
+    let mut timings = run.timings.to_json(&run.device, run.parameters, (run.validation_errors, run.validation_warnings));
+    timings["render_s"] = json!(render_s);
+    timings["command"] = json!(format!("vplab render {}", argv.join(" ")));
+    write_json(&timings_path, &timings)?;
+    let exposure = metrics::display_exposure(&o.indirect);
+    write_png(&image_path(dir, "exhaustive"), o.width, o.height, &metrics::display_srgb8(&o.indirect, exposure))?;
+    Ok(Reference { width: o.width, height: o.height, indirect: o.indirect, exposure, render_s })
+}
+
+/// The stages of the measured frame whose span is the median, as slices
+/// from its first timestamp.
+fn median_frame(run: &RenderRun) -> Vec<Slice> {
+    let span = |f: &Vec<crate::vk::StageSample>| {
+        let b = f.iter().map(|s| s.begin_ns).fold(f64::INFINITY, f64::min);
+        let e = f.iter().map(|s| s.end_ns).fold(f64::NEG_INFINITY, f64::max);
+        e - b
+    };
+    let mut order: Vec<&Vec<crate::vk::StageSample>> = run.samples.iter().filter(|f| !f.is_empty()).collect();
+    order.sort_by(|a, b| span(a).total_cmp(&span(b)));
+    let Some(frame) = order.get(order.len() / 2) else { return Vec::new() };
+    let start = frame.iter().map(|s| s.begin_ns).fold(f64::INFINITY, f64::min);
+    frame
+        .iter()
+        .map(|s| Slice { name: s.name.clone(), begin_ms: (s.begin_ns - start) * 1e-6, dur_ms: s.ms() })
+        .collect()
+}
+
+/// The finished rows of `configs`, in plan order.
+fn load_rows(dir: &Path, configs: &[Config]) -> Result<Vec<Row>> {
+    let mut rows = Vec::new();
+    for c in configs {
+        let path = config_path(dir, c);
+        if !path.exists() {
+            continue;
+        }
+        let bad = |msg: String| Error::Read { path: path.clone(), msg };
+        let text = std::fs::read_to_string(&path).map_err(|e| bad(e.to_string()))?;
+        let row: Row = serde_json::from_str(&text).map_err(|e| bad(format!("not a bench row ({e}); remove it to measure the configuration again")))?;
+        if row.config != *c {
+            return Err(bad(format!("holds configuration {}, not {}", row.id, c.id())));
+        }
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+/// results.csv, results.json, trace.json, the charts, the side-by-side
+/// image and report.md, from the rows finished so far.
+fn write_results(dir: &Path, info: &report::BenchInfo, rows: &[Row]) -> Result<()> {
+    let text = |path: PathBuf, s: String| write_atomic(&path, |w| w.write_all(s.as_bytes()));
+    text(dir.join("results.csv"), row::to_csv(rows))?;
+    write_json(
+        &dir.join("results.json"),
+        &json!({
+            "vplab_version": env!("CARGO_PKG_VERSION"),
+            "plan": info.plan,
+            "device": info.device,
+            "complete": info.complete,
+            "display_exposure": info.reference.exposure,
+            "reference": { "image": "reference/indirect.exr", "timings": "reference/timings.json", "render_s": info.reference.render_s },
+            "metrics": metrics_json(),
+            "rows": rows,
+        }),
+    )?;
+    write_json(&dir.join("trace.json"), &trace::chrome_trace(rows))?;
+    let charts = charts::write_all(dir, rows)?;
+    let montage = charts::side_by_side(dir, info.plan, rows)?;
+    text(dir.join("report.md"), report::markdown(info, rows, &charts, montage.as_deref()))
+}
+
+/// What each metric column means, for readers of results.json.
+fn metrics_json() -> serde_json::Value {
+    json!({
+        "ssd": "the thesis' SSD: Σ over pixels of (Y_a − Y_b)², Y = 0.299R + 0.587G + 0.114B of the displayed images",
+        "rmse": "root-mean-square error of the linear indirect irradiance over every channel",
+        "rel_mse": "mean of (a−b)²/(b²+ε), ε = (0.01·mean b)², linear",
+        "psnr_db": "10·log10(1/MSE) of the displayed RGB (peak 1); null (inf in results.csv) for identical images",
+        "flip_mean": "mean LDR-FLIP of the displayed images, sRGB, 67 pixels per degree",
+        "displayed": "times display_exposure (mapping the exhaustive reference's 99th-percentile luminance to 1), clamped to [0, 1]",
+        "vs_not_interleaved": "against the same technique and VPL count at 1x1",
+        "vs_exhaustive": "against the exhaustive reference",
+    })
+}
+
+/// Metrics of a test image against a reference; `vplab compare`.
+pub fn compare_files(a: &Path, b: &Path, exposure: Option<f32>) -> Result<(Metrics, f32, (u32, u32))> {
+    let (wa, ha, va) = read_rgb32f(a)?;
+    let (wb, hb, vb) = read_rgb32f(b)?;
+    if (wa, ha) != (wb, hb) {
+        return Err(Error::Read { path: a.to_path_buf(), msg: format!("{wa}x{ha}, but {} is {wb}x{hb}", b.display()) });
+    }
+    for (path, v) in [(a, &va), (b, &vb)] {
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            return Err(Error::Read { path: path.to_path_buf(), msg: format!("pixel {} holds a non-finite value", i / 3) });
+        }
+    }
+    let exposure = exposure.unwrap_or_else(|| metrics::display_exposure(&vb));
+    Ok((metrics::compare(&va, &vb, wa, ha, exposure), exposure, (wa, ha)))
+}

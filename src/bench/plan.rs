@@ -1,0 +1,201 @@
+//! What a bench measures: the preset's sizes, frame counts and grid of
+//! configurations (SPEC §7), as overridden on the command line.
+use crate::cli::{BenchArgs, Preset, RenderArgs, Technique};
+use crate::{Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// One configuration of the grid: a technique at a VPL count and pattern.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Config {
+    pub technique: Technique,
+    pub vpls: u32,
+    pub pattern: (u32, u32),
+}
+
+impl Config {
+    /// The file-name-safe identifier: `rsm-1024-8x8`.
+    pub fn id(&self) -> String {
+        format!("{}-{}-{}", self.technique.name(), self.vpls, self.pattern_name())
+    }
+
+    pub fn pattern_name(&self) -> String {
+        format!("{}x{}", self.pattern.0, self.pattern.1)
+    }
+
+    pub fn interleaved(&self) -> bool {
+        self.pattern != (1, 1)
+    }
+
+    /// The same technique and VPL count not interleaved: what the thesis'
+    /// SSD compares against.
+    pub fn baseline(&self) -> Config {
+        Config { pattern: (1, 1), ..*self }
+    }
+
+    /// How long it takes relative to others, for the progress bar's ETA: a
+    /// fixed part plus the lighting, which interleaving divides by N·M (fit
+    /// to the thesis-size run of issue 5: 1x1 ≈ 1.6 s, 8x8 ≈ 0.15 s at 1024
+    /// VPLs, in milliseconds).
+    pub fn cost(&self) -> u64 {
+        let sub_buffers = (self.pattern.0 * self.pattern.1) as u64;
+        100 + self.vpls as u64 * 3 / 2 / sub_buffers
+    }
+}
+
+/// Everything that decides a bench's numbers; a folder holds one plan, and
+/// resuming requires the same.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    pub preset: Preset,
+    pub scene: String,
+    pub size: (u32, u32),
+    pub indirect_size: (u32, u32),
+    pub rsm_size: (u32, u32),
+    pub frames: u32,
+    pub warmup: u32,
+    pub seed: u64,
+    pub techniques: Vec<Technique>,
+    pub vpls: Vec<u32>,
+    pub patterns: Vec<(u32, u32)>,
+}
+
+pub const THESIS_VPLS: [u32; 6] = [64, 128, 256, 512, 768, 1024];
+pub const THESIS_PATTERNS: [(u32, u32); 5] = [(1, 1), (2, 2), (2, 4), (4, 4), (8, 8)];
+
+impl Plan {
+    pub fn new(args: &BenchArgs) -> Result<Plan> {
+        let (size, indirect_size, rsm_size, frames, warmup) = match args.preset {
+            Preset::Thesis => ((1280, 768), (512, 512), (1280, 768), 10, 3),
+            Preset::Quick => ((480, 288), (192, 192), (480, 288), 5, 2),
+        };
+        let techniques = args.techniques.clone().unwrap_or(vec![Technique::Rsm, Technique::Sii]);
+        if let Some(t) = techniques.iter().find(|t| !matches!(t, Technique::Rsm | Technique::Sii)) {
+            return Err(Error::arg(
+                "--techniques",
+                format!("the bench compares rsm and sii (exhaustive is its reference), not {}", t.name()),
+            ));
+        }
+        let plan = Plan {
+            preset: args.preset,
+            scene: args.scene.clone(),
+            size: args.size.unwrap_or(size),
+            indirect_size: args.indirect_size.unwrap_or(indirect_size),
+            rsm_size: args.rsm_size.unwrap_or(rsm_size),
+            frames: args.frames.unwrap_or(frames),
+            warmup: args.warmup.unwrap_or(warmup),
+            seed: args.seed,
+            techniques: dedup(techniques),
+            vpls: dedup(args.vpls.clone().unwrap_or(THESIS_VPLS.to_vec())),
+            patterns: dedup(args.patterns.clone().unwrap_or(THESIS_PATTERNS.to_vec())),
+        };
+        for c in plan.configs() {
+            // Every configuration must be one `render` accepts (e.g. enough
+            // VPLs for the pattern's sub-buffers): say so before any work.
+            plan.render_args(&c, plan.frames, plan.warmup)?.check()?;
+        }
+        Ok(plan)
+    }
+
+    /// The grid in run order: technique, then VPL count, then pattern, the
+    /// non-interleaved pattern first where it is in the grid.
+    pub fn configs(&self) -> Vec<Config> {
+        let mut patterns = self.patterns.clone();
+        patterns.sort_by_key(|&p| p != (1, 1));
+        let mut out = Vec::new();
+        for &technique in &self.techniques {
+            for &vpls in &self.vpls {
+                for &pattern in &patterns {
+                    out.push(Config { technique, vpls, pattern });
+                }
+            }
+        }
+        out
+    }
+
+    /// The `vplab render` arguments that measure `c`: a row of the bench
+    /// can be reproduced on its own with them.
+    pub fn render_argv(&self, c: &Config, frames: u32, warmup: u32) -> Vec<String> {
+        let size = |s: (u32, u32)| format!("{}x{}", s.0, s.1);
+        [
+            "--scene",
+            &self.scene,
+            "--technique",
+            c.technique.name(),
+            "--vpls",
+            &c.vpls.to_string(),
+            "--pattern",
+            &c.pattern_name(),
+            "--size",
+            &size(self.size),
+            "--indirect-size",
+            &size(self.indirect_size),
+            "--rsm-size",
+            &size(self.rsm_size),
+            "--frames",
+            &frames.to_string(),
+            "--warmup",
+            &warmup.to_string(),
+            "--seed",
+            &self.seed.to_string(),
+            // Tone mapping does not touch the indirect image; a fixed
+            // exposure skips the auto-exposure read-back.
+            "--exposure",
+            "1",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    }
+
+    pub fn render_args(&self, c: &Config, frames: u32, warmup: u32) -> Result<RenderArgs> {
+        let argv = self.render_argv(c, frames, warmup);
+        let argv: Vec<&str> = argv.iter().map(String::as_str).collect();
+        RenderArgs::parse_args(&argv).map_err(|e| Error::arg("bench", e.to_string().lines().next().unwrap_or("").to_string()))
+    }
+
+    /// The exhaustive reference's arguments: every RSM texel a VPL, one frame.
+    pub fn reference_argv(&self) -> Vec<String> {
+        let c = Config { technique: Technique::Exhaustive, vpls: 1, pattern: (1, 1) };
+        let mut argv = self.render_argv(&c, 1, 0);
+        // `--vpls` means nothing to exhaustive: leave it out of the record.
+        let i = argv.iter().position(|a| a == "--vpls").expect("render_argv names --vpls");
+        argv.drain(i..i + 2);
+        argv
+    }
+}
+
+fn dedup<T: PartialEq + Clone>(v: Vec<T>) -> Vec<T> {
+    let mut out: Vec<T> = Vec::new();
+    for x in v {
+        if !out.contains(&x) {
+            out.push(x);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_order_and_ids() {
+        let args = BenchArgs::parse_args(&["--patterns", "4x4,1x1", "--vpls", "64,64,1024"]).unwrap();
+        let plan = Plan::new(&args).unwrap();
+        let ids: Vec<String> = plan.configs().iter().map(Config::id).collect();
+        assert_eq!(ids, ["rsm-64-1x1", "rsm-64-4x4", "rsm-1024-1x1", "rsm-1024-4x4", "sii-64-1x1", "sii-64-4x4", "sii-1024-1x1", "sii-1024-4x4"]);
+        let thesis = Plan::new(&BenchArgs::parse_args(&["--preset", "thesis"]).unwrap()).unwrap();
+        assert_eq!(thesis.configs().len(), 2 * 6 * 5);
+        assert_eq!((thesis.size, thesis.indirect_size, thesis.rsm_size), ((1280, 768), (512, 512), (1280, 768)));
+        // A pattern with more sub-buffers than VPLs is refused before any work.
+        assert!(Plan::new(&BenchArgs::parse_args(&["--vpls", "32", "--patterns", "8x8"]).unwrap()).is_err());
+        assert!(Plan::new(&BenchArgs::parse_args(&["--techniques", "direct"]).unwrap()).is_err());
+    }
+
+    #[test]
+    fn costs_follow_the_lighting() {
+        let c = |vpls, pattern| Config { technique: Technique::Rsm, vpls, pattern }.cost();
+        assert!(c(1024, (1, 1)) > 8 * c(1024, (8, 8)));
+        assert!(c(64, (1, 1)) < c(1024, (1, 1)));
+    }
+}

@@ -1,0 +1,468 @@
+//! report.md: the bench's answer in prose and tables, next to the thesis'
+//! figures (SPEC §8): speed-up ratios and error trends, where they agree and
+//! where they differ, the fastest configuration under a few error budgets,
+//! and the Pareto front of speed against error.
+use super::charts::Chart;
+use super::plan::Plan;
+use super::row::{stage_order, Row};
+use super::Reference;
+use crate::cli::Technique;
+use crate::vk::DeviceInfo;
+use std::fmt::Write as _;
+
+pub struct BenchInfo<'a> {
+    pub plan: &'a Plan,
+    pub device: &'a DeviceInfo,
+    pub reference: &'a Reference,
+    pub complete: bool,
+    /// This run's wall-clock seconds (a resumed bench counts only its own).
+    pub wall_s: f64,
+    /// Configurations this run measured.
+    pub measured: usize,
+}
+
+/// The thesis' tables (section 5; GeForce GT 525M, D3D10, 1280x768, RSM
+/// 1280x768, indirect 512x512), at 64, 128, 256, 512, 768, 1024 VPLs.
+pub mod thesis {
+    pub const VPLS: [u32; 6] = [64, 128, 256, 512, 768, 1024];
+    /// Indirect time in seconds by pattern (no 2x2 timing table exists).
+    pub fn time_s(technique: &str, pattern: &str) -> Option<[f64; 6]> {
+        Some(match (technique, pattern) {
+            ("rsm", "1x1") => [0.125765, 0.25107, 0.50733, 0.9841, 1.4742, 1.958312],
+            ("sii", "1x1") => [0.028453, 0.049206, 0.096885, 0.182759, 0.280525, 0.362722],
+            ("rsm", "2x4") => [0.08456, 0.098897, 0.159836, 0.2856, 0.410798, 0.536653],
+            ("sii", "2x4") => [0.069322, 0.0427, 0.066594, 0.084725, 0.106727, 0.132191],
+            ("rsm", "4x4") => [0.051923, 0.079898, 0.117043, 0.191274, 0.265996, 0.34402],
+            ("sii", "4x4") => [0.045131, 0.046408, 0.071349, 0.08334, 0.097725, 0.125335],
+            ("rsm", "8x8") => [0.055492, 0.061867, 0.073805, 0.099867, 0.125432, 0.151679],
+            ("sii", "8x8") => [0.048339, 0.048605, 0.05331, 0.061001, 0.077343, 0.079507],
+            _ => return None,
+        })
+    }
+    /// SSD of interleaved against not interleaved, by pattern.
+    pub fn ssd(technique: &str, pattern: &str) -> Option<[f64; 6]> {
+        Some(match (technique, pattern) {
+            ("rsm", "2x2") => [1587.512573, 1157.870728, 1073.019775, 972.505066, 955.018005, 980.470825],
+            ("sii", "2x2") => [56.348606, 177.745087, 4585.55127, 34976.08594, 5646.042969, 57875.63281],
+            ("rsm", "2x4") => [986.992493, 1364.303833, 760.413147, 1096.026489, 1118.089722, 1027.150757],
+            ("sii", "2x4") => [1263.057129, 3235.810547, 18706.07031, 75933.85938, 109779.5156, 113257.8828],
+            ("rsm", "4x4") => [2513.528564, 1865.905762, 1463.996704, 1320.737671, 1207.255981, 1163.351929],
+            ("sii", "4x4") => [2805.519531, 7069.297363, 37024.79297, 111802.6875, 143026.6875, 147412.0],
+            ("rsm", "8x8") => [8121.203125, 4336.058105, 3264.121338, 2429.007324, 2008.491577, 1650.494141],
+            ("sii", "8x8") => [4328.337402, 10934.37305, 57703.60547, 171104.3594, 220956.6719, 235972.6875],
+            _ => return None,
+        })
+    }
+    pub fn at(table: Option<[f64; 6]>, vpls: u32) -> Option<f64> {
+        let i = VPLS.iter().position(|&v| v == vpls)?;
+        table.map(|t| t[i])
+    }
+}
+
+/// Indices of the rows on the Pareto front of (indirect time, mean FLIP):
+/// those no other row beats in one and matches or beats in the other, by
+/// increasing time.
+pub fn pareto_front(rows: &[Row]) -> Vec<usize> {
+    let key = |r: &Row| (r.indirect_ms.median, r.vs_exhaustive.flip_mean);
+    let mut front: Vec<usize> = (0..rows.len())
+        .filter(|&i| {
+            let (t, e) = key(&rows[i]);
+            !rows.iter().any(|o| {
+                let (to, eo) = key(o);
+                to <= t && eo <= e && (to < t || eo < e)
+            })
+        })
+        .collect();
+    front.sort_by(|&a, &b| key(&rows[a]).0.total_cmp(&key(&rows[b]).0));
+    front
+}
+
+fn label(r: &Row) -> String {
+    format!("{} {} VPLs {}", r.config.technique.name(), r.config.vpls, r.config.pattern_name())
+}
+
+fn find<'a>(rows: &'a [Row], t: Technique, vpls: u32, pattern: &str) -> Option<&'a Row> {
+    rows.iter().find(|r| r.config.technique == t && r.config.vpls == vpls && r.config.pattern_name() == pattern)
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.filter(|x| x.is_finite()).map(|x| format!("{x:.digits$}")).unwrap_or_else(|| "–".into())
+}
+
+/// A large number with thousands separators, as the thesis prints its SSDs.
+fn big(v: Option<f64>) -> String {
+    let Some(v) = v.filter(|x| x.is_finite()) else { return "–".into() };
+    if v < 100.0 {
+        return format!("{v:.1}");
+    }
+    let s = format!("{:.0}", v);
+    let mut out = String::new();
+    for (i, ch) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(ch);
+    }
+    out
+}
+
+pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Option<&str>) -> String {
+    let plan = info.plan;
+    let d = info.device;
+    let mut s = String::new();
+    let total = plan.configs().len();
+    let _ = writeln!(s, "# vplab bench: {} preset on {}\n", plan.preset.name(), plan.scene);
+    if !info.complete {
+        let _ = writeln!(
+            s,
+            "**Partial: {} of {total} configurations.** Run the same command again (same `--out`) to measure the rest; finished configurations are kept.\n",
+            rows.len()
+        );
+    }
+    let _ = writeln!(
+        s,
+        "- Device: {} ({}, driver {} {}, Vulkan {}){}.",
+        d.name,
+        d.device_type,
+        d.driver_name,
+        d.driver_info,
+        d.vulkan_version,
+        if d.validation { ", validation on" } else { "" }
+    );
+    let _ = writeln!(
+        s,
+        "- Sizes: screen {}x{}, indirect buffer {}x{}, RSM {}x{}. Every configuration: {} measured frames after {} warm-up; times are medians (min–max in results.csv) of GPU timestamps.",
+        plan.size.0, plan.size.1, plan.indirect_size.0, plan.indirect_size.1, plan.rsm_size.0, plan.rsm_size.1, plan.frames, plan.warmup
+    );
+    let _ = writeln!(
+        s,
+        "- `indirect_ms` is the span from the first stage after `rsm` to the end of `upsample` (SPEC §5): VPL selection, split, lighting, merge, discontinuity, blur and upsample."
+    );
+    let _ = writeln!(
+        s,
+        "- Errors: SSD (the thesis' metric) against the same technique not interleaved; RMSE, relMSE, PSNR and mean FLIP against the exhaustive reference (every RSM texel a VPL, {:.1} s to render). SSD, PSNR and FLIP are on the displayed image: exposure {:.4} (maps the reference's 99th-percentile luminance to 1), clamped to [0, 1].",
+        info.reference.render_s, info.reference.exposure
+    );
+    let render_s: f64 = rows.iter().map(|r| r.render_s).sum();
+    let _ = writeln!(
+        s,
+        "- This run measured {} configurations in {:.0} s of wall time; all configurations' renders took {:.0} s.",
+        info.measured, info.wall_s, render_s
+    );
+    if d.device_type == "cpu" {
+        let _ = writeln!(
+            s,
+            "- **{} is a CPU driver**: its timestamps measure CPU execution. Compare ratios between configurations of this run, not absolute times with a GPU's.",
+            d.name
+        );
+    }
+    let _ = writeln!(s);
+
+    let techniques: Vec<Technique> = plan.techniques.clone();
+    let mut patterns = plan.patterns.clone();
+    patterns.sort_by_key(|&p| p != (1, 1));
+    let patterns: Vec<String> = patterns.iter().map(|p| format!("{}x{}", p.0, p.1)).collect();
+    let max_vpls = plan.vpls.iter().copied().max().unwrap_or(0);
+    let min_vpls = plan.vpls.iter().copied().min().unwrap_or(0);
+    let thesis_sizes = plan.size == (1280, 768) && plan.indirect_size == (512, 512) && plan.rsm_size == (1280, 768);
+
+    // The thesis-style table at the largest VPL count.
+    let _ = writeln!(s, "## At {max_vpls} VPLs: time and SSD, with the thesis'\n");
+    let _ = writeln!(
+        s,
+        "Ratio = indirect_ms / indirect_ms not interleaved (the thesis' 1x1 → 8x8 time ratio: smaller is faster). Lighting = `gather` (RSM) or `splat_depth` + `splat` (SII).{}\n",
+        if thesis_sizes { "" } else { " This bench is not at the thesis' sizes: compare trends only." }
+    );
+    let _ = writeln!(s, "| technique | pattern | indirect_ms | ratio | thesis ratio | lighting ms | SSD vs 1x1 | thesis SSD | RMSE vs exhaustive | mean FLIP |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    for &t in &techniques {
+        let base = find(rows, t, max_vpls, "1x1");
+        for p in &patterns {
+            let r = find(rows, t, max_vpls, p);
+            let ratio = r.zip(base).map(|(r, b)| r.indirect_ms.median / b.indirect_ms.median);
+            let th = |pat: &str| thesis::at(thesis::time_s(t.name(), pat), max_vpls);
+            let th_ratio = th(p).zip(th("1x1")).map(|(a, b)| a / b);
+            let _ = writeln!(
+                s,
+                "| {} | {p} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                t.name(),
+                opt(r.map(|r| r.indirect_ms.median), 2),
+                opt(ratio, 3),
+                opt(th_ratio, 3),
+                opt(r.map(|r| r.lighting_ms()), 2),
+                big(r.map(|r| r.vs_not_interleaved.ssd)),
+                big(thesis::at(thesis::ssd(t.name(), p), max_vpls)),
+                opt(r.map(|r| r.vs_exhaustive.rmse), 5),
+                opt(r.map(|r| r.vs_exhaustive.flip_mean), 4),
+            );
+        }
+    }
+    let _ = writeln!(s);
+
+    let _ = writeln!(s, "## Against the thesis: where we agree, where we differ\n");
+    for line in comparisons(rows, &techniques, &patterns, min_vpls, max_vpls) {
+        let _ = writeln!(s, "- {line}");
+    }
+    let _ = writeln!(s);
+
+    let _ = writeln!(s, "## Fastest configuration under an error budget\n");
+    let _ = writeln!(s, "| budget | fastest configuration | indirect_ms | mean FLIP | RMSE |");
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    let best_rmse = rows.iter().map(|r| r.vs_exhaustive.rmse).fold(f64::INFINITY, f64::min);
+    let mut budgets: Vec<(String, Box<dyn Fn(&Row) -> bool>)> = Vec::new();
+    for f in [0.02, 0.05, 0.1] {
+        budgets.push((format!("mean FLIP ≤ {f}"), Box::new(move |r: &Row| r.vs_exhaustive.flip_mean <= f)));
+    }
+    for k in [1.1, 1.25, 1.5] {
+        budgets.push((
+            format!("RMSE ≤ {k} × the lowest measured ({})", opt(Some(best_rmse * k), 5)),
+            Box::new(move |r: &Row| r.vs_exhaustive.rmse <= best_rmse * k),
+        ));
+    }
+    for (name, ok) in &budgets {
+        let best = rows.iter().filter(|r| ok(r)).min_by(|a, b| a.indirect_ms.median.total_cmp(&b.indirect_ms.median));
+        match best {
+            Some(r) => {
+                let _ = writeln!(
+                    s,
+                    "| {name} | {} | {:.2} | {:.4} | {:.5} |",
+                    label(r),
+                    r.indirect_ms.median,
+                    r.vs_exhaustive.flip_mean,
+                    r.vs_exhaustive.rmse
+                );
+            }
+            None => {
+                let _ = writeln!(s, "| {name} | none measured meets it | – | – | – |");
+            }
+        }
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(s, "Pareto front of indirect time against mean FLIP (no configuration is both faster and more accurate):\n");
+    for i in pareto_front(rows) {
+        let r = &rows[i];
+        let _ = writeln!(s, "- {}: {:.2} ms, FLIP {:.4}, RMSE {:.5}", label(r), r.indirect_ms.median, r.vs_exhaustive.flip_mean, r.vs_exhaustive.rmse);
+    }
+    let _ = writeln!(s);
+
+    let _ = writeln!(s, "## Charts\n");
+    for c in charts {
+        let _ = writeln!(s, "**{}**\n\n![{}]({})\n", c.title, c.title, c.file);
+    }
+    if let Some(m) = montage {
+        let _ = writeln!(
+            s,
+            "**Indirect irradiance at {max_vpls} VPLs, as displayed**: per technique, the exhaustive reference, then each pattern (blurred, upsampled).\n\n![indirect images]({m})\n"
+        );
+    }
+
+    let _ = writeln!(s, "## Stages at {max_vpls} VPLs (median ms)\n");
+    let at_max: Vec<Row> = rows.iter().filter(|r| r.config.vpls == max_vpls).cloned().collect();
+    let stages = stage_order(&at_max);
+    let _ = writeln!(s, "| configuration | {} | indirect_ms |", stages.join(" | "));
+    let _ = writeln!(s, "|---|{}---|", "---|".repeat(stages.len()));
+    for r in &at_max {
+        let cells: Vec<String> = stages.iter().map(|n| opt(r.stage(n).map(|st| st.ms.median), 2)).collect();
+        let _ = writeln!(s, "| {} | {} | {:.2} |", label(r), cells.join(" | "), r.indirect_ms.median);
+    }
+    let _ = writeln!(s);
+
+    for &t in &techniques {
+        let tn = t.name();
+        let _ = writeln!(s, "## {tn}: every VPL count\n");
+        let _ = writeln!(s, "indirect_ms (ratio to 1x1) [thesis ratio]:\n");
+        let _ = writeln!(s, "| VPLs | {} |", patterns.join(" | "));
+        let _ = writeln!(s, "|---|{}", "---|".repeat(patterns.len()));
+        for &v in &plan.vpls {
+            let base = find(rows, t, v, "1x1");
+            let th1 = thesis::at(thesis::time_s(tn, "1x1"), v);
+            let cells: Vec<String> = patterns
+                .iter()
+                .map(|p| match find(rows, t, v, p) {
+                    None => "–".into(),
+                    Some(r) => {
+                        let ratio = base.map(|b| r.indirect_ms.median / b.indirect_ms.median);
+                        let th = thesis::at(thesis::time_s(tn, p), v).zip(th1).map(|(a, b)| a / b);
+                        format!("{:.2} ({}) [{}]", r.indirect_ms.median, opt(ratio, 3), opt(th, 3))
+                    }
+                })
+                .collect();
+            let _ = writeln!(s, "| {v} | {} |", cells.join(" | "));
+        }
+        let _ = writeln!(s, "\nSSD against 1x1 [thesis]; RMSE / mean FLIP against exhaustive:\n");
+        let _ = writeln!(s, "| VPLs | {} |", patterns.join(" | "));
+        let _ = writeln!(s, "|---|{}", "---|".repeat(patterns.len()));
+        for &v in &plan.vpls {
+            let cells: Vec<String> = patterns
+                .iter()
+                .map(|p| match find(rows, t, v, p) {
+                    None => "–".into(),
+                    Some(r) => format!(
+                        "{} [{}]; {:.5} / {:.4}",
+                        big(Some(r.vs_not_interleaved.ssd)),
+                        big(thesis::at(thesis::ssd(tn, p), v)),
+                        r.vs_exhaustive.rmse,
+                        r.vs_exhaustive.flip_mean
+                    ),
+                })
+                .collect();
+            let _ = writeln!(s, "| {v} | {} |", cells.join(" | "));
+        }
+        let _ = writeln!(s);
+    }
+
+    let _ = writeln!(s, "## Files\n");
+    let _ = writeln!(s, "- `results.csv`, `results.json`: one row per configuration (every parameter, stage time and statistic, span and metric; `command` reproduces it with `vplab render`).");
+    let _ = writeln!(s, "- `trace.json`: the median frame of every configuration, one track each, in Chrome's trace-event format (open in https://ui.perfetto.dev).");
+    let _ = writeln!(s, "- `charts/*.png`, `images/*.png`; `reference/indirect.exr` and its `timings.json`; `configs/*.json`, the finished configurations (what a resumed bench keeps).");
+    s
+}
+
+/// The bench's findings set beside the thesis', one sentence each, from the
+/// rows measured; each says what was compared.
+fn comparisons(rows: &[Row], techniques: &[Technique], patterns: &[String], min_vpls: u32, max_vpls: u32) -> Vec<String> {
+    let mut out = Vec::new();
+    let largest = patterns.iter().filter(|p| *p != "1x1").max_by_key(|p| {
+        let (a, b) = p.split_once('x').unwrap_or(("1", "1"));
+        a.parse::<u32>().unwrap_or(1) * b.parse::<u32>().unwrap_or(1)
+    });
+    let ratio = |t: Technique, v: u32, p: &str| -> Option<f64> {
+        Some(find(rows, t, v, p)?.indirect_ms.median / find(rows, t, v, "1x1")?.indirect_ms.median)
+    };
+    let th_ratio = |t: Technique, v: u32, p: &str| -> Option<f64> {
+        Some(thesis::at(thesis::time_s(t.name(), p), v)? / thesis::at(thesis::time_s(t.name(), "1x1"), v)?)
+    };
+    // 1. The speed-up at the largest pattern and VPL count.
+    if let Some(p) = largest {
+        let mut ours = Vec::new();
+        for &t in techniques {
+            if let Some(r) = ratio(t, max_vpls, p) {
+                let th = th_ratio(t, max_vpls, p);
+                let verdict = match th {
+                    Some(th) if (r / th - 1.0).abs() <= 0.25 => "within 25%: agrees".to_string(),
+                    Some(th) if r < th => format!("{:.1}× more speed-up than the thesis", th / r),
+                    Some(th) => format!("{:.1}× less speed-up than the thesis", r / th),
+                    None => "the thesis has no figure here".into(),
+                };
+                out.push(format!(
+                    "**{} at {p}, {max_vpls} VPLs**: time ratio {r:.3} ({:.1}× faster than not interleaved) against the thesis' {} — {verdict}.",
+                    t.name(),
+                    1.0 / r,
+                    opt(th, 3)
+                ));
+                ours.push((t, r));
+            }
+        }
+        // 2. Which technique gains more (the thesis: RSM, 0.077 against SII's 0.22).
+        if let (Some(&(_, rsm)), Some(&(_, sii))) =
+            (ours.iter().find(|(t, _)| *t == Technique::Rsm), ours.iter().find(|(t, _)| *t == Technique::Sii))
+        {
+            let splat_ratio = (|| {
+                let a = find(rows, Technique::Sii, max_vpls, "1x1")?.stage("splat")?.statistics?.fragment_shader_invocations as f64;
+                let b = find(rows, Technique::Sii, max_vpls, p)?.stage("splat")?.statistics?.fragment_shader_invocations as f64;
+                (b > 0.0).then_some(a / b)
+            })();
+            if rsm < sii {
+                out.push(format!(
+                    "**RSM gains more from interleaving than SII** ({rsm:.3} against {sii:.3}), as in the thesis (0.077 against 0.22): the gather's cost is per pixel and per sample, which interleaving divides by N·M, while part of SII's is per splat."
+                ));
+            } else {
+                out.push(format!(
+                    "**SII gains more from interleaving than RSM here** ({sii:.3} against {rsm:.3}); in the thesis RSM gained more (0.077 against 0.22). Our SII's time is the fragment work of lobes covering much of the screen{}, which interleaving divides by N·M; the thesis' GPU was bound by per-splat vertex and set-up work, which it does not divide.",
+                    splat_ratio.map(|r| format!(" (the splats' fragment invocations fall {r:.1}× at {p})")).unwrap_or_default()
+                ));
+            }
+        }
+    }
+    // 3. Few VPLs: the thesis found SII slower interleaved at 64 VPLs.
+    if techniques.contains(&Technique::Sii) {
+        let slower: Vec<String> = patterns
+            .iter()
+            .filter(|p| *p != "1x1")
+            .filter_map(|p| ratio(Technique::Sii, min_vpls, p).map(|r| (p, r)))
+            .map(|(p, r)| format!("{p} {r:.2}"))
+            .collect();
+        if !slower.is_empty() {
+            let any_slower = patterns
+                .iter()
+                .filter(|p| *p != "1x1")
+                .any(|p| ratio(Technique::Sii, min_vpls, p).is_some_and(|r| r > 1.0));
+            let overhead = find(rows, Technique::Sii, min_vpls, largest.map_or("8x8", |s| s.as_str())).map(|r| {
+                ["split", "merge", "discontinuity", "blur"].iter().filter_map(|n| r.stage(n)).map(|s| s.ms.median).sum::<f64>()
+            });
+            out.push(format!(
+                "**SII at {min_vpls} VPLs** (time ratios {}): {}. The thesis found interleaving slower here (2x4 at 64 VPLs: 0.028 → 0.069 s, ratio 2.44). The stages interleaving adds cost {} ms at {} whatever the VPL count, against a lighting stage that few VPLs make cheap.",
+                slower.join(", "),
+                if any_slower { "interleaving is slower at some pattern, as in the thesis" } else { "interleaving is not slower here, unlike the thesis" },
+                opt(overhead, 2),
+                largest.map_or("the largest pattern", |s| s.as_str())
+            ));
+        }
+    }
+    // 4. SSD trends with VPL count and pattern.
+    for &t in techniques {
+        let Some(p) = largest else { break };
+        let (lo, hi) = (find(rows, t, min_vpls, p), find(rows, t, max_vpls, p));
+        if let (Some(lo), Some(hi)) = (lo, hi) {
+            if min_vpls == max_vpls {
+                break;
+            }
+            let (a, b) = (lo.vs_not_interleaved.ssd, hi.vs_not_interleaved.ssd);
+            let ours = if b < a { "falls" } else { "grows" };
+            let th = thesis::ssd(t.name(), p).map(|v| if v[5] < v[0] { "falls" } else { "grows" });
+            let why = match (t, th) {
+                (Technique::Sii, Some("grows")) if ours == "falls" => " The thesis' SII subsets were not reweighted: each sub-buffer kept 1/(N·M) of the bounce, an error that grows with the light; ours are weighted to estimate the full sum (`--subset-weights scaled`), so only the sampling error is left, and it shrinks with more VPLs.",
+                _ => "",
+            };
+            out.push(format!(
+                "**{} SSD against 1x1 at {p}** {ours} from {} ({min_vpls} VPLs) to {} ({max_vpls} VPLs); in the thesis it {}.{why}",
+                t.name(),
+                big(Some(a)),
+                big(Some(b)),
+                th.unwrap_or("has no figure")
+            ));
+        }
+        let ssds: Vec<f64> = patterns.iter().filter(|p| *p != "1x1").filter_map(|p| find(rows, t, max_vpls, p)).map(|r| r.vs_not_interleaved.ssd).collect();
+        if ssds.len() >= 2 {
+            let grows = ssds.windows(2).all(|w| w[1] >= w[0]);
+            out.push(format!(
+                "**{} SSD at {max_vpls} VPLs by pattern** ({}): {}; in the thesis it grows with the pattern (RSM 980 → 1,650, SII 57,876 → 235,973).",
+                t.name(),
+                ssds.iter().map(|v| big(Some(*v))).collect::<Vec<_>>().join(", "),
+                if grows { "grows with the pattern, as in the thesis" } else { "does not grow monotonically with the pattern" }
+            ));
+        }
+        // The blur averages the sub-buffers' independent estimates: the
+        // error against exhaustive need not grow with the pattern.
+        if let (Some(a), Some(b)) = (find(rows, t, max_vpls, "1x1"), largest.and_then(|p| find(rows, t, max_vpls, p))) {
+            out.push(format!(
+                "**{} against exhaustive at {max_vpls} VPLs**: RMSE {:.5} not interleaved, {:.5} at {}; mean FLIP {:.4} and {:.4}. The thesis measured only the difference from not interleaving; the geometry-aware blur averages the sub-buffers' independent estimates, so {}",
+                t.name(),
+                a.vs_exhaustive.rmse,
+                b.vs_exhaustive.rmse,
+                b.config.pattern_name(),
+                a.vs_exhaustive.flip_mean,
+                b.vs_exhaustive.flip_mean,
+                if b.vs_exhaustive.rmse <= a.vs_exhaustive.rmse { "the interleaved image is here no farther from the converged one." } else { "it offsets part of the interleaving error." }
+            ));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thousands_and_thesis_lookup() {
+        assert_eq!(big(Some(235972.6875)), "235,973");
+        assert_eq!(big(Some(980.47)), "980");
+        assert_eq!(big(Some(6.44)), "6.4");
+        assert_eq!(big(None), "–");
+        assert_eq!(thesis::at(thesis::time_s("rsm", "8x8"), 1024), Some(0.151679));
+        assert_eq!(thesis::at(thesis::ssd("sii", "2x2"), 1024), Some(57875.63281));
+        assert_eq!(thesis::at(thesis::time_s("rsm", "2x2"), 1024), None);
+        assert_eq!(thesis::at(thesis::time_s("rsm", "1x1"), 100), None);
+    }
+}

@@ -1,0 +1,198 @@
+//! One finished configuration: what results.csv and results.json hold per
+//! row, and what `DIR/configs/ID.json` keeps so that a resumed bench never
+//! measures it again.
+use super::plan::Config;
+use crate::metrics::Metrics;
+use crate::timings::Summary;
+use crate::vk::PipelineStats;
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct StageRow {
+    pub name: String,
+    pub ms: Summary,
+    /// Pipeline statistics of the stage's last measured frame; none for
+    /// compute stages where the device does not count them.
+    pub statistics: Option<PipelineStats>,
+}
+
+/// One slice of the trace: a stage of the configuration's median frame.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Slice {
+    pub name: String,
+    /// From the frame's first timestamp.
+    pub begin_ms: f64,
+    pub dur_ms: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Row {
+    pub id: String,
+    #[serde(flatten)]
+    pub config: Config,
+    /// The `vplab render` command that measures this row on its own.
+    pub command: String,
+    pub device: String,
+    pub driver: String,
+    pub frames: usize,
+    pub warmup: u32,
+    pub indirect_ms: Summary,
+    pub frame_ms: Summary,
+    pub stages: Vec<StageRow>,
+    /// Against the same technique and VPL count not interleaved (the
+    /// thesis' SSD); all zero for the non-interleaved row itself.
+    pub vs_not_interleaved: Metrics,
+    /// Against the exhaustive reference.
+    pub vs_exhaustive: Metrics,
+    pub upsample_recomputed_pixels: Option<f64>,
+    /// FNV-1a of the indirect image's float bits: equal images, equal hashes.
+    pub indirect_hash: String,
+    pub validation_errors: u32,
+    pub validation_warnings: u32,
+    /// Wall-clock seconds the configuration's render took (all its frames).
+    pub render_s: f64,
+    pub trace: Vec<Slice>,
+}
+
+impl Row {
+    pub fn stage(&self, name: &str) -> Option<&StageRow> {
+        self.stages.iter().find(|s| s.name == name)
+    }
+
+    /// The time of the stage that lights the receivers: the gather, or
+    /// SII's splats with their depth pass.
+    pub fn lighting_ms(&self) -> f64 {
+        ["gather", "splat_depth", "splat"].iter().filter_map(|n| self.stage(n)).map(|s| s.ms.median).sum()
+    }
+}
+
+/// FNV-1a (64 bits) of the values' bit patterns.
+pub fn hash_f32(values: &[f32]) -> String {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for v in values {
+        for b in v.to_bits().to_le_bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x100000001b3);
+        }
+    }
+    format!("{h:016x}")
+}
+
+/// Stage names in frame order over all rows: each stage a row adds goes
+/// after the stage before it in that row.
+pub fn stage_order(rows: &[Row]) -> Vec<String> {
+    let mut order: Vec<String> = Vec::new();
+    for r in rows {
+        for (i, s) in r.stages.iter().enumerate() {
+            if order.contains(&s.name) {
+                continue;
+            }
+            let at = if i == 0 { 0 } else { order.iter().position(|n| *n == r.stages[i - 1].name).map_or(order.len(), |p| p + 1) };
+            order.insert(at, s.name.clone());
+        }
+    }
+    order
+}
+
+/// A CSV field: numbers as they are, text quoted where it must be.
+fn field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn num(v: f64) -> String {
+    // Rust prints f64 shortest-exactly; infinite PSNR (identical images) is "inf".
+    if v.is_infinite() && v > 0.0 {
+        "inf".into()
+    } else {
+        format!("{v}")
+    }
+}
+
+/// results.csv: one row per configuration, one column per parameter,
+/// metric, span, and stage time and statistic (empty where a row has no
+/// such stage). `speedup` is the non-interleaved row's indirect_ms over this one's.
+pub fn to_csv(rows: &[Row]) -> String {
+    let stages = stage_order(rows);
+    let metric_names = ["ssd", "rmse", "rel_mse", "psnr_db", "flip_mean"];
+    let mut header: Vec<String> = [
+        "id", "technique", "vpls", "pattern", "device", "driver", "frames", "warmup", "indirect_ms_median", "indirect_ms_min",
+        "indirect_ms_max", "frame_ms_median", "frame_ms_min", "frame_ms_max", "speedup", "lighting_ms", "lighting_speedup",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    header.extend(metric_names.iter().map(|m| format!("{m}_vs_1x1")));
+    header.extend(metric_names.iter().map(|m| format!("{m}_vs_exhaustive")));
+    for s in &stages {
+        for col in ["ms_median", "ms_min", "ms_max", "vertex_invocations", "clipping_primitives", "fragment_invocations", "compute_invocations"] {
+            header.push(format!("{s}_{col}"));
+        }
+    }
+    header.extend(["upsample_recomputed_pixels", "indirect_hash", "validation_errors", "render_s", "command"].map(String::from));
+    let mut out = header.join(",") + "\n";
+    for r in rows {
+        let base = rows.iter().find(|b| b.config == r.config.baseline());
+        let ratio = |f: &dyn Fn(&Row) -> f64| base.map(|b| num(f(b) / f(r))).unwrap_or_default();
+        let m = |x: &Metrics| [x.ssd, x.rmse, x.rel_mse, x.psnr_db, x.flip_mean].map(num);
+        let mut cells: Vec<String> = vec![
+            r.id.clone(),
+            r.config.technique.name().into(),
+            r.config.vpls.to_string(),
+            r.config.pattern_name(),
+            field(&r.device),
+            field(&r.driver),
+            r.frames.to_string(),
+            r.warmup.to_string(),
+            num(r.indirect_ms.median),
+            num(r.indirect_ms.min),
+            num(r.indirect_ms.max),
+            num(r.frame_ms.median),
+            num(r.frame_ms.min),
+            num(r.frame_ms.max),
+            ratio(&|x| x.indirect_ms.median),
+            num(r.lighting_ms()),
+            ratio(&|x| x.lighting_ms()),
+        ];
+        cells.extend(m(&r.vs_not_interleaved));
+        cells.extend(m(&r.vs_exhaustive));
+        for s in &stages {
+            match r.stage(s) {
+                Some(st) => {
+                    cells.extend([num(st.ms.median), num(st.ms.min), num(st.ms.max)]);
+                    let stat = |f: &dyn Fn(&PipelineStats) -> u64| st.statistics.map(|p| f(&p).to_string()).unwrap_or_default();
+                    cells.push(stat(&|p| p.vertex_shader_invocations));
+                    cells.push(stat(&|p| p.clipping_primitives));
+                    cells.push(stat(&|p| p.fragment_shader_invocations));
+                    cells.push(stat(&|p| p.compute_shader_invocations));
+                }
+                None => cells.extend(std::iter::repeat_n(String::new(), 7)),
+            }
+        }
+        cells.push(r.upsample_recomputed_pixels.map(num).unwrap_or_default());
+        cells.push(r.indirect_hash.clone());
+        cells.push(r.validation_errors.to_string());
+        cells.push(format!("{:.3}", r.render_s));
+        cells.push(field(&r.command));
+        out += &(cells.join(",") + "\n");
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_fields_and_hashes() {
+        assert_eq!(field("a,b"), "\"a,b\"");
+        assert_eq!(field("say \"x\""), "\"say \"\"x\"\"\"");
+        assert_eq!(num(f64::INFINITY), "inf");
+        assert_eq!(num(0.25), "0.25");
+        assert_eq!(hash_f32(&[]), "cbf29ce484222325");
+        assert_ne!(hash_f32(&[0.0]), hash_f32(&[-0.0]));
+    }
+}
