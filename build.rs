@@ -27,7 +27,8 @@ fn embed_chart_font(out_dir: &Path) {
         "/usr/share/fonts/TTF/DejaVuSans.ttf",
         "/usr/share/fonts/dejavu/DejaVuSans.ttf",
     ];
-    let font = std::env::var("VPLAB_CHART_FONT").ok().into_iter().chain(CANDIDATES.map(String::from)).find(|p| Path::new(p).is_file());
+    let font =
+        std::env::var("VPLAB_CHART_FONT").ok().into_iter().chain(CANDIDATES.map(String::from)).find(|p| Path::new(p).is_file());
     println!("cargo:rerun-if-env-changed=VPLAB_CHART_FONT");
     let Some(font) = font else {
         panic!("no DejaVuSans.ttf for the bench's charts: install fonts-dejavu-core (tools/setup.sh does), or set VPLAB_CHART_FONT to a TTF file");

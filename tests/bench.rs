@@ -85,7 +85,15 @@ fn quick_preset_at_tiny_sizes_runs_end_to_end() {
     for line in text.lines().skip(1) {
         let cells = fields(line);
         assert_eq!(cells.len(), header.len(), "{line}");
-        for name in ["indirect_ms_median", "speedup", "ssd_vs_1x1", "rmse_vs_exhaustive", "psnr_db_vs_exhaustive", "flip_mean_vs_exhaustive", "gather_ms_median"] {
+        for name in [
+            "indirect_ms_median",
+            "speedup",
+            "ssd_vs_1x1",
+            "rmse_vs_exhaustive",
+            "psnr_db_vs_exhaustive",
+            "flip_mean_vs_exhaustive",
+            "gather_ms_median",
+        ] {
             let cell = cells[col(name)].as_str();
             if name == "gather_ms_median" && line.starts_with("sii") {
                 assert_eq!(cell, "", "SII has no gather: {line}");
@@ -98,7 +106,8 @@ fn quick_preset_at_tiny_sizes_runs_end_to_end() {
 
     // The charts and images are PNGs with something drawn on them.
     for chart in ["time_vs_vpls", "rmse_vs_vpls", "flip_vs_vpls", "ssd_vs_vpls", "speed_vs_error"] {
-        let img = image::open(out.join("charts").join(format!("{chart}.png"))).unwrap_or_else(|e| panic!("{chart}: {e}")).to_rgb8();
+        let img =
+            image::open(out.join("charts").join(format!("{chart}.png"))).unwrap_or_else(|e| panic!("{chart}: {e}")).to_rgb8();
         let drawn = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
         assert!(img.width() >= 400 && drawn > 1000, "{chart}: {}x{}, {drawn} drawn pixels", img.width(), img.height());
         // Lines in every colour of the palette's first entries: more than axes.
@@ -123,7 +132,15 @@ fn quick_preset_at_tiny_sizes_runs_end_to_end() {
 
     // The report names every pattern at the largest count, the thesis' figures and a fastest configuration.
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    for needle in ["| rsm | 8x8 |", "| sii | 2x4 |", "0.077", "235,973", "Fastest configuration", "Pareto front", "charts/speed_vs_error.png"] {
+    for needle in [
+        "| rsm | 8x8 |",
+        "| sii | 2x4 |",
+        "0.077",
+        "235,973",
+        "Fastest configuration",
+        "Pareto front",
+        "charts/speed_vs_error.png",
+    ] {
         assert!(report.contains(needle), "report.md lacks '{needle}'");
     }
     assert!(!report.contains("Partial"), "a finished bench is not partial");
@@ -196,7 +213,9 @@ fn an_interrupted_bench_resumes_without_measuring_again() {
     assert!(vplab(&s_args).status().unwrap().success());
     let (a, b) = (rows_json(&resumed), rows_json(&straight));
     assert_eq!(a.len(), 12);
-    let key = |r: &serde_json::Value| (r["id"].clone(), r["indirect_hash"].clone(), r["vs_not_interleaved"].clone(), r["vs_exhaustive"].clone());
+    let key = |r: &serde_json::Value| {
+        (r["id"].clone(), r["indirect_hash"].clone(), r["vs_not_interleaved"].clone(), r["vs_exhaustive"].clone())
+    };
     assert_eq!(a.iter().map(key).collect::<Vec<_>>(), b.iter().map(key).collect::<Vec<_>>());
 
     // Other settings in the same folder are refused, not mixed in.
@@ -230,7 +249,8 @@ fn compare_gives_hand_computed_metrics() {
     assert_eq!(vplab::bench::compare_files(&p("a.exr"), &p("b.exr"), None).unwrap().1, 4.0);
 
     // An image against itself, through the binary: zero error, infinite PSNR.
-    let o = Command::new(env!("CARGO_BIN_EXE_vplab")).args(["compare", "a.exr", "a.exr"]).current_dir(dir.path()).output().unwrap();
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_vplab")).args(["compare", "a.exr", "a.exr"]).current_dir(dir.path()).output().unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for line in ["thesis SSD  0.000000", "RMSE        0.000000e0", "PSNR        inf dB", "mean FLIP   0.000000"] {

@@ -17,7 +17,8 @@ fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         // The font was parsed when it was embedded; failing here is a build defect.
-        plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).unwrap_or_else(|_| panic!("the embedded chart font does not parse"));
+        plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)
+            .unwrap_or_else(|_| panic!("the embedded chart font does not parse"));
     });
 }
 
@@ -44,7 +45,11 @@ fn chart_err<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> Error + '_ {
 }
 
 /// Draws `w`×`h` with `draw` into a white RGB buffer and writes it as a PNG.
-fn png(path: &Path, (w, h): (u32, u32), draw: impl FnOnce(&DrawingArea<BitMapBackend, plotters::coord::Shift>) -> Result<()>) -> Result<()> {
+fn png(
+    path: &Path,
+    (w, h): (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend, plotters::coord::Shift>) -> Result<()>,
+) -> Result<()> {
     register_font();
     let mut buf = vec![255u8; (w * h * 3) as usize];
     {
@@ -74,6 +79,21 @@ fn patterns(rows: &[Row]) -> Vec<String> {
         }
     }
     p
+}
+
+/// The series' legend, boxed, at `position`.
+fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> std::result::Result<(), String> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((FAMILY, 13))
+        .draw()
+        .map_err(|e| e.to_string())
 }
 
 /// A value against VPL count, one panel per technique, one line per pattern
@@ -128,14 +148,7 @@ fn per_pattern(path: &Path, rows: &[Row], y_desc: &str, value: &dyn Fn(&Row) -> 
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
                 chart.draw_series(pts.iter().map(|&q| Circle::new(q, 3, color.filled()))).map_err(&e)?;
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font((FAMILY, 13))
-                .draw()
-                .map_err(&e)?;
+            legend(&mut chart, SeriesLabelPosition::UpperLeft).map_err(chart_err(path))?;
         }
         Ok(())
     })
@@ -171,11 +184,12 @@ fn speed_vs_error(path: &Path, rows: &[Row]) -> Result<()> {
         let point = |r: &Row| (r.indirect_ms.median, r.vs_exhaustive.flip_mean);
         for (k, p) in patterns.iter().enumerate() {
             let color = PALETTE[k % PALETTE.len()];
-            let of = |t: Technique| rows.iter().filter(move |r| r.config.pattern_name() == *p && r.config.technique == t).map(point);
+            let of =
+                |t: Technique| rows.iter().filter(move |r| r.config.pattern_name() == *p && r.config.technique == t).map(point);
             chart
                 .draw_series(of(Technique::Rsm).map(|q| Circle::new(q, 5, color.filled())))
                 .map_err(&e)?
-                .label(format!("{p}"))
+                .label(p.to_string())
                 .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.filled()));
             chart.draw_series(of(Technique::Sii).map(|q| TriangleMarker::new(q, 6, color.filled()))).map_err(&e)?;
         }
@@ -186,14 +200,7 @@ fn speed_vs_error(path: &Path, rows: &[Row]) -> Result<()> {
             .label("Pareto front (● rsm, ▲ sii)")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(1)));
         chart.draw_series(front.iter().map(|&q| Circle::new(q, 9, BLACK.stroke_width(1)))).map_err(&e)?;
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FAMILY, 13))
-            .draw()
-            .map_err(&e)?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight).map_err(chart_err(path))?;
         Ok(())
     })
 }
@@ -206,10 +213,34 @@ pub fn write_all(dir: &Path, rows: &[Row]) -> Result<Vec<Chart>> {
         out.push(Chart { file: format!("charts/{file}"), title: title.to_string() });
         charts.join(file)
     };
-    per_pattern(&add("time_vs_vpls.png", "indirect time against VPL count"), rows, "indirect_ms (median)", &|r| r.indirect_ms.median, false)?;
-    per_pattern(&add("rmse_vs_vpls.png", "RMSE against exhaustive"), rows, "RMSE against exhaustive", &|r| r.vs_exhaustive.rmse, false)?;
-    per_pattern(&add("flip_vs_vpls.png", "mean FLIP against exhaustive"), rows, "mean FLIP against exhaustive", &|r| r.vs_exhaustive.flip_mean, false)?;
-    per_pattern(&add("ssd_vs_vpls.png", "thesis SSD against the same technique at 1x1"), rows, "SSD against 1x1 (thesis)", &|r| r.vs_not_interleaved.ssd, true)?;
+    per_pattern(
+        &add("time_vs_vpls.png", "indirect time against VPL count"),
+        rows,
+        "indirect_ms (median)",
+        &|r| r.indirect_ms.median,
+        false,
+    )?;
+    per_pattern(
+        &add("rmse_vs_vpls.png", "RMSE against exhaustive"),
+        rows,
+        "RMSE against exhaustive",
+        &|r| r.vs_exhaustive.rmse,
+        false,
+    )?;
+    per_pattern(
+        &add("flip_vs_vpls.png", "mean FLIP against exhaustive"),
+        rows,
+        "mean FLIP against exhaustive",
+        &|r| r.vs_exhaustive.flip_mean,
+        false,
+    )?;
+    per_pattern(
+        &add("ssd_vs_vpls.png", "thesis SSD against the same technique at 1x1"),
+        rows,
+        "SSD against 1x1 (thesis)",
+        &|r| r.vs_not_interleaved.ssd,
+        true,
+    )?;
     speed_vs_error(&add("speed_vs_error.png", "speed against error, Pareto front marked"), rows)?;
     Ok(out)
 }

@@ -52,6 +52,8 @@ pub struct Reference {
     /// The exposure every displayed metric and image of the bench uses.
     pub exposure: f32,
     pub render_s: f64,
+    /// Rendered by this run (not read back from an earlier one's).
+    pub rendered: bool,
 }
 
 /// Runs (or resumes) the bench `args` describes. `stop` is polled between
@@ -107,10 +109,11 @@ pub fn run(args: &BenchArgs, validation: Validation, stop: &AtomicBool, progress
         if remaining < configs.len() { format!(" ({} finished earlier, {remaining} to go)", configs.len() - remaining) } else { String::new() },
         dir.display()
     );
-    write_json(
-        &dir.join("bench.json"),
-        &json!({ "vplab_version": env!("CARGO_PKG_VERSION"), "plan": plan, "device": device, "device_info": gpu.info }),
-    )?;
+    // Every run's wall time and count, so that a resumed bench's report can
+    // say what the whole took; this run's entry is completed at the end.
+    let mut runs: Vec<serde_json::Value> = previous.as_ref().map(|m| m.runs.clone()).unwrap_or_default();
+    let manifest = |runs: &[serde_json::Value]| json!({ "vplab_version": env!("CARGO_PKG_VERSION"), "plan": plan, "device": device, "device_info": gpu.info, "runs": runs });
+    write_json(&dir.join("bench.json"), &manifest(&runs))?;
 
     let reference = reference(&gpu, &plan, &dir, stop)?;
     let total_cost: u64 = configs.iter().zip(&done).filter(|(_, d)| !**d).map(|(c, _)| c.cost()).sum();
@@ -200,13 +203,18 @@ pub fn run(args: &BenchArgs, validation: Validation, stop: &AtomicBool, progress
     }
     let rows = load_rows(&dir, &configs)?;
     let complete = rows.len() == configs.len();
+    let wall_s = started.elapsed().as_secs_f64();
+    runs.push(json!({ "wall_s": wall_s, "measured": measured, "reference_rendered": reference.rendered }));
+    write_json(&dir.join("bench.json"), &manifest(&runs))?;
     let info = report::BenchInfo {
         plan: &plan,
         device: &gpu.info,
         reference: &reference,
         complete,
-        wall_s: started.elapsed().as_secs_f64(),
+        wall_s,
         measured,
+        runs: runs.len(),
+        total_wall_s: runs.iter().filter_map(|r| r["wall_s"].as_f64()).sum(),
     };
     write_results(&dir, &info, &rows)?;
     if complete {
@@ -221,6 +229,8 @@ pub fn run(args: &BenchArgs, validation: Validation, stop: &AtomicBool, progress
 struct Manifest {
     plan: Plan,
     device: String,
+    /// Earlier runs: wall time, configurations measured.
+    runs: Vec<serde_json::Value>,
 }
 
 fn read_manifest(dir: &Path) -> Result<Option<Manifest>> {
@@ -240,7 +250,8 @@ fn read_manifest(dir: &Path) -> Result<Option<Manifest>> {
     let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(format!("not JSON ({e})")))?;
     let plan = serde_json::from_value(v["plan"].clone()).map_err(|e| bad(format!("no bench plan in it ({e})")))?;
     let device = v["device"].as_str().ok_or_else(|| bad("no device in it".into()))?.to_string();
-    Ok(Some(Manifest { plan, device }))
+    let runs = v["runs"].as_array().cloned().unwrap_or_default();
+    Ok(Some(Manifest { plan, device, runs }))
 }
 
 /// The first setting in which two plans differ, for the resume error.
@@ -317,7 +328,7 @@ fn reference(gpu: &Arc<Gpu>, plan: &Plan, dir: &Path, stop: &AtomicBool) -> Resu
             .and_then(|v| v["render_s"].as_f64())
             .unwrap_or(f64::NAN);
         let exposure = metrics::display_exposure(&indirect);
-        return Ok(Reference { width, height, indirect, exposure, render_s });
+        return Ok(Reference { width, height, indirect, exposure, render_s, rendered: false });
     }
     if stop.load(Ordering::SeqCst) {
         return Err(Error::Unsupported("interrupted before the exhaustive reference was computed".into()));
@@ -348,7 +359,7 @@ fn reference(gpu: &Arc<Gpu>, plan: &Plan, dir: &Path, stop: &AtomicBool) -> Resu
     write_json(&timings_path, &timings)?;
     let exposure = metrics::display_exposure(&o.indirect);
     write_png(&image_path(dir, "exhaustive"), o.width, o.height, &metrics::display_srgb8(&o.indirect, exposure))?;
-    Ok(Reference { width: o.width, height: o.height, indirect: o.indirect, exposure, render_s })
+    Ok(Reference { width: o.width, height: o.height, indirect: o.indirect, exposure, render_s, rendered: true })
 }
 
 /// The stages of the measured frame whose span is the median, as slices
@@ -363,10 +374,7 @@ fn median_frame(run: &RenderRun) -> Vec<Slice> {
     order.sort_by(|a, b| span(a).total_cmp(&span(b)));
     let Some(frame) = order.get(order.len() / 2) else { return Vec::new() };
     let start = frame.iter().map(|s| s.begin_ns).fold(f64::INFINITY, f64::min);
-    frame
-        .iter()
-        .map(|s| Slice { name: s.name.clone(), begin_ms: (s.begin_ns - start) * 1e-6, dur_ms: s.ms() })
-        .collect()
+    frame.iter().map(|s| Slice { name: s.name.clone(), begin_ms: (s.begin_ns - start) * 1e-6, dur_ms: s.ms() }).collect()
 }
 
 /// The finished rows of `configs`, in plan order.
@@ -379,7 +387,8 @@ fn load_rows(dir: &Path, configs: &[Config]) -> Result<Vec<Row>> {
         }
         let bad = |msg: String| Error::Read { path: path.clone(), msg };
         let text = std::fs::read_to_string(&path).map_err(|e| bad(e.to_string()))?;
-        let row: Row = serde_json::from_str(&text).map_err(|e| bad(format!("not a bench row ({e}); remove it to measure the configuration again")))?;
+        let row: Row = serde_json::from_str(&text)
+            .map_err(|e| bad(format!("not a bench row ({e}); remove it to measure the configuration again")))?;
         if row.config != *c {
             return Err(bad(format!("holds configuration {}, not {}", row.id, c.id())));
         }

@@ -183,7 +183,19 @@ mod tests {
         let args = BenchArgs::parse_args(&["--patterns", "4x4,1x1", "--vpls", "64,64,1024"]).unwrap();
         let plan = Plan::new(&args).unwrap();
         let ids: Vec<String> = plan.configs().iter().map(Config::id).collect();
-        assert_eq!(ids, ["rsm-64-1x1", "rsm-64-4x4", "rsm-1024-1x1", "rsm-1024-4x4", "sii-64-1x1", "sii-64-4x4", "sii-1024-1x1", "sii-1024-4x4"]);
+        assert_eq!(
+            ids,
+            [
+                "rsm-64-1x1",
+                "rsm-64-4x4",
+                "rsm-1024-1x1",
+                "rsm-1024-4x4",
+                "sii-64-1x1",
+                "sii-64-4x4",
+                "sii-1024-1x1",
+                "sii-1024-4x4"
+            ]
+        );
         let thesis = Plan::new(&BenchArgs::parse_args(&["--preset", "thesis"]).unwrap()).unwrap();
         assert_eq!(thesis.configs().len(), 2 * 6 * 5);
         assert_eq!((thesis.size, thesis.indirect_size, thesis.rsm_size), ((1280, 768), (512, 512), (1280, 768)));

@@ -19,6 +19,9 @@ pub struct BenchInfo<'a> {
     pub wall_s: f64,
     /// Configurations this run measured.
     pub measured: usize,
+    /// Runs of this bench so far (resumes count), and their wall time.
+    pub runs: usize,
+    pub total_wall_s: f64,
 }
 
 /// The thesis' tables (section 5; GeForce GT 525M, D3D10, 1280x768, RSM
@@ -59,21 +62,21 @@ pub mod thesis {
     }
 }
 
-/// Indices of the rows on the Pareto front of (indirect time, mean FLIP):
-/// those no other row beats in one and matches or beats in the other, by
-/// increasing time.
+/// Indices of the rows on the Pareto front of (indirect time, mean FLIP),
+/// by increasing time.
 pub fn pareto_front(rows: &[Row]) -> Vec<usize> {
-    let key = |r: &Row| (r.indirect_ms.median, r.vs_exhaustive.flip_mean);
-    let mut front: Vec<usize> = (0..rows.len())
-        .filter(|&i| {
-            let (t, e) = key(&rows[i]);
-            !rows.iter().any(|o| {
-                let (to, eo) = key(o);
-                to <= t && eo <= e && (to < t || eo < e)
-            })
-        })
-        .collect();
-    front.sort_by(|&a, &b| key(&rows[a]).0.total_cmp(&key(&rows[b]).0));
+    pareto(&rows.iter().map(|r| (r.indirect_ms.median, r.vs_exhaustive.flip_mean)).collect::<Vec<_>>())
+}
+
+/// The points (cost, error) that no other point beats in one and matches
+/// or beats in the other, by increasing cost (ties: the first of equal points).
+pub fn pareto(points: &[(f64, f64)]) -> Vec<usize> {
+    let dominated = |i: usize| {
+        let (t, e) = points[i];
+        points.iter().enumerate().any(|(j, &(to, eo))| to <= t && eo <= e && (to < t || eo < e || j < i))
+    };
+    let mut front: Vec<usize> = (0..points.len()).filter(|&i| !dominated(i)).collect();
+    front.sort_by(|&a, &b| points[a].0.total_cmp(&points[b].0));
     front
 }
 
@@ -146,8 +149,15 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
     let render_s: f64 = rows.iter().map(|r| r.render_s).sum();
     let _ = writeln!(
         s,
-        "- This run measured {} configurations in {:.0} s of wall time; all configurations' renders took {:.0} s.",
-        info.measured, info.wall_s, render_s
+        "- Wall time: {:.0} s in all ({}): the reference {:.0} s, the configurations' renders {:.0} s, their metrics and files the rest.",
+        info.total_wall_s,
+        if info.runs > 1 {
+            format!("{} runs; the last measured {} configurations in {:.0} s", info.runs, info.measured, info.wall_s)
+        } else {
+            "one run".to_string()
+        },
+        info.reference.render_s,
+        render_s
     );
     if d.device_type == "cpu" {
         let _ = writeln!(
@@ -171,7 +181,16 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
     let _ = writeln!(
         s,
         "Ratio = indirect_ms / indirect_ms not interleaved (the thesis' 1x1 → 8x8 time ratio: smaller is faster). Lighting = `gather` (RSM) or `splat_depth` + `splat` (SII).{}\n",
-        if thesis_sizes { "" } else { " This bench is not at the thesis' sizes: compare trends only." }
+        if thesis_sizes {
+            String::new()
+        } else {
+            format!(
+                " This bench is not at the thesis' sizes: compare trends only (SSD sums over pixels, so at {}x{} it is on about {:.2}× the thesis' scale).",
+                plan.size.0,
+                plan.size.1,
+                (plan.size.0 * plan.size.1) as f64 / (1280.0 * 768.0)
+            )
+        }
     );
     let _ = writeln!(s, "| technique | pattern | indirect_ms | ratio | thesis ratio | lighting ms | SSD vs 1x1 | thesis SSD | RMSE vs exhaustive | mean FLIP |");
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
@@ -209,18 +228,18 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
     let _ = writeln!(s, "| budget | fastest configuration | indirect_ms | mean FLIP | RMSE |");
     let _ = writeln!(s, "|---|---|---|---|---|");
     let best_rmse = rows.iter().map(|r| r.vs_exhaustive.rmse).fold(f64::INFINITY, f64::min);
-    let mut budgets: Vec<(String, Box<dyn Fn(&Row) -> bool>)> = Vec::new();
-    for f in [0.02, 0.05, 0.1] {
-        budgets.push((format!("mean FLIP ≤ {f}"), Box::new(move |r: &Row| r.vs_exhaustive.flip_mean <= f)));
-    }
+    // (name, largest mean FLIP, largest RMSE) against exhaustive.
+    let mut budgets: Vec<(String, f64, f64)> = [0.02, 0.05, 0.1].map(|f| (format!("mean FLIP ≤ {f}"), f, f64::INFINITY)).to_vec();
     for k in [1.1, 1.25, 1.5] {
         budgets.push((
             format!("RMSE ≤ {k} × the lowest measured ({})", opt(Some(best_rmse * k), 5)),
-            Box::new(move |r: &Row| r.vs_exhaustive.rmse <= best_rmse * k),
+            f64::INFINITY,
+            best_rmse * k,
         ));
     }
-    for (name, ok) in &budgets {
-        let best = rows.iter().filter(|r| ok(r)).min_by(|a, b| a.indirect_ms.median.total_cmp(&b.indirect_ms.median));
+    for (name, max_flip, max_rmse) in &budgets {
+        let ok = |r: &&Row| r.vs_exhaustive.flip_mean <= *max_flip && r.vs_exhaustive.rmse <= *max_rmse;
+        let best = rows.iter().filter(ok).min_by(|a, b| a.indirect_ms.median.total_cmp(&b.indirect_ms.median));
         match best {
             Some(r) => {
                 let _ = writeln!(
@@ -241,7 +260,14 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
     let _ = writeln!(s, "Pareto front of indirect time against mean FLIP (no configuration is both faster and more accurate):\n");
     for i in pareto_front(rows) {
         let r = &rows[i];
-        let _ = writeln!(s, "- {}: {:.2} ms, FLIP {:.4}, RMSE {:.5}", label(r), r.indirect_ms.median, r.vs_exhaustive.flip_mean, r.vs_exhaustive.rmse);
+        let _ = writeln!(
+            s,
+            "- {}: {:.2} ms, FLIP {:.4}, RMSE {:.5}",
+            label(r),
+            r.indirect_ms.median,
+            r.vs_exhaustive.flip_mean,
+            r.vs_exhaustive.rmse
+        );
     }
     let _ = writeln!(s);
 
@@ -358,7 +384,8 @@ fn comparisons(rows: &[Row], techniques: &[Technique], patterns: &[String], min_
             (ours.iter().find(|(t, _)| *t == Technique::Rsm), ours.iter().find(|(t, _)| *t == Technique::Sii))
         {
             let splat_ratio = (|| {
-                let a = find(rows, Technique::Sii, max_vpls, "1x1")?.stage("splat")?.statistics?.fragment_shader_invocations as f64;
+                let a =
+                    find(rows, Technique::Sii, max_vpls, "1x1")?.stage("splat")?.statistics?.fragment_shader_invocations as f64;
                 let b = find(rows, Technique::Sii, max_vpls, p)?.stage("splat")?.statistics?.fragment_shader_invocations as f64;
                 (b > 0.0).then_some(a / b)
             })();
@@ -383,15 +410,13 @@ fn comparisons(rows: &[Row], techniques: &[Technique], patterns: &[String], min_
             .map(|(p, r)| format!("{p} {r:.2}"))
             .collect();
         if !slower.is_empty() {
-            let any_slower = patterns
-                .iter()
-                .filter(|p| *p != "1x1")
-                .any(|p| ratio(Technique::Sii, min_vpls, p).is_some_and(|r| r > 1.0));
+            let any_slower =
+                patterns.iter().filter(|p| *p != "1x1").any(|p| ratio(Technique::Sii, min_vpls, p).is_some_and(|r| r > 1.0));
             let overhead = find(rows, Technique::Sii, min_vpls, largest.map_or("8x8", |s| s.as_str())).map(|r| {
                 ["split", "merge", "discontinuity", "blur"].iter().filter_map(|n| r.stage(n)).map(|s| s.ms.median).sum::<f64>()
             });
             out.push(format!(
-                "**SII at {min_vpls} VPLs** (time ratios {}): {}. The thesis found interleaving slower here (2x4 at 64 VPLs: 0.028 → 0.069 s, ratio 2.44). The stages interleaving adds cost {} ms at {} whatever the VPL count, against a lighting stage that few VPLs make cheap.",
+                "**SII at {min_vpls} VPLs** (time ratios {}): {}. The thesis' was slower interleaved at 64 VPLs (2x4: 0.028 → 0.069 s, ratio 2.44). The stages interleaving adds (split, merge, discontinuity, blur) cost {} ms at {} whatever the VPL count, against a lighting stage that few VPLs make cheap.",
                 slower.join(", "),
                 if any_slower { "interleaving is slower at some pattern, as in the thesis" } else { "interleaving is not slower here, unlike the thesis" },
                 opt(overhead, 2),
@@ -422,14 +447,19 @@ fn comparisons(rows: &[Row], techniques: &[Technique], patterns: &[String], min_
                 th.unwrap_or("has no figure")
             ));
         }
-        let ssds: Vec<f64> = patterns.iter().filter(|p| *p != "1x1").filter_map(|p| find(rows, t, max_vpls, p)).map(|r| r.vs_not_interleaved.ssd).collect();
+        let ssds: Vec<f64> = patterns
+            .iter()
+            .filter(|p| *p != "1x1")
+            .filter_map(|p| find(rows, t, max_vpls, p))
+            .map(|r| r.vs_not_interleaved.ssd)
+            .collect();
         if ssds.len() >= 2 {
             let grows = ssds.windows(2).all(|w| w[1] >= w[0]);
             out.push(format!(
-                "**{} SSD at {max_vpls} VPLs by pattern** ({}): {}; in the thesis it grows with the pattern (RSM 980 → 1,650, SII 57,876 → 235,973).",
+                "**{} SSD at {max_vpls} VPLs by pattern** ({}): {}. The thesis' grows with the pattern at 1024 VPLs (RSM 980 → 1,650, SII 57,876 → 235,973 from 2x2 to 8x8).",
                 t.name(),
                 ssds.iter().map(|v| big(Some(*v))).collect::<Vec<_>>().join(", "),
-                if grows { "grows with the pattern, as in the thesis" } else { "does not grow monotonically with the pattern" }
+                if grows { "grows with the pattern, as in the thesis" } else { "does not grow monotonically with the pattern, unlike the thesis" }
             ));
         }
         // The blur averages the sub-buffers' independent estimates: the
@@ -453,6 +483,14 @@ fn comparisons(rows: &[Row], techniques: &[Technique], patterns: &[String], min_
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pareto_front_of_known_points() {
+        // (time, error): 0 and 2 trade off, 1 is beaten by 0 in both, 3 ties 2 and comes later, 4 is fastest.
+        let pts = [(2.0, 0.1), (3.0, 0.2), (5.0, 0.05), (5.0, 0.05), (1.0, 0.3)];
+        assert_eq!(pareto(&pts), vec![4, 0, 2]);
+        assert_eq!(pareto(&[]), Vec::<usize>::new());
+    }
 
     #[test]
     fn thousands_and_thesis_lookup() {

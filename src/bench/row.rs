@@ -87,7 +87,8 @@ pub fn stage_order(rows: &[Row]) -> Vec<String> {
             if order.contains(&s.name) {
                 continue;
             }
-            let at = if i == 0 { 0 } else { order.iter().position(|n| *n == r.stages[i - 1].name).map_or(order.len(), |p| p + 1) };
+            let at =
+                if i == 0 { 0 } else { order.iter().position(|n| *n == r.stages[i - 1].name).map_or(order.len(), |p| p + 1) };
             order.insert(at, s.name.clone());
         }
     }
@@ -119,8 +120,23 @@ pub fn to_csv(rows: &[Row]) -> String {
     let stages = stage_order(rows);
     let metric_names = ["ssd", "rmse", "rel_mse", "psnr_db", "flip_mean"];
     let mut header: Vec<String> = [
-        "id", "technique", "vpls", "pattern", "device", "driver", "frames", "warmup", "indirect_ms_median", "indirect_ms_min",
-        "indirect_ms_max", "frame_ms_median", "frame_ms_min", "frame_ms_max", "speedup", "lighting_ms", "lighting_speedup",
+        "id",
+        "technique",
+        "vpls",
+        "pattern",
+        "device",
+        "driver",
+        "frames",
+        "warmup",
+        "indirect_ms_median",
+        "indirect_ms_min",
+        "indirect_ms_max",
+        "frame_ms_median",
+        "frame_ms_min",
+        "frame_ms_max",
+        "speedup",
+        "lighting_ms",
+        "lighting_speedup",
     ]
     .iter()
     .map(|s| s.to_string())
@@ -128,7 +144,15 @@ pub fn to_csv(rows: &[Row]) -> String {
     header.extend(metric_names.iter().map(|m| format!("{m}_vs_1x1")));
     header.extend(metric_names.iter().map(|m| format!("{m}_vs_exhaustive")));
     for s in &stages {
-        for col in ["ms_median", "ms_min", "ms_max", "vertex_invocations", "clipping_primitives", "fragment_invocations", "compute_invocations"] {
+        for col in [
+            "ms_median",
+            "ms_min",
+            "ms_max",
+            "vertex_invocations",
+            "clipping_primitives",
+            "fragment_invocations",
+            "compute_invocations",
+        ] {
             header.push(format!("{s}_{col}"));
         }
     }

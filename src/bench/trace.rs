@@ -6,7 +6,9 @@ use super::row::Row;
 use serde_json::json;
 
 pub fn chrome_trace(rows: &[Row]) -> serde_json::Value {
-    let mut events = vec![json!({"name": "process_name", "ph": "M", "pid": 1, "args": {"name": "vplab bench (GPU timestamps, median frame)"}})];
+    let mut events = vec![
+        json!({"name": "process_name", "ph": "M", "pid": 1, "args": {"name": "vplab bench (GPU timestamps, median frame)"}}),
+    ];
     for (i, r) in rows.iter().enumerate() {
         let tid = i + 1;
         let label = format!("{} {} VPLs {}", r.config.technique.name(), r.config.vpls, r.config.pattern_name());
