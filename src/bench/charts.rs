@@ -81,6 +81,15 @@ fn patterns(rows: &[Row]) -> Vec<String> {
     p
 }
 
+/// An axis label with three significant digits (none after the point from 100 up).
+fn tick(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return "0".into();
+    }
+    let digits = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+    format!("{v:.digits$}")
+}
+
 /// The series' legend, boxed, at `position`.
 fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
     chart: &mut ChartContext<'a, DB, CT>,
@@ -126,6 +135,9 @@ fn per_pattern(path: &Path, rows: &[Row], y_desc: &str, value: &dyn Fn(&Row) -> 
                 .map_err(&e)?;
             chart
                 .configure_mesh()
+                .max_light_lines(2)
+                .x_label_formatter(&|v| format!("{v:.0}"))
+                .y_label_formatter(&|v| tick(*v))
                 .x_desc("VPLs")
                 .y_desc(y_desc)
                 .label_style((FAMILY, 13))
@@ -175,6 +187,9 @@ fn speed_vs_error(path: &Path, rows: &[Row]) -> Result<()> {
             .map_err(&e)?;
         chart
             .configure_mesh()
+            .max_light_lines(2)
+            .x_label_formatter(&|v| tick(*v))
+            .y_label_formatter(&|v| tick(*v))
             .x_desc("indirect_ms (median, log scale)")
             .y_desc("mean FLIP against exhaustive")
             .label_style((FAMILY, 13))
@@ -294,4 +309,15 @@ pub fn side_by_side(dir: &Path, plan: &Plan, rows: &[Row]) -> Result<Option<Stri
     }
     write_png(&path, w, h, &buf)?;
     Ok(Some("images/side_by_side.png".into()))
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn ticks_have_three_significant_digits() {
+        assert_eq!(super::tick(1600.0), "1600");
+        assert_eq!(super::tick(12.5), "12.5");
+        assert_eq!(super::tick(0.0213), "0.0213");
+        assert_eq!(super::tick(0.0), "0");
+    }
 }

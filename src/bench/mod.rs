@@ -211,9 +211,8 @@ pub fn run(args: &BenchArgs, validation: Validation, stop: &AtomicBool, progress
         device: &gpu.info,
         reference: &reference,
         complete,
-        wall_s,
-        measured,
-        runs: runs.len(),
+        // Runs that measured something: a rerun of a finished bench only rewrites the report.
+        runs: runs.iter().filter(|r| r["measured"].as_u64() != Some(0) || r["reference_rendered"] == true).count(),
         total_wall_s: runs.iter().filter_map(|r| r["wall_s"].as_f64()).sum(),
     };
     write_results(&dir, &info, &rows)?;

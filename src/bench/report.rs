@@ -15,11 +15,7 @@ pub struct BenchInfo<'a> {
     pub device: &'a DeviceInfo,
     pub reference: &'a Reference,
     pub complete: bool,
-    /// This run's wall-clock seconds (a resumed bench counts only its own).
-    pub wall_s: f64,
-    /// Configurations this run measured.
-    pub measured: usize,
-    /// Runs of this bench so far (resumes count), and their wall time.
+    /// Runs of this bench that measured something (resumes count), and the wall time of all.
     pub runs: usize,
     pub total_wall_s: f64,
 }
@@ -151,11 +147,7 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
         s,
         "- Wall time: {:.0} s in all ({}): the reference {:.0} s, the configurations' renders {:.0} s, their metrics and files the rest.",
         info.total_wall_s,
-        if info.runs > 1 {
-            format!("{} runs; the last measured {} configurations in {:.0} s", info.runs, info.measured, info.wall_s)
-        } else {
-            "one run".to_string()
-        },
+        if info.runs > 1 { format!("{} runs: the bench was resumed", info.runs) } else { "one run".to_string() },
         info.reference.render_s,
         render_s
     );
@@ -401,28 +393,43 @@ fn comparisons(rows: &[Row], techniques: &[Technique], patterns: &[String], min_
             }
         }
     }
-    // 3. Few VPLs: the thesis found SII slower interleaved at 64 VPLs.
-    if techniques.contains(&Technique::Sii) {
-        let slower: Vec<String> = patterns
-            .iter()
-            .filter(|p| *p != "1x1")
-            .filter_map(|p| ratio(Technique::Sii, min_vpls, p).map(|r| (p, r)))
-            .map(|(p, r)| format!("{p} {r:.2}"))
-            .collect();
-        if !slower.is_empty() {
-            let any_slower =
-                patterns.iter().filter(|p| *p != "1x1").any(|p| ratio(Technique::Sii, min_vpls, p).is_some_and(|r| r > 1.0));
-            let overhead = find(rows, Technique::Sii, min_vpls, largest.map_or("8x8", |s| s.as_str())).map(|r| {
-                ["split", "merge", "discontinuity", "blur"].iter().filter_map(|n| r.stage(n)).map(|s| s.ms.median).sum::<f64>()
-            });
-            out.push(format!(
-                "**SII at {min_vpls} VPLs** (time ratios {}): {}. The thesis' was slower interleaved at 64 VPLs (2x4: 0.028 → 0.069 s, ratio 2.44). The stages interleaving adds (split, merge, discontinuity, blur) cost {} ms at {} whatever the VPL count, against a lighting stage that few VPLs make cheap.",
-                slower.join(", "),
-                if any_slower { "interleaving is slower at some pattern, as in the thesis" } else { "interleaving is not slower here, unlike the thesis" },
-                opt(overhead, 2),
-                largest.map_or("the largest pattern", |s| s.as_str())
-            ));
+    // 3. Few VPLs: the thesis found SII slower interleaved at 64 VPLs, and RSM faster.
+    for &t in techniques {
+        let interleaved: Vec<&String> = patterns.iter().filter(|p| *p != "1x1").collect();
+        let ours: Vec<(&String, f64)> = interleaved.iter().filter_map(|p| ratio(t, min_vpls, p).map(|r| (*p, r))).collect();
+        if ours.is_empty() || min_vpls == max_vpls {
+            continue;
         }
+        let theirs: Vec<f64> = ours.iter().filter_map(|(p, _)| th_ratio(t, min_vpls, p)).collect();
+        let (ours_slower, theirs_slower) = (ours.iter().any(|x| x.1 > 1.0), theirs.iter().any(|&r| r > 1.0));
+        let verdict = match (ours_slower, theirs_slower, theirs.is_empty()) {
+            (_, _, true) => {
+                if ours_slower {
+                    "slower interleaved at some pattern"
+                } else {
+                    "faster interleaved at every pattern"
+                }
+            }
+            (true, true, _) => "slower interleaved at some pattern, as in the thesis",
+            (false, false, _) => "faster interleaved at every pattern, as in the thesis",
+            (false, true, _) => "faster interleaved at every pattern, where the thesis' was slower",
+            (true, false, _) => "slower interleaved at some pattern, where the thesis' was faster at every one",
+        };
+        let at_largest = largest.and_then(|p| find(rows, t, min_vpls, p));
+        let overhead = at_largest.map(|r| {
+            ["split", "merge", "discontinuity", "blur"].iter().filter_map(|n| r.stage(n)).map(|s| s.ms.median).sum::<f64>()
+        });
+        let fixed =
+            at_largest.map(|r| ["vpl_select", "upsample"].iter().filter_map(|n| r.stage(n)).map(|s| s.ms.median).sum::<f64>());
+        out.push(format!(
+            "**{} at {min_vpls} VPLs** (time ratios, ours [thesis']: {}): {verdict}. Interleaving's own stages (split, merge, discontinuity, blur) cost {} ms at {}, whatever the VPL count, and the stages it does not divide (vpl_select, upsample) {} ms, against a lighting stage of {} ms not interleaved that few VPLs make cheap.",
+            t.name(),
+            ours.iter().map(|(p, r)| format!("{p} {r:.2} [{}]", opt(th_ratio(t, min_vpls, p), 2))).collect::<Vec<_>>().join(", "),
+            opt(overhead, 1),
+            largest.map_or("the largest pattern", |s| s.as_str()),
+            opt(fixed, 1),
+            opt(find(rows, t, min_vpls, "1x1").map(|r| r.lighting_ms()), 1),
+        ));
     }
     // 4. SSD trends with VPL count and pattern.
     for &t in techniques {
