@@ -473,14 +473,15 @@ fn comparisons(rows: &[Row], techniques: &[Technique], patterns: &[String], min_
         // error against exhaustive need not grow with the pattern.
         if let (Some(a), Some(b)) = (find(rows, t, max_vpls, "1x1"), largest.and_then(|p| find(rows, t, max_vpls, p))) {
             out.push(format!(
-                "**{} against exhaustive at {max_vpls} VPLs**: RMSE {:.5} not interleaved, {:.5} at {}; mean FLIP {:.4} and {:.4}. The thesis measured only the difference from not interleaving; the geometry-aware blur averages the sub-buffers' independent estimates, so {}",
+                "**{} against exhaustive at {max_vpls} VPLs**: RMSE {:.5} not interleaved, {:.5} at {}; mean FLIP {:.4} and {:.4}. The thesis measured only the difference from not interleaving. Interleaved, the error against the converged image is {} by RMSE and {} by FLIP: the geometry-aware blur averages neighbouring sub-buffers' independent estimates (less noise) and smooths over the pattern's footprint within a surface (less detail).",
                 t.name(),
                 a.vs_exhaustive.rmse,
                 b.vs_exhaustive.rmse,
                 b.config.pattern_name(),
                 a.vs_exhaustive.flip_mean,
                 b.vs_exhaustive.flip_mean,
-                if b.vs_exhaustive.rmse <= a.vs_exhaustive.rmse { "the interleaved image is here no farther from the converged one." } else { "it offsets part of the interleaving error." }
+                if b.vs_exhaustive.rmse <= a.vs_exhaustive.rmse { "lower" } else { "higher" },
+                if b.vs_exhaustive.flip_mean <= a.vs_exhaustive.flip_mean { "lower" } else { "higher" },
             ));
         }
     }
