@@ -153,6 +153,7 @@ fn user_errors_are_one_sentence_and_a_non_zero_exit() {
         (["bench", "--patterns", "2x"].map(String::from).to_vec(), "--patterns"),
         (["bench", "--frames", "1"].map(String::from).to_vec(), "frames"),
         (["bench", "--out", "occupied"].map(String::from).to_vec(), "no bench.json"),
+        (vec!["bench".into(), "--scene".into(), missing.display().to_string(), "--out".into(), "never".into()], "missing.gltf"),
         (["compare", "a.exr", "b.exr"].map(String::from).to_vec(), "a.exr: no such file"),
         (["compare", "occupied/notes.txt", "b.exr"].map(String::from).to_vec(), "notes.txt"),
         (["compare", "small.exr", "big.exr"].map(String::from).to_vec(), "small.exr: 2x1, but big.exr is 3x1"),
@@ -166,6 +167,8 @@ fn user_errors_are_one_sentence_and_a_non_zero_exit() {
         assert!(!stderr.contains("panicked") && !stderr.contains("RUST_BACKTRACE"), "{args:?} panicked: {stderr}");
         assert!(stderr.contains(needle), "{args:?}: stderr does not mention '{needle}':\n{stderr}\nstdout:\n{stdout}");
     }
+    // A bench whose scene does not load leaves no folder that would then refuse the fixed command.
+    assert!(!dir.path().join("never").exists());
 }
 
 #[test]

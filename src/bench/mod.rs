@@ -75,6 +75,10 @@ pub fn run(args: &BenchArgs, validation: Validation, stop: &AtomicBool, progress
             ));
         }
     }
+    // A scene that does not load is said now, before the folder becomes a bench's.
+    if let Some(first) = plan.configs().first() {
+        crate::render::prepare_scene(&plan.render_args(first, plan.frames, plan.warmup)?, true)?;
+    }
     let gpu = open_gpu(&args.gpu, validation)?;
     println!("{}", describe_device(&gpu.info));
     let device = format!("{} ({} {})", gpu.info.name, gpu.info.driver_name, gpu.info.driver_info);
