@@ -33,7 +33,9 @@ fn run_bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
             eprintln!("\nvplab bench: stopped at once; finished configurations are kept");
             std::process::exit(130);
         }
-        eprintln!("\nvplab bench: stopping after the current configuration (Ctrl-C again to stop at once)");
+        eprintln!(
+            "\nvplab bench: stopping after the configuration (or the reference) being rendered; Ctrl-C again to stop at once"
+        );
     })?;
     let outcome = bench::run(args, Validation::Off, &STOP, std::io::stderr().is_terminal())?;
     println!(

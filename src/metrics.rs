@@ -57,7 +57,13 @@ pub fn display_exposure(reference: &[f32]) -> f32 {
         return 1.0;
     }
     y.sort_by(f32::total_cmp);
-    1.0 / y[(y.len() - 1) * 99 / 100]
+    let e = 1.0 / y[(y.len() - 1) * 99 / 100];
+    // A subnormal percentile would make the exposure infinite (and 0·∞ NaN).
+    if e.is_finite() {
+        e
+    } else {
+        1.0
+    }
 }
 
 fn luminance(p: &[f32]) -> f32 {
@@ -134,7 +140,7 @@ pub fn rel_mse(a: &[f32], reference: &[f32]) -> f64 {
 pub fn thesis_ssd(a: &[f32], b: &[f32], exposure: f32) -> f64 {
     assert_eq!(a.len(), b.len(), "images of different sizes");
     let y = |p: &[f32]| {
-        let c = |v: f32| (v * exposure).clamp(0.0, 1.0) as f64;
+        let c = |v: f32| displayed(v, exposure);
         0.299 * c(p[0]) + 0.587 * c(p[1]) + 0.114 * c(p[2])
     };
     a.chunks_exact(3).zip(b.chunks_exact(3)).map(|(p, q)| (y(p) - y(q)).powi(2)).sum()
@@ -188,6 +194,7 @@ mod tests {
         img.extend([0.0; 30]);
         assert!((display_exposure(&img) - 1.0 / 99.0).abs() < 1e-7);
         assert_eq!(display_exposure(&[0.0; 9]), 1.0);
+        assert_eq!(display_exposure(&[1e-44; 3]), 1.0, "a subnormal percentile");
         // sRGB encoding: 0 → 0, 1 → 255, 0.5 (displayed) → 188, 2 (clamped) → 255.
         assert_eq!(display_srgb8(&[0.0, 0.5, 0.25, 1.0], 2.0), vec![0, 255, 188, 255]);
     }

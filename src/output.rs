@@ -61,13 +61,19 @@ pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
     })
 }
 
-/// Reads an RGB(A) image (EXR, PNG, …) as linear RGB floats: width, height
-/// and width·height·3 values, row 0 at the top. Errors name the file.
+/// Reads a float RGB(A) image (an EXR) as linear RGB floats: width, height
+/// and width·height·3 values, row 0 at the top; alpha is dropped. An 8-bit
+/// image (a PNG) is refused: its values are display-encoded, not linear.
+/// Errors name the file.
 pub fn read_rgb32f(path: &Path) -> Result<(u32, u32, Vec<f32>)> {
     let err = |msg: String| Error::Read { path: path.to_path_buf(), msg };
     if !path.exists() {
         return Err(err("no such file".into()));
     }
-    let img = image::open(path).map_err(|e| err(format!("not an image this build reads ({e})")))?.to_rgb32f();
+    let img = image::open(path).map_err(|e| err(format!("not an image this build reads ({e})")))?;
+    if !matches!(img.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F) {
+        return Err(err(format!("a {:?} image, not linear float RGB: give an EXR such as a render's indirect.exr", img.color())));
+    }
+    let img = img.to_rgb32f();
     Ok((img.width(), img.height(), img.into_raw()))
 }

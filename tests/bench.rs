@@ -195,6 +195,21 @@ fn an_interrupted_bench_resumes_without_measuring_again() {
         })
         .collect();
 
+    // A finished 1x1 image whose group is not done is kept, exactly, for
+    // the SSD of the group's remaining patterns.
+    for (path, _, _) in &kept {
+        let id = path.file_stem().unwrap().to_str().unwrap();
+        let Some(group) = id.strip_suffix("-1x1") else { continue };
+        let pending = ["2x2", "8x8"].iter().any(|p| !configs.join(format!("{group}-{p}.json")).exists());
+        let cached = resumed.join(".cache").join(format!("{id}.exr"));
+        if pending {
+            assert!(cached.exists(), "{}", cached.display());
+            let row: serde_json::Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
+            let (_, _, pixels) = vplab::output::read_rgb32f(&cached).unwrap();
+            assert_eq!(vplab::bench::row::hash_f32(&pixels), row["indirect_hash"].as_str().unwrap(), "{id}");
+        }
+    }
+
     // Resume: the rest is measured, nothing finished is written again.
     let o = vplab(&r_args).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -125,6 +125,7 @@ fn user_errors_are_one_sentence_and_a_non_zero_exit() {
     std::fs::write(dir.path().join("occupied/notes.txt"), "not a bench").unwrap();
     vplab::output::write_exr(&dir.path().join("small.exr"), 2, 1, &[0.0; 6]).unwrap();
     vplab::output::write_exr(&dir.path().join("big.exr"), 3, 1, &[0.0; 9]).unwrap();
+    vplab::output::write_png(&dir.path().join("small.png"), 2, 1, &[0; 6]).unwrap();
     let cases: Vec<(Vec<String>, &str)> = vec![
         (vec!["render".into(), "--scene".into(), missing.display().to_string()], "missing.gltf"),
         (vec!["render".into(), "--size".into(), "0x10".into()], "WxH"),
@@ -158,6 +159,7 @@ fn user_errors_are_one_sentence_and_a_non_zero_exit() {
         (["compare", "occupied/notes.txt", "b.exr"].map(String::from).to_vec(), "notes.txt"),
         (["compare", "small.exr", "big.exr"].map(String::from).to_vec(), "small.exr: 2x1, but big.exr is 3x1"),
         (["compare", "small.exr", "small.exr", "--exposure", "0"].map(String::from).to_vec(), "--exposure"),
+        (["compare", "small.png", "small.exr"].map(String::from).to_vec(), "small.png: a Rgb8 image, not linear float RGB"),
         (vec!["view".into()], "not implemented"),
     ];
     for (args, needle) in cases {

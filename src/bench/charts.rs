@@ -1,6 +1,6 @@
 //! The report's PNG charts (plotters, drawn into a buffer that the image
 //! crate encodes) and the side-by-side image of the indirect buffers.
-use super::plan::Plan;
+use super::plan::{dedup, Config, Plan};
 use super::report::pareto_front;
 use super::row::Row;
 use crate::cli::Technique;
@@ -61,24 +61,11 @@ fn png(
 }
 
 fn techniques(rows: &[Row]) -> Vec<Technique> {
-    let mut t: Vec<Technique> = Vec::new();
-    for r in rows {
-        if !t.contains(&r.config.technique) {
-            t.push(r.config.technique);
-        }
-    }
-    t
+    dedup(rows.iter().map(|r| r.config.technique).collect())
 }
 
 fn patterns(rows: &[Row]) -> Vec<String> {
-    let mut p: Vec<String> = Vec::new();
-    for r in rows {
-        let name = r.config.pattern_name();
-        if !p.contains(&name) {
-            p.push(name);
-        }
-    }
-    p
+    dedup(rows.iter().map(|r| r.config.pattern_name()).collect())
 }
 
 /// An axis label with three significant digits (none after the point from 100 up).
@@ -266,8 +253,7 @@ pub fn write_all(dir: &Path, rows: &[Row]) -> Result<Vec<Chart>> {
 pub fn side_by_side(dir: &Path, plan: &Plan, rows: &[Row]) -> Result<Option<String>> {
     let Some(&max_vpls) = plan.vpls.iter().max() else { return Ok(None) };
     let techniques: Vec<Technique> = techniques(rows);
-    let mut patterns = plan.patterns.clone();
-    patterns.sort_by_key(|&p| p != (1, 1));
+    let patterns = plan.patterns();
     let load = |id: &str| -> Option<image::RgbImage> { image::open(super::image_path(dir, id)).ok().map(|i| i.to_rgb8()) };
     let reference = load("exhaustive");
     let cell_w = 320u32.min(plan.size.0);
@@ -283,9 +269,9 @@ pub fn side_by_side(dir: &Path, plan: &Plan, rows: &[Row]) -> Result<Option<Stri
     for (j, t) in techniques.iter().enumerate() {
         let y = 4 + j as u32 * (cell_h + label_h + 4);
         let mut cells = vec![(reference.clone(), "exhaustive".to_string())];
-        for p in &patterns {
-            let id = format!("{}-{max_vpls}-{}x{}", t.name(), p.0, p.1);
-            cells.push((load(&id), format!("{} {}x{}", t.name(), p.0, p.1)));
+        for &pattern in &patterns {
+            let c = Config { technique: *t, vpls: max_vpls, pattern };
+            cells.push((load(&c.id()), format!("{} {}", t.name(), c.pattern_name())));
         }
         for (i, (img, label)) in cells.into_iter().enumerate() {
             let x = 4 + i as u32 * (cell_w + 4);

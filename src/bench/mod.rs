@@ -38,7 +38,7 @@ pub struct Outcome {
     pub total: usize,
     /// Stopped (Ctrl-C) before the grid was done; rerunning resumes.
     pub interrupted: bool,
-    /// Validation errors over every configuration measured.
+    /// Validation errors over everything this run rendered.
     pub validation_errors: u32,
     /// Configurations measured by this run (the rest were resumed).
     pub measured: usize,
@@ -129,7 +129,7 @@ pub fn run(args: &BenchArgs, validation: Validation, stop: &AtomicBool, progress
     );
     let max_vpls = plan.vpls.iter().copied().max().unwrap_or(0);
     let mut baseline: Option<(Config, Vec<f32>)> = None;
-    let (mut measured, mut validation_errors, mut interrupted) = (0, 0, false);
+    let (mut measured, mut interrupted) = (0, false);
     for (c, finished) in configs.iter().zip(&done) {
         if *finished {
             continue;
@@ -176,7 +176,6 @@ pub fn run(args: &BenchArgs, validation: Validation, stop: &AtomicBool, progress
             render_s,
             trace: median_frame(&run),
         };
-        validation_errors += run.validation_errors;
         if c.vpls == max_vpls {
             write_png(&image_path(&dir, &c.id()), w, h, &metrics::display_srgb8(image, reference.exposure))?;
         }
@@ -223,6 +222,9 @@ pub fn run(args: &BenchArgs, validation: Validation, stop: &AtomicBool, progress
     if complete {
         let _ = std::fs::remove_dir_all(dir.join(".cache"));
     }
+    // Everything this run rendered on the device: configurations, the
+    // reference and any baseline re-rendered for a resumed group.
+    let validation_errors = gpu.validation_errors();
     drop(gpu);
     Ok(Outcome { out: dir, done: rows.len(), total: configs.len(), interrupted, validation_errors, measured })
 }
@@ -345,14 +347,11 @@ fn reference(gpu: &Arc<Gpu>, plan: &Plan, dir: &Path, stop: &AtomicBool) -> Resu
     let spinner = ProgressBar::new_spinner();
     spinner.set_message("rendering the exhaustive reference");
     spinner.enable_steady_tick(std::time::Duration::from_millis(250));
-    let parsed = crate::cli::RenderArgs::parse_args(&argv.iter().map(String::as_str).collect::<Vec<_>>())
-        .map_err(|e| Error::arg("bench", e.to_string()))?;
     let t = Instant::now();
-    let run = render_on(gpu, &parsed, true, false)?;
+    let run = render_on(gpu, &plan.reference_args()?, true, false)?;
     let render_s = t.elapsed().as_secs_f64();
     spinner.finish_and_clear();
-    let c = Config { technique: crate::cli::Technique::Exhaustive, vpls: 0, pattern: (1, 1) };
-    check_run(&run, &c)?;
+    check_run(&run, &Plan::REFERENCE)?;
     let o = run.outputs;
     println!("bench: the exhaustive reference took {render_s:.1} s");
     write_exr(&path, o.width, o.height, &o.indirect)?;

@@ -48,6 +48,13 @@ impl Config {
 pub struct Plan {
     pub preset: Preset,
     pub scene: String,
+    /// FNV-1a of the scene file ("builtin" for cornell and corner): an
+    /// edited file, or a relative path resumed from elsewhere, is another scene.
+    #[serde(default)]
+    pub scene_hash: String,
+    /// Whether the validation layer runs (it slows every stage).
+    #[serde(default)]
+    pub validation: bool,
     pub size: (u32, u32),
     pub indirect_size: (u32, u32),
     pub rsm_size: (u32, u32),
@@ -78,6 +85,8 @@ impl Plan {
         let plan = Plan {
             preset: args.preset,
             scene: args.scene.clone(),
+            scene_hash: scene_hash(&args.scene)?,
+            validation: args.gpu.validation,
             size: args.size.unwrap_or(size),
             indirect_size: args.indirect_size.unwrap_or(indirect_size),
             rsm_size: args.rsm_size.unwrap_or(rsm_size),
@@ -96,15 +105,20 @@ impl Plan {
         Ok(plan)
     }
 
-    /// The grid in run order: technique, then VPL count, then pattern, the
-    /// non-interleaved pattern first where it is in the grid.
-    pub fn configs(&self) -> Vec<Config> {
+    /// The patterns in run and report order: 1x1 first, then by sub-buffer
+    /// count (N·M), as given among equals.
+    pub fn patterns(&self) -> Vec<(u32, u32)> {
         let mut patterns = self.patterns.clone();
-        patterns.sort_by_key(|&p| p != (1, 1));
+        patterns.sort_by_key(|&(n, m)| if (n, m) == (1, 1) { 0 } else { n * m });
+        patterns
+    }
+
+    /// The grid in run order: technique, then VPL count, then pattern.
+    pub fn configs(&self) -> Vec<Config> {
         let mut out = Vec::new();
         for &technique in &self.techniques {
             for &vpls in &self.vpls {
-                for &pattern in &patterns {
+                for pattern in self.patterns() {
                     out.push(Config { technique, vpls, pattern });
                 }
             }
@@ -148,23 +162,42 @@ impl Plan {
     }
 
     pub fn render_args(&self, c: &Config, frames: u32, warmup: u32) -> Result<RenderArgs> {
-        let argv = self.render_argv(c, frames, warmup);
-        let argv: Vec<&str> = argv.iter().map(String::as_str).collect();
-        RenderArgs::parse_args(&argv).map_err(|e| Error::arg("bench", e.to_string().lines().next().unwrap_or("").to_string()))
+        parse_render(&self.render_argv(c, frames, warmup))
     }
 
     /// The exhaustive reference's arguments: every RSM texel a VPL, one frame.
     pub fn reference_argv(&self) -> Vec<String> {
-        let c = Config { technique: Technique::Exhaustive, vpls: 1, pattern: (1, 1) };
-        let mut argv = self.render_argv(&c, 1, 0);
+        let mut argv = self.render_argv(&Self::REFERENCE, 1, 0);
         // `--vpls` means nothing to exhaustive: leave it out of the record.
         let i = argv.iter().position(|a| a == "--vpls").expect("render_argv names --vpls");
         argv.drain(i..i + 2);
         argv
     }
+
+    /// The reference as a configuration (for messages and argument parsing).
+    pub const REFERENCE: Config = Config { technique: Technique::Exhaustive, vpls: 1, pattern: (1, 1) };
+
+    pub fn reference_args(&self) -> Result<RenderArgs> {
+        parse_render(&self.reference_argv())
+    }
 }
 
-fn dedup<T: PartialEq + Clone>(v: Vec<T>) -> Vec<T> {
+fn parse_render(argv: &[String]) -> Result<RenderArgs> {
+    let argv: Vec<&str> = argv.iter().map(String::as_str).collect();
+    RenderArgs::parse_args(&argv).map_err(|e| Error::arg("bench", e.to_string().lines().next().unwrap_or("").to_string()))
+}
+
+/// FNV-1a of a scene file's bytes, "builtin" for the built-in scenes.
+fn scene_hash(scene: &str) -> Result<String> {
+    if crate::scene::Scene::BUILTIN.contains(&scene) {
+        return Ok("builtin".into());
+    }
+    let bytes = std::fs::read(scene).map_err(|e| Error::scene(scene, e.to_string()))?;
+    Ok(super::row::hash_bytes(&bytes))
+}
+
+/// `v` without repeats, in first-seen order.
+pub fn dedup<T: PartialEq + Clone>(v: Vec<T>) -> Vec<T> {
     let mut out: Vec<T> = Vec::new();
     for x in v {
         if !out.contains(&x) {

@@ -23,7 +23,7 @@ pub struct BenchInfo<'a> {
 /// The thesis' tables (section 5; GeForce GT 525M, D3D10, 1280x768, RSM
 /// 1280x768, indirect 512x512), at 64, 128, 256, 512, 768, 1024 VPLs.
 pub mod thesis {
-    pub const VPLS: [u32; 6] = [64, 128, 256, 512, 768, 1024];
+    use crate::bench::plan::THESIS_VPLS as VPLS;
     /// Indirect time in seconds by pattern (no 2x2 timing table exists).
     pub fn time_s(technique: &str, pattern: &str) -> Option<[f64; 6]> {
         Some(match (technique, pattern) {
@@ -74,10 +74,6 @@ pub fn pareto(points: &[(f64, f64)]) -> Vec<usize> {
     let mut front: Vec<usize> = (0..points.len()).filter(|&i| !dominated(i)).collect();
     front.sort_by(|&a, &b| points[a].0.total_cmp(&points[b].0));
     front
-}
-
-fn label(r: &Row) -> String {
-    format!("{} {} VPLs {}", r.config.technique.name(), r.config.vpls, r.config.pattern_name())
 }
 
 fn find<'a>(rows: &'a [Row], t: Technique, vpls: u32, pattern: &str) -> Option<&'a Row> {
@@ -139,16 +135,17 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
     );
     let _ = writeln!(
         s,
-        "- Errors: SSD (the thesis' metric) against the same technique not interleaved; RMSE, relMSE, PSNR and mean FLIP against the exhaustive reference (every RSM texel a VPL, {:.1} s to render). SSD, PSNR and FLIP are on the displayed image: exposure {:.4} (maps the reference's 99th-percentile luminance to 1), clamped to [0, 1].",
-        info.reference.render_s, info.reference.exposure
+        "- Errors: SSD (the thesis' metric) against the same technique not interleaved; RMSE, relMSE, PSNR and mean FLIP against the exhaustive reference (every RSM texel a VPL, {} s to render). SSD, PSNR and FLIP are on the displayed image: exposure {:.4} (maps the reference's 99th-percentile luminance to 1), clamped to [0, 1].",
+        opt(Some(info.reference.render_s), 1),
+        info.reference.exposure
     );
     let render_s: f64 = rows.iter().map(|r| r.render_s).sum();
     let _ = writeln!(
         s,
-        "- Wall time: {:.0} s in all ({}): the reference {:.0} s, the configurations' renders {:.0} s, their metrics and files the rest.",
+        "- Wall time: {:.0} s in all ({}): the reference {} s, the configurations' renders {:.0} s, their metrics and files the rest.",
         info.total_wall_s,
         if info.runs > 1 { format!("{} runs: the bench was resumed", info.runs) } else { "one run".to_string() },
-        info.reference.render_s,
+        opt(Some(info.reference.render_s), 0),
         render_s
     );
     if d.device_type == "cpu" {
@@ -161,9 +158,7 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
     let _ = writeln!(s);
 
     let techniques: Vec<Technique> = plan.techniques.clone();
-    let mut patterns = plan.patterns.clone();
-    patterns.sort_by_key(|&p| p != (1, 1));
-    let patterns: Vec<String> = patterns.iter().map(|p| format!("{}x{}", p.0, p.1)).collect();
+    let patterns: Vec<String> = plan.patterns().iter().map(|p| format!("{}x{}", p.0, p.1)).collect();
     let max_vpls = plan.vpls.iter().copied().max().unwrap_or(0);
     let min_vpls = plan.vpls.iter().copied().min().unwrap_or(0);
     let thesis_sizes = plan.size == (1280, 768) && plan.indirect_size == (512, 512) && plan.rsm_size == (1280, 768);
@@ -237,7 +232,7 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
                 let _ = writeln!(
                     s,
                     "| {name} | {} | {:.2} | {:.4} | {:.5} |",
-                    label(r),
+                    r.label(),
                     r.indirect_ms.median,
                     r.vs_exhaustive.flip_mean,
                     r.vs_exhaustive.rmse
@@ -255,7 +250,7 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
         let _ = writeln!(
             s,
             "- {}: {:.2} ms, FLIP {:.4}, RMSE {:.5}",
-            label(r),
+            r.label(),
             r.indirect_ms.median,
             r.vs_exhaustive.flip_mean,
             r.vs_exhaustive.rmse
@@ -281,7 +276,7 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
     let _ = writeln!(s, "|---|{}---|", "---|".repeat(stages.len()));
     for r in &at_max {
         let cells: Vec<String> = stages.iter().map(|n| opt(r.stage(n).map(|st| st.ms.median), 2)).collect();
-        let _ = writeln!(s, "| {} | {} | {:.2} |", label(r), cells.join(" | "), r.indirect_ms.median);
+        let _ = writeln!(s, "| {} | {} | {:.2} |", r.label(), cells.join(" | "), r.indirect_ms.median);
     }
     let _ = writeln!(s);
 
@@ -337,92 +332,115 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
 }
 
 /// The bench's findings set beside the thesis', one sentence each, from the
-/// rows measured; each says what was compared.
+/// rows measured; each says what was compared. `patterns` are in plan order
+/// (1x1 first, then by N·M), so the last is the largest.
 fn comparisons(rows: &[Row], techniques: &[Technique], patterns: &[String], min_vpls: u32, max_vpls: u32) -> Vec<String> {
     let mut out = Vec::new();
-    let largest = patterns.iter().filter(|p| *p != "1x1").max_by_key(|p| {
-        let (a, b) = p.split_once('x').unwrap_or(("1", "1"));
-        a.parse::<u32>().unwrap_or(1) * b.parse::<u32>().unwrap_or(1)
-    });
+    let interleaved: Vec<&String> = patterns.iter().filter(|p| *p != "1x1").collect();
+    let largest = interleaved.last().copied();
     let ratio = |t: Technique, v: u32, p: &str| -> Option<f64> {
         Some(find(rows, t, v, p)?.indirect_ms.median / find(rows, t, v, "1x1")?.indirect_ms.median)
     };
     let th_ratio = |t: Technique, v: u32, p: &str| -> Option<f64> {
         Some(thesis::at(thesis::time_s(t.name(), p), v)? / thesis::at(thesis::time_s(t.name(), "1x1"), v)?)
     };
+    let faster = |r: f64| {
+        if r <= 1.0 {
+            format!("{:.1}× faster than not interleaved", 1.0 / r)
+        } else {
+            format!("{r:.1}× slower than not interleaved")
+        }
+    };
     // 1. The speed-up at the largest pattern and VPL count.
     if let Some(p) = largest {
         let mut ours = Vec::new();
         for &t in techniques {
-            if let Some(r) = ratio(t, max_vpls, p) {
-                let th = th_ratio(t, max_vpls, p);
-                let verdict = match th {
-                    Some(th) if (r / th - 1.0).abs() <= 0.25 => "within 25%: agrees".to_string(),
-                    Some(th) if r < th => format!("{:.1}× more speed-up than the thesis", th / r),
-                    Some(th) => format!("{:.1}× less speed-up than the thesis", r / th),
-                    None => "the thesis has no figure here".into(),
-                };
-                out.push(format!(
-                    "**{} at {p}, {max_vpls} VPLs**: time ratio {r:.3} ({:.1}× faster than not interleaved) against the thesis' {} — {verdict}.",
-                    t.name(),
-                    1.0 / r,
-                    opt(th, 3)
-                ));
-                ours.push((t, r));
-            }
+            let Some(r) = ratio(t, max_vpls, p) else { continue };
+            let th = th_ratio(t, max_vpls, p);
+            let verdict = match th {
+                Some(th) if (r / th - 1.0).abs() <= 0.25 => "within 25%: agrees".to_string(),
+                Some(th) if r < th => format!("{:.1}× more speed-up than the thesis", th / r),
+                Some(th) => format!("{:.1}× less speed-up than the thesis", r / th),
+                None => "the thesis has no figure here".into(),
+            };
+            out.push(format!(
+                "**{} at {p}, {max_vpls} VPLs**: time ratio {r:.3} ({}) against the thesis' {} — {verdict}.",
+                t.name(),
+                faster(r),
+                opt(th, 3)
+            ));
+            ours.push((t, r));
         }
-        // 2. Which technique gains more (the thesis: RSM, 0.077 against SII's 0.22).
-        if let (Some(&(_, rsm)), Some(&(_, sii))) =
-            (ours.iter().find(|(t, _)| *t == Technique::Rsm), ours.iter().find(|(t, _)| *t == Technique::Sii))
-        {
+        // 2. Which technique gains more (the thesis, at 8x8 and 1024 VPLs: RSM, 0.077 against 0.219).
+        let of = |t: Technique| ours.iter().find(|(x, _)| *x == t).map(|x| x.1);
+        if let (Some(rsm), Some(sii)) = (of(Technique::Rsm), of(Technique::Sii)) {
+            let thesis = th_ratio(Technique::Rsm, max_vpls, p).zip(th_ratio(Technique::Sii, max_vpls, p));
+            let thesis_says = match thesis {
+                Some((a, b)) => format!(
+                    "in the thesis {} gained more ({:.3} against {:.3})",
+                    if a < b { "RSM" } else { "SII" },
+                    a.min(b),
+                    a.max(b)
+                ),
+                None => "the thesis has no figures here".into(),
+            };
+            let sub_buffers =
+                p.split_once('x').and_then(|(a, b)| Some(a.parse::<f64>().ok()? * b.parse::<f64>().ok()?)).unwrap_or(1.0);
             let splat_ratio = (|| {
                 let a =
                     find(rows, Technique::Sii, max_vpls, "1x1")?.stage("splat")?.statistics?.fragment_shader_invocations as f64;
                 let b = find(rows, Technique::Sii, max_vpls, p)?.stage("splat")?.statistics?.fragment_shader_invocations as f64;
                 (b > 0.0).then_some(a / b)
             })();
-            if rsm < sii {
+            if (rsm - sii).abs() <= 0.01 * rsm.max(sii) {
+                out.push(format!("**RSM and SII gain alike from interleaving** ({rsm:.3} and {sii:.3}); {thesis_says}."));
+            } else if rsm < sii {
                 out.push(format!(
-                    "**RSM gains more from interleaving than SII** ({rsm:.3} against {sii:.3}), as in the thesis (0.077 against 0.22): the gather's cost is per pixel and per sample, which interleaving divides by N·M, while part of SII's is per splat."
+                    "**RSM gains more from interleaving than SII** ({rsm:.3} against {sii:.3}); {thesis_says}. The gather's cost is per pixel and per sample, which interleaving divides by N·M; part of SII's is per splat, which it does not."
                 ));
             } else {
+                // The cause is said only where the statistics show it: the
+                // splats' fragment work falling by at least half of N·M.
+                let cause = match splat_ratio {
+                    Some(f) if f >= 0.5 * sub_buffers => format!(
+                        " SII's time here is the fragment work of its splats, which fall {f:.1}× in fragment invocations at {p} (N·M = {sub_buffers}); a GPU bound by per-splat vertex and set-up work, which interleaving does not divide, gains less (the thesis' smaller SII gain suggests its GPU was)."
+                    ),
+                    _ => String::new(),
+                };
                 out.push(format!(
-                    "**SII gains more from interleaving than RSM here** ({sii:.3} against {rsm:.3}); in the thesis RSM gained more (0.077 against 0.22). Our SII's time is the fragment work of lobes covering much of the screen{}, which interleaving divides by N·M; the thesis' GPU was bound by per-splat vertex and set-up work, which it does not divide.",
-                    splat_ratio.map(|r| format!(" (the splats' fragment invocations fall {r:.1}× at {p})")).unwrap_or_default()
+                    "**SII gains more from interleaving than RSM** ({sii:.3} against {rsm:.3}); {thesis_says}.{cause}"
                 ));
             }
         }
     }
     // 3. Few VPLs: the thesis found SII slower interleaved at 64 VPLs, and RSM faster.
     for &t in techniques {
-        let interleaved: Vec<&String> = patterns.iter().filter(|p| *p != "1x1").collect();
         let ours: Vec<(&String, f64)> = interleaved.iter().filter_map(|p| ratio(t, min_vpls, p).map(|r| (*p, r))).collect();
         if ours.is_empty() || min_vpls == max_vpls {
             continue;
         }
-        let theirs: Vec<f64> = ours.iter().filter_map(|(p, _)| th_ratio(t, min_vpls, p)).collect();
-        let (ours_slower, theirs_slower) = (ours.iter().any(|x| x.1 > 1.0), theirs.iter().any(|&r| r > 1.0));
-        let verdict = match (ours_slower, theirs_slower, theirs.is_empty()) {
-            (_, _, true) => {
-                if ours_slower {
-                    "slower interleaved at some pattern"
-                } else {
-                    "faster interleaved at every pattern"
-                }
+        // Compared on the patterns both have timings for.
+        let both: Vec<(f64, f64)> = ours.iter().filter_map(|(p, r)| th_ratio(t, min_vpls, p).map(|th| (*r, th))).collect();
+        let verdict = if both.is_empty() {
+            if ours.iter().any(|x| x.1 > 1.0) {
+                "slower interleaved at some pattern (the thesis has no timings here)"
+            } else {
+                "faster interleaved at every pattern (the thesis has no timings here)"
             }
-            (true, true, _) => "slower interleaved at some pattern, as in the thesis",
-            (false, false, _) => "faster interleaved at every pattern, as in the thesis",
-            (false, true, _) => "faster interleaved at every pattern, where the thesis' was slower",
-            (true, false, _) => "slower interleaved at some pattern, where the thesis' was faster at every one",
+        } else {
+            match (both.iter().any(|x| x.0 > 1.0), both.iter().any(|x| x.1 > 1.0)) {
+                (true, true) => "slower interleaved at some pattern the thesis timed, as in the thesis",
+                (false, false) => "faster interleaved at every pattern the thesis timed, as in the thesis",
+                (false, true) => "faster interleaved at every pattern the thesis timed, where the thesis' was slower at some",
+                (true, false) => "slower interleaved at some pattern the thesis timed, where the thesis' was faster at every one",
+            }
         };
         let at_largest = largest.and_then(|p| find(rows, t, min_vpls, p));
-        let overhead = at_largest.map(|r| {
-            ["split", "merge", "discontinuity", "blur"].iter().filter_map(|n| r.stage(n)).map(|s| s.ms.median).sum::<f64>()
-        });
-        let fixed =
-            at_largest.map(|r| ["vpl_select", "upsample"].iter().filter_map(|n| r.stage(n)).map(|s| s.ms.median).sum::<f64>());
+        let sum = |r: &Row, names: &[&str]| names.iter().filter_map(|n| r.stage(n)).map(|s| s.ms.median).sum::<f64>();
+        let overhead = at_largest.map(|r| sum(r, &["split", "merge", "discontinuity", "blur"]));
+        let fixed = at_largest.map(|r| sum(r, &["vpl_select", "upsample"]));
         out.push(format!(
-            "**{} at {min_vpls} VPLs** (time ratios, ours [thesis']: {}): {verdict}. Interleaving's own stages (split, merge, discontinuity, blur) cost {} ms at {}, whatever the VPL count, and the stages it does not divide (vpl_select, upsample) {} ms, against a lighting stage of {} ms not interleaved that few VPLs make cheap.",
+            "**{} at {min_vpls} VPLs** (time ratios, ours [thesis']: {}): {verdict}. Interleaving's own stages (split, merge, discontinuity, blur; none depends on the VPL count) cost {} ms at {}, and the stages it does not divide (vpl_select, upsample) {} ms, against a lighting stage of {} ms not interleaved.",
             t.name(),
             ours.iter().map(|(p, r)| format!("{p} {r:.2} [{}]", opt(th_ratio(t, min_vpls, p), 2))).collect::<Vec<_>>().join(", "),
             opt(overhead, 1),
@@ -432,45 +450,57 @@ fn comparisons(rows: &[Row], techniques: &[Technique], patterns: &[String], min_
         ));
     }
     // 4. SSD trends with VPL count and pattern.
+    let trend = |a: f64, b: f64| if b < a { "falls" } else { "grows" };
     for &t in techniques {
         let Some(p) = largest else { break };
-        let (lo, hi) = (find(rows, t, min_vpls, p), find(rows, t, max_vpls, p));
-        if let (Some(lo), Some(hi)) = (lo, hi) {
-            if min_vpls == max_vpls {
-                break;
+        if let (Some(lo), Some(hi)) = (find(rows, t, min_vpls, p), find(rows, t, max_vpls, p)) {
+            if min_vpls != max_vpls {
+                let (a, b) = (lo.vs_not_interleaved.ssd, hi.vs_not_interleaved.ssd);
+                let ours = trend(a, b);
+                let table = thesis::ssd(t.name(), p);
+                let th = thesis::at(table, min_vpls).zip(thesis::at(table, max_vpls));
+                let why = match (t, th.map(|(x, y)| trend(x, y))) {
+                    (Technique::Sii, Some("grows")) if ours == "falls" => " The thesis' SII subsets were not reweighted: each sub-buffer kept 1/(N·M) of the bounce, an error that grows with the light; ours are weighted to estimate the full sum (`--subset-weights scaled`), so only the sampling error is left, and it shrinks with more VPLs.",
+                    _ => "",
+                };
+                out.push(format!(
+                    "**{} SSD against 1x1 at {p}** {ours} from {} ({min_vpls} VPLs) to {} ({max_vpls} VPLs); {}.{why}",
+                    t.name(),
+                    big(Some(a)),
+                    big(Some(b)),
+                    match th {
+                        Some((x, y)) => format!("the thesis' {} from {} to {}", trend(x, y), big(Some(x)), big(Some(y))),
+                        None => "the thesis has no figures here".into(),
+                    }
+                ));
             }
-            let (a, b) = (lo.vs_not_interleaved.ssd, hi.vs_not_interleaved.ssd);
-            let ours = if b < a { "falls" } else { "grows" };
-            let th = thesis::ssd(t.name(), p).map(|v| if v[5] < v[0] { "falls" } else { "grows" });
-            let why = match (t, th) {
-                (Technique::Sii, Some("grows")) if ours == "falls" => " The thesis' SII subsets were not reweighted: each sub-buffer kept 1/(N·M) of the bounce, an error that grows with the light; ours are weighted to estimate the full sum (`--subset-weights scaled`), so only the sampling error is left, and it shrinks with more VPLs.",
-                _ => "",
+        }
+        let ours: Vec<(&String, f64)> =
+            interleaved.iter().filter_map(|p| find(rows, t, max_vpls, p).map(|r| (*p, r.vs_not_interleaved.ssd))).collect();
+        if ours.len() >= 2 {
+            let grows = |v: &[f64]| v.windows(2).all(|w| w[1] >= w[0]);
+            let theirs: Vec<f64> = ours.iter().filter_map(|(p, _)| thesis::at(thesis::ssd(t.name(), p), max_vpls)).collect();
+            let thesis_says = if theirs.len() >= 2 {
+                format!(
+                    "the thesis' {} ({})",
+                    if grows(&theirs) { "grows" } else { "does not grow monotonically" },
+                    theirs.iter().map(|v| big(Some(*v))).collect::<Vec<_>>().join(", ")
+                )
+            } else {
+                "the thesis has no figures here".into()
             };
             out.push(format!(
-                "**{} SSD against 1x1 at {p}** {ours} from {} ({min_vpls} VPLs) to {} ({max_vpls} VPLs); in the thesis it {}.{why}",
+                "**{} SSD at {max_vpls} VPLs by pattern** ({}): {}; {thesis_says}.",
                 t.name(),
-                big(Some(a)),
-                big(Some(b)),
-                th.unwrap_or("has no figure")
+                ours.iter().map(|(p, v)| format!("{p} {}", big(Some(*v)))).collect::<Vec<_>>().join(", "),
+                if grows(&ours.iter().map(|x| x.1).collect::<Vec<_>>()) {
+                    "grows with the pattern"
+                } else {
+                    "does not grow monotonically with the pattern"
+                },
             ));
         }
-        let ssds: Vec<f64> = patterns
-            .iter()
-            .filter(|p| *p != "1x1")
-            .filter_map(|p| find(rows, t, max_vpls, p))
-            .map(|r| r.vs_not_interleaved.ssd)
-            .collect();
-        if ssds.len() >= 2 {
-            let grows = ssds.windows(2).all(|w| w[1] >= w[0]);
-            out.push(format!(
-                "**{} SSD at {max_vpls} VPLs by pattern** ({}): {}. The thesis' grows with the pattern at 1024 VPLs (RSM 980 → 1,650, SII 57,876 → 235,973 from 2x2 to 8x8).",
-                t.name(),
-                ssds.iter().map(|v| big(Some(*v))).collect::<Vec<_>>().join(", "),
-                if grows { "grows with the pattern, as in the thesis" } else { "does not grow monotonically with the pattern, unlike the thesis" }
-            ));
-        }
-        // The blur averages the sub-buffers' independent estimates: the
-        // error against exhaustive need not grow with the pattern.
+        // Against the converged image, which the thesis did not have.
         if let (Some(a), Some(b)) = (find(rows, t, max_vpls, "1x1"), largest.and_then(|p| find(rows, t, max_vpls, p))) {
             out.push(format!(
                 "**{} against exhaustive at {max_vpls} VPLs**: RMSE {:.5} not interleaved, {:.5} at {}; mean FLIP {:.4} and {:.4}. The thesis measured only the difference from not interleaving. Interleaved, the error against the converged image is {} by RMSE and {} by FLIP: the geometry-aware blur averages neighbouring sub-buffers' independent estimates (less noise) and smooths over the pattern's footprint within a surface (less detail).",
@@ -491,6 +521,81 @@ fn comparisons(rows: &[Row], techniques: &[Technique], patterns: &[String], min_
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use crate::bench::plan::Config;
+    use crate::metrics::Metrics;
+    use crate::timings::Summary;
+
+    fn row(technique: Technique, vpls: u32, pattern: (u32, u32), ms: f64, ssd: f64) -> Row {
+        let m = |ssd| Metrics { ssd, rmse: 0.01, rel_mse: 0.0, psnr_db: 30.0, flip_mean: 0.05 };
+        let t = Summary { median: ms, min: ms, max: ms };
+        Row {
+            id: String::new(),
+            config: Config { technique, vpls, pattern },
+            command: String::new(),
+            device: String::new(),
+            driver: String::new(),
+            frames: 2,
+            warmup: 0,
+            indirect_ms: t,
+            frame_ms: t,
+            stages: Vec::new(),
+            vs_not_interleaved: m(ssd),
+            vs_exhaustive: m(0.0),
+            upsample_recomputed_pixels: None,
+            indirect_hash: String::new(),
+            validation_errors: 0,
+            validation_warnings: 0,
+            render_s: 0.0,
+            trace: Vec::new(),
+        }
+    }
+
+    /// The findings on a synthetic grid, each against the thesis figure of
+    /// the same pattern and VPL count.
+    #[test]
+    fn findings_follow_the_rows_and_the_thesis_tables() {
+        use Technique::{Rsm, Sii};
+        let grid = |rsm_8x8: f64, patterns: &[(u32, u32)]| {
+            let mut rows = Vec::new();
+            for (t, big) in [(Rsm, rsm_8x8), (Sii, 200.0)] {
+                rows.push(row(t, 64, (1, 1), 100.0, 0.0));
+                rows.push(row(t, 64, (2, 4), 120.0, 20.0));
+                rows.push(row(t, 64, (8, 8), 90.0, 100.0));
+                rows.push(row(t, 1024, (1, 1), 1000.0, 0.0));
+                rows.push(row(t, 1024, (2, 4), 400.0, 10.0));
+                rows.push(row(t, 1024, (8, 8), big, 5.0));
+            }
+            rows.retain(|r| patterns.contains(&r.config.pattern));
+            let names: Vec<String> = patterns.iter().map(|p| format!("{}x{}", p.0, p.1)).collect();
+            comparisons(&rows, &[Rsm, Sii], &names, 64, 1024).join("\n")
+        };
+        let all = [(1, 1), (2, 4), (8, 8)];
+        let text = grid(100.0, &all);
+        for needle in [
+            "**rsm at 8x8, 1024 VPLs**: time ratio 0.100 (10.0× faster than not interleaved) against the thesis' 0.077",
+            "**RSM gains more from interleaving than SII** (0.100 against 0.200); in the thesis RSM gained more (0.077 against 0.219)",
+            // 64 VPLs: 2x4 slower (1.20), where the thesis' RSM was faster at 2x4 (0.67) and 8x8 (0.44).
+            "**rsm at 64 VPLs** (time ratios, ours [thesis']: 2x4 1.20 [0.67], 8x8 0.90 [0.44]): slower interleaved at some pattern the thesis timed, where the thesis' was faster at every one",
+            "**sii at 64 VPLs** (time ratios, ours [thesis']: 2x4 1.20 [2.44], 8x8 0.90 [1.70]): slower interleaved at some pattern the thesis timed, as in the thesis",
+            "**rsm SSD against 1x1 at 8x8** falls from 100 (64 VPLs) to 5.0 (1024 VPLs); the thesis' falls from 8,121 to 1,650.",
+            "**sii SSD against 1x1 at 8x8** falls from 100 (64 VPLs) to 5.0 (1024 VPLs); the thesis' grows from 4,328 to 235,973. The thesis' SII subsets were not reweighted",
+            "**rsm SSD at 1024 VPLs by pattern** (2x4 10.0, 8x8 5.0): does not grow monotonically with the pattern; the thesis' grows (1,027, 1,650).",
+        ] {
+            assert!(text.contains(needle), "missing:\n{needle}\nin:\n{text}");
+        }
+        // Slower than not interleaved is said so; equal gains are not a winner.
+        assert!(grid(1500.0, &all).contains("time ratio 1.500 (1.5× slower than not interleaved)"));
+        assert!(grid(200.0, &all).contains("**RSM and SII gain alike from interleaving** (0.200 and 0.200)"));
+        // With 2x4 the largest pattern, the thesis' figures are its 2x4 ones.
+        let text = grid(100.0, &[(1, 1), (2, 4)]);
+        assert!(text.contains("in the thesis RSM gained more (0.274 against 0.364)"), "{text}");
+        assert!(!text.contains("0.077"), "{text}");
+        // SII gaining more names no cause without the splats' statistics.
+        let text = grid(500.0, &all);
+        assert!(text.contains("**SII gains more from interleaving than RSM** (0.200 against 0.500); in the thesis RSM gained more (0.077 against 0.219)."), "{text}");
+        assert!(!text.contains("fragment invocations"), "{text}");
+    }
 
     #[test]
     fn pareto_front_of_known_points() {

@@ -55,6 +55,11 @@ pub struct Row {
 }
 
 impl Row {
+    /// "rsm 1024 VPLs 8x8", for reports and traces.
+    pub fn label(&self) -> String {
+        format!("{} {} VPLs {}", self.config.technique.name(), self.config.vpls, self.config.pattern_name())
+    }
+
     pub fn stage(&self, name: &str) -> Option<&StageRow> {
         self.stages.iter().find(|s| s.name == name)
     }
@@ -68,13 +73,12 @@ impl Row {
 
 /// FNV-1a (64 bits) of the values' bit patterns.
 pub fn hash_f32(values: &[f32]) -> String {
-    let mut h: u64 = 0xcbf29ce484222325;
-    for v in values {
-        for b in v.to_bits().to_le_bytes() {
-            h ^= b as u64;
-            h = h.wrapping_mul(0x100000001b3);
-        }
-    }
+    hash_bytes(bytemuck::cast_slice(values))
+}
+
+/// FNV-1a (64 bits), as 16 hex digits.
+pub fn hash_bytes(bytes: &[u8]) -> String {
+    let h = bytes.iter().fold(0xcbf29ce484222325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x100000001b3));
     format!("{h:016x}")
 }
 
@@ -105,11 +109,14 @@ fn field(s: &str) -> String {
 }
 
 fn num(v: f64) -> String {
-    // Rust prints f64 shortest-exactly; infinite PSNR (identical images) is "inf".
-    if v.is_infinite() && v > 0.0 {
+    // Rust prints f64 shortest-exactly; infinite PSNR (identical images) is
+    // "inf"; anything else not finite (a ratio over a zero time) is no value.
+    if v == f64::INFINITY {
         "inf".into()
-    } else {
+    } else if v.is_finite() {
         format!("{v}")
+    } else {
+        String::new()
     }
 }
 
@@ -216,6 +223,8 @@ mod tests {
         assert_eq!(field("say \"x\""), "\"say \"\"x\"\"\"");
         assert_eq!(num(f64::INFINITY), "inf");
         assert_eq!(num(0.25), "0.25");
+        assert_eq!(num(f64::NAN), "");
+        assert_eq!(num(f64::NEG_INFINITY), "");
         assert_eq!(hash_f32(&[]), "cbf29ce484222325");
         assert_ne!(hash_f32(&[0.0]), hash_f32(&[-0.0]));
     }

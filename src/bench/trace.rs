@@ -11,8 +11,7 @@ pub fn chrome_trace(rows: &[Row]) -> serde_json::Value {
     ];
     for (i, r) in rows.iter().enumerate() {
         let tid = i + 1;
-        let label = format!("{} {} VPLs {}", r.config.technique.name(), r.config.vpls, r.config.pattern_name());
-        events.push(json!({"name": "thread_name", "ph": "M", "pid": 1, "tid": tid, "args": {"name": label}}));
+        events.push(json!({"name": "thread_name", "ph": "M", "pid": 1, "tid": tid, "args": {"name": r.label()}}));
         events.push(json!({"name": "thread_sort_index", "ph": "M", "pid": 1, "tid": tid, "args": {"sort_index": tid}}));
         let end = r.trace.iter().map(|s| s.begin_ms + s.dur_ms).fold(0.0, f64::max);
         events.push(json!({

@@ -197,6 +197,9 @@ impl Scene {
         Ok(())
     }
 
+    /// The names of the built-in scenes (any other `--scene` is a path).
+    pub const BUILTIN: [&str; 2] = ["cornell", "corner"];
+
     /// Loads `cornell`, `corner` or a .gltf/.glb path.
     pub fn load(spec: &str) -> crate::Result<Scene> {
         match spec {
