@@ -215,34 +215,29 @@ pub fn write_all(dir: &Path, rows: &[Row]) -> Result<Vec<Chart>> {
         out.push(Chart { file: format!("charts/{file}"), title: title.to_string() });
         charts.join(file)
     };
-    per_pattern(
-        &add("time_vs_vpls.png", "indirect time against VPL count"),
-        rows,
-        "indirect_ms (median)",
-        &|r| r.indirect_ms.median,
-        false,
-    )?;
-    per_pattern(
-        &add("rmse_vs_vpls.png", "RMSE against exhaustive"),
-        rows,
-        "RMSE against exhaustive",
-        &|r| r.vs_exhaustive.rmse,
-        false,
-    )?;
-    per_pattern(
-        &add("flip_vs_vpls.png", "mean FLIP against exhaustive"),
-        rows,
-        "mean FLIP against exhaustive",
-        &|r| r.vs_exhaustive.flip_mean,
-        false,
-    )?;
-    per_pattern(
-        &add("ssd_vs_vpls.png", "thesis SSD against the same technique at 1x1"),
-        rows,
-        "SSD against 1x1 (thesis)",
-        &|r| r.vs_not_interleaved.ssd,
-        true,
-    )?;
+    // (file, title, y axis, value, leave out 1x1 where it is zero by definition)
+    type Value = fn(&Row) -> f64;
+    let per_vpl_count: [(&str, &str, &str, Value, bool); 4] = [
+        ("time_vs_vpls.png", "indirect time against VPL count", "indirect_ms (median)", |r| r.indirect_ms.median, false),
+        ("rmse_vs_vpls.png", "RMSE against exhaustive", "RMSE against exhaustive", |r| r.vs_exhaustive.rmse, false),
+        (
+            "flip_vs_vpls.png",
+            "mean FLIP against exhaustive",
+            "mean FLIP against exhaustive",
+            |r| r.vs_exhaustive.flip_mean,
+            false,
+        ),
+        (
+            "ssd_vs_vpls.png",
+            "thesis SSD against the same technique at 1x1",
+            "SSD against 1x1 (thesis)",
+            |r| r.vs_not_interleaved.ssd,
+            true,
+        ),
+    ];
+    for (file, title, y_desc, value, skip_1x1) in per_vpl_count {
+        per_pattern(&add(file, title), rows, y_desc, &value, skip_1x1)?;
+    }
     speed_vs_error(&add("speed_vs_error.png", "speed against error, Pareto front marked"), rows)?;
     Ok(out)
 }
