@@ -335,6 +335,9 @@ pub struct BenchArgs {
     pub seed: u64,
     #[command(flatten)]
     pub gpu: GpuArgs,
+    /// `vplab render` options for every configuration and the reference, after `--`: e.g. `-- --split remap --vpl-assign coherent` or `-- --sun 0,-1,0:3` (not the ones the bench sets).
+    #[arg(last = true)]
+    pub render: Vec<String>,
 }
 
 impl BenchArgs {

@@ -154,6 +154,8 @@ fn user_errors_are_one_sentence_and_a_non_zero_exit() {
         (["bench", "--patterns", "2x"].map(String::from).to_vec(), "--patterns"),
         (["bench", "--frames", "1"].map(String::from).to_vec(), "frames"),
         (["bench", "--out", "occupied"].map(String::from).to_vec(), "no bench.json"),
+        (["bench", "--", "--pattern", "2x2"].map(String::from).to_vec(), "render options"),
+        (["bench", "--", "--interleave", "always"].map(String::from).to_vec(), "only rsm and sii are interleaved"),
         (vec!["bench".into(), "--scene".into(), missing.display().to_string(), "--out".into(), "never".into()], "missing.gltf"),
         (["compare", "a.exr", "b.exr"].map(String::from).to_vec(), "a.exr: no such file"),
         (["compare", "occupied/notes.txt", "b.exr"].map(String::from).to_vec(), "notes.txt"),

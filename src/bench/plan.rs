@@ -64,6 +64,9 @@ pub struct Plan {
     pub techniques: Vec<Technique>,
     pub vpls: Vec<u32>,
     pub patterns: Vec<(u32, u32)>,
+    /// `vplab render` options given after `--`, added to every configuration.
+    #[serde(default)]
+    pub render_options: Vec<String>,
 }
 
 pub const THESIS_VPLS: [u32; 6] = [64, 128, 256, 512, 768, 1024];
@@ -96,7 +99,9 @@ impl Plan {
             techniques: dedup(techniques),
             vpls: dedup(args.vpls.clone().unwrap_or(THESIS_VPLS.to_vec())),
             patterns: dedup(args.patterns.clone().unwrap_or(THESIS_PATTERNS.to_vec())),
+            render_options: args.render.clone(),
         };
+        plan.reference_args()?.check()?;
         for c in plan.configs() {
             // Every configuration must be one `render` accepts (e.g. enough
             // VPLs for the pattern's sub-buffers): say so before any work.
@@ -158,6 +163,7 @@ impl Plan {
         ]
         .iter()
         .map(|s| s.to_string())
+        .chain(self.render_options.iter().cloned())
         .collect()
     }
 
@@ -184,7 +190,10 @@ impl Plan {
 
 fn parse_render(argv: &[String]) -> Result<RenderArgs> {
     let argv: Vec<&str> = argv.iter().map(String::as_str).collect();
-    RenderArgs::parse_args(&argv).map_err(|e| Error::arg("bench", e.to_string().lines().next().unwrap_or("").to_string()))
+    RenderArgs::parse_args(&argv).map_err(|e| {
+        let first = e.to_string().lines().next().unwrap_or("").trim_start_matches("error: ").to_string();
+        Error::arg("-- (render options)", format!("{first} (the bench sets --scene, --technique, --vpls, --pattern, the sizes, --frames, --warmup, --seed and --exposure itself)"))
+    })
 }
 
 /// FNV-1a of a scene file's bytes, "builtin" for the built-in scenes.
@@ -235,6 +244,17 @@ mod tests {
         // A pattern with more sub-buffers than VPLs is refused before any work.
         assert!(Plan::new(&BenchArgs::parse_args(&["--vpls", "32", "--patterns", "8x8"]).unwrap()).is_err());
         assert!(Plan::new(&BenchArgs::parse_args(&["--techniques", "direct"]).unwrap()).is_err());
+        // Render options after `--` go to every configuration and the reference.
+        let plan = Plan::new(&BenchArgs::parse_args(&["--", "--split", "remap", "--rsm-flux", "f32"]).unwrap()).unwrap();
+        let argv = plan.render_argv(&plan.configs()[7], 5, 2);
+        assert_eq!(argv[argv.len() - 4..], ["--split", "remap", "--rsm-flux", "f32"]);
+        assert_eq!(plan.render_args(&plan.configs()[7], 5, 2).unwrap().split, crate::interleave::SplitMethod::Remap);
+        assert!(plan.reference_argv().ends_with(&["--rsm-flux".into(), "f32".into()]));
+        // Those the bench sets itself, and unknown ones, are refused up front.
+        for bad in [&["--", "--vpls", "8"][..], &["--", "--no-such-option"]] {
+            let e = Plan::new(&BenchArgs::parse_args(bad).unwrap()).expect_err("refused").to_string();
+            assert!(e.contains("render options"), "{e}");
+        }
     }
 
     #[test]
