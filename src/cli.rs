@@ -112,6 +112,12 @@ pub struct GpuArgs {
     /// Load VK_LAYER_KHRONOS_validation (an error if it is not installed); off by default.
     #[arg(long)]
     pub validation: bool,
+    /// Capture frame FRAME (counted from 0, warm-up frames included) with RenderDoc's in-app API; needs librenderdoc.so.
+    #[arg(long, value_name = "FRAME")]
+    pub renderdoc_capture: Option<u32>,
+    /// Capture path template: RenderDoc appends _frameN.rdc (default: OUT/capture; the bench adds each configuration's id).
+    #[arg(long, value_name = "PATH", requires = "renderdoc_capture")]
+    pub renderdoc_out: Option<PathBuf>,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -252,6 +258,13 @@ impl RenderArgs {
 
     /// Checks what clap cannot: the technique is one that exists.
     pub fn check(&self) -> Result<()> {
+        let (frames, warmup) = self.frames_and_warmup();
+        if let Some(f) = self.gpu.renderdoc_capture.filter(|&f| f >= frames + warmup) {
+            return Err(Error::arg(
+                "--renderdoc-capture",
+                format!("frame {f} is not rendered: frames are counted from 0 and {} are rendered ({warmup} warm-up + {frames})", frames + warmup),
+            ));
+        }
         if !(-1.0..=1.0).contains(&self.upsample_normal_cos) {
             return Err(Error::arg("--upsample-normal-cos", format!("{} is not a cosine in [-1, 1]", self.upsample_normal_cos)));
         }

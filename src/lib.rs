@@ -11,6 +11,7 @@ pub mod metrics;
 pub mod output;
 pub mod passes;
 pub mod render;
+pub mod renderdoc;
 pub mod renderer;
 pub mod scene;
 pub mod timings;

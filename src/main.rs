@@ -13,6 +13,9 @@ fn run_render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     let run = render::render(args, Validation::Off, false)?;
     render::print_timings(&run.timings);
     render::write_outputs(&args.out, &run)?;
+    for c in &run.captures {
+        println!("RenderDoc capture of frame {}: {}", args.gpu.renderdoc_capture.unwrap_or_default(), c.display());
+    }
     if run.validation_errors > 0 {
         anyhow::bail!("{} validation error(s) were reported (messages above)", run.validation_errors);
     }

@@ -36,6 +36,8 @@ pub struct RenderRun {
     /// Every measured frame's stage samples (timestamps from the frame's
     /// first query), for traces.
     pub samples: Vec<Vec<StageSample>>,
+    /// RenderDoc capture files written (`--renderdoc-capture`).
+    pub captures: Vec<std::path::PathBuf>,
 }
 
 impl RenderRun {
@@ -105,7 +107,12 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
 /// as `validation`.
 pub fn open_gpu(gpu: &crate::cli::GpuArgs, validation: Validation) -> Result<std::sync::Arc<Gpu>> {
     let validation = if gpu.validation { Validation::Required } else { validation };
-    Gpu::new(&GpuOptions { validation, device: gpu.device.clone() })
+    Gpu::new(&GpuOptions {
+        validation,
+        device: gpu.device.clone(),
+        renderdoc: gpu.renderdoc_capture.is_some(),
+        ..Default::default()
+    })
 }
 
 /// One line naming the device, its driver and whether validation is on.
@@ -246,6 +253,10 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep
         },
     });
     let mut renderer = Renderer::new(gpu, scene, light, camera, settings)?;
+    if let Some(frame) = args.gpu.renderdoc_capture {
+        let template = args.gpu.renderdoc_out.clone().unwrap_or_else(|| args.out.join("capture"));
+        renderer.capture = Some(crate::renderdoc::CaptureRequest { frame, template });
+    }
     let mut parameters = parameters;
     // What the renderer derived (texel measure, flux unit, layers), from its uniforms.
     let (settings, u) = (&renderer.settings, &renderer.uniforms);
@@ -319,6 +330,11 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep
     }
     let vpls = if keep_rsm { vpls } else { None };
     let interleave = if keep_rsm { renderer.read_interleave()? } else { None };
+    let captures = std::mem::take(&mut renderer.captures);
+    if let Some(c) = &renderer.capture {
+        // RenderDoc's hooks make every call slower: the times are not representative.
+        parameters["renderdoc"] = json!({ "capture_frame": c.frame, "files": captures, "note": "timed with RenderDoc loaded: its hooks add CPU overhead to every call" });
+    }
     drop(renderer);
     gpu.wait_idle()?;
     let leaked = gpu.live_allocations();
@@ -338,6 +354,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep
         vpls,
         interleave,
         samples: measured.stages,
+        captures,
     })
 }
 

@@ -314,8 +314,10 @@ pub struct Renderer {
     pub uniforms: FrameUniforms,
     gpu_scene: GpuScene,
     _frame_layout: SetLayout,
+    /// One uniform buffer and set per frame in flight, so that the viewer
+    /// can move the camera while the previous frame still reads its own.
     frame_sets: DescriptorSets,
-    frame_ubo: Buffer,
+    frame_ubos: Vec<Buffer>,
     pub position: Image,
     pub normal: Image,
     pub albedo: Image,
@@ -333,6 +335,29 @@ pub struct Renderer {
     composite_pass: FullscreenPass,
     profiler: Profiler,
     ring: FrameRing,
+    /// The frame index each slot has in flight.
+    in_slot: Vec<Option<u64>>,
+    /// `--renderdoc-capture`: the frame index to capture (counted from 0 by
+    /// `begin_frame`, warm-up included) and the path template.
+    pub capture: Option<crate::renderdoc::CaptureRequest>,
+    /// The capture files written.
+    pub captures: Vec<std::path::PathBuf>,
+}
+
+/// One frame being recorded: its index, slot and command buffer.
+pub struct FrameInFlight {
+    pub index: u64,
+    pub slot: usize,
+    pub cb: avk::CommandBuffer,
+    capturing: bool,
+}
+
+/// What one retired frame measured.
+pub struct Measured {
+    pub index: u64,
+    pub stages: Vec<StageSample>,
+    /// Pixels the upsample recomputed (None without an upsample).
+    pub recomputed: Option<u32>,
 }
 
 fn mat(m: glam::Mat4) -> [[f32; 4]; 4] {
@@ -469,9 +494,15 @@ impl Renderer {
             "frame.set_layout",
             &[(0, avk::DescriptorType::UNIFORM_BUFFER, avk::ShaderStageFlags::ALL_GRAPHICS | avk::ShaderStageFlags::COMPUTE)],
         )?;
-        let frame_ubo = Buffer::with_data(gpu, "frame.uniforms", avk::BufferUsageFlags::UNIFORM_BUFFER, &[uniforms])?;
-        let frame_sets = DescriptorSets::new(gpu, "frame.set", &frame_layout, 1)?;
-        write_set(gpu, frame_sets.sets[0], &[(0, Resource::Uniform(frame_ubo.handle))]);
+        let frame_ubos = (0..FRAMES_IN_FLIGHT)
+            .map(|i| {
+                Buffer::with_data(gpu, &format!("frame.uniforms[{i}]"), avk::BufferUsageFlags::UNIFORM_BUFFER, &[uniforms])
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let frame_sets = DescriptorSets::new(gpu, "frame.set", &frame_layout, FRAMES_IN_FLIGHT as u32)?;
+        for (set, ubo) in frame_sets.sets.iter().zip(&frame_ubos) {
+            write_set(gpu, *set, &[(0, Resource::Uniform(ubo.handle))]);
+        }
 
         let none = avk::ImageUsageFlags::empty();
         let position = target(gpu, "gbuffer.position", POSITION_FORMAT, w, h, none)?;
@@ -542,7 +573,7 @@ impl Renderer {
             gpu_scene,
             _frame_layout: frame_layout,
             frame_sets,
-            frame_ubo,
+            frame_ubos,
             position,
             normal,
             albedo,
@@ -559,12 +590,15 @@ impl Renderer {
             composite_pass,
             profiler,
             ring,
+            in_slot: vec![None; FRAMES_IN_FLIGHT],
+            capture: None,
+            captures: Vec::new(),
         })
     }
 
     /// Records one frame into `cb` (frame slot `slot`): every stage, in order.
     fn record(&mut self, cb: avk::CommandBuffer, slot: usize) {
-        let set = self.frame_sets.sets[0];
+        let set = self.frame_sets.sets[slot];
         let (scene, gs) = (&self.scene, &self.gpu_scene);
         let shadow_depth = shadow_depth(&self.shadow_map, &self.indirect_passes);
         let mut rec = Recorder::new(&self.gpu, cb, &mut self.profiler);
@@ -707,37 +741,90 @@ impl Renderer {
     /// Renders `warmup + frames` frames with `FRAMES_IN_FLIGHT` in flight and
     /// returns what the last `frames` measured, in frame order.
     pub fn render(&mut self, frames: u32, warmup: u32) -> Result<Frames> {
-        let slots = self.ring.slots();
-        let mut in_slot: Vec<Option<u32>> = vec![None; slots];
-        let mut results: Vec<(u32, Vec<StageSample>, Option<u32>)> = Vec::new();
-        let mut collect = |this: &mut Self, slot: usize, in_slot: &mut Vec<Option<u32>>| -> Result<()> {
-            if this.ring.wait(slot)?.is_some() {
-                let samples = this.profiler.resolve(slot)?;
-                let recomputed = this.indirect_passes.as_ref().map(|ind| ind.upsample.recomputed(slot));
-                let i = in_slot[slot].take().expect("slot had a frame");
-                if i >= warmup {
-                    results.push((i, samples, recomputed));
-                }
-            }
-            Ok(())
-        };
-        for i in 0..warmup + frames {
-            let slot = i as usize % slots;
-            collect(self, slot, &mut in_slot)?;
-            let frame = self.gpu.advance_frame();
-            let cb = self.ring.begin(slot)?;
-            self.profiler.begin_frame(cb, slot);
-            self.record(cb, slot);
-            self.ring.submit(slot, frame)?;
-            in_slot[slot] = Some(i);
+        let mut results: Vec<Measured> = Vec::new();
+        for i in 0..(warmup + frames) as u64 {
+            let (frame, retired) = self.begin_frame(i)?;
+            results.extend(retired);
+            self.submit_frame(frame, &[], &[])?;
         }
-        for k in 0..slots {
-            let slot = (warmup + frames) as usize % slots + k;
-            collect(self, slot % slots, &mut in_slot)?;
+        results.extend(self.finish_frames()?);
+        results.retain(|m| m.index >= warmup as u64);
+        results.sort_by_key(|m| m.index);
+        let recomputed_pixels = results.iter().filter_map(|r| r.recomputed).collect();
+        Ok(Frames { stages: results.into_iter().map(|r| r.stages).collect(), recomputed_pixels })
+    }
+
+    /// Waits for `slot`'s frame, if any, and returns what it measured.
+    fn retire(&mut self, slot: usize) -> Result<Option<Measured>> {
+        if self.ring.wait(slot)?.is_none() {
+            return Ok(None);
         }
-        results.sort_by_key(|(i, ..)| *i);
-        let recomputed_pixels = results.iter().filter_map(|r| r.2).collect();
-        Ok(Frames { stages: results.into_iter().map(|r| r.1).collect(), recomputed_pixels })
+        let stages = self.profiler.resolve(slot)?;
+        let recomputed = self.indirect_passes.as_ref().map(|ind| ind.upsample.recomputed(slot));
+        let index = self.in_slot[slot].take().expect("slot had a frame");
+        Ok(Some(Measured { index, stages, recomputed }))
+    }
+
+    /// Starts frame `index` in slot `index mod FRAMES_IN_FLIGHT`: waits for
+    /// the frame that slot had (returned, measured), writes the slot's
+    /// uniforms, and records every stage. More stages may follow (the
+    /// viewer's `display`) before `submit_frame`.
+    pub fn begin_frame(&mut self, index: u64) -> Result<(FrameInFlight, Option<Measured>)> {
+        let slot = index as usize % self.ring.slots();
+        let retired = self.retire(slot)?;
+        self.frame_ubos[slot].write(0, &[self.uniforms]);
+        let capturing = self.capture.as_ref().is_some_and(|c| c.frame as u64 == index);
+        if capturing {
+            let (Some(rd), Some(c)) = (&self.gpu.renderdoc, &self.capture) else {
+                return Err(Error::Device("a RenderDoc capture was asked for but RenderDoc is not loaded".into()));
+            };
+            rd.set_path_template(&c.template)?;
+            rd.start(&self.gpu.instance, &format!("vplab {} frame {index}", self.settings.technique.name()));
+        }
+        let _frame = self.gpu.advance_frame();
+        let cb = self.ring.begin(slot)?;
+        self.profiler.begin_frame(cb, slot);
+        self.record(cb, slot);
+        Ok((FrameInFlight { index, slot, cb, capturing }, retired))
+    }
+
+    /// Records one more stage into `frame` after the renderer's own (the
+    /// viewer's display), timed and labelled like them.
+    pub fn record_stage(
+        &mut self,
+        frame: &FrameInFlight,
+        name: &str,
+        images: &[(&Image, Access)],
+        body: impl FnOnce(&Gpu, avk::CommandBuffer),
+    ) {
+        Recorder::new(&self.gpu, frame.cb, &mut self.profiler).pass(name, images, body);
+    }
+
+    /// Submits `frame`, waiting on `waits` and signalling `signals`; ends
+    /// a RenderDoc capture begun with it.
+    pub fn submit_frame(
+        &mut self,
+        frame: FrameInFlight,
+        waits: &[(avk::Semaphore, avk::PipelineStageFlags)],
+        signals: &[avk::Semaphore],
+    ) -> Result<()> {
+        self.ring.submit_with(frame.slot, self.gpu.current_frame(), waits, signals)?;
+        self.in_slot[frame.slot] = Some(frame.index);
+        if frame.capturing {
+            let rd = self.gpu.renderdoc.as_ref().expect("checked in begin_frame");
+            let path = rd.end(&self.gpu.instance)?;
+            self.captures.push(path);
+        }
+        Ok(())
+    }
+
+    /// Waits for every frame in flight and returns what they measured.
+    pub fn finish_frames(&mut self) -> Result<Vec<Measured>> {
+        let mut out = Vec::new();
+        for slot in 0..self.ring.slots() {
+            out.extend(self.retire(slot)?);
+        }
+        Ok(out)
     }
 
     /// Sets the exposure of final.png from the next frame on. Call between
@@ -745,7 +832,9 @@ impl Renderer {
     pub fn set_exposure(&mut self, exposure: f32) {
         self.settings.exposure = exposure;
         self.uniforms.params[0] = exposure;
-        self.frame_ubo.write(0, &[self.uniforms]);
+        for ubo in &self.frame_ubos {
+            ubo.write(0, &[self.uniforms]);
+        }
     }
 
     /// After `render`: sets the exposure that maps the 95th percentile of

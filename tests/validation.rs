@@ -6,7 +6,7 @@ use vplab::vk::{Gpu, GpuOptions, Validation};
 
 #[test]
 fn a_deliberate_misuse_is_counted() {
-    let gpu = Gpu::new(&GpuOptions { validation: Validation::IfAvailable, device: None }).unwrap();
+    let gpu = Gpu::new(&GpuOptions { validation: Validation::IfAvailable, device: None, ..Default::default() }).unwrap();
     if !gpu.info.validation {
         eprintln!("VK_LAYER_KHRONOS_validation is not installed: nothing to check");
         return;
@@ -23,7 +23,7 @@ fn a_deliberate_misuse_is_counted() {
 
 #[test]
 fn nothing_leaks_and_the_device_is_described() {
-    let gpu = Gpu::new(&GpuOptions { validation: Validation::IfAvailable, device: None }).unwrap();
+    let gpu = Gpu::new(&GpuOptions { validation: Validation::IfAvailable, device: None, ..Default::default() }).unwrap();
     assert!(!gpu.info.name.is_empty());
     assert!(gpu.info.timestamp_valid_bits > 0, "timestamps are needed for profiling");
     {

@@ -77,11 +77,27 @@ impl FrameRing {
 
     /// Ends and submits `slot`'s command buffer as frame `frame`.
     pub fn submit(&mut self, slot: usize, frame: u64) -> Result<()> {
+        self.submit_with(slot, frame, &[], &[])
+    }
+
+    /// `submit`, waiting on semaphores (each at its stage) and signalling others.
+    pub fn submit_with(
+        &mut self,
+        slot: usize,
+        frame: u64,
+        waits: &[(vk::Semaphore, vk::PipelineStageFlags)],
+        signals: &[vk::Semaphore],
+    ) -> Result<()> {
         let cb = self.cbs[slot];
+        let (wait_semaphores, wait_stages): (Vec<_>, Vec<_>) = waits.iter().copied().unzip();
         unsafe {
             self.gpu.device.end_command_buffer(cb)?;
             let cbs = [cb];
-            let submit = vk::SubmitInfo::default().command_buffers(&cbs);
+            let submit = vk::SubmitInfo::default()
+                .command_buffers(&cbs)
+                .wait_semaphores(&wait_semaphores)
+                .wait_dst_stage_mask(&wait_stages)
+                .signal_semaphores(signals);
             self.gpu.device.queue_submit(self.gpu.queue, &[submit], self.fences[slot].raw)?;
         }
         self.in_flight[slot] = Some(frame);

@@ -28,11 +28,16 @@ pub struct GpuOptions {
     /// `--device NAME|INDEX`: a substring of the device name, or an index into
     /// the enumeration order.
     pub device: Option<String>,
+    /// Instance extensions a window surface needs (from `ash_window`);
+    /// when non-empty the device also gets VK_KHR_swapchain.
+    pub surface_extensions: &'static [*const std::ffi::c_char],
+    /// Load RenderDoc before the instance (`--renderdoc-capture`).
+    pub renderdoc: bool,
 }
 
 impl Default for GpuOptions {
     fn default() -> Self {
-        GpuOptions { validation: Validation::Off, device: None }
+        GpuOptions { validation: Validation::Off, device: None, surface_extensions: &[], renderdoc: false }
     }
 }
 
@@ -65,7 +70,9 @@ pub struct DeviceInfo {
 type Deferred = Box<dyn FnOnce(&ash::Device, &mut Allocator) + Send>;
 
 pub struct Gpu {
-    _entry: ash::Entry,
+    /// RenderDoc, loaded before the instance when a capture was asked for.
+    pub renderdoc: Option<crate::renderdoc::RenderDoc>,
+    pub entry: ash::Entry,
     pub instance: ash::Instance,
     debug_instance: ash::ext::debug_utils::Instance,
     messenger: vk::DebugUtilsMessengerEXT,
@@ -141,6 +148,8 @@ fn type_name(t: vk::PhysicalDeviceType) -> &'static str {
 
 impl Gpu {
     pub fn new(options: &GpuOptions) -> Result<Arc<Gpu>> {
+        // RenderDoc hooks only instances created after it is loaded.
+        let renderdoc = if options.renderdoc { Some(crate::renderdoc::RenderDoc::load()?) } else { None };
         // SAFETY: loading the system Vulkan loader; no other Vulkan state exists yet.
         let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::NoVulkan(e.to_string()))?;
         let layers = unsafe { entry.enumerate_instance_layer_properties() }?;
@@ -160,6 +169,7 @@ impl Gpu {
             vk::ApplicationInfo::default().application_name(app_name).engine_name(app_name).api_version(vk::API_VERSION_1_2);
         let layer_ptrs: Vec<*const std::ffi::c_char> = if validation { vec![VALIDATION_LAYER.as_ptr()] } else { vec![] };
         let mut ext_ptrs = vec![ash::ext::debug_utils::NAME.as_ptr()];
+        ext_ptrs.extend_from_slice(options.surface_extensions);
         // With validation, also check synchronisation (barriers derived by
         // `Image::transition`, hazards between frames in flight).
         let sync_validation = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
@@ -238,7 +248,11 @@ impl Gpu {
             .sampler_anisotropy(supported.sampler_anisotropy == vk::TRUE);
         let priorities = [1.0f32];
         let queue_info = [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
-        let device_info = vk::DeviceCreateInfo::default().queue_create_infos(&queue_info).enabled_features(&features);
+        let device_exts = if options.surface_extensions.is_empty() { vec![] } else { vec![ash::khr::swapchain::NAME.as_ptr()] };
+        let device_info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_info)
+            .enabled_extension_names(&device_exts)
+            .enabled_features(&features);
         let device = unsafe { instance.create_device(pd, &device_info, None) }?;
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
         let debug = ash::ext::debug_utils::Device::new(&instance, &device);
@@ -269,7 +283,8 @@ impl Gpu {
             allocation_sizes: Default::default(),
         })?;
         let gpu = Gpu {
-            _entry: entry,
+            renderdoc,
+            entry,
             instance,
             debug_instance,
             messenger,
