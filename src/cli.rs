@@ -262,7 +262,10 @@ impl RenderArgs {
         if let Some(f) = self.gpu.renderdoc_capture.filter(|&f| f >= frames + warmup) {
             return Err(Error::arg(
                 "--renderdoc-capture",
-                format!("frame {f} is not rendered: frames are counted from 0 and {} are rendered ({warmup} warm-up + {frames})", frames + warmup),
+                format!(
+                    "frame {f} is not rendered: frames are counted from 0 and {} are rendered ({warmup} warm-up + {frames})",
+                    frames + warmup
+                ),
             ));
         }
         if !(-1.0..=1.0).contains(&self.upsample_normal_cos) {
@@ -375,14 +378,43 @@ pub struct CompareArgs {
     pub exposure: Option<f32>,
 }
 
+/// `FRAME:KEY`: a key press the viewer acts on at frame FRAME (scripted runs).
+fn parse_press(s: &str) -> std::result::Result<(u32, String), String> {
+    match s.split_once(':') {
+        Some((f, k)) if f.trim().parse::<u32>().is_ok() && !k.is_empty() => Ok((f.trim().parse().unwrap(), k.to_string())),
+        _ => Err(format!("expected FRAME:KEY (e.g. 10:b), got '{s}'")),
+    }
+}
+
+/// `FRAME:WxH`: a window resize the viewer asks for at frame FRAME.
+fn parse_resize(s: &str) -> std::result::Result<(u32, (u32, u32)), String> {
+    let (f, size) = s.split_once(':').ok_or_else(|| format!("expected FRAME:WxH (e.g. 15:640x400), got '{s}'"))?;
+    let f = f.trim().parse::<u32>().map_err(|_| format!("expected FRAME:WxH, got '{s}'"))?;
+    Ok((f, parse_size(size)?))
+}
+
+/// `vplab view`: the render options set where the viewer starts (`--size`
+/// is the window's; `--frames N` renders N frames and exits; `--out` is
+/// where screenshots and captures go).
 #[derive(Args, Debug, Clone)]
 pub struct ViewArgs {
-    #[arg(long, default_value = "cornell")]
-    pub scene: String,
-    #[arg(long, value_enum, default_value = "direct")]
-    pub technique: Technique,
+    #[command(flatten)]
+    pub render: RenderArgs,
+    /// Wait for vertical blank (FIFO); false presents as fast as possible (MAILBOX, else IMMEDIATE). V toggles it.
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    pub vsync: bool,
+    /// Load RenderDoc so that the C key captures the next frame (--renderdoc-capture FRAME also loads it).
     #[arg(long)]
-    pub frames: Option<u32>,
+    pub renderdoc: bool,
+    /// Scripted key presses FRAME:KEY, comma-separated (the key names `vplab view --help-keys` lists), e.g. 5:3,10:p.
+    #[arg(long, value_delimiter = ',', value_parser = parse_press)]
+    pub press: Vec<(u32, String)>,
+    /// Scripted window resizes FRAME:WxH, comma-separated (tests; a window manager may refuse them).
+    #[arg(long, value_delimiter = ',', value_parser = parse_resize)]
+    pub resize: Vec<(u32, (u32, u32))>,
+    /// Print the viewer's keys and exit.
+    #[arg(long)]
+    pub help_keys: bool,
 }
 
 #[cfg(test)]

@@ -120,3 +120,26 @@ pub const ESTIMATOR_EXHAUSTIVE: f32 = 1.0;
 pub const LIGHT_DIRECTIONAL: f32 = 0.0;
 pub const LIGHT_SPOT: f32 = 1.0;
 pub const LIGHT_POINT: f32 = 2.0;
+
+/// `DisplayPush` of shaders/display.frag: how the viewer shows one buffer.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct DisplayPush {
+    /// xyz: the scene bounds' minimum (positions map to [0,1]³ over the bounds).
+    pub bounds_min: [f32; 4],
+    /// xyz: the bounds' maximum.
+    pub bounds_max: [f32; 4],
+    /// x: mode (`DISPLAY_*`), y: which binding (0 2D, 1 array, 2 unsigned),
+    /// z: layer of an array, w: 0.
+    pub mode: [u32; 4],
+    /// x: scale (irradiance: the exposure over π), yzw: 0.
+    pub scale: [f32; 4],
+}
+
+/// Display modes of shaders/display.frag.
+pub const DISPLAY_COLOR: u32 = 0;
+pub const DISPLAY_POSITION: u32 = 1;
+pub const DISPLAY_NORMAL: u32 = 2;
+pub const DISPLAY_IRRADIANCE: u32 = 3;
+pub const DISPLAY_EDGES: u32 = 4;
+pub const DISPLAY_FLUX: u32 = 5;

@@ -16,6 +16,7 @@ pub mod renderer;
 pub mod scene;
 pub mod timings;
 pub mod view;
+pub mod viewer;
 pub mod vk;
 
 pub use error::{Error, Result};

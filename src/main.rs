@@ -5,8 +5,9 @@ use std::io::IsTerminal;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use vplab::bench;
-use vplab::cli::{BenchArgs, Cli, Command, CompareArgs, RenderArgs};
+use vplab::cli::{BenchArgs, Cli, Command, CompareArgs, RenderArgs, ViewArgs};
 use vplab::render;
+use vplab::viewer;
 use vplab::vk::Validation;
 
 fn run_render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
@@ -76,6 +77,14 @@ fn run_compare(args: &CompareArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+fn run_view(args: &ViewArgs) -> anyhow::Result<ExitCode> {
+    let summary = viewer::run(args, Validation::Off)?;
+    if summary.validation_errors > 0 {
+        anyhow::bail!("{} validation error(s) were reported (messages above)", summary.validation_errors);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
@@ -84,7 +93,7 @@ fn main() -> ExitCode {
         None => run_bench(&BenchArgs::parse_args(&[]).expect("the default bench arguments parse")),
         Some(Command::Bench(args)) => run_bench(args),
         Some(Command::Compare(args)) => run_compare(args),
-        Some(Command::View(_)) => Err(anyhow::anyhow!("vplab view is not implemented yet (issue 7)")),
+        Some(Command::View(args)) => run_view(args),
     };
     match result {
         Ok(code) => code,

@@ -161,42 +161,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep
             );
         }
     }
-    let settings = Settings {
-        technique: args.technique,
-        width: args.size.0,
-        height: args.size.1,
-        shadow_size: args.shadow_size,
-        indirect_width: args.indirect_size.0,
-        indirect_height: args.indirect_size.1,
-        rsm_width: args.rsm_size.0,
-        rsm_height: args.rsm_size.1,
-        vpls: args.vpls,
-        rsm_radius: args.rsm_radius,
-        gather_weights: args.rsm_weights,
-        offsets_precision: args.rsm_offsets,
-        flux_precision: args.rsm_flux,
-        seed: args.seed,
-        vpl_disc_scale: args.vpl_disc_scale,
-        vpl_min_distance: args.vpl_min_distance,
-        upsample_normal_cos: args.upsample_normal_cos,
-        upsample_plane_tolerance: args.upsample_plane_tolerance,
-        vpl_sampling: args.vpl_sampling,
-        vpl_positions: args.vpl_positions,
-        vpl_disc_area: args.vpl_disc_area,
-        splat_draws: args.splat_draws,
-        splat_threshold: args.splat_threshold,
-        splat_depth_test: args.splat_depth_test,
-        splat_coverage: args.splat_coverage,
-        pattern: args.pattern,
-        interleave: args.interleave,
-        split: args.split,
-        vpl_assign: args.vpl_assign,
-        subset_weights: args.subset_weights,
-        blur_sigma: args.blur_sigma,
-        exposure: if let Exposure::Fixed(e) = args.exposure { e } else { 1.0 },
-        shadow_normal_offset: args.shadow_normal_offset,
-        ..Settings::default()
-    };
+    let settings = settings_from(args);
     if !quiet && settings.technique == Technique::Sii {
         println!(
             "sii: {} VPLs by {:?} sampling, {:?} draws, splat threshold {}{}, {:?} flux",
@@ -356,6 +321,46 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep
         samples: measured.stages,
         captures,
     })
+}
+
+/// The renderer's settings `args` ask for.
+pub fn settings_from(args: &RenderArgs) -> Settings {
+    Settings {
+        technique: args.technique,
+        width: args.size.0,
+        height: args.size.1,
+        shadow_size: args.shadow_size,
+        indirect_width: args.indirect_size.0,
+        indirect_height: args.indirect_size.1,
+        rsm_width: args.rsm_size.0,
+        rsm_height: args.rsm_size.1,
+        vpls: args.vpls,
+        rsm_radius: args.rsm_radius,
+        gather_weights: args.rsm_weights,
+        offsets_precision: args.rsm_offsets,
+        flux_precision: args.rsm_flux,
+        seed: args.seed,
+        vpl_disc_scale: args.vpl_disc_scale,
+        vpl_min_distance: args.vpl_min_distance,
+        upsample_normal_cos: args.upsample_normal_cos,
+        upsample_plane_tolerance: args.upsample_plane_tolerance,
+        vpl_sampling: args.vpl_sampling,
+        vpl_positions: args.vpl_positions,
+        vpl_disc_area: args.vpl_disc_area,
+        splat_draws: args.splat_draws,
+        splat_threshold: args.splat_threshold,
+        splat_depth_test: args.splat_depth_test,
+        splat_coverage: args.splat_coverage,
+        pattern: args.pattern,
+        interleave: args.interleave,
+        split: args.split,
+        vpl_assign: args.vpl_assign,
+        subset_weights: args.subset_weights,
+        blur_sigma: args.blur_sigma,
+        exposure: if let Exposure::Fixed(e) = args.exposure { e } else { 1.0 },
+        shadow_normal_offset: args.shadow_normal_offset,
+        ..Settings::default()
+    }
 }
 
 /// timings.json's `interleave`: what the interleaving stages did (null when

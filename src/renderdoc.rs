@@ -150,8 +150,7 @@ impl RenderDoc {
         unsafe { (self.api.get_capture)(index, std::ptr::null_mut(), &mut length, std::ptr::null_mut()) };
         let mut buf = vec![0u8; length.max(1) as usize];
         // SAFETY: `buf` holds `length` bytes.
-        let found =
-            unsafe { (self.api.get_capture)(index, buf.as_mut_ptr() as *mut c_char, &mut length, std::ptr::null_mut()) };
+        let found = unsafe { (self.api.get_capture)(index, buf.as_mut_ptr() as *mut c_char, &mut length, std::ptr::null_mut()) };
         let path = CStr::from_bytes_until_nul(&buf).map(|c| c.to_string_lossy().into_owned()).unwrap_or_default();
         if found != 1 || path.is_empty() {
             return Err(Error::Device(format!("RenderDoc has no capture {index}")));

@@ -333,7 +333,9 @@ pub struct Renderer {
     gbuffer_pass: GBufferPass,
     direct_pass: FullscreenPass,
     composite_pass: FullscreenPass,
-    profiler: Profiler,
+    /// In a cell so that stages can be recorded (`record_stage`) while
+    /// the renderer's images are borrowed for them.
+    profiler: std::cell::RefCell<Profiler>,
     ring: FrameRing,
     /// The frame index each slot has in flight.
     in_slot: Vec<Option<u64>>,
@@ -342,6 +344,15 @@ pub struct Renderer {
     pub capture: Option<crate::renderdoc::CaptureRequest>,
     /// The capture files written.
     pub captures: Vec<std::path::PathBuf>,
+}
+
+/// A buffer of the frame the viewer can show.
+pub struct Viewable<'a> {
+    /// What it is, for the window title and the terminal.
+    pub what: &'static str,
+    pub image: &'a Image,
+    /// How shaders/display.frag shows it (`gpu_types::DISPLAY_*`).
+    pub mode: u32,
 }
 
 /// One frame being recorded: its index, slot and command buffer.
@@ -495,9 +506,7 @@ impl Renderer {
             &[(0, avk::DescriptorType::UNIFORM_BUFFER, avk::ShaderStageFlags::ALL_GRAPHICS | avk::ShaderStageFlags::COMPUTE)],
         )?;
         let frame_ubos = (0..FRAMES_IN_FLIGHT)
-            .map(|i| {
-                Buffer::with_data(gpu, &format!("frame.uniforms[{i}]"), avk::BufferUsageFlags::UNIFORM_BUFFER, &[uniforms])
-            })
+            .map(|i| Buffer::with_data(gpu, &format!("frame.uniforms[{i}]"), avk::BufferUsageFlags::UNIFORM_BUFFER, &[uniforms]))
             .collect::<Result<Vec<_>>>()?;
         let frame_sets = DescriptorSets::new(gpu, "frame.set", &frame_layout, FRAMES_IN_FLIGHT as u32)?;
         for (set, ubo) in frame_sets.sets.iter().zip(&frame_ubos) {
@@ -588,7 +597,7 @@ impl Renderer {
             gbuffer_pass,
             direct_pass,
             composite_pass,
-            profiler,
+            profiler: std::cell::RefCell::new(profiler),
             ring,
             in_slot: vec![None; FRAMES_IN_FLIGHT],
             capture: None,
@@ -597,11 +606,12 @@ impl Renderer {
     }
 
     /// Records one frame into `cb` (frame slot `slot`): every stage, in order.
-    fn record(&mut self, cb: avk::CommandBuffer, slot: usize) {
+    fn record(&self, cb: avk::CommandBuffer, slot: usize) {
         let set = self.frame_sets.sets[slot];
         let (scene, gs) = (&self.scene, &self.gpu_scene);
         let shadow_depth = shadow_depth(&self.shadow_map, &self.indirect_passes);
-        let mut rec = Recorder::new(&self.gpu, cb, &mut self.profiler);
+        let mut profiler = self.profiler.borrow_mut();
+        let mut rec = Recorder::new(&self.gpu, cb, &mut profiler);
         use Access::*;
         if let Some(shadow) = &self.shadow_pass {
             rec.pass("shadow", &[(shadow_depth, DepthAttachment)], |g, cb| shadow.record(g, cb, set, scene, gs));
@@ -754,12 +764,19 @@ impl Renderer {
         Ok(Frames { stages: results.into_iter().map(|r| r.stages).collect(), recomputed_pixels })
     }
 
+    /// Waits for the frame that last used frame `index`'s slot, if any, and
+    /// returns what it measured (the viewer does this before acquiring a
+    /// swapchain image with the slot's semaphore).
+    pub fn retire_slot_of(&mut self, index: u64) -> Result<Option<Measured>> {
+        self.retire(index as usize % self.ring.slots())
+    }
+
     /// Waits for `slot`'s frame, if any, and returns what it measured.
     fn retire(&mut self, slot: usize) -> Result<Option<Measured>> {
         if self.ring.wait(slot)?.is_none() {
             return Ok(None);
         }
-        let stages = self.profiler.resolve(slot)?;
+        let stages = self.profiler.borrow().resolve(slot)?;
         let recomputed = self.indirect_passes.as_ref().map(|ind| ind.upsample.recomputed(slot));
         let index = self.in_slot[slot].take().expect("slot had a frame");
         Ok(Some(Measured { index, stages, recomputed }))
@@ -783,7 +800,7 @@ impl Renderer {
         }
         let _frame = self.gpu.advance_frame();
         let cb = self.ring.begin(slot)?;
-        self.profiler.begin_frame(cb, slot);
+        self.profiler.get_mut().begin_frame(cb, slot);
         self.record(cb, slot);
         Ok((FrameInFlight { index, slot, cb, capturing }, retired))
     }
@@ -791,13 +808,13 @@ impl Renderer {
     /// Records one more stage into `frame` after the renderer's own (the
     /// viewer's display), timed and labelled like them.
     pub fn record_stage(
-        &mut self,
+        &self,
         frame: &FrameInFlight,
         name: &str,
         images: &[(&Image, Access)],
         body: impl FnOnce(&Gpu, avk::CommandBuffer),
     ) {
-        Recorder::new(&self.gpu, frame.cb, &mut self.profiler).pass(name, images, body);
+        Recorder::new(&self.gpu, frame.cb, &mut self.profiler.borrow_mut()).pass(name, images, body);
     }
 
     /// Submits `frame`, waiting on `waits` and signalling `signals`; ends
@@ -876,7 +893,7 @@ impl Renderer {
 
     /// Copies every layer of `images` to the host: tightly packed texels,
     /// layer after layer, row 0 first.
-    fn download(&self, images: &[&Image]) -> Result<Vec<Vec<u8>>> {
+    pub fn download(&self, images: &[&Image]) -> Result<Vec<Vec<u8>>> {
         let gpu = &self.gpu;
         let buffers = images
             .iter()
@@ -990,6 +1007,51 @@ impl Renderer {
             edges: std::mem::take(&mut bytes[4]),
             blurred,
         }))
+    }
+
+    /// Every buffer of the frame worth looking at, in stage order: the final
+    /// image first, then the G-buffer, the RSM, the interleaving stages'
+    /// images, the indirect buffer before and after the upsample.
+    pub fn viewable(&self) -> Vec<Viewable<'_>> {
+        use crate::gpu_types::{
+            DISPLAY_COLOR, DISPLAY_EDGES, DISPLAY_FLUX, DISPLAY_IRRADIANCE, DISPLAY_NORMAL, DISPLAY_POSITION,
+        };
+        let v = |what, image, mode| Viewable { what, image, mode };
+        let mut out = vec![
+            v("final image", &self.final_color, DISPLAY_COLOR),
+            v("G-buffer position", &self.position, DISPLAY_POSITION),
+            v("G-buffer normal", &self.normal, DISPLAY_NORMAL),
+            v("G-buffer albedo", &self.albedo, DISPLAY_COLOR),
+            v("direct irradiance", &self.direct, DISPLAY_IRRADIANCE),
+        ];
+        if let Some(ind) = &self.indirect_passes {
+            out.push(v("RSM position", &ind.rsm.position, DISPLAY_POSITION));
+            out.push(v("RSM normal", &ind.rsm.normal, DISPLAY_NORMAL));
+            out.push(v("RSM flux", &ind.rsm.flux, DISPLAY_FLUX));
+            match &ind.interleave {
+                Some(il) => {
+                    out.push(v("split position (sub-buffers)", &il.receivers[0], DISPLAY_POSITION));
+                    out.push(v("split normal (sub-buffers)", &il.receivers[1], DISPLAY_NORMAL));
+                    out.push(v("lit sub-buffers", &il.lit, DISPLAY_IRRADIANCE));
+                    out.push(v("indirect before blur (merged)", &il.merged, DISPLAY_IRRADIANCE));
+                    out.push(v("discontinuity edges", &il.edges, DISPLAY_EDGES));
+                    out.push(v("indirect after blur", &ind.lowres, DISPLAY_IRRADIANCE));
+                }
+                None => out.push(v("indirect buffer (before upsample)", &ind.lowres, DISPLAY_IRRADIANCE)),
+            }
+            out.push(v("indirect irradiance (upsampled)", &self.indirect, DISPLAY_IRRADIANCE));
+        }
+        out
+    }
+
+    /// Replaces the camera and light (same kind of light: the RSM's layers
+    /// depend on it); frames begun from now on use them.
+    pub fn set_view(&mut self, camera: Camera, light: Light) {
+        let exposure = self.settings.exposure;
+        self.camera = camera;
+        self.light = light;
+        self.uniforms = frame_uniforms(&self.scene, &self.light, &self.camera, &self.settings);
+        self.uniforms.params[0] = exposure;
     }
 
     /// The interleaving stages' images (None when they do not run).

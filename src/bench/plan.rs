@@ -101,6 +101,25 @@ impl Plan {
             patterns: dedup(args.patterns.clone().unwrap_or(THESIS_PATTERNS.to_vec())),
             render_options: args.render.clone(),
         };
+        if let Some(o) = plan.render_options.iter().find(|o| {
+            ["--renderdoc-capture", "--renderdoc-out", "--device", "--validation"].contains(&o.split('=').next().unwrap_or(""))
+        }) {
+            return Err(Error::arg(
+                "-- (render options)",
+                format!("{o} is a bench option: give it before --, and it applies to every configuration"),
+            ));
+        }
+        if let Some(f) = args.gpu.renderdoc_capture.filter(|&f| f >= plan.frames + plan.warmup) {
+            return Err(Error::arg(
+                "--renderdoc-capture",
+                format!(
+                    "frame {f} is not rendered: frames are counted from 0 and each configuration renders {} ({} warm-up + {})",
+                    plan.frames + plan.warmup,
+                    plan.warmup,
+                    plan.frames
+                ),
+            ));
+        }
         plan.reference_args()?.check()?;
         for c in plan.configs() {
             // Every configuration must be one `render` accepts (e.g. enough

@@ -4,6 +4,7 @@ pub mod blur;
 pub mod composite;
 pub mod compute;
 pub mod direct;
+pub mod display;
 pub mod exhaustive;
 pub mod fullscreen;
 pub mod gather;

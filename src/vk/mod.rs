@@ -10,6 +10,7 @@ pub mod pipeline;
 pub mod query;
 pub mod reflect;
 pub mod render_pass;
+pub mod swapchain;
 pub mod sync;
 
 pub use commands::{one_shot, FrameRing};
@@ -20,4 +21,5 @@ pub use owned::Owned;
 pub use pipeline::{sampler, Blend, DepthTest, GraphicsDesc, Pipeline, VertexInput};
 pub use query::{PipelineStats, Profiler, StageKind, StageSample};
 pub use render_pass::RenderTarget;
+pub use swapchain::{semaphore, Surface, SwapStatus, Swapchain};
 pub use sync::{memory_barrier, Access};

@@ -61,3 +61,6 @@ pub fn destroy_fence(d: &ash::Device, h: vk::Fence) {
 pub fn destroy_shader_module(d: &ash::Device, h: vk::ShaderModule) {
     unsafe { d.destroy_shader_module(h, None) }
 }
+pub fn destroy_semaphore(d: &ash::Device, h: vk::Semaphore) {
+    unsafe { d.destroy_semaphore(h, None) }
+}
