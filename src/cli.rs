@@ -115,7 +115,7 @@ pub struct GpuArgs {
     /// Capture frame FRAME (counted from 0, warm-up frames included) with RenderDoc's in-app API; needs librenderdoc.so.
     #[arg(long, value_name = "FRAME")]
     pub renderdoc_capture: Option<u32>,
-    /// Capture path template: RenderDoc appends _frameN.rdc (default: OUT/capture; the bench adds each configuration's id).
+    /// Capture path template; RenderDoc appends _capture.rdc (default: OUT/TECHNIQUE_frameN; bench: OUT/captures/ID, or PATH/ID; view: OUT/view_frameN).
     #[arg(long, value_name = "PATH", requires = "renderdoc_capture")]
     pub renderdoc_out: Option<PathBuf>,
 }

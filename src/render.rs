@@ -219,7 +219,8 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep
     });
     let mut renderer = Renderer::new(gpu, scene, light, camera, settings)?;
     if let Some(frame) = args.gpu.renderdoc_capture {
-        let template = args.gpu.renderdoc_out.clone().unwrap_or_else(|| args.out.join("capture"));
+        let default = || args.out.join(format!("{}_frame{frame}", args.technique.name()));
+        let template = args.gpu.renderdoc_out.clone().unwrap_or_else(default);
         renderer.capture = Some(crate::renderdoc::CaptureRequest { frame, template });
     }
     let mut parameters = parameters;

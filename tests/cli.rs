@@ -162,7 +162,15 @@ fn user_errors_are_one_sentence_and_a_non_zero_exit() {
         (["compare", "small.exr", "big.exr"].map(String::from).to_vec(), "small.exr: 2x1, but big.exr is 3x1"),
         (["compare", "small.exr", "small.exr", "--exposure", "0"].map(String::from).to_vec(), "--exposure"),
         (["compare", "small.png", "small.exr"].map(String::from).to_vec(), "small.png: a Rgb8 image, not linear float RGB"),
-        (vec!["view".into()], "not implemented"),
+        (["view", "--warmup", "2"].map(String::from).to_vec(), "--warmup"),
+        (["view", "--press", "3:nokey"].map(String::from).to_vec(), "no key named 'nokey'"),
+        (["view", "--press", "x"].map(String::from).to_vec(), "FRAME:KEY"),
+        (["view", "--resize", "3:0x10"].map(String::from).to_vec(), "WxH"),
+        (["view", "--frames", "5", "--renderdoc-capture", "5"].map(String::from).to_vec(), "--frames 5 are rendered"),
+        (["render", "--renderdoc-capture", "13"].map(String::from).to_vec(), "13 are rendered (3 warm-up + 10)"),
+        (["render", "--renderdoc-out", "x"].map(String::from).to_vec(), "--renderdoc-capture"),
+        (["bench", "--", "--renderdoc-capture", "1"].map(String::from).to_vec(), "--renderdoc-capture is a bench option"),
+        (["bench", "--renderdoc-capture", "7"].map(String::from).to_vec(), "each configuration renders 7"),
     ];
     for (args, needle) in cases {
         let argv: Vec<&str> = args.iter().map(String::as_str).collect();

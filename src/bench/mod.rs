@@ -140,15 +140,23 @@ pub fn run(args: &BenchArgs, validation: Validation, stop: &AtomicBool, progress
         }
         bar.set_message(format!("{} {} VPLs {}", c.technique.name(), c.vpls, c.pattern_name()));
         let t = Instant::now();
-        let mut args = plan.render_args(c, plan.frames, plan.warmup)?;
+        let mut render_args = plan.render_args(c, plan.frames, plan.warmup)?;
         if let Some(frame) = args.gpu.renderdoc_capture {
-            args.gpu.renderdoc_capture = Some(frame);
-            args.gpu.renderdoc_out = Some(args.gpu.renderdoc_out.clone().unwrap_or_else(|| dir.join("captures")).join(c.id()));
+            render_args.gpu.renderdoc_capture = Some(frame);
+            let folder = args.gpu.renderdoc_out.clone().unwrap_or_else(|| dir.join("captures"));
+            render_args.gpu.renderdoc_out = Some(folder.join(c.id()));
         }
-        let run = render_on(&gpu, &args, true, false)?;
+        let run = render_on(&gpu, &render_args, true, false)?;
         let render_s = t.elapsed().as_secs_f64();
         for path in &run.captures {
-            bar.suspend(|| println!("{}: RenderDoc capture {}", c.id(), path.display()));
+            bar.suspend(|| {
+                println!(
+                    "{}: RenderDoc capture of frame {}: {}",
+                    c.id(),
+                    args.gpu.renderdoc_capture.unwrap_or_default(),
+                    path.display()
+                )
+            });
         }
         check_run(&run, c)?;
         let image = &run.outputs.indirect;

@@ -1,0 +1,139 @@
+//! `vplab view` in a real window: under Xvfb (tools/test installs xvfb) on
+//! lavapipe, with the validation layer where it is installed. Keys are
+//! scripted with `--press FRAME:KEY` and go through the same table as the
+//! keyboard; `--resize` asks the X server for another window size.
+use std::path::Path;
+use std::process::Command;
+
+fn validation_flag() -> Vec<&'static str> {
+    let installed = Path::new("/usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json").exists();
+    if installed {
+        vec!["--validation"]
+    } else {
+        vec![]
+    }
+}
+
+/// Runs `vplab ARGS` under `xvfb-run -a` in `dir`: (exit code, stdout, stderr).
+fn under_xvfb(args: &[&str], dir: &Path) -> (i32, String, String) {
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x1024x24", env!("CARGO_BIN_EXE_vplab")])
+        .args(args)
+        .args(validation_flag())
+        .current_dir(dir)
+        .output()
+        .expect("xvfb-run is installed (apt-get install xvfb; tools/test installs it)");
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned());
+    (out.status.code().unwrap_or(-1), stdout, stderr)
+}
+
+fn assert_clean(code: i32, stdout: &str, stderr: &str) {
+    assert_eq!(code, 0, "vplab view failed:\nstdout:\n{stdout}\nstderr:\n{stderr}");
+    assert!(!stderr.contains("vulkan validation") && !stderr.contains("panicked"), "{stderr}");
+    assert!(!stderr.contains("leaked"), "{stderr}");
+}
+
+#[test]
+fn thirty_frames_with_a_resize_in_the_middle_are_validation_clean() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, stdout, stderr) =
+        under_xvfb(&["view", "--frames", "30", "--size", "320x192", "--resize", "12:256x160", "--out", "v"], dir.path());
+    assert_clean(code, &stdout, &stderr);
+    assert!(stdout.contains("swapchain 320x192"), "{stdout}");
+    // The resize reached the window, the swapchain and the renderer.
+    assert!(stdout.contains("window resized to 256x160"), "{stdout}");
+    assert!(stdout.contains("swapchain 256x160"), "{stdout}");
+    assert!(stdout.contains("renderer: direct at 256x160"), "{stdout}");
+    assert!(stdout.contains("view: 30 frames"), "{stdout}");
+    // The exit summary times the viewer's own stages too.
+    for stage in ["shadow", "gbuffer", "direct", "composite", "display", "present"] {
+        assert!(stdout.lines().any(|l| l.starts_with(stage)), "no {stage} row:\n{stdout}");
+    }
+}
+
+#[test]
+fn keys_switch_technique_pattern_vpls_split_vsync_and_show_every_buffer() {
+    let dir = tempfile::tempdir().unwrap();
+    // sii 2x2 shows 15 buffers: b at frames 3..=17 visits each and returns to the final image.
+    let mut press = vec!["1:p".to_string(), "9:f2".to_string()];
+    press.extend((3..=17).map(|f| format!("{f}:b")));
+    press.extend(
+        ["18:2", "19:m", "20:minus", "21:l", "22:left", "22:up", "23:v", "24:f2", "25:1", "26:x", "27:h"].map(String::from),
+    );
+    let press = press.join(",");
+    let args = [
+        "view",
+        "--technique",
+        "sii",
+        "--vpls",
+        "64",
+        "--size",
+        "320x192",
+        "--indirect-size",
+        "64x64",
+        "--rsm-size",
+        "128x96",
+        "--frames",
+        "29",
+        "--press",
+        &press,
+        "--out",
+        "v",
+    ];
+    let (code, stdout, stderr) = under_xvfb(&args, dir.path());
+    assert_clean(code, &stdout, &stderr);
+    for line in [
+        "renderer: sii at 320x192, 64 VPLs, pattern 1x1",
+        "renderer: sii at 320x192, 64 VPLs, pattern 2x2",
+        "showing G-buffer position (gbuffer.position)",
+        "showing RSM flux (rsm.flux)",
+        "showing split position (sub-buffers) (split.position)",
+        "showing lit sub-buffers (interleave.lit)",
+        "showing indirect before blur (merged) (interleave.merged)",
+        "showing discontinuity edges (discontinuity.edges)",
+        "showing indirect after blur (indirect.lowres)",
+        "showing indirect irradiance (upsampled) (indirect.irradiance)",
+        "showing final image (composite.final)",
+        "renderer: rsm at 320x192, 64 VPLs, pattern 2x2, Direct split",
+        "renderer: rsm at 320x192, 64 VPLs, pattern 2x2, Remap split",
+        "renderer: rsm at 320x192, 32 VPLs, pattern 2x2, Remap split",
+        "RSM layer 0 of 1",
+        "(vsync off)",
+        "renderer: direct at 320x192",
+        "exposure ",
+        "vplab view keys:",
+    ] {
+        assert!(stdout.contains(line), "no '{line}' in:\n{stdout}");
+    }
+    // Screenshots are what the window showed, with the live timings beside them.
+    for (n, stage) in [(1, "splat"), (2, "gather")] {
+        let png = image::open(dir.path().join(format!("v/screenshot-{n}.png"))).unwrap().to_rgb8();
+        assert_eq!(png.dimensions(), (320, 192));
+        assert!(png.pixels().filter(|p| p.0.iter().any(|&c| c > 16)).count() > 1000, "screenshot {n} is black");
+        let json: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.path().join(format!("v/screenshot-{n}.timings.json"))).unwrap()).unwrap();
+        let stages: Vec<&str> = json["stages"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
+        for want in [stage, "display", "present"] {
+            assert!(stages.contains(&want), "screenshot {n}: no {want} in {stages:?}");
+        }
+        assert!(json["frame_ms"]["median"].as_f64().unwrap() > 0.0);
+        assert_eq!(json["validation"]["errors"], 0);
+    }
+}
+
+#[test]
+fn without_a_display_the_viewer_says_so_in_one_sentence() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_vplab"))
+        .args(["view", "--frames", "1"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_ne!(out.status.code(), Some(0));
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let last = stderr.lines().last().unwrap_or_default();
+    assert!(last.starts_with("vplab: vplab view needs a display") && last.contains("xvfb-run"), "{stderr}");
+}
