@@ -60,6 +60,38 @@ struct Api {
     set_capture_title: SetCaptureTitle,
 }
 
+/// `Api`'s members in order, as renderdoc_app.h names them (a union by its
+/// last member); a test checks them against the installed header.
+pub const API_MEMBERS: [&str; 27] = [
+    "GetAPIVersion",
+    "SetCaptureOptionU32",
+    "SetCaptureOptionF32",
+    "GetCaptureOptionU32",
+    "GetCaptureOptionF32",
+    "SetFocusToggleKeys",
+    "SetCaptureKeys",
+    "GetOverlayBits",
+    "MaskOverlayBits",
+    "RemoveHooks",
+    "UnloadCrashHandler",
+    "SetCaptureFilePathTemplate",
+    "GetCaptureFilePathTemplate",
+    "GetNumCaptures",
+    "GetCapture",
+    "TriggerCapture",
+    "IsTargetControlConnected",
+    "LaunchReplayUI",
+    "SetActiveWindow",
+    "StartFrameCapture",
+    "IsFrameCapturing",
+    "EndFrameCapture",
+    "TriggerMultiFrameCapture",
+    "SetCaptureFileComments",
+    "DiscardFrameCapture",
+    "ShowReplayUI",
+    "SetCaptureTitle",
+];
+
 /// The loaded library and its API table.
 pub struct RenderDoc {
     // Kept loaded for the process's life: RenderDoc's hooks live in it.
@@ -173,4 +205,43 @@ fn device_pointer(instance: &ash::Instance) -> *mut c_void {
 pub struct CaptureRequest {
     pub frame: u32,
     pub template: PathBuf,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The members of `typedef struct RENDERDOC_API_1_6_0 { … }` in
+    /// renderdoc_app.h, a union counted once by its last member.
+    fn header_members(header: &str) -> Vec<String> {
+        let start = header.find("typedef struct RENDERDOC_API_1_6_0").expect("the 1.6.0 table");
+        let body = &header[start..header[start..].find("} RENDERDOC_API_1_6_0;").unwrap() + start];
+        let mut members = Vec::new();
+        let mut in_union = false;
+        for line in body.lines().map(|l| l.split("//").next().unwrap().trim()) {
+            if line == "union" {
+                in_union = true;
+                members.push(String::new());
+            } else if line.starts_with('}') {
+                in_union = false;
+            } else if let Some(decl) = line.strip_prefix("pRENDERDOC_") {
+                let name = decl.split_whitespace().nth(1).unwrap().trim_end_matches(';').to_string();
+                if in_union {
+                    *members.last_mut().unwrap() = name;
+                } else {
+                    members.push(name);
+                }
+            }
+        }
+        members
+    }
+
+    #[test]
+    fn the_api_table_matches_renderdoc_app_h() {
+        assert_eq!(std::mem::size_of::<Api>(), API_MEMBERS.len() * std::mem::size_of::<usize>());
+        let path = "/usr/include/renderdoc_app.h";
+        let header = std::fs::read_to_string(path)
+            .unwrap_or_else(|e| panic!("{path}: {e}; install librenderdoc-dev (tools/setup.sh --test does)"));
+        assert_eq!(header_members(&header), API_MEMBERS.to_vec());
+    }
 }

@@ -2,8 +2,8 @@
 //! compiler gave its block: member offsets read from the SPIR-V.
 use std::mem::{offset_of, size_of};
 use vplab::gpu_types::{
-    BlurPush, ExhaustivePush, FrameUniforms, HierarchyPush, MaterialPush, RsmPush, SelectPush, ShadowPush, SubsetPush,
-    UpsamplePush,
+    BlurPush, DisplayPush, ExhaustivePush, FrameUniforms, HierarchyPush, MaterialPush, RsmPush, SelectPush, ShadowPush,
+    SubsetPush, UpsamplePush,
 };
 use vplab::vk::pipeline::spirv;
 use vplab::vk::reflect::member_offsets;
@@ -103,6 +103,31 @@ fn push_constants_match() {
     let blur = [offset_of!(BlurPush, step), offset_of!(BlurPush, radius), offset_of!(BlurPush, sigma)];
     assert_eq!(offsets("blur.comp", "BlurPush"), blur.map(|o| o as u32).to_vec());
     assert_eq!(size_of::<BlurPush>(), 16);
+    let display = [
+        offset_of!(DisplayPush, bounds_min),
+        offset_of!(DisplayPush, bounds_max),
+        offset_of!(DisplayPush, mode),
+        offset_of!(DisplayPush, scale),
+    ];
+    assert_eq!(offsets("display.frag", "DisplayPush"), display.map(|o| o as u32).to_vec());
+    assert_eq!(size_of::<DisplayPush>(), 64);
+}
+
+#[test]
+fn display_modes_match_the_shader() {
+    // The GLSL constants, read from the source the build compiled.
+    let source = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/display.frag")).unwrap();
+    use vplab::gpu_types::*;
+    for (name, value) in [
+        ("DISPLAY_COLOR", DISPLAY_COLOR),
+        ("DISPLAY_POSITION", DISPLAY_POSITION),
+        ("DISPLAY_NORMAL", DISPLAY_NORMAL),
+        ("DISPLAY_IRRADIANCE", DISPLAY_IRRADIANCE),
+        ("DISPLAY_EDGES", DISPLAY_EDGES),
+        ("DISPLAY_FLUX", DISPLAY_FLUX),
+    ] {
+        assert!(source.contains(&format!("const uint {name} = {value};")), "{name} = {value} is not in display.frag");
+    }
 }
 
 #[test]

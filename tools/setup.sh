@@ -2,7 +2,9 @@
 # Installs, idempotently, the Debian 12 packages vplab needs: the Vulkan
 # loader and headers, Mesa's lavapipe (a CPU Vulkan driver), the Khronos
 # validation layer, the static glslang/shaderc libraries build.rs links, and
-# the font the bench's charts embed.
+# the font the bench's charts embed. With --test, also what the tests use:
+# Xvfb (the viewer's window) with the X libraries winit loads, and
+# RenderDoc's library and command-line tool (captures, and their XML).
 # Does nothing (and prints nothing) when all of them are installed.
 set -euo pipefail
 
@@ -10,6 +12,12 @@ packages=(
   libvulkan1 libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers
   glslang-dev libshaderc-dev spirv-tools fonts-dejavu-core
 )
+if [ "${1:-}" = "--test" ]; then
+  packages+=(
+    xvfb xauth libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon-x11-0
+    renderdoccmd librenderdoc librenderdoc-dev
+  )
+fi
 
 missing=()
 for p in "${packages[@]}"; do
