@@ -328,8 +328,9 @@ impl Viewer {
         })
     }
 
-    fn renderer(&self) -> &Renderer {
-        &self.scenery.as_ref().expect("built before the first frame").renderer
+    /// The renderer, once the first frame has built it.
+    fn renderer(&self) -> Option<&Renderer> {
+        self.scenery.as_ref().map(|s| &s.renderer)
     }
 
     /// Waits for every frame in flight, keeping what they measured.
@@ -445,14 +446,19 @@ impl Viewer {
                 next.split = if next.split == SplitMethod::Direct { SplitMethod::Remap } else { SplitMethod::Direct }
             }
             Action::NextBuffer | Action::PrevBuffer => {
-                let n = self.renderer().viewable().len();
-                self.shown = if action == Action::NextBuffer { (self.shown + 1) % n } else { (self.shown + n - 1) % n };
-                self.shown_what = self.renderer().viewable()[self.shown].what;
-                println!("showing {} ({})", self.shown_what, self.renderer().viewable()[self.shown].image.name);
+                let Some(r) = self.renderer() else { return Ok(()) };
+                let viewable = r.viewable();
+                let n = viewable.len();
+                let shown = if action == Action::NextBuffer { (self.shown + 1) % n } else { (self.shown + n - 1) % n };
+                let (what, name) = (viewable[shown].what, viewable[shown].image.name.clone());
+                drop(viewable);
+                (self.shown, self.shown_what) = (shown, what);
+                println!("showing {what} ({name})");
                 return Ok(());
             }
             Action::NextLayer => {
-                let layers = self.renderer().uniforms.shadow[3] as u32;
+                let Some(r) = self.renderer() else { return Ok(()) };
+                let layers = r.uniforms.shadow[3] as u32;
                 self.layer = (self.layer + 1) % layers.max(1);
                 println!("RSM layer {} of {layers}", self.layer);
                 return Ok(());
@@ -511,7 +517,11 @@ impl Viewer {
 
     /// Renders and presents one frame; true when `--frames` are done.
     fn frame(&mut self) -> Result<bool> {
-        for (f, size) in self.resizes.iter().filter(|(f, _)| *f == self.presented) {
+        // Scripted events are taken once, even if this frame is retried.
+        let presented = self.presented;
+        let (resizes, later): (Vec<_>, Vec<_>) = self.resizes.drain(..).partition(|(f, _)| *f <= presented);
+        self.resizes = later;
+        for (f, size) in &resizes {
             let got = self.window.request_inner_size(PhysicalSize::new(size.0, size.1));
             println!(
                 "frame {f}: asked for a {}x{} window{}",
@@ -520,17 +530,26 @@ impl Viewer {
                 if got.is_some() { " (applied at once)" } else { "" }
             );
         }
-        let actions: Vec<Action> = self.script.iter().filter(|(f, _)| *f == self.presented).map(|(_, a)| *a).collect();
-        for a in actions {
+        if (self.swapchain_dirty || self.swapchain.is_none()) && !self.recreate_swapchain()? {
+            // No area to draw into (minimised): wait instead of spinning.
+            std::thread::sleep(Duration::from_millis(16));
+            return Ok(false);
+        }
+        if self.rebuild || self.scenery.is_none() {
+            self.build()?;
+        }
+        let (actions, later): (Vec<_>, Vec<_>) = self.script.drain(..).partition(|(f, _)| *f <= presented);
+        self.script = later;
+        for (_, a) in actions {
             if a == Action::Quit {
                 return Ok(true);
             }
             self.act(a)?;
         }
-        if (self.swapchain_dirty || self.swapchain.is_none()) && !self.recreate_swapchain()? {
+        if self.swapchain_dirty && !self.recreate_swapchain()? {
             return Ok(false);
         }
-        if self.rebuild || self.scenery.is_none() {
+        if self.rebuild {
             self.build()?;
         }
         let now = Instant::now();
