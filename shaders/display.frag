@@ -7,12 +7,15 @@
 layout(set = 0, binding = 0) uniform sampler2D plain;
 layout(set = 0, binding = 1) uniform sampler2DArray layered;
 layout(set = 0, binding = 2) uniform usampler2D edges;
+// The viewer's live timings: text coverage, drawn over the top-left corner.
+layout(set = 0, binding = 3) uniform sampler2D overlay;
 
 layout(push_constant) uniform DisplayPush {
     vec4 bounds_min;
     vec4 bounds_max;
     uvec4 mode;
     vec4 scale;
+    uvec4 overlay;
 } display;
 
 layout(location = 0) in vec2 in_uv;
@@ -35,12 +38,11 @@ ivec2 texel(ivec2 size) {
     return clamp(ivec2(in_uv * vec2(size)), ivec2(0), size - 1);
 }
 
-void main() {
+vec3 shown() {
     uint mode = display.mode.x;
     if (mode == DISPLAY_EDGES) {
         uint e = texelFetch(edges, texel(textureSize(edges, 0)), 0).r;
-        out_color = vec4(float(e & 1u), float((e >> 1) & 1u), 0.0, 1.0);
-        return;
+        return vec3(float(e & 1u), float((e >> 1) & 1u), 0.0);
     }
     vec4 v;
     if (display.mode.y == 1u) {
@@ -59,6 +61,17 @@ void main() {
         c = aces(max(v.rgb, vec3(0.0)) * display.scale.x);
     } else {
         c = v.rgb;
+    }
+    return c;
+}
+
+void main() {
+    vec3 c = shown();
+    ivec2 px = ivec2(gl_FragCoord.xy);
+    if (display.overlay.z != 0u && all(lessThan(uvec2(px), display.overlay.xy))) {
+        // Darkened behind the text so that it reads over any buffer.
+        float text = texelFetch(overlay, px, 0).r;
+        c = mix(c * 0.3, vec3(1.0), text);
     }
     out_color = vec4(c, 1.0);
 }

@@ -108,9 +108,10 @@ fn push_constants_match() {
         offset_of!(DisplayPush, bounds_max),
         offset_of!(DisplayPush, mode),
         offset_of!(DisplayPush, scale),
+        offset_of!(DisplayPush, overlay),
     ];
     assert_eq!(offsets("display.frag", "DisplayPush"), display.map(|o| o as u32).to_vec());
-    assert_eq!(size_of::<DisplayPush>(), 64);
+    assert_eq!(size_of::<DisplayPush>(), 80);
 }
 
 #[test]

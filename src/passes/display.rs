@@ -1,7 +1,8 @@
 //! `display` (viewer only): shows one of the frame's buffers — the final
 //! image, a G-buffer or RSM attribute, an interleaving stage's image —
 //! in the offscreen `display.output` (shaders/display.frag), which the
-//! `present` stage then copies into the swapchain image.
+//! `present` stage then copies into the swapchain image. The viewer's
+//! overlay (its live timings) is blended over the top-left corner.
 use crate::gpu_types::DisplayPush;
 use crate::vk::{
     self, one_shot, write_set, Access, Blend, DescriptorSets, Gpu, GraphicsDesc, Image, ImageDesc, Owned, Pipeline, RenderTarget,
@@ -34,12 +35,16 @@ pub struct DisplayPass {
 }
 
 impl DisplayPass {
-    /// A pass showing any of `buffers` in `output`.
-    pub fn new(gpu: &Arc<Gpu>, output: &Image, buffers: &[&Image]) -> Result<DisplayPass> {
+    /// A pass showing any of `buffers` in `output`, with `overlay` (R8
+    /// coverage) over its top-left corner.
+    pub fn new(gpu: &Arc<Gpu>, output: &Image, buffers: &[&Image], overlay: &Image) -> Result<DisplayPass> {
         let stage = avk::ShaderStageFlags::FRAGMENT;
         let sampled = avk::DescriptorType::COMBINED_IMAGE_SAMPLER;
-        let layout =
-            SetLayout::new(gpu, "display.inputs_layout", &[(0, sampled, stage), (1, sampled, stage), (2, sampled, stage)])?;
+        let layout = SetLayout::new(
+            gpu,
+            "display.inputs_layout",
+            &[(0, sampled, stage), (1, sampled, stage), (2, sampled, stage), (3, sampled, stage)],
+        )?;
         let sampler = vk::sampler(gpu, "display.sampler", avk::Filter::NEAREST, avk::SamplerAddressMode::CLAMP_TO_EDGE, false)?;
         let stand_in = |name: &str, format, array| {
             let mut desc = ImageDesc::new_2d(format, 1, 1, avk::ImageUsageFlags::SAMPLED);
@@ -59,12 +64,13 @@ impl DisplayPass {
         let sets = DescriptorSets::new(gpu, "display.inputs", &layout, buffers.len() as u32)?;
         let bindings: Vec<u32> = buffers.iter().map(|b| binding_of(b)).collect();
         for ((set, image), &binding) in sets.sets.iter().zip(buffers).zip(&bindings) {
-            let writes: Vec<_> = (0..3u32)
+            let mut writes: Vec<_> = (0..3u32)
                 .map(|b| {
                     let view = if b == binding { image.view } else { stand_ins[b as usize].view };
                     (b, Resource::Sampled(view, sampler.raw))
                 })
                 .collect();
+            writes.push((3, Resource::Sampled(overlay.view, sampler.raw)));
             write_set(gpu, *set, &writes);
         }
         let target = RenderTarget::new(gpu, "display", &[output], None, None)?;

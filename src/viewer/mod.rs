@@ -7,6 +7,7 @@
 //! A setting that changes images (technique, pattern, VPLs, split, the
 //! window's size) rebuilds the renderer once the device is idle.
 pub mod controls;
+pub mod overlay;
 
 use crate::cli::{Exposure, RenderArgs, Technique, ViewArgs};
 use crate::gpu_types::DisplayPush;
@@ -208,6 +209,8 @@ struct Viewer {
     swapchain: Option<Swapchain>,
     /// Signalled by the acquire of each frame slot's image.
     acquired: Vec<Owned<vk::Semaphore>>,
+    overlay: overlay::Overlay,
+    show_overlay: bool,
     surface: Surface,
     gpu: Arc<Gpu>,
     /// The render options as the keys have changed them.
@@ -285,7 +288,11 @@ impl Viewer {
         let fly = FlyCamera::new(&camera, &scene.bounds);
         println!("{}", controls::help());
         let now = Instant::now();
+        let mut overlay = overlay::Overlay::new(&gpu, FRAMES_IN_FLIGHT)?;
+        overlay.set("vplab view", "(timings after the first second)", &Timings::from_frames(&[], 0));
         Ok(Viewer {
+            overlay,
+            show_overlay: true,
             scenery: None,
             swapchain: None,
             acquired,
@@ -395,7 +402,7 @@ impl Viewer {
         let output = Image::new(&self.gpu, "display.output", ImageDesc::new_2d(vk::Format::R8G8B8A8_SRGB, w, h, usage))?;
         let viewable = renderer.viewable();
         let images: Vec<&Image> = viewable.iter().map(|b| b.image).collect();
-        let display = DisplayPass::new(&self.gpu, &output, &images)?;
+        let display = DisplayPass::new(&self.gpu, &output, &images, &self.overlay.image)?;
         self.shown = viewable.iter().position(|b| b.what == self.shown_what).unwrap_or(0);
         self.shown_what = viewable[self.shown].what;
         drop(viewable);
@@ -472,6 +479,10 @@ impl Viewer {
                     _ => (0.0, -STEP),
                 };
                 self.light = controls::turn_light(&self.light, &self.scene.bounds, yaw, pitch);
+                return Ok(());
+            }
+            Action::ToggleOverlay => {
+                self.show_overlay = !self.show_overlay;
                 return Ok(());
             }
             Action::ToggleVsync => {
@@ -585,13 +596,18 @@ impl Viewer {
             bounds_max: bounds.max.extend(0.0).to_array(),
             mode: [shown.mode, 0, self.layer.min(shown.image.desc.layers - 1), 0],
             scale: [s.renderer.settings.exposure / std::f32::consts::PI, 0.0, 0.0, 0.0],
+            overlay: [self.overlay.text.used.0, self.overlay.text.used.1, self.show_overlay as u32, 0],
         };
+        let overlay = &mut self.overlay;
         let shown_index = self.shown.min(viewable.len() - 1);
         s.renderer.record_stage(
             &frame,
             "display",
             &[(shown.image, Access::SampledFragment), (&s.output, Access::ColorAttachment)],
-            |g, cb| s.display.record(g, cb, shown_index, push),
+            |g, cb| {
+                overlay.record_upload(cb, slot);
+                s.display.record(g, cb, shown_index, push)
+            },
         );
         let target = swapchain.images[image_index as usize];
         s.renderer.record_stage(&frame, "present", &[(&s.output, Access::TransferSrc)], |g, cb| {
@@ -657,7 +673,10 @@ impl Viewer {
         let a = &self.args;
         match a.technique {
             Technique::Direct => "direct".into(),
-            t => format!("{} {} VPLs {}x{} {:?} split", t.name(), a.vpls, a.pattern.0, a.pattern.1, a.split).to_lowercase(),
+            t => {
+                let split = format!("{:?}", a.split).to_lowercase();
+                format!("{} {} VPLs {}x{} {split} split", t.name(), a.vpls, a.pattern.0, a.pattern.1)
+            }
         }
     }
 
@@ -676,6 +695,14 @@ impl Viewer {
             t.indirect_ms.map(|i| format!(", indirect {:.2} ms", i.median)).unwrap_or_default(),
             stages.join(", ")
         );
+        let heading = format!("{} — {}", self.describe(), self.shown_what);
+        let summary = format!(
+            "{fps:.2} fps, GPU frame {:.2} ms{} (medians of {})",
+            frame.median,
+            t.indirect_ms.map(|i| format!(", indirect {:.2} ms", i.median)).unwrap_or_default(),
+            t.frames
+        );
+        self.overlay.set(&heading, &summary, &t);
         self.window.set_title(&format!(
             "vplab view — {} — {} — {fps:.1} fps, GPU {:.1} ms{} — {}",
             self.describe(),
