@@ -110,6 +110,10 @@ fn keys_switch_technique_pattern_vpls_split_vsync_and_show_every_buffer() {
         let png = image::open(dir.path().join(format!("v/screenshot-{n}.png"))).unwrap().to_rgb8();
         assert_eq!(png.dimensions(), (320, 192));
         assert!(png.pixels().filter(|p| p.0.iter().any(|&c| c > 16)).count() > 1000, "screenshot {n} is black");
+        // The timings overlay's text, white, in the top-left corner.
+        let white =
+            (0..240).flat_map(|x| (0..40).map(move |y| (x, y))).filter(|&(x, y)| png.get_pixel(x, y).0.iter().all(|&c| c > 200));
+        assert!(white.count() > 20, "screenshot {n} has no overlay text");
         let json: serde_json::Value =
             serde_json::from_slice(&std::fs::read(dir.path().join(format!("v/screenshot-{n}.timings.json"))).unwrap()).unwrap();
         let stages: Vec<&str> = json["stages"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
