@@ -73,5 +73,9 @@ void main() {
         float text = texelFetch(overlay, px, 0).r;
         c = mix(c * 0.3, vec3(1.0), text);
     }
+    if (display.overlay.w != 0u) {
+        // A UNORM target: encode sRGB here (an _SRGB one encodes itself).
+        c = mix(c * 12.92, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(vec3(0.0031308), c));
+    }
     out_color = vec4(c, 1.0);
 }

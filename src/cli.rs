@@ -115,8 +115,8 @@ pub struct GpuArgs {
     /// Capture frame FRAME (counted from 0, warm-up frames included) with RenderDoc's in-app API; needs librenderdoc.so.
     #[arg(long, value_name = "FRAME")]
     pub renderdoc_capture: Option<u32>,
-    /// Capture path template; RenderDoc appends _capture.rdc (default: OUT/TECHNIQUE_frameN; bench: OUT/captures/ID, or PATH/ID; view: OUT/view_frameN).
-    #[arg(long, value_name = "PATH", requires = "renderdoc_capture")]
+    /// Capture path template; RenderDoc appends _capture.rdc (render: PATH, default OUT/TECHNIQUE_frameN; bench: PATH/ID, default OUT/captures/ID; view: PATH_frameN, default OUT/view_frameN).
+    #[arg(long, value_name = "PATH")]
     pub renderdoc_out: Option<PathBuf>,
 }
 
@@ -259,6 +259,9 @@ impl RenderArgs {
     /// Checks what clap cannot: the technique is one that exists.
     pub fn check(&self) -> Result<()> {
         let (frames, warmup) = self.frames_and_warmup();
+        if self.gpu.renderdoc_out.is_some() && self.gpu.renderdoc_capture.is_none() {
+            return Err(Error::arg("--renderdoc-out", "captures nothing without --renderdoc-capture FRAME"));
+        }
         if let Some(f) = self.gpu.renderdoc_capture.filter(|&f| f >= frames + warmup) {
             return Err(Error::arg(
                 "--renderdoc-capture",

@@ -134,7 +134,8 @@ pub struct DisplayPush {
     pub mode: [u32; 4],
     /// x: scale (irradiance: the exposure over π), yzw: 0.
     pub scale: [f32; 4],
-    /// The overlay: xy the box its text covers (px from the top left), z 1 to show it, w 0.
+    /// The overlay: xy the box its text covers (px from the top left), z 1
+    /// to show it; w 1 to encode sRGB in the shader (a UNORM target).
     pub overlay: [u32; 4],
 }
 

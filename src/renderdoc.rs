@@ -94,8 +94,9 @@ pub const API_MEMBERS: [&str; 27] = [
 
 /// The loaded library and its API table.
 pub struct RenderDoc {
-    // Kept loaded for the process's life: RenderDoc's hooks live in it.
-    _library: libloading::Library,
+    /// Never closed (ManuallyDrop): RenderDoc's hooks and its threads live
+    /// in the library for the rest of the process.
+    _library: std::mem::ManuallyDrop<libloading::Library>,
     api: &'static Api,
     pub version: (i32, i32, i32),
     pub library: String,
@@ -132,8 +133,9 @@ impl RenderDoc {
         // `Api` mirrors; it lives as long as the library, which we never unload.
         let api: &'static Api = unsafe { &*(table as *const Api) };
         let (mut major, mut minor, mut patch) = (0, 0, 0);
+        // SAFETY: writes three ints.
         unsafe { (api.get_api_version)(&mut major, &mut minor, &mut patch) };
-        Ok(RenderDoc { _library: lib, api, version: (major, minor, patch), library })
+        Ok(RenderDoc { _library: std::mem::ManuallyDrop::new(lib), api, version: (major, minor, patch), library })
     }
 
     /// Where captures go: RenderDoc appends `_frameN.rdc` (or
@@ -166,6 +168,7 @@ impl RenderDoc {
     pub fn end(&self, instance: &ash::Instance) -> Result<PathBuf> {
         // SAFETY: as in `start`.
         let ok = unsafe { (self.api.end_frame_capture)(device_pointer(instance), std::ptr::null_mut()) };
+        // SAFETY: takes no arguments.
         let n = unsafe { (self.api.get_num_captures)() };
         if ok != 1 || n == 0 {
             return Err(Error::Device(

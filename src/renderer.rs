@@ -360,6 +360,8 @@ pub struct FrameInFlight {
     pub index: u64,
     pub slot: usize,
     pub cb: avk::CommandBuffer,
+    /// The slot's tail command buffer, once `begin_tail` started it.
+    tail: Option<avk::CommandBuffer>,
     capturing: bool,
 }
 
@@ -802,7 +804,16 @@ impl Renderer {
         let cb = self.ring.begin(slot)?;
         self.profiler.get_mut().begin_frame(cb, slot);
         self.record(cb, slot);
-        Ok((FrameInFlight { index, slot, cb, capturing }, retired))
+        Ok((FrameInFlight { index, slot, cb, tail: None, capturing }, retired))
+    }
+
+    /// Starts `frame`'s tail: stages recorded from now on go into a second
+    /// batch, which alone waits on `submit_frame`'s semaphores (the viewer's
+    /// `display` and `present` wait for the swapchain image; the renderer's
+    /// stages, transfers included, do not).
+    pub fn begin_tail(&self, frame: &mut FrameInFlight) -> Result<()> {
+        frame.tail = Some(self.ring.begin_tail(frame.slot)?);
+        Ok(())
     }
 
     /// Records one more stage into `frame` after the renderer's own (the
@@ -814,18 +825,19 @@ impl Renderer {
         images: &[(&Image, Access)],
         body: impl FnOnce(&Gpu, avk::CommandBuffer),
     ) {
-        Recorder::new(&self.gpu, frame.cb, &mut self.profiler.borrow_mut()).pass(name, images, body);
+        let cb = frame.tail.unwrap_or(frame.cb);
+        Recorder::new(&self.gpu, cb, &mut self.profiler.borrow_mut()).pass(name, images, body);
     }
 
-    /// Submits `frame`, waiting on `waits` and signalling `signals`; ends
-    /// a RenderDoc capture begun with it.
+    /// Submits `frame`, waiting on `waits` and signalling `signals` (in its
+    /// tail's batch, if it has one); ends a RenderDoc capture begun with it.
     pub fn submit_frame(
         &mut self,
         frame: FrameInFlight,
         waits: &[(avk::Semaphore, avk::PipelineStageFlags)],
         signals: &[avk::Semaphore],
     ) -> Result<()> {
-        self.ring.submit_with(frame.slot, self.gpu.current_frame(), waits, signals)?;
+        self.ring.submit_with(frame.slot, self.gpu.current_frame(), frame.tail.is_some(), waits, signals)?;
         self.in_slot[frame.slot] = Some(frame.index);
         if frame.capturing {
             let rd = self.gpu.renderdoc.as_ref().expect("checked in begin_frame");

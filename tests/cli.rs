@@ -1,5 +1,7 @@
 //! The binary: outputs of `render`, and one clear sentence with a non-zero
 //! exit (never a panic) for every user error.
+mod common;
+use common::validation_flag;
 use std::process::Command;
 
 fn vplab(args: &[&str], dir: &std::path::Path) -> (i32, String, String) {
@@ -9,16 +11,6 @@ fn vplab(args: &[&str], dir: &std::path::Path) -> (i32, String, String) {
         String::from_utf8_lossy(&out.stdout).into_owned(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
-}
-
-fn validation_flag() -> Vec<&'static str> {
-    let installed =
-        ["/usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json"].iter().any(|p| std::path::Path::new(p).exists());
-    if installed {
-        vec!["--validation"]
-    } else {
-        vec![]
-    }
 }
 
 #[test]

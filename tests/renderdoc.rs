@@ -4,17 +4,9 @@
 //! every stage's debug label and the images' names. Only offscreen targets
 //! are read (replaying swapchain images crashes lavapipe). Where RenderDoc
 //! is not installed, each test checks the one-sentence refusal instead.
+mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-fn validation_flag() -> Vec<&'static str> {
-    let installed = Path::new("/usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json").exists();
-    if installed {
-        vec!["--validation"]
-    } else {
-        vec![]
-    }
-}
 
 fn renderdoc_installed() -> bool {
     let tool = Command::new("renderdoccmd").arg("version").output().is_ok_and(|o| o.status.success());
@@ -22,19 +14,7 @@ fn renderdoc_installed() -> bool {
 }
 
 fn vplab(args: &[&str], dir: &Path, xvfb: bool) -> (i32, String, String) {
-    let mut cmd = if xvfb {
-        let mut c = Command::new("xvfb-run");
-        c.args(["-a", "-s", "-screen 0 1280x1024x24", env!("CARGO_BIN_EXE_vplab")]);
-        c
-    } else {
-        Command::new(env!("CARGO_BIN_EXE_vplab"))
-    };
-    let out = cmd.args(args).args(validation_flag()).current_dir(dir).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    common::run_vplab(args, dir, xvfb)
 }
 
 /// Where RenderDoc is missing the run must fail saying so; true if it did.
@@ -42,6 +22,8 @@ fn refused_without_renderdoc(code: i32, stderr: &str) -> bool {
     if renderdoc_installed() {
         return false;
     }
+    // tools/test installs RenderDoc: there, its absence is a failure.
+    assert!(std::env::var_os("VPLAB_EXPECT_RENDERDOC").is_none(), "RenderDoc is not installed although tools/test installs it");
     assert_ne!(code, 0);
     assert!(stderr.lines().last().unwrap_or_default().contains("--renderdoc-capture needs RenderDoc"), "{stderr}");
     eprintln!("RenderDoc is not installed: checked the refusal only");
@@ -204,7 +186,7 @@ fn a_bench_captures_each_configuration_it_measures() {
 }
 
 #[test]
-fn the_viewer_captures_the_frame_after_its_key() {
+fn the_viewer_captures_the_next_frame_when_c_is_pressed() {
     let dir = tempfile::tempdir().unwrap();
     let args = [
         "view",

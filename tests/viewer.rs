@@ -2,29 +2,13 @@
 //! lavapipe, with the validation layer where it is installed. Keys are
 //! scripted with `--press FRAME:KEY` and go through the same table as the
 //! keyboard; `--resize` asks the X server for another window size.
+mod common;
+use common::run_vplab;
 use std::path::Path;
 use std::process::Command;
 
-fn validation_flag() -> Vec<&'static str> {
-    let installed = Path::new("/usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json").exists();
-    if installed {
-        vec!["--validation"]
-    } else {
-        vec![]
-    }
-}
-
-/// Runs `vplab ARGS` under `xvfb-run -a` in `dir`: (exit code, stdout, stderr).
 fn under_xvfb(args: &[&str], dir: &Path) -> (i32, String, String) {
-    let out = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1280x1024x24", env!("CARGO_BIN_EXE_vplab")])
-        .args(args)
-        .args(validation_flag())
-        .current_dir(dir)
-        .output()
-        .expect("xvfb-run is installed (apt-get install xvfb; tools/test installs it)");
-    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned());
-    (out.status.code().unwrap_or(-1), stdout, stderr)
+    run_vplab(args, dir, true)
 }
 
 fn assert_clean(code: i32, stdout: &str, stderr: &str) {
@@ -58,7 +42,11 @@ fn keys_switch_technique_pattern_vpls_split_vsync_and_show_every_buffer() {
     let mut press = vec!["1:p".to_string(), "9:f2".to_string()];
     press.extend((3..=17).map(|f| format!("{f}:b")));
     press.extend(
-        ["18:2", "19:m", "20:minus", "21:l", "22:left", "22:up", "23:v", "24:f2", "25:1", "26:x", "27:h"].map(String::from),
+        [
+            "18:2", "19:m", "20:minus", "21:plus", "22:P", "23:B", "24:B", "25:l", "26:left", "26:up", "27:v", "28:o", "29:f2",
+            "30:1", "31:x", "32:h",
+        ]
+        .map(String::from),
     );
     let press = press.join(",");
     let args = [
@@ -74,7 +62,7 @@ fn keys_switch_technique_pattern_vpls_split_vsync_and_show_every_buffer() {
         "--rsm-size",
         "128x96",
         "--frames",
-        "29",
+        "34",
         "--press",
         &press,
         "--out",
@@ -97,23 +85,30 @@ fn keys_switch_technique_pattern_vpls_split_vsync_and_show_every_buffer() {
         "renderer: rsm at 320x192, 64 VPLs, pattern 2x2, Direct split",
         "renderer: rsm at 320x192, 64 VPLs, pattern 2x2, Remap split",
         "renderer: rsm at 320x192, 32 VPLs, pattern 2x2, Remap split",
+        "renderer: rsm at 320x192, 64 VPLs, pattern 2x2, Remap split",
+        "renderer: rsm at 320x192, 64 VPLs, pattern 1x1, Remap split",
+        "showing indirect buffer (before upsample) (indirect.lowres)",
         "RSM layer 0 of 1",
         "(vsync off)",
         "renderer: direct at 320x192",
         "exposure ",
         "vplab view keys:",
     ] {
-        assert!(stdout.contains(line), "no '{line}' in:\n{stdout}");
+        assert!(stdout.contains(line), "no '{line}' in:\n{stdout}\nstderr:\n{stderr}");
     }
-    // Screenshots are what the window showed, with the live timings beside them.
-    for (n, stage) in [(1, "splat"), (2, "gather")] {
+    // The arrows turned the light: two different directions were printed.
+    let lights: Vec<&str> = stdout.lines().filter(|l| l.starts_with("light direction (")).collect();
+    assert!(lights.len() == 2 && lights[0] != lights[1], "{lights:?}");
+    // Screenshots are what the window showed, with the live timings beside
+    // them; O hid the overlay before the second.
+    for (n, stage, overlay) in [(1, "splat", true), (2, "gather", false)] {
         let png = image::open(dir.path().join(format!("v/screenshot-{n}.png"))).unwrap().to_rgb8();
         assert_eq!(png.dimensions(), (320, 192));
         assert!(png.pixels().filter(|p| p.0.iter().any(|&c| c > 16)).count() > 1000, "screenshot {n} is black");
-        // The timings overlay's text, white, in the top-left corner.
+        // The timings overlay's text, white, in the top-left corner (left of the box: background).
         let white =
-            (0..240).flat_map(|x| (0..40).map(move |y| (x, y))).filter(|&(x, y)| png.get_pixel(x, y).0.iter().all(|&c| c > 200));
-        assert!(white.count() > 20, "screenshot {n} has no overlay text");
+            (0..60).flat_map(|x| (0..40).map(move |y| (x, y))).filter(|&(x, y)| png.get_pixel(x, y).0.iter().all(|&c| c > 200));
+        assert_eq!(white.count() > 20, overlay, "screenshot {n}: is the overlay shown? expected {overlay}");
         let json: serde_json::Value =
             serde_json::from_slice(&std::fs::read(dir.path().join(format!("v/screenshot-{n}.timings.json"))).unwrap()).unwrap();
         let stages: Vec<&str> = json["stages"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();

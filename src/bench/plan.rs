@@ -109,6 +109,9 @@ impl Plan {
                 format!("{o} is a bench option: give it before --, and it applies to every configuration"),
             ));
         }
+        if args.gpu.renderdoc_out.is_some() && args.gpu.renderdoc_capture.is_none() {
+            return Err(Error::arg("--renderdoc-out", "captures nothing without --renderdoc-capture FRAME"));
+        }
         if let Some(f) = args.gpu.renderdoc_capture.filter(|&f| f >= plan.frames + plan.warmup) {
             return Err(Error::arg(
                 "--renderdoc-capture",

@@ -141,6 +141,16 @@ impl FlyCamera {
     }
 }
 
+/// The light's direction (or position) for the terminal.
+pub fn describe_light(light: &Light) -> String {
+    let v = |v: Vec3| format!("({:.3}, {:.3}, {:.3})", v.x, v.y, v.z);
+    match *light {
+        Light::Directional { direction, .. } => format!("direction {}", v(direction.normalize())),
+        Light::Spot { direction, .. } => format!("direction {}", v(direction.normalize())),
+        Light::Point { position, .. } => format!("position {}", v(position)),
+    }
+}
+
 /// The light turned by `yaw` about world up and tilted by `pitch`: a
 /// directional or spot light's direction turns; a point light moves about
 /// the scene's centre.
@@ -149,8 +159,11 @@ pub fn turn_light(light: &Light, bounds: &Aabb, yaw: f32, pitch: f32) -> Light {
         let d = Quat::from_rotation_y(yaw) * d;
         let axis = d.cross(Vec3::Y).normalize_or(Vec3::X);
         let tilted = Quat::from_axis_angle(axis, pitch) * d;
-        // Never straight up or down, where the light's frame degenerates.
-        if tilted.normalize().y.abs() > 0.995 {
+        // Never onto the pole (straight up or down), where the light's
+        // frame degenerates; moving off it, as from a spot pointing
+        // straight down, is always allowed.
+        let (before, after) = (d.normalize_or_zero().y.abs(), tilted.normalize_or_zero().y.abs());
+        if after > 0.9995 && after >= before {
             d
         } else {
             tilted
@@ -193,6 +206,18 @@ mod tests {
         assert!(moved.fly(&[KeyCode::KeyW], false, 0.1));
         assert!((moved.eye - cam.eye).normalize().distance(want) < 1e-5);
         assert!(!moved.fly(&[], false, 0.1));
+    }
+
+    #[test]
+    fn a_light_pointing_straight_down_can_be_tilted_but_not_onto_the_pole() {
+        let bounds = Aabb { min: Vec3::ZERO, max: Vec3::ONE };
+        let spot =
+            Light::Spot { position: Vec3::Y, direction: Vec3::NEG_Y, intensity: Vec3::ONE, inner_cone: 0.3, outer_cone: 0.5 };
+        let tilted = turn_light(&spot, &bounds, 0.0, 0.05);
+        let Light::Spot { direction, .. } = tilted else { panic!("kind changed") };
+        assert!((direction.normalize().y + 0.05f32.cos()).abs() < 1e-4, "{direction:?}");
+        // Tilting back would land on the pole: refused, the light stays.
+        assert_eq!(turn_light(&tilted, &bounds, 0.0, -0.05), tilted);
     }
 
     #[test]

@@ -46,7 +46,7 @@ const SUMMARY_WARMUP: usize = 2;
 
 /// What `run` reports when the window closes or `--frames` are done.
 pub struct ViewSummary {
-    pub frames: u32,
+    pub frames: u64,
     pub validation_errors: u32,
 }
 
@@ -69,7 +69,11 @@ pub fn run(args: &ViewArgs, validation: Validation) -> Result<ViewSummary> {
             ));
         }
     }
+    if render.gpu.renderdoc_out.is_some() && !args.renderdoc && render.gpu.renderdoc_capture.is_none() {
+        return Err(Error::arg("--renderdoc-out", "captures nothing without --renderdoc or --renderdoc-capture FRAME"));
+    }
     render.gpu.renderdoc_capture = None;
+    let capture_prefix = render.gpu.renderdoc_out.take().unwrap_or_else(|| render.out.join("view"));
     render.check()?;
     let script = args
         .press
@@ -90,6 +94,7 @@ pub fn run(args: &ViewArgs, validation: Validation) -> Result<ViewSummary> {
     let mut app = App {
         args: ViewArgs { render, ..args.clone() },
         capture_at: args.render.gpu.renderdoc_capture,
+        capture_prefix,
         validation,
         script,
         start: Some((scene, light, camera)),
@@ -107,6 +112,7 @@ pub fn run(args: &ViewArgs, validation: Validation) -> Result<ViewSummary> {
 struct App {
     args: ViewArgs,
     capture_at: Option<u32>,
+    capture_prefix: PathBuf,
     validation: Validation,
     script: Vec<(u32, Action)>,
     start: Option<(Scene, Light, crate::scene::Camera)>,
@@ -124,7 +130,8 @@ impl App {
 impl ApplicationHandler for App {
     fn resumed(&mut self, event_loop: &ActiveEventLoop) {
         let Some(start) = self.start.take() else { return };
-        match Viewer::new(event_loop, &self.args, self.validation, std::mem::take(&mut self.script), start, self.capture_at) {
+        let capture = (self.capture_at, self.capture_prefix.clone());
+        match Viewer::new(event_loop, &self.args, self.validation, std::mem::take(&mut self.script), start, capture) {
             Ok(v) => self.viewer = Some(v),
             Err(e) => self.fail(event_loop, e),
         }
@@ -197,6 +204,14 @@ impl ApplicationHandler for App {
     }
 }
 
+impl Drop for Viewer {
+    fn drop(&mut self) {
+        // On every way out (an error included) nothing may still use the
+        // swapchain, its semaphores or the images when they are destroyed.
+        let _ = self.gpu.wait_idle();
+    }
+}
+
 /// The renderer and what shows its buffers; rebuilt together.
 struct Scenery {
     display: DisplayPass,
@@ -231,8 +246,10 @@ struct Viewer {
     shift: bool,
     dragging: bool,
     cursor: Option<(f64, f64)>,
+    /// Frames presented so far: the next frame's index.
     next_index: u64,
-    presented: u32,
+    /// Set once `--frames` are presented: later redraws render nothing.
+    done: bool,
     frame_limit: Option<u32>,
     script: Vec<(u32, Action)>,
     resizes: Vec<(u32, (u32, u32))>,
@@ -247,6 +264,8 @@ struct Viewer {
     rebuild: bool,
     /// The frame index RenderDoc captures next.
     capture_at: Option<u64>,
+    /// Captures are PREFIX_frameN_capture.rdc (`--renderdoc-out`, else OUT/view).
+    capture_prefix: PathBuf,
     screenshot_next: bool,
     screenshots: u32,
     // Last: the surface and swapchain above are destroyed before the window.
@@ -260,7 +279,7 @@ impl Viewer {
         validation: Validation,
         script: Vec<(u32, Action)>,
         (scene, light, camera): (Scene, Light, crate::scene::Camera),
-        capture_at: Option<u32>,
+        (capture_at, capture_prefix): (Option<u32>, PathBuf),
     ) -> Result<Viewer> {
         let r = &args.render;
         let attributes =
@@ -315,7 +334,7 @@ impl Viewer {
             dragging: false,
             cursor: None,
             next_index: 0,
-            presented: 0,
+            done: false,
             frame_limit: r.frames,
             script,
             resizes: args.resize.clone(),
@@ -329,6 +348,7 @@ impl Viewer {
             swapchain_dirty: true,
             rebuild: true,
             capture_at: capture_at.map(u64::from),
+            capture_prefix,
             screenshot_next: false,
             screenshots: 0,
             window,
@@ -387,7 +407,17 @@ impl Viewer {
         }
         self.swapchain = Some(swapchain);
         self.swapchain_dirty = false;
+        self.reset_timings();
         Ok(true)
+    }
+
+    /// Timings are per setting and swapchain: frames of another technique
+    /// have other stages, and vsync on and off are not one distribution.
+    fn reset_timings(&mut self) {
+        self.recent.clear();
+        self.all.clear();
+        self.cpu_frame_ms.clear();
+        self.presents.clear();
     }
 
     /// Builds the renderer and display for the current options.
@@ -399,7 +429,11 @@ impl Viewer {
         let renderer = Renderer::new(&self.gpu, self.scene.clone(), self.light, self.fly.camera(), settings)?;
         let (w, h) = self.args.size;
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
-        let output = Image::new(&self.gpu, "display.output", ImageDesc::new_2d(vk::Format::R8G8B8A8_SRGB, w, h, usage))?;
+        // sRGB-encoded bytes either way: by the attachment, or by the shader
+        // when the swapchain is UNORM (the blit then copies the bytes).
+        let srgb = self.swapchain.as_ref().is_none_or(|s| s.srgb());
+        let format = if srgb { vk::Format::R8G8B8A8_SRGB } else { vk::Format::R8G8B8A8_UNORM };
+        let output = Image::new(&self.gpu, "display.output", ImageDesc::new_2d(format, w, h, usage))?;
         let viewable = renderer.viewable();
         let images: Vec<&Image> = viewable.iter().map(|b| b.image).collect();
         let display = DisplayPass::new(&self.gpu, &output, &images, &self.overlay.image)?;
@@ -418,11 +452,7 @@ impl Viewer {
         );
         self.scenery = Some(Scenery { display, output, renderer });
         self.rebuild = false;
-        // Timings are per setting: frames of another technique have other stages.
-        self.recent.clear();
-        self.all.clear();
-        self.cpu_frame_ms.clear();
-        self.presents.clear();
+        self.reset_timings();
         Ok(())
     }
 
@@ -479,6 +509,7 @@ impl Viewer {
                     _ => (0.0, -STEP),
                 };
                 self.light = controls::turn_light(&self.light, &self.scene.bounds, yaw, pitch);
+                println!("light {}", controls::describe_light(&self.light));
                 return Ok(());
             }
             Action::ToggleOverlay => {
@@ -512,12 +543,12 @@ impl Viewer {
             }
             Action::Quit => return Ok(()),
         }
-        if next.technique != Technique::Direct {
-            self.pattern = next.pattern;
-        }
         // Refused settings (more sub-buffers than VPLs) are said and not applied.
         match next.check() {
             Ok(()) => {
+                if next.technique != Technique::Direct {
+                    self.pattern = next.pattern;
+                }
                 self.args = next;
                 self.rebuild = true;
             }
@@ -529,8 +560,11 @@ impl Viewer {
     /// Renders and presents one frame; true when `--frames` are done.
     fn frame(&mut self) -> Result<bool> {
         // Scripted events are taken once, even if this frame is retried.
-        let presented = self.presented;
-        let (resizes, later): (Vec<_>, Vec<_>) = self.resizes.drain(..).partition(|(f, _)| *f <= presented);
+        if self.done {
+            return Ok(true);
+        }
+        let presented = self.next_index;
+        let (resizes, later): (Vec<_>, Vec<_>) = self.resizes.drain(..).partition(|(f, _)| *f as u64 <= presented);
         self.resizes = later;
         for (f, size) in &resizes {
             let got = self.window.request_inner_size(PhysicalSize::new(size.0, size.1));
@@ -549,7 +583,7 @@ impl Viewer {
         if self.rebuild || self.scenery.is_none() {
             self.build()?;
         }
-        let (actions, later): (Vec<_>, Vec<_>) = self.script.drain(..).partition(|(f, _)| *f <= presented);
+        let (actions, later): (Vec<_>, Vec<_>) = self.script.drain(..).partition(|(f, _)| *f as u64 <= presented);
         self.script = later;
         for (_, a) in actions {
             if a == Action::Quit {
@@ -569,11 +603,6 @@ impl Viewer {
         self.fly.fly(&self.held, self.shift, dt);
         let index = self.next_index;
         let slot = index as usize % FRAMES_IN_FLIGHT;
-        if self.capture_at == Some(index) {
-            self.capture_at = None;
-            let template = self.out.join(format!("view_frame{index}"));
-            self.scenery.as_mut().expect("built above").renderer.capture = Some(CaptureRequest { frame: index as u32, template });
-        }
         let s = self.scenery.as_mut().expect("built above");
         s.renderer.set_view(self.fly.camera(), self.light);
         // The slot's previous frame waited on its acquire semaphore: retire it first.
@@ -587,7 +616,16 @@ impl Viewer {
             return Ok(false);
         }
         let s = self.scenery.as_mut().expect("built above");
-        let (frame, _) = s.renderer.begin_frame(index)?;
+        // Asked for only now: a frame given up above (out of date) keeps the request.
+        if self.capture_at == Some(index) {
+            self.capture_at = None;
+            let mut template = self.capture_prefix.clone().into_os_string();
+            template.push(format!("_frame{index}"));
+            let template = PathBuf::from(template);
+            s.renderer.capture = Some(CaptureRequest { frame: index as u32, template });
+        }
+        let (mut frame, _) = s.renderer.begin_frame(index)?;
+        s.renderer.begin_tail(&mut frame)?;
         let viewable = s.renderer.viewable();
         let shown = &viewable[self.shown.min(viewable.len() - 1)];
         let bounds = &self.scene.bounds;
@@ -596,7 +634,12 @@ impl Viewer {
             bounds_max: bounds.max.extend(0.0).to_array(),
             mode: [shown.mode, 0, self.layer.min(shown.image.desc.layers - 1), 0],
             scale: [s.renderer.settings.exposure / std::f32::consts::PI, 0.0, 0.0, 0.0],
-            overlay: [self.overlay.text.used.0, self.overlay.text.used.1, self.show_overlay as u32, 0],
+            overlay: [
+                self.overlay.text.used.0,
+                self.overlay.text.used.1,
+                self.show_overlay as u32,
+                (s.output.desc.format == vk::Format::R8G8B8A8_UNORM) as u32,
+            ],
         };
         let overlay = &mut self.overlay;
         let shown_index = self.shown.min(viewable.len() - 1);
@@ -617,14 +660,13 @@ impl Viewer {
         s.renderer.submit_frame(
             frame,
             &[(self.acquired[slot].raw, vk::PipelineStageFlags::TRANSFER)],
-            &[swapchain.rendered[image_index as usize]],
+            &[swapchain.rendered[image_index as usize].raw],
         )?;
         let presented = swapchain.present(image_index)?;
         if status != SwapStatus::Ok || presented != SwapStatus::Ok {
             self.swapchain_dirty = true;
         }
         self.next_index += 1;
-        self.presented += 1;
         let now = Instant::now();
         if let Some(last) = self.presents.back() {
             self.cpu_frame_ms.push(now.duration_since(*last).as_secs_f64() * 1e3);
@@ -648,7 +690,8 @@ impl Viewer {
             self.last_print = now;
             self.report_live();
         }
-        Ok(self.frame_limit.is_some_and(|n| self.presented >= n))
+        self.done = self.frame_limit.is_some_and(|n| self.next_index >= n as u64);
+        Ok(self.done)
     }
 
     /// Auto exposure from the last frame (as `vplab render --exposure auto`).
@@ -760,14 +803,19 @@ impl Viewer {
     fn finish(mut self) -> Result<ViewSummary> {
         self.drain()?;
         let measured = &self.all[SUMMARY_WARMUP.min(self.all.len())..];
-        if !measured.is_empty() {
+        println!(
+            "view: {} frames in {:.1} s; last setting {}",
+            self.next_index,
+            self.started.elapsed().as_secs_f64(),
+            self.describe()
+        );
+        if measured.is_empty() {
+            println!("(fewer than {} frames since the last change of setting or swapchain: no timings)", SUMMARY_WARMUP + 1);
+        } else {
             let t = Timings::from_frames(measured, SUMMARY_WARMUP as u32);
             let cpu = Summary::of(&self.cpu_frame_ms[SUMMARY_WARMUP.min(self.cpu_frame_ms.len())..]);
             println!(
-                "view: {} frames in {:.1} s; last setting {}; median over {} frames (after {SUMMARY_WARMUP}): CPU frame {} ms, GPU frame {} ms",
-                self.presented,
-                self.started.elapsed().as_secs_f64(),
-                self.describe(),
+                "median over {} frames since the last change of setting or swapchain (after {SUMMARY_WARMUP}): CPU frame {} ms, GPU frame {} ms",
                 t.frames,
                 cpu.map_or("-".into(), |c| format!("{:.2}", c.median)),
                 t.frame_ms.map_or("-".into(), |f| format!("{:.2}", f.median)),
@@ -777,7 +825,7 @@ impl Viewer {
         self.scenery = None;
         self.swapchain = None;
         self.gpu.wait_idle()?;
-        Ok(ViewSummary { frames: self.presented, validation_errors: self.gpu.validation_errors() })
+        Ok(ViewSummary { frames: self.next_index, validation_errors: self.gpu.validation_errors() })
     }
 }
 

@@ -10,6 +10,10 @@ pub struct FrameRing {
     gpu: Arc<Gpu>,
     _pool: Owned<vk::CommandPool>,
     pub cbs: Vec<vk::CommandBuffer>,
+    /// A second command buffer per slot, submitted after the first as its
+    /// own batch: work that must wait on a semaphore (the viewer's present,
+    /// on the swapchain image's acquire) without holding up the frame.
+    tails: Vec<vk::CommandBuffer>,
     fences: Vec<Owned<vk::Fence>>,
     /// Which frame (Gpu frame counter) each slot last submitted, if any.
     in_flight: Vec<Option<u64>>,
@@ -29,8 +33,12 @@ impl FrameRing {
         let alloc = vk::CommandBufferAllocateInfo::default()
             .command_pool(pool.raw)
             .level(vk::CommandBufferLevel::PRIMARY)
-            .command_buffer_count(slots as u32);
-        let cbs = unsafe { gpu.device.allocate_command_buffers(&alloc) }?;
+            .command_buffer_count(2 * slots as u32);
+        let mut cbs = unsafe { gpu.device.allocate_command_buffers(&alloc) }?;
+        let tails = cbs.split_off(slots);
+        for (i, &cb) in tails.iter().enumerate() {
+            gpu.set_name(cb, &format!("{name}.tail_cb[{i}]"));
+        }
         let mut fences = Vec::new();
         for (i, &cb) in cbs.iter().enumerate() {
             gpu.set_name(cb, &format!("{name}.cb[{i}]"));
@@ -42,7 +50,7 @@ impl FrameRing {
                 destroy_fence,
             ));
         }
-        Ok(FrameRing { gpu: gpu.clone(), _pool: pool, cbs, fences, in_flight: vec![None; slots] })
+        Ok(FrameRing { gpu: gpu.clone(), _pool: pool, cbs, tails, fences, in_flight: vec![None; slots] })
     }
 
     pub fn slots(&self) -> usize {
@@ -75,30 +83,53 @@ impl FrameRing {
         Ok(cb)
     }
 
-    /// Ends and submits `slot`'s command buffer as frame `frame`.
-    pub fn submit(&mut self, slot: usize, frame: u64) -> Result<()> {
-        self.submit_with(slot, frame, &[], &[])
+    /// Begins `slot`'s tail command buffer (see `submit_with`).
+    pub fn begin_tail(&self, slot: usize) -> Result<vk::CommandBuffer> {
+        let cb = self.tails[slot];
+        // SAFETY: the slot's fence was waited for (`wait`), so the tail is not pending.
+        unsafe {
+            self.gpu.device.reset_command_buffer(cb, vk::CommandBufferResetFlags::empty())?;
+            self.gpu.device.begin_command_buffer(
+                cb,
+                &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+            )?;
+        }
+        Ok(cb)
     }
 
-    /// `submit`, waiting on semaphores (each at its stage) and signalling others.
+    /// Ends and submits `slot`'s command buffer as frame `frame`.
+    pub fn submit(&mut self, slot: usize, frame: u64) -> Result<()> {
+        self.submit_with(slot, frame, false, &[], &[])
+    }
+
+    /// `submit`; with `tail`, the tail command buffer follows as a second
+    /// batch that alone waits on `waits` (each at its stage) and signals
+    /// `signals` (without a tail the one batch does).
     pub fn submit_with(
         &mut self,
         slot: usize,
         frame: u64,
+        tail: bool,
         waits: &[(vk::Semaphore, vk::PipelineStageFlags)],
         signals: &[vk::Semaphore],
     ) -> Result<()> {
-        let cb = self.cbs[slot];
         let (wait_semaphores, wait_stages): (Vec<_>, Vec<_>) = waits.iter().copied().unzip();
+        let (main, second) = ([self.cbs[slot]], [self.tails[slot]]);
+        // SAFETY: both command buffers were begun on this slot and recorded;
+        // the semaphores and the fence are live and unsignalled.
         unsafe {
-            self.gpu.device.end_command_buffer(cb)?;
-            let cbs = [cb];
-            let submit = vk::SubmitInfo::default()
-                .command_buffers(&cbs)
+            self.gpu.device.end_command_buffer(main[0])?;
+            if tail {
+                self.gpu.device.end_command_buffer(second[0])?;
+            }
+            let last = if tail { &second } else { &main };
+            let waited = vk::SubmitInfo::default()
+                .command_buffers(last)
                 .wait_semaphores(&wait_semaphores)
                 .wait_dst_stage_mask(&wait_stages)
                 .signal_semaphores(signals);
-            self.gpu.device.queue_submit(self.gpu.queue, &[submit], self.fences[slot].raw)?;
+            let batches = if tail { vec![vk::SubmitInfo::default().command_buffers(&main), waited] } else { vec![waited] };
+            self.gpu.device.queue_submit(self.gpu.queue, &batches, self.fences[slot].raw)?;
         }
         self.in_flight[slot] = Some(frame);
         Ok(())

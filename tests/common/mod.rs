@@ -10,6 +10,38 @@ use vplab::vk::Validation;
 /// Where Debian's vulkan-validationlayers installs the layer.
 pub const VALIDATION_MANIFEST: &str = "/usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json";
 
+/// `--validation` where the layer is installed (binary runs fail on its errors).
+pub fn validation_flag() -> Vec<&'static str> {
+    if std::path::Path::new(VALIDATION_MANIFEST).exists() {
+        vec!["--validation"]
+    } else {
+        vec![]
+    }
+}
+
+/// Runs `vplab ARGS` (with `validation_flag`) in `dir`, under `xvfb-run -a`
+/// when `xvfb` (the viewer's window): (exit code, stdout, stderr).
+pub fn run_vplab(args: &[&str], dir: &std::path::Path, xvfb: bool) -> (i32, String, String) {
+    let mut cmd = if xvfb {
+        let mut c = std::process::Command::new("xvfb-run");
+        c.args(["-a", "-s", "-screen 0 1280x1024x24", env!("CARGO_BIN_EXE_vplab")]);
+        c
+    } else {
+        std::process::Command::new(env!("CARGO_BIN_EXE_vplab"))
+    };
+    let out = cmd
+        .args(args)
+        .args(validation_flag())
+        .current_dir(dir)
+        .output()
+        .expect("vplab runs (under xvfb-run: apt-get install xvfb xauth; tools/test installs them)");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
 pub fn shared_scene(rel: &str) -> String {
     format!("{}/../shared/scenes/{rel}", env!("CARGO_MANIFEST_DIR"))
 }
