@@ -183,6 +183,15 @@ fn a_bench_captures_each_configuration_it_measures() {
     for stage in ["rsm", "split", "gather", "merge", "discontinuity", "blur", "upsample", "composite"] {
         assert!(labels.iter().any(|l| l == stage), "no {stage} in {labels:?}");
     }
+    // Its times were taken under RenderDoc: the report says so, and the
+    // folder cannot be resumed without it (rows would mix).
+    let report = std::fs::read_to_string(dir.path().join("b/report.md")).unwrap();
+    assert!(report.contains("RenderDoc was loaded"), "{report}");
+    // The same bench without its last four arguments (--renderdoc-capture 1 --out b), into b.
+    let without: Vec<&str> = args[..args.len() - 4].iter().copied().chain(["--out", "b"]).collect();
+    let (code, _, stderr) = vplab(&without, dir.path(), false);
+    assert_ne!(code, 0);
+    assert!(stderr.contains("renderdoc true there, false here"), "{stderr}");
 }
 
 #[test]

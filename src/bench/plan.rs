@@ -55,6 +55,10 @@ pub struct Plan {
     /// Whether the validation layer runs (it slows every stage).
     #[serde(default)]
     pub validation: bool,
+    /// Whether RenderDoc is loaded (`--renderdoc-capture`: its hooks slow
+    /// every call, so its rows are not comparable with others).
+    #[serde(default)]
+    pub renderdoc: bool,
     pub size: (u32, u32),
     pub indirect_size: (u32, u32),
     pub rsm_size: (u32, u32),
@@ -90,6 +94,7 @@ impl Plan {
             scene: args.scene.clone(),
             scene_hash: scene_hash(&args.scene)?,
             validation: args.gpu.validation,
+            renderdoc: args.gpu.renderdoc_capture.is_some(),
             size: args.size.unwrap_or(size),
             indirect_size: args.indirect_size.unwrap_or(indirect_size),
             rsm_size: args.rsm_size.unwrap_or(rsm_size),

@@ -124,6 +124,9 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
         d.vulkan_version,
         if d.validation { ", validation on" } else { "" }
     );
+    if plan.renderdoc {
+        let _ = writeln!(s, "- RenderDoc was loaded (`--renderdoc-capture`): its hooks add CPU overhead to every call, so these times are not representative.");
+    }
     let _ = writeln!(
         s,
         "- Sizes: screen {}x{}, indirect buffer {}x{}, RSM {}x{}. Every configuration: {} measured frames after {} warm-up; times are medians (min–max in results.csv) of GPU timestamps.",
