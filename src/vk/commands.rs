@@ -71,22 +71,18 @@ impl FrameRing {
         Ok(Some(frame))
     }
 
+    /// Begins `slot`'s command buffer.
     pub fn begin(&self, slot: usize) -> Result<vk::CommandBuffer> {
-        let cb = self.cbs[slot];
-        unsafe {
-            self.gpu.device.reset_command_buffer(cb, vk::CommandBufferResetFlags::empty())?;
-            self.gpu.device.begin_command_buffer(
-                cb,
-                &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
-            )?;
-        }
-        Ok(cb)
+        self.reset_and_begin(self.cbs[slot])
     }
 
     /// Begins `slot`'s tail command buffer (see `submit_with`).
     pub fn begin_tail(&self, slot: usize) -> Result<vk::CommandBuffer> {
-        let cb = self.tails[slot];
-        // SAFETY: the slot's fence was waited for (`wait`), so the tail is not pending.
+        self.reset_and_begin(self.tails[slot])
+    }
+
+    fn reset_and_begin(&self, cb: vk::CommandBuffer) -> Result<vk::CommandBuffer> {
+        // SAFETY: callers wait for the slot's fence first (`wait`), so `cb` is not pending.
         unsafe {
             self.gpu.device.reset_command_buffer(cb, vk::CommandBufferResetFlags::empty())?;
             self.gpu.device.begin_command_buffer(
