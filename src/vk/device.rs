@@ -199,6 +199,10 @@ impl Gpu {
             vk::Result::ERROR_INCOMPATIBLE_DRIVER | vk::Result::ERROR_INITIALIZATION_FAILED => {
                 Error::NoVulkan(format!("vkCreateInstance: {e}"))
             }
+            vk::Result::ERROR_EXTENSION_NOT_PRESENT if !options.surface_extensions.is_empty() => Error::Device(
+                "the Vulkan loader offers no window-surface extensions for this display (VK_KHR_surface and its platform's)"
+                    .into(),
+            ),
             e => Error::Vk(e),
         })?;
         let debug_instance = ash::ext::debug_utils::Instance::new(&entry, &instance);
