@@ -1,9 +1,11 @@
 //! `vplab view`: the frame of `Renderer`, live in a window. Each frame the
-//! renderer records its stages, then two more: `display` shows the chosen
-//! buffer in the offscreen `display.output`, and `present` copies that into
-//! the acquired swapchain image. Frames in flight share the renderer's
-//! ring: slot k's fence is waited for before slot k's acquire semaphore is
-//! reused; each swapchain image has its own render-finished semaphore.
+//! renderer records its stages, then, in a second batch that alone waits
+//! for the swapchain image, two more: `display` shows the chosen buffer
+//! (and the timings overlay) in the offscreen `display.output`, and
+//! `present` blits that into the acquired image. Frames in flight share the
+//! renderer's ring: slot k's fence is waited for before slot k's acquire
+//! semaphore is reused; each swapchain image has its own render-finished
+//! semaphore.
 //! A setting that changes images (technique, pattern, VPLs, split, the
 //! window's size) rebuilds the renderer once the device is idle.
 pub mod controls;
