@@ -120,6 +120,27 @@ pub struct GpuArgs {
     pub renderdoc_out: Option<PathBuf>,
 }
 
+impl GpuArgs {
+    /// Checks the capture options against a run that renders `rendered`
+    /// frames (None: until closed), said as `said(rendered)`; `loaded`
+    /// when RenderDoc is loaded anyway (the viewer's --renderdoc).
+    pub fn check_capture(&self, rendered: Option<u32>, said: impl FnOnce(u32) -> String, loaded: bool) -> Result<()> {
+        if self.renderdoc_out.is_some() && self.renderdoc_capture.is_none() && !loaded {
+            return Err(Error::arg(
+                "--renderdoc-out",
+                "captures nothing without --renderdoc-capture FRAME (or, in the viewer, --renderdoc)",
+            ));
+        }
+        match (self.renderdoc_capture, rendered) {
+            (Some(f), Some(n)) if f >= n => Err(Error::arg(
+                "--renderdoc-capture",
+                format!("frame {f} is not rendered: frames are counted from 0 and {}", said(n)),
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
 #[derive(Args, Debug, Clone)]
 pub struct RenderArgs {
     /// cornell, corner, or a .gltf/.glb path.
@@ -259,18 +280,7 @@ impl RenderArgs {
     /// Checks what clap cannot: the technique is one that exists.
     pub fn check(&self) -> Result<()> {
         let (frames, warmup) = self.frames_and_warmup();
-        if self.gpu.renderdoc_out.is_some() && self.gpu.renderdoc_capture.is_none() {
-            return Err(Error::arg("--renderdoc-out", "captures nothing without --renderdoc-capture FRAME"));
-        }
-        if let Some(f) = self.gpu.renderdoc_capture.filter(|&f| f >= frames + warmup) {
-            return Err(Error::arg(
-                "--renderdoc-capture",
-                format!(
-                    "frame {f} is not rendered: frames are counted from 0 and {} are rendered ({warmup} warm-up + {frames})",
-                    frames + warmup
-                ),
-            ));
-        }
+        self.gpu.check_capture(Some(frames + warmup), |n| format!("{n} are rendered ({warmup} warm-up + {frames})"), false)?;
         if !(-1.0..=1.0).contains(&self.upsample_normal_cos) {
             return Err(Error::arg("--upsample-normal-cos", format!("{} is not a cosine in [-1, 1]", self.upsample_normal_cos)));
         }

@@ -106,13 +106,17 @@ pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_
 /// The device `gpu` asks for, with validation as `--validation` says, else
 /// as `validation`.
 pub fn open_gpu(gpu: &crate::cli::GpuArgs, validation: Validation) -> Result<std::sync::Arc<Gpu>> {
-    let validation = if gpu.validation { Validation::Required } else { validation };
-    Gpu::new(&GpuOptions {
-        validation,
+    Gpu::new(&gpu_options(gpu, validation))
+}
+
+/// `open_gpu`'s options (the viewer adds its surface extensions).
+pub fn gpu_options(gpu: &crate::cli::GpuArgs, validation: Validation) -> GpuOptions {
+    GpuOptions {
+        validation: if gpu.validation { Validation::Required } else { validation },
         device: gpu.device.clone(),
         renderdoc: gpu.renderdoc_capture.is_some(),
         ..Default::default()
-    })
+    }
 }
 
 /// One line naming the device, its driver and whether validation is on.

@@ -114,20 +114,9 @@ impl Plan {
                 format!("{o} is a bench option: give it before --, and it applies to every configuration"),
             ));
         }
-        if args.gpu.renderdoc_out.is_some() && args.gpu.renderdoc_capture.is_none() {
-            return Err(Error::arg("--renderdoc-out", "captures nothing without --renderdoc-capture FRAME"));
-        }
-        if let Some(f) = args.gpu.renderdoc_capture.filter(|&f| f >= plan.frames + plan.warmup) {
-            return Err(Error::arg(
-                "--renderdoc-capture",
-                format!(
-                    "frame {f} is not rendered: frames are counted from 0 and each configuration renders {} ({} warm-up + {})",
-                    plan.frames + plan.warmup,
-                    plan.warmup,
-                    plan.frames
-                ),
-            ));
-        }
+        let (frames, warmup) = (plan.frames, plan.warmup);
+        let said = |n| format!("each configuration renders {n} ({warmup} warm-up + {frames})");
+        args.gpu.check_capture(Some(frames + warmup), said, false)?;
         plan.reference_args()?.check()?;
         for c in plan.configs() {
             // Every configuration must be one `render` accepts (e.g. enough

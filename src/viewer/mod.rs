@@ -16,14 +16,12 @@ use crate::gpu_types::DisplayPush;
 use crate::interleave::SplitMethod;
 use crate::output::{write_json, write_png};
 use crate::passes::display::DisplayPass;
-use crate::render::{describe_device, prepare_scene, settings_from};
+use crate::render::{describe_device, gpu_options, prepare_scene, settings_from};
 use crate::renderdoc::CaptureRequest;
 use crate::renderer::{Renderer, FRAMES_IN_FLIGHT};
 use crate::scene::{Light, Scene};
 use crate::timings::{Summary, Timings};
-use crate::vk::{
-    semaphore, Access, Gpu, GpuOptions, Image, ImageDesc, Owned, StageSample, Surface, SwapStatus, Swapchain, Validation,
-};
+use crate::vk::{semaphore, Access, Gpu, Image, ImageDesc, Owned, StageSample, Surface, SwapStatus, Swapchain, Validation};
 use crate::{Error, Result};
 use ash::vk;
 use controls::{Action, FlyCamera};
@@ -62,18 +60,9 @@ pub fn run(args: &ViewArgs, validation: Validation) -> Result<ViewSummary> {
         return Err(Error::arg("--warmup", "vplab view has no warm-up frames (its live timings are medians of the last frames)"));
     }
     let mut render = args.render.clone();
-    // The viewer captures by frame index with no warm-up: checked here, not by `render`'s rules.
-    if let (Some(f), Some(n)) = (render.gpu.renderdoc_capture, render.frames) {
-        if f >= n {
-            return Err(Error::arg(
-                "--renderdoc-capture",
-                format!("frame {f} is not rendered: frames are counted from 0 and --frames {n} are rendered"),
-            ));
-        }
-    }
-    if render.gpu.renderdoc_out.is_some() && !args.renderdoc && render.gpu.renderdoc_capture.is_none() {
-        return Err(Error::arg("--renderdoc-out", "captures nothing without --renderdoc or --renderdoc-capture FRAME"));
-    }
+    // The viewer has no warm-up, and runs until closed without --frames:
+    // its capture frame is checked here, then left out of `render`'s check.
+    render.gpu.check_capture(render.frames, |n| format!("--frames {n} are rendered"), args.renderdoc)?;
     render.gpu.renderdoc_capture = None;
     let capture_prefix = render.gpu.renderdoc_out.take().unwrap_or_else(|| render.out.join("view"));
     render.check()?;
@@ -290,13 +279,10 @@ impl Viewer {
             Arc::new(event_loop.create_window(attributes).map_err(|e| Error::Device(format!("cannot open a window: {e}")))?);
         let display = event_loop.display_handle().map_err(|e| Error::Device(format!("no display handle: {e}")))?.as_raw();
         let surface_extensions = ash_window::enumerate_required_extensions(display)?;
-        let validation = if r.gpu.validation { Validation::Required } else { validation };
-        let gpu = Gpu::new(&GpuOptions {
-            validation,
-            device: r.gpu.device.clone(),
-            surface_extensions,
-            renderdoc: args.renderdoc || capture_at.is_some(),
-        })?;
+        let mut options = gpu_options(&r.gpu, validation);
+        options.surface_extensions = surface_extensions;
+        options.renderdoc = args.renderdoc || capture_at.is_some();
+        let gpu = Gpu::new(&options)?;
         println!("{}", describe_device(&gpu.info));
         if let Some(rd) = &gpu.renderdoc {
             let (a, b, c) = rd.version;
