@@ -2,9 +2,11 @@
 // `upsample` of the RSM gather and the exhaustive sum (common/upsample.glsl).
 #define USE_RSM_OFFSETS
 #include "vpl.glsl"
-
-vec3 upsample_recompute(vec3 x, vec3 n) {
-    return uint(frame.gather.w + 0.5) == ESTIMATOR_EXHAUSTIVE ? rsm_exhaustive(x, n) : rsm_gather(x, n);
-}
-
 #include "upsample.glsl"
+
+// The exhaustive sum over this dispatch's band of RSM rows (UpsamplePush),
+// or the whole gather (one band).
+vec3 upsample_recompute(vec3 x, vec3 n) {
+    if (uint(frame.gather.w + 0.5) == ESTIMATOR_EXHAUSTIVE) return rsm_sum_rows(x, n, push.layer, push.row_begin, push.row_end);
+    return rsm_gather(x, n);
+}

@@ -2,9 +2,8 @@
 // `upsample` of SII (common/upsample.glsl): pixels with no valid neighbour
 // sum every selected VPL, as the splats would have.
 #include "sii.glsl"
+#include "upsample.glsl"
 
 vec3 upsample_recompute(vec3 x, vec3 n) {
     return sii_sum(x, n);
 }
-
-#include "upsample.glsl"

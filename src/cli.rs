@@ -1,6 +1,6 @@
 //! The command line (SPEC §1). Every flag lists its default in --help.
 use crate::interleave::{InterleaveStages, SplitMethod, SubsetWeights, VplAssign};
-use crate::passes::gather::GatherWeights;
+use crate::passes::gather::{GatherWeights, OffsetFormat};
 use crate::passes::splat::{SplatCoverage, SplatDraws};
 use crate::passes::vpl_select::{PositionFormat, VplDiscArea, VplSampling};
 use crate::passes::Precision;
@@ -157,9 +157,9 @@ pub struct RenderArgs {
     /// RSM gather weights: consistent (2π r_max² ξ1 / N, SPEC §4) or the paper's ξ1².
     #[arg(long, value_enum, default_value = "consistent")]
     pub rsm_weights: GatherWeights,
-    /// Precision of the stored gather offsets (1D texture R16G16_SFLOAT or R32G32_SFLOAT).
-    #[arg(long, value_enum, default_value = "f16")]
-    pub rsm_offsets: Precision,
+    /// Precision of the stored gather offsets, a 1D texture (auto: R16G16_SFLOAT where rounding moves no sample by more than half a texel, else R32G32_SFLOAT; f16 beyond that is refused).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub rsm_offsets: OffsetFormat,
     /// Precision of the RSM's flux image (RGBA16F or RGBA32F).
     #[arg(long, value_enum, default_value = "f16")]
     pub rsm_flux: Precision,
@@ -256,6 +256,9 @@ pub struct RenderArgs {
     /// Shadow lookup offset along the surface normal, in shadow-map texels.
     #[arg(long, default_value_t = 1.5, value_parser = parse_nonneg_f32)]
     pub shadow_normal_offset: f32,
+    /// Most VPL kernel evaluations one dispatch of the exhaustive sum (and of its upsample's recomputation) may do: lower it for GPUs with short watchdogs.
+    #[arg(long, default_value_t = 1 << 30, value_parser = clap::value_parser!(u64).range(1..))]
+    pub dispatch_evaluations: u64,
     #[command(flatten)]
     pub gpu: GpuArgs,
 }

@@ -59,12 +59,18 @@ pub struct ExhaustivePush {
     pub accumulate: u32,
 }
 
-/// `UpsamplePush` of shaders/upsample.comp: the frame slot whose counter of
-/// recomputed pixels it increments.
+/// `UpsamplePush` of shaders/common/upsample.glsl: the frame slot whose
+/// counter of recomputed pixels it increments, and the dispatch's band of
+/// RSM rows (the exhaustive recomputation is split like the exhaustive pass).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct UpsamplePush {
     pub slot: u32,
+    pub layer: u32,
+    pub row_begin: u32,
+    pub row_end: u32,
+    pub band: u32,
+    pub _pad: [u32; 3],
 }
 
 /// `HierarchyPush` of shaders/vpl_hierarchy.comp: the RSM atlas (width,

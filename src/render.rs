@@ -210,6 +210,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep
         "shadow_size": if settings.technique.uses_rsm() { serde_json::Value::Null } else { json!(settings.shadow_size) },
         "shadow_map": if settings.technique.uses_rsm() { format!("rsm.depth, {}x{}", settings.rsm_width, settings.rsm_height) } else { format!("shadow.map, {0}x{0}", settings.shadow_size) },
         "shadow_normal_offset_texels": settings.shadow_normal_offset,
+        "dispatch_evaluations": settings.dispatch_evaluations,
         "shadow_depth_bias": { "constant": crate::passes::shadow::SHADOW_DEPTH_BIAS.0, "slope": crate::passes::shadow::SHADOW_DEPTH_BIAS.1 },
         "shadow_pcf": "3x3 bilinear comparisons",
         "direct_min_distance": settings.direct_min_distance * diagonal,
@@ -218,7 +219,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep
             "position": format!("{POSITION_FORMAT:?}"), "normal": format!("{NORMAL_FORMAT:?}"), "albedo": format!("{ALBEDO_FORMAT:?}"),
             "depth": format!("{DEPTH_FORMAT:?}"), "irradiance": format!("{IRRADIANCE_FORMAT:?}"), "final": format!("{FINAL_FORMAT:?}"),
             "rsm_position": format!("{RSM_POSITION_FORMAT:?}"), "rsm_normal": format!("{RSM_NORMAL_FORMAT:?}"),
-            "rsm_flux": format!("{:?}", settings.flux_precision.rgba()), "rsm_offsets": format!("{:?}", settings.offsets_precision.rg()),
+            "rsm_flux": format!("{:?}", settings.flux_precision.rgba()), "rsm_offsets": settings.offsets_format,
         },
     });
     let mut renderer = Renderer::new(gpu, scene, light, camera, settings)?;
@@ -246,16 +247,22 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep
             "upsample": "bilinear over the 4 nearest indirect samples on the same surface; recompute where none",
             "upsample_normal_cos": settings.upsample_normal_cos,
             "upsample_plane_tolerance_fraction_of_camera_distance": settings.upsample_plane_tolerance,
+            "upsample_dispatches": renderer.upsample_dispatches(),
         });
         let technique_keys = if settings.technique == Technique::Rsm {
             json!({
                 "gather_samples": settings.vpls,
                 "gather_radius_fraction_of_rsm_diagonal": settings.rsm_radius,
-                "gather_radius_texels": settings.rsm_radius_texels(),
+                "gather_radius": settings.gather_radius(crate::view::shadow_layers(&light)),
+                "gather_radius_unit": if crate::view::shadow_layers(&light) > 1 { "radians of the cap around the receiver's direction from the light (cube RSM; rsm_radius × π)" } else { "RSM texels (rsm_radius × the RSM's diagonal)" },
+                "gather_samples_evaluated_per_pixel": settings.vpls,
+                "gather_sampling": "every sample lands on a texel: the disc is truncated to the map along each direction (folded back in where the centre lies on an edge), or, for a cube RSM, a cap of directions over all six faces; pdf renormalised (shaders/common/vpl.glsl)",
                 "gather_weights": settings.gather_weights,
-                "gather_offsets": settings.offsets_precision,
+                "gather_offsets": settings.offsets_format,
+                "gather_offsets_format": renderer.offsets_format().map(|f| format!("{f:?}")),
+                "gather_offsets_f16_error_texels": crate::passes::gather::half_offset_error_texels(settings.gather_radius(crate::view::shadow_layers(&light)), crate::view::shadow_layers(&light), (settings.rsm_width, settings.rsm_height)),
                 "gather_seed": settings.seed,
-                "gather_disc_centre": "the receiver's projection into the RSM, clamped to the map; the map's centre behind a spot",
+                "gather_disc_centre": "one layer: the receiver's projection into the RSM, clamped to the map (the map's centre behind a spot); cube RSM: the receiver's direction from the light",
             })
         } else if settings.technique == Technique::Sii {
             json!({
@@ -342,7 +349,7 @@ pub fn settings_from(args: &RenderArgs) -> Settings {
         vpls: args.vpls,
         rsm_radius: args.rsm_radius,
         gather_weights: args.rsm_weights,
-        offsets_precision: args.rsm_offsets,
+        offsets_format: args.rsm_offsets,
         flux_precision: args.rsm_flux,
         seed: args.seed,
         vpl_disc_scale: args.vpl_disc_scale,
@@ -364,6 +371,7 @@ pub fn settings_from(args: &RenderArgs) -> Settings {
         blur_sigma: args.blur_sigma,
         exposure: if let Exposure::Fixed(e) = args.exposure { e } else { 1.0 },
         shadow_normal_offset: args.shadow_normal_offset,
+        dispatch_evaluations: args.dispatch_evaluations,
         ..Settings::default()
     }
 }

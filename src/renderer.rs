@@ -7,7 +7,7 @@ use crate::gpu_types::{FrameUniforms, ESTIMATOR_EXHAUSTIVE, ESTIMATOR_GATHER, LI
 use crate::interleave::{self, Assignment, InterleaveStages, Layout, LightingDraw, SplitMethod, SubsetWeights, VplAssign};
 use crate::passes::blur::{self, BlurPass};
 use crate::passes::exhaustive::ExhaustivePass;
-use crate::passes::gather::{self, GatherWeights};
+use crate::passes::gather::{self, GatherWeights, OffsetFormat};
 use crate::passes::rsm::{RsmImages, RsmPass};
 use crate::passes::splat::{SplatCoverage, SplatDraws, SplatPass};
 use crate::passes::split::Rearrange;
@@ -58,7 +58,7 @@ pub struct Settings {
     /// covers the whole map from any texel).
     pub rsm_radius: f32,
     pub gather_weights: GatherWeights,
-    pub offsets_precision: Precision,
+    pub offsets_format: OffsetFormat,
     pub flux_precision: Precision,
     pub seed: u64,
     /// k of the regularised VPL kernel Φ cos cos / (π d² + k·A_patch).
@@ -105,6 +105,9 @@ pub struct Settings {
     pub exposure: f32,
     /// Shadow lookup offset along the normal, in shadow-map texels.
     pub shadow_normal_offset: f32,
+    /// Most kernel evaluations per dispatch of the exhaustive sum and its
+    /// upsample's recomputation (bands of RSM rows, against GPU watchdogs).
+    pub dispatch_evaluations: u64,
     /// Nearest light distance the direct term's 1/d² sees, as a fraction of
     /// the scene's bounding-box diagonal.
     pub direct_min_distance: f32,
@@ -124,7 +127,7 @@ impl Default for Settings {
             vpls: 256,
             rsm_radius: 1.0,
             gather_weights: GatherWeights::Consistent,
-            offsets_precision: Precision::F16,
+            offsets_format: OffsetFormat::Auto,
             flux_precision: Precision::F16,
             seed: 1,
             vpl_disc_scale: 2.0,
@@ -146,6 +149,7 @@ impl Default for Settings {
             blur_sigma: 0.5,
             exposure: 1.0,
             shadow_normal_offset: 1.5,
+            dispatch_evaluations: 1 << 30,
             direct_min_distance: 1e-4,
         }
     }
@@ -202,6 +206,18 @@ impl Settings {
     /// r_max in RSM texels.
     pub fn rsm_radius_texels(&self) -> f32 {
         self.rsm_radius * (self.rsm_width as f32).hypot(self.rsm_height as f32)
+    }
+
+    /// The gather's radius in its map's own measure (shaders/common/vpl.glsl):
+    /// r_max in texels for a one-layer RSM, the cap's half-angle α_max in
+    /// radians for a cube RSM of `layers` faces (`rsm_radius` × π, at most π:
+    /// 1 reaches every direction, as the diagonal reaches every texel).
+    pub fn gather_radius(&self, layers: u32) -> f32 {
+        if layers > 1 {
+            self.rsm_radius.min(1.0) * std::f32::consts::PI
+        } else {
+            self.rsm_radius_texels()
+        }
     }
 }
 
@@ -415,7 +431,7 @@ pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Setting
         params: [s.exposure, diagonal, 0.0, 0.0],
         sizes: [s.width, s.height, map_w, map_h],
         rsm: [frustum.texel_measure, strength * frustum.texel_measure, s.vpl_disc_scale, min_distance * min_distance],
-        gather: [s.vpls as f32, s.rsm_radius_texels(), weights, estimator],
+        gather: [s.vpls as f32, s.gather_radius(frustum.view_proj.len() as u32), weights, estimator],
         upsample: [s.upsample_normal_cos, s.upsample_plane_tolerance, 0.0, 0.0],
         indirect_sizes: [s.indirect_width, s.indirect_height, s.rsm_width, s.rsm_height],
         splat: [
@@ -1078,6 +1094,17 @@ impl Renderer {
     }
 
     /// Whether SII's VPL positions are half floats (false for other techniques).
+    /// Dispatches of the upsample per frame (bands of the exhaustive
+    /// recomputation; None without an upsample).
+    pub fn upsample_dispatches(&self) -> Option<usize> {
+        self.indirect_passes.as_ref().map(|i| i.upsample.dispatches())
+    }
+
+    /// The format of the gather's offsets (None without them).
+    pub fn offsets_format(&self) -> Option<avk::Format> {
+        self.indirect_passes.as_ref().and_then(|i| i.offsets.as_ref()).map(|o| o.desc.format)
+    }
+
     pub fn vpl_half_positions(&self) -> bool {
         matches!(&self.indirect_passes, Some(Indirect { estimator: Estimator::Splat(sii), .. }) if sii.select.half_positions())
     }
@@ -1160,9 +1187,10 @@ impl Indirect {
         let disc = matches!(s.technique, Technique::Rsm | Technique::Exhaustive).then(|| gather::disc_offsets(s.vpls, s.seed));
         let (points, measures): (Vec<[f32; 2]>, Vec<f32>) = match &disc {
             Some(d) => d.iter().map(|o| ([0.5 * (o[0] + 1.0), 0.5 * (o[1] + 1.0)], 1.0)).unzip(),
-            None => {
-                vpl_select::grid_points(s.vpls, (s.rsm_width, s.rsm_height * layers)).iter().map(|p| ([p[0], p[1]], p[2])).unzip()
-            }
+            None => vpl_select::grid_points(s.vpls, (s.rsm_width, s.rsm_height * layers), None)
+                .iter()
+                .map(|p| ([p[0], p[1]], p[2]))
+                .unzip(),
         };
         let assignment = if s.interleaved() {
             interleave::assign(s.pattern, s.vpl_assign, s.seed, &points, &measures)?
@@ -1172,7 +1200,8 @@ impl Indirect {
         let offsets = match &disc {
             Some(d) => {
                 let ordered: Vec<[f32; 2]> = assignment.order.iter().map(|&v| d[v as usize]).collect();
-                Some(gather::upload_offsets(gpu, &ordered, s.offsets_precision)?)
+                let half_error = gather::half_offset_error_texels(s.gather_radius(layers), layers, (s.rsm_width, s.rsm_height));
+                Some(gather::upload_offsets(gpu, &ordered, s.offsets_format.precision_for(half_error)?)?)
             }
             None => None,
         };
@@ -1204,12 +1233,26 @@ impl Indirect {
             (Technique::Rsm, Some(offsets)) => {
                 Estimator::Gather(gather::new(gpu, frame_layout, samplers, output, receivers, &rsm, offsets)?)
             }
-            (Technique::Exhaustive, _) => {
-                Estimator::Exhaustive(ExhaustivePass::new(gpu, frame_layout, samplers, &lowres, gbuffer, &rsm)?)
-            }
+            (Technique::Exhaustive, _) => Estimator::Exhaustive(ExhaustivePass::new(
+                gpu,
+                frame_layout,
+                samplers,
+                &lowres,
+                gbuffer,
+                &rsm,
+                s.dispatch_evaluations,
+            )?),
             (Technique::Sii, _) => {
-                let select =
-                    VplSelectPass::new(gpu, frame_layout, samplers, &rsm, &assignment.order, s.vpl_sampling, s.vpl_positions)?;
+                let select = VplSelectPass::new(
+                    gpu,
+                    frame_layout,
+                    samplers,
+                    &rsm,
+                    &assignment.order,
+                    s.vpl_sampling,
+                    s.vpl_positions,
+                    s.seed,
+                )?;
                 let splat = SplatPass::new(
                     gpu,
                     frame_layout,
@@ -1228,6 +1271,9 @@ impl Indirect {
         };
         let inputs = match (&estimator, &offsets) {
             (Estimator::Splat(sii), _) => UpsampleInputs::Sii { positions: &sii.select.positions, weights: &sii.select.weights },
+            (Estimator::Exhaustive(_), Some(offsets)) => {
+                UpsampleInputs::Exhaustive { offsets, dispatch_evaluations: s.dispatch_evaluations }
+            }
             (_, Some(offsets)) => UpsampleInputs::Rsm { offsets },
             _ => unreachable!("the gather and the exhaustive sum have offsets"),
         };

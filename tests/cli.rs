@@ -93,7 +93,8 @@ fn rsm_timings_name_every_stage_and_parameter() {
     for key in [
         "rsm_flux_unit_w",
         "rsm_texel_measure",
-        "gather_radius_texels",
+        "gather_radius",
+        "gather_samples_evaluated_per_pixel",
         "vpl_disc_scale_k",
         "vpl_min_distance_m",
         "upsample_normal_cos",

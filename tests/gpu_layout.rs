@@ -76,8 +76,18 @@ fn push_constants_match() {
     ];
     assert_eq!(offsets("exhaustive.comp", "ExhaustivePush"), exhaustive.map(|o| o as u32).to_vec());
     assert_eq!(size_of::<ExhaustivePush>(), 16);
-    assert_eq!(offsets("upsample.comp", "UpsamplePush"), vec![offset_of!(UpsamplePush, slot) as u32]);
-    assert_eq!(offsets("upsample_sii.comp", "UpsamplePush"), vec![offset_of!(UpsamplePush, slot) as u32]);
+    let upsample_push = vec![
+        offset_of!(UpsamplePush, slot) as u32,
+        offset_of!(UpsamplePush, layer) as u32,
+        offset_of!(UpsamplePush, row_begin) as u32,
+        offset_of!(UpsamplePush, row_end) as u32,
+        offset_of!(UpsamplePush, band) as u32,
+        offset_of!(UpsamplePush, _pad) as u32,
+        offset_of!(UpsamplePush, _pad) as u32 + 4,
+        offset_of!(UpsamplePush, _pad) as u32 + 8,
+    ];
+    assert_eq!(offsets("upsample.comp", "UpsamplePush"), upsample_push);
+    assert_eq!(offsets("upsample_sii.comp", "UpsamplePush"), upsample_push);
     let hierarchy = [offset_of!(HierarchyPush, atlas), offset_of!(HierarchyPush, layer_height), offset_of!(HierarchyPush, level)];
     assert_eq!(offsets("vpl_hierarchy.comp", "HierarchyPush"), hierarchy.map(|o| o as u32).to_vec());
     assert_eq!(size_of::<HierarchyPush>(), 16);

@@ -384,4 +384,15 @@ fn upsample_recomputes_pixels_with_no_valid_neighbour() {
     }
     assert!(others > 100);
     assert_eq!(one.timings.upsample_recomputed_pixels.unwrap().median, others as f64);
+    assert_eq!(one.parameters["indirect"]["upsample_dispatches"], 1);
+    // In bands of RSM rows (a few kernel evaluations per dispatch, as a GPU
+    // with a short watchdog needs): the same recomputed sums, up to the
+    // order of the additions.
+    let banded = corner("exhaustive", &[&sizes("1x1")[..], &["--dispatch-evaluations", "20000"]].concat());
+    let bands = banded.parameters["indirect"]["upsample_dispatches"].as_u64().unwrap();
+    assert!(bands >= 48, "{bands} bands");
+    for (i, (a, b)) in banded.outputs.indirect.iter().zip(&o.indirect).enumerate() {
+        assert!((a - b).abs() <= 1e-5 * b.abs() + 1e-9, "value {i}: banded {a}, one dispatch {b}");
+    }
+    assert_eq!(banded.timings.upsample_recomputed_pixels.unwrap().median, others as f64);
 }

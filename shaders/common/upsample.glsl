@@ -4,26 +4,42 @@
 // frame.upsample.y of the pixel's tangent plane); where none is kept it
 // recomputes its own estimate at full resolution with the frame's
 // estimator, `upsample_recompute(x, n)`, which the including shader
-// defines, and counts itself.
+// defines after including this file, and counts itself. A recomputation too long for one dispatch
+// (the exhaustive sum) is split into bands of RSM rows, one dispatch each
+// (src/passes/upsample.rs): band 0 interpolates or recomputes over its rows;
+// each later band repeats the (cheap, deterministic) validity test and adds
+// its rows' sum to the pixels that recompute.
 #ifndef UPSAMPLE_GLSL
 #define UPSAMPLE_GLSL
 
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 1, binding = 6) uniform sampler2D indirect_lowres;
-layout(set = 1, binding = 7, rgba32f) uniform writeonly image2D indirect;
+layout(set = 1, binding = 7, rgba32f) uniform image2D indirect;
 layout(set = 1, binding = 8, std430) buffer Recomputed {
     uint recomputed[];
 };
 layout(push_constant) uniform UpsamplePush {
     uint slot;
+    // The band: RSM layer and rows [row_begin, row_end) (the exhaustive
+    // sum's recomputation), and its index (0: the first, which interpolates).
+    uint layer;
+    uint row_begin;
+    uint row_end;
+    uint band;
+    uint pad0;
+    uint pad1;
+    uint pad2;
 } push;
+
+// The frame's estimator at one pixel, defined by the including shader.
+vec3 upsample_recompute(vec3 x, vec3 n);
 
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(uvec2(p), frame.sizes.xy))) return;
     vec4 normal = texelFetch(gbuffer_normal, p, 0);
     if (normal.w == 0.0) {
-        imageStore(indirect, p, vec4(0.0));
+        if (push.band == 0u) imageStore(indirect, p, vec4(0.0));
         return;
     }
     vec3 n = normalize(normal.xyz);
@@ -47,6 +63,11 @@ void main() {
             sum += w * texelFetch(indirect_lowres, q, 0).rgb;
             total += w;
         }
+    }
+    if (push.band > 0u) {
+        // A later band: only the recomputed pixels add their rows.
+        if (total <= 0.0) imageStore(indirect, p, vec4(imageLoad(indirect, p).rgb + upsample_recompute(position.xyz, n), 1.0));
+        return;
     }
     vec3 e;
     if (total > 0.0) {

@@ -86,30 +86,100 @@ vec3 rsm_exhaustive(vec3 x, vec3 n) {
 }
 
 #ifdef USE_RSM_OFFSETS
-// RSM gather (Dachsbacher & Stamminger 2005): N texels of a disc of radius
-// r_max texels around x's projection. A stored offset o has density
-// 1/(2π r_max² |o|) per texel, so the consistent weight of a sample is
-// 2π r_max² |o| / N and the sum estimates, without bias, every texel inside
-// the disc (SPEC §4). The paper's ξ1² weights, normalised to the same total
-// (3π r_max² ξ1² / N), over-weight the rim: kept as a mode. Interleaved,
-// a sub-buffer gathers only the samples [first, first + count) (its subset),
-// each `scale` times its weight in the full gather (SubsetPush).
+// Orthonormal tangents of unit `a` (Duff et al. 2017: continuous, no
+// division by a small number).
+void rsm_cap_basis(vec3 a, out vec3 t, out vec3 b) {
+    float s = a.z >= 0.0 ? 1.0 : -1.0;
+    float k = -1.0 / (s + a.z);
+    float m = a.x * a.y * k;
+    t = vec3(1.0 + s * a.x * a.x * k, s * m, -s * a.x);
+    b = vec3(m, s + a.y * a.y * k, -a.y);
+}
+
+// RSM gather (Dachsbacher & Stamminger 2005): N samples drawn around x's
+// projection, each from a stored offset o = ξ1 (sin 2πξ2, cos 2πξ2) in the
+// unit disc. Every sample lands on a texel (N is the work done, SPEC §4):
+//
+// - One layer (sun, narrow spot): the sample is c + ξ1 R(φ) (sin, cos)(φ),
+//   c the projection clamped to the map and R(φ) = min(r_max, the distance
+//   from c to the map's edge along φ), so the disc is truncated to the map
+//   direction by direction. Where c lies on an edge (x outside the light's
+//   frustum), directions leaving the map are folded back in, doubling
+//   their density (halving the weight) per folded axis. The density per
+//   texel is fold/(2π R(φ) r), so the consistent weight 2π R² ξ1 · fold / N
+//   estimates, without bias, every texel of the disc ∩ map.
+// - Cube RSM (point lights, spots wider than 60°): the sample is the
+//   direction α = ξ1 α_max off a = (x − light)/|x − light|, around it by φ,
+//   α_max = frame.gather.y (π: the whole sphere); its face is the major
+//   axis, its texel the face's projection. The density per steradian is
+//   1/(2π α_max sin α) and a texel of face area A (frame.rsm.x, on the
+//   plane at unit distance) subtends dω = A cos³θ (θ off the face's axis),
+//   so the weight 2π α_max sin α / (A cos³θ N) counts each texel exactly
+//   once in expectation, on whichever faces the cap reaches.
+//
+// The paper's ξ1² weights are the consistent ones times 1.5 ξ1 (the same
+// total over a uniform integrand): they over-weight the rim, a bias that
+// more samples do not remove (kept as a mode). Interleaved, a sub-buffer
+// gathers only the samples [first, first + count) (its subset), each
+// `scale` times its weight in the full gather (SubsetPush).
 vec3 rsm_gather_subset(vec3 x, vec3 n, uint first, uint count, float scale) {
-    uint layer;
-    vec2 centre = rsm_project(x, layer);
     float radius = frame.gather.y;
     bool paper = frame.gather.z > 0.5;
     ivec2 size = ivec2(frame.indirect_sizes.zw);
+    vec2 map = vec2(size);
     vec3 sum = vec3(0.0);
-    for (uint i = first; i < first + count; ++i) {
-        vec2 o = texelFetch(rsm_offsets, int(i), 0).xy;
-        ivec2 t = ivec2(floor(centre + radius * o));
-        if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, size))) continue;
-        float r = length(o);
-        float weight = paper ? 3.0 * r * r : 2.0 * r;
-        sum += weight * vpl_irradiance(x, n, ivec3(t, layer));
+    if (frame.shadow.w > 1.5) {
+        vec3 to_x = x - frame.light_position.xyz;
+        float dist = length(to_x);
+        vec3 a = dist > 0.0 ? to_x / dist : vec3(0.0, -1.0, 0.0);
+        vec3 t, b;
+        rsm_cap_basis(a, t, b);
+        // Points at the receiver's distance keep the projection's precision
+        // at any scene scale.
+        float reach = max(dist, 1e-30);
+        for (uint i = first; i < first + count; ++i) {
+            vec2 o = texelFetch(rsm_offsets, int(i), 0).xy;
+            float xi1 = length(o);
+            if (!(xi1 > 0.0)) continue;
+            float alpha = min(xi1, 1.0) * radius;
+            vec2 d = o / xi1;
+            vec3 w = cos(alpha) * a + sin(alpha) * (d.x * t + d.y * b);
+            uint layer = shadow_layer(w);
+            vec3 aw = abs(w);
+            float cos_axis = max(aw.x, max(aw.y, aw.z)) / max(length(w), 1e-30);
+            vec4 clip = frame.light_view_proj[layer] * vec4(frame.light_position.xyz + w * reach, 1.0);
+            ivec2 texel = clamp(ivec2(floor((clip.xy / clip.w * 0.5 + 0.5) * map)), ivec2(0), size - 1);
+            float weight = 2.0 * PI * radius * sin(alpha) / (frame.rsm.x * cos_axis * cos_axis * cos_axis);
+            if (paper) weight *= 1.5 * xi1;
+            sum += weight * vpl_irradiance(x, n, ivec3(texel, layer));
+        }
+    } else {
+        uint layer;
+        vec2 c = rsm_project(x, layer);
+        bvec2 low = lessThanEqual(c, vec2(0.0));
+        bvec2 high = greaterThanEqual(c, map);
+        float fold = (low.x || high.x ? 0.5 : 1.0) * (low.y || high.y ? 0.5 : 1.0);
+        for (uint i = first; i < first + count; ++i) {
+            vec2 o = texelFetch(rsm_offsets, int(i), 0).xy;
+            float xi1 = length(o);
+            if (!(xi1 > 0.0)) continue;
+            vec2 d = o / xi1;
+            if (low.x) d.x = abs(d.x);
+            if (high.x) d.x = -abs(d.x);
+            if (low.y) d.y = abs(d.y);
+            if (high.y) d.y = -abs(d.y);
+            // Distance from c to the map's edge along d.
+            vec2 edge = vec2(d.x > 0.0 ? (map.x - c.x) / d.x : d.x < 0.0 ? -c.x / d.x : 1e30,
+                             d.y > 0.0 ? (map.y - c.y) / d.y : d.y < 0.0 ? -c.y / d.y : 1e30);
+            float r = min(radius, min(edge.x, edge.y));
+            xi1 = min(xi1, 1.0);
+            ivec2 texel = clamp(ivec2(floor(c + d * (xi1 * r))), ivec2(0), size - 1);
+            float weight = 2.0 * PI * r * r * xi1 * fold;
+            if (paper) weight *= 1.5 * xi1;
+            sum += weight * vpl_irradiance(x, n, ivec3(texel, layer));
+        }
     }
-    return sum * (PI * radius * radius / float(max(uint(frame.gather.x), 1u)) * scale * frame.rsm.y);
+    return sum * (scale * frame.rsm.y / float(max(uint(frame.gather.x), 1u)));
 }
 
 // The gather of every sample.

@@ -10,9 +10,21 @@ use crate::Result;
 use ash::vk;
 use std::sync::Arc;
 
-/// Kernel evaluations one dispatch may do at most (about 0.1 s on a laptop
-/// GPU, far below the usual 2 s watchdogs).
-const EVALUATIONS_PER_DISPATCH: u64 = 1 << 30;
+/// The (layer, first row, end row) bands of the RSM that `receivers`
+/// pixels sum in dispatches of at most `evaluations` kernel evaluations
+/// each (`--dispatch-evaluations`, by default 2³⁰: about 0.1 s on a laptop
+/// GPU, far below the usual 2 s watchdogs) (this pass, and the upsample's exhaustive recomputation,
+/// sized for the worst case of every pixel recomputing).
+pub fn row_bands(receivers: u64, rsm: &RsmImages, evaluations: u64) -> Vec<(u32, u32, u32)> {
+    let d = &rsm.position.desc;
+    let per_row = receivers * d.width as u64;
+    let rows_per_band = (evaluations / per_row.max(1)).clamp(1, d.height as u64) as u32;
+    (0..d.layers)
+        .flat_map(|layer| {
+            (0..d.height).step_by(rows_per_band as usize).map(move |r| (layer, r, (r + rows_per_band).min(d.height)))
+        })
+        .collect()
+}
 
 pub struct ExhaustivePass {
     pass: ComputePass,
@@ -30,6 +42,7 @@ impl ExhaustivePass {
         output: &Image,
         gbuffer: [&Image; 2],
         rsm: &RsmImages,
+        evaluations: u64,
     ) -> Result<Self> {
         let mut resources: Vec<(u32, Resource)> = super::gather::vpl_resources(samplers, gbuffer, rsm);
         resources.push((7, Resource::StorageImage(output.view)));
@@ -42,14 +55,7 @@ impl ExhaustivePass {
             std::mem::size_of::<ExhaustivePush>() as u32,
         )?;
         let (width, height) = (output.desc.width, output.desc.height);
-        let d = &rsm.position.desc;
-        let per_row = width as u64 * height as u64 * d.width as u64;
-        let rows_per_band = (EVALUATIONS_PER_DISPATCH / per_row.max(1)).clamp(1, d.height as u64) as u32;
-        let bands = (0..d.layers)
-            .flat_map(|layer| {
-                (0..d.height).step_by(rows_per_band as usize).map(move |r| (layer, r, (r + rows_per_band).min(d.height)))
-            })
-            .collect();
+        let bands = row_bands(width as u64 * height as u64, rsm, evaluations);
         Ok(ExhaustivePass { pass, bands, width, height })
     }
 

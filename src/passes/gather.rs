@@ -20,6 +20,57 @@ pub enum GatherWeights {
     Paper,
 }
 
+/// The format of the stored offsets (`--rsm-offsets`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OffsetFormat {
+    /// R16G16_SFLOAT (the thesis') where rounding to half floats moves no
+    /// sample by more than half a texel, else R32G32_SFLOAT.
+    Auto,
+    F16,
+    F32,
+}
+
+/// Half the spacing of half floats in [0.5, 1): the most rounding an
+/// offset component to f16 moves it.
+pub const HALF_OFFSET_ROUNDING: f32 = 1.0 / 4096.0;
+
+/// Most RSM texels per radian of a cube face (shaders/common/vpl.glsl's
+/// cap), per texel of the face's shorter side: the face's 90° spans about
+/// that many texels of tangent 2, and the tangent grows at most 2.12 times
+/// as fast as the angle (at the face's corners).
+const CUBE_TEXELS_PER_RADIAN: f32 = 1.06;
+
+/// How far, in texels along either axis, rounding the offsets to f16 moves
+/// a sample at most: `radius` is the gather's (texels for one layer,
+/// radians of the cap for a cube RSM of `layers` faces, see
+/// Settings::gather_radius), `map` the RSM's size.
+pub fn half_offset_error_texels(radius: f32, layers: u32, map: (u32, u32)) -> f32 {
+    let texels_per_unit_offset = if layers > 1 { radius * CUBE_TEXELS_PER_RADIAN * map.0.min(map.1) as f32 } else { radius };
+    HALF_OFFSET_ROUNDING * texels_per_unit_offset
+}
+
+impl OffsetFormat {
+    /// The precision the offsets are stored in when f16 would move a sample
+    /// by `half_error` texels; an error when f16 is asked for and moves one
+    /// by more than half a texel (the sample would read a neighbour).
+    pub fn precision_for(self, half_error: f32) -> Result<Precision> {
+        let fits = half_error <= 0.5;
+        match self {
+            OffsetFormat::Auto if fits => Ok(Precision::F16),
+            OffsetFormat::Auto | OffsetFormat::F32 => Ok(Precision::F32),
+            OffsetFormat::F16 if fits => Ok(Precision::F16),
+            OffsetFormat::F16 => Err(crate::Error::arg(
+                "--rsm-offsets",
+                format!(
+                    "f16 offsets would move a gather sample by up to {half_error:.2} texels at this RSM size and radius \
+                     (more than half a texel): use f32 or auto"
+                ),
+            )),
+        }
+    }
+}
+
 /// SplitMix64: a small, well-mixed generator, so that offsets depend only
 /// on the seed (no platform RNG).
 pub struct SplitMix64(pub u64);
@@ -102,4 +153,34 @@ pub fn new(
     inputs.push((offsets.view, samplers.nearest.raw));
     let push = std::mem::size_of::<crate::gpu_types::SubsetPush>() as u32;
     FullscreenPass::with_push(gpu, "gather", "gather.frag", &[output], frame_layout, &inputs, push)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn half_offsets_move_samples_as_measured() {
+        // The largest move of f16 offsets, measured over 65536 offsets, is
+        // the stated bound (to 1%) times r_max: 0.36 texels at 1280x768's
+        // diagonal, 0.70 at 2048², 1.40 at 4096² (issue 15).
+        let offsets = disc_offsets(65536, 7);
+        let worst = offsets.iter().flatten().map(|&v| (half::f16::from_f32(v).to_f32() - v).abs()).fold(0.0f32, f32::max);
+        assert!(worst <= HALF_OFFSET_ROUNDING && worst > 0.99 * HALF_OFFSET_ROUNDING, "{worst}");
+        for ((w, h), texels) in [((1280u32, 768u32), 0.364), ((2048, 2048), 0.707), ((4096, 4096), 1.414)] {
+            let got = half_offset_error_texels((w as f32).hypot(h as f32), 1, (w, h));
+            assert!((got - texels).abs() < 0.005, "{w}x{h}: {got}");
+        }
+        // Auto keeps the thesis' f16 at its size and falls back to f32 beyond half a texel.
+        let at = |w: u32, h: u32, layers: u32| {
+            let radius = if layers > 1 { std::f32::consts::PI } else { (w as f32).hypot(h as f32) };
+            half_offset_error_texels(radius, layers, (w, h))
+        };
+        assert_eq!(OffsetFormat::Auto.precision_for(at(1280, 768, 1)).unwrap(), Precision::F16);
+        assert_eq!(OffsetFormat::Auto.precision_for(at(2048, 2048, 1)).unwrap(), Precision::F32);
+        assert_eq!(OffsetFormat::Auto.precision_for(at(512, 512, 6)).unwrap(), Precision::F16);
+        assert_eq!(OffsetFormat::Auto.precision_for(at(1280, 768, 6)).unwrap(), Precision::F32);
+        assert!(OffsetFormat::F16.precision_for(at(4096, 4096, 1)).is_err());
+        assert_eq!(OffsetFormat::F32.precision_for(0.0).unwrap(), Precision::F32);
+    }
 }

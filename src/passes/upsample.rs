@@ -19,8 +19,11 @@ use std::sync::Arc;
 
 /// What the recomputation of an estimator reads besides the G-buffer and RSM.
 pub enum UpsampleInputs<'a> {
-    /// The gather's disc offsets (the RSM gather and the exhaustive sum).
+    /// The gather's disc offsets (the RSM gather).
     Rsm { offsets: &'a Image },
+    /// The exhaustive sum: the same shader (the offsets bound, unused),
+    /// recomputing in bands of RSM rows.
+    Exhaustive { offsets: &'a Image, dispatch_evaluations: u64 },
     /// SII's VPL positions and weights.
     Sii { positions: &'a Image, weights: &'a Buffer },
 }
@@ -31,6 +34,9 @@ pub struct UpsamplePass {
     readback: Buffer,
     width: u32,
     height: u32,
+    /// (layer, first row, end row) per dispatch: one band covering nothing
+    /// but the first dispatch's interpolation, except for the exhaustive sum.
+    bands: Vec<(u32, u32, u32)>,
 }
 
 impl UpsamplePass {
@@ -61,9 +67,18 @@ impl UpsamplePass {
             MemoryLocation::GpuToCpu,
         )?;
         let mut resources: Vec<(u32, Resource)> = super::gather::vpl_resources(samplers, gbuffer, rsm);
+        let pixels = output.desc.width as u64 * output.desc.height as u64;
+        let mut bands = vec![(0, 0, 0)];
         let shader = match estimator {
             UpsampleInputs::Rsm { offsets } => {
                 resources.push((5, Resource::Sampled(offsets.view, samplers.nearest.raw)));
+                "upsample.comp"
+            }
+            UpsampleInputs::Exhaustive { offsets, dispatch_evaluations } => {
+                resources.push((5, Resource::Sampled(offsets.view, samplers.nearest.raw)));
+                // Every pixel might recompute the whole sum: the exhaustive
+                // pass's bands, so that no dispatch trips a GPU watchdog.
+                bands = super::exhaustive::row_bands(pixels, rsm, dispatch_evaluations);
                 "upsample.comp"
             }
             UpsampleInputs::Sii { positions, weights } => {
@@ -77,7 +92,7 @@ impl UpsamplePass {
         resources.push((8, Resource::Storage(counters.handle)));
         let pass =
             ComputePass::new(gpu, "upsample", shader, frame_layout, &resources, std::mem::size_of::<UpsamplePush>() as u32)?;
-        Ok(UpsamplePass { pass, counters, readback, width: output.desc.width, height: output.desc.height })
+        Ok(UpsamplePass { pass, counters, readback, width: output.desc.width, height: output.desc.height, bands })
     }
 
     /// Records the pass for frame slot `slot`: zeroes its counter and upsamples.
@@ -88,8 +103,21 @@ impl UpsamplePass {
         unsafe { gpu.device.cmd_fill_buffer(cb, self.counters.handle, 4 * slot as u64, 4, 0) };
         memory_barrier(&gpu.device, cb, (S::TRANSFER, A::TRANSFER_WRITE), (S::COMPUTE_SHADER, A::SHADER_READ | A::SHADER_WRITE));
         self.pass.bind(gpu, cb, frame_set);
-        self.pass.pipeline.push(gpu, cb, &UpsamplePush { slot: slot as u32 });
-        self.pass.dispatch_2d(gpu, cb, self.width, self.height);
+        for (band, &(layer, row_begin, row_end)) in self.bands.iter().enumerate() {
+            if band > 0 {
+                // Each band adds to what the one before wrote.
+                let write = (S::COMPUTE_SHADER, A::SHADER_WRITE);
+                memory_barrier(&gpu.device, cb, write, (S::COMPUTE_SHADER, A::SHADER_READ | A::SHADER_WRITE));
+            }
+            let push = UpsamplePush { slot: slot as u32, layer, row_begin, row_end, band: band as u32, _pad: [0; 3] };
+            self.pass.pipeline.push(gpu, cb, &push);
+            self.pass.dispatch_2d(gpu, cb, self.width, self.height);
+        }
+    }
+
+    /// Dispatches per frame (bands of the exhaustive recomputation).
+    pub fn dispatches(&self) -> usize {
+        self.bands.len()
     }
 
     /// Copies slot `slot`'s counter to the host-visible buffer; recorded

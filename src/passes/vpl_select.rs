@@ -86,10 +86,16 @@ impl PositionFormat {
 
 /// The regular grid of `count` cells over [0,1)² for an atlas of aspect
 /// `atlas`: rows of nearly equal counts (the row count chosen so cells are
-/// nearly square in texels), each cell as (u, v, measure, 0) with its centre
-/// and its area. The measures sum to 1; with one cell per texel the centres
-/// are the texel centres.
-pub fn grid_points(count: u32, atlas: (u32, u32)) -> Vec<[f32; 4]> {
+/// nearly square in texels), each cell as (u, v, measure, 0) with a point
+/// of it and its area. The measures sum to 1. Without `jitter` the point is
+/// the cell's centre (with one cell per texel, the texel's centre); with a
+/// seed it is uniform in the cell (stratified sampling), so that a VPL's
+/// texel is a random variable whose mean weighted irradiance is its cell's
+/// share of the exhaustive sum: the estimate is unbiased over seeds, which
+/// the centres (a fixed quadrature) are not.
+pub fn grid_points(count: u32, atlas: (u32, u32), jitter: Option<u64>) -> Vec<[f32; 4]> {
+    let mut rng = jitter.map(|seed| super::gather::SplitMix64(seed ^ 0x6A17_7E12_5EED_0000));
+    let mut offset = move || rng.as_mut().map_or(0.5, |r| r.next_f64());
     let n = count.max(1) as u64;
     let rows = ((n as f64 * atlas.1 as f64 / atlas.0 as f64).sqrt().round() as u64).clamp(1, n);
     let mut points = Vec::with_capacity(n as usize);
@@ -97,8 +103,9 @@ pub fn grid_points(count: u32, atlas: (u32, u32)) -> Vec<[f32; 4]> {
         let (begin, end) = (r * n / rows, (r + 1) * n / rows);
         let columns = end - begin;
         for c in 0..columns {
-            let u = (c as f64 + 0.5) / columns as f64;
-            let v = (r as f64 + 0.5) / rows as f64;
+            // Below 1 in f32 too (a point on the far edge would leave the cell).
+            let u = ((c as f64 + offset()) / columns as f64).min(1.0 - f32::EPSILON as f64 / 2.0);
+            let v = ((r as f64 + offset()) / rows as f64).min(1.0 - f32::EPSILON as f64 / 2.0);
             points.push([u as f32, v as f32, (1.0 / (rows * columns) as f64) as f32, 0.0]);
         }
     }
@@ -132,6 +139,7 @@ pub struct VplSelectPass {
 }
 
 impl VplSelectPass {
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         gpu: &Arc<Gpu>,
         frame_layout: &SetLayout,
@@ -140,6 +148,7 @@ impl VplSelectPass {
         order: &[u32],
         sampling: VplSampling,
         format: PositionFormat,
+        seed: u64,
     ) -> Result<Self> {
         let count = order.len() as u32;
         let d = &rsm.flux.desc;
@@ -150,7 +159,7 @@ impl VplSelectPass {
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let hierarchy = Buffer::new(gpu, "vpl.flux_hierarchy", 4 * nodes, storage, MemoryLocation::GpuOnly)?;
         // Slot s holds cell order[s] (interleaving's subsets are runs of slots).
-        let cells = grid_points(count, atlas);
+        let cells = grid_points(count, atlas, Some(seed));
         let grid: Vec<[f32; 4]> = order.iter().map(|&c| cells[c as usize]).collect();
         let grid = Buffer::with_data(gpu, "vpl.grid", storage, &grid)?;
         let weights = Buffer::new(
@@ -280,18 +289,44 @@ mod tests {
     #[test]
     fn grid_cells_partition_the_square() {
         for (count, atlas) in [(1, (8, 8)), (7, (16, 4)), (768, (1280, 768)), (1000, (64, 384)), (4096, (64, 64))] {
-            let g = grid_points(count, atlas);
+            let g = grid_points(count, atlas, None);
             assert_eq!(g.len(), count as usize);
             let total: f64 = g.iter().map(|p| p[2] as f64).sum();
             assert!((total - 1.0).abs() < 1e-5, "{count} {atlas:?}: measures sum to {total}");
             assert!(g.iter().all(|p| (0.0..1.0).contains(&p[0]) && (0.0..1.0).contains(&p[1]) && p[2] > 0.0));
         }
         // One cell per texel: the cells are the texels, centre on centre.
-        let g = grid_points(64 * 48, (64, 48));
+        let g = grid_points(64 * 48, (64, 48), None);
         for (i, p) in g.iter().enumerate() {
             let (s, t) = ((i % 64) as f32, (i / 64) as f32);
             assert_eq!([p[0], p[1]], [(s + 0.5) / 64.0, (t + 0.5) / 48.0]);
         }
+    }
+
+    #[test]
+    fn jittered_points_stay_in_their_cells_and_cover_them() {
+        // 1000 points in 1000 cells of a 64x384 atlas, for 64 seeds: each
+        // seed's point lies in the cell of its centre, and over the seeds the
+        // points spread over the cell (mean near the centre, both halves hit).
+        let (count, atlas) = (1000, (64, 384));
+        let centres = grid_points(count, atlas, None);
+        let rows = (count as f64 * atlas.1 as f64 / atlas.0 as f64).sqrt().round();
+        let mut mean = vec![[0.0f64; 2]; count as usize];
+        let mut upper = vec![0u32; count as usize];
+        for seed in 0..64 {
+            let g = grid_points(count, atlas, Some(seed));
+            for (i, (p, c)) in g.iter().zip(&centres).enumerate() {
+                assert_eq!(p[2], c[2]);
+                assert!((p[1] - c[1]).abs() as f64 <= 0.5 / rows + 1e-6, "seed {seed} cell {i}: {p:?} vs {c:?}");
+                assert!((0.0..1.0).contains(&p[0]) && (0.0..1.0).contains(&p[1]));
+                mean[i][0] += (p[0] - c[0]) as f64 / 64.0;
+                mean[i][1] += (p[1] - c[1]) as f64 / 64.0;
+                upper[i] += (p[1] > c[1]) as u32;
+            }
+        }
+        assert!(mean.iter().all(|m| m[0].abs() < 0.25 / 10.0 && m[1].abs() < 0.25 / rows), "jitter is off-centre");
+        assert!(upper.iter().all(|&u| (8..=56).contains(&u)), "jitter does not spread over the cell");
+        assert_ne!(grid_points(count, atlas, Some(1)), grid_points(count, atlas, Some(2)));
     }
 
     #[test]

@@ -62,6 +62,31 @@ pub fn render_checked_with(args: &[&str], keep_rsm: bool) -> RenderRun {
     run
 }
 
+/// `render_checked_with` on a device already open (many renders, one
+/// instance): the validation counts are this render's own.
+pub fn render_on_checked(gpu: &std::sync::Arc<vplab::vk::Gpu>, args: &[&str], keep_rsm: bool) -> RenderRun {
+    let parsed = RenderArgs::parse_args(args).expect("test arguments parse");
+    let run = vplab::render::render_on(gpu, &parsed, true, keep_rsm).unwrap_or_else(|e| panic!("render {args:?} failed: {e}"));
+    assert_eq!(run.validation_errors, 0, "validation errors were reported (see stderr)");
+    assert_eq!(run.validation_warnings, 0, "validation warnings were reported (see stderr)");
+    assert!(non_finite(&run.outputs).is_empty(), "non-finite outputs: {:?}", non_finite(&run.outputs));
+    run
+}
+
+/// A pipeline-statistics check's value, or a skip that shows: where the
+/// device reports none it says so on stderr, and under tools/test
+/// (VPLAB_EXPECT_STATISTICS=1: lavapipe reports them for graphics stages)
+/// their absence fails the test instead of passing it silently.
+pub fn statistics_or_skip<T>(value: Option<T>, what: &str) -> Option<T> {
+    if value.is_none() {
+        if std::env::var_os("VPLAB_EXPECT_STATISTICS").is_some() {
+            panic!("the device reports no pipeline statistics for {what}, and VPLAB_EXPECT_STATISTICS is set");
+        }
+        eprintln!("SKIPPED: the device reports no pipeline statistics for {what}");
+    }
+    value
+}
+
 pub fn px3(v: &[f32], i: usize) -> [f32; 3] {
     [v[3 * i], v[3 * i + 1], v[3 * i + 2]]
 }
