@@ -6,7 +6,7 @@
 //!
 //!     cargo run --release --example bias_sweep                 # 16 seeds
 //!     cargo run --release --example bias_sweep -- --seeds 4   # quicker
-//!     … -- --vpls 1024 --rsm-size 64x64
+//!     … -- --vpls 1024 --rsm-size 64x64 --only sii
 use vplab::cli::RenderArgs;
 use vplab::render::{open_gpu, render_on};
 use vplab::vk::Validation;
@@ -19,12 +19,14 @@ pub const LIGHTS: [(&str, &[&str]); 4] = [
     ("point (corner)", &["--scene", "corner", "--point", "0.5,0.3,0.5:1"]),
 ];
 
-pub const ESTIMATORS: [(&str, &[&str]); 10] = [
+pub const ESTIMATORS: [(&str, &[&str]); 12] = [
     ("rsm consistent", &["--technique", "rsm"]),
     ("rsm paper", &["--technique", "rsm", "--rsm-weights", "paper"]),
     ("sii grid", &["--technique", "sii", "--vpl-sampling", "grid"]),
     ("sii importance", &["--technique", "sii"]),
     ("sii importance, texel disc", &["--technique", "sii", "--vpl-disc-area", "texel"]),
+    ("sii grid, texel disc", &["--technique", "sii", "--vpl-sampling", "grid", "--vpl-disc-area", "texel"]),
+    ("sii 8x8, unbounded", &["--technique", "sii", "--pattern", "8x8", "--splat-threshold", "0"]),
     ("sii importance, unbounded", &["--technique", "sii", "--splat-threshold", "0"]),
     ("rsm 2x2", &["--technique", "rsm", "--pattern", "2x2"]),
     ("rsm 8x8", &["--technique", "rsm", "--pattern", "8x8"]),
@@ -45,6 +47,8 @@ fn main() {
     let vpls = opt("--vpls", "256");
     let rsm = opt("--rsm-size", "32x32");
     let size = opt("--size", "64x48");
+    // `--only PREFIX`: the estimators whose name starts with it.
+    let only = opt("--only", "");
     let gpu_args = RenderArgs::parse_args(&[]).expect("defaults parse").gpu;
     let gpu = open_gpu(&gpu_args, Validation::Off).expect("a Vulkan device");
     let sizes = ["--size", &size, "--indirect-size", &size, "--rsm-size", &rsm, "--frames", "1", "--warmup", "0"];
@@ -59,11 +63,11 @@ fn main() {
         };
         let reference = render(&["--technique", "exhaustive"]);
         let (e_ref, n) = (energy(&reference), reference.len() as f64);
-        for (name, estimator) in ESTIMATORS {
+        for (name, estimator) in ESTIMATORS.iter().filter(|(name, _)| name.starts_with(only.as_str())) {
             let (mut ratios, mut mse) = (Vec::new(), 0.0);
             for seed in 1..=seeds {
                 let s = seed.to_string();
-                let extra: Vec<&str> = estimator.iter().copied().chain(["--vpls", &vpls, "--seed", &s]).collect();
+                let extra: Vec<&str> = estimator.iter().copied().chain(["--vpls", vpls.as_str(), "--seed", &s]).collect();
                 let image = render(&extra);
                 ratios.push(energy(&image) / e_ref);
                 mse += image.iter().zip(&reference).map(|(a, b)| ((a - b) as f64).powi(2)).sum::<f64>() / n;

@@ -181,9 +181,12 @@ pub struct RenderArgs {
     /// SII: format of the VPL positions texture (auto: R16G16_SFLOAT where it addresses every RSM texel, else R32G32_SFLOAT).
     #[arg(long, value_enum, default_value = "auto")]
     pub vpl_positions: PositionFormat,
-    /// SII: the kernel's disc k·area for a VPL carrying w texels' flux: represented (w·A_p, bounded) or texel (A_p, unbiased, brighter near receivers).
+    /// SII: the kernel's disc k·area for a VPL carrying w texels' flux: represented (w·A_p: physically bounded, biased low at finite N, e.g. −4…−16% of exhaustive at 64 VPLs, −0.1…−2.6% at 1024) or texel (A_p: unbiased, brighter near receivers).
     #[arg(long, value_enum, default_value = "represented")]
     pub vpl_disc_area: VplDiscArea,
+    /// SII: each grid cell's point uniform in the cell, from --seed (true: unbiased over seeds), or the cell's centre (false: a fixed quadrature, the thesis' regular grid).
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    pub vpl_jitter: bool,
     /// SII: one instanced draw for all splats, or one draw call per VPL.
     #[arg(long, value_enum, default_value = "instanced")]
     pub splat_draws: SplatDraws,

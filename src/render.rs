@@ -272,6 +272,12 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep
                     VplSampling::Importance => "∝ the texel's largest flux channel, by hierarchical warping of the grid; weight = cell measure × S / L_p",
                 },
                 "vpl_disc_area": settings.vpl_disc_area,
+                "vpl_disc_area_bias": match settings.vpl_disc_area {
+                    VplDiscArea::Represented => "biased low at finite N (measured −4…−16% of exhaustive's energy at 64 VPLs, −0.1…−2.6% at 1024; README), consistent as N grows",
+                    VplDiscArea::Texel => "none: the exhaustive kernel (unbiased)",
+                },
+                "vpl_jitter": settings.vpl_jitter,
+                "vpl_points": if settings.vpl_jitter { "one per grid cell, uniform in the cell, drawn from the seed (stratified)" } else { "the grid cells' centres (a fixed quadrature)" },
                 "vpl_positions_format": if renderer.vpl_half_positions() { "R16G16_SFLOAT" } else { "R32G32_SFLOAT" },
                 "splat_draws": settings.splat_draws,
                 "splat_threshold": settings.splat_threshold,
@@ -371,6 +377,7 @@ pub fn settings_from(args: &RenderArgs) -> Settings {
         blur_sigma: args.blur_sigma,
         exposure: if let Exposure::Fixed(e) = args.exposure { e } else { 1.0 },
         shadow_normal_offset: args.shadow_normal_offset,
+        vpl_jitter: args.vpl_jitter,
         dispatch_evaluations: args.dispatch_evaluations,
         ..Settings::default()
     }

@@ -105,6 +105,8 @@ pub struct Settings {
     pub exposure: f32,
     /// Shadow lookup offset along the normal, in shadow-map texels.
     pub shadow_normal_offset: f32,
+    /// SII: each grid cell's point uniform in the cell (from `seed`), else its centre.
+    pub vpl_jitter: bool,
     /// Most kernel evaluations per dispatch of the exhaustive sum and its
     /// upsample's recomputation (bands of RSM rows, against GPU watchdogs).
     pub dispatch_evaluations: u64,
@@ -149,6 +151,7 @@ impl Default for Settings {
             blur_sigma: 0.5,
             exposure: 1.0,
             shadow_normal_offset: 1.5,
+            vpl_jitter: true,
             dispatch_evaluations: 1 << 30,
             direct_min_distance: 1e-4,
         }
@@ -1251,7 +1254,7 @@ impl Indirect {
                     &assignment.order,
                     s.vpl_sampling,
                     s.vpl_positions,
-                    s.seed,
+                    s.vpl_jitter.then_some(s.seed),
                 )?;
                 let splat = SplatPass::new(
                     gpu,

@@ -49,7 +49,7 @@ fn render_writes_every_output_atomically() {
     }
     // Every pixel is shaded once by the full-screen passes.
     let direct = t["stages"].as_array().unwrap().iter().find(|s| s["name"] == "direct").unwrap();
-    if let Some(f) = direct["statistics"]["fragment_shader_invocations"].as_u64() {
+    if let Some(f) = common::statistics_or_skip(direct["statistics"]["fragment_shader_invocations"].as_u64(), "direct") {
         assert!(f >= 96 * 64, "direct shaded {f} fragments");
     }
     assert!(t["indirect_ms"].is_null(), "direct has no indirect span");
@@ -105,7 +105,7 @@ fn rsm_timings_name_every_stage_and_parameter() {
     assert_eq!(p["gather_samples"], 32);
     // The gather shades each indirect pixel once.
     let gather = t["stages"].as_array().unwrap().iter().find(|s| s["name"] == "gather").unwrap();
-    if let Some(f) = gather["statistics"]["fragment_shader_invocations"].as_u64() {
+    if let Some(f) = common::statistics_or_skip(gather["statistics"]["fragment_shader_invocations"].as_u64(), "gather") {
         assert!(f >= 40 * 24, "gather shaded {f} fragments");
     }
 }

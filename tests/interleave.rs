@@ -137,7 +137,16 @@ fn every_pattern_keeps_the_energy_and_unscaled_subsets_lose_it() {
             for assign in ["strided", "coherent"] {
                 let args = [&["--technique", technique, "--pattern", p, "--vpl-assign", assign][..], &sizes].concat();
                 let ratio = mean(&render(&args).outputs.indirect) / plain;
-                assert!((ratio - 1.0).abs() < 0.02, "{technique} {p} {assign}: mean indirect {ratio} of the non-interleaved");
+                // One seed, after the blur: within 3%, or 5% for coherent
+                // subsets, each of which covers one region of the gather's
+                // disc, so that one seed's image mean varies more
+                // (tests/unbiased.rs checks the estimators' means over 16
+                // seeds to 2.5%).
+                let tolerance = if assign == "coherent" { 0.05 } else { 0.03 };
+                assert!(
+                    (ratio - 1.0).abs() < tolerance,
+                    "{technique} {p} {assign}: mean indirect {ratio} of the non-interleaved"
+                );
             }
         }
     }
@@ -346,8 +355,7 @@ fn splats_shade_about_one_in_n_m_fragments() {
     for threshold in ["0", "0.1"] {
         let base = [&["--technique", "sii", "--splat-threshold", threshold][..], &sizes].concat();
         let plain = render(&base);
-        let Some(full) = fragments(&plain, "splat") else {
-            eprintln!("skipped: the device reports no pipeline statistics");
+        let Some(full) = common::statistics_or_skip(fragments(&plain, "splat"), "splat") else {
             return;
         };
         for p in ["2x2", "4x4", "8x8"] {

@@ -106,7 +106,21 @@ fn importance_with_uniform_flux_is_the_grid() {
     // The sun straight down on the floor: every floor texel reflects alike,
     // and the wall (edge-on) nothing. Warping the grid over the floor's
     // texels then chooses them as evenly as the grid does over the map.
-    let args = ["--sun", "0,-1,0:1", "--size", "16x16", "--indirect-size", "16x16", "--rsm-size", "32x32", "--vpls", "256"];
+    // Cell centres: jittered points may share a texel.
+    let args = [
+        "--sun",
+        "0,-1,0:1",
+        "--size",
+        "16x16",
+        "--indirect-size",
+        "16x16",
+        "--rsm-size",
+        "32x32",
+        "--vpls",
+        "256",
+        "--vpl-jitter",
+        "false",
+    ];
     let run = render("corner", "sii", &args, true);
     let vpls = run.vpls.as_ref().unwrap();
     let rsm = run.rsm.as_ref().unwrap();
@@ -183,7 +197,21 @@ fn bounded_splats_lose_at_most_their_cut() {
     // The point kernel (k = 0): a VPL standing for the whole map would
     // otherwise be spread over all of its area, and light nothing above τ.
     for (scene, extra) in [("corner", &[][..]), ("cornell", &["--vpl-sampling", "grid"][..])] {
-        let one = ["--size", "64x48", "--indirect-size", "64x48", "--rsm-size", "64x64", "--vpls", "1", "--vpl-disc-scale", "0"];
+        // The VPL at the centre of the map (its one cell's centre).
+        let one = [
+            "--size",
+            "64x48",
+            "--indirect-size",
+            "64x48",
+            "--rsm-size",
+            "64x64",
+            "--vpls",
+            "1",
+            "--vpl-disc-scale",
+            "0",
+            "--vpl-jitter",
+            "false",
+        ];
         let sizes = [&one[..], extra].concat();
         let bounded = render(scene, "sii", &[&sizes[..], &["--splat-threshold", "1"]].concat(), false);
         let unbounded = render(scene, "sii", &[&sizes[..], &["--splat-threshold", "0"]].concat(), false);
@@ -235,7 +263,9 @@ fn draw_modes_and_the_depth_test_change_the_work_not_the_image() {
         let other = run(extra);
         assert!(other.outputs.indirect == instanced.outputs.indirect, "{extra:?} changes the image");
     }
-    if let (Some(b), Some(u)) = (splat_fragments(&instanced), splat_fragments(&with("0", &[]))) {
+    let unbounded = with("0", &[]);
+    let counted = (splat_fragments(&instanced), splat_fragments(&unbounded));
+    if let (Some(b), Some(u)) = (common::statistics_or_skip(counted.0, "splat"), common::statistics_or_skip(counted.1, "splat")) {
         assert!(b < u / 2, "bounded splats shade {b} fragments, unbounded {u}");
     }
     let no_depth = run(&["--splat-depth-test", "false"]);
@@ -363,7 +393,8 @@ fn the_represented_disc_is_bounded_and_the_texel_disc_unbiased() {
     // stays under the physical bound ρE/2 = 0.4 that the texel disc breaks.
     let grazing = ["--sun=-1,-0.01,0:1", "--size", "48x32", "--indirect-size", "24x16", "--rsm-size", "48x48", "--vpls", "64"];
     let max = |disc: &str| {
-        let args = [&grazing[..], &["--vpl-sampling", "grid", "--vpl-disc-area", disc]].concat();
+        // Cell centres: the grid's nearest VPLs sit where the texel disc is brightest.
+        let args = [&grazing[..], &["--vpl-sampling", "grid", "--vpl-jitter", "false", "--vpl-disc-area", disc]].concat();
         render("corner", "sii", &args, false).outputs.indirect.iter().cloned().fold(0.0f32, f32::max)
     };
     let (texel, represented) = (max("texel"), max("represented"));

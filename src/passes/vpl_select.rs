@@ -148,7 +148,7 @@ impl VplSelectPass {
         order: &[u32],
         sampling: VplSampling,
         format: PositionFormat,
-        seed: u64,
+        jitter: Option<u64>,
     ) -> Result<Self> {
         let count = order.len() as u32;
         let d = &rsm.flux.desc;
@@ -159,7 +159,7 @@ impl VplSelectPass {
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let hierarchy = Buffer::new(gpu, "vpl.flux_hierarchy", 4 * nodes, storage, MemoryLocation::GpuOnly)?;
         // Slot s holds cell order[s] (interleaving's subsets are runs of slots).
-        let cells = grid_points(count, atlas, Some(seed));
+        let cells = grid_points(count, atlas, jitter);
         let grid: Vec<[f32; 4]> = order.iter().map(|&c| cells[c as usize]).collect();
         let grid = Buffer::with_data(gpu, "vpl.grid", storage, &grid)?;
         let weights = Buffer::new(
