@@ -117,6 +117,33 @@ unsafe extern "system" fn debug_callback(
     vk::FALSE
 }
 
+/// The layer's `enables` flag that makes synchronisation validation also
+/// check hazards between command buffers and submissions at vkQueueSubmit.
+const SYNC_QUEUE_SUBMIT: &str = "VALIDATION_CHECK_ENABLE_SYNCHRONIZATION_VALIDATION_QUEUE_SUBMIT";
+
+/// Adds `SYNC_QUEUE_SUBMIT` to VK_LAYER_ENABLES (':'-separated, as the
+/// layer splits it), keeping whatever the user set there.
+///
+/// An environment variable because nothing else reaches this flag on the
+/// layer the project runs with (vulkan-validationlayers 1.3.239): it has no
+/// VK_EXT_layer_settings, and VkValidationFeatureEnableEXT has no value for
+/// it, only for synchronisation validation itself. The layer reads
+/// VK_LAYER_ENABLES (or vk_layer_settings.txt) in vkCreateInstance, so
+/// setting it here, before the first instance, gives tests and
+/// `--validation` the check without any setup. Set once per process, behind a `Once`, so that concurrent
+/// `Gpu::new` calls (tests sharing a process) do not write the environment
+/// while another reads it for its instance.
+fn enable_submit_time_sync_validation() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let current = std::env::var("VK_LAYER_ENABLES").unwrap_or_default();
+        if !current.split(':').any(|flag| flag == SYNC_QUEUE_SUBMIT) {
+            let value = if current.is_empty() { SYNC_QUEUE_SUBMIT.to_string() } else { format!("{current}:{SYNC_QUEUE_SUBMIT}") };
+            std::env::set_var("VK_LAYER_ENABLES", value);
+        }
+    });
+}
+
 fn version_string(v: u32) -> String {
     format!("{}.{}.{}", vk::api_version_major(v), vk::api_version_minor(v), vk::api_version_patch(v))
 }
@@ -164,6 +191,9 @@ impl Gpu {
                 ))
             }
         };
+        if validation {
+            enable_submit_time_sync_validation();
+        }
         let app_name = c"vplab";
         let app =
             vk::ApplicationInfo::default().application_name(app_name).engine_name(app_name).api_version(vk::API_VERSION_1_2);
@@ -171,7 +201,9 @@ impl Gpu {
         let mut ext_ptrs = vec![ash::ext::debug_utils::NAME.as_ptr()];
         ext_ptrs.extend_from_slice(options.surface_extensions);
         // With validation, also check synchronisation (barriers derived by
-        // `Image::transition`, hazards between frames in flight).
+        // `Image::transition`, hazards between frames in flight) within each
+        // command buffer; `enable_submit_time_sync_validation` extends it
+        // across submissions.
         let sync_validation = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
         let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&sync_validation);
         if validation {
