@@ -10,7 +10,7 @@ use crate::renderer::{
     IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT,
 };
 use crate::scene::{self, builtin, Camera, Light, Scene};
-use crate::timings::{Summary, Timings};
+use crate::timings::Timings;
 use crate::vk::{DeviceInfo, Gpu, GpuOptions, StageSample, Validation};
 use crate::{Error, Result};
 use serde_json::json;
@@ -33,8 +33,9 @@ pub struct RenderRun {
     pub vpls: Option<VplReadback>,
     /// The interleaving stages' images, read back with the RSM.
     pub interleave: Option<InterleaveReadback>,
-    /// Every measured frame's stage samples (timestamps from the frame's
-    /// first query), for traces.
+    /// The measured frames' stage samples (timestamps from the frame's
+    /// first query), for traces: every frame of a run of at most
+    /// `timings::KEPT_FRAMES`, else the first and the last half of that.
     pub samples: Vec<Vec<StageSample>>,
     /// RenderDoc capture files written (`--renderdoc-capture`).
     pub captures: Vec<std::path::PathBuf>,
@@ -321,8 +322,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep
     drop(renderer);
     gpu.wait_idle()?;
     let leaked = gpu.live_allocations();
-    let mut timings = Timings::from_frames(&measured.stages, warmup);
-    timings.upsample_recomputed_pixels = Summary::of(&measured.recomputed_pixels.iter().map(|&n| n as f64).collect::<Vec<_>>());
+    let timings = measured.timings(warmup);
     Ok(RenderRun {
         outputs,
         timings,
@@ -336,7 +336,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep
         rsm,
         vpls,
         interleave,
-        samples: measured.stages,
+        samples: measured.kept_frames(),
         captures,
     })
 }

@@ -16,6 +16,7 @@ use crate::passes::vpl_select::{self, PositionFormat, VplDiscArea, VplSampling, 
 use crate::passes::{self, fullscreen::FullscreenPass, gbuffer::GBufferPass, shadow::ShadowPass, Precision, Samplers};
 use crate::passes::{merge, split};
 use crate::scene::{Camera, Light, Scene};
+use crate::timings::{TimingsAccumulator, KEPT_FRAMES};
 use crate::view;
 use crate::vk::{
     one_shot, write_set, Access, Buffer, DescriptorSets, FrameRing, Gpu, Image, ImageDesc, Profiler, Resource, SetLayout,
@@ -303,13 +304,6 @@ pub struct InterleaveReadback {
     pub edges: Vec<u8>,
     /// After the blur.
     pub blurred: Vec<f32>,
-}
-
-/// What `Renderer::render` measured: per frame, its stage samples and the
-/// pixels the upsample recomputed (absent without an upsample).
-pub struct Frames {
-    pub stages: Vec<Vec<StageSample>>,
-    pub recomputed_pixels: Vec<u32>,
 }
 
 /// The RSM read back: per texel of every layer (layer-major, row 0 first).
@@ -770,19 +764,25 @@ impl Renderer {
     }
 
     /// Renders `warmup + frames` frames with `FRAMES_IN_FLIGHT` in flight and
-    /// returns what the last `frames` measured, in frame order.
-    pub fn render(&mut self, frames: u32, warmup: u32) -> Result<Frames> {
-        let mut results: Vec<Measured> = Vec::new();
+    /// accumulates what the last `frames` measured, in frame order, as they
+    /// retire (in memory that does not grow with `frames`).
+    pub fn render(&mut self, frames: u32, warmup: u32) -> Result<TimingsAccumulator> {
+        let mut measured = TimingsAccumulator::new(KEPT_FRAMES);
+        let mut keep = |m: Measured| {
+            if m.index >= warmup as u64 {
+                measured.push(&m.stages, m.recomputed);
+            }
+        };
         for i in 0..(warmup + frames) as u64 {
+            // Frame i retires frame i − FRAMES_IN_FLIGHT: in order.
             let (frame, retired) = self.begin_frame(i)?;
-            results.extend(retired);
+            retired.into_iter().for_each(&mut keep);
             self.submit_frame(frame, &[], &[])?;
         }
-        results.extend(self.finish_frames()?);
-        results.retain(|m| m.index >= warmup as u64);
-        results.sort_by_key(|m| m.index);
-        let recomputed_pixels = results.iter().filter_map(|r| r.recomputed).collect();
-        Ok(Frames { stages: results.into_iter().map(|r| r.stages).collect(), recomputed_pixels })
+        let mut last = self.finish_frames()?;
+        last.sort_by_key(|m| m.index);
+        last.into_iter().for_each(keep);
+        Ok(measured)
     }
 
     /// Waits for the frame that last used frame `index`'s slot, if any, and

@@ -1,8 +1,134 @@
 //! Turning stage samples into timings.json (SPEC §2, §5): per stage the
 //! median, min and max over the measured frames, pipeline statistics, and
 //! the frame and indirect spans measured per frame.
+//!
+//! Frames are summarised as they retire (`TimingsAccumulator`), in memory
+//! that does not grow with the run: a 100,000-frame render holds what a
+//! 4,096-frame one does. Min, max and count are exact; medians are exact up
+//! to `EXACT_MEDIAN_VALUES` frames and within `MEDIAN_RESOLUTION` beyond.
 use crate::vk::{DeviceInfo, PipelineStats, StageSample};
 use serde::Serialize;
+use std::collections::{BTreeMap, VecDeque};
+
+/// Values an `Accumulator` keeps for an exact median; past this it bins them.
+pub const EXACT_MEDIAN_VALUES: usize = 4096;
+
+/// Largest relative error of a median taken from the bins: bins are
+/// (1 + MEDIAN_RESOLUTION)² wide on a log scale and each stands for its
+/// geometric centre, within a factor 1 + MEDIAN_RESOLUTION of any value in it.
+pub const MEDIAN_RESOLUTION: f64 = 1e-3;
+
+/// Binned values below this (ms, pixels) count as 0: a median among them is
+/// off by less than this, absolutely. Above `BIN_CEILING` they share the
+/// top bin. Between the two lie a fixed number of bins (`MAX_BINS`).
+const BIN_FLOOR: f64 = 1e-6;
+const BIN_CEILING: f64 = 1e12;
+const BIN_RATIO: f64 = (1.0 + MEDIAN_RESOLUTION) * (1.0 + MEDIAN_RESOLUTION);
+
+/// Most bins an `Accumulator` holds: bins 0 to MAX_BINS − 2 cover
+/// [BIN_FLOOR, BIN_CEILING] (ln(10¹⁸) / ln(BIN_RATIO) = 20,733.6), and bin −1
+/// what lies below.
+pub const MAX_BINS: usize = 20_736;
+
+/// Frames of per-stage samples a run keeps for traces: the first and the last
+/// `KEPT_FRAMES / 2` measured (all of them in shorter runs).
+pub const KEPT_FRAMES: usize = 512;
+
+/// min, max and the median of a stream of values, in bounded memory: every
+/// value up to `EXACT_MEDIAN_VALUES` of them (an exact median), then a
+/// log-spaced histogram of at most `MAX_BINS` bins (a median within
+/// `MEDIAN_RESOLUTION`). Min, max and the count are always exact.
+#[derive(Clone, Debug, Default)]
+pub struct Accumulator {
+    count: u64,
+    min: f64,
+    max: f64,
+    /// Every value while there are at most `EXACT_MEDIAN_VALUES`.
+    values: Vec<f64>,
+    /// Counts per bin once there were more; bin -1 holds values below
+    /// `BIN_FLOOR`, bin i ≥ 0 those in [BIN_FLOOR·r^i, BIN_FLOOR·r^(i+1)).
+    bins: BTreeMap<i32, u64>,
+}
+
+impl Accumulator {
+    pub fn push(&mut self, value: f64) {
+        if self.count == 0 {
+            (self.min, self.max) = (value, value);
+        } else {
+            (self.min, self.max) = (self.min.min(value), self.max.max(value));
+        }
+        self.count += 1;
+        if self.bins.is_empty() && self.values.len() < EXACT_MEDIAN_VALUES {
+            self.values.push(value);
+            return;
+        }
+        for v in std::mem::take(&mut self.values) {
+            *self.bins.entry(bin(v)).or_default() += 1;
+        }
+        *self.bins.entry(bin(value)).or_default() += 1;
+    }
+
+    /// Values pushed.
+    pub fn count(&self) -> u64 {
+        self.count
+    }
+
+    /// Whether `summary`'s median is exact (no more than
+    /// `EXACT_MEDIAN_VALUES` values).
+    pub fn is_exact(&self) -> bool {
+        self.bins.is_empty()
+    }
+
+    /// Entries held (values or bins): its memory, which stays below
+    /// `EXACT_MEDIAN_VALUES + MAX_BINS` however many values were pushed.
+    pub fn stored(&self) -> usize {
+        self.values.len() + self.bins.len()
+    }
+
+    /// None before the first value. As `Summary::of` over every value pushed,
+    /// but for a binned median (see `is_exact`).
+    pub fn summary(&self) -> Option<Summary> {
+        if self.count == 0 {
+            return None;
+        }
+        if self.is_exact() {
+            return Summary::of(&self.values);
+        }
+        let n = self.count;
+        // Each middle value is represented by its bin's centre, clamped to
+        // [min, max] (which holds the value too, so clamping only helps).
+        let ranked = |rank: u64| -> f64 {
+            let mut below = 0;
+            for (&b, &c) in &self.bins {
+                below += c;
+                if below > rank {
+                    return bin_value(b).clamp(self.min, self.max);
+                }
+            }
+            self.max
+        };
+        let median = if n % 2 == 1 { ranked(n / 2) } else { 0.5 * (ranked(n / 2 - 1) + ranked(n / 2)) };
+        Some(Summary { median, min: self.min, max: self.max })
+    }
+}
+
+fn bin(value: f64) -> i32 {
+    // NaN lands below the floor too.
+    if value.is_nan() || value < BIN_FLOOR {
+        return -1;
+    }
+    let i = ((value.min(BIN_CEILING) / BIN_FLOOR).ln() / BIN_RATIO.ln()).floor() as i32;
+    i.clamp(0, MAX_BINS as i32 - 2)
+}
+
+/// The value a bin stands for: its geometric centre (0 below the floor).
+fn bin_value(b: i32) -> f64 {
+    if b < 0 {
+        0.0
+    } else {
+        BIN_FLOOR * BIN_RATIO.powf(b as f64 + 0.5)
+    }
+}
 
 /// Stages that make up `indirect_ms`: everything after `rsm` up to and
 /// including `blur` or `upsample` (SPEC §5).
@@ -56,34 +182,13 @@ pub struct Timings {
 }
 
 impl Timings {
+    /// The timings of `frames`, the measured frames in order.
     pub fn from_frames(frames: &[Vec<StageSample>], warmup: u32) -> Timings {
-        let mut stages: Vec<StageTiming> = Vec::new();
-        if let Some(first) = frames.first() {
-            for (i, s) in first.iter().enumerate() {
-                let ms: Vec<f64> = frames.iter().filter_map(|f| f.get(i)).filter(|x| x.name == s.name).map(|x| x.ms()).collect();
-                stages.push(StageTiming {
-                    name: s.name.clone(),
-                    ms: Summary::of(&ms).expect("one frame at least"),
-                    statistics: frames.last().and_then(|f| f.get(i)).and_then(|x| x.stats),
-                });
-            }
+        let mut acc = TimingsAccumulator::new(0);
+        for f in frames {
+            acc.push(f, None);
         }
-        let span = |f: &Vec<StageSample>, pick: &dyn Fn(&StageSample) -> bool| -> Option<f64> {
-            let chosen: Vec<_> = f.iter().filter(|s| pick(s)).collect();
-            let begin = chosen.iter().map(|s| s.begin_ns).reduce(f64::min)?;
-            let end = chosen.iter().map(|s| s.end_ns).reduce(f64::max)?;
-            Some((end - begin) * 1e-6)
-        };
-        let frame: Vec<f64> = frames.iter().filter_map(|f| span(f, &|_| true)).collect();
-        let indirect: Vec<f64> = frames.iter().filter_map(|f| span(f, &|s| INDIRECT_STAGES.contains(&s.name.as_str()))).collect();
-        Timings {
-            frames: frames.len(),
-            warmup,
-            stages,
-            frame_ms: Summary::of(&frame),
-            indirect_ms: Summary::of(&indirect),
-            upsample_recomputed_pixels: None,
-        }
+        acc.timings(warmup)
     }
 
     pub fn stage(&self, name: &str) -> Option<&StageTiming> {
@@ -105,8 +210,139 @@ impl Timings {
             "frame_ms": self.frame_ms,
             "indirect_ms": self.indirect_ms,
             "upsample_recomputed_pixels": self.upsample_recomputed_pixels,
+            // Runs are summarised in bounded memory (TimingsAccumulator).
+            "medians": {
+                "exact": self.frames <= EXACT_MEDIAN_VALUES,
+                "exact_up_to_frames": EXACT_MEDIAN_VALUES,
+                "relative_resolution_beyond": MEDIAN_RESOLUTION,
+            },
             "validation": { "enabled": device.validation, "errors": validation.0, "warnings": validation.1 },
         })
+    }
+}
+
+/// One stage's times, accumulated.
+#[derive(Debug)]
+struct StageAccumulator {
+    name: String,
+    ms: Accumulator,
+    statistics: Option<PipelineStats>,
+}
+
+/// `Timings` built frame by frame, in memory that stays flat over a run:
+/// per-stage `Accumulator`s, and the stage samples of at most `kept` frames
+/// (the first and the last `kept / 2`) for traces.
+#[derive(Debug)]
+pub struct TimingsAccumulator {
+    frames: usize,
+    /// The stages of the first frame: later frames are matched to them by
+    /// position and name.
+    stages: Vec<StageAccumulator>,
+    frame_ms: Accumulator,
+    indirect_ms: Accumulator,
+    recomputed_pixels: Accumulator,
+    kept: usize,
+    first: Vec<Vec<StageSample>>,
+    last: VecDeque<Vec<StageSample>>,
+}
+
+impl TimingsAccumulator {
+    /// Keeps the samples of up to `kept` frames (see `kept_frames`).
+    pub fn new(kept: usize) -> TimingsAccumulator {
+        TimingsAccumulator {
+            frames: 0,
+            stages: Vec::new(),
+            frame_ms: Accumulator::default(),
+            indirect_ms: Accumulator::default(),
+            recomputed_pixels: Accumulator::default(),
+            kept,
+            first: Vec::new(),
+            last: VecDeque::new(),
+        }
+    }
+
+    /// Adds the next measured frame: its stages, and the pixels the
+    /// upsample recomputed (None without an upsample).
+    pub fn push(&mut self, samples: &[StageSample], recomputed: Option<u32>) {
+        if self.frames == 0 {
+            self.stages = samples
+                .iter()
+                .map(|s| StageAccumulator { name: s.name.clone(), ms: Accumulator::default(), statistics: None })
+                .collect();
+        }
+        self.frames += 1;
+        for (i, stage) in self.stages.iter_mut().enumerate() {
+            let sample = samples.get(i);
+            if let Some(x) = sample.filter(|x| x.name == stage.name) {
+                stage.ms.push(x.ms());
+            }
+            // The last frame's (they do not vary between frames of a static scene).
+            stage.statistics = sample.and_then(|x| x.stats);
+        }
+        let span = |pick: &dyn Fn(&StageSample) -> bool| -> Option<f64> {
+            let chosen: Vec<_> = samples.iter().filter(|s| pick(s)).collect();
+            let begin = chosen.iter().map(|s| s.begin_ns).reduce(f64::min)?;
+            let end = chosen.iter().map(|s| s.end_ns).reduce(f64::max)?;
+            Some((end - begin) * 1e-6)
+        };
+        if let Some(ms) = span(&|_| true) {
+            self.frame_ms.push(ms);
+        }
+        if let Some(ms) = span(&|s| INDIRECT_STAGES.contains(&s.name.as_str())) {
+            self.indirect_ms.push(ms);
+        }
+        if let Some(n) = recomputed {
+            self.recomputed_pixels.push(n as f64);
+        }
+        if self.first.len() < self.kept.div_ceil(2) {
+            self.first.push(samples.to_vec());
+        } else if self.kept / 2 > 0 {
+            if self.last.len() == self.kept / 2 {
+                self.last.pop_front();
+            }
+            self.last.push_back(samples.to_vec());
+        }
+    }
+
+    /// Frames pushed.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// Entries held by the accumulators (see `Accumulator::stored`), and
+    /// frames of samples kept: both bounded whatever the run's length.
+    pub fn stored(&self) -> (usize, usize) {
+        let accumulators = [&self.frame_ms, &self.indirect_ms, &self.recomputed_pixels];
+        let values =
+            self.stages.iter().map(|s| s.ms.stored()).sum::<usize>() + accumulators.iter().map(|a| a.stored()).sum::<usize>();
+        (values, self.first.len() + self.last.len())
+    }
+
+    pub fn timings(&self, warmup: u32) -> Timings {
+        Timings {
+            frames: self.frames,
+            warmup,
+            stages: self
+                .stages
+                .iter()
+                .map(|s| StageTiming {
+                    name: s.name.clone(),
+                    ms: s.ms.summary().expect("one frame at least"),
+                    statistics: s.statistics,
+                })
+                .collect(),
+            frame_ms: self.frame_ms.summary(),
+            indirect_ms: self.indirect_ms.summary(),
+            upsample_recomputed_pixels: self.recomputed_pixels.summary(),
+        }
+    }
+
+    /// The kept frames' samples, in frame order: every frame of a run of at
+    /// most `kept` frames, else its first and last `kept / 2`.
+    pub fn kept_frames(self) -> Vec<Vec<StageSample>> {
+        let mut frames = self.first;
+        frames.extend(self.last);
+        frames
     }
 }
 
@@ -119,6 +355,103 @@ mod tests {
         assert_eq!(Summary::of(&[3.0, 1.0, 2.0]), Some(Summary { median: 2.0, min: 1.0, max: 3.0 }));
         assert_eq!(Summary::of(&[4.0, 1.0, 2.0, 3.0]).unwrap().median, 2.5);
         assert_eq!(Summary::of(&[]), None);
+    }
+
+    /// Deterministic values spread like frame times: 1 to ~20 ms, with ties
+    /// (timestamps are ticks) and a few outliers.
+    fn times(n: usize) -> Vec<f64> {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        (0..n)
+            .map(|i| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                let u = (state >> 11) as f64 / (1u64 << 53) as f64;
+                let ms = ((1.0 + 3.0 * u * u) * 1e3).round() * 1e-3;
+                if i % 997 == 0 {
+                    ms * 20.0
+                } else {
+                    ms
+                }
+            })
+            .collect()
+    }
+
+    fn accumulate(values: &[f64]) -> Accumulator {
+        let mut a = Accumulator::default();
+        for &v in values {
+            a.push(v);
+        }
+        a
+    }
+
+    #[test]
+    fn accumulated_medians_are_exact_up_to_the_cap() {
+        for n in [1, 2, 3, 100, EXACT_MEDIAN_VALUES - 1, EXACT_MEDIAN_VALUES] {
+            let v = times(n);
+            let a = accumulate(&v);
+            assert!(a.is_exact());
+            assert_eq!(a.count(), n as u64);
+            assert_eq!(a.summary(), Summary::of(&v), "{n} values");
+        }
+        assert_eq!(Accumulator::default().summary(), None);
+    }
+
+    #[test]
+    fn accumulated_medians_are_within_the_resolution_beyond_the_cap() {
+        for n in [EXACT_MEDIAN_VALUES + 1, EXACT_MEDIAN_VALUES + 2, 99_999, 100_000] {
+            let v = times(n);
+            let a = accumulate(&v);
+            assert!(!a.is_exact());
+            let (got, exact) = (a.summary().unwrap(), Summary::of(&v).unwrap());
+            assert_eq!((got.min, got.max), (exact.min, exact.max), "{n} values");
+            let error = (got.median - exact.median).abs() / exact.median;
+            assert!(error <= MEDIAN_RESOLUTION * (1.0 + 1e-9), "{n} values: median {} for {}", got.median, exact.median);
+        }
+        // Counts of 0 (pixels recomputed) stay 0; values past the top bin
+        // are represented by the max at worst.
+        let zeros = accumulate(&vec![0.0; 10_000]);
+        assert_eq!(zeros.summary(), Some(Summary { median: 0.0, min: 0.0, max: 0.0 }));
+        let huge = accumulate(&vec![1e15; 10_000]);
+        assert_eq!(huge.summary().unwrap().median, 1e15);
+    }
+
+    #[test]
+    fn accumulators_stay_bounded() {
+        let a = accumulate(&times(100_000));
+        assert_eq!(a.count(), 100_000);
+        // Frame times between 1 and 80 ms fill a few thousand bins at most.
+        assert!(a.stored() < 5_000, "{} entries", a.stored());
+        // Values across every bin: no more than MAX_BINS.
+        let spread: Vec<f64> = (0..100_000).map(|i| 10f64.powf(-8.0 + 22.0 * i as f64 / 100_000.0)).collect();
+        let a = accumulate(&spread);
+        assert!(a.stored() <= MAX_BINS, "{} entries", a.stored());
+        assert!(bin(BIN_CEILING) < MAX_BINS as i32 - 2, "the clamp below the top bin is a safeguard only");
+
+        let frame = |i: usize| {
+            let t = 1.0 + (i % 7) as f64;
+            vec![sample("rsm", 0.0, t), sample("gather", t, 2.0 * t), sample("upsample", 2.0 * t, 3.0 * t)]
+        };
+        let mut acc = TimingsAccumulator::new(KEPT_FRAMES);
+        for i in 0..100_000 {
+            acc.push(&frame(i), Some(i as u32 % 5));
+        }
+        let (values, kept) = acc.stored();
+        assert!(values < 100, "{values} entries");
+        assert_eq!(kept, KEPT_FRAMES);
+        let t = acc.timings(0);
+        assert_eq!(t.frames, 100_000);
+        let near = |s: Summary, median: f64, min: f64, max: f64| {
+            (s.median - median).abs() <= MEDIAN_RESOLUTION * median && (s.min, s.max) == (min, max)
+        };
+        assert!(near(t.stage("rsm").unwrap().ms, 4.0, 1.0, 7.0), "{:?}", t.stage("rsm"));
+        assert!(near(t.frame_ms.unwrap(), 12.0, 3.0, 21.0), "{:?}", t.frame_ms);
+        assert!(near(t.upsample_recomputed_pixels.unwrap(), 2.0, 0.0, 4.0), "{:?}", t.upsample_recomputed_pixels);
+        let kept = acc.kept_frames();
+        // The first and the last 256 frames, in order.
+        assert_eq!(kept[255][0].end_ns, frame(255)[0].end_ns);
+        assert_eq!(kept[256][0].end_ns, frame(100_000 - 256)[0].end_ns);
+        assert_eq!(kept[511][0].end_ns, frame(99_999)[0].end_ns);
     }
 
     fn sample(name: &str, begin: f64, end: f64) -> StageSample {

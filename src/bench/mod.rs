@@ -380,8 +380,9 @@ fn reference(gpu: &Arc<Gpu>, plan: &Plan, dir: &Path, stop: &AtomicBool) -> Resu
     Ok(Reference { width: o.width, height: o.height, indirect: o.indirect, exposure, render_s, rendered: true })
 }
 
-/// The stages of the measured frame whose span is the median, as slices
-/// from its first timestamp.
+/// The stages of the kept frame whose span is the median, as slices from its
+/// first timestamp (among every measured frame up to `timings::KEPT_FRAMES`,
+/// else among the first and last of them the run kept).
 fn median_frame(run: &RenderRun) -> Vec<Slice> {
     let span = |f: &Vec<crate::vk::StageSample>| {
         let b = f.iter().map(|s| s.begin_ns).fold(f64::INFINITY, f64::min);

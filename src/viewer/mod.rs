@@ -20,7 +20,7 @@ use crate::render::{describe_device, gpu_options, prepare_scene, settings_from};
 use crate::renderdoc::CaptureRequest;
 use crate::renderer::{Renderer, FRAMES_IN_FLIGHT};
 use crate::scene::{Light, Scene};
-use crate::timings::{Summary, Timings};
+use crate::timings::{Accumulator, Summary, Timings, TimingsAccumulator};
 use crate::vk::{semaphore, Access, Gpu, Image, ImageDesc, Owned, StageSample, Surface, SwapStatus, Swapchain, Validation};
 use crate::{Error, Result};
 use ash::vk;
@@ -244,10 +244,17 @@ struct Viewer {
     frame_limit: Option<u32>,
     script: Vec<(u32, Action)>,
     resizes: Vec<(u32, (u32, u32))>,
+    /// The last `RECENT_FRAMES` frames' stages and CPU frame times (the
+    /// live timings), and every frame's since the last reset but the first
+    /// `SUMMARY_WARMUP` (the exit summary), accumulated in bounded memory
+    /// however long the window stays open.
     recent: VecDeque<Vec<StageSample>>,
-    all: Vec<Vec<StageSample>>,
+    frames_since_reset: usize,
+    summary: TimingsAccumulator,
     presents: VecDeque<Instant>,
-    cpu_frame_ms: Vec<f64>,
+    cpu_recent: VecDeque<f64>,
+    cpu_since_reset: usize,
+    cpu_summary: Accumulator,
     last_frame: Instant,
     last_print: Instant,
     started: Instant,
@@ -327,9 +334,12 @@ impl Viewer {
             script,
             resizes: args.resize.clone(),
             recent: VecDeque::new(),
-            all: Vec::new(),
+            frames_since_reset: 0,
+            summary: TimingsAccumulator::new(0),
             presents: VecDeque::new(),
-            cpu_frame_ms: Vec::new(),
+            cpu_recent: VecDeque::new(),
+            cpu_since_reset: 0,
+            cpu_summary: Accumulator::default(),
             last_frame: now,
             last_print: now,
             started: now,
@@ -359,13 +369,14 @@ impl Viewer {
     }
 
     fn keep(&mut self, stages: Vec<StageSample>) {
+        if self.frames_since_reset >= SUMMARY_WARMUP {
+            self.summary.push(&stages, None);
+        }
+        self.frames_since_reset += 1;
         if self.recent.len() == RECENT_FRAMES {
             self.recent.pop_front();
         }
-        self.recent.push_back(stages.clone());
-        if self.all.len() < 100_000 {
-            self.all.push(stages);
-        }
+        self.recent.push_back(stages);
     }
 
     /// Recreates the swapchain for the window's size; false while the
@@ -403,8 +414,11 @@ impl Viewer {
     /// have other stages, and vsync on and off are not one distribution.
     fn reset_timings(&mut self) {
         self.recent.clear();
-        self.all.clear();
-        self.cpu_frame_ms.clear();
+        self.frames_since_reset = 0;
+        self.summary = TimingsAccumulator::new(0);
+        self.cpu_recent.clear();
+        self.cpu_since_reset = 0;
+        self.cpu_summary = Accumulator::default();
         self.presents.clear();
     }
 
@@ -657,7 +671,15 @@ impl Viewer {
         self.next_index += 1;
         let now = Instant::now();
         if let Some(last) = self.presents.back() {
-            self.cpu_frame_ms.push(now.duration_since(*last).as_secs_f64() * 1e3);
+            let ms = now.duration_since(*last).as_secs_f64() * 1e3;
+            if self.cpu_since_reset >= SUMMARY_WARMUP {
+                self.cpu_summary.push(ms);
+            }
+            self.cpu_since_reset += 1;
+            if self.cpu_recent.len() == RECENT_FRAMES {
+                self.cpu_recent.pop_front();
+            }
+            self.cpu_recent.push_back(ms);
         }
         self.presents.push_back(now);
         while self.presents.len() > RECENT_FRAMES {
@@ -696,8 +718,8 @@ impl Viewer {
     /// Medians of each stage over the last frames, and the CPU frame rate.
     fn live(&self) -> (Timings, Option<Summary>) {
         let frames: Vec<Vec<StageSample>> = self.recent.iter().cloned().collect();
-        let n = self.cpu_frame_ms.len();
-        (Timings::from_frames(&frames, 0), Summary::of(&self.cpu_frame_ms[n.saturating_sub(RECENT_FRAMES)..]))
+        let cpu: Vec<f64> = self.cpu_recent.iter().copied().collect();
+        (Timings::from_frames(&frames, 0), Summary::of(&cpu))
     }
 
     fn describe(&self) -> String {
@@ -790,18 +812,17 @@ impl Viewer {
     /// Waits for the last frames and prints the run's summary.
     fn finish(mut self) -> Result<ViewSummary> {
         self.drain()?;
-        let measured = &self.all[SUMMARY_WARMUP.min(self.all.len())..];
         println!(
             "view: {} frames in {:.1} s; last setting {}",
             self.next_index,
             self.started.elapsed().as_secs_f64(),
             self.describe()
         );
-        if measured.is_empty() {
+        if self.summary.frames() == 0 {
             println!("(fewer than {} frames since the last change of setting or swapchain: no timings)", SUMMARY_WARMUP + 1);
         } else {
-            let t = Timings::from_frames(measured, SUMMARY_WARMUP as u32);
-            let cpu = Summary::of(&self.cpu_frame_ms[SUMMARY_WARMUP.min(self.cpu_frame_ms.len())..]);
+            let t = self.summary.timings(SUMMARY_WARMUP as u32);
+            let cpu = self.cpu_summary.summary();
             println!(
                 "median over {} frames since the last change of setting or swapchain (after {SUMMARY_WARMUP}): CPU frame {} ms, GPU frame {} ms",
                 t.frames,
