@@ -15,7 +15,7 @@ pub mod report;
 pub mod row;
 pub mod trace;
 
-use crate::cli::BenchArgs;
+use crate::cli::{BenchArgs, Technique};
 use crate::metrics::{self, Metrics};
 use crate::output::{read_rgb32f, write_atomic, write_exr, write_json, write_png};
 use crate::render::{describe_device, non_finite, open_gpu, render_on, RenderRun};
@@ -186,6 +186,7 @@ pub fn run(args: &BenchArgs, validation: Validation, stop: &AtomicBool, progress
             vs_not_interleaved: metrics::compare(image, base, w, h, reference.exposure),
             vs_exhaustive: metrics::compare(image, &reference.indirect, w, h, reference.exposure),
             upsample_recomputed_pixels: run.timings.upsample_recomputed_pixels.map(|s| s.median),
+            evaluations_per_pixel: evaluations_per_pixel(c, &run, plan.indirect_size),
             indirect_hash: hash_f32(image),
             validation_errors: run.validation_errors,
             validation_warnings: run.validation_warnings,
@@ -468,4 +469,16 @@ pub fn compare_files(a: &Path, b: &Path, exposure: Option<f32>) -> Result<(Metri
     }
     let exposure = exposure.unwrap_or_else(|| metrics::display_exposure(&vb));
     Ok((metrics::compare(&va, &vb, wa, ha, exposure), exposure, (wa, ha)))
+}
+
+/// VPL kernel evaluations per indirect-buffer pixel (Row::evaluations_per_pixel).
+fn evaluations_per_pixel(c: &Config, run: &crate::render::RenderRun, indirect: (u32, u32)) -> Option<f64> {
+    match c.technique {
+        // Every gather sample lands on a texel (shaders/common/vpl.glsl).
+        Technique::Rsm => Some(c.vpls as f64),
+        _ => {
+            let splat = run.timings.stage("splat")?.statistics?;
+            Some(splat.fragment_shader_invocations as f64 / (indirect.0 as f64 * indirect.1 as f64))
+        }
+    }
 }

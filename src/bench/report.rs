@@ -142,6 +142,21 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
         opt(Some(info.reference.render_s), 1),
         info.reference.exposure
     );
+    let work = |technique: Technique| {
+        rows.iter()
+            .filter(|r| r.config.technique == technique && !r.config.interleaved())
+            .filter_map(|r| r.evaluations_per_pixel.map(|e| format!("{} at {}", opt(Some(e), 0), r.config.vpls)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let _ = writeln!(
+        s,
+        "- Work per pixel (`evaluations_per_pixel` in results.csv): the RSM gather evaluates N samples per receiver, every one on a texel of the map; SII evaluates one VPL per splat fragment ({}; splat fragments over the buffer's pixels, below N where bounded splats skip pixels a VPL barely lights).",
+        match work(Technique::Sii) {
+            w if w.is_empty() => "not counted on this device".to_string(),
+            w => format!("not interleaved: {w} VPLs"),
+        }
+    );
     let render_s: f64 = rows.iter().map(|r| r.render_s).sum();
     let _ = writeln!(
         s,
@@ -546,6 +561,7 @@ mod tests {
             vs_not_interleaved: m(ssd),
             vs_exhaustive: m(0.0),
             upsample_recomputed_pixels: None,
+            evaluations_per_pixel: None,
             indirect_hash: String::new(),
             validation_errors: 0,
             validation_warnings: 0,

@@ -45,6 +45,14 @@ pub struct Row {
     /// Against the exhaustive reference.
     pub vs_exhaustive: Metrics,
     pub upsample_recomputed_pixels: Option<f64>,
+    /// VPL kernel evaluations per indirect-buffer pixel (the work "N VPLs"
+    /// buys): the gather's N, every sample landing on a texel; SII's splat
+    /// fragments over the buffer's pixels (one VPL each: below N where
+    /// bounded splats skip pixels a VPL barely lights, and counting the
+    /// fragments a rasteriser shades at rectangle edges); None where the
+    /// device counts no fragments.
+    #[serde(default)]
+    pub evaluations_per_pixel: Option<f64>,
     /// FNV-1a of the indirect image's float bits: equal images, equal hashes.
     pub indirect_hash: String,
     pub validation_errors: u32,
@@ -163,7 +171,10 @@ pub fn to_csv(rows: &[Row]) -> String {
             header.push(format!("{s}_{col}"));
         }
     }
-    header.extend(["upsample_recomputed_pixels", "indirect_hash", "validation_errors", "render_s", "command"].map(String::from));
+    header.extend(
+        ["upsample_recomputed_pixels", "evaluations_per_pixel", "indirect_hash", "validation_errors", "render_s", "command"]
+            .map(String::from),
+    );
     let mut out = header.join(",") + "\n";
     for r in rows {
         let base = rows.iter().find(|b| b.config == r.config.baseline());
@@ -204,6 +215,7 @@ pub fn to_csv(rows: &[Row]) -> String {
             }
         }
         cells.push(r.upsample_recomputed_pixels.map(num).unwrap_or_default());
+        cells.push(r.evaluations_per_pixel.map(num).unwrap_or_default());
         cells.push(r.indirect_hash.clone());
         cells.push(r.validation_errors.to_string());
         cells.push(format!("{:.3}", r.render_s));
