@@ -128,6 +128,11 @@ fn sii_interleaved_2x2() {
     check("sii 2x2", &["--technique", "sii", "--vpls", "1024", "--vpl-disc-area", "texel", "--pattern", "2x2"], exhaustive);
 }
 
+/// Strided subsets (the default) are fixed sets of grid cells, so each
+/// sub-buffer's estimate carries a small fixed bias (measured on the merged
+/// image: +2.1% on the narrow spot, −2.0% under the sun, within the
+/// tolerance); `--vpl-assign random` removes it (sun: 1.002 ± 0.015, too
+/// noisy at 16 seeds for this check).
 #[test]
 fn sii_interleaved_8x8() {
     check("sii 8x8", &["--technique", "sii", "--vpls", "1024", "--vpl-disc-area", "texel", "--pattern", "8x8"], exhaustive);
