@@ -7,6 +7,7 @@
 //!     cargo run --release --example bias_sweep                 # 16 seeds
 //!     cargo run --release --example bias_sweep -- --seeds 4   # quicker
 //!     … -- --vpls 1024 --rsm-size 64x64 --only sii
+//!     … -- --scene PATH.glb --light "--point 0,2.5,0:20"   # one scene instead of the four lights
 use vplab::cli::RenderArgs;
 use vplab::render::{open_gpu, render_on};
 use vplab::vk::Validation;
@@ -49,13 +50,26 @@ fn main() {
     let size = opt("--size", "64x48");
     // `--only PREFIX`: the estimators whose name starts with it.
     let only = opt("--only", "");
+    // `--scene PATH --light "ARGS"`: that scene under that light instead.
+    let custom: Vec<String> = match argv.iter().position(|a| a == "--scene") {
+        Some(i) => {
+            let mut v = vec!["--scene".to_string(), argv[i + 1].clone()];
+            v.extend(opt("--light", "").split_whitespace().map(String::from));
+            v
+        }
+        None => Vec::new(),
+    };
+    let custom_refs: Vec<&str> = custom.iter().map(String::as_str).collect();
+    let custom_label = custom.join(" ");
+    let lights: Vec<(&str, &[&str])> =
+        if custom.is_empty() { LIGHTS.to_vec() } else { vec![(custom_label.as_str(), &custom_refs[..])] };
     let gpu_args = RenderArgs::parse_args(&[]).expect("defaults parse").gpu;
     let gpu = open_gpu(&gpu_args, Validation::Off).expect("a Vulkan device");
     let sizes = ["--size", &size, "--indirect-size", &size, "--rsm-size", &rsm, "--frames", "1", "--warmup", "0"];
     println!("## Image energy against exhaustive ({seeds} seeds, {vpls} VPLs, {size}, RSM {rsm})\n");
     println!("| light | estimator | energy / exhaustive | ± s.e. | RMSE / mean |");
     println!("|---|---|---|---|---|");
-    for (light, scene) in LIGHTS {
+    for (light, scene) in lights {
         let render = |extra: &[&str]| {
             let args: Vec<&str> = scene.iter().chain(&sizes).chain(extra).copied().collect();
             let parsed = RenderArgs::parse_args(&args).unwrap_or_else(|e| panic!("{args:?}: {e}"));
