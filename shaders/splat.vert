@@ -1,10 +1,10 @@
 #version 460
-// `splat`: VPL gl_InstanceIndex as a screen-space rectangle (two triangles)
-// over its lobe, at the depth of the lobe's farthest point, so that the
-// depth test (GREATER_OR_EQUAL against the receivers' depths) drops the
-// pixels behind it. The lobe d ≤ R √cosθ_p fits the box
-// [−0.621R, 0.621R]² × [0, R] in the VPL's frame (its widest point,
-// R·√cosθ·sinθ, is (1/3)^¼·√(2/3)·R = 0.6204R at cos²θ = 1/3).
+// `splat`: VPL gl_InstanceIndex as a screen-space rectangle (a strip of 4
+// vertices, two triangles) over its lobe, at the depth of the lobe's
+// farthest point, so that the depth test (GREATER_OR_EQUAL against the
+// receivers' depths) drops the pixels behind it. The lobe d ≤ R √cosθ_p
+// fits the box [−0.621R, 0.621R]² × [0, R] in the VPL's frame (its widest
+// point, R·√cosθ·sinθ, is (1/3)^¼·√(2/3)·R = 0.6204R at cos²θ = 1/3).
 // Interleaved, each sub-buffer's draw is its subset's instances, through
 // a viewport that maps the whole view into the sub-buffer's tile.
 #include "sii.glsl"
@@ -24,8 +24,11 @@ void main() {
     // The subset's scale weights the VPL, not its lobe: R, set by τ, stays
     // the full estimate's (each of the subset's VPLs is one of N/scale).
     out_flux = vec4(v.flux * subset.scale, v.radius2);
-    int corner = gl_VertexIndex % 6;
-    vec2 at = vec2(corner == 1 || corner == 2 || corner == 4 ? 1.0 : 0.0, corner >= 2 && corner != 3 ? 1.0 : 0.0);
+    // The strip (1,0) (0,0) (1,1) (0,1): triangles (1,0) (0,0) (1,1) and
+    // (0,0) (0,1) (1,1), the two a list of 6 drew, split along the same
+    // diagonal, so the same pixels are covered once each.
+    int corner = gl_VertexIndex % 4;
+    vec2 at = vec2((corner & 1) == 0 ? 1.0 : 0.0, corner >= 2 ? 1.0 : 0.0);
     if (max(v.flux.r, max(v.flux.g, v.flux.b)) <= 0.0) {
         gl_Position = NOTHING;
         return;

@@ -44,8 +44,10 @@ pub enum SplatCoverage {
     Screen,
 }
 
-/// Vertices of one splat: a rectangle as two triangles.
-const SPLAT_VERTICES: u32 = 6;
+/// Vertices of one splat: a rectangle as a two-triangle strip. Every vertex
+/// reads its VPL and projects the lobe's box (splat.vert), so 4 rather than
+/// a list's 6 is a third less vertex work, for the same two triangles.
+const SPLAT_VERTICES: u32 = 4;
 
 pub struct SplatPass {
     target: RenderTarget,
@@ -115,7 +117,7 @@ impl SplatPass {
             Some((image, ..)) => RenderTarget::with_loaded_depth(gpu, "splat", &[output], image)?,
             None => RenderTarget::new(gpu, "splat", &[output], None, None)?,
         };
-        let pipeline = Pipeline::graphics(
+        let pipeline = Pipeline::graphics_with_topology(
             gpu,
             &target,
             &GraphicsDesc {
@@ -130,6 +132,7 @@ impl SplatPass {
                 blend: Blend::Additive,
                 depth_bias: None,
             },
+            vk::PrimitiveTopology::TRIANGLE_STRIP,
         )?;
         Ok(SplatPass { target, pipeline, depth, _layout: layout, set, draws })
     }

@@ -99,7 +99,18 @@ pub struct GraphicsDesc<'a> {
 }
 
 impl Pipeline {
+    /// A graphics pipeline drawing triangle lists.
     pub fn graphics(gpu: &Arc<Gpu>, target: &RenderTarget, desc: &GraphicsDesc) -> Result<Pipeline> {
+        Self::graphics_with_topology(gpu, target, desc, vk::PrimitiveTopology::TRIANGLE_LIST)
+    }
+
+    /// A graphics pipeline drawing `topology` (SII's splats: 4-vertex strips).
+    pub fn graphics_with_topology(
+        gpu: &Arc<Gpu>,
+        target: &RenderTarget,
+        desc: &GraphicsDesc,
+        topology: vk::PrimitiveTopology,
+    ) -> Result<Pipeline> {
         let layout = pipeline_layout(gpu, desc.name, desc.sets, desc.push_bytes)?;
         let vs = shader_module(gpu, desc.vertex)?;
         let fs = desc.fragment.map(|f| shader_module(gpu, f)).transpose()?;
@@ -137,7 +148,7 @@ impl Pipeline {
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&bindings)
             .vertex_attribute_descriptions(&attributes);
-        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(topology);
         let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
         let mut raster = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(vk::PolygonMode::FILL)
