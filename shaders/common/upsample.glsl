@@ -4,11 +4,12 @@
 // frame.upsample.y of the pixel's tangent plane); where none is kept it
 // recomputes its own estimate at full resolution with the frame's
 // estimator, `upsample_recompute(x, n)`, which the including shader
-// defines after including this file, and counts itself. A recomputation too long for one dispatch
-// (the exhaustive sum) is split into bands of RSM rows, one dispatch each
-// (src/passes/upsample.rs): band 0 interpolates or recomputes over its rows;
-// each later band repeats the (cheap, deterministic) validity test and adds
-// its rows' sum to the pixels that recompute.
+// defines after including this file, and counts itself. A recomputation
+// too long for one dispatch (the exhaustive sum) is split into bands of RSM
+// rows, one dispatch each (src/passes/upsample.rs): band 0 interpolates or
+// recomputes over its rows; each later band repeats the (cheap,
+// deterministic) validity test and adds its rows' sum to the pixels that
+// recompute.
 #ifndef UPSAMPLE_GLSL
 #define UPSAMPLE_GLSL
 

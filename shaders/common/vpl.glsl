@@ -77,14 +77,6 @@ vec3 rsm_sum_rows(vec3 x, vec3 n, uint layer, uint row_begin, uint row_end) {
     return sum * frame.rsm.y;
 }
 
-// The exhaustive sum: every RSM texel of every layer is a VPL.
-vec3 rsm_exhaustive(vec3 x, vec3 n) {
-    vec3 sum = vec3(0.0);
-    for (uint layer = 0u; layer < uint(frame.shadow.w + 0.5); ++layer)
-        sum += rsm_sum_rows(x, n, layer, 0u, frame.indirect_sizes.w);
-    return sum;
-}
-
 #ifdef USE_RSM_OFFSETS
 // Orthonormal tangents of unit `a` (Duff et al. 2017: continuous, no
 // division by a small number).
