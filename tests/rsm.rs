@@ -4,7 +4,7 @@
 //! double-precision sum over the RSM read back, the corner scene against
 //! the exact one-bounce irradiance, and the gather's convergence.
 mod common;
-use common::{dvec, form_factor, px3, render_checked, render_checked_with, FLOOR, WALL};
+use common::{dvec, form_factor, px3, render_checked, render_checked_with, vpl_irradiance_f64, FLOOR, WALL};
 use glam::{DVec3, Vec3};
 use std::f64::consts::PI;
 use vplab::renderer::RsmReadback;
@@ -13,23 +13,8 @@ use vplab::scene::builtin::{CORNER_FLOOR_ALBEDO, CORNER_WALL_ALBEDO};
 /// SPEC §3's kernel with the renderer's regularisation (k·A in the
 /// denominator, d² ≥ d_min²), in double precision.
 fn vpl_sum(rsm: &RsmReadback, x: DVec3, n: DVec3, k: f64, d_min: f64) -> DVec3 {
-    let mut sum = DVec3::ZERO;
-    for ((p, np), flux) in rsm.position.iter().zip(&rsm.normal).zip(&rsm.flux) {
-        let flux = DVec3::new(flux[0] as f64, flux[1] as f64, flux[2] as f64);
-        if flux.max_element() <= 0.0 {
-            continue;
-        }
-        let v = x - DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64);
-        let d2 = v.length_squared();
-        if d2 == 0.0 {
-            continue;
-        }
-        let np = DVec3::new(np[0] as f64, np[1] as f64, np[2] as f64);
-        let cos_p = (np.dot(v) / d2.sqrt()).clamp(0.0, 1.0);
-        let cos_x = (-n.dot(v) / d2.sqrt()).clamp(0.0, 1.0);
-        sum += flux * (cos_p * cos_x / (PI * d2.max(d_min * d_min) + k * p[3] as f64));
-    }
-    sum
+    let texels = rsm.position.iter().zip(&rsm.normal).zip(&rsm.flux);
+    texels.map(|((p, np), flux)| vpl_irradiance_f64(x, n, (*p, *np, *flux), k, d_min)).sum()
 }
 
 fn total_flux(rsm: &RsmReadback) -> f64 {

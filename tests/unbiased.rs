@@ -10,7 +10,7 @@
 //! (the estimate each pixel gets from its sub-buffer; the blur is a
 //! reconstruction, not an estimator).
 mod common;
-use common::{dvec, px3, render_on_checked};
+use common::{dvec, px3, render_on_checked, vpl_irradiance_f64};
 use glam::{DVec3, Vec3};
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -192,8 +192,8 @@ fn paper_expectation(gpu: &Arc<Gpu>, scene: &[&str]) -> f64 {
         };
         let axis = light_position.map(|l| (x - l).normalize());
         for (t, ((pos, np), flux)) in rsm.position.iter().zip(&rsm.normal).zip(&rsm.flux).enumerate() {
-            let flux = DVec3::new(flux[0] as f64, flux[1] as f64, flux[2] as f64);
-            if flux.max_element() <= 0.0 {
+            let e = vpl_irradiance_f64(x, n, (*pos, *np, *flux), k, d_min);
+            if e == DVec3::ZERO {
                 continue;
             }
             let xp = DVec3::new(pos[0] as f64, pos[1] as f64, pos[2] as f64);
@@ -211,15 +211,6 @@ fn paper_expectation(gpu: &Arc<Gpu>, scene: &[&str]) -> f64 {
                     }
                 }
             };
-            let v = x - xp;
-            let d2 = v.length_squared();
-            if d2 == 0.0 {
-                continue;
-            }
-            let np = DVec3::new(np[0] as f64, np[1] as f64, np[2] as f64);
-            let cos_p = (np.dot(v) / d2.sqrt()).clamp(0.0, 1.0);
-            let cos_x = (-n.dot(v) / d2.sqrt()).clamp(0.0, 1.0);
-            let e = flux * (cos_p * cos_x / (PI * d2.max(d_min * d_min) + k * pos[3] as f64));
             total += 1.5 * xi1 * (e.x + e.y + e.z);
         }
     }

@@ -87,6 +87,27 @@ pub fn statistics_or_skip<T>(value: Option<T>, what: &str) -> Option<T> {
     value
 }
 
+/// SPEC §3's kernel with the renderer's regularisation (k·A in the
+/// denominator, d² ≥ d_min²), in double precision: the irradiance at x
+/// (normal n) from the VPL of one RSM texel (position with its patch area
+/// in w, normal, flux in W); zero for a dark texel or x at the VPL.
+pub fn vpl_irradiance_f64(x: DVec3, n: DVec3, texel: ([f32; 4], [f32; 3], [f32; 3]), k: f64, d_min: f64) -> DVec3 {
+    let (p, np, flux) = texel;
+    let flux = DVec3::new(flux[0] as f64, flux[1] as f64, flux[2] as f64);
+    if flux.max_element() <= 0.0 {
+        return DVec3::ZERO;
+    }
+    let v = x - DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+    let d2 = v.length_squared();
+    if d2 == 0.0 {
+        return DVec3::ZERO;
+    }
+    let np = DVec3::new(np[0] as f64, np[1] as f64, np[2] as f64);
+    let cos_p = (np.dot(v) / d2.sqrt()).clamp(0.0, 1.0);
+    let cos_x = (-n.dot(v) / d2.sqrt()).clamp(0.0, 1.0);
+    flux * (cos_p * cos_x / (std::f64::consts::PI * d2.max(d_min * d_min) + k * p[3] as f64))
+}
+
 pub fn px3(v: &[f32], i: usize) -> [f32; 3] {
     [v[3 * i], v[3 * i + 1], v[3 * i + 2]]
 }
