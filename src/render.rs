@@ -251,17 +251,19 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep
             "upsample_dispatches": renderer.upsample_dispatches(),
         });
         let technique_keys = if settings.technique == Technique::Rsm {
+            let layers = crate::view::shadow_layers(&light);
+            let radius = settings.gather_radius(layers);
             json!({
                 "gather_samples": settings.vpls,
                 "gather_radius_fraction_of_rsm_diagonal": settings.rsm_radius,
-                "gather_radius": settings.gather_radius(crate::view::shadow_layers(&light)),
-                "gather_radius_unit": if crate::view::shadow_layers(&light) > 1 { "radians of the cap around the receiver's direction from the light (cube RSM; rsm_radius × π)" } else { "RSM texels (rsm_radius × the RSM's diagonal)" },
+                "gather_radius": radius,
+                "gather_radius_unit": if layers > 1 { "radians of the cap around the receiver's direction from the light (cube RSM; rsm_radius × π)" } else { "RSM texels (rsm_radius × the RSM's diagonal)" },
                 "gather_samples_evaluated_per_pixel": settings.vpls,
                 "gather_sampling": "every sample lands on a texel: the disc is truncated to the map along each direction (folded back in where the centre lies on an edge), or, for a cube RSM, a cap of directions over all six faces; pdf renormalised (shaders/common/vpl.glsl)",
                 "gather_weights": settings.gather_weights,
                 "gather_offsets": settings.offsets_format,
                 "gather_offsets_format": renderer.offsets_format().map(|f| format!("{f:?}")),
-                "gather_offsets_f16_error_texels": crate::passes::gather::half_offset_error_texels(settings.gather_radius(crate::view::shadow_layers(&light)), crate::view::shadow_layers(&light), (settings.rsm_width, settings.rsm_height)),
+                "gather_offsets_f16_error_texels": crate::passes::gather::half_offset_error_texels(radius, layers, (settings.rsm_width, settings.rsm_height)),
                 "gather_seed": settings.seed,
                 "gather_disc_centre": "one layer: the receiver's projection into the RSM, clamped to the map (the map's centre behind a spot); cube RSM: the receiver's direction from the light",
             })

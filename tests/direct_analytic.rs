@@ -153,12 +153,7 @@ fn corner_under_a_point_light_is_unshadowed_on_every_cube_face() {
     let light_pos = Vec3::new(0.3, 0.25, 0.5);
     let light = Light::Point { position: light_pos, intensity: Vec3::ONE };
     let scene = Scene::load("corner").unwrap();
-    let gpu = vplab::vk::Gpu::new(&vplab::vk::GpuOptions {
-        validation: vplab::vk::Validation::IfAvailable,
-        device: None,
-        ..Default::default()
-    })
-    .unwrap();
+    let gpu = common::validated_gpu();
     let camera = scene.camera.unwrap();
     let settings = vplab::renderer::Settings { width: 256, height: 160, shadow_size: 512, ..Default::default() };
     let mut r = vplab::renderer::Renderer::new(&gpu, scene, light, camera, settings).unwrap();

@@ -10,13 +10,13 @@
 //! (the estimate each pixel gets from its sub-buffer; the blur is a
 //! reconstruction, not an estimator).
 mod common;
-use common::{dvec, px3, render_on_checked, vpl_irradiance_f64};
+use common::{dvec, px3, render_on_checked, validated_gpu, vpl_irradiance_f64};
 use glam::{DVec3, Vec3};
 use std::f64::consts::PI;
 use std::sync::Arc;
 use vplab::render::RenderRun;
 use vplab::scene::{Aabb, Light};
-use vplab::vk::{Gpu, GpuOptions, Validation};
+use vplab::vk::Gpu;
 
 const SEEDS: u64 = 16;
 const TOLERANCE: f64 = 0.025;
@@ -33,10 +33,6 @@ const LIGHTS: [(&str, &[&str]); 4] = [
     ("wide spot", &["--scene", "cornell", "--spot", "0.278,0.5,0.2795:0,-1,0:80:1"]),
     ("point", &["--scene", "corner", "--point", "0.5,0.3,0.5:1"]),
 ];
-
-fn gpu() -> Arc<Gpu> {
-    Gpu::new(&GpuOptions { validation: Validation::IfAvailable, device: None, ..Default::default() }).unwrap()
-}
 
 fn render(gpu: &Arc<Gpu>, light: &[&str], extra: &[&str], keep: bool) -> RenderRun {
     let args: Vec<&str> = light.iter().chain(&SIZES).chain(extra).copied().collect();
@@ -66,7 +62,7 @@ fn mean_and_error(ratios: &[f64]) -> (f64, f64) {
 /// For every light: the estimator's energy over SEEDS seeds against
 /// `expected(gpu, light)`, within TOLERANCE.
 fn check(estimator: &str, extra: &[&str], expected: impl Fn(&Arc<Gpu>, &[&str]) -> f64) {
-    let gpu = gpu();
+    let gpu = validated_gpu();
     let interleaved = extra.contains(&"--pattern");
     let mut failures = Vec::new();
     for (light, scene) in LIGHTS {
@@ -227,7 +223,7 @@ fn the_paper_weights_are_biased_and_the_check_sees_it() {
     // The paper's weights against exhaustive: off by far more than the
     // tolerance (their expectation is not the exhaustive sum), so the
     // checks above, which hold within it, would see a bias of this kind.
-    let gpu = gpu();
+    let gpu = validated_gpu();
     for (light, scene) in LIGHTS {
         let expected = paper_expectation(&gpu, scene) / exhaustive(&gpu, scene);
         eprintln!("paper weights, {light}: expectation {expected:.4} of exhaustive");

@@ -1,12 +1,14 @@
 //! The validation messenger counts what the layer reports: a deliberate
 //! misuse must raise the error count (else every "validation clean" check in
 //! the suite would pass vacuously).
+mod common;
 use ash::vk;
-use vplab::vk::{Gpu, GpuOptions, Validation};
+use common::validated_gpu;
+use vplab::vk::Gpu;
 
 #[test]
 fn a_deliberate_misuse_is_counted() {
-    let gpu = Gpu::new(&GpuOptions { validation: Validation::IfAvailable, device: None, ..Default::default() }).unwrap();
+    let gpu = validated_gpu();
     if !gpu.info.validation {
         eprintln!("VK_LAYER_KHRONOS_validation is not installed: nothing to check");
         return;
@@ -23,7 +25,7 @@ fn a_deliberate_misuse_is_counted() {
 
 #[test]
 fn nothing_leaks_and_the_device_is_described() {
-    let gpu = Gpu::new(&GpuOptions { validation: Validation::IfAvailable, device: None, ..Default::default() }).unwrap();
+    let gpu = validated_gpu();
     assert!(!gpu.info.name.is_empty());
     assert!(gpu.info.timestamp_valid_bits > 0, "timestamps are needed for profiling");
     {
@@ -73,7 +75,7 @@ fn fill_twice_in_two_submissions(gpu: &std::sync::Arc<Gpu>, barrier: bool) {
 
 #[test]
 fn a_hazard_between_submissions_is_counted_and_a_barrier_clears_it() {
-    let gpu = Gpu::new(&GpuOptions { validation: Validation::IfAvailable, device: None, ..Default::default() }).unwrap();
+    let gpu = validated_gpu();
     if !gpu.info.validation {
         eprintln!("VK_LAYER_KHRONOS_validation is not installed: nothing to check");
         return;

@@ -12,9 +12,10 @@ use std::sync::Arc;
 
 /// The (layer, first row, end row) bands of the RSM that `receivers`
 /// pixels sum in dispatches of at most `evaluations` kernel evaluations
-/// each (`--dispatch-evaluations`, by default 2³⁰: about 0.1 s on a laptop
-/// GPU, far below the usual 2 s watchdogs) (this pass, and the upsample's exhaustive recomputation,
-/// sized for the worst case of every pixel recomputing).
+/// each (`--dispatch-evaluations`; the default 2³⁰ is about 0.1 s on a
+/// laptop GPU, far below the usual 2 s watchdogs). Used by this pass and by
+/// the upsample's exhaustive recomputation, which sizes its bands for the
+/// worst case of every pixel recomputing.
 pub fn row_bands(receivers: u64, rsm: &RsmImages, evaluations: u64) -> Vec<(u32, u32, u32)> {
     let d = &rsm.position.desc;
     let per_row = receivers * d.width as u64;

@@ -62,6 +62,13 @@ pub fn render_checked_with(args: &[&str], keep_rsm: bool) -> RenderRun {
     run
 }
 
+/// A device with the validation layer where it is installed (tests that
+/// render many times on one instance, or record by hand).
+pub fn validated_gpu() -> std::sync::Arc<vplab::vk::Gpu> {
+    let options = vplab::vk::GpuOptions { validation: Validation::IfAvailable, device: None, ..Default::default() };
+    vplab::vk::Gpu::new(&options).expect("a Vulkan device (tools/setup.sh installs lavapipe)")
+}
+
 /// `render_checked_with` on a device already open (many renders, one
 /// instance): the validation counts are this render's own.
 pub fn render_on_checked(gpu: &std::sync::Arc<vplab::vk::Gpu>, args: &[&str], keep_rsm: bool) -> RenderRun {
