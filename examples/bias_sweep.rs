@@ -8,7 +8,7 @@
 //!     cargo run --release --example bias_sweep -- --seeds 4   # quicker
 //!     … -- --vpls 1024 --rsm-size 64x64 --only sii
 //!     … -- --scene PATH.glb --light "--point 0,2.5,0:20"   # one scene instead of the four lights
-use vplab::cli::RenderArgs;
+use vplab::cli::render_job;
 use vplab::render::{open_gpu, render_on};
 use vplab::vk::Validation;
 
@@ -63,7 +63,7 @@ fn main() {
     let custom_label = custom.join(" ");
     let lights: Vec<(&str, &[&str])> =
         if custom.is_empty() { LIGHTS.to_vec() } else { vec![(custom_label.as_str(), &custom_refs[..])] };
-    let gpu_args = RenderArgs::parse_args(&[]).expect("defaults parse").gpu;
+    let gpu_args = vplab::domain::GpuRequest::default();
     let gpu = open_gpu(&gpu_args, Validation::Off).expect("a Vulkan device");
     let sizes = ["--size", &size, "--indirect-size", &size, "--rsm-size", &rsm, "--frames", "1", "--warmup", "0"];
     println!("## Image energy against exhaustive ({seeds} seeds, {vpls} VPLs, {size}, RSM {rsm})\n");
@@ -72,7 +72,7 @@ fn main() {
     for (light, scene) in lights {
         let render = |extra: &[&str]| {
             let args: Vec<&str> = scene.iter().chain(&sizes).chain(extra).copied().collect();
-            let parsed = RenderArgs::parse_args(&args).unwrap_or_else(|e| panic!("{args:?}: {e}"));
+            let parsed = render_job(&args).unwrap_or_else(|e| panic!("{args:?}: {e}"));
             render_on(&gpu, &parsed, true, false).unwrap_or_else(|e| panic!("{args:?}: {e}")).outputs.indirect
         };
         let reference = render(&["--technique", "exhaustive"]);

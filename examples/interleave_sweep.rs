@@ -9,14 +9,14 @@
 //!     cargo run --release --example interleave_sweep              # thesis sizes
 //!     cargo run --release --example interleave_sweep -- --quick   # small, to try it
 //!     … -- --reference ref.exr   # reuse (or write) the exhaustive image
-use vplab::cli::RenderArgs;
+use vplab::cli::render_job;
 use vplab::metrics::{rmse, thesis_ssd};
 use vplab::render::{render, RenderRun};
 use vplab::vk::Validation;
 
 fn run(args: &[String]) -> RenderRun {
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let parsed = RenderArgs::parse_args(&args).unwrap_or_else(|e| panic!("{args:?}: {e}"));
+    let parsed = render_job(&args).unwrap_or_else(|e| panic!("{args:?}: {e}"));
     let t = std::time::Instant::now();
     let r = render(&parsed, Validation::Off, true).unwrap_or_else(|e| panic!("{args:?}: {e}"));
     eprintln!("{:>7.1} s  {}", t.elapsed().as_secs_f64(), args.join(" "));

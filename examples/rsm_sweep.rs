@@ -7,13 +7,13 @@
 //!     cargo run --release --example rsm_sweep -- --quick # small, to try it
 //!     … -- --reference ref.exr   # reuse (or write) the exhaustive image
 //!     … -- --no-offsets          # skip the half-float offsets table
-use vplab::cli::RenderArgs;
+use vplab::cli::render_job;
 use vplab::metrics::{rel_mse, rmse};
 use vplab::render::{render, RenderRun};
 use vplab::vk::Validation;
 
 fn run(args: &[&str]) -> RenderRun {
-    let parsed = RenderArgs::parse_args(args).unwrap_or_else(|e| panic!("{args:?}: {e}"));
+    let parsed = render_job(args).unwrap_or_else(|e| panic!("{args:?}: {e}"));
     let t = std::time::Instant::now();
     let r = render(&parsed, Validation::Off, true).unwrap_or_else(|e| panic!("{args:?}: {e}"));
     eprintln!("{:>7.1} s  {}", t.elapsed().as_secs_f64(), args.join(" "));

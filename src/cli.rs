@@ -1,12 +1,52 @@
-//! The command line (SPEC §1). Every flag lists its default in --help.
-use crate::interleave::{InterleaveStages, SplitMethod, SubsetWeights, VplAssign};
-use crate::passes::gather::{GatherWeights, OffsetFormat};
-use crate::passes::splat::{SplatCoverage, SplatDraws};
-use crate::passes::vpl_select::{PositionFormat, VplDiscArea, VplSampling};
-use crate::passes::Precision;
+//! The command line (SPEC §1): clap's definitions, and their mapping onto
+//! the domain's jobs (`crate::domain`), which is all the rest of vplab sees.
+//! Every flag lists its default in --help.
+use crate::domain::{
+    BenchJob, Choice, Exposure, GatherWeights, GpuRequest, InterleaveStages, OffsetFormat, PositionFormat, Precision, Preset,
+    RenderJob, Settings, SplatCoverage, SplatDraws, SplitMethod, SubsetWeights, Technique, ViewJob, VplAssign, VplDiscArea,
+    VplSampling,
+};
+use crate::scene;
 use crate::{Error, Result};
+use clap::builder::PossibleValue;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
+
+/// clap's view of the domain's choices: their names and help come from
+/// `crate::domain` (one definition), clap only lists them.
+macro_rules! value_enums {
+    ($($ty:ty),+ $(,)?) => {$(
+        impl ValueEnum for $ty {
+            fn value_variants<'a>() -> &'a [Self] {
+                <$ty as Choice>::ALL
+            }
+            fn to_possible_value(&self) -> Option<PossibleValue> {
+                let value = PossibleValue::new(Choice::name(*self));
+                Some(match Choice::help(*self) {
+                    Some(help) => value.help(help),
+                    None => value,
+                })
+            }
+        }
+    )+};
+}
+
+value_enums!(
+    Technique,
+    Preset,
+    Precision,
+    GatherWeights,
+    OffsetFormat,
+    VplSampling,
+    VplDiscArea,
+    PositionFormat,
+    SplatDraws,
+    SplatCoverage,
+    SplitMethod,
+    VplAssign,
+    SubsetWeights,
+    InterleaveStages,
+);
 
 #[derive(Parser, Debug)]
 #[command(name = "vplab", version, about = "Vulkan research renderer: RSM, SII and interleaved sampling, timed per stage")]
@@ -27,32 +67,6 @@ pub enum Command {
     Compare(CompareArgs),
     /// Interactive viewer.
     View(ViewArgs),
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Technique {
-    Direct,
-    Rsm,
-    Sii,
-    Exhaustive,
-}
-
-impl Technique {
-    pub fn name(self) -> &'static str {
-        match self {
-            Technique::Direct => "direct",
-            Technique::Rsm => "rsm",
-            Technique::Sii => "sii",
-            Technique::Exhaustive => "exhaustive",
-        }
-    }
-
-    /// Whether the technique renders a reflective shadow map (whose depth
-    /// then also shadows the direct light).
-    pub fn uses_rsm(self) -> bool {
-        self != Technique::Direct
-    }
 }
 
 /// `AxB` with both numbers in 1..=max; `form` names the two for messages.
@@ -79,13 +93,6 @@ fn parse_positive_f32(s: &str) -> std::result::Result<f32, String> {
         Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
         _ => Err(format!("expected a positive finite number, got '{s}'")),
     }
-}
-
-/// How final.png is exposed (EXR outputs are never affected).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Exposure {
-    Auto,
-    Fixed(f32),
 }
 
 fn parse_exposure(s: &str) -> std::result::Result<Exposure, String> {
@@ -121,22 +128,12 @@ pub struct GpuArgs {
 }
 
 impl GpuArgs {
-    /// Checks the capture options against a run that renders `rendered`
-    /// frames (None: until closed), said as `said(rendered)`; `loaded`
-    /// when RenderDoc is loaded anyway (the viewer's --renderdoc).
-    pub fn check_capture(&self, rendered: Option<u32>, said: impl FnOnce(u32) -> String, loaded: bool) -> Result<()> {
-        if self.renderdoc_out.is_some() && self.renderdoc_capture.is_none() && !loaded {
-            return Err(Error::arg(
-                "--renderdoc-out",
-                "captures nothing without --renderdoc-capture FRAME (or, in the viewer, --renderdoc)",
-            ));
-        }
-        match (self.renderdoc_capture, rendered) {
-            (Some(f), Some(n)) if f >= n => Err(Error::arg(
-                "--renderdoc-capture",
-                format!("frame {f} is not rendered: frames are counted from 0 and {}", said(n)),
-            )),
-            _ => Ok(()),
+    pub fn request(&self) -> GpuRequest {
+        GpuRequest {
+            device: self.device.clone(),
+            validation: self.validation,
+            renderdoc_capture: self.renderdoc_capture,
+            renderdoc_out: self.renderdoc_out.clone(),
         }
     }
 }
@@ -276,58 +273,90 @@ impl RenderArgs {
         }
     }
 
-    /// K and W: as given, else 10 and 3 (1 and 0 for exhaustive, whose
-    /// frames are all alike and expensive).
-    pub fn frames_and_warmup(&self) -> (u32, u32) {
-        let exhaustive = self.technique == Technique::Exhaustive;
-        (self.frames.unwrap_or(if exhaustive { 1 } else { 10 }), self.warmup.unwrap_or(if exhaustive { 0 } else { 3 }))
+    /// The job these arguments ask for (the light and camera parsed).
+    pub fn job(&self) -> Result<RenderJob> {
+        let light = if let Some(s) = &self.sun {
+            Some(scene::parse_sun(s)?)
+        } else if let Some(s) = &self.spot {
+            Some(scene::parse_spot(s)?)
+        } else if let Some(s) = &self.point {
+            Some(scene::parse_point(s)?)
+        } else {
+            None
+        };
+        Ok(RenderJob {
+            scene: self.scene.clone(),
+            light,
+            camera: self.camera.as_deref().map(scene::parse_camera).transpose()?,
+            frames: self.frames,
+            warmup: self.warmup,
+            exposure: self.exposure,
+            out: self.out.clone(),
+            gpu: self.gpu.request(),
+            settings: self.settings(),
+        })
     }
 
-    /// Checks what clap cannot: the technique is one that exists.
-    pub fn check(&self) -> Result<()> {
-        let (frames, warmup) = self.frames_and_warmup();
-        self.gpu.check_capture(Some(frames + warmup), |n| format!("{n} are rendered ({warmup} warm-up + {frames})"), false)?;
-        if !(-1.0..=1.0).contains(&self.upsample_normal_cos) {
-            return Err(Error::arg("--upsample-normal-cos", format!("{} is not a cosine in [-1, 1]", self.upsample_normal_cos)));
+    /// The renderer's settings these arguments ask for.
+    fn settings(&self) -> Settings {
+        Settings {
+            technique: self.technique,
+            width: self.size.0,
+            height: self.size.1,
+            shadow_size: self.shadow_size,
+            indirect_width: self.indirect_size.0,
+            indirect_height: self.indirect_size.1,
+            rsm_width: self.rsm_size.0,
+            rsm_height: self.rsm_size.1,
+            vpls: self.vpls,
+            rsm_radius: self.rsm_radius,
+            gather_weights: self.rsm_weights,
+            offsets_format: self.rsm_offsets,
+            flux_precision: self.rsm_flux,
+            seed: self.seed,
+            vpl_disc_scale: self.vpl_disc_scale,
+            vpl_min_distance: self.vpl_min_distance,
+            upsample_normal_cos: self.upsample_normal_cos,
+            upsample_plane_tolerance: self.upsample_plane_tolerance,
+            vpl_sampling: self.vpl_sampling,
+            vpl_positions: self.vpl_positions,
+            vpl_disc_area: self.vpl_disc_area,
+            splat_draws: self.splat_draws,
+            splat_threshold: self.splat_threshold,
+            splat_depth_test: self.splat_depth_test,
+            splat_coverage: self.splat_coverage,
+            pattern: self.pattern,
+            interleave: self.interleave,
+            split: self.split,
+            vpl_assign: self.vpl_assign,
+            subset_weights: self.subset_weights,
+            blur_sigma: self.blur_sigma,
+            shadow_normal_offset: self.shadow_normal_offset,
+            vpl_jitter: self.vpl_jitter,
+            dispatch_evaluations: self.dispatch_evaluations,
+            // Set from the job's exposure (RenderJob::settings).
+            exposure: 1.0,
+            ..Settings::default()
         }
-        let interleaved = self.pattern != (1, 1) || self.interleave == InterleaveStages::Always;
-        if interleaved && !matches!(self.technique, Technique::Rsm | Technique::Sii) {
-            return Err(Error::arg(
-                "--pattern",
-                format!("{}x{}: only rsm and sii are interleaved, not {}", self.pattern.0, self.pattern.1, self.technique.name()),
-            ));
-        }
-        let sub_buffers = self.pattern.0 * self.pattern.1;
-        if interleaved && self.vpls < sub_buffers {
-            return Err(Error::arg(
-                "--vpls",
-                format!(
-                    "{} VPLs cannot light the {sub_buffers} sub-buffers of a {}x{} pattern (one at least each)",
-                    self.vpls, self.pattern.0, self.pattern.1
-                ),
-            ));
-        }
-        Ok(())
     }
 }
 
-/// The bench's presets (SPEC §7).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Preset {
-    /// The thesis' sizes: 1280x768, indirect 512x512, RSM 1280x768; 10 frames after 3.
-    Thesis,
-    /// The same grid at 3/8 of the sizes (480x288, indirect 192x192, RSM 480x288); 5 frames after 2: about 70 s on 2 CPU cores under lavapipe.
-    Quick,
+/// `vplab render ARGS…` as a job (tests, examples): a clap error is the
+/// usage message clap prints.
+pub fn render_job(args: &[&str]) -> std::result::Result<RenderJob, String> {
+    RenderArgs::parse_args(args).map_err(|e| e.to_string())?.job().map_err(|e| e.to_string())
 }
 
-impl Preset {
-    pub fn name(self) -> &'static str {
-        match self {
-            Preset::Thesis => "thesis",
-            Preset::Quick => "quick",
-        }
-    }
+/// The bench's `RenderParser`: one configuration's `vplab render`
+/// arguments (the bench's own and those given after `--`) as a job; a
+/// clash with the options the bench sets is said as such.
+pub fn render_job_for_bench(argv: &[String]) -> Result<RenderJob> {
+    let argv: Vec<&str> = argv.iter().map(String::as_str).collect();
+    let args = RenderArgs::parse_args(&argv).map_err(|e| {
+        let first = e.to_string().lines().next().unwrap_or("").trim_start_matches("error: ").to_string();
+        Error::arg("-- (render options)", format!("{first} (the bench sets --scene, --technique, --vpls, --pattern, the sizes, --frames, --warmup, --seed and --exposure itself)"))
+    })?;
+    args.job()
 }
 
 #[derive(Args, Debug, Clone)]
@@ -384,6 +413,28 @@ impl BenchArgs {
             _ => unreachable!("the bench subcommand was given"),
         }
     }
+
+    /// The bench these arguments ask for; each configuration's render
+    /// arguments are parsed by `render_job_for_bench`.
+    pub fn job(&self) -> BenchJob {
+        BenchJob {
+            preset: self.preset,
+            scene: self.scene.clone(),
+            out: self.out.clone(),
+            techniques: self.techniques.clone(),
+            vpls: self.vpls.clone(),
+            patterns: self.patterns.clone(),
+            size: self.size,
+            indirect_size: self.indirect_size,
+            rsm_size: self.rsm_size,
+            frames: self.frames,
+            warmup: self.warmup,
+            seed: self.seed,
+            gpu: self.gpu.request(),
+            render_options: self.render.clone(),
+            parse: render_job_for_bench,
+        }
+    }
 }
 
 #[derive(Args, Debug, Clone)]
@@ -436,6 +487,20 @@ pub struct ViewArgs {
     pub help_keys: bool,
 }
 
+impl ViewArgs {
+    /// The viewer these arguments ask for.
+    pub fn job(&self) -> Result<ViewJob> {
+        Ok(ViewJob {
+            render: self.render.job()?,
+            vsync: self.vsync,
+            renderdoc: self.renderdoc,
+            press: self.press.clone(),
+            resize: self.resize.clone(),
+            help_keys: self.help_keys,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -452,5 +517,56 @@ mod tests {
     fn cli_definition_is_consistent() {
         use clap::CommandFactory;
         Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn render_defaults_are_the_domain_defaults() {
+        // Two places state a default (clap's default_value, Settings::default):
+        // a render without options must get exactly the domain's.
+        let job = render_job(&[]).unwrap();
+        assert_eq!(job.settings, Settings::default());
+        assert_eq!((job.light, job.camera, job.exposure), (None, None, Exposure::Auto));
+        assert_eq!(job.frames_and_warmup(), (10, 3));
+    }
+
+    fn plan_of(args: &[&str]) -> Result<crate::bench::plan::Plan> {
+        crate::bench::plan::Plan::new(&BenchArgs::parse_args(args).unwrap().job())
+    }
+
+    #[test]
+    fn bench_arguments_map_onto_plans() {
+        let plan = plan_of(&["--patterns", "4x4,1x1", "--vpls", "64,64,1024"]).unwrap();
+        let ids: Vec<String> = plan.configs().iter().map(crate::bench::plan::Config::id).collect();
+        assert_eq!(
+            ids,
+            [
+                "rsm-64-1x1",
+                "rsm-64-4x4",
+                "rsm-1024-1x1",
+                "rsm-1024-4x4",
+                "sii-64-1x1",
+                "sii-64-4x4",
+                "sii-1024-1x1",
+                "sii-1024-4x4"
+            ]
+        );
+        let thesis = plan_of(&["--preset", "thesis"]).unwrap();
+        assert_eq!(thesis.configs().len(), 2 * 6 * 5);
+        assert_eq!((thesis.size, thesis.indirect_size, thesis.rsm_size), ((1280, 768), (512, 512), (1280, 768)));
+        // A pattern with more sub-buffers than VPLs is refused before any work.
+        assert!(plan_of(&["--vpls", "32", "--patterns", "8x8"]).is_err());
+        assert!(plan_of(&["--techniques", "direct"]).is_err());
+        // Render options after `--` go to every configuration and the reference.
+        let parse = crate::cli::render_job_for_bench;
+        let plan = plan_of(&["--", "--split", "remap", "--rsm-flux", "f32"]).unwrap();
+        let argv = plan.render_argv(&plan.configs()[7], 5, 2);
+        assert_eq!(argv[argv.len() - 4..], ["--split", "remap", "--rsm-flux", "f32"]);
+        assert_eq!(plan.render_job(&plan.configs()[7], 5, 2, parse).unwrap().settings.split, crate::domain::SplitMethod::Remap);
+        assert!(plan.reference_argv().ends_with(&["--rsm-flux".into(), "f32".into()]));
+        // Those the bench sets itself, and unknown ones, are refused up front.
+        for bad in [&["--", "--vpls", "8"][..], &["--", "--no-such-option"]] {
+            let e = plan_of(bad).expect_err("refused").to_string();
+            assert!(e.contains("render options"), "{e}");
+        }
     }
 }

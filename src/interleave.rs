@@ -8,63 +8,11 @@
 //! (start_i + x/N, start_j + y/M). The sub-buffers tile a W×H buffer, so
 //! any W and H work; where N does not divide W the first W mod N columns of
 //! tiles are one pixel wider (partial blocks at the edges).
+use crate::domain::{SubsetWeights, VplAssign};
 use crate::gpu_types::SubsetPush;
-use crate::passes::gather::SplitMix64;
+use crate::sampling::SplitMix64;
 use crate::{Error, Result};
 use ash::vk;
-
-/// How the G-buffer is split (`--split`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum SplitMethod {
-    /// Segovia et al.'s two passes (local blocks, then block translation),
-    /// each a copy driven by a lookup texture, as the thesis did.
-    Remap,
-    /// One compute pass that computes the addresses from the pattern.
-    Direct,
-}
-
-/// Which VPLs light each sub-buffer (`--vpl-assign`). Every subset lists
-/// its VPLs in increasing index order, so 1x1 sums as the full estimate does.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum VplAssign {
-    /// Sub-buffer k gets the k-th of N·M consecutive runs of VPL indices.
-    Contiguous,
-    /// VPL i goes to sub-buffer i mod N·M.
-    Strided,
-    /// A seeded random permutation, then dealt in turn.
-    Random,
-    /// VPLs in Hilbert order of their position (RSM texel or disc offset:
-    /// similar position and normal), dealt in turn along a serpentine path
-    /// through the pattern's block: neighbours on the curve light
-    /// neighbouring pixels, and every subset spans the whole RSM.
-    Coherent,
-}
-
-/// What each VPL of a subset weighs (`--subset-weights`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum SubsetWeights {
-    /// Σ_all m / Σ_{S_k} m times its weight in the full estimate (m: a
-    /// VPL's measure; N_vpl/|S_k| for equal measures): every pixel still
-    /// estimates the full sum (SPEC §4).
-    Scaled,
-    /// Its weight in the full estimate (the thesis' SII): a pixel sees
-    /// about 1/(N·M) of the light. Kept to show why the weights exist.
-    Unscaled,
-}
-
-/// When the interleaving stages run (`--interleave`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum InterleaveStages {
-    /// For patterns other than 1x1 (1x1 is not interleaved).
-    Auto,
-    /// Always, 1x1 included: measures their fixed cost (the image is the
-    /// non-interleaved one, bit for bit).
-    Always,
-}
 
 /// One axis of the split layout: `size` pixels in `n` residues.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

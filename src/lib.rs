@@ -2,7 +2,9 @@
 //! illumination from virtual point lights. See ARCHITECTURE.md.
 pub mod bench;
 pub mod cli;
+pub mod domain;
 pub mod error;
+pub mod formats;
 pub mod frame;
 pub mod gpu_scene;
 pub mod gpu_types;
@@ -13,6 +15,7 @@ pub mod passes;
 pub mod render;
 pub mod renderdoc;
 pub mod renderer;
+pub mod sampling;
 pub mod scene;
 pub mod timings;
 pub mod view;

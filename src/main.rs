@@ -11,18 +11,19 @@ use vplab::viewer;
 use vplab::vk::Validation;
 
 fn run_render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
-    let run = render::render(args, Validation::Off, false)?;
+    let job = args.job()?;
+    let run = render::render(&job, Validation::Off, false)?;
     render::print_timings(&run.timings);
-    render::write_outputs(&args.out, &run)?;
+    render::write_outputs(&job.out, &run)?;
     for c in &run.captures {
-        println!("RenderDoc capture of frame {}: {}", args.gpu.renderdoc_capture.unwrap_or_default(), c.display());
+        println!("RenderDoc capture of frame {}: {}", job.gpu.renderdoc_capture.unwrap_or_default(), c.display());
     }
     if run.validation_errors > 0 {
         anyhow::bail!("{} validation error(s) were reported (messages above)", run.validation_errors);
     }
     println!(
         "wrote final.png, direct.exr, indirect.exr, position.exr, normal.exr, albedo.exr, timings.json to {}",
-        args.out.display()
+        job.out.display()
     );
     Ok(ExitCode::SUCCESS)
 }
@@ -41,7 +42,7 @@ fn run_bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
             "\nvplab bench: stopping after the configuration (or the reference) being rendered; Ctrl-C again to stop at once"
         );
     })?;
-    let outcome = bench::run(args, Validation::Off, &STOP, std::io::stderr().is_terminal())?;
+    let outcome = bench::run(&args.job(), Validation::Off, &STOP, std::io::stderr().is_terminal())?;
     println!(
         "wrote report.md, results.csv, results.json, trace.json, charts/ and images/ ({} of {} configurations, {} measured now) to {}",
         outcome.done,
@@ -78,7 +79,7 @@ fn run_compare(args: &CompareArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn run_view(args: &ViewArgs) -> anyhow::Result<ExitCode> {
-    let summary = viewer::run(args, Validation::Off)?;
+    let summary = viewer::run(&args.job()?, Validation::Off)?;
     if summary.validation_errors > 0 {
         anyhow::bail!("{} validation error(s) were reported (messages above)", summary.validation_errors);
     }

@@ -1,15 +1,11 @@
 //! `vplab render`: load the scene, render K frames after W warm-up, read the
 //! outputs back, and write them (SPEC §2).
-use crate::cli::Technique;
-use crate::cli::{Exposure, RenderArgs};
+use crate::domain::{Exposure, GpuRequest, RenderJob, Technique, VplDiscArea, VplSampling};
+use crate::formats::{ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT};
 use crate::output::{write_exr, write_json, write_png};
 use crate::passes::rsm::{RSM_NORMAL_FORMAT, RSM_POSITION_FORMAT};
-use crate::passes::vpl_select::{VplDiscArea, VplSampling};
-use crate::renderer::{
-    InterleaveReadback, Outputs, Renderer, RsmReadback, Settings, VplReadback, ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT,
-    IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT,
-};
-use crate::scene::{self, builtin, Camera, Light, Scene};
+use crate::renderer::{InterleaveReadback, Outputs, Renderer, RsmReadback, VplReadback};
+use crate::scene::{builtin, Camera, Light, Scene};
 use crate::timings::Timings;
 use crate::vk::{DeviceInfo, Gpu, GpuOptions, StageSample, Validation};
 use crate::{Error, Result};
@@ -49,26 +45,19 @@ impl RenderRun {
 
 /// The scene with its light and camera: the command line's, else the
 /// file's first, else a stated default sun and an automatic framing.
-pub fn prepare_scene(args: &RenderArgs, quiet: bool) -> Result<(Scene, Light, Camera)> {
-    let scene = Scene::load(&args.scene)?;
-    let light = if let Some(s) = &args.sun {
-        scene::parse_sun(s)?
-    } else if let Some(s) = &args.spot {
-        scene::parse_spot(s)?
-    } else if let Some(s) = &args.point {
-        scene::parse_point(s)?
+pub fn prepare_scene(job: &RenderJob, quiet: bool) -> Result<(Scene, Light, Camera)> {
+    let scene = Scene::load(&job.scene)?;
+    let light = if let Some(l) = job.light {
+        l
     } else if let Some(l) = scene.lights.first() {
         *l
     } else {
         if !quiet {
-            println!("scene {} has no light: using the default sun (--sun 0.3,-1,-0.4:3)", args.scene);
+            println!("scene {} has no light: using the default sun (--sun 0.3,-1,-0.4:3)", job.scene);
         }
         Scene::default_light()
     };
-    let camera = match &args.camera {
-        Some(c) => scene::parse_camera(c)?,
-        None => scene.camera.unwrap_or_else(|| scene.auto_camera()),
-    };
+    let camera = job.camera.or(scene.camera).unwrap_or_else(|| scene.auto_camera());
     Ok((scene, light, camera))
 }
 
@@ -87,31 +76,31 @@ fn light_json(light: &Light) -> serde_json::Value {
     }
 }
 
-/// Renders as `args` says, with the given validation mode; prints progress
+/// Renders as `job` says, with the given validation mode; prints progress
 /// unless `quiet`.
-pub fn render(args: &RenderArgs, validation: Validation, quiet: bool) -> Result<RenderRun> {
-    render_with(args, validation, quiet, false)
+pub fn render(job: &RenderJob, validation: Validation, quiet: bool) -> Result<RenderRun> {
+    render_with(job, validation, quiet, false)
 }
 
 /// `render`, also reading the RSM (and SII's VPLs, and the interleaving
 /// stages' images) back when `keep_rsm`.
-pub fn render_with(args: &RenderArgs, validation: Validation, quiet: bool, keep_rsm: bool) -> Result<RenderRun> {
-    args.check()?;
-    let gpu = open_gpu(&args.gpu, validation)?;
+pub fn render_with(job: &RenderJob, validation: Validation, quiet: bool, keep_rsm: bool) -> Result<RenderRun> {
+    job.check()?;
+    let gpu = open_gpu(&job.gpu, validation)?;
     if !quiet {
         println!("{}", describe_device(&gpu.info));
     }
-    render_on(&gpu, args, quiet, keep_rsm)
+    render_on(&gpu, job, quiet, keep_rsm)
 }
 
 /// The device `gpu` asks for, with validation as `--validation` says, else
 /// as `validation`.
-pub fn open_gpu(gpu: &crate::cli::GpuArgs, validation: Validation) -> Result<std::sync::Arc<Gpu>> {
+pub fn open_gpu(gpu: &GpuRequest, validation: Validation) -> Result<std::sync::Arc<Gpu>> {
     Gpu::new(&gpu_options(gpu, validation))
 }
 
 /// `open_gpu`'s options (the viewer adds its surface extensions).
-pub fn gpu_options(gpu: &crate::cli::GpuArgs, validation: Validation) -> GpuOptions {
+pub fn gpu_options(gpu: &GpuRequest, validation: Validation) -> GpuOptions {
     GpuOptions {
         validation: if gpu.validation { Validation::Required } else { validation },
         device: gpu.device.clone(),
@@ -136,37 +125,37 @@ pub fn describe_device(device: &DeviceInfo) -> String {
 
 /// `render_with` on a device already open (the bench renders every
 /// configuration on one). The validation counts are this render's own.
-pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep_rsm: bool) -> Result<RenderRun> {
-    args.check()?;
-    let (frames, warmup) = args.frames_and_warmup();
-    let (scene, light, camera) = prepare_scene(args, quiet)?;
+pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_rsm: bool) -> Result<RenderRun> {
+    job.check()?;
+    let (frames, warmup) = job.frames_and_warmup();
+    let (scene, light, camera) = prepare_scene(job, quiet)?;
+    let settings = job.settings();
     let device = gpu.info.clone();
     let (errors_before, warnings_before) = (gpu.validation_errors(), gpu.validation_warnings());
     if !quiet {
-        let maps = if args.technique.uses_rsm() {
+        let maps = if settings.technique.uses_rsm() {
             format!(
                 "RSM {}x{} (its depth shadows), indirect buffer {}x{}",
-                args.rsm_size.0, args.rsm_size.1, args.indirect_size.0, args.indirect_size.1
+                settings.rsm_width, settings.rsm_height, settings.indirect_width, settings.indirect_height
             )
         } else {
-            format!("shadow map {}²", args.shadow_size)
+            format!("shadow map {}²", settings.shadow_size)
         };
         println!(
             "render: scene {} ({} triangles), technique {}, size {}x{}, {maps}, {frames} frames after {warmup} warm-up",
-            args.scene,
+            job.scene,
             scene.triangle_count(),
-            args.technique.name(),
-            args.size.0,
-            args.size.1,
+            settings.technique.name(),
+            settings.width,
+            settings.height,
         );
-        if args.technique == Technique::Rsm {
+        if settings.technique == Technique::Rsm {
             println!(
                 "gather: {} samples, r_max {} of the RSM diagonal, {:?} weights, {:?} offsets, {:?} flux",
-                args.vpls, args.rsm_radius, args.rsm_weights, args.rsm_offsets, args.rsm_flux
+                settings.vpls, settings.rsm_radius, settings.gather_weights, settings.offsets_format, settings.flux_precision
             );
         }
     }
-    let settings = settings_from(args);
     if !quiet && settings.technique == Technique::Sii {
         println!(
             "sii: {} VPLs by {:?} sampling, {:?} draws, splat threshold {}{}, {:?} flux",
@@ -191,22 +180,22 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep
     }
     let diagonal = scene.bounds.diagonal();
     let parameters = json!({
-        "scene": args.scene,
+        "scene": job.scene,
         "scene_triangles": scene.triangle_count(),
         "scene_bounds": { "min": scene.bounds.min.to_array(), "max": scene.bounds.max.to_array(), "diagonal": diagonal },
-        "technique": args.technique.name(),
-        "size": [args.size.0, args.size.1],
-        "indirect_size": [args.indirect_size.0, args.indirect_size.1],
-        "rsm_size": [args.rsm_size.0, args.rsm_size.1],
-        "vpls": args.vpls,
-        "pattern": format!("{}x{}", args.pattern.0, args.pattern.1),
-        "seed": args.seed,
+        "technique": settings.technique.name(),
+        "size": [settings.width, settings.height],
+        "indirect_size": [settings.indirect_width, settings.indirect_height],
+        "rsm_size": [settings.rsm_width, settings.rsm_height],
+        "vpls": settings.vpls,
+        "pattern": format!("{}x{}", settings.pattern.0, settings.pattern.1),
+        "seed": settings.seed,
         "frames": frames,
         "warmup": warmup,
         "light": light_json(&light),
-        "light_source": if args.sun.is_some() || args.spot.is_some() || args.point.is_some() { "command line" } else if scene.lights.is_empty() { "default sun" } else { "scene" },
+        "light_source": if job.light.is_some() { "command line" } else if scene.lights.is_empty() { "default sun" } else { "scene" },
         "camera": { "eye": camera.eye.to_array(), "target": camera.target.to_array(), "up": camera.up.to_array(), "yfov_deg": camera.yfov.to_degrees() },
-        "builtin_cornell_light": if args.scene == "cornell" { light_json(&builtin::cornell_light()) } else { serde_json::Value::Null },
+        "builtin_cornell_light": if job.scene == "cornell" { light_json(&builtin::cornell_light()) } else { serde_json::Value::Null },
         "tone_map": "ACES (Narkowicz fit), sRGB",
         "shadow_size": if settings.technique.uses_rsm() { serde_json::Value::Null } else { json!(settings.shadow_size) },
         "shadow_map": if settings.technique.uses_rsm() { format!("rsm.depth, {}x{}", settings.rsm_width, settings.rsm_height) } else { format!("shadow.map, {0}x{0}", settings.shadow_size) },
@@ -224,9 +213,9 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep
         },
     });
     let mut renderer = Renderer::new(gpu, scene, light, camera, settings)?;
-    if let Some(frame) = args.gpu.renderdoc_capture {
-        let default = || args.out.join(format!("{}_frame{frame}", args.technique.name()));
-        let template = args.gpu.renderdoc_out.clone().unwrap_or_else(default);
+    if let Some(frame) = job.gpu.renderdoc_capture {
+        let default = || job.out.join(format!("{}_frame{frame}", job.settings.technique.name()));
+        let template = job.gpu.renderdoc_out.clone().unwrap_or_else(default);
         renderer.capture = Some(crate::renderdoc::CaptureRequest { frame, template });
     }
     let mut parameters = parameters;
@@ -299,13 +288,13 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep
         parameters["interleave"] = interleave_json(&renderer);
     }
     let measured = renderer.render(frames, warmup)?;
-    if args.exposure == Exposure::Auto {
+    if job.exposure == Exposure::Auto {
         renderer.auto_expose()?;
     }
     let exposure = renderer.settings.exposure;
     parameters["exposure"] = json!(exposure);
     parameters["exposure_mode"] =
-        json!(if args.exposure == Exposure::Auto { "auto (95th percentile of direct radiance → 0.8)" } else { "fixed" });
+        json!(if job.exposure == Exposure::Auto { "auto (95th percentile of direct radiance → 0.8)" } else { "fixed" });
     let outputs = renderer.read_back()?;
     let rsm = if keep_rsm { renderer.read_rsm()? } else { None };
     let vpls = renderer.read_vpls()?;
@@ -343,48 +332,6 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, args: &RenderArgs, quiet: bool, keep
     })
 }
 
-/// The renderer's settings `args` ask for.
-pub fn settings_from(args: &RenderArgs) -> Settings {
-    Settings {
-        technique: args.technique,
-        width: args.size.0,
-        height: args.size.1,
-        shadow_size: args.shadow_size,
-        indirect_width: args.indirect_size.0,
-        indirect_height: args.indirect_size.1,
-        rsm_width: args.rsm_size.0,
-        rsm_height: args.rsm_size.1,
-        vpls: args.vpls,
-        rsm_radius: args.rsm_radius,
-        gather_weights: args.rsm_weights,
-        offsets_format: args.rsm_offsets,
-        flux_precision: args.rsm_flux,
-        seed: args.seed,
-        vpl_disc_scale: args.vpl_disc_scale,
-        vpl_min_distance: args.vpl_min_distance,
-        upsample_normal_cos: args.upsample_normal_cos,
-        upsample_plane_tolerance: args.upsample_plane_tolerance,
-        vpl_sampling: args.vpl_sampling,
-        vpl_positions: args.vpl_positions,
-        vpl_disc_area: args.vpl_disc_area,
-        splat_draws: args.splat_draws,
-        splat_threshold: args.splat_threshold,
-        splat_depth_test: args.splat_depth_test,
-        splat_coverage: args.splat_coverage,
-        pattern: args.pattern,
-        interleave: args.interleave,
-        split: args.split,
-        vpl_assign: args.vpl_assign,
-        subset_weights: args.subset_weights,
-        blur_sigma: args.blur_sigma,
-        exposure: if let Exposure::Fixed(e) = args.exposure { e } else { 1.0 },
-        shadow_normal_offset: args.shadow_normal_offset,
-        vpl_jitter: args.vpl_jitter,
-        dispatch_evaluations: args.dispatch_evaluations,
-        ..Settings::default()
-    }
-}
-
 /// timings.json's `interleave`: what the interleaving stages did (null when
 /// they did not run).
 fn interleave_json(renderer: &Renderer) -> serde_json::Value {
@@ -401,7 +348,7 @@ fn interleave_json(renderer: &Renderer) -> serde_json::Value {
         "split_lookup_bytes": lookups,
         "split_intermediate_bytes": intermediates,
         "split_layout": "sub-buffer (i,j) holds the pixels x≡i mod N, y≡j mod M in order; tile i starts at i·⌊W/N⌋+min(i, W mod N)",
-        "split_region": if s.split == crate::interleave::SplitMethod::Remap { json!([il.layout.x.region(), il.layout.y.region()]) } else { serde_json::Value::Null },
+        "split_region": if s.split == crate::domain::SplitMethod::Remap { json!([il.layout.x.region(), il.layout.y.region()]) } else { serde_json::Value::Null },
         "vpl_assign": s.vpl_assign,
         "subset_weights": s.subset_weights,
         "subset_sizes": { "min": sizes.iter().min(), "max": sizes.iter().max() },

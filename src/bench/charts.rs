@@ -3,7 +3,7 @@
 use super::plan::{dedup, Config, Plan};
 use super::report::pareto_front;
 use super::row::Row;
-use crate::cli::Technique;
+use crate::domain::Technique;
 use crate::output::write_png;
 use crate::{Error, Result};
 use plotters::prelude::*;

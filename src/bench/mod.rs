@@ -15,7 +15,7 @@ pub mod report;
 pub mod row;
 pub mod trace;
 
-use crate::cli::{BenchArgs, Technique};
+use crate::domain::{BenchJob, RenderParser, Technique};
 use crate::metrics::{self, Metrics};
 use crate::output::{read_rgb32f, write_atomic, write_exr, write_json, write_png};
 use crate::render::{describe_device, non_finite, open_gpu, render_on, RenderRun};
@@ -58,7 +58,7 @@ pub struct Reference {
 
 /// Runs (or resumes) the bench `args` describes. `stop` is polled between
 /// configurations; `progress` draws a progress bar on a terminal.
-pub fn run(args: &BenchArgs, validation: Validation, stop: &AtomicBool, progress: bool) -> Result<Outcome> {
+pub fn run(args: &BenchJob, validation: Validation, stop: &AtomicBool, progress: bool) -> Result<Outcome> {
     let plan = Plan::new(args)?;
     let dir = args.out.clone();
     let started = Instant::now();
@@ -77,7 +77,7 @@ pub fn run(args: &BenchArgs, validation: Validation, stop: &AtomicBool, progress
     }
     // A scene that does not load is said now, before the folder becomes a bench's.
     if let Some(first) = plan.configs().first() {
-        crate::render::prepare_scene(&plan.render_args(first, plan.frames, plan.warmup)?, true)?;
+        crate::render::prepare_scene(&plan.render_job(first, plan.frames, plan.warmup, args.parse)?, true)?;
     }
     let gpu = open_gpu(&args.gpu, validation)?;
     println!("{}", describe_device(&gpu.info));
@@ -119,7 +119,7 @@ pub fn run(args: &BenchArgs, validation: Validation, stop: &AtomicBool, progress
     let manifest = |runs: &[serde_json::Value]| json!({ "vplab_version": env!("CARGO_PKG_VERSION"), "plan": plan, "device": device, "device_info": gpu.info, "runs": runs });
     write_json(&dir.join("bench.json"), &manifest(&runs))?;
 
-    let reference = reference(&gpu, &plan, &dir, stop)?;
+    let reference = reference(&gpu, &plan, args.parse, &dir, stop)?;
     let total_cost: u64 = configs.iter().zip(&done).filter(|(_, d)| !**d).map(|(c, _)| c.cost()).sum();
     let bar = if progress && remaining > 0 { ProgressBar::new(total_cost) } else { ProgressBar::hidden() };
     bar.set_style(
@@ -140,13 +140,13 @@ pub fn run(args: &BenchArgs, validation: Validation, stop: &AtomicBool, progress
         }
         bar.set_message(format!("{} {} VPLs {}", c.technique.name(), c.vpls, c.pattern_name()));
         let t = Instant::now();
-        let mut render_args = plan.render_args(c, plan.frames, plan.warmup)?;
+        let mut job = plan.render_job(c, plan.frames, plan.warmup, args.parse)?;
         if let Some(frame) = args.gpu.renderdoc_capture {
-            render_args.gpu.renderdoc_capture = Some(frame);
+            job.gpu.renderdoc_capture = Some(frame);
             let folder = args.gpu.renderdoc_out.clone().unwrap_or_else(|| dir.join("captures"));
-            render_args.gpu.renderdoc_out = Some(folder.join(c.id()));
+            job.gpu.renderdoc_out = Some(folder.join(c.id()));
         }
-        let run = render_on(&gpu, &render_args, true, false)?;
+        let run = render_on(&gpu, &job, true, false)?;
         let render_s = t.elapsed().as_secs_f64();
         for path in &run.captures {
             bar.suspend(|| {
@@ -163,7 +163,7 @@ pub fn run(args: &BenchArgs, validation: Validation, stop: &AtomicBool, progress
         if !c.interleaved() {
             baseline = Some((*c, image.clone()));
         } else if baseline.as_ref().is_none_or(|(b, _)| *b != c.baseline()) {
-            baseline = Some((c.baseline(), baseline_image(&gpu, &plan, &dir, c)?));
+            baseline = Some((c.baseline(), baseline_image(&gpu, &plan, args.parse, &dir, c)?));
         }
         let base = &baseline.as_ref().expect("baseline set above").1;
         let (w, h) = (run.outputs.width, run.outputs.height);
@@ -317,7 +317,7 @@ fn check_run(run: &RenderRun, c: &Config) -> Result<()> {
 
 /// The not-interleaved image of `c`'s technique and VPL count: kept from
 /// an earlier run of this bench, else rendered now (one frame, not timed).
-fn baseline_image(gpu: &Arc<Gpu>, plan: &Plan, dir: &Path, c: &Config) -> Result<Vec<f32>> {
+fn baseline_image(gpu: &Arc<Gpu>, plan: &Plan, parse: RenderParser, dir: &Path, c: &Config) -> Result<Vec<f32>> {
     let b = c.baseline();
     let cached = cache_path(dir, &b);
     if cached.exists() {
@@ -326,14 +326,14 @@ fn baseline_image(gpu: &Arc<Gpu>, plan: &Plan, dir: &Path, c: &Config) -> Result
             return Ok(v);
         }
     }
-    let run = render_on(gpu, &plan.render_args(&b, 1, 0)?, true, false)?;
+    let run = render_on(gpu, &plan.render_job(&b, 1, 0, parse)?, true, false)?;
     check_run(&run, &b)?;
     Ok(run.outputs.indirect)
 }
 
 /// The exhaustive reference at the plan's sizes: read from `dir` when an
 /// earlier run computed it, else rendered (the longest part of a bench).
-fn reference(gpu: &Arc<Gpu>, plan: &Plan, dir: &Path, stop: &AtomicBool) -> Result<Reference> {
+fn reference(gpu: &Arc<Gpu>, plan: &Plan, parse: RenderParser, dir: &Path, stop: &AtomicBool) -> Result<Reference> {
     let path = dir.join("reference").join("indirect.exr");
     let timings_path = dir.join("reference").join("timings.json");
     if path.exists() && timings_path.exists() {
@@ -365,7 +365,7 @@ fn reference(gpu: &Arc<Gpu>, plan: &Plan, dir: &Path, stop: &AtomicBool) -> Resu
     spinner.set_message("rendering the exhaustive reference");
     spinner.enable_steady_tick(std::time::Duration::from_millis(250));
     let t = Instant::now();
-    let run = render_on(gpu, &plan.reference_args()?, true, false)?;
+    let run = render_on(gpu, &plan.reference_job(parse)?, true, false)?;
     let render_s = t.elapsed().as_secs_f64();
     spinner.finish_and_clear();
     check_run(&run, &Plan::REFERENCE)?;

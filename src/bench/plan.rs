@@ -1,6 +1,6 @@
 //! What a bench measures: the preset's sizes, frame counts and grid of
 //! configurations (SPEC §7), as overridden on the command line.
-use crate::cli::{BenchArgs, Preset, RenderArgs, Technique};
+use crate::domain::{BenchJob, Preset, RenderJob, RenderParser, Technique};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -77,7 +77,7 @@ pub const THESIS_VPLS: [u32; 6] = [64, 128, 256, 512, 768, 1024];
 pub const THESIS_PATTERNS: [(u32, u32); 5] = [(1, 1), (2, 2), (2, 4), (4, 4), (8, 8)];
 
 impl Plan {
-    pub fn new(args: &BenchArgs) -> Result<Plan> {
+    pub fn new(args: &BenchJob) -> Result<Plan> {
         let (size, indirect_size, rsm_size, frames, warmup) = match args.preset {
             Preset::Thesis => ((1280, 768), (512, 512), (1280, 768), 10, 3),
             Preset::Quick => ((480, 288), (192, 192), (480, 288), 5, 2),
@@ -104,7 +104,7 @@ impl Plan {
             techniques: dedup(techniques),
             vpls: dedup(args.vpls.clone().unwrap_or(THESIS_VPLS.to_vec())),
             patterns: dedup(args.patterns.clone().unwrap_or(THESIS_PATTERNS.to_vec())),
-            render_options: args.render.clone(),
+            render_options: args.render_options.clone(),
         };
         if let Some(o) = plan.render_options.iter().find(|o| {
             ["--renderdoc-capture", "--renderdoc-out", "--device", "--validation"].contains(&o.split('=').next().unwrap_or(""))
@@ -117,11 +117,11 @@ impl Plan {
         let (frames, warmup) = (plan.frames, plan.warmup);
         let said = |n| format!("each configuration renders {n} ({warmup} warm-up + {frames})");
         args.gpu.check_capture(Some(frames + warmup), said, false)?;
-        plan.reference_args()?.check()?;
+        plan.reference_job(args.parse)?.check()?;
         for c in plan.configs() {
             // Every configuration must be one `render` accepts (e.g. enough
             // VPLs for the pattern's sub-buffers): say so before any work.
-            plan.render_args(&c, plan.frames, plan.warmup)?.check()?;
+            plan.render_job(&c, plan.frames, plan.warmup, args.parse)?.check()?;
         }
         Ok(plan)
     }
@@ -183,8 +183,9 @@ impl Plan {
         .collect()
     }
 
-    pub fn render_args(&self, c: &Config, frames: u32, warmup: u32) -> Result<RenderArgs> {
-        parse_render(&self.render_argv(c, frames, warmup))
+    /// The job that measures `c`: its command line, parsed by `parse`.
+    pub fn render_job(&self, c: &Config, frames: u32, warmup: u32, parse: RenderParser) -> Result<RenderJob> {
+        parse(&self.render_argv(c, frames, warmup))
     }
 
     /// The exhaustive reference's arguments: every RSM texel a VPL, one frame.
@@ -199,17 +200,9 @@ impl Plan {
     /// The reference as a configuration (for messages and argument parsing).
     pub const REFERENCE: Config = Config { technique: Technique::Exhaustive, vpls: 1, pattern: (1, 1) };
 
-    pub fn reference_args(&self) -> Result<RenderArgs> {
-        parse_render(&self.reference_argv())
+    pub fn reference_job(&self, parse: RenderParser) -> Result<RenderJob> {
+        parse(&self.reference_argv())
     }
-}
-
-fn parse_render(argv: &[String]) -> Result<RenderArgs> {
-    let argv: Vec<&str> = argv.iter().map(String::as_str).collect();
-    RenderArgs::parse_args(&argv).map_err(|e| {
-        let first = e.to_string().lines().next().unwrap_or("").trim_start_matches("error: ").to_string();
-        Error::arg("-- (render options)", format!("{first} (the bench sets --scene, --technique, --vpls, --pattern, the sizes, --frames, --warmup, --seed and --exposure itself)"))
-    })
 }
 
 /// FNV-1a of a scene file's bytes, "builtin" for the built-in scenes.
@@ -235,43 +228,6 @@ pub fn dedup<T: PartialEq + Clone>(v: Vec<T>) -> Vec<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn grid_order_and_ids() {
-        let args = BenchArgs::parse_args(&["--patterns", "4x4,1x1", "--vpls", "64,64,1024"]).unwrap();
-        let plan = Plan::new(&args).unwrap();
-        let ids: Vec<String> = plan.configs().iter().map(Config::id).collect();
-        assert_eq!(
-            ids,
-            [
-                "rsm-64-1x1",
-                "rsm-64-4x4",
-                "rsm-1024-1x1",
-                "rsm-1024-4x4",
-                "sii-64-1x1",
-                "sii-64-4x4",
-                "sii-1024-1x1",
-                "sii-1024-4x4"
-            ]
-        );
-        let thesis = Plan::new(&BenchArgs::parse_args(&["--preset", "thesis"]).unwrap()).unwrap();
-        assert_eq!(thesis.configs().len(), 2 * 6 * 5);
-        assert_eq!((thesis.size, thesis.indirect_size, thesis.rsm_size), ((1280, 768), (512, 512), (1280, 768)));
-        // A pattern with more sub-buffers than VPLs is refused before any work.
-        assert!(Plan::new(&BenchArgs::parse_args(&["--vpls", "32", "--patterns", "8x8"]).unwrap()).is_err());
-        assert!(Plan::new(&BenchArgs::parse_args(&["--techniques", "direct"]).unwrap()).is_err());
-        // Render options after `--` go to every configuration and the reference.
-        let plan = Plan::new(&BenchArgs::parse_args(&["--", "--split", "remap", "--rsm-flux", "f32"]).unwrap()).unwrap();
-        let argv = plan.render_argv(&plan.configs()[7], 5, 2);
-        assert_eq!(argv[argv.len() - 4..], ["--split", "remap", "--rsm-flux", "f32"]);
-        assert_eq!(plan.render_args(&plan.configs()[7], 5, 2).unwrap().split, crate::interleave::SplitMethod::Remap);
-        assert!(plan.reference_argv().ends_with(&["--rsm-flux".into(), "f32".into()]));
-        // Those the bench sets itself, and unknown ones, are refused up front.
-        for bad in [&["--", "--vpls", "8"][..], &["--", "--no-such-option"]] {
-            let e = Plan::new(&BenchArgs::parse_args(bad).unwrap()).expect_err("refused").to_string();
-            assert!(e.contains("render options"), "{e}");
-        }
-    }
 
     #[test]
     fn costs_follow_the_lighting() {

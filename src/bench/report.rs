@@ -6,7 +6,7 @@ use super::charts::Chart;
 use super::plan::Plan;
 use super::row::{stage_order, Row};
 use super::Reference;
-use crate::cli::Technique;
+use crate::domain::Technique;
 use crate::vk::DeviceInfo;
 use std::fmt::Write as _;
 

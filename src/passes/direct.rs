@@ -1,5 +1,5 @@
 //! `direct`: deferred direct irradiance with shadows (shaders/direct.frag),
-//! into a float32 target (`renderer::IRRADIANCE_FORMAT`).
+//! into a float32 target (`formats::IRRADIANCE_FORMAT`).
 use super::fullscreen::FullscreenPass;
 use super::Samplers;
 use crate::vk::{Gpu, Image, SetLayout};

@@ -3,33 +3,13 @@
 //! (R16G16_SFLOAT as the thesis does, or R32G32_SFLOAT).
 use super::fullscreen::FullscreenPass;
 use super::rsm::RsmImages;
-use super::{Precision, Samplers};
+use super::Samplers;
+use crate::domain::Precision;
+use crate::sampling::SplitMix64;
 use crate::vk::{one_shot, Access, Buffer, Gpu, Image, ImageDesc, Resource, SetLayout};
 use crate::Result;
 use ash::vk;
 use std::sync::Arc;
-
-/// The weights of the gather's samples (SPEC §4).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum GatherWeights {
-    /// 2π r_max² ξ1 / N: the inverse of the density the offsets are drawn
-    /// with, a consistent (and unbiased) estimator of the sum over the disc.
-    Consistent,
-    /// The paper's ξ1², normalised to the same total (3π r_max² ξ1² / N).
-    Paper,
-}
-
-/// The format of the stored offsets (`--rsm-offsets`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum OffsetFormat {
-    /// R16G16_SFLOAT (the thesis') where rounding to half floats moves no
-    /// sample by more than half a texel, else R32G32_SFLOAT.
-    Auto,
-    F16,
-    F32,
-}
 
 /// Half the spacing of half floats in [0.5, 1): the most rounding an
 /// offset component to f16 moves it.
@@ -48,46 +28,6 @@ const CUBE_TEXELS_PER_RADIAN: f32 = 1.06;
 pub fn half_offset_error_texels(radius: f32, layers: u32, map: (u32, u32)) -> f32 {
     let texels_per_unit_offset = if layers > 1 { radius * CUBE_TEXELS_PER_RADIAN * map.0.min(map.1) as f32 } else { radius };
     HALF_OFFSET_ROUNDING * texels_per_unit_offset
-}
-
-impl OffsetFormat {
-    /// The precision the offsets are stored in when f16 would move a sample
-    /// by `half_error` texels; an error when f16 is asked for and moves one
-    /// by more than half a texel (the sample would read a neighbour).
-    pub fn precision_for(self, half_error: f32) -> Result<Precision> {
-        let fits = half_error <= 0.5;
-        match self {
-            OffsetFormat::Auto if fits => Ok(Precision::F16),
-            OffsetFormat::Auto | OffsetFormat::F32 => Ok(Precision::F32),
-            OffsetFormat::F16 if fits => Ok(Precision::F16),
-            OffsetFormat::F16 => Err(crate::Error::arg(
-                "--rsm-offsets",
-                format!(
-                    "f16 offsets would move a gather sample by up to {half_error:.2} texels at this RSM size and radius \
-                     (more than half a texel): use f32 or auto"
-                ),
-            )),
-        }
-    }
-}
-
-/// SplitMix64: a small, well-mixed generator, so that offsets depend only
-/// on the seed (no platform RNG).
-pub struct SplitMix64(pub u64);
-
-impl SplitMix64 {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
 }
 
 /// `count` offsets (ξ1 sin 2πξ2, ξ1 cos 2πξ2) in the unit disc (SPEC §4).
@@ -158,6 +98,7 @@ pub fn new(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::domain::OffsetFormat;
 
     #[test]
     fn half_offsets_move_samples_as_measured() {

@@ -6,7 +6,8 @@
 //! (shaders/merge.comp). Both are a `split::Rearrange`.
 use super::split::{Rearrange, Remap};
 use super::Samplers;
-use crate::interleave::{Layout, SplitMethod};
+use crate::domain::SplitMethod;
+use crate::interleave::Layout;
 use crate::vk::{Gpu, Image, SetLayout};
 use crate::Result;
 use std::sync::Arc;

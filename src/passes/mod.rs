@@ -17,6 +17,7 @@ pub mod split;
 pub mod upsample;
 pub mod vpl_select;
 
+use crate::domain::Precision;
 use crate::vk::{self, Gpu, Image, ImageDesc, Owned};
 use ash::vk as avk;
 use std::sync::Arc;
@@ -27,14 +28,7 @@ pub fn target_image(gpu: &Arc<Gpu>, name: &str, format: avk::Format, width: u32,
     Image::new(gpu, name, ImageDesc::new_2d(format, width, height, usage))
 }
 
-/// Precision of a stored quantity (the RSM's flux, the gather's offsets).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Precision {
-    F16,
-    F32,
-}
-
+/// The Vulkan formats of a stored quantity at each precision.
 impl Precision {
     pub fn rgba(self) -> avk::Format {
         match self {
@@ -62,7 +56,7 @@ pub struct Samplers {
 /// Bilinear comparisons where the depth format supports linear filtering
 /// (Vulkan does not guarantee it for D32_SFLOAT), else nearest.
 fn shadow_filter(gpu: &Gpu) -> avk::Filter {
-    let props = unsafe { gpu.instance.get_physical_device_format_properties(gpu.physical_device, crate::renderer::DEPTH_FORMAT) };
+    let props = unsafe { gpu.instance.get_physical_device_format_properties(gpu.physical_device, crate::formats::DEPTH_FORMAT) };
     if props.optimal_tiling_features.contains(avk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR) {
         avk::Filter::LINEAR
     } else {

@@ -4,7 +4,7 @@
 //! flux in units of `FrameUniforms::rsm[1]` (half floats by default, float32
 //! as an option) and depth, which is also the direct light's shadow map.
 //! One layer, or six cube faces for point lights and wide spots.
-use super::Precision;
+use crate::domain::Precision;
 use crate::frame::{begin_label, end_label};
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::RsmPush;
@@ -16,7 +16,7 @@ use std::sync::Arc;
 
 pub const RSM_POSITION_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 pub const RSM_NORMAL_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
-pub const RSM_DEPTH_FORMAT: vk::Format = crate::renderer::DEPTH_FORMAT;
+pub const RSM_DEPTH_FORMAT: vk::Format = crate::formats::DEPTH_FORMAT;
 
 pub struct RsmImages {
     pub position: Image,

@@ -12,6 +12,7 @@
 //! passes only where the receiver is not behind the lobe.
 use super::rsm::RsmImages;
 use super::Samplers;
+use crate::domain::SplatDraws;
 use crate::gpu_types::SubsetPush;
 use crate::interleave::LightingDraw;
 use crate::vk::{
@@ -21,28 +22,6 @@ use crate::vk::{
 use crate::{Error, Result};
 use ash::vk;
 use std::sync::Arc;
-
-/// How the splats are drawn (`--splat-draws`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum SplatDraws {
-    /// One instanced draw of all VPLs.
-    Instanced,
-    /// One draw call per VPL (the thesis' implementation).
-    PerVpl,
-}
-
-/// What a bounded splat's geometry covers (`--splat-coverage`). The image
-/// is the same either way (the fragment shader tests the lobe); `screen`
-/// measures what the bound saves, and checks that it covers the lobe.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum SplatCoverage {
-    /// The screen rectangle over the lobe's box, at its far depth.
-    Lobe,
-    /// The whole buffer, at the far plane.
-    Screen,
-}
 
 /// Vertices of one splat: a rectangle as a two-triangle strip. Every vertex
 /// reads its VPL and projects the lobe's box (splat.vert), so 4 rather than
@@ -92,7 +71,7 @@ impl SplatPass {
         let depth = if depth_test {
             let (w, h) = (output.desc.width, output.desc.height);
             let usage = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
-            let image = Image::new(gpu, "splat.depth", ImageDesc::new_2d(crate::renderer::DEPTH_FORMAT, w, h, usage))?;
+            let image = Image::new(gpu, "splat.depth", ImageDesc::new_2d(crate::formats::DEPTH_FORMAT, w, h, usage))?;
             let target = RenderTarget::new(gpu, "splat_depth", &[], Some(&image), None)?;
             let pipeline = Pipeline::graphics(
                 gpu,

@@ -14,8 +14,9 @@
 use super::compute::ComputePass;
 use super::fullscreen::FullscreenPass;
 use super::Samplers;
+use crate::domain::SplitMethod;
 use crate::frame::{begin_label, end_label};
-use crate::interleave::{Layout, SplitMethod};
+use crate::interleave::Layout;
 use crate::vk::{one_shot, Access, Buffer, Gpu, Image, ImageDesc, Resource, SetLayout, StageKind};
 use crate::Result;
 use ash::vk;
@@ -37,17 +38,7 @@ pub fn upload_lookup(gpu: &Arc<Gpu>, name: &str, width: u32, height: u32, table:
 
 /// Bytes of the images a pass owns (lookup tables and intermediates).
 fn image_bytes(images: &[Image]) -> u64 {
-    images
-        .iter()
-        .map(|i| {
-            let texel = match i.desc.format {
-                vk::Format::R32G32B32A32_SFLOAT => 16,
-                vk::Format::R16G16B16A16_SFLOAT => 8,
-                _ => 4,
-            };
-            i.desc.width as u64 * i.desc.height as u64 * texel
-        })
-        .sum()
+    images.iter().map(|i| i.desc.width as u64 * i.desc.height as u64 * crate::formats::texel_bytes(i.desc.format)).sum()
 }
 
 /// A pass that moves pixels from its sources to its outputs (all of one

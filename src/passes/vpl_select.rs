@@ -16,73 +16,13 @@
 use super::compute::ComputePass;
 use super::rsm::RsmImages;
 use super::Samplers;
+use crate::domain::{PositionFormat, VplSampling};
 use crate::gpu_types::{HierarchyPush, SelectPush};
 use crate::vk::{memory_barrier, Access, Buffer, Gpu, Image, ImageDesc, Resource, SetLayout};
-use crate::{Error, Result};
+use crate::Result;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use std::sync::Arc;
-
-/// How SII chooses its VPLs (`--vpl-sampling`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum VplSampling {
-    /// The texels under a regular grid of N cells.
-    Grid,
-    /// The grid warped through the flux hierarchy (probability ∝ flux).
-    Importance,
-}
-
-/// The disc a selected VPL's kernel spreads it over (`--vpl-disc-area`):
-/// k × this area in the denominator of Φ cos cos / (π d² + k·area).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum VplDiscArea {
-    /// w·A_p: the area of the w texels the VPL stands for. Bounded near the
-    /// receiver as the texels are (no VPL brighter than its texel's disc),
-    /// biased low within about √(k·w·A_p) of a VPL.
-    Represented,
-    /// A_p: the texel's own patch, as the exhaustive sum. Unbiased, but a VPL
-    /// carrying w texels' flux next to a receiver is w times too bright there.
-    Texel,
-}
-
-/// The format of the VPL positions texture (`--vpl-positions`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum PositionFormat {
-    /// R16G16_SFLOAT where it addresses every texel of the atlas (both
-    /// sides at most 2048 texels), else R32G32_SFLOAT.
-    Auto,
-    F16,
-    F32,
-}
-
-/// Largest atlas side whose texels R16G16_SFLOAT coordinates in [0,1) tell
-/// apart: a half float's spacing in [0.5, 1) is 2⁻¹¹, so each texel of a side
-/// of 2048 still holds one value.
-pub const HALF_POSITIONS_MAX_SIDE: u32 = 2048;
-
-impl PositionFormat {
-    /// Whether positions are half floats for an atlas of `atlas` texels; an
-    /// error when f16 is asked for an atlas it cannot address.
-    pub fn half_for(self, atlas: (u32, u32)) -> Result<bool> {
-        let fits = atlas.0 <= HALF_POSITIONS_MAX_SIDE && atlas.1 <= HALF_POSITIONS_MAX_SIDE;
-        match self {
-            PositionFormat::Auto => Ok(fits),
-            PositionFormat::F32 => Ok(false),
-            PositionFormat::F16 if fits => Ok(true),
-            PositionFormat::F16 => Err(Error::arg(
-                "--vpl-positions",
-                format!(
-                    "f16 cannot address an RSM atlas of {}x{} texels (half floats tell apart at most {HALF_POSITIONS_MAX_SIDE} \
-                     texels a side; layers stack vertically): use f32 or auto",
-                    atlas.0, atlas.1
-                ),
-            )),
-        }
-    }
-}
 
 /// The regular grid of `count` cells over [0,1)² for an atlas of aspect
 /// `atlas`: rows of nearly equal counts (the row count chosen so cells are
@@ -94,7 +34,7 @@ impl PositionFormat {
 /// share of the exhaustive sum: the estimate is unbiased over seeds, which
 /// the centres (a fixed quadrature) are not.
 pub fn grid_points(count: u32, atlas: (u32, u32), jitter: Option<u64>) -> Vec<[f32; 4]> {
-    let mut rng = jitter.map(|seed| super::gather::SplitMix64(seed ^ 0x6A17_7E12_5EED_0000));
+    let mut rng = jitter.map(|seed| crate::sampling::SplitMix64(seed ^ 0x6A17_7E12_5EED_0000));
     let mut offset = move || rng.as_mut().map_or(0.5, |r| r.next_f64());
     let n = count.max(1) as u64;
     let rows = ((n as f64 * atlas.1 as f64 / atlas.0 as f64).sqrt().round() as u64).clamp(1, n);

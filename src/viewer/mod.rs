@@ -11,12 +11,11 @@
 pub mod controls;
 pub mod overlay;
 
-use crate::cli::{Exposure, RenderArgs, Technique, ViewArgs};
+use crate::domain::{Exposure, RenderJob, SplitMethod, Technique, ViewJob};
 use crate::gpu_types::DisplayPush;
-use crate::interleave::SplitMethod;
 use crate::output::{write_json, write_png};
 use crate::passes::display::DisplayPass;
-use crate::render::{describe_device, gpu_options, prepare_scene, settings_from};
+use crate::render::{describe_device, gpu_options, prepare_scene};
 use crate::renderdoc::CaptureRequest;
 use crate::renderer::{Renderer, FRAMES_IN_FLIGHT};
 use crate::scene::{Light, Scene};
@@ -51,7 +50,7 @@ pub struct ViewSummary {
 }
 
 /// Runs the viewer until the window closes, Escape, or `--frames`.
-pub fn run(args: &ViewArgs, validation: Validation) -> Result<ViewSummary> {
+pub fn run(args: &ViewJob, validation: Validation) -> Result<ViewSummary> {
     if args.help_keys {
         print!("{}", controls::help());
         return Ok(ViewSummary { frames: 0, validation_errors: 0 });
@@ -83,7 +82,7 @@ pub fn run(args: &ViewArgs, validation: Validation) -> Result<ViewSummary> {
     })?;
     event_loop.set_control_flow(ControlFlow::Poll);
     let mut app = App {
-        args: ViewArgs { render, ..args.clone() },
+        args: ViewJob { render, ..args.clone() },
         capture_at: args.render.gpu.renderdoc_capture,
         capture_prefix,
         validation,
@@ -101,7 +100,7 @@ pub fn run(args: &ViewArgs, validation: Validation) -> Result<ViewSummary> {
 }
 
 struct App {
-    args: ViewArgs,
+    args: ViewJob,
     capture_at: Option<u32>,
     capture_prefix: PathBuf,
     validation: Validation,
@@ -220,7 +219,7 @@ struct Viewer {
     surface: Surface,
     gpu: Arc<Gpu>,
     /// The render options as the keys have changed them.
-    args: RenderArgs,
+    args: RenderJob,
     /// The pattern rsm and sii use (direct is never interleaved).
     pattern: (u32, u32),
     out: PathBuf,
@@ -273,15 +272,16 @@ struct Viewer {
 impl Viewer {
     fn new(
         event_loop: &ActiveEventLoop,
-        args: &ViewArgs,
+        args: &ViewJob,
         validation: Validation,
         script: Vec<(u32, Action)>,
         (scene, light, camera): (Scene, Light, crate::scene::Camera),
         (capture_at, capture_prefix): (Option<u32>, PathBuf),
     ) -> Result<Viewer> {
         let r = &args.render;
-        let attributes =
-            Window::default_attributes().with_title("vplab view").with_inner_size(PhysicalSize::new(r.size.0, r.size.1));
+        let attributes = Window::default_attributes()
+            .with_title("vplab view")
+            .with_inner_size(PhysicalSize::new(r.settings.width, r.settings.height));
         let window =
             Arc::new(event_loop.create_window(attributes).map_err(|e| Error::Device(format!("cannot open a window: {e}")))?);
         let display = event_loop.display_handle().map_err(|e| Error::Device(format!("no display handle: {e}")))?.as_raw();
@@ -313,7 +313,7 @@ impl Viewer {
             surface,
             gpu,
             args: r.clone(),
-            pattern: r.pattern,
+            pattern: r.settings.pattern,
             out: r.out.clone(),
             vsync: args.vsync,
             scene,
@@ -400,8 +400,8 @@ impl Viewer {
             swapchain.present_mode,
             if self.vsync { "on" } else { "off" }
         );
-        if (swapchain.extent.width, swapchain.extent.height) != self.args.size {
-            self.args.size = (swapchain.extent.width, swapchain.extent.height);
+        if (swapchain.extent.width, swapchain.extent.height) != (self.args.settings.width, self.args.settings.height) {
+            (self.args.settings.width, self.args.settings.height) = (swapchain.extent.width, swapchain.extent.height);
             self.rebuild = true;
         }
         self.swapchain = Some(swapchain);
@@ -426,10 +426,10 @@ impl Viewer {
     fn build(&mut self) -> Result<()> {
         self.drain()?;
         self.scenery = None;
-        let mut settings = settings_from(&self.args);
+        let mut settings = self.args.settings();
         settings.exposure = self.exposure.unwrap_or(1.0);
         let renderer = Renderer::new(&self.gpu, self.scene.clone(), self.light, self.fly.camera(), settings)?;
-        let (w, h) = self.args.size;
+        let (w, h) = (self.args.settings.width, self.args.settings.height);
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
         // sRGB-encoded bytes either way: by the attachment, or by the shader
         // when the swapchain is UNORM (the blit then copies the bytes).
@@ -442,7 +442,7 @@ impl Viewer {
         self.shown = viewable.iter().position(|b| b.what == self.shown_what).unwrap_or(0);
         self.shown_what = viewable[self.shown].what;
         drop(viewable);
-        let a = &self.args;
+        let a = &self.args.settings;
         println!(
             "renderer: {} at {w}x{h}{}",
             a.technique.name(),
@@ -463,26 +463,27 @@ impl Viewer {
         let mut next = self.args.clone();
         match action {
             Action::Direct | Action::Rsm | Action::Sii => {
-                next.technique = match action {
+                next.settings.technique = match action {
                     Action::Direct => Technique::Direct,
                     Action::Rsm => Technique::Rsm,
                     _ => Technique::Sii,
                 };
-                next.pattern = if next.technique == Technique::Direct { (1, 1) } else { self.pattern };
+                next.settings.pattern = if next.settings.technique == Technique::Direct { (1, 1) } else { self.pattern };
             }
             Action::NextPattern | Action::PrevPattern => {
-                if next.technique == Technique::Direct {
+                if next.settings.technique == Technique::Direct {
                     println!("the direct technique is not interleaved: press 2 (rsm) or 3 (sii) first");
                     return Ok(());
                 }
-                let i = PATTERNS.iter().position(|p| *p == next.pattern).unwrap_or(0);
+                let i = PATTERNS.iter().position(|p| *p == next.settings.pattern).unwrap_or(0);
                 let n = PATTERNS.len();
-                next.pattern = PATTERNS[if action == Action::NextPattern { (i + 1) % n } else { (i + n - 1) % n }];
+                next.settings.pattern = PATTERNS[if action == Action::NextPattern { (i + 1) % n } else { (i + n - 1) % n }];
             }
-            Action::MoreVpls => next.vpls = (next.vpls * 2).min(16384),
-            Action::FewerVpls => next.vpls = (next.vpls / 2).max(1),
+            Action::MoreVpls => next.settings.vpls = (next.settings.vpls * 2).min(16384),
+            Action::FewerVpls => next.settings.vpls = (next.settings.vpls / 2).max(1),
             Action::NextSplit => {
-                next.split = if next.split == SplitMethod::Direct { SplitMethod::Remap } else { SplitMethod::Direct }
+                next.settings.split =
+                    if next.settings.split == SplitMethod::Direct { SplitMethod::Remap } else { SplitMethod::Direct }
             }
             Action::NextBuffer | Action::PrevBuffer => {
                 let Some(r) = self.renderer() else { return Ok(()) };
@@ -548,8 +549,8 @@ impl Viewer {
         // Refused settings (more sub-buffers than VPLs) are said and not applied.
         match next.check() {
             Ok(()) => {
-                if next.technique != Technique::Direct {
-                    self.pattern = next.pattern;
+                if next.settings.technique != Technique::Direct {
+                    self.pattern = next.settings.pattern;
                 }
                 self.args = next;
                 self.rebuild = true;
@@ -723,7 +724,7 @@ impl Viewer {
     }
 
     fn describe(&self) -> String {
-        let a = &self.args;
+        let a = &self.args.settings;
         match a.technique {
             Technique::Direct => "direct".into(),
             t => {

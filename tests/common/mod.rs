@@ -3,7 +3,7 @@
 //! non-finite output value.
 #![allow(dead_code)]
 use glam::DVec3;
-use vplab::cli::RenderArgs;
+use vplab::cli::render_job;
 use vplab::render::{non_finite, render_with, RenderRun};
 use vplab::vk::Validation;
 
@@ -53,7 +53,7 @@ pub fn render_checked(args: &[&str]) -> RenderRun {
 
 /// `render_checked`, with the RSM read back into `run.rsm` when `keep_rsm`.
 pub fn render_checked_with(args: &[&str], keep_rsm: bool) -> RenderRun {
-    let args = RenderArgs::parse_args(args).expect("test arguments parse");
+    let args = render_job(args).expect("test arguments parse");
     let run = render_with(&args, Validation::IfAvailable, true, keep_rsm).unwrap_or_else(|e| panic!("render failed: {e}"));
     assert_eq!(run.validation_errors, 0, "validation errors were reported (see stderr)");
     assert_eq!(run.validation_warnings, 0, "validation warnings were reported (see stderr)");
@@ -72,7 +72,7 @@ pub fn validated_gpu() -> std::sync::Arc<vplab::vk::Gpu> {
 /// `render_checked_with` on a device already open (many renders, one
 /// instance): the validation counts are this render's own.
 pub fn render_on_checked(gpu: &std::sync::Arc<vplab::vk::Gpu>, args: &[&str], keep_rsm: bool) -> RenderRun {
-    let parsed = RenderArgs::parse_args(args).expect("test arguments parse");
+    let parsed = render_job(args).expect("test arguments parse");
     let run = vplab::render::render_on(gpu, &parsed, true, keep_rsm).unwrap_or_else(|e| panic!("render {args:?} failed: {e}"));
     assert_eq!(run.validation_errors, 0, "validation errors were reported (see stderr)");
     assert_eq!(run.validation_warnings, 0, "validation warnings were reported (see stderr)");
