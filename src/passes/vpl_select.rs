@@ -52,6 +52,32 @@ pub fn grid_points(count: u32, atlas: (u32, u32), jitter: Option<u64>) -> Vec<[f
     points
 }
 
+/// The RSM texels (s, t, layer) of VPL positions read back from the
+/// positions texture (`format`: R16G16_SFLOAT or R32G32_SFLOAT atlas
+/// coordinates) for an RSM of `rsm` = (width, height, layers): the CPU twin
+/// of shaders/common/sii.glsl's `vpl_atlas_texel`, beside the pass that
+/// writes the texture.
+pub fn decode_positions(bytes: &[u8], format: vk::Format, rsm: (u32, u32, u32)) -> Vec<[u32; 3]> {
+    let (w, h, layers) = rsm;
+    let uv: Vec<[f32; 2]> = match format {
+        vk::Format::R16G16_SFLOAT => bytes
+            .chunks_exact(4)
+            .map(|p| [half::f16::from_le_bytes([p[0], p[1]]).to_f32(), half::f16::from_le_bytes([p[2], p[3]]).to_f32()])
+            .collect(),
+        _ => bytes
+            .chunks_exact(8)
+            .map(|p| [f32::from_le_bytes([p[0], p[1], p[2], p[3]]), f32::from_le_bytes([p[4], p[5], p[6], p[7]])])
+            .collect(),
+    };
+    uv.iter()
+        .map(|&[u, v]| {
+            let s = ((u * w as f32) as u32).min(w - 1);
+            let row = ((v * (h * layers) as f32) as u32).min(h * layers - 1);
+            [s, row % h, row / h]
+        })
+        .collect()
+}
+
 /// Levels of the flux hierarchy of an atlas (level 0 to the 1×1 root).
 pub fn hierarchy_levels(atlas: (u32, u32)) -> Vec<(u32, u32)> {
     let mut levels = vec![atlas];
@@ -295,5 +321,26 @@ mod tests {
                 assert!(found, "texel {i} of {n}");
             }
         }
+    }
+
+    #[test]
+    fn decoded_positions_are_the_texels_they_centre_on() {
+        // An RSM of 5x3 texels in 2 layers: atlas rows 0-2 are layer 0, 3-5 layer 1.
+        let (w, h, layers) = (5u32, 3u32, 2u32);
+        let mut texels = Vec::new();
+        let mut f32_bytes = Vec::new();
+        let mut f16_bytes = Vec::new();
+        for layer in 0..layers {
+            for t in 0..h {
+                for s in 0..w {
+                    let uv = [(s as f32 + 0.5) / w as f32, ((layer * h + t) as f32 + 0.5) / (h * layers) as f32];
+                    texels.push([s, t, layer]);
+                    f32_bytes.extend(uv.iter().flat_map(|c| c.to_le_bytes()));
+                    f16_bytes.extend(uv.iter().flat_map(|&c| half::f16::from_f32(c).to_le_bytes()));
+                }
+            }
+        }
+        assert_eq!(decode_positions(&f32_bytes, vk::Format::R32G32_SFLOAT, (w, h, layers)), texels);
+        assert_eq!(decode_positions(&f16_bytes, vk::Format::R16G16_SFLOAT, (w, h, layers)), texels);
     }
 }

@@ -1,0 +1,195 @@
+//! The passes and images of the indirect techniques, wired once per
+//! renderer: the RSM, the estimator (gather, exhaustive sum or SII's VPL
+//! selection and splats), interleaving's stages, and the upsample.
+use super::{target, FRAMES_IN_FLIGHT};
+use crate::domain::{Settings, Technique};
+use crate::formats::{IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT};
+use crate::gpu_scene::GpuScene;
+use crate::interleave::{self, Assignment, Layout, LightingDraw};
+use crate::passes::blur::{self, BlurPass};
+use crate::passes::exhaustive::ExhaustivePass;
+use crate::passes::fullscreen::FullscreenPass;
+use crate::passes::gather;
+use crate::passes::rsm::{RsmImages, RsmPass};
+use crate::passes::splat::SplatPass;
+use crate::passes::split::Rearrange;
+use crate::passes::upsample::{UpsampleInputs, UpsamplePass};
+use crate::passes::vpl_select::{self, VplSelectPass};
+use crate::passes::{merge, split, Samplers};
+use crate::vk::{Gpu, Image, SetLayout};
+use crate::{Error, Result};
+use ash::vk as avk;
+use std::sync::Arc;
+
+/// The passes and images of the indirect techniques.
+pub(super) struct Indirect {
+    pub(super) rsm: RsmImages,
+    pub(super) rsm_pass: RsmPass,
+    /// The gather's disc offsets (the RSM gather and the exhaustive sum,
+    /// whose upsample recomputes with the gather's code).
+    pub(super) offsets: Option<Image>,
+    /// The indirect buffer at indirect resolution.
+    pub(super) lowres: Image,
+    pub(super) estimator: Estimator,
+    /// The estimator's draws: one, or one per sub-buffer.
+    pub(super) draws: Vec<LightingDraw>,
+    pub(super) interleave: Option<Interleave>,
+    pub(super) upsample: UpsamplePass,
+}
+
+/// The interleaving stages and the images between them, all at indirect
+/// resolution: split → (lighting into `lit`) → merge → discontinuity →
+/// blur (into `indirect.lowres`).
+pub struct Interleave {
+    pub layout: Layout,
+    /// The split G-buffer (position, normal) the lighting reads.
+    pub receivers: [Image; 2],
+    pub(super) split: Rearrange,
+    /// The lighting's output, in sub-buffers.
+    pub lit: Image,
+    pub(super) merge: Rearrange,
+    /// The lit buffer in pixel order, before the blur.
+    pub merged: Image,
+    /// Per pixel, an edge to the right (bit 0) and below (bit 1).
+    pub edges: Image,
+    pub(super) discontinuity: FullscreenPass,
+    pub blur: BlurPass,
+}
+
+impl Interleave {
+    /// Bytes of the split's and merge's lookup tables, and of their intermediate images.
+    pub fn remap_memory(&self) -> (u64, u64) {
+        let (a, b) = (self.split.memory(), self.merge.memory());
+        (a.0 + b.0, a.1 + b.1)
+    }
+}
+
+pub(super) enum Estimator {
+    Gather(FullscreenPass),
+    Exhaustive(ExhaustivePass),
+    Splat(Box<Sii>),
+}
+
+/// SII's two passes: the VPL selection and the splats.
+pub(super) struct Sii {
+    pub(super) select: VplSelectPass,
+    pub(super) splat: SplatPass,
+}
+
+impl Indirect {
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn new(
+        gpu: &Arc<Gpu>,
+        s: &Settings,
+        layers: u32,
+        frame_layout: &SetLayout,
+        samplers: &Samplers,
+        gpu_scene: &GpuScene,
+        gbuffer: [&Image; 2],
+        indirect: &Image,
+    ) -> Result<Indirect> {
+        let rsm = RsmImages::new(gpu, s.rsm_width, s.rsm_height, layers, s.flux_precision)?;
+        let rsm_pass = RsmPass::new(gpu, &rsm, frame_layout, gpu_scene)?;
+        let (w, h) = (s.indirect_width, s.indirect_height);
+        let layout = Layout::new(s.pattern, w, h);
+        // The points the VPLs stand at, in [0,1]² (for the coherent
+        // assignment), and their measures (for the subsets' scales): the
+        // gather's disc offsets, equally weighted, or SII's grid cells.
+        let disc = matches!(s.technique, Technique::Rsm | Technique::Exhaustive).then(|| gather::disc_offsets(s.vpls, s.seed));
+        let (points, measures): (Vec<[f32; 2]>, Vec<f32>) = match &disc {
+            Some(d) => d.iter().map(|o| ([0.5 * (o[0] + 1.0), 0.5 * (o[1] + 1.0)], 1.0)).unzip(),
+            None => vpl_select::grid_points(s.vpls, (s.rsm_width, s.rsm_height * layers), None)
+                .iter()
+                .map(|p| ([p[0], p[1]], p[2]))
+                .unzip(),
+        };
+        let assignment = if s.interleaved() {
+            interleave::assign(s.pattern, s.vpl_assign, s.seed, &points, &measures)?
+        } else {
+            Assignment::whole(s.vpls)
+        };
+        let offsets = match &disc {
+            Some(d) => {
+                let ordered: Vec<[f32; 2]> = assignment.order.iter().map(|&v| d[v as usize]).collect();
+                let half_error = gather::half_offset_error_texels(s.gather_radius(layers), layers, (s.rsm_width, s.rsm_height));
+                Some(gather::upload_offsets(gpu, &ordered, s.offsets_format.precision_for(half_error)?)?)
+            }
+            None => None,
+        };
+        let lowres = target(gpu, "indirect.lowres", IRRADIANCE_FORMAT, w, h, avk::ImageUsageFlags::STORAGE)?;
+        let interleave = if s.interleaved() {
+            let storage = avk::ImageUsageFlags::STORAGE;
+            let receivers = [
+                target(gpu, "split.position", POSITION_FORMAT, w, h, storage)?,
+                target(gpu, "split.normal", NORMAL_FORMAT, w, h, storage)?,
+            ];
+            let split = split::split(gpu, frame_layout, samplers, s.split, &layout, gbuffer, [&receivers[0], &receivers[1]])?;
+            let lit = target(gpu, "interleave.lit", IRRADIANCE_FORMAT, w, h, avk::ImageUsageFlags::empty())?;
+            let merged = target(gpu, "interleave.merged", IRRADIANCE_FORMAT, w, h, storage)?;
+            let merge = merge::merge(gpu, frame_layout, samplers, s.split, &layout, &lit, &merged)?;
+            let edges = target(gpu, "discontinuity.edges", blur::EDGES_FORMAT, w, h, avk::ImageUsageFlags::empty())?;
+            let discontinuity = blur::discontinuity(gpu, frame_layout, samplers, gbuffer, &edges)?;
+            let blur = BlurPass::new(gpu, frame_layout, samplers, s.pattern, s.blur_sigma, &merged, &edges, &lowres)?;
+            Some(Interleave { layout, receivers, split, lit, merge, merged, edges, discontinuity, blur })
+        } else {
+            None
+        };
+        let draws = interleave::lighting_draws(interleave.as_ref().map(|i| &i.layout), &assignment, s.subset_weights, w, h);
+        // What the lighting reads and writes: the split buffers when interleaving.
+        let (receivers, output) = match &interleave {
+            Some(i) => ([&i.receivers[0], &i.receivers[1]], &i.lit),
+            None => (gbuffer, &lowres),
+        };
+        let estimator = match (s.technique, &offsets) {
+            (Technique::Rsm, Some(offsets)) => {
+                Estimator::Gather(gather::new(gpu, frame_layout, samplers, output, receivers, &rsm, offsets)?)
+            }
+            (Technique::Exhaustive, _) => Estimator::Exhaustive(ExhaustivePass::new(
+                gpu,
+                frame_layout,
+                samplers,
+                &lowres,
+                gbuffer,
+                &rsm,
+                s.dispatch_evaluations,
+            )?),
+            (Technique::Sii, _) => {
+                let select = VplSelectPass::new(
+                    gpu,
+                    frame_layout,
+                    samplers,
+                    &rsm,
+                    &assignment.order,
+                    s.vpl_sampling,
+                    s.vpl_positions,
+                    s.vpl_jitter.then_some(s.seed),
+                )?;
+                let splat = SplatPass::new(
+                    gpu,
+                    frame_layout,
+                    samplers,
+                    output,
+                    receivers,
+                    &rsm,
+                    &select.positions,
+                    &select.weights,
+                    s.splat_draws,
+                    s.splat_depth_tested(),
+                )?;
+                Estimator::Splat(Box::new(Sii { select, splat }))
+            }
+            (t, _) => return Err(Error::Unsupported(format!("--technique {} is not implemented yet", t.name()))),
+        };
+        let inputs = match (&estimator, &offsets) {
+            (Estimator::Splat(sii), _) => UpsampleInputs::Sii { positions: &sii.select.positions, weights: &sii.select.weights },
+            (Estimator::Exhaustive(_), Some(offsets)) => {
+                UpsampleInputs::Exhaustive { offsets, dispatch_evaluations: s.dispatch_evaluations }
+            }
+            (_, Some(offsets)) => UpsampleInputs::Rsm { offsets },
+            _ => unreachable!("the gather and the exhaustive sum have offsets"),
+        };
+        let upsample =
+            UpsamplePass::new(gpu, frame_layout, samplers, &lowres, indirect, gbuffer, &rsm, inputs, FRAMES_IN_FLIGHT)?;
+        Ok(Indirect { rsm, rsm_pass, offsets, lowres, estimator, draws, interleave, upsample })
+    }
+}

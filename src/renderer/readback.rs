@@ -1,0 +1,250 @@
+//! Images back to the host: the outputs `render` writes, and for tests and
+//! tools the RSM, SII's VPLs and the interleaving stages' images.
+use super::indirect::{Estimator, Indirect};
+use super::Renderer;
+use crate::formats::texel_bytes;
+use crate::passes::vpl_select;
+use crate::vk::{one_shot, Access, Buffer, Image};
+use crate::Result;
+use ash::vk as avk;
+use gpu_allocator::MemoryLocation;
+
+/// Everything `render` writes, read back from the GPU; RGB, row 0 at the top.
+pub struct Outputs {
+    pub width: u32,
+    pub height: u32,
+    pub final_rgb8: Vec<u8>,
+    pub direct: Vec<f32>,
+    pub indirect: Vec<f32>,
+    pub position: Vec<f32>,
+    pub normal: Vec<f32>,
+    pub albedo: Vec<f32>,
+}
+
+impl Outputs {
+    /// The float buffers by output name, for writing and checking.
+    pub fn float_buffers(&self) -> [(&'static str, &[f32]); 5] {
+        [
+            ("direct", &self.direct),
+            ("indirect", &self.indirect),
+            ("position", &self.position),
+            ("normal", &self.normal),
+            ("albedo", &self.albedo),
+        ]
+    }
+}
+
+/// SII's VPLs read back: per VPL its RSM texel and weight.
+pub struct VplReadback {
+    /// (s, t, layer) of each VPL's texel, decoded from the positions texture.
+    pub texels: Vec<[u32; 3]>,
+    pub weights: Vec<f32>,
+    /// S: Σ over the RSM of each texel's largest flux channel, in W.
+    pub total_flux: f64,
+    /// τ: the irradiance below which a bounded splat cuts its VPL off (W/m²;
+    /// 0 for unbounded splats).
+    pub cut_irradiance: f64,
+}
+
+/// The interleaving stages' images read back (RGBA; edges one byte per
+/// pixel), all at indirect resolution, row 0 first.
+pub struct InterleaveReadback {
+    pub width: u32,
+    pub height: u32,
+    pub split_position: Vec<f32>,
+    pub split_normal: Vec<f32>,
+    pub lit: Vec<f32>,
+    pub merged: Vec<f32>,
+    pub edges: Vec<u8>,
+    /// After the blur.
+    pub blurred: Vec<f32>,
+}
+
+/// The RSM read back: per texel of every layer (layer-major, row 0 first).
+pub struct RsmReadback {
+    pub width: u32,
+    pub height: u32,
+    pub layers: u32,
+    /// xyz: world position; w: patch area (m²).
+    pub position: Vec<[f32; 4]>,
+    pub normal: Vec<[f32; 3]>,
+    /// Flux Φ in W (the stored value times the flux unit).
+    pub flux: Vec<[f32; 3]>,
+}
+
+/// The RGBA channels of tightly packed texels of `format`, as f32.
+fn decode_rgba(format: avk::Format, bytes: &[u8]) -> Vec<f32> {
+    let texels = bytes.chunks_exact(texel_bytes(format) as usize);
+    match format {
+        avk::Format::R32G32B32A32_SFLOAT => {
+            texels.flat_map(|p| [0, 4, 8, 12].map(|o| f32::from_le_bytes([p[o], p[o + 1], p[o + 2], p[o + 3]]))).collect()
+        }
+        avk::Format::R16G16B16A16_SFLOAT => {
+            texels.flat_map(|p| [0, 2, 4, 6].map(|o| half::f16::from_le_bytes([p[o], p[o + 1]]).to_f32())).collect()
+        }
+        avk::Format::R8G8B8A8_UNORM => texels.flat_map(|p| [p[0], p[1], p[2], p[3]].map(|c| c as f32 / 255.0)).collect(),
+        f => unreachable!("no float decoding for {f:?}"),
+    }
+}
+
+/// The RGB channels of tightly packed RGBA texels of `format`, as f32.
+fn decode_rgb(format: avk::Format, bytes: &[u8]) -> Vec<f32> {
+    decode_rgba(format, bytes).chunks_exact(4).flat_map(|c| [c[0], c[1], c[2]]).collect()
+}
+
+impl Renderer {
+    /// Copies every layer of `images` to the host: tightly packed texels,
+    /// layer after layer, row 0 first.
+    pub fn download(&self, images: &[&Image]) -> Result<Vec<Vec<u8>>> {
+        let gpu = &self.gpu;
+        let buffers = images
+            .iter()
+            .map(|img| {
+                let d = &img.desc;
+                Buffer::new(
+                    gpu,
+                    &format!("readback.{}", img.name),
+                    d.width as u64 * d.height as u64 * d.layers as u64 * texel_bytes(d.format),
+                    avk::BufferUsageFlags::TRANSFER_DST,
+                    MemoryLocation::GpuToCpu,
+                )
+            })
+            .collect::<Result<Vec<_>>>()?;
+        one_shot(gpu, "readback", |cb| {
+            crate::frame::begin_label(gpu, cb, "readback");
+            for (img, buf) in images.iter().zip(&buffers) {
+                img.transition(cb, Access::TransferSrc);
+                let copy = avk::BufferImageCopy::default()
+                    .image_subresource(avk::ImageSubresourceLayers {
+                        aspect_mask: avk::ImageAspectFlags::COLOR,
+                        mip_level: 0,
+                        base_array_layer: 0,
+                        layer_count: img.desc.layers,
+                    })
+                    .image_extent(avk::Extent3D { width: img.desc.width, height: img.desc.height, depth: 1 });
+                unsafe {
+                    gpu.device.cmd_copy_image_to_buffer(
+                        cb,
+                        img.handle,
+                        avk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                        buf.handle,
+                        &[copy],
+                    )
+                };
+            }
+            // Make the copies visible to the host (a fence alone does not).
+            let to_host = avk::MemoryBarrier::default()
+                .src_access_mask(avk::AccessFlags::TRANSFER_WRITE)
+                .dst_access_mask(avk::AccessFlags::HOST_READ);
+            unsafe {
+                gpu.device.cmd_pipeline_barrier(
+                    cb,
+                    avk::PipelineStageFlags::TRANSFER,
+                    avk::PipelineStageFlags::HOST,
+                    avk::DependencyFlags::empty(),
+                    &[to_host],
+                    &[],
+                    &[],
+                )
+            };
+            crate::frame::end_label(gpu, cb);
+        })?;
+        Ok(buffers.iter().map(|b| b.read_bytes().to_vec()).collect())
+    }
+
+    /// Copies the output images to the host and converts them to RGB.
+    pub fn read_back(&self) -> Result<Outputs> {
+        let (w, h) = (self.settings.width, self.settings.height);
+        let images = [&self.final_color, &self.direct, &self.indirect, &self.position, &self.normal, &self.albedo];
+        let bytes = self.download(&images)?;
+        let rgb = |i: usize| decode_rgb(images[i].desc.format, &bytes[i]);
+        let final_rgb8 = bytes[0].chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        Ok(Outputs {
+            width: w,
+            height: h,
+            final_rgb8,
+            direct: rgb(1),
+            indirect: rgb(2),
+            position: rgb(3),
+            normal: rgb(4),
+            albedo: rgb(5),
+        })
+    }
+
+    /// Copies the RSM to the host (None for the direct technique), flux in W.
+    pub fn read_rsm(&self) -> Result<Option<RsmReadback>> {
+        let Some(ind) = &self.indirect_passes else { return Ok(None) };
+        let r = &ind.rsm;
+        let bytes = self.download(&[&r.position, &r.normal, &r.flux])?;
+        let rgba = |format: avk::Format, b: &[u8]| -> Vec<[f32; 4]> {
+            decode_rgba(format, b).chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect()
+        };
+        let unit = self.uniforms.rsm[1];
+        let d = &r.position.desc;
+        Ok(Some(RsmReadback {
+            width: d.width,
+            height: d.height,
+            layers: d.layers,
+            position: rgba(r.position.desc.format, &bytes[0]),
+            normal: rgba(r.normal.desc.format, &bytes[1]).iter().map(|c| [c[0], c[1], c[2]]).collect(),
+            flux: rgba(r.flux.desc.format, &bytes[2]).iter().map(|c| [c[0] * unit, c[1] * unit, c[2] * unit]).collect(),
+        }))
+    }
+
+    /// The interleaving stages' images as the last frame left them (None
+    /// when they do not run).
+    pub fn read_interleave(&self) -> Result<Option<InterleaveReadback>> {
+        let (Some(il), Some(ind)) = (self.interleave(), &self.indirect_passes) else { return Ok(None) };
+        let images = [&il.receivers[0], &il.receivers[1], &il.lit, &il.merged, &il.edges, &ind.lowres];
+        let mut bytes = self.download(&images)?;
+        let rgba = |i: usize| decode_rgba(images[i].desc.format, &bytes[i]);
+        let (split_position, split_normal, lit, merged, blurred) = (rgba(0), rgba(1), rgba(2), rgba(3), rgba(5));
+        Ok(Some(InterleaveReadback {
+            width: il.lit.desc.width,
+            height: il.lit.desc.height,
+            split_position,
+            split_normal,
+            lit,
+            merged,
+            edges: std::mem::take(&mut bytes[4]),
+            blurred,
+        }))
+    }
+
+    /// SII's VPLs as the last frame chose them (None for other techniques).
+    pub fn read_vpls(&self) -> Result<Option<VplReadback>> {
+        let Some(Indirect { estimator: Estimator::Splat(sii), .. }) = &self.indirect_passes else { return Ok(None) };
+        let select = &sii.select;
+        let gpu = &self.gpu;
+        let positions = &self.download(&[&select.positions])?[0];
+        let weights = &select.weights;
+        let readback = Buffer::new(
+            gpu,
+            "readback.vpl.weights",
+            weights.size,
+            avk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        one_shot(gpu, "readback.vpl", |cb| {
+            use avk::{AccessFlags as A, PipelineStageFlags as S};
+            crate::vk::memory_barrier(&gpu.device, cb, (S::ALL_COMMANDS, A::SHADER_WRITE), (S::TRANSFER, A::TRANSFER_READ));
+            let region = avk::BufferCopy { src_offset: 0, dst_offset: 0, size: weights.size };
+            // SAFETY: `cb` is recording outside a render pass; both buffers hold `weights.size` bytes.
+            unsafe { gpu.device.cmd_copy_buffer(cb, weights.handle, readback.handle, &[region]) };
+            crate::vk::memory_barrier(&gpu.device, cb, (S::TRANSFER, A::TRANSFER_WRITE), (S::HOST, A::HOST_READ));
+        })?;
+        let words: Vec<f32> =
+            readback.read_bytes().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+        let (w, h, layers) = (self.settings.rsm_width, self.settings.rsm_height, self.uniforms.shadow[3] as u32);
+        let texels = vpl_select::decode_positions(positions, select.positions.desc.format, (w, h, layers));
+        let unit = self.uniforms.rsm[1] as f64;
+        let total_flux = words[0] as f64 * unit;
+        let (t, area, n) = (self.uniforms.splat[0] as f64, self.uniforms.splat[1] as f64, self.settings.vpls as f64);
+        Ok(Some(VplReadback {
+            texels,
+            weights: words[1..].to_vec(),
+            total_flux,
+            cut_irradiance: if area > 0.0 { t * total_flux / (n * area) } else { 0.0 },
+        }))
+    }
+}

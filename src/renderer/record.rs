@@ -1,0 +1,158 @@
+//! `Renderer::record`: the whole frame, every stage in order, each through
+//! `Recorder` (its label, timestamps and barriers).
+use super::indirect::Estimator;
+use super::{shadow_depth, Renderer};
+use crate::frame::Recorder;
+use crate::passes::rsm::RsmImages;
+use crate::vk::{Access, Image};
+use ash::vk as avk;
+
+/// What every estimator reads: its receivers (position, normal) and the RSM.
+fn vpl_reads<'a>(receivers: [&'a Image; 2], r: &'a RsmImages, access: Access) -> [(&'a Image, Access); 5] {
+    [(receivers[0], access), (receivers[1], access), (&r.position, access), (&r.normal, access), (&r.flux, access)]
+}
+
+impl Renderer {
+    /// Records one frame into `cb` (frame slot `slot`): every stage, in order.
+    pub(super) fn record(&self, cb: avk::CommandBuffer, slot: usize) {
+        let set = self.frame_sets.sets[slot];
+        let (scene, gs) = (&self.scene, &self.gpu_scene);
+        let shadow_depth = shadow_depth(&self.shadow_map, &self.indirect_passes);
+        let mut profiler = self.profiler.borrow_mut();
+        let mut rec = Recorder::new(&self.gpu, cb, &mut profiler);
+        use Access::*;
+        if let Some(shadow) = &self.shadow_pass {
+            rec.pass("shadow", &[(shadow_depth, DepthAttachment)], |g, cb| shadow.record(g, cb, set, scene, gs));
+        }
+        if let Some(ind) = &self.indirect_passes {
+            let r = &ind.rsm;
+            rec.pass(
+                "rsm",
+                &[
+                    (&r.position, ColorAttachment),
+                    (&r.normal, ColorAttachment),
+                    (&r.flux, ColorAttachment),
+                    (&r.depth, DepthAttachment),
+                ],
+                |g, cb| ind.rsm_pass.record(g, cb, set, scene, gs),
+            );
+        }
+        rec.pass(
+            "gbuffer",
+            &[
+                (&self.position, ColorAttachment),
+                (&self.normal, ColorAttachment),
+                (&self.albedo, ColorAttachment),
+                (&self.depth, DepthAttachment),
+            ],
+            |g, cb| self.gbuffer_pass.record(g, cb, set, scene, gs),
+        );
+        rec.pass(
+            "direct",
+            &[
+                (&self.position, SampledFragment),
+                (&self.normal, SampledFragment),
+                (shadow_depth, SampledFragment),
+                (&self.direct, ColorAttachment),
+            ],
+            |g, cb| self.direct_pass.record(g, cb, set),
+        );
+        if let Some(ind) = &self.indirect_passes {
+            let r = &ind.rsm;
+            let gbuffer = [&self.position, &self.normal];
+            // What the lighting reads its receivers from, and writes.
+            let (receivers, lit) = match &ind.interleave {
+                Some(il) => ([&il.receivers[0], &il.receivers[1]], &il.lit),
+                None => (gbuffer, &ind.lowres),
+            };
+            // What every estimator reads: its receivers and the RSM.
+            let vpl_reads = |receivers, access| vpl_reads(receivers, r, access);
+            if let Estimator::Splat(sii) = &ind.estimator {
+                rec.compute_pass("vpl_select", &sii.select.accesses(r), |g, cb| sii.select.record(g, cb, set));
+            }
+            if let Some(il) = &ind.interleave {
+                let split = &il.split;
+                rec.stage("split", split.kind(), &split.accesses(&gbuffer, &receivers), |g, cb| {
+                    split.record(g, cb, set, &receivers)
+                });
+            }
+            // The estimator's own inputs, which the upsample reads again.
+            let mut estimator_reads = Vec::new();
+            match &ind.estimator {
+                Estimator::Gather(pass) => {
+                    let offsets = ind.offsets.as_ref().expect("the gather has offsets");
+                    rec.pass(
+                        "gather",
+                        &[&vpl_reads(receivers, SampledFragment)[..], &[(offsets, SampledFragment), (lit, ColorAttachment)]]
+                            .concat(),
+                        |g, cb| pass.record_draws(g, cb, set, &ind.draws),
+                    );
+                }
+                Estimator::Splat(sii) => {
+                    let (select, splat) = (&sii.select, &sii.splat);
+                    if let Some(depth) = splat.depth_image() {
+                        rec.pass(
+                            "splat_depth",
+                            &[(receivers[0], SampledGraphics), (receivers[1], SampledGraphics), (depth, DepthAttachment)],
+                            |g, cb| splat.record_depth(g, cb, set),
+                        );
+                    }
+                    rec.pass(
+                        "splat",
+                        &[
+                            &vpl_reads(receivers, SampledGraphics)[..],
+                            &[(&select.positions, SampledGraphics)],
+                            &splat.accesses(lit)[..],
+                        ]
+                        .concat(),
+                        |g, cb| splat.record(g, cb, set, &ind.draws),
+                    );
+                    estimator_reads.push(&select.positions);
+                }
+                Estimator::Exhaustive(pass) => rec.compute_pass(
+                    "exhaustive",
+                    &[&vpl_reads(gbuffer, SampledCompute)[..], &[(&ind.lowres, StorageCompute)]].concat(),
+                    |g, cb| pass.record(g, cb, set, &ind.lowres),
+                ),
+            }
+            if let Some(il) = &ind.interleave {
+                let merge = &il.merge;
+                rec.stage("merge", merge.kind(), &merge.accesses(&[lit], &[&il.merged]), |g, cb| {
+                    merge.record(g, cb, set, &[&il.merged])
+                });
+                rec.pass(
+                    "discontinuity",
+                    &[(gbuffer[0], SampledFragment), (gbuffer[1], SampledFragment), (&il.edges, ColorAttachment)],
+                    |g, cb| il.discontinuity.record(g, cb, set),
+                );
+                rec.compute_pass("blur", &il.blur.accesses(&il.merged, &il.edges), |g, cb| {
+                    il.blur.record(g, cb, set, &ind.lowres)
+                });
+            }
+            estimator_reads.extend(&ind.offsets);
+            let estimator_reads: Vec<_> = estimator_reads.into_iter().map(|i| (i, SampledCompute)).collect();
+            rec.compute_pass(
+                "upsample",
+                &[
+                    &vpl_reads(gbuffer, SampledCompute)[..],
+                    &estimator_reads[..],
+                    &[(&ind.lowres, SampledCompute), (&self.indirect, StorageCompute)],
+                ]
+                .concat(),
+                |g, cb| ind.upsample.record(g, cb, set, slot),
+            );
+            ind.upsample.record_readback(&self.gpu, cb, slot);
+        }
+        rec.pass(
+            "composite",
+            &[
+                (&self.direct, SampledFragment),
+                (&self.indirect, SampledFragment),
+                (&self.albedo, SampledFragment),
+                (&self.normal, SampledFragment),
+                (&self.final_color, ColorAttachment),
+            ],
+            |g, cb| self.composite_pass.record(g, cb, set),
+        );
+    }
+}
