@@ -18,7 +18,7 @@ layout(push_constant) uniform BlurPush {
 
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
-    if (any(greaterThanEqual(uvec2(p), frame.indirect_sizes.xy))) return;
+    if (any(greaterThanEqual(uvec2(p), frame.indirect_size))) return;
     // Bit 0: an edge to the right; bit 1: below.
     uint edge = blur.step.x != 0 ? 1u : 2u;
     float falloff = blur.sigma > 0.0 ? -0.5 / (blur.sigma * blur.sigma) : 0.0;

@@ -23,5 +23,5 @@ void main() {
     }
     vec3 e = texelFetch(direct_irradiance, px, 0).rgb + texelFetch(indirect_irradiance, px, 0).rgb;
     vec3 radiance = texelFetch(gbuffer_albedo, px, 0).rgb * e / PI;
-    out_color = vec4(aces(radiance * frame.params.x), 1.0);
+    out_color = vec4(aces(radiance * frame.exposure), 1.0);
 }

@@ -15,7 +15,7 @@ layout(push_constant) uniform ExhaustivePush {
 
 void main() {
     ivec2 q = ivec2(gl_GlobalInvocationID.xy);
-    if (any(greaterThanEqual(uvec2(q), frame.indirect_sizes.xy))) return;
+    if (any(greaterThanEqual(uvec2(q), frame.indirect_size))) return;
     ivec2 src = indirect_source_pixel(q);
     vec4 normal = texelFetch(gbuffer_normal, src, 0);
     vec3 sum = vec3(0.0);

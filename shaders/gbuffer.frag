@@ -18,7 +18,7 @@ layout(location = 1) out vec4 out_normal;
 layout(location = 2) out vec4 out_albedo;
 
 void main() {
-    vec3 to_eye = frame.camera_position.xyz - v_position;
+    vec3 to_eye = frame.camera_position - v_position;
     vec3 n = v_normal;
     float len = length(n);
     // Zero-length (degenerate) interpolated normals fall back to the

@@ -9,6 +9,6 @@ layout(set = 1, binding = 1, rgba32f) uniform writeonly image2D merged;
 
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
-    if (any(greaterThanEqual(uvec2(p), frame.indirect_sizes.xy))) return;
+    if (any(greaterThanEqual(uvec2(p), frame.indirect_size))) return;
     imageStore(merged, p, texelFetch(lit, split_pixel(p), 0));
 }

@@ -1,7 +1,7 @@
 #version 460
 // Reflective shadow map texel (SPEC §3): world position, unit normal facing
 // the light, and the flux Φ_p the texel's patch reflects, stored in units of
-// frame.rsm.y so that half floats hold it at any light strength.
+// frame.rsm_flux_unit so that half floats hold it at any light strength.
 #include "frame.glsl"
 #include "lighting.glsl"
 
@@ -29,7 +29,7 @@ const float MIN_PATCH_COS = 0.01;
 
 vec3 face_axis(uint layer) {
     vec3 axes[6] = vec3[6](vec3(1, 0, 0), vec3(-1, 0, 0), vec3(0, 1, 0), vec3(0, -1, 0), vec3(0, 0, 1), vec3(0, 0, -1));
-    return frame.shadow.w > 1.5 ? axes[layer] : frame.light_direction.xyz;
+    return frame.light_layers > 1u ? axes[layer] : frame.light_direction;
 }
 
 void main() {
@@ -37,11 +37,11 @@ void main() {
     float len = length(v_normal);
     vec3 geometric = normalize(cross(dFdx(p), dFdy(p)));
     vec3 n = len > 1e-12 ? v_normal / len : geometric;
-    vec3 to_light = light_type() == LIGHT_DIRECTIONAL ? -frame.light_direction.xyz : frame.light_position.xyz - p;
+    vec3 to_light = light_type() == LIGHT_DIRECTIONAL ? -frame.light_direction : frame.light_position - p;
     if (any(isnan(n))) n = normalize(to_light);
     if (dot(n, to_light) < 0.0) n = -n;
     vec3 albedo = clamp((push.base_color * texture(base_color_texture, v_uv)).rgb, 0.0, 1.0);
-    vec3 light = frame.light_color.rgb;
+    vec3 light = frame.light_color;
     float strength = max(light.r, max(light.g, light.b));
     vec3 flux;
     float perpendicular_area;
@@ -49,25 +49,19 @@ void main() {
     if (light_type() == LIGHT_DIRECTIONAL) {
         // Φ = ρ E_L A⊥ with A⊥ the texel's constant footprint.
         flux = albedo * light / max(strength, 1e-30);
-        perpendicular_area = frame.rsm.x;
-        cos_surface = dot(n, -frame.light_direction.xyz);
+        perpendicular_area = frame.rsm_texel_measure;
+        cos_surface = dot(n, -frame.light_direction);
     } else {
         // Φ = ρ I(ω) Ω with Ω = area·cos³θ at this texel's ray.
         float dist = length(to_light);
         vec3 l = to_light / max(dist, 1e-30);
         float cos_axis = max(0.0, dot(-l, face_axis(push.layer)));
         float omega_rel = cos_axis * cos_axis * cos_axis;
-        float attenuation = 1.0;
-        if (light_type() == LIGHT_SPOT) {
-            float cos_outer = frame.light_direction.w;
-            float cos_inner = frame.light_color.w;
-            attenuation = clamp((dot(frame.light_direction.xyz, -l) - cos_outer) / max(0.001, cos_inner - cos_outer), 0.0, 1.0);
-            attenuation *= attenuation;
-        }
+        float attenuation = spot_falloff(l);
         // A texel beyond its cube face's 90° belongs to the neighbouring face.
-        if (frame.shadow.w > 1.5 && shadow_layer(-to_light) != push.layer) attenuation = 0.0;
+        if (frame.light_layers > 1u && shadow_layer(-to_light) != push.layer) attenuation = 0.0;
         flux = albedo * light / max(strength, 1e-30) * attenuation * omega_rel;
-        perpendicular_area = frame.rsm.x * omega_rel * dist * dist;
+        perpendicular_area = frame.rsm_texel_measure * omega_rel * dist * dist;
         cos_surface = dot(n, l);
     }
     out_position = vec4(p, perpendicular_area / max(cos_surface, MIN_PATCH_COS));

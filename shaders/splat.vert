@@ -39,7 +39,7 @@ void main() {
     // Unbounded (or a lobe far larger than the scene, or the whole buffer
     // asked for with --splat-coverage screen): every pixel, at the far plane
     // (passing any depth test).
-    if (!sii_bounded() || !(r < 1e3 * frame.params.y) || frame.splat.w > 0.5) {
+    if (!sii_bounded() || !(r < 1e3 * frame.scene_diagonal) || frame.splat_whole_buffer != 0u) {
         gl_Position = vec4(at * 2.0 - 1.0, 1.0, 1.0);
         return;
     }
@@ -81,8 +81,8 @@ void main() {
         // up to half an output pixel away: pad by a whole one; interleaved,
         // by a whole tile pixel more, in case the device rounds the tile's
         // fractional viewport.
-        vec2 pad = 2.0 / vec2(frame.sizes.xy);
-        if (frame.interleave.z != 0u) pad += 2.0 * vec2(frame.interleave.xy) / vec2(frame.indirect_sizes.xy);
+        vec2 pad = 2.0 / vec2(frame.output_size);
+        if (frame.lighting_reads_split != 0u) pad += 2.0 * vec2(frame.interleave_pattern) / vec2(frame.indirect_size);
         lo = max(lo - pad, vec2(-1.0));
         hi = min(hi + pad, vec2(1.0));
         if (any(greaterThan(lo, hi))) {

@@ -12,7 +12,7 @@ layout(set = 1, binding = 3, rgba16f) uniform writeonly image2D split_normal;
 
 void main() {
     ivec2 s = ivec2(gl_GlobalInvocationID.xy);
-    if (any(greaterThanEqual(uvec2(s), frame.indirect_sizes.xy))) return;
+    if (any(greaterThanEqual(uvec2(s), frame.indirect_size))) return;
     ivec2 src = indirect_source_pixel(unsplit_pixel(s));
     imageStore(split_position, s, texelFetch(gbuffer_position, src, 0));
     imageStore(split_normal, s, texelFetch(gbuffer_normal, src, 0));

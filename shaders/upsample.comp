@@ -7,6 +7,6 @@
 // The exhaustive sum over this dispatch's band of RSM rows (UpsamplePush),
 // or the whole gather (one band).
 vec3 upsample_recompute(vec3 x, vec3 n) {
-    if (uint(frame.gather.w + 0.5) == ESTIMATOR_EXHAUSTIVE) return rsm_sum_rows(x, n, push.layer, push.row_begin, push.row_end);
+    if (frame.upsample_estimator == ESTIMATOR_EXHAUSTIVE) return rsm_sum_rows(x, n, push.layer, push.row_begin, push.row_end);
     return rsm_gather(x, n);
 }

@@ -4,25 +4,77 @@
 //! `bytemuck::Pod` proves there is no padding to leak into push constants
 //! or buffers.
 
-/// `FrameUniforms` of shaders/common/frame.glsl.
+/// `FrameUniforms` of shaders/common/frame.glsl: one field per quantity,
+/// scalars packed four to a 16-byte row (std140 puts a float after a vec3
+/// in the vec3's row, and a uvec2 on 8 bytes), so there is no padding.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct FrameUniforms {
     pub view_proj: [[f32; 4]; 4],
+    /// Per shadow-map layer (one, or six cube faces).
     pub light_view_proj: [[[f32; 4]; 4]; 6],
-    pub camera_position: [f32; 4],
-    pub light_position: [f32; 4],
-    pub light_direction: [f32; 4],
-    pub light_color: [f32; 4],
-    pub shadow: [f32; 4],
-    pub params: [f32; 4],
-    pub sizes: [u32; 4],
-    pub rsm: [f32; 4],
-    pub gather: [f32; 4],
-    pub upsample: [f32; 4],
-    pub indirect_sizes: [u32; 4],
-    pub splat: [f32; 4],
-    pub interleave: [u32; 4],
+    pub camera_position: [f32; 3],
+    /// Multiplier on outgoing radiance before the tone map.
+    pub exposure: f32,
+    pub light_position: [f32; 3],
+    /// `LIGHT_*`.
+    pub light_type: u32,
+    /// The unit direction the light travels (spot, directional).
+    pub light_direction: [f32; 3],
+    /// cos of a spot's outer cone (-1 for other lights).
+    pub light_cos_outer: f32,
+    /// Irradiance E_L (directional) or intensity I (spot, point), W/m² or W/sr.
+    pub light_color: [f32; 3],
+    /// cos of a spot's inner cone (1 for other lights).
+    pub light_cos_inner: f32,
+    pub output_size: [u32; 2],
+    pub indirect_size: [u32; 2],
+    /// The shadow map's (direct) or the RSM's size.
+    pub light_map_size: [u32; 2],
+    /// Its layers: 1, or 6 cube faces for point lights and wide spots.
+    pub light_layers: u32,
+    /// World size of a light-map texel (directional), or per unit distance (spot, point).
+    pub light_texel_size: f32,
+    /// Shadow lookup offset along the normal, in light-map texels.
+    pub shadow_normal_offset: f32,
+    /// Nearest light distance the direct term's 1/d² sees (m).
+    pub direct_min_distance: f32,
+    pub scene_diagonal: f32,
+    /// Area of an RSM texel: m² perpendicular to a directional light; on the
+    /// plane at unit distance along the layer's axis for a spot or point
+    /// light (a texel θ off the axis subtends measure·cos³θ sr).
+    pub rsm_texel_measure: f32,
+    /// Φ_unit in W: the RSM's flux image holds Φ/Φ_unit.
+    pub rsm_flux_unit: f32,
+    /// k of the regularised VPL kernel (shaders/common/vpl.glsl).
+    pub vpl_disc_scale: f32,
+    /// The kernel's d² clamp (m²).
+    pub vpl_min_distance2: f32,
+    /// N: the gather's samples per pixel, or SII's VPLs.
+    pub vpl_count: u32,
+    /// The gather's radius: RSM texels (one layer) or radians of the cap (cube).
+    pub gather_radius: f32,
+    /// 1: the paper's ξ1² weights; 0: consistent.
+    pub gather_paper_weights: u32,
+    /// `ESTIMATOR_*`: what the upsample recomputes a pixel with.
+    pub upsample_estimator: u32,
+    /// Same-surface test of the upsample and the discontinuity pass: least
+    /// cosine between two normals.
+    pub same_surface_normal_cos: f32,
+    /// … and largest distance from the other's tangent plane, as a fraction
+    /// of the camera distance.
+    pub same_surface_plane_tolerance: f32,
+    /// t: a bounded splat's cut (0: unbounded splats; shaders/common/sii.glsl).
+    pub splat_threshold: f32,
+    /// The scene's surface area (m²).
+    pub scene_area: f32,
+    /// 1: SII's VPL disc is its texel's patch; 0: the patches it stands for.
+    pub vpl_texel_disc: u32,
+    /// 1: every bounded splat covers the whole buffer (the same image).
+    pub splat_whole_buffer: u32,
+    /// 1: the lighting reads the split G-buffer (shaders/common/interleave.glsl).
+    pub lighting_reads_split: u32,
+    pub interleave_pattern: [u32; 2],
 }
 
 /// `MaterialPush` of shaders/gbuffer.frag.
@@ -120,12 +172,12 @@ pub struct BlurPush {
 }
 
 /// Indirect estimators, as `FrameUniforms::gather[3]` names them to shaders.
-pub const ESTIMATOR_GATHER: f32 = 0.0;
-pub const ESTIMATOR_EXHAUSTIVE: f32 = 1.0;
+pub const ESTIMATOR_GATHER: u32 = 0;
+pub const ESTIMATOR_EXHAUSTIVE: u32 = 1;
 
-pub const LIGHT_DIRECTIONAL: f32 = 0.0;
-pub const LIGHT_SPOT: f32 = 1.0;
-pub const LIGHT_POINT: f32 = 2.0;
+pub const LIGHT_DIRECTIONAL: u32 = 0;
+pub const LIGHT_SPOT: u32 = 1;
+pub const LIGHT_POINT: u32 = 2;
 
 /// `DisplayPush` of shaders/display.frag: how the viewer shows one buffer.
 #[repr(C)]

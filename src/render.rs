@@ -223,10 +223,10 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
     let (settings, u) = (&renderer.settings, &renderer.uniforms);
     if settings.technique.uses_rsm() {
         parameters["indirect"] = json!({
-            "rsm_layers": u.shadow[3] as u32,
-            "rsm_texel_measure": u.rsm[0],
+            "rsm_layers": u.light_layers,
+            "rsm_texel_measure": u.rsm_texel_measure,
             "rsm_texel_measure_unit": if matches!(light, Light::Directional { .. }) { "m² perpendicular to the light" } else { "m² on the plane at 1 m along the layer's axis (Ω = measure·cos³θ sr)" },
-            "rsm_flux_unit_w": u.rsm[1],
+            "rsm_flux_unit_w": u.rsm_flux_unit,
             "vpl_kernel": if settings.technique == Technique::Sii && settings.vpl_disc_area == VplDiscArea::Represented { "w·Φ·max(0,cosθp)·max(0,cosθx) / (π·max(d², d_min²) + k·w·A_patch), w the VPL's weight" } else if settings.technique == Technique::Sii { "w·Φ·max(0,cosθp)·max(0,cosθx) / (π·max(d², d_min²) + k·A_patch), w the VPL's weight" } else { "Φ·max(0,cosθp)·max(0,cosθx) / (π·max(d², d_min²) + k·A_patch)" },
             "vpl_disc_scale_k": settings.vpl_disc_scale,
             "vpl_patch_area": "texel footprint / max(cos(light, normal), 0.01), in rsm.position.w",
@@ -277,7 +277,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
                 "splat_shape": "screen rectangle over the lobe's box [-0.621R,0.621R]²×[0,R] in the VPL's frame, padded by one output pixel",
                 "splat_depth_test": settings.splat_depth_tested(),
                 "splat_coverage": settings.splat_coverage,
-                "scene_surface_area_m2": u.splat[1],
+                "scene_surface_area_m2": u.scene_area,
             })
         } else {
             json!({})

@@ -18,18 +18,37 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
         offset_of!(FrameUniforms, view_proj),
         offset_of!(FrameUniforms, light_view_proj),
         offset_of!(FrameUniforms, camera_position),
+        offset_of!(FrameUniforms, exposure),
         offset_of!(FrameUniforms, light_position),
+        offset_of!(FrameUniforms, light_type),
         offset_of!(FrameUniforms, light_direction),
+        offset_of!(FrameUniforms, light_cos_outer),
         offset_of!(FrameUniforms, light_color),
-        offset_of!(FrameUniforms, shadow),
-        offset_of!(FrameUniforms, params),
-        offset_of!(FrameUniforms, sizes),
-        offset_of!(FrameUniforms, rsm),
-        offset_of!(FrameUniforms, gather),
-        offset_of!(FrameUniforms, upsample),
-        offset_of!(FrameUniforms, indirect_sizes),
-        offset_of!(FrameUniforms, splat),
-        offset_of!(FrameUniforms, interleave),
+        offset_of!(FrameUniforms, light_cos_inner),
+        offset_of!(FrameUniforms, output_size),
+        offset_of!(FrameUniforms, indirect_size),
+        offset_of!(FrameUniforms, light_map_size),
+        offset_of!(FrameUniforms, light_layers),
+        offset_of!(FrameUniforms, light_texel_size),
+        offset_of!(FrameUniforms, shadow_normal_offset),
+        offset_of!(FrameUniforms, direct_min_distance),
+        offset_of!(FrameUniforms, scene_diagonal),
+        offset_of!(FrameUniforms, rsm_texel_measure),
+        offset_of!(FrameUniforms, rsm_flux_unit),
+        offset_of!(FrameUniforms, vpl_disc_scale),
+        offset_of!(FrameUniforms, vpl_min_distance2),
+        offset_of!(FrameUniforms, vpl_count),
+        offset_of!(FrameUniforms, gather_radius),
+        offset_of!(FrameUniforms, gather_paper_weights),
+        offset_of!(FrameUniforms, upsample_estimator),
+        offset_of!(FrameUniforms, same_surface_normal_cos),
+        offset_of!(FrameUniforms, same_surface_plane_tolerance),
+        offset_of!(FrameUniforms, splat_threshold),
+        offset_of!(FrameUniforms, scene_area),
+        offset_of!(FrameUniforms, vpl_texel_disc),
+        offset_of!(FrameUniforms, splat_whole_buffer),
+        offset_of!(FrameUniforms, lighting_reads_split),
+        offset_of!(FrameUniforms, interleave_pattern),
     ]
     .into_iter()
     .map(|o| o as u32)
@@ -55,8 +74,9 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
     ] {
         assert_eq!(offsets(shader, "FrameUniforms"), rust, "{shader}");
     }
-    // The last member is a vec4: the block ends 16 bytes after it.
-    assert_eq!(size_of::<FrameUniforms>(), *rust.last().unwrap() as usize + 16);
+    // The last member is a uvec2 that ends the block on a 16-byte row.
+    assert_eq!(size_of::<FrameUniforms>(), *rust.last().unwrap() as usize + 8);
+    assert_eq!(size_of::<FrameUniforms>() % 16, 0);
 }
 
 #[test]

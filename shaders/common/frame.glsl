@@ -12,56 +12,69 @@
 
 layout(set = 0, binding = 0, std140) uniform FrameUniforms {
     mat4 view_proj;
-    // Light view-projection per shadow-map layer (one, or six for a point light).
+    // Light view-projection per shadow-map layer (one, or six cube faces).
     mat4 light_view_proj[6];
-    vec4 camera_position;
-    // xyz: light position; w: light type (LIGHT_*).
-    vec4 light_position;
-    // xyz: unit direction the light travels; w: cos(outer cone).
-    vec4 light_direction;
-    // rgb: irradiance E_L (directional) or intensity I (spot, point); w: cos(inner cone).
-    vec4 light_color;
-    // x: normal offset in shadow texels; y: world size of a shadow texel
-    // (directional) or per unit distance (spot, point); z: minimum light
-    // distance (clamps 1/d² of the direct term); w: shadow-map layers (1, or
-    // 6 cube faces for point lights and wide spots).
-    vec4 shadow;
-    // x: exposure; y: scene bounding-box diagonal; zw: unused.
-    vec4 params;
-    // xy: output size; zw: shadow map (or RSM) size.
-    uvec4 sizes;
-    // x: area of an RSM texel (m² perpendicular to a directional light; on
-    //    the plane at unit distance along the layer's axis for a spot or
-    //    point light, where a texel θ off the axis subtends x·cos³θ sr);
-    // y: flux unit Φ_unit in W (the RSM's flux image holds Φ/Φ_unit);
-    // z: VPL disc-area scale k of the regularised kernel (vpl.glsl);
-    // w: VPL minimum distance squared (m², the kernel's d² clamp).
-    vec4 rsm;
-    // x: samples N per pixel; y: disc radius r_max in RSM texels;
-    // z: weights (0: consistent 2π r_max² ξ1, 1: the paper's ξ1²);
-    // w: estimator (ESTIMATOR_*) the upsample recomputes pixels with.
-    vec4 gather;
-    // x: least cosine between the normals of a pixel and a neighbour it
-    //    interpolates from; y: largest distance of the neighbour from the
-    //    pixel's tangent plane, as a fraction of the pixel's camera distance.
-    vec4 upsample;
-    // xy: indirect buffer size; zw: RSM size.
-    uvec4 indirect_sizes;
-    // x: splat threshold t (0: unbounded splats; see sii.glsl); y: the
-    //    scene's surface area (m²); z: SII's VPL disc (0: the area a VPL
-    //    stands for, 1: its texel's); w: 1 draws every bounded splat over
-    //    the whole buffer (its lobe test unchanged: the same image).
-    vec4 splat;
-    // x, y: interleaving pattern N, M (1x1: not interleaved); z: 1 when the
-    //    lighting reads the split G-buffer (interleave.glsl); w: unused.
-    uvec4 interleave;
+    vec3 camera_position;
+    // Multiplier on outgoing radiance before the tone map.
+    float exposure;
+    vec3 light_position;
+    uint light_type;            // LIGHT_*
+    // The unit direction the light travels (spot, directional).
+    vec3 light_direction;
+    float light_cos_outer;      // a spot's outer cone (-1: no cone)
+    // Irradiance E_L (directional) or intensity I (spot, point).
+    vec3 light_color;
+    float light_cos_inner;      // a spot's inner cone (1: no cone)
+    uvec2 output_size;
+    uvec2 indirect_size;
+    // The shadow map's (direct) or the RSM's size, and its layers (1, or 6
+    // cube faces for point lights and wide spots).
+    uvec2 light_map_size;
+    uint light_layers;
+    // World size of a light-map texel (directional), or per unit distance
+    // (spot, point).
+    float light_texel_size;
+    float shadow_normal_offset; // in light-map texels
+    float direct_min_distance;  // m: clamps the direct term's 1/d²
+    float scene_diagonal;
+    // Area of an RSM texel: m² perpendicular to a directional light; on the
+    // plane at unit distance along the layer's axis for a spot or point
+    // light, where a texel θ off the axis subtends measure·cos³θ sr.
+    float rsm_texel_measure;
+    // Φ_unit in W: the RSM's flux image holds Φ/Φ_unit.
+    float rsm_flux_unit;
+    float vpl_disc_scale;       // k of the regularised kernel (vpl.glsl)
+    float vpl_min_distance2;    // m²: the kernel's d² clamp
+    // N: the gather's samples per pixel, or SII's VPLs.
+    uint vpl_count;
+    // The gather's radius: RSM texels (one layer) or radians of the cap (cube).
+    float gather_radius;
+    uint gather_paper_weights;  // 1: the paper's ξ1²; 0: consistent
+    uint upsample_estimator;    // ESTIMATOR_*: how the upsample recomputes
+    // Same-surface test of the upsample and the discontinuity pass: least
+    // cosine between the normals, and largest distance from the other's
+    // tangent plane as a fraction of the camera distance.
+    float same_surface_normal_cos;
+    float same_surface_plane_tolerance;
+    // SII: the splat cut t (0: unbounded splats; see sii.glsl), the scene's
+    // surface area (m²), the VPL disc (1: its texel's; 0: the area it
+    // stands for), and 1 to draw every bounded splat over the whole buffer
+    // (its lobe test unchanged: the same image).
+    float splat_threshold;
+    float scene_area;
+    uint vpl_texel_disc;
+    uint splat_whole_buffer;
+    // 1: the lighting reads the split G-buffer (interleave.glsl); the
+    // interleaving pattern N, M (1x1: not interleaved).
+    uint lighting_reads_split;
+    uvec2 interleave_pattern;
 } frame;
 
 // The full-resolution G-buffer pixel an indirect-buffer pixel stands for:
 // the one under its centre.
 ivec2 indirect_source_pixel(ivec2 q) {
-    uvec2 full = frame.sizes.xy;
-    uvec2 low = frame.indirect_sizes.xy;
+    uvec2 full = frame.output_size;
+    uvec2 low = frame.indirect_size;
     return ivec2((2u * uvec2(q) + 1u) * full / (2u * low));
 }
 

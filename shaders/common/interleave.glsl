@@ -1,4 +1,4 @@
-// The split layout of the interleaving pattern frame.interleave.xy on the
+// The split layout of the interleaving pattern frame.interleave_pattern on the
 // indirect buffer (src/interleave.rs, `Axis`): sub-buffer (i, j) holds the
 // pixels x ≡ i (mod N), y ≡ j (mod M) in order, its tile starting at
 // i·⌊W/N⌋ + min(i, W mod N) (the first W mod N tiles one pixel wider).
@@ -28,13 +28,13 @@ uint interleave_unsplit(uint s, uint size, uint n) {
 
 // Where indirect pixel p lies in the split buffer.
 ivec2 split_pixel(ivec2 p) {
-    uvec2 size = frame.indirect_sizes.xy, n = frame.interleave.xy;
+    uvec2 size = frame.indirect_size, n = frame.interleave_pattern;
     return ivec2(interleave_split(uint(p.x), size.x, n.x), interleave_split(uint(p.y), size.y, n.y));
 }
 
 // The indirect pixel at split-buffer pixel s.
 ivec2 unsplit_pixel(ivec2 s) {
-    uvec2 size = frame.indirect_sizes.xy, n = frame.interleave.xy;
+    uvec2 size = frame.indirect_size, n = frame.interleave_pattern;
     return ivec2(interleave_unsplit(uint(s.x), size.x, n.x), interleave_unsplit(uint(s.y), size.y, n.y));
 }
 

@@ -4,37 +4,39 @@
 #include "frame.glsl"
 
 uint light_type() {
-    return uint(frame.light_position.w + 0.5);
+    return frame.light_type;
+}
+
+// A spot's KHR_lights_punctual cone falloff towards a point whose unit
+// direction to the light is l (1 for every other light). The direct light
+// and the RSM's flux both use it, so the two see the same light.
+float spot_falloff(vec3 l) {
+    if (light_type() != LIGHT_SPOT) return 1.0;
+    float cd = dot(frame.light_direction, -l);
+    float t = clamp((cd - frame.light_cos_outer) / max(0.001, frame.light_cos_inner - frame.light_cos_outer), 0.0, 1.0);
+    return t * t;
 }
 
 // Irradiance at p (unit normal n) from the light, without visibility; `l` is
 // the unit direction from p towards the light.
 vec3 light_irradiance(vec3 p, vec3 n, out vec3 l) {
-    vec3 color = frame.light_color.rgb;
+    vec3 color = frame.light_color;
     if (light_type() == LIGHT_DIRECTIONAL) {
-        l = -frame.light_direction.xyz;
+        l = -frame.light_direction;
         return color * max(0.0, dot(n, l));
     }
-    vec3 to_light = frame.light_position.xyz - p;
+    vec3 to_light = frame.light_position - p;
     float dist2 = dot(to_light, to_light);
     l = to_light * inversesqrt(max(dist2, 1e-30));
-    float attenuation = 1.0;
-    if (light_type() == LIGHT_SPOT) {
-        // KHR_lights_punctual cone falloff.
-        float cos_outer = frame.light_direction.w;
-        float cos_inner = frame.light_color.w;
-        float cd = dot(frame.light_direction.xyz, -l);
-        attenuation = clamp((cd - cos_outer) / max(0.001, cos_inner - cos_outer), 0.0, 1.0);
-        attenuation *= attenuation;
-    }
-    float min_dist = frame.shadow.z;
+    float attenuation = spot_falloff(l);
+    float min_dist = frame.direct_min_distance;
     return color * attenuation * max(0.0, dot(n, l)) / max(dist2, min_dist * min_dist);
 }
 
 // Shadow-map layer for a point `to_p` from the light: the cube face of the
 // major axis when the map has six layers (point lights, wide spots).
 uint shadow_layer(vec3 to_p) {
-    if (frame.shadow.w < 1.5) return 0u;
+    if (frame.light_layers < 2u) return 0u;
     vec3 a = abs(to_p);
     if (a.x >= a.y && a.x >= a.z) return to_p.x > 0.0 ? 0u : 1u;
     if (a.y >= a.z) return to_p.y > 0.0 ? 2u : 3u;
@@ -43,13 +45,13 @@ uint shadow_layer(vec3 to_p) {
 
 // Fraction of a 3x3 PCF footprint (bilinear comparisons) that sees the light.
 float shadow_visibility(sampler2DArrayShadow shadow_map, vec3 p, vec3 n) {
-    vec3 to_p = p - frame.light_position.xyz;
-    float texel = light_type() == LIGHT_DIRECTIONAL ? frame.shadow.y : frame.shadow.y * length(to_p);
+    vec3 to_p = p - frame.light_position;
+    float texel = light_type() == LIGHT_DIRECTIONAL ? frame.light_texel_size : frame.light_texel_size * length(to_p);
     // Normal offset: move the lookup off the surface by a few texels, so a
     // surface never shadows itself (no acne), scaled with the texel size.
-    vec3 q = p + n * (frame.shadow.x * texel);
+    vec3 q = p + n * (frame.shadow_normal_offset * texel);
     // The face of the point actually looked up (the offset may cross a seam).
-    uint layer = shadow_layer(q - frame.light_position.xyz);
+    uint layer = shadow_layer(q - frame.light_position);
     vec4 clip = frame.light_view_proj[layer] * vec4(q, 1.0);
     if (clip.w <= 0.0) return 1.0;
     vec3 ndc = clip.xyz / clip.w;

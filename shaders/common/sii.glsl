@@ -21,7 +21,7 @@ struct Vpl {
     // The area of the kernel's disc (k times it): the area the VPL stands
     // for, max(w_i, 1)·A_p (A_p its texel's patch area), so that a VPL
     // carrying w_i texels' flux stays bounded near the receiver as its texel
-    // is; or A_p alone (frame.splat.z = 1), unbiased. With every texel
+    // is; or A_p alone (frame.vpl_texel_disc = 1), unbiased. With every texel
     // selected w_i = 1 and both are the exhaustive kernel.
     float area;
     vec3 normal;
@@ -34,8 +34,8 @@ struct Vpl {
 
 // The RSM texel (s, t, layer) of atlas coordinates uv.
 ivec3 vpl_atlas_texel(vec2 uv) {
-    ivec2 size = ivec2(frame.indirect_sizes.zw);
-    int layers = int(frame.shadow.w + 0.5);
+    ivec2 size = ivec2(frame.light_map_size);
+    int layers = int(frame.light_layers);
     int s = clamp(int(uv.x * float(size.x)), 0, size.x - 1);
     int row = clamp(int(uv.y * float(size.y * layers)), 0, size.y * layers - 1);
     return ivec3(s, row % size.y, row / size.y);
@@ -43,7 +43,7 @@ ivec3 vpl_atlas_texel(vec2 uv) {
 
 // Whether splats are bounded (a threshold t > 0).
 bool sii_bounded() {
-    return frame.splat.x > 0.0;
+    return frame.splat_threshold > 0.0;
 }
 
 // VPL i, read from the RSM. τ = t · S Φ_unit / (N · A_scene): t times one
@@ -57,13 +57,13 @@ Vpl sii_vpl(int i) {
     v.position = position.xyz;
     // max(w, 1): a texel chosen about 1/w times (w < 1) is spread over its
     // own patch, not less, so that the copies add up to its exhaustive term.
-    v.area = frame.splat.z > 0.5 ? position.w : position.w * max(w, 1.0);
+    v.area = frame.vpl_texel_disc != 0u ? position.w : position.w * max(w, 1.0);
     v.normal = texelFetch(rsm_normal, texel, 0).xyz;
-    v.flux = flux * frame.rsm.y;
+    v.flux = flux * frame.rsm_flux_unit;
     float peak = max(flux.r, max(flux.g, flux.b));
     float total = vpl_weights.total_flux;
     v.radius2 = sii_bounded() && total > 0.0
-        ? peak * (frame.gather.x * frame.splat.y) / (PI * frame.splat.x * total)
+        ? peak * (float(frame.vpl_count) * frame.scene_area) / (PI * frame.splat_threshold * total)
         : 0.0;
     return v;
 }
@@ -84,7 +84,7 @@ vec3 sii_irradiance(Vpl v, vec3 x, vec3 n) {
 // The SII estimate at x: every VPL, in order (the upsample's recomputation).
 vec3 sii_sum(vec3 x, vec3 n) {
     vec3 sum = vec3(0.0);
-    for (int i = 0; i < int(frame.gather.x); ++i) {
+    for (int i = 0; i < int(frame.vpl_count); ++i) {
         Vpl v = sii_vpl(i);
         if (max(v.flux.r, max(v.flux.g, v.flux.b)) > 0.0) sum += sii_irradiance(v, x, n);
     }

@@ -1,7 +1,7 @@
 // `upsample`: the indirect buffer to output resolution. Each pixel
 // interpolates the four nearest indirect samples bilinearly, keeping only
-// those on the same surface (normals within frame.upsample.x, and within
-// frame.upsample.y of the pixel's tangent plane); where none is kept it
+// those on the same surface (normals within frame.same_surface_normal_cos, and within
+// frame.same_surface_plane_tolerance of the pixel's tangent plane); where none is kept it
 // recomputes its own estimate at full resolution with the frame's
 // estimator, `upsample_recompute(x, n)`, which the including shader
 // defines after including this file, and counts itself. A recomputation
@@ -37,7 +37,7 @@ vec3 upsample_recompute(vec3 x, vec3 n);
 
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
-    if (any(greaterThanEqual(uvec2(p), frame.sizes.xy))) return;
+    if (any(greaterThanEqual(uvec2(p), frame.output_size))) return;
     vec4 normal = texelFetch(gbuffer_normal, p, 0);
     if (normal.w == 0.0) {
         if (push.band == 0u) imageStore(indirect, p, vec4(0.0));
@@ -45,8 +45,8 @@ void main() {
     }
     vec3 n = normalize(normal.xyz);
     vec4 position = texelFetch(gbuffer_position, p, 0);
-    ivec2 low = ivec2(frame.indirect_sizes.xy);
-    vec2 u = (vec2(p) + 0.5) * vec2(low) / vec2(frame.sizes.xy) - 0.5;
+    ivec2 low = ivec2(frame.indirect_size);
+    vec2 u = (vec2(p) + 0.5) * vec2(low) / vec2(frame.output_size) - 0.5;
     ivec2 base = ivec2(floor(u));
     vec2 f = u - vec2(base);
     vec3 sum = vec3(0.0);
@@ -58,9 +58,9 @@ void main() {
             if (w <= 0.0) continue;
             ivec2 src = indirect_source_pixel(q);
             vec4 nq = texelFetch(gbuffer_normal, src, 0);
-            if (nq.w == 0.0 || dot(normalize(nq.xyz), n) < frame.upsample.x) continue;
+            if (nq.w == 0.0 || dot(normalize(nq.xyz), n) < frame.same_surface_normal_cos) continue;
             vec3 xq = texelFetch(gbuffer_position, src, 0).xyz;
-            if (abs(dot(n, xq - position.xyz)) > frame.upsample.y * position.w) continue;
+            if (abs(dot(n, xq - position.xyz)) > frame.same_surface_plane_tolerance * position.w) continue;
             sum += w * texelFetch(indirect_lowres, q, 0).rgb;
             total += w;
         }

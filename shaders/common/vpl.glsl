@@ -24,11 +24,11 @@ layout(set = 1, binding = 5) uniform sampler1D rsm_offsets;
 // the lighting reads it, at indirect resolution), else the output pixel
 // under the indirect pixel's centre.
 ivec2 receiver_pixel(ivec2 q) {
-    return frame.interleave.z != 0u ? q : indirect_source_pixel(q);
+    return frame.lighting_reads_split != 0u ? q : indirect_source_pixel(q);
 }
 
 // E_p(x)/Φ_p = cosθ_p cosθ_x / (π d² + k·A_p), with d² no smaller than
-// frame.rsm.w, for a VPL at xp (normal np, patch area A_p). It spreads the VPL over a Lambertian disc of area
+// frame.vpl_min_distance2, for a VPL at xp (normal np, patch area A_p). It spreads the VPL over a Lambertian disc of area
 // k·A_p (A_p its patch's area; on the disc's axis Φ/(π d² + k·A_p) is exact),
 // which bounds a VPL next to the receiver (corners) where the point kernel's
 // 1/d² diverges, and changes a VPL d away by a relative k·A_p/(π d²). k = 1 is
@@ -42,7 +42,7 @@ float vpl_kernel(vec3 x, vec3 n, vec3 xp, float area, vec3 np) {
     float inv_d = inversesqrt(max(d2, 1e-37));
     float cos_p = clamp(dot(np, v) * inv_d, 0.0, 1.0);
     float cos_x = clamp(-dot(n, v) * inv_d, 0.0, 1.0);
-    float denominator = PI * max(d2, frame.rsm.w) + frame.rsm.z * area;
+    float denominator = PI * max(d2, frame.vpl_min_distance2) + frame.vpl_disc_scale * area;
     return cos_p * cos_x / max(denominator, 1e-37);
 }
 
@@ -59,9 +59,9 @@ vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel) {
 // clamped to the map: a receiver outside the light's frustum gathers around
 // the nearest edge (so that a disc of the map's diagonal still covers it all).
 vec2 rsm_project(vec3 x, out uint layer) {
-    layer = light_type() == LIGHT_DIRECTIONAL ? 0u : shadow_layer(x - frame.light_position.xyz);
+    layer = light_type() == LIGHT_DIRECTIONAL ? 0u : shadow_layer(x - frame.light_position);
     vec4 clip = frame.light_view_proj[layer] * vec4(x, 1.0);
-    vec2 size = vec2(frame.indirect_sizes.zw);
+    vec2 size = vec2(frame.light_map_size);
     // Behind a spot light there is no projection: the disc is centred.
     if (clip.w <= 0.0) return 0.5 * size;
     return clamp((clip.xy / clip.w * 0.5 + 0.5) * size, vec2(0.0), size);
@@ -70,11 +70,11 @@ vec2 rsm_project(vec3 x, out uint layer) {
 // Sum of E_p(x) over the RSM rows [row_begin, row_end) of `layer`, in W units.
 vec3 rsm_sum_rows(vec3 x, vec3 n, uint layer, uint row_begin, uint row_end) {
     vec3 sum = vec3(0.0);
-    int width = int(frame.indirect_sizes.z);
+    int width = int(frame.light_map_size.x);
     for (int t = int(row_begin); t < int(row_end); ++t)
         for (int s = 0; s < width; ++s)
             sum += vpl_irradiance(x, n, ivec3(s, t, layer));
-    return sum * frame.rsm.y;
+    return sum * frame.rsm_flux_unit;
 }
 
 #ifdef USE_RSM_OFFSETS
@@ -102,9 +102,9 @@ void rsm_cap_basis(vec3 a, out vec3 t, out vec3 b) {
 //   estimates, without bias, every texel of the disc ∩ map.
 // - Cube RSM (point lights, spots wider than 60°): the sample is the
 //   direction α = ξ1 α_max off a = (x − light)/|x − light|, around it by φ,
-//   α_max = frame.gather.y (π: the whole sphere); its face is the major
+//   α_max = frame.gather_radius (π: the whole sphere); its face is the major
 //   axis, its texel the face's projection. The density per steradian is
-//   1/(2π α_max sin α) and a texel of face area A (frame.rsm.x, on the
+//   1/(2π α_max sin α) and a texel of face area A (frame.rsm_texel_measure, on the
 //   plane at unit distance) subtends dω = A cos³θ (θ off the face's axis),
 //   so the weight 2π α_max sin α / (A cos³θ N) counts each texel exactly
 //   once in expectation, on whichever faces the cap reaches.
@@ -115,13 +115,13 @@ void rsm_cap_basis(vec3 a, out vec3 t, out vec3 b) {
 // gathers only the samples [first, first + count) (its subset), each
 // `scale` times its weight in the full gather (SubsetPush).
 vec3 rsm_gather_subset(vec3 x, vec3 n, uint first, uint count, float scale) {
-    float radius = frame.gather.y;
-    bool paper = frame.gather.z > 0.5;
-    ivec2 size = ivec2(frame.indirect_sizes.zw);
+    float radius = frame.gather_radius;
+    bool paper = frame.gather_paper_weights != 0u;
+    ivec2 size = ivec2(frame.light_map_size);
     vec2 map = vec2(size);
     vec3 sum = vec3(0.0);
-    if (frame.shadow.w > 1.5) {
-        vec3 to_x = x - frame.light_position.xyz;
+    if (frame.light_layers > 1u) {
+        vec3 to_x = x - frame.light_position;
         float dist = length(to_x);
         vec3 a = dist > 0.0 ? to_x / dist : vec3(0.0, -1.0, 0.0);
         vec3 t, b;
@@ -139,9 +139,9 @@ vec3 rsm_gather_subset(vec3 x, vec3 n, uint first, uint count, float scale) {
             uint layer = shadow_layer(w);
             vec3 aw = abs(w);
             float cos_axis = max(aw.x, max(aw.y, aw.z)) / max(length(w), 1e-30);
-            vec4 clip = frame.light_view_proj[layer] * vec4(frame.light_position.xyz + w * reach, 1.0);
+            vec4 clip = frame.light_view_proj[layer] * vec4(frame.light_position + w * reach, 1.0);
             ivec2 texel = clamp(ivec2(floor((clip.xy / clip.w * 0.5 + 0.5) * map)), ivec2(0), size - 1);
-            float weight = 2.0 * PI * radius * sin(alpha) / (frame.rsm.x * cos_axis * cos_axis * cos_axis);
+            float weight = 2.0 * PI * radius * sin(alpha) / (frame.rsm_texel_measure * cos_axis * cos_axis * cos_axis);
             if (paper) weight *= 1.5 * xi1;
             sum += weight * vpl_irradiance(x, n, ivec3(texel, layer));
         }
@@ -171,12 +171,12 @@ vec3 rsm_gather_subset(vec3 x, vec3 n, uint first, uint count, float scale) {
             sum += weight * vpl_irradiance(x, n, ivec3(texel, layer));
         }
     }
-    return sum * (scale * frame.rsm.y / float(max(uint(frame.gather.x), 1u)));
+    return sum * (scale * frame.rsm_flux_unit / float(max(frame.vpl_count, 1u)));
 }
 
 // The gather of every sample.
 vec3 rsm_gather(vec3 x, vec3 n) {
-    return rsm_gather_subset(x, n, 0u, uint(frame.gather.x), 1.0);
+    return rsm_gather_subset(x, n, 0u, frame.vpl_count, 1.0);
 }
 #endif
 

@@ -9,7 +9,7 @@ impl Renderer {
     /// `render` calls only: no frame may be in flight.
     pub fn set_exposure(&mut self, exposure: f32) {
         self.settings.exposure = exposure;
-        self.uniforms.params[0] = exposure;
+        self.uniforms.exposure = exposure;
         for ubo in &self.frame_ubos {
             ubo.write(0, &[self.uniforms]);
         }

@@ -245,7 +245,7 @@ impl Renderer {
         self.camera = camera;
         self.light = light;
         self.uniforms = frame_uniforms(&self.scene, &self.light, &self.camera, &self.settings);
-        self.uniforms.params[0] = exposure;
+        self.uniforms.exposure = exposure;
     }
 
     /// The interleaving stages' images (None when they do not run).

@@ -179,7 +179,7 @@ impl Renderer {
         let rgba = |format: avk::Format, b: &[u8]| -> Vec<[f32; 4]> {
             decode_rgba(format, b).chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect()
         };
-        let unit = self.uniforms.rsm[1];
+        let unit = self.uniforms.rsm_flux_unit;
         let d = &r.position.desc;
         Ok(Some(RsmReadback {
             width: d.width,
@@ -235,11 +235,11 @@ impl Renderer {
         })?;
         let words: Vec<f32> =
             readback.read_bytes().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
-        let (w, h, layers) = (self.settings.rsm_width, self.settings.rsm_height, self.uniforms.shadow[3] as u32);
+        let (w, h, layers) = (self.settings.rsm_width, self.settings.rsm_height, self.uniforms.light_layers);
         let texels = vpl_select::decode_positions(positions, select.positions.desc.format, (w, h, layers));
-        let unit = self.uniforms.rsm[1] as f64;
+        let unit = self.uniforms.rsm_flux_unit as f64;
         let total_flux = words[0] as f64 * unit;
-        let (t, area, n) = (self.uniforms.splat[0] as f64, self.uniforms.splat[1] as f64, self.settings.vpls as f64);
+        let (t, area, n) = (self.uniforms.splat_threshold as f64, self.uniforms.scene_area as f64, self.settings.vpls as f64);
         Ok(Some(VplReadback {
             texels,
             weights: words[1..].to_vec(),

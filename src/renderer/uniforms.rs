@@ -18,44 +18,52 @@ pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Setting
     for (dst, m) in light_view_proj.iter_mut().zip(&frustum.view_proj) {
         *dst = mat(*m);
     }
-    let (position, direction, color) = match *light {
-        Light::Directional { direction, irradiance } => {
-            ([0.0, 0.0, 0.0, LIGHT_DIRECTIONAL], direction.extend(-1.0).to_array(), irradiance.extend(1.0).to_array())
+    // Position, type, direction, cos(outer cone), colour, cos(inner cone).
+    let (light_position, light_type, light_direction, light_cos_outer, light_color, light_cos_inner) = match *light {
+        Light::Directional { direction, irradiance } => (glam::Vec3::ZERO, LIGHT_DIRECTIONAL, direction, -1.0, irradiance, 1.0),
+        Light::Spot { position, direction, intensity, inner_cone, outer_cone } => {
+            (position, LIGHT_SPOT, direction.normalize(), outer_cone.cos(), intensity, inner_cone.min(outer_cone).cos())
         }
-        Light::Spot { position, direction, intensity, inner_cone, outer_cone } => (
-            position.extend(LIGHT_SPOT).to_array(),
-            direction.normalize().extend(outer_cone.cos()).to_array(),
-            intensity.extend(inner_cone.min(outer_cone).cos()).to_array(),
-        ),
-        Light::Point { position, intensity } => {
-            (position.extend(LIGHT_POINT).to_array(), [0.0, -1.0, 0.0, -1.0], intensity.extend(1.0).to_array())
-        }
+        Light::Point { position, intensity } => (position, LIGHT_POINT, glam::Vec3::NEG_Y, -1.0, intensity, 1.0),
     };
     let diagonal = bounds.diagonal();
-    let strength = color[0].max(color[1]).max(color[2]);
-    let estimator = if s.technique == Technique::Exhaustive { ESTIMATOR_EXHAUSTIVE } else { ESTIMATOR_GATHER };
-    let weights = if s.gather_weights == GatherWeights::Paper { 1.0 } else { 0.0 };
+    let strength = light_color.max_element();
+    let layers = frustum.view_proj.len() as u32;
     let min_distance = s.vpl_min_distance * diagonal;
     FrameUniforms {
         view_proj: mat(view::camera_view_proj(camera, s.width as f32 / s.height as f32, bounds)),
         light_view_proj,
-        camera_position: camera.eye.extend(1.0).to_array(),
-        light_position: position,
-        light_direction: direction,
-        light_color: color,
-        shadow: [s.shadow_normal_offset, frustum.texel_size, s.direct_min_distance * diagonal, frustum.view_proj.len() as f32],
-        params: [s.exposure, diagonal, 0.0, 0.0],
-        sizes: [s.width, s.height, map_w, map_h],
-        rsm: [frustum.texel_measure, strength * frustum.texel_measure, s.vpl_disc_scale, min_distance * min_distance],
-        gather: [s.vpls as f32, s.gather_radius(frustum.view_proj.len() as u32), weights, estimator],
-        upsample: [s.upsample_normal_cos, s.upsample_plane_tolerance, 0.0, 0.0],
-        indirect_sizes: [s.indirect_width, s.indirect_height, s.rsm_width, s.rsm_height],
-        splat: [
-            s.splat_threshold,
-            scene.surface_area() as f32,
-            (s.vpl_disc_area == VplDiscArea::Texel) as u32 as f32,
-            (s.splat_coverage == SplatCoverage::Screen) as u32 as f32,
-        ],
-        interleave: [s.pattern.0, s.pattern.1, s.interleaved() as u32, 0],
+        camera_position: camera.eye.to_array(),
+        exposure: s.exposure,
+        light_position: light_position.to_array(),
+        light_type,
+        light_direction: light_direction.to_array(),
+        light_cos_outer,
+        light_color: light_color.to_array(),
+        light_cos_inner,
+        output_size: [s.width, s.height],
+        indirect_size: [s.indirect_width, s.indirect_height],
+        light_map_size: [map_w, map_h],
+        light_layers: layers,
+        light_texel_size: frustum.texel_size,
+        shadow_normal_offset: s.shadow_normal_offset,
+        direct_min_distance: s.direct_min_distance * diagonal,
+        scene_diagonal: diagonal,
+        rsm_texel_measure: frustum.texel_measure,
+        rsm_flux_unit: strength * frustum.texel_measure,
+        vpl_disc_scale: s.vpl_disc_scale,
+        vpl_min_distance2: min_distance * min_distance,
+        vpl_count: s.vpls,
+        gather_radius: s.gather_radius(layers),
+        gather_paper_weights: (s.gather_weights == GatherWeights::Paper) as u32,
+        upsample_estimator: if s.technique == Technique::Exhaustive { ESTIMATOR_EXHAUSTIVE } else { ESTIMATOR_GATHER },
+        same_surface_normal_cos: s.upsample_normal_cos,
+        same_surface_plane_tolerance: s.upsample_plane_tolerance,
+        splat_threshold: s.splat_threshold,
+        scene_area: scene.surface_area() as f32,
+        vpl_texel_disc: (s.vpl_disc_area == VplDiscArea::Texel) as u32,
+        splat_whole_buffer: (s.splat_coverage == SplatCoverage::Screen) as u32,
+        lighting_reads_split: s.interleaved() as u32,
+        interleave_pattern: [s.pattern.0, s.pattern.1],
     }
 }

@@ -498,7 +498,7 @@ impl Viewer {
             }
             Action::NextLayer => {
                 let Some(r) = self.renderer() else { return Ok(()) };
-                let layers = r.uniforms.shadow[3] as u32;
+                let layers = r.uniforms.light_layers;
                 self.layer = (self.layer + 1) % layers.max(1);
                 println!("RSM layer {} of {layers}", self.layer);
                 return Ok(());
