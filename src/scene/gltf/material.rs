@@ -1,0 +1,67 @@
+//! Materials and textures: a glTF material's base colour, and the decoding
+//! of its base colour image, each made once and shared by index.
+use super::{Loader, Material, Texture};
+use crate::Result;
+
+impl Loader<'_> {
+    pub(super) fn material_index(&mut self, material: &gltf::Material) -> Result<u32> {
+        if let Some(&m) = self.material_map.get(&material.index()) {
+            return Ok(m);
+        }
+        let m = match material.index() {
+            None => Material { name: "default".to_string(), base_color_factor: [1.0; 4], base_color_texture: None },
+            Some(i) => {
+                let pbr = material.pbr_metallic_roughness();
+                let factor = pbr.base_color_factor();
+                if factor.iter().any(|v| !v.is_finite()) {
+                    return Err(self.err(format!("material {i} has a non-finite baseColorFactor")));
+                }
+                let texture = match pbr.base_color_texture() {
+                    Some(info) => Some(self.texture_index(&info.texture().source())?),
+                    None => None,
+                };
+                Material {
+                    name: material.name().map(str::to_string).unwrap_or_else(|| format!("material {i}")),
+                    base_color_factor: factor,
+                    base_color_texture: texture,
+                }
+            }
+        };
+        let index = self.materials.len() as u32;
+        self.materials.push(m);
+        self.triangles.push(Vec::new());
+        self.material_map.insert(material.index(), index);
+        Ok(index)
+    }
+
+    fn texture_index(&mut self, image: &gltf::Image) -> Result<u32> {
+        let i = image.index();
+        if let Some(&t) = self.texture_map.get(&i) {
+            return Ok(t);
+        }
+        let what = match image.name() {
+            Some(n) => format!("image {i} ('{n}')"),
+            None => format!("image {i}"),
+        };
+        let (bytes, uri_name) = match image.source() {
+            gltf::image::Source::View { view, .. } => (self.view_bytes(&view)?.to_vec(), None),
+            gltf::image::Source::Uri { uri, .. } => {
+                let short = if uri.starts_with("data:") { None } else { Some(uri.to_string()) };
+                (self.read_uri(uri, &what)?, short)
+            }
+        };
+        let decoded = image::load_from_memory(&bytes)
+            .map_err(|e| self.err(format!("{what} cannot be decoded as a PNG or JPEG image: {e}")))?;
+        let rgba = decoded.to_rgba8();
+        let texture = Texture {
+            name: image.name().map(str::to_string).or(uri_name).unwrap_or_else(|| format!("image {i}")),
+            width: rgba.width(),
+            height: rgba.height(),
+            rgba8: rgba.into_raw(),
+        };
+        let index = self.textures.len() as u32;
+        self.textures.push(texture);
+        self.texture_map.insert(i, index);
+        Ok(index)
+    }
+}

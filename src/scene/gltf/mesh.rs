@@ -1,0 +1,233 @@
+//! Meshes and primitives: triangle lists (strips and fans unrolled, winding
+//! flipped under mirroring), world-space vertices and generated normals.
+use super::Loader;
+use crate::Result;
+use glam::{Mat3, Mat4, Vec3};
+use gltf::accessor::Dimensions;
+use gltf::mesh::{Mode, Semantic};
+use std::collections::HashMap;
+
+fn mode_name(mode: Mode) -> &'static str {
+    match mode {
+        Mode::Points => "POINTS",
+        Mode::Lines => "LINES",
+        Mode::LineLoop => "LINE_LOOP",
+        Mode::LineStrip => "LINE_STRIP",
+        Mode::Triangles => "TRIANGLES",
+        Mode::TriangleStrip => "TRIANGLE_STRIP",
+        Mode::TriangleFan => "TRIANGLE_FAN",
+    }
+}
+
+/// The per-node (instance) state of a primitive's vertices, so that
+/// primitives of one mesh sharing their vertex accessors share vertices.
+type VertexKey = (usize, usize, Option<usize>);
+
+impl Loader<'_> {
+    pub(super) fn add_mesh(&mut self, mesh: &gltf::Mesh, world: &Mat4) -> Result<()> {
+        let m3 = Mat3::from_mat4(*world);
+        let det = m3.determinant();
+        // Cofactor matrix = det · inverse transpose; finite even when the
+        // transform is singular. The sign keeps the inverse-transpose direction.
+        let cofactor = Mat3::from_cols(m3.y_axis.cross(m3.z_axis), m3.z_axis.cross(m3.x_axis), m3.x_axis.cross(m3.y_axis));
+        let normal_matrix = if det < 0.0 { -cofactor } else { cofactor };
+        let flip = det < 0.0;
+        let nprims = mesh.primitives().len();
+        let mut shared: HashMap<VertexKey, (u32, usize)> = HashMap::new();
+        for prim in mesh.primitives() {
+            let label = mesh_label(mesh, prim.index(), nprims);
+            self.add_primitive(&prim, &label, world, &normal_matrix, flip, &mut shared)?;
+        }
+        Ok(())
+    }
+
+    fn add_primitive(
+        &mut self,
+        prim: &gltf::Primitive,
+        label: &str,
+        world: &Mat4,
+        normal_matrix: &Mat3,
+        flip: bool,
+        shared: &mut HashMap<VertexKey, (u32, usize)>,
+    ) -> Result<()> {
+        let mode = prim.mode();
+        if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
+            return Err(
+                self.err(format!("unsupported primitive mode {} in {label} (only triangles are rendered)", mode_name(mode)))
+            );
+        }
+        let pos_acc = prim.get(&Semantic::Positions).ok_or_else(|| self.err(format!("{label} has no POSITION attribute")))?;
+        let material = prim.material();
+        let uv_set = material.pbr_metallic_roughness().base_color_texture().map(|t| t.tex_coord()).unwrap_or(0);
+        let normal_acc = prim.get(&Semantic::Normals);
+        let uv_acc = prim.get(&Semantic::TexCoords(uv_set));
+
+        let n = pos_acc.count();
+        let raw = match prim.indices() {
+            Some(acc) => self.read_indices(&acc, &format!("indices of {label}"))?,
+            None => (0..n as u32).collect(),
+        };
+        if let Some(&bad) = raw.iter().find(|&&v| v as usize >= n) {
+            return Err(self.err(format!("index {bad} is out of range for {n} vertices in {label}")));
+        }
+        let mut tris: Vec<u32> = match mode {
+            Mode::Triangles => {
+                if !raw.len().is_multiple_of(3) {
+                    let what = if prim.indices().is_some() { "indices" } else { "vertices (no indices)" };
+                    return Err(self.err(format!("{label} has {} {what}, which is not a multiple of 3 for TRIANGLES", raw.len())));
+                }
+                raw
+            }
+            Mode::TriangleStrip => (0..raw.len().saturating_sub(2))
+                .flat_map(|i| if i % 2 == 0 { [raw[i], raw[i + 1], raw[i + 2]] } else { [raw[i], raw[i + 2], raw[i + 1]] })
+                .collect(),
+            Mode::TriangleFan => (0..raw.len().saturating_sub(2)).flat_map(|i| [raw[i + 1], raw[i + 2], raw[0]]).collect(),
+            _ => unreachable!("non-triangle modes are rejected above"),
+        };
+        if tris.is_empty() {
+            return Ok(());
+        }
+        if flip {
+            for t in tris.chunks_exact_mut(3) {
+                t.swap(1, 2);
+            }
+        }
+
+        // Vertices: shared with an earlier primitive of this instance when it
+        // reads the same accessors (its normals do not depend on triangles).
+        let key = normal_acc.as_ref().map(|na| (pos_acc.index(), na.index(), uv_acc.as_ref().map(|a| a.index())));
+        let base = match key.and_then(|k| shared.get(&k).copied()) {
+            Some((base, count)) => {
+                debug_assert_eq!(count, n);
+                base
+            }
+            None => {
+                let base = self.add_vertices(
+                    &pos_acc,
+                    normal_acc.as_ref(),
+                    uv_acc.as_ref().map(|a| (a, uv_set)),
+                    label,
+                    world,
+                    normal_matrix,
+                    &tris,
+                )?;
+                if let Some(k) = key {
+                    shared.insert(k, (base, n));
+                }
+                base
+            }
+        };
+        let material = self.material_index(&material)?;
+        let out = &mut self.triangles[material as usize];
+        out.extend(tris.iter().map(|&i| i + base));
+        Ok(())
+    }
+
+    /// Appends a primitive's vertices in world space and returns the index
+    /// of the first. `tris` (local indices, final winding) are used to
+    /// generate normals where the file has none or a degenerate one.
+    #[allow(clippy::too_many_arguments)]
+    fn add_vertices(
+        &mut self,
+        pos_acc: &gltf::Accessor,
+        normal_acc: Option<&gltf::Accessor>,
+        uv_acc: Option<(&gltf::Accessor, u32)>,
+        label: &str,
+        world: &Mat4,
+        normal_matrix: &Mat3,
+        tris: &[u32],
+    ) -> Result<u32> {
+        let local = self.read_vec::<3>(pos_acc, &format!("POSITION of {label}"), Dimensions::Vec3, false)?;
+        let n = local.len();
+        let positions: Vec<Vec3> = local.iter().map(|p| world.transform_point3(Vec3::from(*p))).collect();
+        if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
+            return Err(self.err(format!("vertex {i} of {label} is not finite once transformed to world space")));
+        }
+        let mut normals: Vec<Vec3> = match normal_acc {
+            Some(acc) => {
+                let file = self.read_vec::<3>(acc, &format!("NORMAL of {label}"), Dimensions::Vec3, true)?;
+                if file.len() != n {
+                    return Err(self.err(format!("NORMAL of {label} has {} elements but POSITION has {n}", file.len())));
+                }
+                let bad = file.iter().filter(|v| !v.iter().all(|c| c.is_finite())).count();
+                if bad > 0 {
+                    self.repaired_normals.push((label.to_string(), bad));
+                }
+                file.iter().map(|v| (*normal_matrix * Vec3::from(*v)).normalize_or_zero()).collect()
+            }
+            None => vec![Vec3::ZERO; n],
+        };
+        if normals.iter().any(|v| !v.is_finite() || *v == Vec3::ZERO) {
+            let generated = generate_normals(&positions, tris);
+            for (v, g) in normals.iter_mut().zip(generated) {
+                if !v.is_finite() || *v == Vec3::ZERO {
+                    *v = g;
+                }
+            }
+        }
+        let uvs: Vec<[f32; 2]> = match uv_acc {
+            Some((acc, set)) => {
+                let name = format!("TEXCOORD_{set} of {label}");
+                let uv = self.read_vec::<2>(acc, &name, Dimensions::Vec2, false)?;
+                if uv.len() != n {
+                    return Err(self.err(format!("{name} has {} elements but POSITION has {n}", uv.len())));
+                }
+                uv
+            }
+            None => vec![[0.0; 2]; n],
+        };
+        let base = self.positions.len();
+        if base + n > u32::MAX as usize {
+            return Err(self.err("the scene has more than 2^32 vertices"));
+        }
+        self.positions.extend(positions.iter().map(|p| p.to_array()));
+        self.normals.extend(normals.iter().map(|v| v.to_array()));
+        self.uvs.extend(uvs);
+        Ok(base as u32)
+    }
+}
+
+fn mesh_label(mesh: &gltf::Mesh, prim: usize, nprims: usize) -> String {
+    let m = match mesh.name() {
+        Some(n) => format!("mesh '{n}'"),
+        None => format!("mesh {}", mesh.index()),
+    };
+    if nprims > 1 {
+        format!("primitive {prim} of {m}")
+    } else {
+        m
+    }
+}
+
+/// Smooth per-vertex normals: the sum of the (area-weighted) face normals of
+/// the triangles sharing a vertex. A vertex whose sum is zero gets the face
+/// normal of the first triangle using it, else +Y.
+fn generate_normals(positions: &[Vec3], tris: &[u32]) -> Vec<Vec3> {
+    let mut sum = vec![Vec3::ZERO; positions.len()];
+    let mut first_face: Vec<Option<Vec3>> = vec![None; positions.len()];
+    for t in tris.chunks_exact(3) {
+        let (a, b, c) = (t[0] as usize, t[1] as usize, t[2] as usize);
+        let face = (positions[b] - positions[a]).cross(positions[c] - positions[a]);
+        for &v in &[a, b, c] {
+            sum[v] += face;
+            if first_face[v].is_none() {
+                first_face[v] = Some(face);
+            }
+        }
+    }
+    sum.iter()
+        .zip(first_face)
+        .map(|(s, f)| {
+            let n = s.normalize_or_zero();
+            if n != Vec3::ZERO && n.is_finite() {
+                return n;
+            }
+            let f = f.unwrap_or(Vec3::ZERO).normalize_or_zero();
+            if f != Vec3::ZERO && f.is_finite() {
+                f
+            } else {
+                Vec3::Y
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,134 @@
+//! The node hierarchy: the scene's roots, world transforms, and the cameras
+//! and lights found on nodes (meshes are handed to mesh.rs).
+use super::{Camera, Light, Loader};
+use crate::Result;
+use glam::{Mat4, Quat, Vec3};
+
+impl<'a> Loader<'a> {
+    fn roots(&self) -> Vec<gltf::Node<'a>> {
+        if let Some(scene) = self.doc.default_scene().or_else(|| self.doc.scenes().next()) {
+            return scene.nodes().collect();
+        }
+        let mut is_child = vec![false; self.doc.nodes().len()];
+        for node in self.doc.nodes() {
+            for child in node.children() {
+                is_child[child.index()] = true;
+            }
+        }
+        self.doc.nodes().filter(|n| !is_child[n.index()]).collect()
+    }
+
+    pub(super) fn walk(&mut self) -> Result<()> {
+        let doc = self.doc;
+        let roots = self.roots();
+        let mut visited = vec![false; doc.nodes().len()];
+        let mut stack: Vec<(gltf::Node, Mat4)> = roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY)).collect();
+        while let Some((node, parent)) = stack.pop() {
+            let i = node.index();
+            if visited[i] {
+                return Err(self.err(format!(
+                    "node {i} is reached twice in the node hierarchy (a node may have only one parent, and no cycles)"
+                )));
+            }
+            visited[i] = true;
+            let local = match node.transform() {
+                gltf::scene::Transform::Matrix { matrix } => Mat4::from_cols_array_2d(&matrix),
+                gltf::scene::Transform::Decomposed { translation, rotation, scale } => {
+                    let q = Quat::from_array(rotation);
+                    let q = if q.length_squared() > 0.0 { q.normalize() } else { Quat::IDENTITY };
+                    Mat4::from_scale_rotation_translation(scale.into(), q, translation.into())
+                }
+            };
+            let world = parent * local;
+            if !world.is_finite() {
+                return Err(self.err(format!("node {} has a non-finite transform", node_label(&node))));
+            }
+            if let Some(camera) = node.camera() {
+                self.add_camera(&node, &camera, &world)?;
+            }
+            if let Some(light) = node.light() {
+                self.add_light(&node, &light, &world)?;
+            }
+            if let Some(mesh) = node.mesh() {
+                self.add_mesh(&mesh, &world)?;
+            }
+            let children: Vec<_> = node.children().collect();
+            for child in children.into_iter().rev() {
+                stack.push((child, world));
+            }
+        }
+        Ok(())
+    }
+
+    fn add_camera(&mut self, node: &gltf::Node, camera: &gltf::Camera, world: &Mat4) -> Result<()> {
+        if self.camera.is_some() {
+            return Ok(());
+        }
+        let name = camera.name().map(|n| format!("'{n}'")).unwrap_or_else(|| format!("{}", camera.index()));
+        match camera.projection() {
+            gltf::camera::Projection::Orthographic(_) => {
+                if self.ignored_ortho.is_none() {
+                    self.ignored_ortho = Some(name);
+                }
+            }
+            gltf::camera::Projection::Perspective(p) => {
+                let yfov = p.yfov();
+                if !(yfov > 0.0 && yfov < std::f32::consts::PI) {
+                    return Err(
+                        self.err(format!("camera {name} has a vertical field of view of {yfov} radians (it must lie in (0, π))"))
+                    );
+                }
+                let eye = world.transform_point3(Vec3::ZERO);
+                let forward = world.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
+                let mut up = world.transform_vector3(Vec3::Y).normalize_or_zero();
+                if forward == Vec3::ZERO {
+                    return Err(self.err(format!(
+                        "camera {name} on node {} has a degenerate transform (no view direction)",
+                        node_label(node)
+                    )));
+                }
+                if up == Vec3::ZERO || up.cross(forward).length() < 1e-4 {
+                    up = if forward.y.abs() < 0.99 { Vec3::Y } else { Vec3::Z };
+                }
+                self.camera = Some(Camera { eye, target: eye + forward, up, yfov });
+            }
+        }
+        Ok(())
+    }
+
+    fn add_light(&mut self, node: &gltf::Node, light: &gltf::khr_lights_punctual::Light, world: &Mat4) -> Result<()> {
+        use gltf::khr_lights_punctual::Kind;
+        let name = light.name().map(|n| format!("'{n}'")).unwrap_or_else(|| format!("{}", light.index()));
+        let power = Vec3::from(light.color()) * light.intensity();
+        if !power.is_finite() || power.min_element() < 0.0 {
+            return Err(self.err(format!("light {name} has a negative or non-finite colour × intensity {power}")));
+        }
+        let position = world.transform_point3(Vec3::ZERO);
+        let direction = world.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
+        let needs_direction = !matches!(light.kind(), Kind::Point);
+        if needs_direction && direction == Vec3::ZERO {
+            return Err(self.err(format!("light {name} on node {} has a degenerate transform (no direction)", node_label(node))));
+        }
+        self.lights.push(match light.kind() {
+            Kind::Directional => Light::Directional { direction, irradiance: power },
+            Kind::Point => Light::Point { position, intensity: power },
+            Kind::Spot { inner_cone_angle, outer_cone_angle } => {
+                let (inner, outer) = (inner_cone_angle, outer_cone_angle);
+                if !(outer > 0.0 && outer <= std::f32::consts::FRAC_PI_2 + 1e-6 && inner >= 0.0 && inner <= outer) {
+                    return Err(self.err(format!(
+                        "spot light {name} has cone angles inner {inner} and outer {outer} radians (need 0 ≤ inner ≤ outer ≤ π/2, outer > 0)"
+                    )));
+                }
+                Light::Spot { position, direction, intensity: power, inner_cone: inner, outer_cone: outer }
+            }
+        });
+        Ok(())
+    }
+}
+
+fn node_label(node: &gltf::Node) -> String {
+    match node.name() {
+        Some(n) => format!("{} ('{n}')", node.index()),
+        None => node.index().to_string(),
+    }
+}
