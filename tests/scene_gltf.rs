@@ -1,4 +1,4 @@
-//! The glTF loader (src/scene/gltf.rs): the third-party scenes under
+//! The glTF loader (src/scene/gltf/): the third-party scenes under
 //! ../shared/scenes/, small hand-written files checked against hand-computed
 //! values, and bad inputs that must give one clear error naming the file.
 mod common;
