@@ -1,6 +1,7 @@
 #version 460
-// `split`, remap: one of its two passes (Segovia et al. 2006). Each pixel
-// copies the position and normal at the texel its lookup texel names.
+// `split`, remap, second pass (`split.tiles`, Segovia et al. 2006): each
+// pixel copies the position and normal at the texel its lookup texel names
+// (the first pass, split_regions.frag, reads the G-buffer).
 layout(set = 1, binding = 0) uniform usampler2D lookup;
 layout(set = 1, binding = 1) uniform sampler2D source_position;
 layout(set = 1, binding = 2) uniform sampler2D source_normal;

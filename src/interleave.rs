@@ -146,17 +146,17 @@ impl Layout {
 
     /// The remap's lookup tables, per split-buffer pixel (row 0 first) the
     /// pixel it copies: (regions, tiles) of the split, whose first pass
-    /// copies `source(pixel)` of the G-buffer into regional order and
-    /// whose second moves each region's tiles into place; and (tiles,
-    /// regions) of the merge, the reverse.
-    pub fn remap_tables(&self, source: impl Fn(u32, u32) -> [u32; 2]) -> RemapTables {
+    /// copies (the G-buffer pixel under) each indirect pixel into regional
+    /// order and whose second moves each region's tiles into place; and
+    /// (tiles, regions) of the merge, the reverse.
+    pub fn remap_tables(&self) -> RemapTables {
         let (w, h) = (self.x.size, self.y.size);
         let table = |f: &dyn Fn(u32, u32) -> [u32; 2]| -> Vec<[u16; 2]> {
             (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| f(x, y).map(|c| c as u16)).collect()
         };
         let (x, y) = (self.x, self.y);
         RemapTables {
-            split_regions: table(&|s, t| source(x.unregional(s), y.unregional(t))),
+            split_regions: table(&|s, t| [x.unregional(s), y.unregional(t)]),
             split_tiles: table(&|s, t| [x.regional(x.unsplit(s)), y.regional(y.unsplit(t))]),
             merge_tiles: table(&|s, t| [x.split(x.unregional(s)), y.split(y.unregional(t))]),
             merge_regions: table(&|s, t| [x.regional(s), y.regional(t)]),
@@ -382,7 +382,7 @@ mod tests {
         for (n, m) in PATTERNS {
             for (w, h) in [(512, 512), (511, 289), (1, 1), (7, 3), (100, 33)] {
                 let l = Layout::new((n, m), w, h);
-                let t = l.remap_tables(|x, y| [x, y]);
+                let t = l.remap_tables();
                 for y in 0..h {
                     for x in 0..w {
                         let at = |table: &[[u16; 2]], p: [u32; 2]| table[(p[1] * w + p[0]) as usize].map(u32::from);

@@ -68,6 +68,7 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
         "splat.frag",
         "splat_depth.frag",
         "split.comp",
+        "split_regions.frag",
         "merge.comp",
         "discontinuity.frag",
         "blur.comp",

@@ -24,12 +24,12 @@ pub fn merge(
     match method {
         SplitMethod::Direct => Rearrange::direct(gpu, frame_layout, samplers, "merge", "merge.comp", &[lit], &[merged]),
         SplitMethod::Remap => {
-            let tables = layout.remap_tables(|x, y| [x, y]);
+            let tables = layout.remap_tables();
             let remap = Remap::new(
                 gpu,
                 frame_layout,
                 samplers,
-                "remap.frag",
+                ["remap.frag", "remap.frag"],
                 [("merge.tiles", &tables.merge_tiles), ("merge.regions", &tables.merge_regions)],
                 &["merge.regional"],
                 &[lit],

@@ -64,13 +64,13 @@ pub struct Remap {
 impl Remap {
     /// `tables`: the two passes' names (also their labels) and lookup
     /// tables; `regional`: the intermediate images' names, one per source;
-    /// `fragment`: the shader (lookup at binding 0, the sources after it).
+    /// `fragments`: each pass's shader (lookup at binding 0, the sources after it).
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         gpu: &Arc<Gpu>,
         frame_layout: &SetLayout,
         samplers: &Samplers,
-        fragment: &str,
+        fragments: [&str; 2],
         tables: [(&'static str, &[[u16; 2]]); 2],
         regional: &[&str],
         sources: &[&Image],
@@ -91,9 +91,10 @@ impl Remap {
             std::iter::once((lookup.view, s)).chain(src.iter().map(|i| (i.view, s))).collect::<Vec<_>>()
         };
         let regional_refs: Vec<&Image> = regional.iter().collect();
-        let first = FullscreenPass::new(gpu, tables[0].0, fragment, &regional_refs, frame_layout, &inputs(&lookups[0], sources))?;
+        let first =
+            FullscreenPass::new(gpu, tables[0].0, fragments[0], &regional_refs, frame_layout, &inputs(&lookups[0], sources))?;
         let second =
-            FullscreenPass::new(gpu, tables[1].0, fragment, outputs, frame_layout, &inputs(&lookups[1], &regional_refs))?;
+            FullscreenPass::new(gpu, tables[1].0, fragments[1], outputs, frame_layout, &inputs(&lookups[1], &regional_refs))?;
         Ok(Remap { lookups, regional, first, second, labels: [tables[0].0, tables[1].0] })
     }
 }
@@ -194,19 +195,14 @@ pub fn split(
     match method {
         SplitMethod::Direct => Rearrange::direct(gpu, frame_layout, samplers, "split", "split.comp", &gbuffer, &output),
         SplitMethod::Remap => {
-            let (w, h) = (layout.x.size, layout.y.size);
-            let (full_w, full_h) = (gbuffer[0].desc.width as u64, gbuffer[0].desc.height as u64);
-            // The output pixel under the centre of indirect pixel (x, y), as
-            // frame.glsl's indirect_source_pixel.
-            let source = |x: u32, y: u32| {
-                [((2 * x as u64 + 1) * full_w / (2 * w as u64)) as u32, ((2 * y as u64 + 1) * full_h / (2 * h as u64)) as u32]
-            };
-            let tables = layout.remap_tables(source);
+            // The first pass maps each indirect pixel to the G-buffer pixel
+            // under its centre itself (split_regions.frag).
+            let tables = layout.remap_tables();
             let remap = Remap::new(
                 gpu,
                 frame_layout,
                 samplers,
-                "remap_gbuffer.frag",
+                ["split_regions.frag", "remap_gbuffer.frag"],
                 [("split.regions", &tables.split_regions), ("split.tiles", &tables.split_tiles)],
                 &["split.regional_position", "split.regional_normal"],
                 &gbuffer,
