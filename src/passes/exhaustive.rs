@@ -45,7 +45,7 @@ impl ExhaustivePass {
         rsm: &RsmImages,
         evaluations: u64,
     ) -> Result<Self> {
-        let mut resources: Vec<(u32, Resource)> = super::gather::vpl_resources(samplers, gbuffer, rsm);
+        let mut resources: Vec<(u32, Resource)> = super::rsm::vpl_resources(samplers, gbuffer, rsm);
         resources.push((7, Resource::StorageImage(output.view)));
         let pass = ComputePass::new(
             gpu,

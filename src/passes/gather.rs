@@ -6,7 +6,7 @@ use super::rsm::RsmImages;
 use super::Samplers;
 use crate::domain::Precision;
 use crate::sampling::SplitMix64;
-use crate::vk::{one_shot, Access, Buffer, Gpu, Image, ImageDesc, Resource, SetLayout};
+use crate::vk::{one_shot, Access, Buffer, Gpu, Image, ImageDesc, SetLayout};
 use crate::Result;
 use ash::vk;
 use std::sync::Arc;
@@ -66,18 +66,6 @@ pub fn upload_offsets(gpu: &Arc<Gpu>, offsets: &[[f32; 2]], precision: Precision
     Ok(image)
 }
 
-/// The G-buffer and the RSM as shaders/common/vpl.glsl binds them (set 1,
-/// bindings 0–4); the disc offsets go at binding 5.
-pub fn vpl_inputs(samplers: &Samplers, gbuffer: [&Image; 2], rsm: &RsmImages) -> [(vk::ImageView, vk::Sampler); 5] {
-    let s = samplers.nearest.raw;
-    [(gbuffer[0].view, s), (gbuffer[1].view, s), (rsm.position.view, s), (rsm.normal.view, s), (rsm.flux.view, s)]
-}
-
-/// `vpl_inputs` as descriptor resources (compute passes).
-pub fn vpl_resources(samplers: &Samplers, gbuffer: [&Image; 2], rsm: &RsmImages) -> Vec<(u32, Resource)> {
-    vpl_inputs(samplers, gbuffer, rsm).iter().enumerate().map(|(b, &(view, s))| (b as u32, Resource::Sampled(view, s))).collect()
-}
-
 /// `output`: the indirect buffer at indirect resolution, or the split one;
 /// `receivers`: the G-buffer, or the split G-buffer.
 pub fn new(
@@ -89,7 +77,7 @@ pub fn new(
     rsm: &RsmImages,
     offsets: &Image,
 ) -> Result<FullscreenPass> {
-    let mut inputs = vpl_inputs(samplers, receivers, rsm).to_vec();
+    let mut inputs = super::rsm::vpl_inputs(samplers, receivers, rsm).to_vec();
     inputs.push((offsets.view, samplers.nearest.raw));
     let push = std::mem::size_of::<crate::gpu_types::SubsetPush>() as u32;
     FullscreenPass::with_push(gpu, "gather", "gather.frag", &[output], frame_layout, &inputs, push)

@@ -4,12 +4,15 @@
 //! flux in units of `FrameUniforms::rsm[1]` (half floats by default, float32
 //! as an option) and depth, which is also the direct light's shadow map.
 //! One layer, or six cube faces for point lights and wide spots.
+use super::Samplers;
 use crate::domain::Precision;
 use crate::frame::{begin_label, end_label};
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::RsmPush;
 use crate::scene::Scene;
-use crate::vk::{Blend, DepthTest, Gpu, GraphicsDesc, Image, ImageDesc, Pipeline, RenderTarget, SetLayout, VertexInput};
+use crate::vk::{
+    Blend, DepthTest, Gpu, GraphicsDesc, Image, ImageDesc, Pipeline, RenderTarget, Resource, SetLayout, VertexInput,
+};
 use crate::Result;
 use ash::vk;
 use std::sync::Arc;
@@ -94,4 +97,21 @@ impl RsmPass {
             }
         }
     }
+}
+
+/// What every VPL estimator reads (the gather, the exhaustive sum, SII's
+/// splats, the upsample): its receivers (the G-buffer or the split one) and
+/// the RSM, as shaders/common/vpl.glsl binds them (set 1, bindings 0–4).
+pub fn vpl_inputs(samplers: &Samplers, receivers: [&Image; 2], rsm: &RsmImages) -> [(vk::ImageView, vk::Sampler); 5] {
+    let s = samplers.nearest.raw;
+    [(receivers[0].view, s), (receivers[1].view, s), (rsm.position.view, s), (rsm.normal.view, s), (rsm.flux.view, s)]
+}
+
+/// `vpl_inputs` as descriptor resources (compute passes).
+pub fn vpl_resources(samplers: &Samplers, receivers: [&Image; 2], rsm: &RsmImages) -> Vec<(u32, Resource)> {
+    vpl_inputs(samplers, receivers, rsm)
+        .iter()
+        .enumerate()
+        .map(|(b, &(view, s))| (b as u32, Resource::Sampled(view, s)))
+        .collect()
 }

@@ -59,7 +59,7 @@ impl SplatPass {
                 output.desc.format
             )));
         }
-        let mut resources = super::gather::vpl_resources(samplers, receivers, rsm);
+        let mut resources = super::rsm::vpl_resources(samplers, receivers, rsm);
         resources.push((5, Resource::Sampled(positions.view, samplers.nearest.raw)));
         resources.push((9, Resource::Storage(weights.handle)));
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;

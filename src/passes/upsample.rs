@@ -66,7 +66,7 @@ impl UpsamplePass {
             vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
         )?;
-        let mut resources: Vec<(u32, Resource)> = super::gather::vpl_resources(samplers, gbuffer, rsm);
+        let mut resources: Vec<(u32, Resource)> = super::rsm::vpl_resources(samplers, gbuffer, rsm);
         let pixels = output.desc.width as u64 * output.desc.height as u64;
         let mut bands = vec![(0, 0, 0)];
         let shader = match estimator {
