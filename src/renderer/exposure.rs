@@ -10,9 +10,7 @@ impl Renderer {
     pub fn set_exposure(&mut self, exposure: f32) {
         self.settings.exposure = exposure;
         self.uniforms.exposure = exposure;
-        for ubo in &self.frame_ubos {
-            ubo.write(0, &[self.uniforms]);
-        }
+        self.frames.write_all(&self.uniforms);
     }
 
     /// After `render`: sets the exposure that maps the 95th percentile of
@@ -43,11 +41,11 @@ impl Renderer {
         let gpu = &self.gpu;
         one_shot(gpu, "recomposite", |cb| {
             crate::frame::begin_label(gpu, cb, "composite");
-            for image in [&self.direct, &self.indirect, &self.albedo, &self.normal] {
+            for image in [&self.direct.irradiance, &self.indirect, &self.gbuffer.albedo, &self.gbuffer.normal] {
                 image.transition(cb, Access::SampledFragment);
             }
-            self.final_color.transition(cb, Access::ColorAttachment);
-            self.composite_pass.record(gpu, cb, self.frame_sets.sets[0]);
+            self.composite.final_color.transition(cb, Access::ColorAttachment);
+            self.composite.pass.record(gpu, cb, self.frames.set(0));
             crate::frame::end_label(gpu, cb);
         })
     }

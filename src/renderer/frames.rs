@@ -1,12 +1,63 @@
 //! Frames in flight: begin (wait for the slot, write its uniforms, record),
 //! optional tail stages (the viewer's), submit, retire (the profiler's
 //! timestamps and the upsample's counts), and RenderDoc captures.
-use super::Renderer;
+use super::{Renderer, FRAMES_IN_FLIGHT};
 use crate::frame::Recorder;
+use crate::gpu_types::FrameUniforms;
 use crate::timings::{TimingsAccumulator, KEPT_FRAMES};
-use crate::vk::{Access, Gpu, Image, StageSample};
+use crate::vk::{write_set, Access, Buffer, DescriptorSets, FrameRing, Gpu, Image, Profiler, Resource, SetLayout, StageSample};
 use crate::{Error, Result};
 use ash::vk as avk;
+use std::cell::RefCell;
+use std::sync::Arc;
+
+/// What each frame in flight has of its own: a uniform buffer and set (so
+/// that the viewer can move the camera while the previous frame still
+/// reads its own), command buffers and a fence (the ring), the profiler's
+/// queries, and the index of the frame it holds.
+pub(super) struct FrameSlots {
+    /// Set 0 of every pass: the frame's uniforms.
+    pub(super) layout: SetLayout,
+    sets: DescriptorSets,
+    ubos: Vec<Buffer>,
+    ring: FrameRing,
+    in_slot: Vec<Option<u64>>,
+    /// In a cell so that stages can be recorded (`record_stage`) while
+    /// the renderer's images are borrowed for them.
+    pub(super) profiler: RefCell<Profiler>,
+}
+
+impl FrameSlots {
+    pub(super) fn new(gpu: &Arc<Gpu>, uniforms: &FrameUniforms) -> Result<FrameSlots> {
+        let layout = SetLayout::new(
+            gpu,
+            "frame.set_layout",
+            &[(0, avk::DescriptorType::UNIFORM_BUFFER, avk::ShaderStageFlags::ALL_GRAPHICS | avk::ShaderStageFlags::COMPUTE)],
+        )?;
+        let ubos = (0..FRAMES_IN_FLIGHT)
+            .map(|i| Buffer::with_data(gpu, &format!("frame.uniforms[{i}]"), avk::BufferUsageFlags::UNIFORM_BUFFER, &[*uniforms]))
+            .collect::<Result<Vec<_>>>()?;
+        let sets = DescriptorSets::new(gpu, "frame.set", &layout, FRAMES_IN_FLIGHT as u32)?;
+        for (set, ubo) in sets.sets.iter().zip(&ubos) {
+            write_set(gpu, *set, &[(0, Resource::Uniform(ubo.handle))]);
+        }
+        let profiler = RefCell::new(Profiler::new(gpu, FRAMES_IN_FLIGHT)?);
+        let ring = FrameRing::new(gpu, "frame", FRAMES_IN_FLIGHT)?;
+        Ok(FrameSlots { layout, sets, ubos, ring, in_slot: vec![None; FRAMES_IN_FLIGHT], profiler })
+    }
+
+    /// Slot `slot`'s uniform set.
+    pub(super) fn set(&self, slot: usize) -> avk::DescriptorSet {
+        self.sets.sets[slot]
+    }
+
+    /// Writes every slot's uniforms (no frame may be in flight).
+    pub(super) fn write_all(&self, uniforms: &FrameUniforms) {
+        for ubo in &self.ubos {
+            ubo.write(0, &[*uniforms]);
+        }
+    }
+}
 
 /// One frame being recorded: its index, slot and command buffer.
 pub struct FrameInFlight {
@@ -53,17 +104,17 @@ impl Renderer {
     /// returns what it measured (the viewer does this before acquiring a
     /// swapchain image with the slot's semaphore).
     pub fn retire_slot_of(&mut self, index: u64) -> Result<Option<Measured>> {
-        self.retire(index as usize % self.ring.slots())
+        self.retire(index as usize % self.frames.ring.slots())
     }
 
     /// Waits for `slot`'s frame, if any, and returns what it measured.
     fn retire(&mut self, slot: usize) -> Result<Option<Measured>> {
-        if self.ring.wait(slot)?.is_none() {
+        if self.frames.ring.wait(slot)?.is_none() {
             return Ok(None);
         }
-        let stages = self.profiler.borrow().resolve(slot)?;
+        let stages = self.frames.profiler.borrow().resolve(slot)?;
         let recomputed = self.indirect_passes.as_ref().map(|ind| ind.upsample.recomputed(slot));
-        let index = self.in_slot[slot].take().expect("slot had a frame");
+        let index = self.frames.in_slot[slot].take().expect("slot had a frame");
         Ok(Some(Measured { index, stages, recomputed }))
     }
 
@@ -72,9 +123,9 @@ impl Renderer {
     /// uniforms, and records every stage. More stages may follow (the
     /// viewer's `display`) before `submit_frame`.
     pub fn begin_frame(&mut self, index: u64) -> Result<(FrameInFlight, Option<Measured>)> {
-        let slot = index as usize % self.ring.slots();
+        let slot = index as usize % self.frames.ring.slots();
         let retired = self.retire(slot)?;
-        self.frame_ubos[slot].write(0, &[self.uniforms]);
+        self.frames.ubos[slot].write(0, &[self.uniforms]);
         let capturing = self.capture.as_ref().is_some_and(|c| c.frame as u64 == index);
         if capturing {
             let (Some(rd), Some(c)) = (&self.gpu.renderdoc, &self.capture) else {
@@ -84,8 +135,8 @@ impl Renderer {
             rd.start(&self.gpu.instance, &format!("vplab {} frame {index}", self.settings.technique.name()));
         }
         let _frame = self.gpu.advance_frame();
-        let cb = self.ring.begin(slot)?;
-        self.profiler.get_mut().begin_frame(cb, slot);
+        let cb = self.frames.ring.begin(slot)?;
+        self.frames.profiler.get_mut().begin_frame(cb, slot);
         self.record(cb, slot);
         Ok((FrameInFlight { index, slot, cb, tail: None, capturing }, retired))
     }
@@ -95,7 +146,7 @@ impl Renderer {
     /// `display` and `present` wait for the swapchain image; the renderer's
     /// stages, transfers included, do not).
     pub fn begin_tail(&self, frame: &mut FrameInFlight) -> Result<()> {
-        frame.tail = Some(self.ring.begin_tail(frame.slot)?);
+        frame.tail = Some(self.frames.ring.begin_tail(frame.slot)?);
         Ok(())
     }
 
@@ -109,7 +160,7 @@ impl Renderer {
         body: impl FnOnce(&Gpu, avk::CommandBuffer),
     ) {
         let cb = frame.tail.unwrap_or(frame.cb);
-        Recorder::new(&self.gpu, cb, &mut self.profiler.borrow_mut()).pass(name, images, body);
+        Recorder::new(&self.gpu, cb, &mut self.frames.profiler.borrow_mut()).pass(name, images, body);
     }
 
     /// Submits `frame`, waiting on `waits` and signalling `signals` (in its
@@ -120,8 +171,8 @@ impl Renderer {
         waits: &[(avk::Semaphore, avk::PipelineStageFlags)],
         signals: &[avk::Semaphore],
     ) -> Result<()> {
-        self.ring.submit_with(frame.slot, self.gpu.current_frame(), frame.tail.is_some(), waits, signals)?;
-        self.in_slot[frame.slot] = Some(frame.index);
+        self.frames.ring.submit_with(frame.slot, self.gpu.current_frame(), frame.tail.is_some(), waits, signals)?;
+        self.frames.in_slot[frame.slot] = Some(frame.index);
         if frame.capturing {
             let rd = self.gpu.renderdoc.as_ref().expect("checked in begin_frame");
             let path = rd.end(&self.gpu.instance)?;
@@ -133,7 +184,7 @@ impl Renderer {
     /// Waits for every frame in flight and returns what they measured.
     pub fn finish_frames(&mut self) -> Result<Vec<Measured>> {
         let mut out = Vec::new();
-        for slot in 0..self.ring.slots() {
+        for slot in 0..self.frames.ring.slots() {
             out.extend(self.retire(slot)?);
         }
         Ok(out)

@@ -3,9 +3,11 @@
 //!
 //! - `indirect.rs`: the passes and images of each indirect technique
 //!   (RSM gather, exhaustive sum, SII) and of interleaving, wired once;
+//! - `screen.rs`: what every technique renders at output resolution (the
+//!   G-buffer, the direct light and its shadow map, the composite);
 //! - `record.rs`: `Renderer::record`, the whole frame, stage by stage;
-//! - `frames.rs`: frames in flight (begin, record, submit, retire), the
-//!   profiler's results and RenderDoc captures;
+//! - `frames.rs`: frames in flight (`FrameSlots`: each one's uniforms, command
+//!   buffers and queries; begin, submit, retire) and RenderDoc captures;
 //! - `uniforms.rs`: the frame's uniform block from the scene and settings;
 //! - `exposure.rs`: final.png's exposure (fixed or measured);
 //! - `readback.rs`: images back to the host (outputs, RSM, VPLs, interleaving).
@@ -14,6 +16,7 @@ mod frames;
 mod indirect;
 mod readback;
 mod record;
+mod screen;
 mod uniforms;
 
 pub use crate::domain::Settings;
@@ -22,18 +25,18 @@ pub use indirect::Interleave;
 pub use readback::{InterleaveReadback, Outputs, RsmReadback, VplReadback};
 pub use uniforms::frame_uniforms;
 
-use crate::formats::{ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT};
+use crate::formats::IRRADIANCE_FORMAT;
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::FrameUniforms;
-use crate::passes::{self, fullscreen::FullscreenPass, gbuffer::GBufferPass, shadow::ShadowPass, Samplers};
+use crate::passes::Samplers;
 use crate::scene::{Camera, Light, Scene};
 use crate::view;
-use crate::vk::{
-    one_shot, write_set, Access, Buffer, DescriptorSets, FrameRing, Gpu, Image, ImageDesc, Profiler, Resource, SetLayout,
-};
+use crate::vk::{one_shot, Access, Gpu, Image, ImageDesc};
 use crate::{Error, Result};
 use ash::vk as avk;
+use frames::FrameSlots;
 use indirect::{Estimator, Indirect};
+use screen::{Composite, DirectLight, GBuffer, Shadow};
 use std::sync::Arc;
 
 /// Frames recorded ahead of the GPU.
@@ -47,32 +50,17 @@ pub struct Renderer {
     pub settings: Settings,
     pub uniforms: FrameUniforms,
     gpu_scene: GpuScene,
-    _frame_layout: SetLayout,
-    /// One uniform buffer and set per frame in flight, so that the viewer
-    /// can move the camera while the previous frame still reads its own.
-    frame_sets: DescriptorSets,
-    frame_ubos: Vec<Buffer>,
-    pub position: Image,
-    pub normal: Image,
-    pub albedo: Image,
-    pub depth: Image,
-    /// The direct technique's shadow map (the others use the RSM's depth).
-    shadow_map: Option<Image>,
-    pub direct: Image,
-    pub indirect: Image,
-    pub final_color: Image,
+    frames: FrameSlots,
     _samplers: Samplers,
-    shadow_pass: Option<ShadowPass>,
+    gbuffer: GBuffer,
+    /// The direct technique's shadow map (the others use the RSM's depth).
+    shadow: Option<Shadow>,
+    /// The indirect techniques' passes and images.
     indirect_passes: Option<Indirect>,
-    gbuffer_pass: GBufferPass,
-    direct_pass: FullscreenPass,
-    composite_pass: FullscreenPass,
-    /// In a cell so that stages can be recorded (`record_stage`) while
-    /// the renderer's images are borrowed for them.
-    profiler: std::cell::RefCell<Profiler>,
-    ring: FrameRing,
-    /// The frame index each slot has in flight.
-    in_slot: Vec<Option<u64>>,
+    direct: DirectLight,
+    /// The indirect irradiance at output resolution (zero for direct).
+    indirect: Image,
+    composite: Composite,
     /// `--renderdoc-capture`: the frame index to capture (counted from 0 by
     /// `begin_frame`, warm-up included) and the path template.
     pub capture: Option<crate::renderdoc::CaptureRequest>,
@@ -91,9 +79,9 @@ pub struct Viewable<'a> {
 
 /// The depth image the direct pass shadows with: the direct technique's
 /// shadow map, else the RSM's depth.
-fn shadow_depth<'a>(shadow_map: &'a Option<Image>, indirect: &'a Option<Indirect>) -> &'a Image {
-    match (shadow_map, indirect) {
-        (Some(map), _) => map,
+fn shadow_depth<'a>(shadow: &'a Option<Shadow>, indirect: &'a Option<Indirect>) -> &'a Image {
+    match (shadow, indirect) {
+        (Some(shadow), _) => &shadow.map,
         (None, Some(ind)) => &ind.rsm.depth,
         (None, None) => unreachable!("a shadow map or an RSM"),
     }
@@ -133,29 +121,9 @@ impl Renderer {
         }
         let gpu_scene = GpuScene::new(gpu, &scene)?;
         let uniforms = frame_uniforms(&scene, &light, &camera, &settings);
-        let frame_layout = SetLayout::new(
-            gpu,
-            "frame.set_layout",
-            &[(0, avk::DescriptorType::UNIFORM_BUFFER, avk::ShaderStageFlags::ALL_GRAPHICS | avk::ShaderStageFlags::COMPUTE)],
-        )?;
-        let frame_ubos = (0..FRAMES_IN_FLIGHT)
-            .map(|i| Buffer::with_data(gpu, &format!("frame.uniforms[{i}]"), avk::BufferUsageFlags::UNIFORM_BUFFER, &[uniforms]))
-            .collect::<Result<Vec<_>>>()?;
-        let frame_sets = DescriptorSets::new(gpu, "frame.set", &frame_layout, FRAMES_IN_FLIGHT as u32)?;
-        for (set, ubo) in frame_sets.sets.iter().zip(&frame_ubos) {
-            write_set(gpu, *set, &[(0, Resource::Uniform(ubo.handle))]);
-        }
-
-        let none = avk::ImageUsageFlags::empty();
-        let position = target(gpu, "gbuffer.position", POSITION_FORMAT, w, h, none)?;
-        let normal = target(gpu, "gbuffer.normal", NORMAL_FORMAT, w, h, none)?;
-        let albedo = target(gpu, "gbuffer.albedo", ALBEDO_FORMAT, w, h, none)?;
-        let depth = Image::new(
-            gpu,
-            "gbuffer.depth",
-            ImageDesc::new_2d(DEPTH_FORMAT, w, h, avk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT),
-        )?;
-        let direct = target(gpu, "direct.irradiance", IRRADIANCE_FORMAT, w, h, none)?;
+        let frames = FrameSlots::new(gpu, &uniforms)?;
+        let frame_layout = &frames.layout;
+        let gbuffer = GBuffer::new(gpu, s, frame_layout, &gpu_scene)?;
         let indirect = target(
             gpu,
             "indirect.irradiance",
@@ -164,27 +132,12 @@ impl Renderer {
             h,
             avk::ImageUsageFlags::TRANSFER_DST | avk::ImageUsageFlags::STORAGE,
         )?;
-        let final_color = target(gpu, "composite.final", FINAL_FORMAT, w, h, none)?;
-
         let samplers = Samplers::new(gpu)?;
-
-        let gbuffer_pass = GBufferPass::new(gpu, [&position, &normal, &albedo], &depth, &frame_layout, &gpu_scene)?;
         let layers = view::shadow_layers(&light);
-        let (shadow_map, shadow_pass, indirect_passes) = if settings.technique.uses_rsm() {
-            let ind =
-                Indirect::new(gpu, &settings, layers, &frame_layout, &samplers, &gpu_scene, [&position, &normal], &indirect)?;
-            (None, None, Some(ind))
+        let (shadow, indirect_passes) = if s.technique.uses_rsm() {
+            let receivers = [&gbuffer.position, &gbuffer.normal];
+            (None, Some(Indirect::new(gpu, s, layers, frame_layout, &samplers, &gpu_scene, receivers, &indirect)?))
         } else {
-            let mut desc = ImageDesc::new_2d(
-                DEPTH_FORMAT,
-                settings.shadow_size,
-                settings.shadow_size,
-                avk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | avk::ImageUsageFlags::SAMPLED,
-            );
-            desc.layers = layers;
-            desc.array = true;
-            let map = Image::new(gpu, "shadow.map", desc)?;
-            let pass = ShadowPass::new(gpu, &map, &frame_layout)?;
             // The direct technique has no indirect light: the buffer stays zero.
             one_shot(gpu, "indirect.clear", |cb| unsafe {
                 indirect.transition(cb, Access::TransferDst);
@@ -196,15 +149,12 @@ impl Renderer {
                     &[indirect.full_range()],
                 );
             })?;
-            (Some(map), Some(pass), None)
+            (Some(Shadow::new(gpu, s, layers, frame_layout)?), None)
         };
-        let shadow_view = shadow_depth(&shadow_map, &indirect_passes);
-        let direct_pass = passes::direct::new(gpu, &frame_layout, &samplers, &direct, [&position, &normal, shadow_view])?;
-        let composite_pass =
-            passes::composite::new(gpu, &frame_layout, &samplers, &final_color, [&direct, &indirect, &albedo, &normal])?;
-
-        let profiler = Profiler::new(gpu, FRAMES_IN_FLIGHT)?;
-        let ring = FrameRing::new(gpu, "frame", FRAMES_IN_FLIGHT)?;
+        let shadow_view = shadow_depth(&shadow, &indirect_passes);
+        let direct = DirectLight::new(gpu, s, frame_layout, &samplers, &gbuffer, shadow_view)?;
+        let composite =
+            Composite::new(gpu, s, frame_layout, &samplers, [&direct.irradiance, &indirect, &gbuffer.albedo, &gbuffer.normal])?;
         Ok(Renderer {
             gpu: gpu.clone(),
             scene,
@@ -213,26 +163,14 @@ impl Renderer {
             settings,
             uniforms,
             gpu_scene,
-            _frame_layout: frame_layout,
-            frame_sets,
-            frame_ubos,
-            position,
-            normal,
-            albedo,
-            depth,
-            shadow_map,
+            frames,
+            _samplers: samplers,
+            gbuffer,
+            shadow,
+            indirect_passes,
             direct,
             indirect,
-            final_color,
-            _samplers: samplers,
-            shadow_pass,
-            indirect_passes,
-            gbuffer_pass,
-            direct_pass,
-            composite_pass,
-            profiler: std::cell::RefCell::new(profiler),
-            ring,
-            in_slot: vec![None; FRAMES_IN_FLIGHT],
+            composite,
             capture: None,
             captures: Vec::new(),
         })
@@ -284,11 +222,11 @@ impl Renderer {
         };
         let v = |what, image, mode| Viewable { what, image, mode };
         let mut out = vec![
-            v("final image", &self.final_color, DISPLAY_COLOR),
-            v("G-buffer position", &self.position, DISPLAY_POSITION),
-            v("G-buffer normal", &self.normal, DISPLAY_NORMAL),
-            v("G-buffer albedo", &self.albedo, DISPLAY_COLOR),
-            v("direct irradiance", &self.direct, DISPLAY_IRRADIANCE),
+            v("final image", &self.composite.final_color, DISPLAY_COLOR),
+            v("G-buffer position", &self.gbuffer.position, DISPLAY_POSITION),
+            v("G-buffer normal", &self.gbuffer.normal, DISPLAY_NORMAL),
+            v("G-buffer albedo", &self.gbuffer.albedo, DISPLAY_COLOR),
+            v("direct irradiance", &self.direct.irradiance, DISPLAY_IRRADIANCE),
         ];
         if let Some(ind) = &self.indirect_passes {
             out.push(v("RSM position", &ind.rsm.position, DISPLAY_POSITION));

@@ -155,7 +155,14 @@ impl Renderer {
     /// Copies the output images to the host and converts them to RGB.
     pub fn read_back(&self) -> Result<Outputs> {
         let (w, h) = (self.settings.width, self.settings.height);
-        let images = [&self.final_color, &self.direct, &self.indirect, &self.position, &self.normal, &self.albedo];
+        let images = [
+            &self.composite.final_color,
+            &self.direct.irradiance,
+            &self.indirect,
+            &self.gbuffer.position,
+            &self.gbuffer.normal,
+            &self.gbuffer.albedo,
+        ];
         let bytes = self.download(&images)?;
         let rgb = |i: usize| decode_rgb(images[i].desc.format, &bytes[i]);
         let final_rgb8 = bytes[0].chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();

@@ -15,14 +15,14 @@ fn vpl_reads<'a>(receivers: [&'a Image; 2], r: &'a RsmImages, access: Access) ->
 impl Renderer {
     /// Records one frame into `cb` (frame slot `slot`): every stage, in order.
     pub(super) fn record(&self, cb: avk::CommandBuffer, slot: usize) {
-        let set = self.frame_sets.sets[slot];
+        let set = self.frames.set(slot);
         let (scene, gs) = (&self.scene, &self.gpu_scene);
-        let shadow_depth = shadow_depth(&self.shadow_map, &self.indirect_passes);
-        let mut profiler = self.profiler.borrow_mut();
+        let shadow_depth = shadow_depth(&self.shadow, &self.indirect_passes);
+        let mut profiler = self.frames.profiler.borrow_mut();
         let mut rec = Recorder::new(&self.gpu, cb, &mut profiler);
         use Access::*;
-        if let Some(shadow) = &self.shadow_pass {
-            rec.pass("shadow", &[(shadow_depth, DepthAttachment)], |g, cb| shadow.record(g, cb, set, scene, gs));
+        if let Some(shadow) = &self.shadow {
+            rec.pass("shadow", &[(shadow_depth, DepthAttachment)], |g, cb| shadow.pass.record(g, cb, set, scene, gs));
         }
         if let Some(ind) = &self.indirect_passes {
             let r = &ind.rsm;
@@ -40,26 +40,26 @@ impl Renderer {
         rec.pass(
             "gbuffer",
             &[
-                (&self.position, ColorAttachment),
-                (&self.normal, ColorAttachment),
-                (&self.albedo, ColorAttachment),
-                (&self.depth, DepthAttachment),
+                (&self.gbuffer.position, ColorAttachment),
+                (&self.gbuffer.normal, ColorAttachment),
+                (&self.gbuffer.albedo, ColorAttachment),
+                (&self.gbuffer.depth, DepthAttachment),
             ],
-            |g, cb| self.gbuffer_pass.record(g, cb, set, scene, gs),
+            |g, cb| self.gbuffer.pass.record(g, cb, set, scene, gs),
         );
         rec.pass(
             "direct",
             &[
-                (&self.position, SampledFragment),
-                (&self.normal, SampledFragment),
+                (&self.gbuffer.position, SampledFragment),
+                (&self.gbuffer.normal, SampledFragment),
                 (shadow_depth, SampledFragment),
-                (&self.direct, ColorAttachment),
+                (&self.direct.irradiance, ColorAttachment),
             ],
-            |g, cb| self.direct_pass.record(g, cb, set),
+            |g, cb| self.direct.pass.record(g, cb, set),
         );
         if let Some(ind) = &self.indirect_passes {
             let r = &ind.rsm;
-            let gbuffer = [&self.position, &self.normal];
+            let gbuffer = [&self.gbuffer.position, &self.gbuffer.normal];
             // What the lighting reads its receivers from, and writes.
             let (receivers, lit) = match &ind.interleave {
                 Some(il) => ([&il.receivers[0], &il.receivers[1]], &il.lit),
@@ -146,13 +146,13 @@ impl Renderer {
         rec.pass(
             "composite",
             &[
-                (&self.direct, SampledFragment),
+                (&self.direct.irradiance, SampledFragment),
                 (&self.indirect, SampledFragment),
-                (&self.albedo, SampledFragment),
-                (&self.normal, SampledFragment),
-                (&self.final_color, ColorAttachment),
+                (&self.gbuffer.albedo, SampledFragment),
+                (&self.gbuffer.normal, SampledFragment),
+                (&self.composite.final_color, ColorAttachment),
             ],
-            |g, cb| self.composite_pass.record(g, cb, set),
+            |g, cb| self.composite.pass.record(g, cb, set),
         );
     }
 }
