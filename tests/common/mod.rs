@@ -2,6 +2,7 @@
 //! layer on where it is installed, and fail on any validation error, leak or
 //! non-finite output value.
 #![allow(dead_code)]
+pub mod gltf_files;
 use glam::DVec3;
 use vplab::cli::render_job;
 use vplab::render::{non_finite, render_with, RenderRun};

@@ -1,0 +1,287 @@
+//! The glTF loader (src/scene/gltf/) on bad input: every malformed file
+//! gives one clear error naming the file, and none panics.
+mod common;
+use common::gltf_files::*;
+use serde_json::json;
+use vplab::scene::gltf;
+
+// ---------------------------------------------------------------------------
+// Bad input
+
+#[test]
+fn bad_files_give_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (b, good) = good_triangle();
+    let good_path = b.write_gltf(d, "good.gltf", good.clone());
+    load_ok(&good_path);
+    let good_text = std::fs::read(&good_path).unwrap();
+    let good_glb = glb(&b.doc(None, good.clone()), &b.bin);
+
+    must_fail(&d.join("does-not-exist.gltf"), "not found");
+
+    let p = d.join("empty.gltf");
+    std::fs::write(&p, b"").unwrap();
+    must_fail(&p, "empty");
+
+    let p = d.join("truncated.gltf");
+    std::fs::write(&p, &good_text[..good_text.len() / 2]).unwrap();
+    must_fail(&p, "truncated");
+
+    let p = d.join("garbage.gltf");
+    std::fs::write(&p, b"this is not json").unwrap();
+    must_fail(&p, "malformed glTF JSON");
+
+    let p = write_json(d, "foo.gltf", &json!({"foo": 1}));
+    must_fail(&p, "asset");
+
+    let p = write_json(d, "v1.gltf", &json!({"asset": {"version": "1.0"}}));
+    must_fail(&p, "version '1.0'");
+
+    let p = d.join("cut.glb");
+    std::fs::write(&p, &good_glb[..good_glb.len() / 2]).unwrap();
+    must_fail(&p, "truncated");
+
+    let p = d.join("header.glb");
+    std::fs::write(&p, &good_glb[..7]).unwrap();
+    must_fail(&p, "truncated");
+
+    // The header's length is right but the BIN chunk claims more.
+    let mut bad = good_glb.clone();
+    let json_len = u32::from_le_bytes(bad[12..16].try_into().unwrap()) as usize;
+    let bin_at = 20 + json_len;
+    bad[bin_at..bin_at + 4].copy_from_slice(&1000u32.to_le_bytes());
+    let p = d.join("chunk.glb");
+    std::fs::write(&p, &bad).unwrap();
+    must_fail(&p, "BIN chunk");
+
+    let mut bad = good_glb.clone();
+    bad[..4].copy_from_slice(b"gLTF");
+    let p = d.join("magic.glb");
+    std::fs::write(&p, &bad).unwrap();
+    must_fail(&p, "magic");
+
+    let mut bad = good_glb.clone();
+    bad[4] = 1;
+    let p = d.join("version.glb");
+    std::fs::write(&p, &bad).unwrap();
+    must_fail(&p, "version 1");
+
+    let p = d.join("nobin.gltf");
+    std::fs::write(&p, serde_json::to_vec(&b.doc(Some("missing.bin"), good.clone())).unwrap()).unwrap();
+    let m = must_fail(&p, "not found");
+    assert!(m.contains("missing.bin"), "{m}");
+
+    let p = d.join("nobinchunk.glb");
+    // A GLB whose JSON refers to the BIN chunk, but which has none.
+    let mut only_json = Vec::new();
+    let mut js = serde_json::to_vec(&b.doc(None, good.clone())).unwrap();
+    while !js.len().is_multiple_of(4) {
+        js.push(b' ');
+    }
+    only_json.extend_from_slice(b"glTF");
+    only_json.extend_from_slice(&2u32.to_le_bytes());
+    only_json.extend_from_slice(&((20 + js.len()) as u32).to_le_bytes());
+    only_json.extend_from_slice(&(js.len() as u32).to_le_bytes());
+    only_json.extend_from_slice(b"JSON");
+    only_json.extend_from_slice(&js);
+    std::fs::write(&p, &only_json).unwrap();
+    must_fail(&p, "binary chunk");
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["buffers"][0]["uri"] = json!("data:application/octet-stream;base64,@@@@");
+    must_fail(&write_json(d, "base64.gltf", &doc), "base64");
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["buffers"][0]["byteLength"] = json!(b.bin.len() + 100);
+    must_fail(&write_json(d, "buflen.gltf", &doc), "byteLength");
+
+    // Accessor 0 (POSITION) reads past the end of its view.
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["accessors"][0]["count"] = json!(4);
+    let m = must_fail(
+        &write_json(d, "accessor.gltf", &doc),
+        "accessor 0 (POSITION of mesh 'tri') reads past the end of buffer view 0",
+    );
+    assert!(m.contains("needs bytes 0..48"), "{m}");
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["accessors"][0]["byteOffset"] = json!(4);
+    must_fail(&write_json(d, "offset.gltf", &doc), "reads past the end of buffer view 0");
+
+    // An accessor count near 2^63 must not overflow.
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["accessors"][1]["count"] = json!(1u64 << 62);
+    must_fail(&write_json(d, "hugecount.gltf", &doc), "reads past the end of buffer view 1");
+
+    // Buffer view 1 (the indices) lies outside the buffer.
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["bufferViews"][1]["byteOffset"] = json!(b.bin.len());
+    must_fail(&write_json(d, "view.gltf", &doc), "buffer view 1 (bytes 42..48) is out of range of buffer 0, which has 42 bytes");
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["bufferViews"][0]["byteStride"] = json!(8);
+    must_fail(&write_json(d, "stride.gltf", &doc), "byteStride");
+
+    // Index out of range of the vertices.
+    let mut bb = Builder::default();
+    let pos = bb.vec3(&TRI);
+    let idx = bb.indices(&[0, 1, 57], 5123);
+    let p = bb.write_gltf(d, "index.gltf", one_mesh(json!({"attributes": {"POSITION": pos}, "indices": idx})));
+    must_fail(&p, "index 57 is out of range for 3 vertices in mesh 'tri'");
+
+    for (mode, name) in [(0, "POINTS"), (1, "LINES"), (2, "LINE_LOOP"), (3, "LINE_STRIP")] {
+        let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+        doc["meshes"][0]["primitives"][0]["mode"] = json!(mode);
+        let m = must_fail(
+            &write_json(d, &format!("mode{mode}.gltf"), &doc),
+            &format!("unsupported primitive mode {name} in mesh 'tri'"),
+        );
+        assert!(m.contains("only triangles"), "{m}");
+    }
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["meshes"][0]["primitives"][0]["mode"] = json!(9);
+    must_fail(&write_json(d, "mode9.gltf", &doc), "invalid glTF: meshes[0].primitives[0].mode");
+
+    // NaN (and infinity) in positions, normals and texture coordinates.
+    // (NaN normals are repaired instead: see nan_normals_are_regenerated.)
+    for (attr, value, name) in
+        [("POSITION", f32::NAN, "nan_pos"), ("POSITION", f32::INFINITY, "inf_pos"), ("TEXCOORD_0", f32::NAN, "nan_uv")]
+    {
+        let mut bb = Builder::default();
+        let mut pts = TRI;
+        let nrm = [[0.0, 0.0, 1.0]; 3];
+        let mut uv = [[0.0, 0.0]; 3];
+        match attr {
+            "POSITION" => pts[1][1] = value,
+            _ => uv[0][1] = value,
+        }
+        let pos = bb.vec3(&pts);
+        let nrm = bb.vec3(&nrm);
+        let uv = bb.vec2(&uv);
+        let doc = one_mesh(json!({"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv}}));
+        let p = bb.write_gltf(d, &format!("{name}.gltf"), doc);
+        let m = must_fail(&p, "non-finite");
+        assert!(m.contains(attr), "{m}");
+    }
+
+    let mut bb = Builder::default();
+    let nrm = bb.vec3(&[[0.0, 0.0, 1.0]; 3]);
+    let p = bb.write_gltf(d, "nopos.gltf", one_mesh(json!({"attributes": {"NORMAL": nrm}})));
+    must_fail(&p, "mesh 'tri' has no POSITION attribute");
+
+    let mut bb = Builder::default();
+    let pos = bb.vec3(&TRI);
+    let idx = bb.indices(&[0, 1, 2, 0], 5121);
+    let p = bb.write_gltf(d, "four.gltf", one_mesh(json!({"attributes": {"POSITION": pos}, "indices": idx})));
+    must_fail(&p, "4 indices, which is not a multiple of 3");
+
+    let mut bb = Builder::default();
+    let pos = bb.vec3(&[[0.0; 3]; 4]);
+    let p = bb.write_gltf(d, "fourverts.gltf", one_mesh(json!({"attributes": {"POSITION": pos}})));
+    must_fail(&p, "not a multiple of 3");
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["accessors"][1]["componentType"] = json!(5126);
+    must_fail(&write_json(d, "floatidx.gltf", &doc), "indices must be unsigned integers");
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["accessors"][0]["type"] = json!("VEC2");
+    must_fail(&write_json(d, "vec2pos.gltf", &doc), "has type VEC2, expected VEC3");
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(7);
+    must_fail(&write_json(d, "posindex.gltf", &doc), "refers to accessor 7");
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["meshes"][0]["primitives"][0]["indices"] = json!(9);
+    must_fail(&write_json(d, "idxindex.gltf", &doc), "invalid glTF: meshes[0].primitives[0].indices");
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
+    doc["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
+    must_fail(&write_json(d, "draco.gltf", &doc), "KHR_draco_mesh_compression");
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["scenes"][0]["nodes"] = json!([]);
+    must_fail(&write_json(d, "nothing.gltf", &doc), "no triangles");
+
+    let p = write_json(d, "minimal.gltf", &json!({"asset": {"version": "2.0"}}));
+    must_fail(&p, "no triangles");
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["nodes"] = json!([{"mesh": 0, "children": [1]}, {"children": [0]}]);
+    must_fail(&write_json(d, "cycle.gltf", &doc), "reached twice");
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["nodes"] = json!([{"scale": [1e30, 1e30, 1e30], "children": [1]}, {"scale": [1e30, 1e30, 1e30], "mesh": 0}]);
+    must_fail(&write_json(d, "overflow.gltf", &doc), "non-finite transform");
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["images"] = json!([{"uri": "missing.png"}]);
+    doc["textures"] = json!([{"source": 0}]);
+    doc["materials"] = json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
+    doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+    let m = must_fail(&write_json(d, "noimage.gltf", &doc), "not found");
+    assert!(m.contains("missing.png"), "{m}");
+
+    let p = d.join("notpng.png");
+    std::fs::write(&p, b"not an image").unwrap();
+    doc["images"] = json!([{"uri": "notpng.png"}]);
+    must_fail(&write_json(d, "badimage.gltf", &doc), "cannot be decoded");
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["extensions"] = json!({"KHR_lights_punctual": {"lights": [{"type": "spot"}]}});
+    doc["nodes"][0]["extensions"] = json!({"KHR_lights_punctual": {"light": 0}});
+    must_fail(&write_json(d, "spot.gltf", &doc), "invalid glTF");
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["extensions"] = json!({"KHR_lights_punctual": {"lights": [{"type": "spot", "spot": {"outerConeAngle": 2.0}}]}});
+    doc["nodes"][0]["extensions"] = json!({"KHR_lights_punctual": {"light": 0}});
+    must_fail(&write_json(d, "cone.gltf", &doc), "cone angles");
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["buffers"][0]["uri"] = json!("http://example.invalid/x.bin");
+    must_fail(&write_json(d, "http.gltf", &doc), "scheme");
+
+    // A directory is not a file.
+    must_fail(d, "cannot be read");
+}
+
+/// Every prefix and many single-byte corruptions of a valid .glb and .gltf
+/// either load or fail with an error naming the file: never a panic.
+#[test]
+fn corrupted_files_never_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (mut b, mut doc) = good_triangle();
+    let nrm = b.vec3(&[[0.0, 0.0, 1.0]; 3]);
+    doc["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = json!(nrm);
+    let glb_bytes = glb(&b.doc(None, doc.clone()), &b.bin);
+    let text = serde_json::to_vec(&b.doc(Some(&b.data_uri()), doc)).unwrap();
+    for (name, bytes) in [("c.glb", &glb_bytes), ("c.gltf", &text)] {
+        let path = d.join(name);
+        let mut variants: Vec<Vec<u8>> = (0..bytes.len()).step_by(3).map(|n| bytes[..n].to_vec()).collect();
+        for i in (0..bytes.len()).step_by(3) {
+            for v in [0u8, b'9', b'"'] {
+                let mut c = bytes.clone();
+                c[i] = v;
+                variants.push(c);
+            }
+        }
+        for v in variants {
+            std::fs::write(&path, &v).unwrap();
+            let r = std::panic::catch_unwind(|| gltf::load(&path));
+            match r {
+                Ok(Ok(s)) => check_scene(&s, name),
+                Ok(Err(e)) => {
+                    let m = format!("{e}");
+                    assert!(m.contains(&path.display().to_string()), "{m}");
+                    assert!(!m.contains("reader failed"), "relied on catching a panic: {m}");
+                }
+                Err(_) => panic!("{name}: loading a corrupted file panicked: {:?}", String::from_utf8_lossy(&v)),
+            }
+        }
+    }
+}
