@@ -259,6 +259,12 @@ pub struct RenderArgs {
     /// Most VPL kernel evaluations one dispatch of the exhaustive sum (and of its upsample's recomputation) may do: lower it for GPUs with short watchdogs.
     #[arg(long, default_value_t = 1 << 30, value_parser = clap::value_parser!(u64).range(1..))]
     pub dispatch_evaluations: u64,
+    /// Ground truth: most samples (cosine-weighted bounce rays) per pixel; it stops earlier at --target-error.
+    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..=1 << 20))]
+    pub spp: u32,
+    /// Ground truth: stop once the mean relative standard error over lit pixels is at most E (0: always --spp samples).
+    #[arg(long, default_value_t = 0.01, value_parser = parse_nonneg_f32)]
+    pub target_error: f32,
     #[command(flatten)]
     pub gpu: GpuArgs,
 }
@@ -334,6 +340,8 @@ impl RenderArgs {
             shadow_normal_offset: self.shadow_normal_offset,
             vpl_jitter: self.vpl_jitter,
             dispatch_evaluations: self.dispatch_evaluations,
+            spp: self.spp,
+            target_error: self.target_error,
             // Set from the job's exposure (RenderJob::settings).
             exposure: 1.0,
             ..Settings::default()

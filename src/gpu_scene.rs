@@ -19,7 +19,12 @@ pub struct GpuScene {
 }
 
 /// Device-local buffer filled through a staging copy.
-fn device_buffer<T: bytemuck::Pod>(gpu: &Arc<Gpu>, name: &str, usage: avk::BufferUsageFlags, data: &[T]) -> Result<Buffer> {
+pub(crate) fn device_buffer<T: bytemuck::Pod>(
+    gpu: &Arc<Gpu>,
+    name: &str,
+    usage: avk::BufferUsageFlags,
+    data: &[T],
+) -> Result<Buffer> {
     let staging = Buffer::with_data(gpu, &format!("{name}.staging"), avk::BufferUsageFlags::TRANSFER_SRC, data)?;
     let buffer = Buffer::new(gpu, name, staging.size, usage | avk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?;
     one_shot(gpu, &format!("{name}.upload"), |cb| unsafe {

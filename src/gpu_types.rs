@@ -125,6 +125,23 @@ pub struct UpsamplePush {
     pub _pad: [u32; 3],
 }
 
+/// `TracePush` of shaders/trace.comp: the samples already accumulated, the
+/// dispatch's samples per pixel and band of rows, and the seed.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct TracePush {
+    pub sample_base: u32,
+    pub samples: u32,
+    pub row_begin: u32,
+    pub row_end: u32,
+    pub seed: u32,
+    pub _pad: [u32; 3],
+    /// A sun's rectangle: a corner and its two edges (xyz; w unused).
+    pub sun_origin: [f32; 4],
+    pub sun_edge_u: [f32; 4],
+    pub sun_edge_v: [f32; 4],
+}
+
 /// `HierarchyPush` of shaders/vpl_hierarchy.comp: the RSM atlas (width,
 /// height × layers), one layer's height, and the level one dispatch builds.
 #[repr(C)]

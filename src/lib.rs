@@ -18,6 +18,7 @@ pub mod renderer;
 pub mod sampling;
 pub mod scene;
 pub mod timings;
+pub mod trace;
 pub mod view;
 pub mod viewer;
 pub mod vk;

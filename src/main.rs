@@ -21,10 +21,8 @@ fn run_render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     if run.validation_errors > 0 {
         anyhow::bail!("{} validation error(s) were reported (messages above)", run.validation_errors);
     }
-    println!(
-        "wrote final.png, direct.exr, indirect.exr, position.exr, normal.exr, albedo.exr, timings.json to {}",
-        job.out.display()
-    );
+    let exrs: Vec<String> = run.outputs.float_buffers().iter().map(|(name, _)| format!("{name}.exr")).collect();
+    println!("wrote final.png, {}, timings.json to {}", exrs.join(", "), job.out.display());
     Ok(ExitCode::SUCCESS)
 }
 

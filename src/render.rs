@@ -133,7 +133,12 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
     let device = gpu.info.clone();
     let (errors_before, warnings_before) = (gpu.validation_errors(), gpu.validation_warnings());
     if !quiet {
-        let maps = if settings.technique.uses_rsm() {
+        let maps = if settings.technique == Technique::Groundtruth {
+            format!(
+                "shadow and bounce rays through a BVH, up to {} samples per pixel (stopping at a mean relative standard error of {})",
+                settings.spp, settings.target_error
+            )
+        } else if settings.technique.uses_rsm() {
             format!(
                 "RSM {}x{} (its depth shadows), indirect buffer {}x{}",
                 settings.rsm_width, settings.rsm_height, settings.indirect_width, settings.indirect_height
@@ -141,8 +146,13 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         } else {
             format!("shadow map {}²", settings.shadow_size)
         };
+        let frames = if settings.technique == Technique::Groundtruth {
+            String::new()
+        } else {
+            format!(", {frames} frames after {warmup} warm-up")
+        };
         println!(
-            "render: scene {} ({} triangles), technique {}, size {}x{}, {maps}, {frames} frames after {warmup} warm-up",
+            "render: scene {} ({} triangles), technique {}, size {}x{}, {maps}{frames}",
             job.scene,
             scene.triangle_count(),
             settings.technique.name(),
@@ -197,8 +207,12 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         "camera": { "eye": camera.eye.to_array(), "target": camera.target.to_array(), "up": camera.up.to_array(), "yfov_deg": camera.yfov.to_degrees() },
         "builtin_cornell_light": if job.scene == "cornell" { light_json(&builtin::cornell_light()) } else { serde_json::Value::Null },
         "tone_map": "ACES (Narkowicz fit), sRGB",
-        "shadow_size": if settings.technique.uses_rsm() { serde_json::Value::Null } else { json!(settings.shadow_size) },
-        "shadow_map": if settings.technique.uses_rsm() { format!("rsm.depth, {}x{}", settings.rsm_width, settings.rsm_height) } else { format!("shadow.map, {0}x{0}", settings.shadow_size) },
+        "shadow_size": if settings.technique == Technique::Direct { json!(settings.shadow_size) } else { serde_json::Value::Null },
+        "shadow_map": match settings.technique {
+            Technique::Direct => format!("shadow.map, {0}x{0}", settings.shadow_size),
+            Technique::Groundtruth => "none: one shadow ray per pixel".to_string(),
+            _ => format!("rsm.depth, {}x{}", settings.rsm_width, settings.rsm_height),
+        },
         "shadow_normal_offset_texels": settings.shadow_normal_offset,
         "dispatch_evaluations": settings.dispatch_evaluations,
         "shadow_depth_bias": { "constant": crate::passes::shadow::SHADOW_DEPTH_BIAS.0, "slope": crate::passes::shadow::SHADOW_DEPTH_BIAS.1 },
@@ -287,7 +301,53 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         }
         parameters["interleave"] = interleave_json(&renderer);
     }
-    let measured = renderer.render(frames, warmup)?;
+    if let Some(stats) = renderer.trace_stats() {
+        parameters["groundtruth"] = json!({
+            "estimator": "E(x) = (1/N) Σ ρ(h_k) E_d(h_k) V(h_k): N cosine-weighted bounce rays from each G-buffer pixel (its normal), at each hit the light's irradiance by SPEC §3 (lighting.glsl) with a shadow ray, times the albedo at the hit (base colour factor × texture, bilinear at level 0, clamped to [0, 1])",
+            "direct": "direct.exr is the light's irradiance at each pixel with one shadow ray (no shadow map)",
+            "stderr": "indirect_stderr.exr: per pixel and channel, the sample standard deviation over √N",
+            "spp_max": settings.spp,
+            "target_error": settings.target_error,
+            "target_error_measure": "mean over pixels whose indirect luminance is above zero of luminance(stderr) / luminance(mean)",
+            "samples_per_frame": crate::trace::SAMPLES_PER_FRAME,
+            "rays_per_dispatch_max": crate::trace::RAYS_PER_DISPATCH,
+            "ray_offset": "1e-5 × the scene's diagonal + 6e-5 × the largest coordinate of the point, along the normal",
+            "bvh": "obvhs PLOC BVH2, up to 4 triangles per leaf, traversed nearer child first (shaders/common/bvh.glsl)",
+            "bvh_triangles": stats.triangles,
+            "bvh_triangle_slots": stats.triangle_slots,
+            "bvh_nodes": stats.nodes,
+            "bvh_depth": stats.depth,
+            "bvh_build_ms": stats.build_ms,
+            "gpu_bytes": stats.bytes,
+        });
+    }
+    let (measured, warmup) = if settings.technique == Technique::Groundtruth {
+        let (measured, run) = renderer.render_groundtruth()?;
+        let trace_s = run.trace_ms * 1e-3;
+        if !quiet {
+            println!(
+                "groundtruth: {} samples per pixel in {} frames, mean relative standard error {:.4} over {} lit pixels{}; {:.1} Mrays/s",
+                run.spp,
+                run.frames,
+                run.mean_relative_stderr,
+                run.lit_pixels,
+                if run.reached_target { " (the target)" } else { "" },
+                run.rays as f64 / trace_s.max(1e-9) * 1e-6
+            );
+        }
+        let gt = &mut parameters["groundtruth"];
+        gt["spp"] = json!(run.spp);
+        gt["frames"] = json!(run.frames);
+        gt["rays"] = json!(run.rays);
+        gt["trace_ms"] = json!(run.trace_ms);
+        gt["rays_per_second"] = json!(run.rays as f64 / trace_s.max(1e-9));
+        gt["mean_relative_stderr"] = json!(run.mean_relative_stderr);
+        gt["lit_pixels"] = json!(run.lit_pixels);
+        gt["reached_target"] = json!(run.reached_target);
+        (measured, 0)
+    } else {
+        (renderer.render(frames, warmup)?, warmup)
+    };
     if job.exposure == Exposure::Auto {
         renderer.auto_expose()?;
     }

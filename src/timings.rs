@@ -132,8 +132,19 @@ fn bin_value(b: i32) -> f64 {
 
 /// Stages that make up `indirect_ms`: everything after `rsm` up to and
 /// including `blur` or `upsample` (SPEC §5).
-pub const INDIRECT_STAGES: &[&str] =
-    &["vpl_select", "split", "gather", "splat_depth", "splat", "merge", "discontinuity", "blur", "upsample", "exhaustive"];
+pub const INDIRECT_STAGES: &[&str] = &[
+    "vpl_select",
+    "split",
+    "gather",
+    "splat_depth",
+    "splat",
+    "merge",
+    "discontinuity",
+    "blur",
+    "upsample",
+    "exhaustive",
+    "trace",
+];
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Summary {

@@ -93,6 +93,16 @@ impl RenderJob {
     /// for each sub-buffer.
     pub fn check(&self) -> Result<()> {
         let s = &self.settings;
+        if s.technique == Technique::Groundtruth {
+            if let Some((flag, _)) = [("--frames", self.frames), ("--warmup", self.warmup)].iter().find(|(_, v)| v.is_some()) {
+                return Err(Error::arg(
+                    *flag,
+                    "groundtruth accumulates samples until --spp or --target-error, in frames of its own; it takes no frame counts",
+                ));
+            }
+            let batches = s.spp.div_ceil(crate::trace::SAMPLES_PER_FRAME);
+            return self.gpu.check_capture(Some(batches), |n| format!("--spp {} renders {n}", s.spp), false);
+        }
         let (frames, warmup) = self.frames_and_warmup();
         self.gpu.check_capture(Some(frames + warmup), |n| format!("{n} are rendered ({warmup} warm-up + {frames})"), false)?;
         if !(-1.0..=1.0).contains(&s.upsample_normal_cos) {

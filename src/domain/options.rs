@@ -10,6 +10,7 @@ choice! {
         Rsm = "rsm",
         Sii = "sii",
         Exhaustive = "exhaustive",
+        Groundtruth = "groundtruth",
     }
 }
 
@@ -17,7 +18,7 @@ impl Technique {
     /// Whether the technique renders a reflective shadow map (whose depth
     /// then also shadows the direct light).
     pub fn uses_rsm(self) -> bool {
-        self != Technique::Direct
+        matches!(self, Technique::Rsm | Technique::Sii | Technique::Exhaustive)
     }
 }
 

@@ -74,6 +74,11 @@ pub struct Settings {
     /// Nearest light distance the direct term's 1/d² sees, as a fraction of
     /// the scene's bounding-box diagonal.
     pub direct_min_distance: f32,
+    /// Ground truth: most samples (bounce rays) per pixel.
+    pub spp: u32,
+    /// Ground truth: stop once the mean relative standard error over lit
+    /// pixels is at most this (0: run all `spp`).
+    pub target_error: f32,
 }
 
 impl Default for Settings {
@@ -115,6 +120,8 @@ impl Default for Settings {
             vpl_jitter: true,
             dispatch_evaluations: 1 << 30,
             direct_min_distance: 1e-4,
+            spp: 1024,
+            target_error: 0.01,
         }
     }
 }

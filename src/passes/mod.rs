@@ -14,6 +14,7 @@ pub mod rsm;
 pub mod shadow;
 pub mod splat;
 pub mod split;
+pub mod trace;
 pub mod upsample;
 pub mod vpl_select;
 

@@ -137,7 +137,7 @@ impl Renderer {
         let _frame = self.gpu.advance_frame();
         let cb = self.frames.ring.begin(slot)?;
         self.frames.profiler.get_mut().begin_frame(cb, slot);
-        self.record(cb, slot);
+        self.record(cb, slot, index);
         Ok((FrameInFlight { index, slot, cb, tail: None, capturing }, retired))
     }
 

@@ -13,6 +13,7 @@
 //! - `readback.rs`: images back to the host (outputs, RSM, VPLs, interleaving).
 mod exposure;
 mod frames;
+mod groundtruth;
 mod indirect;
 mod readback;
 mod record;
@@ -21,10 +22,12 @@ mod uniforms;
 
 pub use crate::domain::Settings;
 pub use frames::{FrameInFlight, Measured};
+pub use groundtruth::{relative_stderr, GroundTruthRun};
 pub use indirect::Interleave;
 pub use readback::{InterleaveReadback, Outputs, RsmReadback, VplReadback};
 pub use uniforms::frame_uniforms;
 
+use crate::domain::Technique;
 use crate::formats::IRRADIANCE_FORMAT;
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::FrameUniforms;
@@ -35,6 +38,7 @@ use crate::vk::{one_shot, Access, Gpu, Image, ImageDesc};
 use crate::{Error, Result};
 use ash::vk as avk;
 use frames::FrameSlots;
+use groundtruth::GroundTruth;
 use indirect::{Estimator, Indirect};
 use screen::{Composite, DirectLight, GBuffer, Shadow};
 use std::sync::Arc;
@@ -57,6 +61,8 @@ pub struct Renderer {
     shadow: Option<Shadow>,
     /// The indirect techniques' passes and images.
     indirect_passes: Option<Indirect>,
+    /// The ground truth's traced scene and sums.
+    groundtruth: Option<GroundTruth>,
     direct: DirectLight,
     /// The indirect irradiance at output resolution (zero for direct).
     indirect: Image,
@@ -79,11 +85,12 @@ pub struct Viewable<'a> {
 
 /// The depth image the direct pass shadows with: the direct technique's
 /// shadow map, else the RSM's depth.
-fn shadow_depth<'a>(shadow: &'a Option<Shadow>, indirect: &'a Option<Indirect>) -> &'a Image {
+/// None for the ground truth, whose shadows are rays.
+fn shadow_depth<'a>(shadow: &'a Option<Shadow>, indirect: &'a Option<Indirect>) -> Option<&'a Image> {
     match (shadow, indirect) {
-        (Some(shadow), _) => &shadow.map,
-        (None, Some(ind)) => &ind.rsm.depth,
-        (None, None) => unreachable!("a shadow map or an RSM"),
+        (Some(shadow), _) => Some(&shadow.map),
+        (None, Some(ind)) => Some(&ind.rsm.depth),
+        (None, None) => None,
     }
 }
 
@@ -137,6 +144,8 @@ impl Renderer {
         let (shadow, indirect_passes) = if s.technique.uses_rsm() {
             let receivers = [&gbuffer.position, &gbuffer.normal];
             (None, Some(Indirect::new(gpu, s, layers, frame_layout, &samplers, &gpu_scene, receivers, &indirect)?))
+        } else if s.technique == Technique::Groundtruth {
+            (None, None)
         } else {
             // The direct technique has no indirect light: the buffer stays zero.
             one_shot(gpu, "indirect.clear", |cb| unsafe {
@@ -153,6 +162,12 @@ impl Renderer {
         };
         let shadow_view = shadow_depth(&shadow, &indirect_passes);
         let direct = DirectLight::new(gpu, s, frame_layout, &samplers, &gbuffer, shadow_view)?;
+        let groundtruth = (s.technique == Technique::Groundtruth)
+            .then(|| {
+                let receivers = [&gbuffer.position, &gbuffer.normal];
+                GroundTruth::new(gpu, s, &scene, &light, frame_layout, &samplers, receivers, &direct.irradiance, &indirect)
+            })
+            .transpose()?;
         let composite =
             Composite::new(gpu, s, frame_layout, &samplers, [&direct.irradiance, &indirect, &gbuffer.albedo, &gbuffer.normal])?;
         Ok(Renderer {
@@ -168,6 +183,7 @@ impl Renderer {
             gbuffer,
             shadow,
             indirect_passes,
+            groundtruth,
             direct,
             indirect,
             composite,
@@ -201,6 +217,11 @@ impl Renderer {
     /// recomputation; None without an upsample).
     pub fn upsample_dispatches(&self) -> Option<usize> {
         self.indirect_passes.as_ref().map(|i| i.upsample.dispatches())
+    }
+
+    /// The ground truth's BVH and buffers (None for other techniques).
+    pub fn trace_stats(&self) -> Option<crate::trace::TraceStats> {
+        self.groundtruth.as_ref().map(|gt| gt.scene.stats)
     }
 
     /// The format of the gather's offsets (None without them).

@@ -19,18 +19,24 @@ pub struct Outputs {
     pub position: Vec<f32>,
     pub normal: Vec<f32>,
     pub albedo: Vec<f32>,
+    /// The ground truth's standard error of `indirect` per pixel and channel.
+    pub indirect_stderr: Option<Vec<f32>>,
 }
 
 impl Outputs {
     /// The float buffers by output name, for writing and checking.
-    pub fn float_buffers(&self) -> [(&'static str, &[f32]); 5] {
-        [
+    pub fn float_buffers(&self) -> Vec<(&'static str, &[f32])> {
+        let mut out: Vec<(&'static str, &[f32])> = vec![
             ("direct", &self.direct),
             ("indirect", &self.indirect),
             ("position", &self.position),
             ("normal", &self.normal),
             ("albedo", &self.albedo),
-        ]
+        ];
+        if let Some(e) = &self.indirect_stderr {
+            out.push(("indirect_stderr", e));
+        }
+        out
     }
 }
 
@@ -88,7 +94,7 @@ fn decode_rgba(format: avk::Format, bytes: &[u8]) -> Vec<f32> {
 }
 
 /// The RGB channels of tightly packed RGBA texels of `format`, as f32.
-fn decode_rgb(format: avk::Format, bytes: &[u8]) -> Vec<f32> {
+pub(super) fn decode_rgb(format: avk::Format, bytes: &[u8]) -> Vec<f32> {
     decode_rgba(format, bytes).chunks_exact(4).flat_map(|c| [c[0], c[1], c[2]]).collect()
 }
 
@@ -175,6 +181,10 @@ impl Renderer {
             position: rgb(3),
             normal: rgb(4),
             albedo: rgb(5),
+            indirect_stderr: match &self.groundtruth {
+                Some(gt) => Some(decode_rgb(gt.stderr.desc.format, &self.download(&[&gt.stderr])?[0])),
+                None => None,
+            },
         })
     }
 

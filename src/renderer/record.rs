@@ -13,8 +13,8 @@ fn vpl_reads<'a>(receivers: [&'a Image; 2], r: &'a RsmImages, access: Access) ->
 }
 
 impl Renderer {
-    /// Records one frame into `cb` (frame slot `slot`): every stage, in order.
-    pub(super) fn record(&self, cb: avk::CommandBuffer, slot: usize) {
+    /// Records frame `index` into `cb` (frame slot `slot`): every stage, in order.
+    pub(super) fn record(&self, cb: avk::CommandBuffer, slot: usize, index: u64) {
         let set = self.frames.set(slot);
         let (scene, gs) = (&self.scene, &self.gpu_scene);
         let shadow_depth = shadow_depth(&self.shadow, &self.indirect_passes);
@@ -22,7 +22,7 @@ impl Renderer {
         let mut rec = Recorder::new(&self.gpu, cb, &mut profiler);
         use Access::*;
         if let Some(shadow) = &self.shadow {
-            rec.pass("shadow", &[(shadow_depth, DepthAttachment)], |g, cb| shadow.pass.record(g, cb, set, scene, gs));
+            rec.pass("shadow", &[(&shadow.map, DepthAttachment)], |g, cb| shadow.pass.record(g, cb, set, scene, gs));
         }
         if let Some(ind) = &self.indirect_passes {
             let r = &ind.rsm;
@@ -47,16 +47,27 @@ impl Renderer {
             ],
             |g, cb| self.gbuffer.pass.record(g, cb, set, scene, gs),
         );
-        rec.pass(
-            "direct",
-            &[
-                (&self.gbuffer.position, SampledFragment),
-                (&self.gbuffer.normal, SampledFragment),
-                (shadow_depth, SampledFragment),
-                (&self.direct.irradiance, ColorAttachment),
-            ],
-            |g, cb| self.direct.pass.record(g, cb, set),
-        );
+        if let (Some(pass), Some(shadow_depth)) = (&self.direct.pass, shadow_depth) {
+            rec.pass(
+                "direct",
+                &[
+                    (&self.gbuffer.position, SampledFragment),
+                    (&self.gbuffer.normal, SampledFragment),
+                    (shadow_depth, SampledFragment),
+                    (&self.direct.irradiance, ColorAttachment),
+                ],
+                |g, cb| pass.record(g, cb, set),
+            );
+        }
+        if let Some(gt) = &self.groundtruth {
+            // The ground truth: its own direct light (shadow rays) and indirect light.
+            let written = [&gt.sum, &gt.sum_squares, &self.direct.irradiance, &self.indirect, &gt.stderr];
+            let uses: Vec<_> = [(&self.gbuffer.position, SampledCompute), (&self.gbuffer.normal, SampledCompute)]
+                .into_iter()
+                .chain(written.iter().map(|&i| (i, StorageCompute)))
+                .collect();
+            rec.compute_pass("trace", &uses, |g, cb| gt.pass.record(g, cb, set, index, &written));
+        }
         if let Some(ind) = &self.indirect_passes {
             let r = &ind.rsm;
             let gbuffer = [&self.gbuffer.position, &self.gbuffer.normal];

@@ -61,10 +61,12 @@ impl Shadow {
     }
 }
 
-/// The direct light's irradiance at the G-buffer's pixels, shadowed.
+/// The direct light's irradiance at the G-buffer's pixels, shadowed: by
+/// the `direct` pass with a shadow map, or (ground truth, no pass) by the
+/// trace's shadow rays.
 pub(super) struct DirectLight {
     pub(super) irradiance: Image,
-    pub(super) pass: FullscreenPass,
+    pub(super) pass: Option<FullscreenPass>,
 }
 
 impl DirectLight {
@@ -74,12 +76,15 @@ impl DirectLight {
         frame_layout: &SetLayout,
         samplers: &Samplers,
         gbuffer: &GBuffer,
-        shadow_depth: &Image,
+        shadow_depth: Option<&Image>,
     ) -> Result<DirectLight> {
-        let none = avk::ImageUsageFlags::empty();
-        let irradiance = target(gpu, "direct.irradiance", IRRADIANCE_FORMAT, s.width, s.height, none)?;
-        let pass =
-            passes::direct::new(gpu, frame_layout, samplers, &irradiance, [&gbuffer.position, &gbuffer.normal, shadow_depth])?;
+        let usage = if shadow_depth.is_some() { avk::ImageUsageFlags::empty() } else { avk::ImageUsageFlags::STORAGE };
+        let irradiance = target(gpu, "direct.irradiance", IRRADIANCE_FORMAT, s.width, s.height, usage)?;
+        let pass = shadow_depth
+            .map(|depth| {
+                passes::direct::new(gpu, frame_layout, samplers, &irradiance, [&gbuffer.position, &gbuffer.normal, depth])
+            })
+            .transpose()?;
         Ok(DirectLight { irradiance, pass })
     }
 }

@@ -341,6 +341,18 @@ impl Gpu {
         Ok(Arc::new(gpu))
     }
 
+    /// The size of the device's largest device-local memory heap, bytes.
+    pub fn device_local_bytes(&self) -> u64 {
+        // SAFETY: the physical device belongs to this instance.
+        let props = unsafe { self.instance.get_physical_device_memory_properties(self.physical_device) };
+        props.memory_heaps[..props.memory_heap_count as usize]
+            .iter()
+            .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
+            .map(|h| h.size)
+            .max()
+            .unwrap_or(0)
+    }
+
     pub fn validation_errors(&self) -> u32 {
         self.counts.errors.load(Ordering::Relaxed)
     }

@@ -1,0 +1,255 @@
+#version 460
+// `trace`: the ground truth. Per G-buffer pixel x (normal n), one-bounce
+// diffuse indirect irradiance with visibility,
+//   E(x) = ∫ L(y→x) cosθ_x dω,  L(y→x) = (ρ(y)/π) E_d(y),
+// with E_d(y) the light's irradiance at the surface y seen along ω, by SPEC
+// §3 (lighting.glsl: the same spot falloff and distance clamp as the
+// rasterised direct light), times a shadow ray's visibility. Each sample
+// takes two directions, combined by multiple importance sampling (balance
+// heuristic), which is unbiased whatever the scene:
+//   a) cosine-weighted about n (pdf cosθ_x/π): good where the lit surfaces
+//      are large or far;
+//   b) from the light: a ray leaving the light by its emission (a uniform
+//      direction of a point light or a spot's outer cone, a uniform point
+//      of the rectangle a sun's light crosses) hits y, connected to x by a
+//      visibility ray: good where the lit surfaces are small (a spot's patch).
+// Each sample adds g(ω_a)/(p_a + p_b) + g(ω_b)/(p_a + p_b), pdfs in solid
+// angle at x. Each dispatch adds `samples` per pixel for a band of rows to
+// running sums and writes the mean and its standard error; the first of a
+// run also writes the direct light at x with a shadow ray.
+#include "frame.glsl"
+#include "lighting.glsl"
+#include "bvh.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(set = 1, binding = 0) uniform sampler2D gbuffer_position;
+layout(set = 1, binding = 1) uniform sampler2D gbuffer_normal;
+// rgb: Σ values, w: samples; rgb: Σ values².
+layout(set = 1, binding = 7, rgba32f) uniform image2D trace_sum;
+layout(set = 1, binding = 8, rgba32f) uniform image2D trace_sum_squares;
+layout(set = 1, binding = 9, rgba32f) uniform writeonly image2D direct_irradiance;
+layout(set = 1, binding = 10, rgba32f) uniform writeonly image2D indirect_irradiance;
+layout(set = 1, binding = 11, rgba32f) uniform writeonly image2D indirect_stderr;
+layout(push_constant) uniform TracePush {
+    // Samples already in the sums (0: the first dispatch, which starts them).
+    uint sample_base;
+    uint samples;
+    uint row_begin;
+    uint row_end;
+    uint seed;
+    uint _pad0;
+    uint _pad1;
+    uint _pad2;
+    // A sun's light: the corner of the rectangle (perpendicular to it,
+    // upstream of the scene) it crosses, and the rectangle's two edges.
+    vec4 sun_origin;
+    vec4 sun_edge_u;
+    vec4 sun_edge_v;
+} push;
+
+// PCG hash (Jarzynski and Olano 2020).
+uint pcg(uint v) {
+    uint state = v * 747796405u + 2891336453u;
+    uint word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+    return (word >> 22u) ^ word;
+}
+
+// Two uniform numbers in [0, 1) for sample k of pixel p, stream `stream`.
+vec2 random2(uvec2 p, uint k, uint stream) {
+    uint h = pcg(pcg(pcg(pcg(p.x + pcg(p.y)) ^ k) ^ push.seed) + stream);
+    uint g = pcg(h ^ 0x9e3779b9u);
+    return vec2(h >> 8, g >> 8) * (1.0 / 16777216.0);
+}
+
+// A cosine-weighted direction about the unit normal n (Duff et al. 2017 basis).
+vec3 cosine_direction(vec3 n, vec2 xi) {
+    float s = n.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (s + n.z);
+    float b = n.x * n.y * a;
+    vec3 t = vec3(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
+    vec3 bt = vec3(b, s + n.y * n.y * a, -n.y);
+    float r = sqrt(xi.x);
+    float phi = 2.0 * PI * xi.y;
+    return normalize(r * cos(phi) * t + r * sin(phi) * bt + sqrt(max(0.0, 1.0 - xi.x)) * n);
+}
+
+// Ray offset off a surface at p: a fixed fraction of the scene's size plus
+// a few float steps of p's own magnitude, so that it is scale-invariant and
+// above the rounding of p.
+float ray_offset(vec3 p) {
+    vec3 a = abs(p);
+    return 1e-5 * frame.scene_diagonal + 6e-5 * max(max(a.x, a.y), a.z);
+}
+
+// The light's irradiance at p (unit normal n, the side the light must be
+// on), with a shadow ray from p offset along n.
+vec3 traced_direct(vec3 p, vec3 n) {
+    vec3 l;
+    vec3 e = light_irradiance(p, n, l);
+    if (all(equal(e, vec3(0.0)))) return e;
+    float eps = ray_offset(p);
+    vec3 origin = p + n * eps;
+    float t_max = 3.4e38;
+    if (light_type() != LIGHT_DIRECTIONAL) t_max = length(frame.light_position - origin) - eps;
+    BvhHit h;
+    return bvh_intersect(origin, l, t_max, true, h) ? vec3(0.0) : e;
+}
+
+// A surface point a ray met: position, geometric normal facing the ray's
+// origin, shading normal on the same side, albedo.
+struct Surface {
+    vec3 p;
+    vec3 geometric;
+    vec3 n;
+    vec3 albedo;
+};
+
+Surface surface_at(vec3 origin, vec3 dir, BvhHit h) {
+    uint s = h.slot;
+    vec3 v0 = tri_positions[3u * s].xyz;
+    vec3 geometric = normalize(cross(tri_positions[3u * s + 1u].xyz - v0, tri_positions[3u * s + 2u].xyz - v0));
+    if (dot(geometric, dir) > 0.0) geometric = -geometric;
+    vec4 a = tri_shading[4u * s], b = tri_shading[4u * s + 1u], c = tri_shading[4u * s + 2u];
+    vec4 extra = tri_shading[4u * s + 3u];
+    float w = 1.0 - h.u - h.v;
+    vec3 n = w * a.xyz + h.u * b.xyz + h.v * c.xyz;
+    float len = length(n);
+    n = len > 1e-12 ? n / len : geometric;
+    if (dot(n, geometric) < 0.0) n = -n;
+    vec2 uv = w * vec2(a.w, extra.x) + h.u * vec2(b.w, extra.y) + h.v * vec2(c.w, extra.z);
+    return Surface(origin + h.t * dir, geometric, n, trace_albedo(floatBitsToUint(extra.w), uv));
+}
+
+// The light's irradiance at y on its side facing `toward` (its shading
+// normal), when the light is on that side and sees y; 0 otherwise. `lit`:
+// whether the light sees that side at all (for the pdf of strategy b).
+vec3 lit_irradiance(Surface y, out bool lit) {
+    lit = false;
+    vec3 e = traced_direct(y.p, y.geometric);
+    if (all(equal(e, vec3(0.0)))) return e;
+    lit = true;
+    vec3 l;
+    return light_irradiance(y.p, y.n, l);
+}
+
+// Strategy b's density of a lit surface point y, per unit area: the
+// light's pdf of the direction (or sun point) that reaches it, times the
+// cosine at y over the squared distance (1 for a sun).
+float light_area_pdf(Surface y) {
+    if (light_type() == LIGHT_DIRECTIONAL) {
+        float area = length(cross(push.sun_edge_u.xyz, push.sun_edge_v.xyz));
+        return abs(dot(y.geometric, frame.light_direction)) / area;
+    }
+    vec3 d = y.p - frame.light_position;
+    float d2 = dot(d, d);
+    vec3 w = d * inversesqrt(d2);
+    float direction_pdf = 1.0 / (4.0 * PI);
+    if (light_type() == LIGHT_SPOT) {
+        if (dot(w, frame.light_direction) < frame.light_cos_outer) return 0.0;
+        direction_pdf = 1.0 / (2.0 * PI * (1.0 - frame.light_cos_outer));
+    }
+    return direction_pdf * abs(dot(y.geometric, w)) / d2;
+}
+
+// A ray leaving the light by strategy b: origin and unit direction.
+void sample_light_ray(vec2 xi, out vec3 origin, out vec3 dir) {
+    if (light_type() == LIGHT_DIRECTIONAL) {
+        origin = push.sun_origin.xyz + xi.x * push.sun_edge_u.xyz + xi.y * push.sun_edge_v.xyz;
+        dir = frame.light_direction;
+        return;
+    }
+    origin = frame.light_position;
+    // Uniform over the sphere (point) or over the spot's outer cone.
+    float cos_max = light_type() == LIGHT_SPOT ? frame.light_cos_outer : -1.0;
+    float z = 1.0 - xi.x * (1.0 - cos_max);
+    float r = sqrt(max(0.0, 1.0 - z * z));
+    float phi = 2.0 * PI * xi.y;
+    vec3 axis = light_type() == LIGHT_SPOT ? frame.light_direction : vec3(0.0, 0.0, 1.0);
+    vec3 local = vec3(r * cos(phi), r * sin(phi), z);
+    float s = axis.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (s + axis.z);
+    float b = axis.x * axis.y * a;
+    vec3 t = vec3(1.0 + s * axis.x * axis.x * a, s * b, -s * axis.x);
+    vec3 bt = vec3(b, s + axis.y * axis.y * a, -axis.y);
+    dir = normalize(local.x * t + local.y * bt + local.z * axis);
+}
+
+// Solid-angle densities at x (normal n) of the two strategies for the
+// direction w to the lit surface y at distance dist.
+float pdf_sum(vec3 n, vec3 w, float dist, Surface y, bool lit) {
+    float pa = max(dot(n, w), 0.0) / PI;
+    float cos_y = abs(dot(y.geometric, w));
+    float pb = lit && cos_y > 0.0 ? light_area_pdf(y) * dist * dist / cos_y : 0.0;
+    return pa + pb;
+}
+
+// One MIS sample of E(x) at x (normal n, `origin` offset off it).
+vec3 sample_indirect(vec3 x, vec3 n, vec3 origin, uvec2 pixel, uint k) {
+    vec3 value = vec3(0.0);
+    // a) A cosine-weighted direction.
+    vec3 w = cosine_direction(n, random2(pixel, k, 0u));
+    BvhHit h;
+    if (bvh_intersect(origin, w, 3.4e38, false, h)) {
+        Surface y = surface_at(origin, w, h);
+        bool lit;
+        vec3 e = lit_irradiance(y, lit);
+        if (lit) value += y.albedo / PI * e * max(dot(n, w), 0.0) / pdf_sum(n, w, h.t, y, lit);
+    }
+    // b) A ray from the light, connected to x.
+    vec3 lo, ld;
+    sample_light_ray(random2(pixel, k, 1u), lo, ld);
+    if (bvh_intersect(lo, ld, 3.4e38, false, h)) {
+        Surface y = surface_at(lo, ld, h);
+        vec3 to_x = x - y.p;
+        float dist = length(to_x);
+        vec3 w_x = -to_x / max(dist, 1e-30);
+        // y's side facing x must be the lit one, and x must face y.
+        if (dot(y.geometric, to_x) > 0.0 && dot(n, w_x) > 0.0) {
+            vec3 l;
+            vec3 e = light_irradiance(y.p, y.n, l);
+            float eps = ray_offset(y.p);
+            vec3 from = y.p + y.geometric * eps;
+            float reach = length(origin - from);
+            BvhHit blocker;
+            if (any(greaterThan(e, vec3(0.0))) && !bvh_intersect(from, (origin - from) / reach, reach, true, blocker)) {
+                value += y.albedo / PI * e * dot(n, w_x) / pdf_sum(n, w_x, dist, y, true);
+            }
+        }
+    }
+    return value;
+}
+
+void main() {
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy) + ivec2(0, int(push.row_begin));
+    if (p.x >= int(frame.output_size.x) || p.y >= int(push.row_end)) return;
+    vec4 normal = texelFetch(gbuffer_normal, p, 0);
+    vec3 sum = vec3(0.0), sum_squares = vec3(0.0);
+    vec3 direct = vec3(0.0);
+    if (normal.w != 0.0) {
+        vec3 x = texelFetch(gbuffer_position, p, 0).xyz;
+        vec3 n = normalize(normal.xyz);
+        vec3 origin = x + n * ray_offset(x);
+        for (uint i = 0u; i < push.samples; ++i) {
+            vec3 value = sample_indirect(x, n, origin, uvec2(p), push.sample_base + i);
+            sum += value;
+            sum_squares += value * value;
+        }
+        if (push.sample_base == 0u) direct = traced_direct(x, n);
+    }
+    vec4 total = vec4(sum, float(push.samples));
+    vec3 total_squares = sum_squares;
+    if (push.sample_base != 0u) {
+        total += imageLoad(trace_sum, p);
+        total_squares += imageLoad(trace_sum_squares, p).rgb;
+    } else {
+        imageStore(direct_irradiance, p, vec4(direct, 1.0));
+    }
+    imageStore(trace_sum, p, total);
+    imageStore(trace_sum_squares, p, vec4(total_squares, 1.0));
+    float n_samples = total.w;
+    vec3 mean = total.rgb / n_samples;
+    // The sample variance (n − 1), and the mean's standard error.
+    vec3 variance = max(total_squares - n_samples * mean * mean, 0.0) / max(n_samples - 1.0, 1.0);
+    imageStore(indirect_irradiance, p, vec4(mean, 1.0));
+    imageStore(indirect_stderr, p, vec4(sqrt(variance / n_samples), 1.0));
+}

@@ -1,0 +1,145 @@
+//! `trace`: the ground truth (shaders/trace.comp) at the G-buffer's pixels:
+//! cosine-weighted bounce rays through the BVH, a shadow ray at each hit,
+//! accumulated over frames into running sums, with the mean (the indirect
+//! irradiance), its standard error and the ray-traced direct light written
+//! as it goes. Each frame adds up to `SAMPLES_PER_FRAME` samples per pixel,
+//! in dispatches of bands of rows of at most `RAYS_PER_DISPATCH` rays.
+use super::compute::ComputePass;
+use super::Samplers;
+use crate::gpu_types::TracePush;
+use crate::trace::{TraceScene, RAYS_PER_DISPATCH, SAMPLES_PER_FRAME};
+use crate::vk::{Access, Gpu, Image, Resource, SetLayout};
+use crate::Result;
+use ash::vk;
+use std::sync::Arc;
+
+/// The images the trace writes, all at output resolution, RGBA32F.
+pub struct TraceImages<'a> {
+    /// rgb: Σ samples, w: their count; rgb: Σ samples².
+    pub sum: &'a Image,
+    pub sum_squares: &'a Image,
+    pub direct: &'a Image,
+    pub indirect: &'a Image,
+    pub stderr: &'a Image,
+}
+
+pub struct TracePass {
+    pass: ComputePass,
+    /// (first row, end row) of each dispatch.
+    bands: Vec<(u32, u32)>,
+    width: u32,
+    spp: u32,
+    seed: u32,
+    /// A sun's rectangle (origin, edges), for sampling rays from the light.
+    sun: [[f32; 4]; 3],
+}
+
+/// The rectangle perpendicular to a sun's `direction` that every ray of it
+/// reaching the scene crosses, upstream of `bounds`: a corner and its two
+/// edges. Its area is what shaders/trace.comp's light sampling divides by.
+pub fn sun_rectangle(direction: glam::Vec3, bounds: &crate::scene::Aabb) -> [[f32; 4]; 3] {
+    let d = direction.normalize();
+    let helper = if d.x.abs() < 0.9 { glam::Vec3::X } else { glam::Vec3::Y };
+    let u = d.cross(helper).normalize();
+    let v = d.cross(u);
+    let (mut lo, mut hi) = (glam::Vec3::splat(f32::INFINITY), glam::Vec3::splat(f32::NEG_INFINITY));
+    for c in bounds.corners() {
+        let q = glam::Vec3::new(c.dot(u), c.dot(v), c.dot(d));
+        lo = lo.min(q);
+        hi = hi.max(q);
+    }
+    // A margin of 1% of the scene on each side, and the plane before it.
+    let margin = 0.01 * bounds.diagonal().max(1e-30);
+    let origin = u * (lo.x - margin) + v * (lo.y - margin) + d * (lo.z - margin);
+    let edge_u = u * (hi.x - lo.x + 2.0 * margin);
+    let edge_v = v * (hi.y - lo.y + 2.0 * margin);
+    [origin.extend(0.0).to_array(), edge_u.extend(0.0).to_array(), edge_v.extend(0.0).to_array()]
+}
+
+/// Rays per sample and pixel, at most: a bounce ray and its hit's shadow
+/// ray, a ray from the light and its connection to the pixel (the pixel's
+/// own shadow ray is cast once, in the first frame).
+pub const RAYS_PER_SAMPLE: u64 = 4;
+
+impl TracePass {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        gpu: &Arc<Gpu>,
+        frame_layout: &SetLayout,
+        samplers: &Samplers,
+        gbuffer: [&Image; 2],
+        scene: &TraceScene,
+        images: &TraceImages,
+        spp: u32,
+        seed: u64,
+        sun: [[f32; 4]; 3],
+    ) -> Result<TracePass> {
+        let s = samplers.nearest.raw;
+        let mut resources = vec![(0, Resource::Sampled(gbuffer[0].view, s)), (1, Resource::Sampled(gbuffer[1].view, s))];
+        resources.extend(scene.resources());
+        for (b, image) in
+            [(7, images.sum), (8, images.sum_squares), (9, images.direct), (10, images.indirect), (11, images.stderr)]
+        {
+            resources.push((b, Resource::StorageImage(image.view)));
+        }
+        let pass =
+            ComputePass::new(gpu, "trace", "trace.comp", frame_layout, &resources, std::mem::size_of::<TracePush>() as u32)?;
+        let (width, height) = (images.indirect.desc.width, images.indirect.desc.height);
+        let per_row = width as u64 * SAMPLES_PER_FRAME as u64 * RAYS_PER_SAMPLE;
+        let rows = (RAYS_PER_DISPATCH / per_row.max(1)).clamp(1, height as u64) as u32;
+        let bands = (0..height).step_by(rows as usize).map(|r| (r, (r + rows).min(height))).collect();
+        // The seed's two halves folded: the shader hashes 32 bits.
+        let seed = (seed ^ (seed >> 32)) as u32;
+        Ok(TracePass { pass, bands, width, spp, seed, sun })
+    }
+
+    /// Samples frame `index` (counted from 0) adds: SAMPLES_PER_FRAME, fewer
+    /// in the last, none once `spp` are in.
+    pub fn samples_in_frame(&self, index: u64) -> u32 {
+        let base = index.saturating_mul(SAMPLES_PER_FRAME as u64);
+        (self.spp as u64).saturating_sub(base).min(SAMPLES_PER_FRAME as u64) as u32
+    }
+
+    /// Frames until `spp` samples are in.
+    pub fn frames(&self) -> u64 {
+        self.spp.div_ceil(SAMPLES_PER_FRAME) as u64
+    }
+
+    /// Dispatches per frame.
+    pub fn dispatches(&self) -> usize {
+        self.bands.len()
+    }
+
+    /// Records frame `index`'s samples; the images must be in
+    /// `StorageCompute` already. A frame past `spp` records nothing.
+    pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, index: u64, images: &[&Image]) {
+        let samples = self.samples_in_frame(index);
+        if samples == 0 {
+            return;
+        }
+        self.pass.bind(gpu, cb, frame_set);
+        let sample_base = (index * SAMPLES_PER_FRAME as u64) as u32;
+        for (i, &(row_begin, row_end)) in self.bands.iter().enumerate() {
+            if i > 0 {
+                // Bands write disjoint rows; the barrier orders them for tools.
+                for image in images {
+                    image.transition(cb, Access::StorageCompute);
+                }
+            }
+            let [sun_origin, sun_edge_u, sun_edge_v] = self.sun;
+            let push = TracePush {
+                sample_base,
+                samples,
+                row_begin,
+                row_end,
+                seed: self.seed,
+                _pad: [0; 3],
+                sun_origin,
+                sun_edge_u,
+                sun_edge_v,
+            };
+            self.pass.pipeline.push(gpu, cb, &push);
+            self.pass.dispatch_2d(gpu, cb, self.width, row_end - row_begin);
+        }
+    }
+}

@@ -1,0 +1,175 @@
+//! The ground truth's scene on the GPU: the BVH (bvh.rs), the triangles in
+//! BVH order with what a hit needs (shading normals, texture coordinates,
+//! material), the materials and the base-colour texels, in storage buffers
+//! (set 1, bindings 2-6 of shaders/common/bvh.glsl).
+pub mod bvh;
+
+use crate::gpu_scene::device_buffer;
+use crate::scene::Scene;
+use crate::vk::{Buffer, Gpu, Resource};
+use crate::{Error, Result};
+use ash::vk;
+use bvh::{Bvh, BvhNode};
+use std::sync::Arc;
+
+/// Samples per pixel one frame of the ground truth adds (a frame is one
+/// submission: the stopping rule is checked between frames).
+pub const SAMPLES_PER_FRAME: u32 = 8;
+
+/// Most rays one dispatch may cast (bounce and shadow rays), so that no
+/// dispatch runs long enough to trip a GPU watchdog: about 10 ms on a
+/// desktop GPU, seconds on lavapipe.
+pub const RAYS_PER_DISPATCH: u64 = 1 << 24;
+
+/// `TraceMaterial` of shaders/common/bvh.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct TraceMaterial {
+    pub base_color_factor: [f32; 4],
+    pub texel_offset: u32,
+    pub width: u32,
+    pub height: u32,
+    pub _pad: u32,
+}
+
+/// What a traced scene holds on the GPU, and how it was built.
+pub struct TraceScene {
+    pub bvh_nodes: Buffer,
+    pub positions: Buffer,
+    pub shading: Buffer,
+    pub materials: Buffer,
+    pub texels: Buffer,
+    pub stats: TraceStats,
+}
+
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct TraceStats {
+    pub triangles: usize,
+    pub triangle_slots: usize,
+    pub nodes: usize,
+    pub depth: usize,
+    pub build_ms: f64,
+    pub bytes: u64,
+}
+
+impl TraceScene {
+    pub fn new(gpu: &Arc<Gpu>, scene: &Scene) -> Result<TraceScene> {
+        let bvh = Bvh::build(scene)?;
+        let (positions, shading) = triangle_data(scene, &bvh);
+        let (materials, texels) = material_data(scene);
+        // A scene without triangles: one node with an empty box, which every ray misses.
+        let empty = [BvhNode { min: [f32::MAX; 3], count: 0, max: [-f32::MAX; 3], first: 0 }];
+        let nodes: &[BvhNode] = if bvh.nodes.is_empty() { &empty } else { &bvh.nodes };
+        let sizes = [
+            std::mem::size_of_val(nodes),
+            std::mem::size_of_val(positions.as_slice()),
+            std::mem::size_of_val(shading.as_slice()),
+            std::mem::size_of_val(materials.as_slice()),
+            std::mem::size_of_val(texels.as_slice()),
+        ];
+        let bytes: u64 = sizes.iter().map(|&b| b as u64).sum();
+        let range = gpu.limits.max_storage_buffer_range as u64;
+        let heap = gpu.device_local_bytes();
+        if let Some(&largest) = sizes.iter().max().filter(|&&b| b as u64 > range) {
+            return Err(Error::scene(
+                &scene.name,
+                format!("its ground-truth buffers need {largest} bytes in one buffer, more than the device's storage-buffer range of {range}"),
+            ));
+        }
+        if bytes > heap / 2 {
+            return Err(Error::scene(
+                &scene.name,
+                format!("its ground-truth scene needs {bytes} bytes of GPU memory, more than half of the device's {heap}"),
+            ));
+        }
+        let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let stats = TraceStats {
+            triangles: scene.triangle_count(),
+            triangle_slots: bvh.triangles.len(),
+            nodes: bvh.nodes.len(),
+            depth: bvh.depth(),
+            build_ms: bvh.build_ms,
+            bytes,
+        };
+        Ok(TraceScene {
+            bvh_nodes: device_buffer(gpu, "trace.bvh_nodes", usage, nodes)?,
+            positions: device_buffer(gpu, "trace.triangle_positions", usage, &non_empty(&positions))?,
+            shading: device_buffer(gpu, "trace.triangle_shading", usage, &non_empty(&shading))?,
+            materials: device_buffer(gpu, "trace.materials", usage, &non_empty(&materials))?,
+            texels: device_buffer(gpu, "trace.texels", usage, &non_empty(&texels))?,
+            stats,
+        })
+    }
+
+    /// Bindings 2-6 of shaders/common/bvh.glsl.
+    pub fn resources(&self) -> [(u32, Resource); 5] {
+        [
+            (2, Resource::Storage(self.bvh_nodes.handle)),
+            (3, Resource::Storage(self.positions.handle)),
+            (4, Resource::Storage(self.shading.handle)),
+            (5, Resource::Storage(self.materials.handle)),
+            (6, Resource::Storage(self.texels.handle)),
+        ]
+    }
+}
+
+/// A buffer may not be empty: one zeroed element stands in.
+fn non_empty<T: bytemuck::Pod + bytemuck::Zeroable>(v: &[T]) -> std::borrow::Cow<'_, [T]> {
+    if v.is_empty() {
+        std::borrow::Cow::Owned(vec![T::zeroed()])
+    } else {
+        std::borrow::Cow::Borrowed(v)
+    }
+}
+
+/// Per BVH slot: the three vertices (vec4 each), and the shading data
+/// (normal + u at each vertex, then v0, v1, v2 and the material's bits).
+fn triangle_data(scene: &Scene, bvh: &Bvh) -> (Vec<[f32; 4]>, Vec<[f32; 4]>) {
+    let mut material_of = vec![0u32; scene.triangle_count()];
+    for d in &scene.draws {
+        for t in d.first_index / 3..(d.first_index + d.index_count) / 3 {
+            material_of[t as usize] = d.material;
+        }
+    }
+    let mut positions = Vec::with_capacity(3 * bvh.triangles.len());
+    let mut shading = Vec::with_capacity(4 * bvh.triangles.len());
+    for &tri in &bvh.triangles {
+        let idx = &scene.indices[3 * tri as usize..3 * tri as usize + 3];
+        let mut vs = [0.0f32; 3];
+        for (k, &i) in idx.iter().enumerate() {
+            let [x, y, z] = scene.positions[i as usize];
+            positions.push([x, y, z, 0.0]);
+            let [nx, ny, nz] = scene.normals[i as usize];
+            let [u, v] = scene.uvs[i as usize];
+            shading.push([nx, ny, nz, u]);
+            vs[k] = v;
+        }
+        shading.push([vs[0], vs[1], vs[2], f32::from_bits(material_of[tri as usize])]);
+    }
+    (positions, shading)
+}
+
+/// The materials, and every texture's RGBA8 texels one after another.
+fn material_data(scene: &Scene) -> (Vec<TraceMaterial>, Vec<u32>) {
+    let mut offsets = Vec::with_capacity(scene.textures.len());
+    let mut texels: Vec<u32> = Vec::new();
+    for t in &scene.textures {
+        offsets.push(texels.len() as u32);
+        texels.extend(t.rgba8.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])));
+    }
+    let materials = scene
+        .materials
+        .iter()
+        .map(|m| {
+            let texture = m.base_color_texture.map(|i| (offsets[i as usize], &scene.textures[i as usize]));
+            TraceMaterial {
+                base_color_factor: m.base_color_factor,
+                texel_offset: texture.map_or(0, |(o, _)| o),
+                width: texture.map_or(0, |(_, t)| t.width),
+                height: texture.map_or(0, |(_, t)| t.height),
+                _pad: 0,
+            }
+        })
+        .collect();
+    (materials, texels)
+}
