@@ -64,3 +64,146 @@ fn corner_ground_truth_matches_the_exact_irradiance_within_its_standard_error() 
     let gt = &run.parameters["groundtruth"];
     assert_eq!(gt["spp"], 256, "{gt}");
 }
+
+/// The Cornell box's triangles and albedos in f64, for the CPU estimate.
+struct CpuScene {
+    tris: Vec<[DVec3; 3]>,
+    albedo: Vec<DVec3>,
+}
+
+impl CpuScene {
+    fn new(scene: &vplab::scene::Scene) -> CpuScene {
+        let p = |i: u32| dvec(scene.positions[i as usize]);
+        let tris = scene.indices.chunks(3).map(|t| [p(t[0]), p(t[1]), p(t[2])]).collect();
+        let mut albedo = vec![DVec3::ZERO; scene.triangle_count()];
+        for d in &scene.draws {
+            let f = scene.materials[d.material as usize].base_color_factor;
+            for t in d.first_index / 3..(d.first_index + d.index_count) / 3 {
+                albedo[t as usize] = DVec3::new(f[0] as f64, f[1] as f64, f[2] as f64);
+            }
+        }
+        CpuScene { tris, albedo }
+    }
+
+    /// The nearest triangle the ray meets at t in (t_min, t_max), by trying every one.
+    fn nearest(&self, o: DVec3, d: DVec3, t_min: f64, t_max: f64) -> Option<(f64, usize)> {
+        let mut best = None;
+        let mut t_best = t_max;
+        for (i, [a, b, c]) in self.tris.iter().enumerate() {
+            let (e1, e2) = (*b - *a, *c - *a);
+            let pv = d.cross(e2);
+            let det = e1.dot(pv);
+            if det.abs() < 1e-300 {
+                continue;
+            }
+            let s = o - *a;
+            let u = s.dot(pv) / det;
+            let q = s.cross(e1);
+            let v = d.dot(q) / det;
+            let t = e2.dot(q) / det;
+            if (0.0..=1.0).contains(&u) && v >= 0.0 && u + v <= 1.0 && t > t_min && t < t_best {
+                t_best = t;
+                best = Some((t, i));
+            }
+        }
+        best
+    }
+}
+
+/// SPEC §3's spot: I · falloff · cos / d² at p (unit normal n), visibility aside.
+fn spot_irradiance(light: &vplab::scene::Light, p: DVec3, n: DVec3) -> (DVec3, DVec3, f64) {
+    let vplab::scene::Light::Spot { position, direction, intensity, inner_cone, outer_cone } = *light else { panic!("a spot") };
+    let to_light = dvec(position.to_array()) - p;
+    let dist = to_light.length();
+    let l = to_light / dist;
+    let (cos_o, cos_i) = ((outer_cone as f64).cos(), (inner_cone.min(outer_cone) as f64).cos());
+    let cd = dvec(direction.normalize().to_array()).dot(-l);
+    let t = ((cd - cos_o) / (cos_i - cos_o).max(0.001)).clamp(0.0, 1.0);
+    (dvec(intensity.to_array()) * t * t * n.dot(l).max(0.0) / (dist * dist), l, dist)
+}
+
+/// An independent estimate of E(x): cosine-weighted directions only, brute
+/// force intersection, in f64; its mean and standard error (first channel).
+fn cpu_estimate(s: &CpuScene, light: &vplab::scene::Light, x: DVec3, n: DVec3, samples: u32, seed: u64) -> (f64, f64) {
+    let mut rng = vplab::sampling::SplitMix64(seed);
+    // Off the surface by more than the G-buffer position's f32 rounding.
+    let eps = 1e-5;
+    let t_axis = if n.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+    let (u, v) = (n.cross(t_axis).normalize(), n.cross(n.cross(t_axis).normalize()));
+    let (mut sum, mut sum2) = (0.0, 0.0);
+    for _ in 0..samples {
+        let (r1, r2) = (rng.next_f64(), rng.next_f64());
+        let (r, phi) = (r1.sqrt(), std::f64::consts::TAU * r2);
+        let d = (u * (r * phi.cos()) + v * (r * phi.sin()) + n * (1.0 - r1).max(0.0).sqrt()).normalize();
+        let mut value = 0.0;
+        if let Some((t, tri)) = s.nearest(x + n * eps, d, 0.0, f64::INFINITY) {
+            let [a, b, c] = s.tris[tri];
+            let mut ng = (b - a).cross(c - a).normalize();
+            if ng.dot(d) > 0.0 {
+                ng = -ng;
+            }
+            let y = x + n * eps + d * t;
+            let (e, l, dist) = spot_irradiance(light, y, ng);
+            if e.x > 0.0 && s.nearest(y + ng * eps, l, 0.0, dist - eps).is_none() {
+                value = s.albedo[tri].x * e.x;
+            }
+        }
+        sum += value;
+        sum2 += value * value;
+    }
+    let n_s = samples as f64;
+    let mean = sum / n_s;
+    let var = ((sum2 - n_s * mean * mean) / (n_s - 1.0)).max(0.0);
+    (mean, (var / n_s).sqrt())
+}
+
+#[test]
+fn cornell_ground_truth_matches_a_brute_force_cpu_estimate_and_differs_from_exhaustive() {
+    let size = ["--size", "48x36"];
+    let gt = render_checked(&[&size[..], &["--technique", "groundtruth", "--spp", "512", "--target-error", "0"]].concat());
+    let scene = vplab::scene::Scene::load("cornell").unwrap();
+    let cpu = CpuScene::new(&scene);
+    let o = &gt.outputs;
+    let stderr = o.indirect_stderr.as_ref().unwrap();
+    let mut z = Vec::new();
+    for i in (0..(o.width * o.height) as usize).step_by(7) {
+        let normal = px3(&o.normal, i);
+        if normal == [0.0; 3] {
+            continue;
+        }
+        let (x, n) = (dvec(px3(&o.position, i)), dvec(normal).normalize());
+        let (mean, se) = cpu_estimate(&cpu, &gt.light, x, n, 4096, i as u64);
+        let (g, g_se) = (px3(&o.indirect, i)[0] as f64, px3(stderr, i)[0] as f64);
+        let both = (se * se + g_se * g_se).sqrt();
+        if both > 0.0 {
+            z.push((g - mean) / both);
+            if ((g - mean) / both).abs() > 3.0 {
+                eprintln!("pixel {i} x {x} n {n}: gpu {g} ± {g_se}, cpu {mean} ± {se}");
+            }
+        }
+    }
+    assert!(z.len() > 150, "{} pixels", z.len());
+    let mean_z = z.iter().sum::<f64>() / z.len() as f64;
+    let rms_z = (z.iter().map(|z| z * z).sum::<f64>() / z.len() as f64).sqrt();
+    eprintln!("{} pixels: mean z {mean_z}, rms z {rms_z}", z.len());
+    assert!(mean_z.abs() < 4.0 / (z.len() as f64).sqrt() + 0.05, "mean z {mean_z}");
+    assert!((0.75..1.3).contains(&rms_z), "rms z {rms_z}");
+
+    // The exhaustive sum has no visibility: where the blocks stand between a
+    // receiver and the lit floor, it is off by many standard errors.
+    let ex =
+        render_checked(&[&size[..], &["--technique", "exhaustive", "--indirect-size", "48x36", "--rsm-size", "96x96"]].concat());
+    let (mut apart, mut lit, mut energy_gt, mut energy_ex) = (0, 0, 0.0, 0.0);
+    for i in 0..(o.width * o.height) as usize {
+        let (g, e, se) = (px3(&o.indirect, i)[0] as f64, px3(&ex.outputs.indirect, i)[0] as f64, px3(stderr, i)[0] as f64);
+        energy_gt += g;
+        energy_ex += e;
+        if g > 0.0 {
+            lit += 1;
+            apart += ((g - e).abs() > 5.0 * se + 0.05 * g) as usize;
+        }
+    }
+    eprintln!("{apart} of {lit} pixels apart; energy exhaustive / groundtruth {}", energy_ex / energy_gt);
+    assert!(apart * 10 > lit, "{apart} of {lit} pixels differ from exhaustive");
+    assert!(energy_ex > energy_gt * 1.03, "ignoring visibility adds light: {energy_ex} vs {energy_gt}");
+}

@@ -190,3 +190,77 @@ pub fn triangle_hit(scene: &Scene, tri: u32, origin: Vec3, dir: Vec3) -> Option<
     let t = e2.dot(qv) * inv_det;
     (t > 0.0).then_some((t, u, v))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::SplitMix64;
+
+    /// The nearest hit by trying every triangle.
+    fn brute_force(scene: &Scene, origin: Vec3, dir: Vec3) -> Option<Hit> {
+        let mut best: Option<Hit> = None;
+        for tri in 0..scene.triangle_count() as u32 {
+            if let Some((t, u, v)) = triangle_hit(scene, tri, origin, dir) {
+                if best.is_none_or(|b| t < b.t) {
+                    best = Some(Hit { t, triangle: tri, u, v });
+                }
+            }
+        }
+        best
+    }
+
+    fn check_against_brute_force(scene: &Scene, rays: usize, seed: u64) -> usize {
+        let bvh = Bvh::build(scene).unwrap();
+        assert!(bvh.depth() <= MAX_DEPTH);
+        // Every triangle is in some leaf.
+        let mut seen = vec![false; scene.triangle_count()];
+        for n in bvh.nodes.iter().filter(|n| n.count > 0) {
+            for slot in n.first..n.first + n.count {
+                seen[bvh.triangles[slot as usize] as usize] = true;
+            }
+        }
+        assert!(seen.iter().all(|&s| s), "a triangle is in no leaf");
+        let mut rng = SplitMix64(seed);
+        let mut r = || rng.next_f64() as f32;
+        let (lo, size) = (scene.bounds.min, scene.bounds.extent());
+        let mut hits = 0;
+        for _ in 0..rays {
+            let origin = lo + Vec3::new(r(), r(), r()) * size;
+            let dir = Vec3::new(r() - 0.5, r() - 0.5, r() - 0.5).normalize();
+            let (a, b) = (bvh.intersect(scene, origin, dir, f32::INFINITY), brute_force(scene, origin, dir));
+            match (a, b) {
+                (Some(a), Some(b)) => {
+                    // A tie between triangles at one distance may pick either.
+                    assert!(a.t == b.t, "BVH {a:?} vs brute force {b:?}");
+                    hits += 1;
+                }
+                (a, b) => assert_eq!(a, b, "ray from {origin} along {dir}"),
+            }
+        }
+        hits
+    }
+
+    #[test]
+    fn the_bvh_finds_the_nearest_hit_of_every_ray() {
+        let cornell = crate::scene::builtin::cornell_box();
+        assert!(check_against_brute_force(&cornell, 5000, 1) > 4000);
+        // A soup of 2000 small random triangles: deep trees, many leaves.
+        let mut rng = SplitMix64(7);
+        let mut r = || rng.next_f64() as f32;
+        let mut positions = Vec::new();
+        for _ in 0..2000 {
+            let c = Vec3::new(r(), r(), r()) * 10.0;
+            for _ in 0..3 {
+                positions.push((c + Vec3::new(r(), r(), r()) * 0.5).to_array());
+            }
+        }
+        let mut soup = crate::scene::builtin::cornell_box();
+        soup.indices = (0..positions.len() as u32).collect();
+        soup.normals = vec![[0.0, 1.0, 0.0]; positions.len()];
+        soup.uvs = vec![[0.0, 0.0]; positions.len()];
+        soup.bounds = crate::scene::Aabb::from_points(&positions);
+        soup.positions = positions;
+        let hits = check_against_brute_force(&soup, 5000, 2);
+        assert!(hits > 500, "{hits} of 5000 rays hit the soup");
+    }
+}
