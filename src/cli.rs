@@ -259,8 +259,8 @@ pub struct RenderArgs {
     /// Most VPL kernel evaluations one dispatch of the exhaustive sum (and of its upsample's recomputation) may do: lower it for GPUs with short watchdogs.
     #[arg(long, default_value_t = 1 << 30, value_parser = clap::value_parser!(u64).range(1..))]
     pub dispatch_evaluations: u64,
-    /// Ground truth: most samples (cosine-weighted bounce rays) per pixel; it stops earlier at --target-error.
-    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..=1 << 20))]
+    /// Ground truth: most samples per pixel (each a cosine-weighted bounce ray and a ray from the light, combined by MIS); it stops earlier at --target-error.
+    #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=1 << 20))]
     pub spp: u32,
     /// Ground truth: stop once the mean relative standard error over lit pixels is at most E (0: always --spp samples).
     #[arg(long, default_value_t = 0.01, value_parser = parse_nonneg_f32)]
@@ -535,6 +535,19 @@ mod tests {
         assert_eq!(job.settings, Settings::default());
         assert_eq!((job.light, job.camera, job.exposure), (None, None, Exposure::Auto));
         assert_eq!(job.frames_and_warmup(), (10, 3));
+    }
+
+    #[test]
+    fn groundtruth_takes_no_frame_counts() {
+        let job = |args: &[&str]| render_job(&[&["--technique", "groundtruth"], args].concat()).unwrap();
+        assert!(job(&[]).check().is_ok());
+        for flag in ["--frames", "--warmup"] {
+            let e = job(&[flag, "2"]).check().unwrap_err().to_string();
+            assert!(e.contains(flag) && e.contains("--spp"), "{e}");
+        }
+        // A capture must fall among the frames --spp renders (8 samples each).
+        assert!(job(&["--spp", "16", "--renderdoc-capture", "1"]).check().is_ok());
+        assert!(job(&["--spp", "16", "--renderdoc-capture", "2"]).check().is_err());
     }
 
     fn plan_of(args: &[&str]) -> Result<crate::bench::plan::Plan> {

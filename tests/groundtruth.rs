@@ -207,3 +207,77 @@ fn cornell_ground_truth_matches_a_brute_force_cpu_estimate_and_differs_from_exha
     assert!(apart * 10 > lit, "{apart} of {lit} pixels differ from exhaustive");
     assert!(energy_ex > energy_gt * 1.03, "ignoring visibility adds light: {energy_ex} vs {energy_gt}");
 }
+
+/// The corner (a unit floor and wall) as a glTF file, scaled by `scale`.
+fn write_corner(dir: &std::path::Path, scale: f32) -> std::path::PathBuf {
+    let vertices: Vec<[f32; 3]> =
+        [FLOOR, WALL].iter().flatten().map(|v| [v.x as f32 * scale, v.y as f32 * scale, v.z as f32 * scale]).collect();
+    let indices: [u16; 12] = [0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7];
+    let mut bin = Vec::new();
+    vertices.iter().flatten().for_each(|f| bin.extend(f.to_le_bytes()));
+    indices.iter().for_each(|i| bin.extend(i.to_le_bytes()));
+    let gltf = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0]}], "scene": 0,
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        "buffers": [{"uri": "corner.bin", "byteLength": bin.len()}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 96},
+            {"buffer": 0, "byteOffset": 96, "byteLength": 24}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 8, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [scale, scale, scale]},
+            {"bufferView": 1, "componentType": 5123, "count": 12, "type": "SCALAR"}
+        ]
+    });
+    std::fs::write(dir.join("corner.bin"), &bin).unwrap();
+    let path = dir.join("corner.gltf");
+    std::fs::write(&path, serde_json::to_vec(&gltf).unwrap()).unwrap();
+    path
+}
+
+#[test]
+fn the_ground_truth_is_the_same_from_a_millimetre_to_ten_kilometres() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut images = Vec::new();
+    for scale in [1e-3f32, 1.0, 1e4] {
+        let path = write_corner(dir.path(), scale);
+        let camera =
+            format!("{},{},{}:{},{},{}:60", 1.3 * scale, 0.9 * scale, 1.5 * scale, 0.3 * scale, 0.3 * scale, 0.5 * scale);
+        let run = render_checked(&[
+            "--scene",
+            path.to_str().unwrap(),
+            "--technique",
+            "groundtruth",
+            "--size",
+            "48x36",
+            "--spp",
+            "64",
+            "--target-error",
+            "0",
+            "--sun",
+            "-1,-1,0:1",
+            "--camera",
+            &camera,
+        ]);
+        let o = &run.outputs;
+        images.push((o.indirect.clone(), o.indirect_stderr.clone().unwrap(), o.direct.clone()));
+    }
+    let (base, base_se, base_direct) = &images[1];
+    let lit = base.chunks(3).filter(|c| c[0] > 0.0).count();
+    assert!(lit > 400, "{lit} pixels receive indirect light");
+    for (k, (image, se, direct)) in images.iter().enumerate() {
+        let (sum, base_sum): (f64, f64) = (image.iter().map(|&v| v as f64).sum(), base.iter().map(|&v| v as f64).sum());
+        assert!((sum / base_sum - 1.0).abs() < 0.02, "scale {k}: energy {sum} vs {base_sum}");
+        let far = image
+            .iter()
+            .zip(base)
+            .zip(se.iter().zip(base_se))
+            .filter(|&((&a, &b), (&sa, &sb))| (a - b).abs() > 5.0 * (sa * sa + sb * sb).sqrt() + 1e-3 * b.abs())
+            .count();
+        assert!(far * 100 < image.len(), "scale {k}: {far} values apart by more than 5 standard errors");
+        let direct_apart = direct.iter().zip(base_direct).filter(|(a, b)| (*a - *b).abs() > 1e-3 * b.abs().max(1e-3)).count();
+        assert!(direct_apart * 100 < direct.len(), "scale {k}: {direct_apart} direct values differ");
+    }
+}

@@ -120,7 +120,7 @@ impl Default for Settings {
             vpl_jitter: true,
             dispatch_evaluations: 1 << 30,
             direct_min_distance: 1e-4,
-            spp: 1024,
+            spp: 512,
             target_error: 0.01,
         }
     }

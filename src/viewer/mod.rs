@@ -56,6 +56,11 @@ pub fn run(args: &ViewJob, validation: Validation) -> Result<ViewSummary> {
         print!("{}", controls::help());
         return Ok(ViewSummary { frames: 0, validation_errors: 0 });
     }
+    if args.render.settings.technique == crate::domain::Technique::Groundtruth {
+        return Err(Error::Unsupported(
+            "vplab view does not show the ground truth (its samples accumulate for one fixed view): render it with vplab render --technique groundtruth".into(),
+        ));
+    }
     if args.render.warmup.is_some() {
         return Err(Error::arg("--warmup", "vplab view has no warm-up frames (its live timings are medians of the last frames)"));
     }
