@@ -405,6 +405,9 @@ pub struct BenchArgs {
     /// Random seed of every configuration's sampling.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Also render the ground truth (one bounce with visibility, `--technique groundtruth`) once and measure every configuration against it (true or false).
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    pub groundtruth: bool,
     #[command(flatten)]
     pub gpu: GpuArgs,
     /// `vplab render` options for every configuration and the reference, after `--`: e.g. `-- --split remap --vpl-assign coherent` or `-- --sun 0,-1,0:3` (not the ones the bench sets).
@@ -441,6 +444,7 @@ impl BenchArgs {
             gpu: self.gpu.request(),
             render_options: self.render.clone(),
             parse: render_job_for_bench,
+            groundtruth: self.groundtruth,
         }
     }
 }

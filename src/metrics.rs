@@ -47,6 +47,52 @@ pub fn compare(a: &[f32], reference: &[f32], width: u32, height: u32, exposure: 
     }
 }
 
+/// A test image against a noisy reference (the ground truth, whose
+/// per-pixel standard error is known): the metrics as against any
+/// reference, and the MSE with the reference's own noise taken out.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NoisyReferenceMetrics {
+    pub metrics: Metrics,
+    /// Mean of (a − g)² over every channel (RMSE²).
+    pub mse: f64,
+    /// Mean of the reference's squared standard error: what its noise adds
+    /// to `mse` in expectation (E[(a − g)²] = (a − t)² + se², t the truth).
+    pub noise_mse: f64,
+    /// Two standard deviations of `mse − noise_mse` as an estimate of the
+    /// MSE against the truth: 2·√(Σ 4 d² se² + 2 se⁴)/n, d = a − g.
+    pub noise_bar: f64,
+    /// √max(mse − noise_mse, 0): the RMSE against the truth itself.
+    pub rmse_corrected: f64,
+}
+
+/// `a` against the noisy `reference` with per-value standard error `stderr`.
+pub fn compare_noisy(
+    a: &[f32],
+    reference: &[f32],
+    stderr: &[f32],
+    width: u32,
+    height: u32,
+    exposure: f32,
+) -> NoisyReferenceMetrics {
+    assert_eq!(reference.len(), stderr.len(), "a standard error per value");
+    let n = a.len().max(1) as f64;
+    let (mut mse, mut noise, mut var) = (0.0, 0.0, 0.0);
+    for ((&x, &g), &se) in a.iter().zip(reference).zip(stderr) {
+        let (d2, s2) = ((x as f64 - g as f64).powi(2), (se as f64).powi(2));
+        mse += d2;
+        noise += s2;
+        var += 4.0 * d2 * s2 + 2.0 * s2 * s2;
+    }
+    let (mse, noise_mse) = (mse / n, noise / n);
+    NoisyReferenceMetrics {
+        metrics: compare(a, reference, width, height, exposure),
+        mse,
+        noise_mse,
+        noise_bar: 2.0 * var.sqrt() / n,
+        rmse_corrected: (mse - noise_mse).max(0.0).sqrt(),
+    }
+}
+
 /// The display exposure of the bench and of `compare`: the one that maps
 /// the 99th percentile of the reference's nonzero luminance to 1 (the
 /// thesis' images are not calibrated, so its SSD needs some such choice).
@@ -149,6 +195,25 @@ pub fn thesis_ssd(a: &[f32], b: &[f32], exposure: f32) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_noisy_reference_s_noise_comes_out_of_the_mse() {
+        // The truth t, a test image off it by 0.1 everywhere, and a reference
+        // t + noise of known standard error 0.3: the raw MSE is about
+        // 0.1² + 0.3², the corrected one about 0.1².
+        let n = 180_000;
+        let mut rng = crate::sampling::SplitMix64(3);
+        let truth: Vec<f32> = (0..n).map(|i| 1.0 + (i % 7) as f32).collect();
+        let a: Vec<f32> = truth.iter().map(|t| t + 0.1).collect();
+        // Uniform noise of s.d. 0.3: ±0.3·√3.
+        let reference: Vec<f32> = truth.iter().map(|t| t + ((rng.next_f64() * 2.0 - 1.0) * 0.3 * 3f64.sqrt()) as f32).collect();
+        let stderr = vec![0.3f32; n];
+        let m = compare_noisy(&a, &reference, &stderr, 300, 200, 1.0);
+        assert!((m.mse - 0.1).abs() < 0.005, "raw MSE {}", m.mse);
+        assert!((m.noise_mse - 0.09).abs() < 1e-6);
+        assert!((m.rmse_corrected - 0.1).abs() < 0.01, "corrected RMSE {}", m.rmse_corrected);
+        assert!(m.noise_bar > 0.0 && m.noise_bar < 0.005, "{}", m.noise_bar);
+    }
 
     #[test]
     fn hand_computed_values() {

@@ -92,6 +92,11 @@ fn quick_preset_at_tiny_sizes_runs_end_to_end() {
             "rmse_vs_exhaustive",
             "psnr_db_vs_exhaustive",
             "flip_mean_vs_exhaustive",
+            "rmse_vs_groundtruth",
+            "flip_mean_vs_groundtruth",
+            "mse_vs_groundtruth",
+            "groundtruth_noise_mse",
+            "rmse_vs_groundtruth_corrected",
             "gather_ms_median",
         ] {
             let cell = cells[col(name)].as_str();
@@ -105,7 +110,27 @@ fn quick_preset_at_tiny_sizes_runs_end_to_end() {
     }
 
     // The charts and images are PNGs with something drawn on them.
-    for chart in ["time_vs_vpls", "rmse_vs_vpls", "flip_vs_vpls", "ssd_vs_vpls", "speed_vs_error"] {
+    // Against the ground truth: its noise is taken out of the MSE, and what
+    // remains is at least the bias every VPL technique shares (exhaustive's).
+    let results: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    let truth = &results["groundtruth"];
+    let bias = truth["exhaustive_vs_groundtruth"]["rmse_corrected"].as_f64().unwrap();
+    assert!(bias > 0.0 && truth["spp"].as_u64().unwrap() > 0, "{truth}");
+    for r in &rows {
+        let g = &r["vs_groundtruth"];
+        let (mse, noise, corrected) =
+            (g["mse"].as_f64().unwrap(), g["noise_mse"].as_f64().unwrap(), g["rmse_corrected"].as_f64().unwrap());
+        assert!(
+            noise > 0.0 && mse >= 0.0 && (corrected * corrected - (mse - noise).max(0.0)).abs() < 1e-9 * mse.max(1e-30),
+            "{g}"
+        );
+    }
+    for file in ["indirect.exr", "indirect_stderr.exr", "timings.json"] {
+        assert!(out.join("groundtruth").join(file).exists(), "groundtruth/{file}");
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("## Against the ground truth") && report.contains("The cost of ignoring visibility"), "{report}");
+    for chart in ["time_vs_vpls", "rmse_vs_vpls", "flip_vs_vpls", "ssd_vs_vpls", "speed_vs_error", "speed_vs_groundtruth_error"] {
         let img =
             image::open(out.join("charts").join(format!("{chart}.png"))).unwrap_or_else(|e| panic!("{chart}: {e}")).to_rgb8();
         let drawn = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();

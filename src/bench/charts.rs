@@ -1,7 +1,7 @@
 //! The report's PNG charts (plotters, drawn into a buffer that the image
 //! crate encodes) and the side-by-side image of the indirect buffers.
 use super::plan::{dedup, Config, Plan};
-use super::report::pareto_front;
+use super::report::{pareto_front, pareto_front_groundtruth};
 use super::row::Row;
 use crate::domain::Technique;
 use crate::output::write_png;
@@ -153,9 +153,18 @@ fn per_pattern(path: &Path, rows: &[Row], y_desc: &str, value: &dyn Fn(&Row) -> 
     })
 }
 
-/// Every configuration's indirect time against its mean FLIP, with the
-/// Pareto front (no other configuration both faster and more accurate).
-fn speed_vs_error(path: &Path, rows: &[Row]) -> Result<()> {
+/// What a speed-against-error chart plots on its error axis.
+struct ErrorAxis {
+    caption: &'static str,
+    desc: &'static str,
+    value: fn(&Row) -> f64,
+    /// The front's rows (indices into the rows plotted).
+    front: fn(&[Row]) -> Vec<usize>,
+}
+
+/// Every configuration's indirect time against an error, with the Pareto
+/// front (no other configuration both faster and more accurate).
+fn speed_vs_error(path: &Path, rows: &[Row], axis: &ErrorAxis) -> Result<()> {
     let patterns = patterns(rows);
     png(path, (900, 600), |root| {
         let e = chart_err(path);
@@ -163,10 +172,10 @@ fn speed_vs_error(path: &Path, rows: &[Row]) -> Result<()> {
         let times: Vec<f64> = rows.iter().map(|r| r.indirect_ms.median).filter(|t| *t > 0.0).collect();
         let (t_min, t_max) = (times.iter().copied().fold(f64::INFINITY, f64::min), times.iter().copied().fold(0.0, f64::max));
         let (t_min, t_max) = if t_min.is_finite() && t_max > t_min { (t_min / 1.2, t_max * 1.2) } else { (0.1, 10.0) };
-        let f_max = rows.iter().map(|r| r.vs_exhaustive.flip_mean).fold(0.0, f64::max);
+        let f_max = rows.iter().map(axis.value).filter(|v| v.is_finite()).fold(0.0, f64::max);
         let f_max = if f_max > 0.0 { f_max * 1.1 } else { 1.0 };
         let mut chart = ChartBuilder::on(root)
-            .caption("speed against error (every configuration)", (FAMILY, 20))
+            .caption(axis.caption, (FAMILY, 20))
             .margin(14)
             .x_label_area_size(44)
             .y_label_area_size(64)
@@ -178,16 +187,19 @@ fn speed_vs_error(path: &Path, rows: &[Row]) -> Result<()> {
             .x_label_formatter(&|v| tick(*v))
             .y_label_formatter(&|v| tick(*v))
             .x_desc("indirect_ms (median, log scale)")
-            .y_desc("mean FLIP against exhaustive")
+            .y_desc(axis.desc)
             .label_style((FAMILY, 13))
             .axis_desc_style((FAMILY, 14))
             .draw()
             .map_err(&e)?;
-        let point = |r: &Row| (r.indirect_ms.median, r.vs_exhaustive.flip_mean);
+        let point = |r: &Row| (r.indirect_ms.median, (axis.value)(r));
         for (k, p) in patterns.iter().enumerate() {
             let color = PALETTE[k % PALETTE.len()];
-            let of =
-                |t: Technique| rows.iter().filter(move |r| r.config.pattern_name() == *p && r.config.technique == t).map(point);
+            let of = |t: Technique| {
+                rows.iter()
+                    .filter(move |r| r.config.pattern_name() == *p && r.config.technique == t && (axis.value)(r).is_finite())
+                    .map(point)
+            };
             chart
                 .draw_series(of(Technique::Rsm).map(|q| Circle::new(q, 5, color.filled())))
                 .map_err(&e)?
@@ -195,7 +207,7 @@ fn speed_vs_error(path: &Path, rows: &[Row]) -> Result<()> {
                 .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.filled()));
             chart.draw_series(of(Technique::Sii).map(|q| TriangleMarker::new(q, 6, color.filled()))).map_err(&e)?;
         }
-        let front: Vec<(f64, f64)> = pareto_front(rows).into_iter().map(|i| point(&rows[i])).collect();
+        let front: Vec<(f64, f64)> = (axis.front)(rows).into_iter().map(|i| point(&rows[i])).collect();
         chart
             .draw_series(LineSeries::new(front.clone(), BLACK.stroke_width(1)))
             .map_err(&e)?
@@ -238,7 +250,23 @@ pub fn write_all(dir: &Path, rows: &[Row]) -> Result<Vec<Chart>> {
     for (file, title, y_desc, value, skip_1x1) in per_vpl_count {
         per_pattern(&add(file, title), rows, y_desc, &value, skip_1x1)?;
     }
-    speed_vs_error(&add("speed_vs_error.png", "speed against error, Pareto front marked"), rows)?;
+    let flip = ErrorAxis {
+        caption: "speed against error (every configuration)",
+        desc: "mean FLIP against exhaustive",
+        value: |r| r.vs_exhaustive.flip_mean,
+        front: pareto_front,
+    };
+    speed_vs_error(&add("speed_vs_error.png", "speed against error, Pareto front marked"), rows, &flip)?;
+    if rows.iter().any(|r| r.vs_groundtruth.is_some()) {
+        let truth = ErrorAxis {
+            caption: "speed against error against the ground truth",
+            desc: "RMSE against the ground truth (its noise out)",
+            value: |r| r.vs_groundtruth.as_ref().map_or(f64::NAN, |g| g.rmse_corrected),
+            front: pareto_front_groundtruth,
+        };
+        let title = "speed against RMSE against the ground truth (visibility), Pareto front marked";
+        speed_vs_error(&add("speed_vs_groundtruth_error.png", title), rows, &truth)?;
+    }
     Ok(out)
 }
 

@@ -16,7 +16,7 @@ pub mod row;
 pub mod trace;
 
 use crate::domain::{BenchJob, RenderParser, Technique};
-use crate::metrics::{self, Metrics};
+use crate::metrics::{self, Metrics, NoisyReferenceMetrics};
 use crate::output::{read_rgb32f, write_atomic, write_exr, write_json, write_png};
 use crate::render::{describe_device, non_finite, open_gpu, render_on, RenderRun};
 use crate::vk::{Gpu, Validation};
@@ -42,6 +42,19 @@ pub struct Outcome {
     pub validation_errors: u32,
     /// Configurations measured by this run (the rest were resumed).
     pub measured: usize,
+}
+
+/// The ground truth: one bounce with visibility, and its standard error.
+pub struct GroundTruth {
+    pub indirect: Vec<f32>,
+    pub stderr: Vec<f32>,
+    pub render_s: f64,
+    /// Its samples per pixel and mean relative standard error (timings.json).
+    pub spp: u64,
+    pub mean_relative_stderr: f64,
+    pub rendered: bool,
+    /// The exhaustive reference against it: the cost of ignoring visibility.
+    pub exhaustive: NoisyReferenceMetrics,
 }
 
 /// The exhaustive reference: the converged value RSM and SII estimate.
@@ -120,6 +133,7 @@ pub fn run(args: &BenchJob, validation: Validation, stop: &AtomicBool, progress:
     write_json(&dir.join("bench.json"), &manifest(&runs))?;
 
     let reference = reference(&gpu, &plan, args.parse, &dir, stop)?;
+    let truth = if plan.groundtruth { Some(groundtruth(&gpu, &plan, args.parse, &dir, stop, &reference)?) } else { None };
     let total_cost: u64 = configs.iter().zip(&done).filter(|(_, d)| !**d).map(|(c, _)| c.cost()).sum();
     let bar = if progress && remaining > 0 { ProgressBar::new(total_cost) } else { ProgressBar::hidden() };
     bar.set_style(
@@ -185,6 +199,9 @@ pub fn run(args: &BenchJob, validation: Validation, stop: &AtomicBool, progress:
                 .collect(),
             vs_not_interleaved: metrics::compare(image, base, w, h, reference.exposure),
             vs_exhaustive: metrics::compare(image, &reference.indirect, w, h, reference.exposure),
+            vs_groundtruth: truth
+                .as_ref()
+                .map(|g| metrics::compare_noisy(image, &g.indirect, &g.stderr, w, h, reference.exposure)),
             upsample_recomputed_pixels: run.timings.upsample_recomputed_pixels.map(|s| s.median),
             evaluations_per_pixel: evaluations_per_pixel(c, &run, plan.indirect_size),
             indirect_hash: hash_f32(image),
@@ -230,6 +247,7 @@ pub fn run(args: &BenchJob, validation: Validation, stop: &AtomicBool, progress:
         plan: &plan,
         device: &gpu.info,
         reference: &reference,
+        groundtruth: truth.as_ref(),
         complete,
         // Runs that measured something: a rerun of a finished bench only rewrites the report.
         runs: runs.iter().filter(|r| r["measured"].as_u64() != Some(0) || r["reference_rendered"] == true).count(),
@@ -381,6 +399,78 @@ fn reference(gpu: &Arc<Gpu>, plan: &Plan, parse: RenderParser, dir: &Path, stop:
     Ok(Reference { width: o.width, height: o.height, indirect: o.indirect, exposure, render_s, rendered: true })
 }
 
+/// The ground truth at the plan's size: read from `dir` when an earlier run
+/// computed it, else rendered (`vplab render --technique groundtruth`).
+fn groundtruth(
+    gpu: &Arc<Gpu>,
+    plan: &Plan,
+    parse: RenderParser,
+    dir: &Path,
+    stop: &AtomicBool,
+    reference: &Reference,
+) -> Result<GroundTruth> {
+    let folder = dir.join("groundtruth");
+    let (path, stderr_path, timings_path) =
+        (folder.join("indirect.exr"), folder.join("indirect_stderr.exr"), folder.join("timings.json"));
+    let finish = |indirect: Vec<f32>, stderr: Vec<f32>, timings: &serde_json::Value, rendered: bool| {
+        let (w, h) = plan.size;
+        let exhaustive = metrics::compare_noisy(&reference.indirect, &indirect, &stderr, w, h, reference.exposure);
+        let gt = &timings["parameters"]["groundtruth"];
+        GroundTruth {
+            render_s: timings["render_s"].as_f64().unwrap_or(f64::NAN),
+            spp: gt["spp"].as_u64().unwrap_or(0),
+            mean_relative_stderr: gt["mean_relative_stderr"].as_f64().unwrap_or(f64::NAN),
+            indirect,
+            stderr,
+            rendered,
+            exhaustive,
+        }
+    };
+    if path.exists() && stderr_path.exists() && timings_path.exists() {
+        let (w, h, indirect) = read_rgb32f(&path)?;
+        let (_, _, stderr) = read_rgb32f(&stderr_path)?;
+        if (w, h) != plan.size || stderr.len() != indirect.len() {
+            return Err(Error::Read {
+                path,
+                msg: format!("{w}x{h}, not the bench's {}x{}; remove it to recompute", plan.size.0, plan.size.1),
+            });
+        }
+        let timings = std::fs::read_to_string(&timings_path)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .unwrap_or_default();
+        return Ok(finish(indirect, stderr, &timings, false));
+    }
+    if stop.load(Ordering::SeqCst) {
+        return Err(Error::Unsupported("interrupted before the ground truth was computed".into()));
+    }
+    let argv = plan.groundtruth_argv();
+    println!("bench: the ground truth (one bounce with visibility, once per scene): vplab render {}", argv.join(" "));
+    let spinner = ProgressBar::new_spinner();
+    spinner.set_message("rendering the ground truth");
+    spinner.enable_steady_tick(std::time::Duration::from_millis(250));
+    let t = Instant::now();
+    let run = render_on(gpu, &plan.groundtruth_job(parse)?, true, false)?;
+    let render_s = t.elapsed().as_secs_f64();
+    spinner.finish_and_clear();
+    check_run(&run, &Plan::GROUNDTRUTH)?;
+    let o = run.outputs;
+    let stderr = o.indirect_stderr.clone().ok_or_else(|| internal(&Plan::GROUNDTRUTH, "no standard error"))?;
+    write_exr(&path, o.width, o.height, &o.indirect)?;
+    write_exr(&stderr_path, o.width, o.height, &stderr)?;
+    let mut timings = run.timings.to_json(&run.device, run.parameters, (run.validation_errors, run.validation_warnings));
+    timings["render_s"] = json!(render_s);
+    timings["command"] = json!(format!("vplab render {}", argv.join(" ")));
+    write_json(&timings_path, &timings)?;
+    write_png(&image_path(dir, "groundtruth"), o.width, o.height, &metrics::display_srgb8(&o.indirect, reference.exposure))?;
+    let gt = finish(o.indirect, stderr, &timings, true);
+    println!(
+        "bench: the ground truth took {render_s:.1} s ({} samples per pixel, mean relative standard error {:.3}); exhaustive against it: RMSE {:.4e}",
+        gt.spp, gt.mean_relative_stderr, gt.exhaustive.rmse_corrected
+    );
+    Ok(gt)
+}
+
 /// The stages of the kept frame whose span is the median, as slices from its
 /// first timestamp (among every measured frame up to `timings::KEPT_FRAMES`,
 /// else among the first and last of them the run kept).
@@ -431,6 +521,10 @@ fn write_results(dir: &Path, info: &report::BenchInfo, rows: &[Row]) -> Result<(
             "complete": info.complete,
             "display_exposure": info.reference.exposure,
             "reference": { "image": "reference/indirect.exr", "timings": "reference/timings.json", "render_s": info.reference.render_s },
+            "groundtruth": info.groundtruth.map(|g| json!({
+                "image": "groundtruth/indirect.exr", "stderr": "groundtruth/indirect_stderr.exr", "timings": "groundtruth/timings.json",
+                "render_s": g.render_s, "spp": g.spp, "mean_relative_stderr": g.mean_relative_stderr, "exhaustive_vs_groundtruth": g.exhaustive,
+            })),
             "metrics": metrics_json(),
             "rows": rows,
         }),
@@ -452,6 +546,7 @@ fn metrics_json() -> serde_json::Value {
         "displayed": "times display_exposure (mapping the exhaustive reference's 99th-percentile luminance to 1), clamped to [0, 1]",
         "vs_not_interleaved": "against the same technique and VPL count at 1x1",
         "vs_exhaustive": "against the exhaustive reference",
+        "vs_groundtruth": "against the ground truth (one bounce with visibility, groundtruth/): the metrics, mse, noise_mse (what the ground truth's own noise adds to mse in expectation: the mean of its squared standard error), noise_bar (two standard deviations of mse − noise_mse) and rmse_corrected = √max(mse − noise_mse, 0)",
     })
 }
 

@@ -71,6 +71,13 @@ pub struct Plan {
     /// `vplab render` options given after `--`, added to every configuration.
     #[serde(default)]
     pub render_options: Vec<String>,
+    /// Whether every row is also measured against the ground truth.
+    #[serde(default = "yes")]
+    pub groundtruth: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 pub const THESIS_VPLS: [u32; 6] = [64, 128, 256, 512, 768, 1024];
@@ -105,6 +112,7 @@ impl Plan {
             vpls: dedup(args.vpls.clone().unwrap_or(THESIS_VPLS.to_vec())),
             patterns: dedup(args.patterns.clone().unwrap_or(THESIS_PATTERNS.to_vec())),
             render_options: args.render_options.clone(),
+            groundtruth: args.groundtruth,
         };
         if let Some(o) = plan.render_options.iter().find(|o| {
             ["--renderdoc-capture", "--renderdoc-out", "--device", "--validation"].contains(&o.split('=').next().unwrap_or(""))
@@ -118,6 +126,9 @@ impl Plan {
         let said = |n| format!("each configuration renders {n} ({warmup} warm-up + {frames})");
         args.gpu.check_capture(Some(frames + warmup), said, false)?;
         plan.reference_job(args.parse)?.check()?;
+        if plan.groundtruth {
+            plan.groundtruth_job(args.parse)?.check()?;
+        }
         for c in plan.configs() {
             // Every configuration must be one `render` accepts (e.g. enough
             // VPLs for the pattern's sub-buffers): say so before any work.
@@ -199,9 +210,27 @@ impl Plan {
 
     /// The reference as a configuration (for messages and argument parsing).
     pub const REFERENCE: Config = Config { technique: Technique::Exhaustive, vpls: 1, pattern: (1, 1) };
+    /// The ground truth as a configuration (for messages).
+    pub const GROUNDTRUTH: Config = Config { technique: Technique::Groundtruth, vpls: 1, pattern: (1, 1) };
 
     pub fn reference_job(&self, parse: RenderParser) -> Result<RenderJob> {
         parse(&self.reference_argv())
+    }
+
+    /// The ground truth's arguments: one bounce with visibility at the
+    /// output's pixels (its own frames: --spp and --target-error, from the
+    /// render options or `render`'s defaults).
+    pub fn groundtruth_argv(&self) -> Vec<String> {
+        let mut argv = self.render_argv(&Self::GROUNDTRUTH, 1, 0);
+        for flag in ["--vpls", "--pattern", "--frames", "--warmup", "--indirect-size", "--rsm-size"] {
+            let i = argv.iter().position(|a| a == flag).expect("render_argv names it");
+            argv.drain(i..i + 2);
+        }
+        argv
+    }
+
+    pub fn groundtruth_job(&self, parse: RenderParser) -> Result<RenderJob> {
+        parse(&self.groundtruth_argv())
     }
 }
 

@@ -14,6 +14,8 @@ pub struct BenchInfo<'a> {
     pub plan: &'a Plan,
     pub device: &'a DeviceInfo,
     pub reference: &'a Reference,
+    /// The ground truth, when the bench renders it.
+    pub groundtruth: Option<&'a super::GroundTruth>,
     pub complete: bool,
     /// Runs of this bench that measured something (resumes count), and the wall time of all.
     pub runs: usize,
@@ -62,6 +64,135 @@ pub mod thesis {
 /// by increasing time.
 pub fn pareto_front(rows: &[Row]) -> Vec<usize> {
     pareto(&rows.iter().map(|r| (r.indirect_ms.median, r.vs_exhaustive.flip_mean)).collect::<Vec<_>>())
+}
+
+/// The rows measured against the ground truth, and their Pareto front of
+/// indirect time against the RMSE against the truth (its noise taken out):
+/// indices into `rows`.
+pub fn pareto_front_groundtruth(rows: &[Row]) -> Vec<usize> {
+    let with: Vec<usize> = (0..rows.len()).filter(|&i| rows[i].vs_groundtruth.is_some()).collect();
+    let points: Vec<(f64, f64)> = with
+        .iter()
+        .map(|&i| (rows[i].indirect_ms.median, rows[i].vs_groundtruth.as_ref().map_or(f64::INFINITY, |g| g.rmse_corrected)))
+        .collect();
+    pareto(&points).into_iter().map(|k| with[k]).collect()
+}
+
+/// "Against the ground truth": each configuration's error split into its
+/// sampling error (against exhaustive) and the bias every VPL technique
+/// shares (exhaustive against the truth: no visibility).
+fn groundtruth_section(
+    s: &mut String,
+    gt: &super::GroundTruth,
+    rows: &[Row],
+    techniques: &[Technique],
+    patterns: &[String],
+    max_vpls: u32,
+) {
+    let ex = &gt.exhaustive;
+    let _ = writeln!(s, "## Against the ground truth (one bounce with visibility)\n");
+    let _ = writeln!(
+        s,
+        "The ground truth (`groundtruth/`, `vplab render --technique groundtruth`: rays through a BVH, a shadow ray at every hit) took {} s at {} samples per pixel; its mean relative standard error over lit pixels is {}, and its noise adds {} to an MSE in expectation (√: {}), which the corrected RMSEs below take out (±: two standard deviations of that estimate).\n",
+        opt(Some(gt.render_s), 1),
+        gt.spp,
+        opt(Some(gt.mean_relative_stderr), 4),
+        sci(ex.noise_mse),
+        sci(ex.noise_mse.sqrt()),
+    );
+    let _ = writeln!(
+        s,
+        "**The cost of ignoring visibility** (exhaustive against the ground truth, shared by every VPL technique here): RMSE {} (corrected; raw {}), relMSE {}, mean FLIP {}.\n",
+        sci(ex.rmse_corrected),
+        sci(ex.metrics.rmse),
+        sci(ex.metrics.rel_mse),
+        opt(Some(ex.metrics.flip_mean), 4),
+    );
+    let _ = writeln!(s, "At {max_vpls} VPLs: sampling error = RMSE against exhaustive; total = RMSE against the ground truth (corrected); bias share = exhaustive's corrected MSE against the truth over the configuration's.\n");
+    let _ = writeln!(s, "| technique | pattern | sampling error (RMSE vs exhaustive) | total (RMSE vs ground truth) | bias share | mean FLIP vs ground truth |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for &t in techniques {
+        for p in patterns {
+            let Some(r) = find(rows, t, max_vpls, p) else { continue };
+            let Some(g) = &r.vs_groundtruth else { continue };
+            let share = (ex.rmse_corrected.powi(2) / g.rmse_corrected.powi(2).max(f64::MIN_POSITIVE)).min(1.0);
+            // The MSE's error bar in RMSE units (δ√x = δx / 2√x), at most √δx.
+            let bar = if g.rmse_corrected > 0.0 {
+                (g.noise_bar / (2.0 * g.rmse_corrected)).min(g.noise_bar.sqrt())
+            } else {
+                g.noise_bar.sqrt()
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {p} | {} | {} ± {} | {:.0}% | {} |",
+                t.name(),
+                sci(r.vs_exhaustive.rmse),
+                sci(g.rmse_corrected),
+                sci(bar),
+                100.0 * share,
+                opt(Some(g.metrics.flip_mean), 4),
+            );
+        }
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(s, "The thesis' conclusions against the truth:\n");
+    let best = |f: &dyn Fn(&Row) -> Option<f64>| {
+        rows.iter().filter(|r| r.config.vpls == max_vpls).filter_map(|r| f(r).map(|e| (r, e))).min_by(|a, b| a.1.total_cmp(&b.1))
+    };
+    if let (Some((a, _)), Some((b, _))) =
+        (best(&|r| Some(r.vs_exhaustive.rmse)), best(&|r| r.vs_groundtruth.as_ref().map(|g| g.rmse_corrected)))
+    {
+        let _ = writeln!(
+            s,
+            "- The most accurate configuration at {max_vpls} VPLs is {} against exhaustive and {} against the truth{}.",
+            a.label(),
+            b.label(),
+            if a.id == b.id { ": the same" } else { ": visibility changes the ranking" }
+        );
+    }
+    for &t in techniques {
+        let (Some(one), Some(eight)) = (find(rows, t, max_vpls, "1x1"), patterns.last().and_then(|p| find(rows, t, max_vpls, p)))
+        else {
+            continue;
+        };
+        let (Some(g1), Some(g8)) = (&one.vs_groundtruth, &eight.vs_groundtruth) else { continue };
+        let _ = writeln!(
+            s,
+            "- {}: interleaving {} raises the RMSE against exhaustive from {} to {} (×{:.2}), against the truth from {} to {} (×{:.2}): the bias of ignoring visibility {} the cost of interleaving.",
+            t.name(),
+            eight.config.pattern_name(),
+            sci(one.vs_exhaustive.rmse),
+            sci(eight.vs_exhaustive.rmse),
+            eight.vs_exhaustive.rmse / one.vs_exhaustive.rmse.max(f64::MIN_POSITIVE),
+            sci(g1.rmse_corrected),
+            sci(g8.rmse_corrected),
+            g8.rmse_corrected / g1.rmse_corrected.max(f64::MIN_POSITIVE),
+            if ex.rmse_corrected > eight.vs_exhaustive.rmse { "outweighs" } else { "is below" }
+        );
+    }
+    let _ = writeln!(s, "\nPareto front of indirect time against RMSE against the truth (corrected):\n");
+    for i in pareto_front_groundtruth(rows) {
+        let r = &rows[i];
+        let g = r.vs_groundtruth.as_ref().expect("the front holds measured rows");
+        let _ = writeln!(
+            s,
+            "- {}: {:.2} ms, RMSE {}, FLIP {:.4}",
+            r.label(),
+            r.indirect_ms.median,
+            sci(g.rmse_corrected),
+            g.metrics.flip_mean
+        );
+    }
+    let _ = writeln!(s);
+}
+
+/// Four significant digits in scientific notation.
+fn sci(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.3e}")
+    } else {
+        "–".into()
+    }
 }
 
 /// The points (cost, error) that no other point beats in one and matches
@@ -228,6 +359,10 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
         let _ = writeln!(s, "- {line}");
     }
     let _ = writeln!(s);
+
+    if let Some(gt) = info.groundtruth {
+        groundtruth_section(&mut s, gt, rows, &techniques, &patterns, max_vpls);
+    }
 
     let _ = writeln!(s, "## Fastest configuration under an error budget\n");
     let _ = writeln!(s, "| budget | fastest configuration | indirect_ms | mean FLIP | RMSE |");
@@ -560,6 +695,7 @@ mod tests {
             stages: Vec::new(),
             vs_not_interleaved: m(ssd),
             vs_exhaustive: m(0.0),
+            vs_groundtruth: None,
             upsample_recomputed_pixels: None,
             evaluations_per_pixel: None,
             indirect_hash: String::new(),

@@ -2,7 +2,7 @@
 //! row, and what `DIR/configs/ID.json` keeps so that a resumed bench never
 //! measures it again.
 use super::plan::Config;
-use crate::metrics::Metrics;
+use crate::metrics::{Metrics, NoisyReferenceMetrics};
 use crate::timings::Summary;
 use crate::vk::PipelineStats;
 use serde::{Deserialize, Serialize};
@@ -44,6 +44,10 @@ pub struct Row {
     pub vs_not_interleaved: Metrics,
     /// Against the exhaustive reference.
     pub vs_exhaustive: Metrics,
+    /// Against the ground truth (one bounce with visibility), when the
+    /// bench rendered it.
+    #[serde(default)]
+    pub vs_groundtruth: Option<NoisyReferenceMetrics>,
     pub upsample_recomputed_pixels: Option<f64>,
     /// VPL kernel evaluations per indirect-buffer pixel (the work "N VPLs"
     /// buys): the gather's N, every sample landing on a texel; SII's splat
@@ -158,6 +162,11 @@ pub fn to_csv(rows: &[Row]) -> String {
     .collect();
     header.extend(metric_names.iter().map(|m| format!("{m}_vs_1x1")));
     header.extend(metric_names.iter().map(|m| format!("{m}_vs_exhaustive")));
+    header.extend(metric_names.iter().map(|m| format!("{m}_vs_groundtruth")));
+    header.extend(
+        ["mse_vs_groundtruth", "groundtruth_noise_mse", "groundtruth_noise_bar", "rmse_vs_groundtruth_corrected"]
+            .map(String::from),
+    );
     for s in &stages {
         for col in [
             "ms_median",
@@ -201,6 +210,13 @@ pub fn to_csv(rows: &[Row]) -> String {
         ];
         cells.extend(m(&r.vs_not_interleaved));
         cells.extend(m(&r.vs_exhaustive));
+        match &r.vs_groundtruth {
+            Some(g) => {
+                cells.extend(m(&g.metrics));
+                cells.extend([g.mse, g.noise_mse, g.noise_bar, g.rmse_corrected].map(num));
+            }
+            None => cells.extend(std::iter::repeat_n(String::new(), metric_names.len() + 4)),
+        }
         for s in &stages {
             match r.stage(s) {
                 Some(st) => {

@@ -156,6 +156,8 @@ pub struct BenchJob {
     pub render_options: Vec<String>,
     /// Turns each configuration's command line into its job.
     pub parse: RenderParser,
+    /// Also render the ground truth and measure every row against it.
+    pub groundtruth: bool,
 }
 
 /// The viewer: the render it starts with (`render.settings`' size is the
