@@ -281,3 +281,41 @@ fn the_ground_truth_is_the_same_from_a_millimetre_to_ten_kilometres() {
         assert!(direct_apart * 100 < direct.len(), "scale {k}: {direct_apart} direct values differ");
     }
 }
+
+#[test]
+fn gpu_and_cpu_traversals_agree_on_the_hit_triangle_and_distance() {
+    let gpu = common::validated_gpu();
+    for spec in ["cornell".to_string(), common::shared_scene("vk_sample_building/subpass_scene_opaque.gltf")] {
+        let scene = vplab::scene::Scene::load(&spec).unwrap();
+        let traced = vplab::trace::TraceScene::new(&gpu, &scene).unwrap();
+        let bvh = vplab::trace::bvh::Bvh::build(&scene).unwrap();
+        let mut rng = vplab::sampling::SplitMix64(11);
+        let mut r = || rng.next_f64() as f32;
+        let (lo, size) = (scene.bounds.min, scene.bounds.extent());
+        let rays: Vec<(glam::Vec3, glam::Vec3)> = (0..4096)
+            .map(|_| {
+                let o = lo + glam::Vec3::new(r(), r(), r()) * size;
+                (o, glam::Vec3::new(r() - 0.5, r() - 0.5, r() - 0.5).normalize())
+            })
+            .collect();
+        let gpu_hits = vplab::trace::probe(&gpu, &traced, &rays).unwrap();
+        let (mut hits, mut same_triangle) = (0, 0);
+        for ((o, d), g) in rays.iter().zip(&gpu_hits) {
+            let c = bvh.intersect(&scene, *o, *d, f32::INFINITY);
+            match (g, c) {
+                (Some((tri, t)), Some(c)) => {
+                    hits += 1;
+                    same_triangle += (*tri == c.triangle) as usize;
+                    // FMA contraction may round the GPU's differently; a tie
+                    // at a shared edge may pick the neighbour.
+                    assert!((t - c.t).abs() <= 1e-4 * c.t.max(1e-3 * scene.bounds.diagonal()), "{spec}: GPU t {t} vs CPU {c:?}");
+                }
+                (None, None) => {}
+                (g, c) => panic!("{spec}: ray {o} {d}: GPU {g:?}, CPU {c:?}"),
+            }
+        }
+        assert!(hits > 1000, "{spec}: {hits} hits");
+        assert!(same_triangle * 1000 >= hits * 999, "{spec}: {same_triangle} of {hits} on the same triangle");
+        assert_eq!(gpu.validation_errors(), 0);
+    }
+}

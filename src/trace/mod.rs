@@ -40,6 +40,8 @@ pub struct TraceScene {
     pub materials: Buffer,
     pub texels: Buffer,
     pub stats: TraceStats,
+    /// The scene triangle of each BVH slot.
+    pub slots: Vec<u32>,
 }
 
 #[derive(Clone, Copy, Debug, serde::Serialize)]
@@ -67,21 +69,8 @@ impl TraceScene {
             std::mem::size_of_val(materials.as_slice()),
             std::mem::size_of_val(texels.as_slice()),
         ];
-        let bytes: u64 = sizes.iter().map(|&b| b as u64).sum();
-        let range = gpu.limits.max_storage_buffer_range as u64;
-        let heap = gpu.device_local_bytes();
-        if let Some(&largest) = sizes.iter().max().filter(|&&b| b as u64 > range) {
-            return Err(Error::scene(
-                &scene.name,
-                format!("its ground-truth buffers need {largest} bytes in one buffer, more than the device's storage-buffer range of {range}"),
-            ));
-        }
-        if bytes > heap / 2 {
-            return Err(Error::scene(
-                &scene.name,
-                format!("its ground-truth scene needs {bytes} bytes of GPU memory, more than half of the device's {heap}"),
-            ));
-        }
+        let sizes = sizes.map(|b| b as u64);
+        let bytes = fits(&scene.name, &sizes, gpu.limits.max_storage_buffer_range as u64, gpu.device_local_bytes())?;
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let stats = TraceStats {
             triangles: scene.triangle_count(),
@@ -98,6 +87,7 @@ impl TraceScene {
             materials: device_buffer(gpu, "trace.materials", usage, &non_empty(&materials))?,
             texels: device_buffer(gpu, "trace.texels", usage, &non_empty(&texels))?,
             stats,
+            slots: bvh.triangles,
         })
     }
 
@@ -111,6 +101,66 @@ impl TraceScene {
             (6, Resource::Storage(self.texels.handle)),
         ]
     }
+}
+
+/// The total of the buffers' `sizes` (bytes), or the sentence that says why
+/// the scene `name` does not fit a device of storage-buffer `range` and
+/// device-local `heap` (half of it at most: the frame's images need the rest).
+pub fn fits(name: &str, sizes: &[u64], range: u64, heap: u64) -> Result<u64> {
+    let bytes: u64 = sizes.iter().sum();
+    if let Some(&largest) = sizes.iter().max().filter(|&&b| b > range) {
+        return Err(Error::scene(
+            name,
+            format!("its ground-truth buffers need {largest} bytes in one buffer, more than the device's storage-buffer range of {range}"),
+        ));
+    }
+    if bytes > heap / 2 {
+        return Err(Error::scene(
+            name,
+            format!("its ground-truth scene needs {bytes} bytes of GPU memory, more than half of the device's {heap}"),
+        ));
+    }
+    Ok(bytes)
+}
+
+/// The nearest hit of each ray (origin, unit direction) through the GPU's
+/// traversal (shaders/bvh_probe.comp): the scene triangle and the distance,
+/// or None. For tests, which compare it with `bvh::Bvh::intersect`.
+pub fn probe(gpu: &Arc<Gpu>, scene: &TraceScene, rays: &[(glam::Vec3, glam::Vec3)]) -> Result<Vec<Option<(u32, f32)>>> {
+    use crate::passes::compute::ComputePass;
+    use crate::vk::{one_shot, write_set, DescriptorSets, SetLayout};
+    let data: Vec<[f32; 4]> = rays.iter().flat_map(|(o, d)| [o.extend(0.0).to_array(), d.extend(0.0).to_array()]).collect();
+    let ray_buffer = Buffer::with_data(gpu, "bvh_probe.rays", vk::BufferUsageFlags::STORAGE_BUFFER, &non_empty(&data))?;
+    let hits = Buffer::new(
+        gpu,
+        "bvh_probe.hits",
+        16 * rays.len().max(1) as u64,
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        gpu_allocator::MemoryLocation::GpuToCpu,
+    )?;
+    // The probe reads no frame uniforms; its pipeline still has set 0.
+    let frame_layout =
+        SetLayout::new(gpu, "bvh_probe.frame_layout", &[(0, vk::DescriptorType::UNIFORM_BUFFER, vk::ShaderStageFlags::COMPUTE)])?;
+    let frame_ubo = Buffer::with_data(gpu, "bvh_probe.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[[0u32; 4]])?;
+    let frame_set = DescriptorSets::new(gpu, "bvh_probe.frame_set", &frame_layout, 1)?;
+    write_set(gpu, frame_set.sets[0], &[(0, Resource::Uniform(frame_ubo.handle))]);
+    let mut resources: Vec<(u32, Resource)> = scene.resources().into_iter().collect();
+    resources.push((7, Resource::Storage(ray_buffer.handle)));
+    resources.push((8, Resource::Storage(hits.handle)));
+    let pass = ComputePass::new(gpu, "bvh_probe", "bvh_probe.comp", &frame_layout, &resources, 0)?;
+    one_shot(gpu, "bvh_probe", |cb| {
+        pass.bind(gpu, cb, frame_set.sets[0]);
+        // SAFETY: `cb` is recording; the pipeline and its sets are bound.
+        unsafe { gpu.device.cmd_dispatch(cb, (rays.len() as u32).div_ceil(64), 1, 1) };
+        use vk::{AccessFlags as A, PipelineStageFlags as S};
+        crate::vk::memory_barrier(&gpu.device, cb, (S::COMPUTE_SHADER, A::SHADER_WRITE), (S::HOST, A::HOST_READ));
+    })?;
+    let words: Vec<u32> = hits.read_bytes().chunks_exact(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+    Ok(words
+        .chunks_exact(4)
+        .take(rays.len())
+        .map(|h| (h[0] != u32::MAX).then(|| (scene.slots[h[0] as usize], f32::from_bits(h[1]))))
+        .collect())
 }
 
 /// A buffer may not be empty: one zeroed element stands in.
@@ -172,4 +222,18 @@ fn material_data(scene: &Scene) -> (Vec<TraceMaterial>, Vec<u32>) {
         })
         .collect();
     (materials, texels)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_scene_too_large_for_the_device_is_one_sentence() {
+        assert_eq!(fits("s.gltf", &[10, 20], 100, 1000).unwrap(), 30);
+        let range = fits("big.gltf", &[200, 20], 100, 10_000).unwrap_err().to_string();
+        assert!(range.contains("big.gltf") && range.contains("200 bytes") && range.contains("range of 100"), "{range}");
+        let heap = fits("big.gltf", &[90, 90, 90], 100, 500).unwrap_err().to_string();
+        assert!(heap.contains("big.gltf") && heap.contains("270 bytes") && !heap.contains('\n'), "{heap}");
+    }
 }
