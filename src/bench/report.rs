@@ -108,14 +108,14 @@ fn groundtruth_section(
         sci(ex.metrics.rel_mse),
         opt(Some(ex.metrics.flip_mean), 4),
     );
-    let _ = writeln!(s, "At {max_vpls} VPLs: sampling error = RMSE against exhaustive; total = RMSE against the ground truth (corrected); bias share = exhaustive's corrected MSE against the truth over the configuration's.\n");
+    let _ = writeln!(s, "At {max_vpls} VPLs: sampling error = RMSE against exhaustive; total = RMSE against the ground truth (corrected); bias share = exhaustive's corrected MSE against the truth over the configuration's (above 100%: the configuration is nearer the truth than exhaustive, its own error partly cancelling the bias).\n");
     let _ = writeln!(s, "| technique | pattern | sampling error (RMSE vs exhaustive) | total (RMSE vs ground truth) | bias share | mean FLIP vs ground truth |");
     let _ = writeln!(s, "|---|---|---|---|---|---|");
     for &t in techniques {
         for p in patterns {
             let Some(r) = find(rows, t, max_vpls, p) else { continue };
             let Some(g) = &r.vs_groundtruth else { continue };
-            let share = (ex.rmse_corrected.powi(2) / g.rmse_corrected.powi(2).max(f64::MIN_POSITIVE)).min(1.0);
+            let share = ex.rmse_corrected.powi(2) / g.rmse_corrected.powi(2).max(f64::MIN_POSITIVE);
             // The MSE's error bar in RMSE units (δ√x = δx / 2√x), at most √δx.
             let bar = if g.rmse_corrected > 0.0 {
                 (g.noise_bar / (2.0 * g.rmse_corrected)).min(g.noise_bar.sqrt())

@@ -27,7 +27,7 @@ choice! {
     pub enum Preset {
         /// The thesis' sizes: 1280x768, indirect 512x512, RSM 1280x768; 10 frames after 3.
         Thesis = "thesis",
-        /// The same grid at 3/8 of the sizes (480x288, indirect 192x192, RSM 480x288); 5 frames after 2: about 70 s on 2 CPU cores under lavapipe.
+        /// The same grid at 3/8 of the sizes (480x288, indirect 192x192, RSM 480x288); 5 frames after 2: about 2.5 minutes on 2 CPU cores under lavapipe, the ground truth included.
         Quick = "quick",
     }
 }
