@@ -166,7 +166,7 @@ fn cornell_ground_truth_matches_a_brute_force_cpu_estimate_and_differs_from_exha
     let o = &gt.outputs;
     let stderr = o.indirect_stderr.as_ref().unwrap();
     let mut z = Vec::new();
-    for i in (0..(o.width * o.height) as usize).step_by(7) {
+    for i in (0..(o.width * o.height) as usize).step_by(4) {
         let normal = px3(&o.normal, i);
         if normal == [0.0; 3] {
             continue;
@@ -182,7 +182,7 @@ fn cornell_ground_truth_matches_a_brute_force_cpu_estimate_and_differs_from_exha
             }
         }
     }
-    assert!(z.len() > 150, "{} pixels", z.len());
+    assert!(z.len() > 250, "{} pixels", z.len());
     let mean_z = z.iter().sum::<f64>() / z.len() as f64;
     let rms_z = (z.iter().map(|z| z * z).sum::<f64>() / z.len() as f64).sqrt();
     eprintln!("{} pixels: mean z {mean_z}, rms z {rms_z}", z.len());

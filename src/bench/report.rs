@@ -158,7 +158,7 @@ fn groundtruth_section(
         let (Some(g1), Some(g8)) = (&one.vs_groundtruth, &eight.vs_groundtruth) else { continue };
         let _ = writeln!(
             s,
-            "- {}: interleaving {} raises the RMSE against exhaustive from {} to {} (×{:.2}), against the truth from {} to {} (×{:.2}): the bias of ignoring visibility {} the cost of interleaving.",
+            "- {}: interleaving {} takes the RMSE against exhaustive from {} to {} (×{:.2}), against the truth from {} to {} (×{:.2}): the bias of ignoring visibility {} the cost of interleaving.",
             t.name(),
             eight.config.pattern_name(),
             sci(one.vs_exhaustive.rmse),
