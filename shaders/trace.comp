@@ -56,7 +56,11 @@ uint pcg(uint v) {
 
 // Two uniform numbers in [0, 1) for sample k of pixel p, stream `stream`.
 vec2 random2(uvec2 p, uint k, uint stream) {
-    uint h = pcg(pcg(pcg(pcg(p.x + pcg(p.y)) ^ k) ^ push.seed) + stream);
+    // The sample index is hashed before it meets the pixel's hash, so that
+    // no two pixels share their sequence of keys (a plain XOR would pair
+    // pixels whose hashes differ only in the low bits).
+    uint key = pcg(pcg(p.x + pcg(p.y)) ^ pcg(k + pcg(push.seed)));
+    uint h = pcg(key + stream * 0x68bc21ebu);
     uint g = pcg(h ^ 0x9e3779b9u);
     return vec2(h >> 8, g >> 8) * (1.0 / 16777216.0);
 }

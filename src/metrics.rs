@@ -59,7 +59,8 @@ pub struct NoisyReferenceMetrics {
     /// to `mse` in expectation (E[(a − g)²] = (a − t)² + se², t the truth).
     pub noise_mse: f64,
     /// Two standard deviations of `mse − noise_mse` as an estimate of the
-    /// MSE against the truth: 2·√(Σ 4 d² se² + 2 se⁴)/n, d = a − g.
+    /// MSE against the truth: 2·√(3·Σ (4 d² se² + 2 se⁴))/n, d = a − g, the
+    /// 3 counting a pixel's channels (the same samples) as fully correlated.
     pub noise_bar: f64,
     /// √max(mse − noise_mse, 0): the RMSE against the truth itself.
     pub rmse_corrected: f64,
@@ -88,7 +89,7 @@ pub fn compare_noisy(
         metrics: compare(a, reference, width, height, exposure),
         mse,
         noise_mse,
-        noise_bar: 2.0 * var.sqrt() / n,
+        noise_bar: 2.0 * (3.0 * var).sqrt() / n,
         rmse_corrected: (mse - noise_mse).max(0.0).sqrt(),
     }
 }

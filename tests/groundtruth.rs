@@ -110,16 +110,27 @@ impl CpuScene {
     }
 }
 
-/// SPEC §3's spot: I · falloff · cos / d² at p (unit normal n), visibility aside.
+/// SPEC §3's spot (I · falloff · cos / d²) or point light (I · cos / d²) at
+/// p (unit normal n), visibility aside; and the unit direction and distance
+/// to the light.
 fn spot_irradiance(light: &vplab::scene::Light, p: DVec3, n: DVec3) -> (DVec3, DVec3, f64) {
-    let vplab::scene::Light::Spot { position, direction, intensity, inner_cone, outer_cone } = *light else { panic!("a spot") };
+    let (position, intensity, cone) = match *light {
+        vplab::scene::Light::Spot { position, direction, intensity, inner_cone, outer_cone } => {
+            (position, intensity, Some((direction, inner_cone, outer_cone)))
+        }
+        vplab::scene::Light::Point { position, intensity } => (position, intensity, None),
+        _ => panic!("a spot or point light"),
+    };
     let to_light = dvec(position.to_array()) - p;
     let dist = to_light.length();
     let l = to_light / dist;
-    let (cos_o, cos_i) = ((outer_cone as f64).cos(), (inner_cone.min(outer_cone) as f64).cos());
-    let cd = dvec(direction.normalize().to_array()).dot(-l);
-    let t = ((cd - cos_o) / (cos_i - cos_o).max(0.001)).clamp(0.0, 1.0);
-    (dvec(intensity.to_array()) * t * t * n.dot(l).max(0.0) / (dist * dist), l, dist)
+    let falloff = cone.map_or(1.0, |(direction, inner_cone, outer_cone)| {
+        let (cos_o, cos_i) = ((outer_cone as f64).cos(), (inner_cone.min(outer_cone) as f64).cos());
+        let cd = dvec(direction.normalize().to_array()).dot(-l);
+        let t = ((cd - cos_o) / (cos_i - cos_o).max(0.001)).clamp(0.0, 1.0);
+        t * t
+    });
+    (dvec(intensity.to_array()) * falloff * n.dot(l).max(0.0) / (dist * dist), l, dist)
 }
 
 /// An independent estimate of E(x): cosine-weighted directions only, brute
@@ -157,10 +168,11 @@ fn cpu_estimate(s: &CpuScene, light: &vplab::scene::Light, x: DVec3, n: DVec3, s
     (mean, (var / n_s).sqrt())
 }
 
-#[test]
-fn cornell_ground_truth_matches_a_brute_force_cpu_estimate_and_differs_from_exhaustive() {
+/// The ground truth of the Cornell box under `light` (extra arguments)
+/// against the CPU estimate on every 4th pixel: z-scores near N(0, 1).
+fn cornell_against_the_cpu(light: &[&str]) -> vplab::render::RenderRun {
     let size = ["--size", "48x36"];
-    let gt = render_checked(&[&size[..], &["--technique", "groundtruth", "--spp", "512", "--target-error", "0"]].concat());
+    let gt = render_checked(&[&size[..], &["--technique", "groundtruth", "--spp", "512", "--target-error", "0"], light].concat());
     let scene = vplab::scene::Scene::load("cornell").unwrap();
     let cpu = CpuScene::new(&scene);
     let o = &gt.outputs;
@@ -185,9 +197,23 @@ fn cornell_ground_truth_matches_a_brute_force_cpu_estimate_and_differs_from_exha
     assert!(z.len() > 250, "{} pixels", z.len());
     let mean_z = z.iter().sum::<f64>() / z.len() as f64;
     let rms_z = (z.iter().map(|z| z * z).sum::<f64>() / z.len() as f64).sqrt();
-    eprintln!("{} pixels: mean z {mean_z}, rms z {rms_z}", z.len());
-    assert!(mean_z.abs() < 4.0 / (z.len() as f64).sqrt() + 0.05, "mean z {mean_z}");
-    assert!((0.75..1.3).contains(&rms_z), "rms z {rms_z}");
+    eprintln!("{light:?}: {} pixels: mean z {mean_z}, rms z {rms_z}", z.len());
+    assert!(mean_z.abs() < 4.0 / (z.len() as f64).sqrt() + 0.05, "{light:?}: mean z {mean_z}");
+    assert!((0.75..1.3).contains(&rms_z), "{light:?}: rms z {rms_z}");
+    gt
+}
+
+#[test]
+fn a_point_light_s_ground_truth_matches_a_brute_force_cpu_estimate() {
+    cornell_against_the_cpu(&["--point", "0.28,0.45,0.3:0.3"]);
+}
+
+#[test]
+fn cornell_ground_truth_matches_a_brute_force_cpu_estimate_and_differs_from_exhaustive() {
+    let size = ["--size", "48x36"];
+    let gt = cornell_against_the_cpu(&[]);
+    let o = &gt.outputs;
+    let stderr = o.indirect_stderr.as_ref().unwrap();
 
     // The exhaustive sum has no visibility: where the blocks stand between a
     // receiver and the lit floor, it is off by many standard errors.

@@ -6,8 +6,8 @@
 #define BVH_GLSL
 
 // Inner node (count 0): children at first and first + 1; leaf: triangles
-// first .. first + count - 1. A scene without triangles has one node with
-// an empty box, which every ray misses.
+// first .. first + count - 1. A scene without triangles has one leaf holding
+// one degenerate (all-zero) triangle, which no ray hits.
 struct BvhNode {
     vec3 min_corner;
     uint count;
@@ -41,6 +41,13 @@ struct BvhHit {
     float u;
     float v;
 };
+
+// The direction with zero components replaced by ±1e-30, so that the slab
+// test's (plane − origin)·(1/d) is never 0·∞ (NaN) when the origin lies on a
+// box's plane (an axis-aligned sun's rays). As bvh.rs's `safe_direction`.
+vec3 bvh_safe_direction(vec3 d) {
+    return vec3(abs(d.x) < 1e-30 ? 1e-30 : d.x, abs(d.y) < 1e-30 ? 1e-30 : d.y, abs(d.z) < 1e-30 ? 1e-30 : d.z);
+}
 
 // Where the ray enters the box (t >= 0), or -1 when it misses it or only
 // meets it beyond t_max.
@@ -76,7 +83,7 @@ vec3 bvh_triangle(uint slot, vec3 origin, vec3 dir) {
 // first (shadow rays).
 bool bvh_intersect(vec3 origin, vec3 dir, float t_max, bool any_hit, out BvhHit hit) {
     hit = BvhHit(t_max, 0u, 0.0, 0.0);
-    vec3 inv_dir = 1.0 / dir;
+    vec3 inv_dir = 1.0 / bvh_safe_direction(dir);
     uint stack[BVH_STACK];
     uint top = 1u;
     stack[0] = 0u;

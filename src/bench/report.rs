@@ -109,7 +109,7 @@ fn groundtruth_section(
         opt(Some(ex.metrics.flip_mean), 4),
     );
     let _ = writeln!(s, "At {max_vpls} VPLs: sampling error = RMSE against exhaustive; total = RMSE against the ground truth (corrected); bias share = exhaustive's corrected MSE against the truth over the configuration's (above 100%: the configuration is nearer the truth than exhaustive, its own error partly cancelling the bias).\n");
-    let _ = writeln!(s, "| technique | pattern | sampling error (RMSE vs exhaustive) | total (RMSE vs ground truth) | bias share | mean FLIP vs ground truth |");
+    let _ = writeln!(s, "| technique | pattern | sampling error (RMSE vs exhaustive) | total (RMSE vs ground truth) | bias share | mean FLIP vs ground truth (its noise not taken out) |");
     let _ = writeln!(s, "|---|---|---|---|---|---|");
     for &t in techniques {
         for p in patterns {
@@ -136,18 +136,25 @@ fn groundtruth_section(
     }
     let _ = writeln!(s);
     let _ = writeln!(s, "The thesis' conclusions against the truth:\n");
-    let best = |f: &dyn Fn(&Row) -> Option<f64>| {
-        rows.iter().filter(|r| r.config.vpls == max_vpls).filter_map(|r| f(r).map(|e| (r, e))).min_by(|a, b| a.1.total_cmp(&b.1))
-    };
-    if let (Some((a, _)), Some((b, _))) =
-        (best(&|r| Some(r.vs_exhaustive.rmse)), best(&|r| r.vs_groundtruth.as_ref().map(|g| g.rmse_corrected)))
-    {
+    // Among the rows measured against both.
+    let measured = || rows.iter().filter(|r| r.config.vpls == max_vpls && r.vs_groundtruth.is_some());
+    let truth = |r: &Row| r.vs_groundtruth.as_ref().map_or(f64::INFINITY, |g| g.rmse_corrected);
+    let bar = |r: &Row| r.vs_groundtruth.as_ref().map_or(0.0, |g| g.noise_bar.sqrt());
+    let a = measured().min_by(|x, y| x.vs_exhaustive.rmse.total_cmp(&y.vs_exhaustive.rmse));
+    let b = measured().min_by(|x, y| truth(x).total_cmp(&truth(y)));
+    if let (Some(a), Some(b)) = (a, b) {
+        let verdict = if a.id == b.id {
+            ": the same".to_string()
+        } else if truth(a) - truth(b) <= bar(a) + bar(b) {
+            format!(": apart by {} against the truth, within the ground truth's noise", sci(truth(a) - truth(b)))
+        } else {
+            ": visibility changes the ranking".to_string()
+        };
         let _ = writeln!(
             s,
-            "- The most accurate configuration at {max_vpls} VPLs is {} against exhaustive and {} against the truth{}.",
+            "- The most accurate configuration at {max_vpls} VPLs is {} against exhaustive and {} against the truth{verdict}.",
             a.label(),
-            b.label(),
-            if a.id == b.id { ": the same" } else { ": visibility changes the ranking" }
+            b.label()
         );
     }
     for &t in techniques {
@@ -158,7 +165,7 @@ fn groundtruth_section(
         let (Some(g1), Some(g8)) = (&one.vs_groundtruth, &eight.vs_groundtruth) else { continue };
         let _ = writeln!(
             s,
-            "- {}: interleaving {} takes the RMSE against exhaustive from {} to {} (×{:.2}), against the truth from {} to {} (×{:.2}): the bias of ignoring visibility {} the cost of interleaving.",
+            "- {}: interleaving {} takes the RMSE against exhaustive from {} to {} (×{:.2}), against the truth from {} to {} (×{:.2}); the bias of ignoring visibility ({}) is {} what interleaving adds against exhaustive ({}).",
             t.name(),
             eight.config.pattern_name(),
             sci(one.vs_exhaustive.rmse),
@@ -167,7 +174,9 @@ fn groundtruth_section(
             sci(g1.rmse_corrected),
             sci(g8.rmse_corrected),
             g8.rmse_corrected / g1.rmse_corrected.max(f64::MIN_POSITIVE),
-            if ex.rmse_corrected > eight.vs_exhaustive.rmse { "outweighs" } else { "is below" }
+            sci(ex.rmse_corrected),
+            if ex.rmse_corrected > eight.vs_exhaustive.rmse - one.vs_exhaustive.rmse { "more than" } else { "less than" },
+            sci(eight.vs_exhaustive.rmse - one.vs_exhaustive.rmse),
         );
     }
     let _ = writeln!(s, "\nPareto front of indirect time against RMSE against the truth (corrected):\n");

@@ -74,7 +74,8 @@ pub struct Settings {
     /// Nearest light distance the direct term's 1/d² sees, as a fraction of
     /// the scene's bounding-box diagonal.
     pub direct_min_distance: f32,
-    /// Ground truth: most samples (bounce rays) per pixel.
+    /// Ground truth: most samples per pixel (each a bounce ray and a ray from
+    /// the light, combined by MIS).
     pub spp: u32,
     /// Ground truth: stop once the mean relative standard error over lit
     /// pixels is at most this (0: run all `spp`).

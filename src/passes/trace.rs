@@ -1,8 +1,9 @@
 //! `trace`: the ground truth (shaders/trace.comp) at the G-buffer's pixels:
-//! cosine-weighted bounce rays through the BVH, a shadow ray at each hit,
-//! accumulated over frames into running sums, with the mean (the indirect
-//! irradiance), its standard error and the ray-traced direct light written
-//! as it goes. Each frame adds up to `SAMPLES_PER_FRAME` samples per pixel,
+//! per sample a cosine-weighted bounce ray and a ray from the light,
+//! combined by multiple importance sampling, through the BVH, with shadow
+//! and visibility rays; accumulated over frames into running sums, with the
+//! mean (the indirect irradiance), its standard error and the ray-traced
+//! direct light written as it goes. Each frame adds up to `SAMPLES_PER_FRAME` samples per pixel,
 //! in dispatches of bands of rows of at most `RAYS_PER_DISPATCH` rays.
 use super::compute::ComputePass;
 use super::Samplers;

@@ -105,7 +105,7 @@ impl Bvh {
         if self.nodes.is_empty() {
             return None;
         }
-        let inv = dir.recip();
+        let inv = safe_direction(dir).recip();
         let mut best: Option<Hit> = None;
         let mut t_best = t_max;
         let mut stack = [0u32; MAX_DEPTH];
@@ -152,6 +152,13 @@ impl Bvh {
 /// Cargo.toml); only its vector type crosses over.
 fn obvhs_vec(x: f32, y: f32, z: f32) -> glam_obvhs::Vec3A {
     glam_obvhs::Vec3A::new(x, y, z)
+}
+
+/// `dir` with zero components replaced by ±1e-30 (bvh.glsl's
+/// `bvh_safe_direction`): the slab test then never multiplies 0 by ∞.
+pub fn safe_direction(dir: Vec3) -> Vec3 {
+    let f = |c: f32| if c.abs() < 1e-30 { 1e-30 } else { c };
+    Vec3::new(f(dir.x), f(dir.y), f(dir.z))
 }
 
 /// Where the ray enters the node's box (None: it misses, or only beyond

@@ -57,11 +57,16 @@ pub struct TraceStats {
 impl TraceScene {
     pub fn new(gpu: &Arc<Gpu>, scene: &Scene) -> Result<TraceScene> {
         let bvh = Bvh::build(scene)?;
-        let (positions, shading) = triangle_data(scene, &bvh);
+        let (mut positions, mut shading) = triangle_data(scene, &bvh);
         let (materials, texels) = material_data(scene);
-        // A scene without triangles: one node with an empty box, which every ray misses.
-        let empty = [BvhNode { min: [f32::MAX; 3], count: 0, max: [-f32::MAX; 3], first: 0 }];
+        // A scene without triangles: one leaf of one all-zero triangle, which
+        // no ray hits (its determinant is 0).
+        let empty = [BvhNode { min: [0.0; 3], count: 1, max: [0.0; 3], first: 0 }];
         let nodes: &[BvhNode] = if bvh.nodes.is_empty() { &empty } else { &bvh.nodes };
+        if bvh.nodes.is_empty() {
+            positions = vec![[0.0; 4]; 3];
+            shading = vec![[0.0; 4]; 4];
+        }
         let sizes = [
             std::mem::size_of_val(nodes),
             std::mem::size_of_val(positions.as_slice()),
