@@ -301,6 +301,12 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         }
         parameters["interleave"] = interleave_json(&renderer);
     }
+    if let Some(stats) = renderer.trace_stats().filter(|_| !quiet) {
+        println!(
+            "groundtruth: BVH of {} triangles ({} slots), {} nodes, depth {}, built in {:.1} ms; {} bytes on the GPU",
+            stats.triangles, stats.triangle_slots, stats.nodes, stats.depth, stats.build_ms, stats.bytes
+        );
+    }
     if let Some(stats) = renderer.trace_stats() {
         parameters["groundtruth"] = json!({
             "estimator": "E(x) = ∫ (ρ(y)/π) E_d(y) V cosθ_x dω at each G-buffer pixel x: per sample, a cosine-weighted direction about x's normal and a ray from the light (a point light's sphere, a spot's outer cone, a sun's rectangle over the scene) connected to x by a visibility ray, combined by multiple importance sampling (balance heuristic); at each surface y the light's irradiance by SPEC §3 (lighting.glsl) with a shadow ray, times the albedo at y (base colour factor × texture, bilinear at level 0, clamped to [0, 1])",
