@@ -314,7 +314,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
             "stderr": "indirect_stderr.exr: per pixel and channel, the sample standard deviation over √N",
             "spp_max": settings.spp,
             "target_error": settings.target_error,
-            "target_error_measure": "mean over pixels whose indirect luminance is above zero of luminance(stderr) / luminance(mean)",
+            "target_error_measure": "mean over pixels whose indirect luminance is above zero of luminance(stderr) / luminance(mean), checked after every frame from 64 samples per pixel on",
             "samples_per_frame": crate::trace::SAMPLES_PER_FRAME,
             "rays_per_dispatch_max": crate::trace::RAYS_PER_DISPATCH,
             "ray_offset": "1e-5 × the scene's diagonal + 6e-5 × the largest coordinate of the point, along the normal",

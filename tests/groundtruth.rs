@@ -345,3 +345,20 @@ fn gpu_and_cpu_traversals_agree_on_the_hit_triangle_and_distance() {
         assert_eq!(gpu.validation_errors(), 0);
     }
 }
+
+#[test]
+fn a_target_error_stops_the_run_once_it_is_reached() {
+    let args = ["--scene", "corner", "--technique", "groundtruth", "--size", "48x36"];
+    let run = render_checked(&[&args[..], &["--spp", "1024", "--target-error", "0.15"]].concat());
+    let gt = &run.parameters["groundtruth"];
+    let (spp, error) = (gt["spp"].as_u64().unwrap(), gt["mean_relative_stderr"].as_f64().unwrap());
+    assert_eq!(gt["reached_target"], true, "{gt}");
+    // Not before 64 samples (the standard error must be estimated first),
+    // and as soon as a frame's 8 samples reach it.
+    assert!((64..1024).contains(&spp) && spp % 8 == 0, "{gt}");
+    assert!(error <= 0.15 && error > 0.0, "{gt}");
+    // Without a target, every sample.
+    let all = render_checked(&[&args[..], &["--spp", "96", "--target-error", "0"]].concat());
+    assert_eq!(all.parameters["groundtruth"]["spp"], 96);
+    assert_eq!(all.parameters["groundtruth"]["reached_target"], false);
+}

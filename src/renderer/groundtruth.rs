@@ -51,6 +51,10 @@ impl GroundTruth {
     }
 }
 
+/// Samples per pixel before `--target-error` may stop a run: the standard
+/// error it reads is itself estimated, and poorly from a few samples.
+pub const MIN_SAMPLES_TO_STOP: u32 = 64;
+
 /// How a ground-truth run went.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct GroundTruthRun {
@@ -123,7 +127,8 @@ impl Renderer {
                 let bytes = self.download(&[&self.indirect, &gt.stderr])?;
                 let rgb = |b: &[u8]| super::readback::decode_rgb(IRRADIANCE_FORMAT, b);
                 (run.mean_relative_stderr, run.lit_pixels) = relative_stderr(&rgb(&bytes[0]), &rgb(&bytes[1]));
-                if target_error > 0.0 && run.lit_pixels > 0 && run.mean_relative_stderr <= target_error as f64 {
+                let settled = run.spp >= MIN_SAMPLES_TO_STOP;
+                if settled && target_error > 0.0 && run.lit_pixels > 0 && run.mean_relative_stderr <= target_error as f64 {
                     run.reached_target = !last;
                     break;
                 }
