@@ -3,28 +3,16 @@
 //! (no occluder: it must agree within its own stated standard error), and,
 //! with occluders, an independent CPU estimate by brute-force ray casting.
 mod common;
-use common::{dvec, form_factor, px3, render_checked, FLOOR, WALL};
+use common::{corner_exact, dvec, px3, render_checked};
 use glam::DVec3;
-use vplab::scene::builtin::{CORNER_FLOOR_ALBEDO, CORNER_WALL_ALBEDO};
 
 /// Per pixel of a corner render: (exact E, traced E, its standard error).
 fn corner_pixels(run: &vplab::render::RenderRun) -> Vec<(f64, f64, f64)> {
     let o = &run.outputs;
     let stderr = o.indirect_stderr.as_ref().expect("groundtruth writes indirect_stderr");
-    let e_sun = 1.0 / 2f64.sqrt();
-    let (b_floor, b_wall) = (CORNER_FLOOR_ALBEDO as f64 * e_sun, CORNER_WALL_ALBEDO as f64 * e_sun);
     let mut out = Vec::new();
     for i in 0..(o.width * o.height) as usize {
-        let n = dvec(px3(&o.normal, i));
-        let x = dvec(px3(&o.position, i));
-        // Away from the seam, where a pixel's footprint straddles both quads.
-        let exact = if (n - DVec3::X).length() < 1e-2 && x.y > 0.02 {
-            b_floor * form_factor(x, DVec3::X, &FLOOR)
-        } else if (n - DVec3::Y).length() < 1e-2 && x.x > 0.02 {
-            b_wall * form_factor(x, DVec3::Y, &WALL)
-        } else {
-            continue;
-        };
+        let Some(exact) = corner_exact(dvec(px3(&o.position, i)), dvec(px3(&o.normal, i)), 0.02) else { continue };
         out.push((exact, px3(&o.indirect, i)[0] as f64, px3(stderr, i)[0] as f64));
     }
     out
@@ -234,41 +222,12 @@ fn cornell_ground_truth_matches_a_brute_force_cpu_estimate_and_differs_from_exha
     assert!(energy_ex > energy_gt * 1.03, "ignoring visibility adds light: {energy_ex} vs {energy_gt}");
 }
 
-/// The corner (a unit floor and wall) as a glTF file, scaled by `scale`.
-fn write_corner(dir: &std::path::Path, scale: f32) -> std::path::PathBuf {
-    let vertices: Vec<[f32; 3]> =
-        [FLOOR, WALL].iter().flatten().map(|v| [v.x as f32 * scale, v.y as f32 * scale, v.z as f32 * scale]).collect();
-    let indices: [u16; 12] = [0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7];
-    let mut bin = Vec::new();
-    vertices.iter().flatten().for_each(|f| bin.extend(f.to_le_bytes()));
-    indices.iter().for_each(|i| bin.extend(i.to_le_bytes()));
-    let gltf = serde_json::json!({
-        "asset": {"version": "2.0"},
-        "scenes": [{"nodes": [0]}], "scene": 0,
-        "nodes": [{"mesh": 0}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
-        "buffers": [{"uri": "corner.bin", "byteLength": bin.len()}],
-        "bufferViews": [
-            {"buffer": 0, "byteOffset": 0, "byteLength": 96},
-            {"buffer": 0, "byteOffset": 96, "byteLength": 24}
-        ],
-        "accessors": [
-            {"bufferView": 0, "componentType": 5126, "count": 8, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [scale, scale, scale]},
-            {"bufferView": 1, "componentType": 5123, "count": 12, "type": "SCALAR"}
-        ]
-    });
-    std::fs::write(dir.join("corner.bin"), &bin).unwrap();
-    let path = dir.join("corner.gltf");
-    std::fs::write(&path, serde_json::to_vec(&gltf).unwrap()).unwrap();
-    path
-}
-
 #[test]
 fn the_ground_truth_is_the_same_from_a_millimetre_to_ten_kilometres() {
     let dir = tempfile::tempdir().unwrap();
     let mut images = Vec::new();
     for scale in [1e-3f32, 1.0, 1e4] {
-        let path = write_corner(dir.path(), scale);
+        let path = common::write_corner(dir.path(), scale);
         let camera =
             format!("{},{},{}:{},{},{}:60", 1.3 * scale, 0.9 * scale, 1.5 * scale, 0.3 * scale, 0.3 * scale, 0.5 * scale);
         let run = render_checked(&[

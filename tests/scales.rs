@@ -100,52 +100,10 @@ fn ten_kilometres() {
     check(1e4);
 }
 
-/// The `corner` scene (floor y = 0 and wall x = 0, unit quads) multiplied by
-/// `scale`, as glTF.
-fn write_corner(dir: &std::path::Path, scale: f32) -> std::path::PathBuf {
-    let vertices: Vec<[f32; 3]> = [
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [1.0, 0.0, 1.0],
-        [0.0, 0.0, 1.0],
-        [0.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [0.0, 1.0, 1.0],
-        [0.0, 0.0, 1.0],
-    ]
-    .into_iter()
-    .map(|v: [f32; 3]| v.map(|c| c * scale))
-    .collect();
-    let indices: [u16; 12] = [0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7];
-    let mut bin = Vec::new();
-    vertices.iter().flatten().for_each(|f| bin.extend(f.to_le_bytes()));
-    indices.iter().for_each(|i| bin.extend(i.to_le_bytes()));
-    let gltf = serde_json::json!({
-        "asset": {"version": "2.0"},
-        "scenes": [{"nodes": [0]}], "scene": 0,
-        "nodes": [{"mesh": 0}],
-        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.7, 0.7, 0.7, 1.0]}}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}],
-        "buffers": [{"uri": "corner.bin", "byteLength": bin.len()}],
-        "bufferViews": [
-            {"buffer": 0, "byteOffset": 0, "byteLength": 96},
-            {"buffer": 0, "byteOffset": 96, "byteLength": 24}
-        ],
-        "accessors": [
-            {"bufferView": 0, "componentType": 5126, "count": 8, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [scale, scale, scale]},
-            {"bufferView": 1, "componentType": 5123, "count": 12, "type": "SCALAR"}
-        ]
-    });
-    std::fs::write(dir.join("corner.bin"), &bin).unwrap();
-    let path = dir.join("corner.gltf");
-    std::fs::write(&path, serde_json::to_vec(&gltf).unwrap()).unwrap();
-    path
-}
-
 /// The indirect irradiance of the corner at `scale`, by `technique`.
 fn corner_indirect(scale: f32, technique: &str) -> Vec<f32> {
     let dir = tempfile::tempdir().unwrap();
-    let path = write_corner(dir.path(), scale);
+    let path = common::write_corner(dir.path(), scale);
     let camera = format!("{},{},{}:{},{},{}:45", 1.9 * scale, 1.3 * scale, -1.1 * scale, 0.35 * scale, 0.3 * scale, 0.5 * scale);
     let run = render_checked(&[
         "--scene",

@@ -2,10 +2,8 @@
 //! exact corner irradiance, and the properties of its VPL selection
 //! (hierarchical warping) and of its bounded splats (SPEC §4).
 mod common;
-use common::{dvec, form_factor, px3, render_checked, render_checked_with, FLOOR, WALL};
-use glam::DVec3;
+use common::{corner_exact, dvec, px3, render_checked, render_checked_with};
 use vplab::render::RenderRun;
-use vplab::scene::builtin::{CORNER_FLOOR_ALBEDO, CORNER_WALL_ALBEDO};
 
 fn render(scene: &str, technique: &str, args: &[&str], keep: bool) -> RenderRun {
     let mut all = vec!["--scene", scene, "--technique", technique, "--frames", "1", "--warmup", "0"];
@@ -146,21 +144,11 @@ fn corner_importance_1024_within_5_percent_of_the_exact_irradiance() {
         false,
     );
     let o = &run.outputs;
-    let e_sun = 1.0 / 2f64.sqrt();
-    let (b_floor, b_wall) = (CORNER_FLOOR_ALBEDO as f64 * e_sun, CORNER_WALL_ALBEDO as f64 * e_sun);
     let mut rel = Vec::new();
     for i in 0..(o.width * o.height) as usize {
-        let n = dvec(px3(&o.normal, i));
-        let x = dvec(px3(&o.position, i));
         let got = px3(&o.indirect, i)[0] as f64;
         // Away from the corner line, where both quads are at least 0.05 apart.
-        let exact = if (n - DVec3::X).length() < 1e-2 && x.y > 0.05 {
-            b_floor * form_factor(x, DVec3::X, &FLOOR)
-        } else if (n - DVec3::Y).length() < 1e-2 && x.x > 0.05 {
-            b_wall * form_factor(x, DVec3::Y, &WALL)
-        } else {
-            continue;
-        };
+        let Some(exact) = corner_exact(dvec(px3(&o.position, i)), dvec(px3(&o.normal, i)), 0.05) else { continue };
         rel.push((got - exact).abs() / exact);
     }
     assert!(rel.len() > 1000, "{} pixels compared", rel.len());

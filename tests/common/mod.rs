@@ -194,3 +194,61 @@ pub fn base64(data: &[u8]) -> String {
     }
     out
 }
+
+/// The `corner` scene (floor y = 0 and wall x = 0, unit quads) multiplied by
+/// `scale`, as glTF.
+pub fn write_corner(dir: &std::path::Path, scale: f32) -> std::path::PathBuf {
+    let vertices: Vec<[f32; 3]> = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 0.0, 1.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 1.0, 1.0],
+        [0.0, 0.0, 1.0],
+    ]
+    .into_iter()
+    .map(|v: [f32; 3]| v.map(|c| c * scale))
+    .collect();
+    let indices: [u16; 12] = [0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7];
+    let mut bin = Vec::new();
+    vertices.iter().flatten().for_each(|f| bin.extend(f.to_le_bytes()));
+    indices.iter().for_each(|i| bin.extend(i.to_le_bytes()));
+    let gltf = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0]}], "scene": 0,
+        "nodes": [{"mesh": 0}],
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.7, 0.7, 0.7, 1.0]}}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}],
+        "buffers": [{"uri": "corner.bin", "byteLength": bin.len()}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 96},
+            {"buffer": 0, "byteOffset": 96, "byteLength": 24}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 8, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [scale, scale, scale]},
+            {"bufferView": 1, "componentType": 5123, "count": 12, "type": "SCALAR"}
+        ]
+    });
+    std::fs::write(dir.join("corner.bin"), &bin).unwrap();
+    let path = dir.join("corner.gltf");
+    std::fs::write(&path, serde_json::to_vec(&gltf).unwrap()).unwrap();
+    path
+}
+
+/// The exact one-bounce irradiance (red channel) at a corner pixel x with
+/// normal n under the corner's default sun (1/√2 on both quads), for wall
+/// and floor pixels at least `margin` from the seam (where a pixel's
+/// footprint straddles both quads); None elsewhere.
+pub fn corner_exact(x: DVec3, n: DVec3, margin: f64) -> Option<f64> {
+    use vplab::scene::builtin::{CORNER_FLOOR_ALBEDO, CORNER_WALL_ALBEDO};
+    let e_sun = 1.0 / 2f64.sqrt();
+    if (n - DVec3::X).length() < 1e-2 && x.y > margin {
+        Some(CORNER_FLOOR_ALBEDO as f64 * e_sun * form_factor(x, DVec3::X, &FLOOR))
+    } else if (n - DVec3::Y).length() < 1e-2 && x.x > margin {
+        Some(CORNER_WALL_ALBEDO as f64 * e_sun * form_factor(x, DVec3::Y, &WALL))
+    } else {
+        None
+    }
+}
