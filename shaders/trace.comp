@@ -65,13 +65,20 @@ vec2 random2(uvec2 p, uint k, uint stream) {
     return vec2(h >> 8, g >> 8) * (1.0 / 16777216.0);
 }
 
-// A cosine-weighted direction about the unit normal n (Duff et al. 2017 basis).
-vec3 cosine_direction(vec3 n, vec2 xi) {
+// Two unit vectors completing the unit vector n to an orthonormal basis
+// (Duff et al. 2017).
+void basis(vec3 n, out vec3 t, out vec3 bt) {
     float s = n.z >= 0.0 ? 1.0 : -1.0;
     float a = -1.0 / (s + n.z);
     float b = n.x * n.y * a;
-    vec3 t = vec3(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
-    vec3 bt = vec3(b, s + n.y * n.y * a, -n.y);
+    t = vec3(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
+    bt = vec3(b, s + n.y * n.y * a, -n.y);
+}
+
+// A cosine-weighted direction about the unit normal n.
+vec3 cosine_direction(vec3 n, vec2 xi) {
+    vec3 t, bt;
+    basis(n, t, bt);
     float r = sqrt(xi.x);
     float phi = 2.0 * PI * xi.y;
     return normalize(r * cos(phi) * t + r * sin(phi) * bt + sqrt(max(0.0, 1.0 - xi.x)) * n);
@@ -169,13 +176,9 @@ void sample_light_ray(vec2 xi, out vec3 origin, out vec3 dir) {
     float r = sqrt(max(0.0, 1.0 - z * z));
     float phi = 2.0 * PI * xi.y;
     vec3 axis = light_type() == LIGHT_SPOT ? frame.light_direction : vec3(0.0, 0.0, 1.0);
-    vec3 local = vec3(r * cos(phi), r * sin(phi), z);
-    float s = axis.z >= 0.0 ? 1.0 : -1.0;
-    float a = -1.0 / (s + axis.z);
-    float b = axis.x * axis.y * a;
-    vec3 t = vec3(1.0 + s * axis.x * axis.x * a, s * b, -s * axis.x);
-    vec3 bt = vec3(b, s + axis.y * axis.y * a, -axis.y);
-    dir = normalize(local.x * t + local.y * bt + local.z * axis);
+    vec3 t, bt;
+    basis(axis, t, bt);
+    dir = normalize(r * cos(phi) * t + r * sin(phi) * bt + z * axis);
 }
 
 // Solid-angle densities at x (normal n) of the two strategies for the
