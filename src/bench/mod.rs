@@ -349,6 +349,38 @@ fn baseline_image(gpu: &Arc<Gpu>, plan: &Plan, parse: RenderParser, dir: &Path, 
     Ok(run.outputs.indirect)
 }
 
+/// A cached timings.json (null where it is missing or not JSON).
+fn read_timings(path: &Path) -> serde_json::Value {
+    std::fs::read_to_string(path).ok().and_then(|t| serde_json::from_str(&t).ok()).unwrap_or_default()
+}
+
+/// Renders a bench's once-per-scene image (`what`, the configuration `c`
+/// for messages) with a spinner turning, checks it, and writes its
+/// timings.json with its wall time and `argv` as its command: its outputs,
+/// that timings.json and the seconds it took.
+fn render_once(
+    gpu: &Arc<Gpu>,
+    job: &crate::domain::RenderJob,
+    c: &Config,
+    what: &str,
+    argv: &[String],
+    timings_path: &Path,
+) -> Result<(crate::renderer::Outputs, serde_json::Value, f64)> {
+    let spinner = ProgressBar::new_spinner();
+    spinner.set_message(format!("rendering {what}"));
+    spinner.enable_steady_tick(std::time::Duration::from_millis(250));
+    let t = Instant::now();
+    let run = render_on(gpu, job, true, false)?;
+    let render_s = t.elapsed().as_secs_f64();
+    spinner.finish_and_clear();
+    check_run(&run, c)?;
+    let mut timings = run.timings.to_json(&run.device, run.parameters, (run.validation_errors, run.validation_warnings));
+    timings["render_s"] = json!(render_s);
+    timings["command"] = json!(format!("vplab render {}", argv.join(" ")));
+    write_json(timings_path, &timings)?;
+    Ok((run.outputs, timings, render_s))
+}
+
 /// The exhaustive reference at the plan's sizes: read from `dir` when an
 /// earlier run computed it, else rendered (the longest part of a bench).
 fn reference(gpu: &Arc<Gpu>, plan: &Plan, parse: RenderParser, dir: &Path, stop: &AtomicBool) -> Result<Reference> {
@@ -362,11 +394,7 @@ fn reference(gpu: &Arc<Gpu>, plan: &Plan, parse: RenderParser, dir: &Path, stop:
                 msg: format!("{width}x{height}, not the bench's {}x{}; remove it to recompute", plan.size.0, plan.size.1),
             });
         }
-        let render_s = std::fs::read_to_string(&timings_path)
-            .ok()
-            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-            .and_then(|v| v["render_s"].as_f64())
-            .unwrap_or(f64::NAN);
+        let render_s = read_timings(&timings_path)["render_s"].as_f64().unwrap_or(f64::NAN);
         let exposure = metrics::display_exposure(&indirect);
         return Ok(Reference { width, height, indirect, exposure, render_s, rendered: false });
     }
@@ -379,21 +407,10 @@ fn reference(gpu: &Arc<Gpu>, plan: &Plan, parse: RenderParser, dir: &Path, stop:
         plan.rsm_size.0 * plan.rsm_size.1,
         argv.join(" ")
     );
-    let spinner = ProgressBar::new_spinner();
-    spinner.set_message("rendering the exhaustive reference");
-    spinner.enable_steady_tick(std::time::Duration::from_millis(250));
-    let t = Instant::now();
-    let run = render_on(gpu, &plan.reference_job(parse)?, true, false)?;
-    let render_s = t.elapsed().as_secs_f64();
-    spinner.finish_and_clear();
-    check_run(&run, &Plan::REFERENCE)?;
-    let o = run.outputs;
+    let (o, _, render_s) =
+        render_once(gpu, &plan.reference_job(parse)?, &Plan::REFERENCE, "the exhaustive reference", &argv, &timings_path)?;
     println!("bench: the exhaustive reference took {render_s:.1} s");
     write_exr(&path, o.width, o.height, &o.indirect)?;
-    let mut timings = run.timings.to_json(&run.device, run.parameters, (run.validation_errors, run.validation_warnings));
-    timings["render_s"] = json!(render_s);
-    timings["command"] = json!(format!("vplab render {}", argv.join(" ")));
-    write_json(&timings_path, &timings)?;
     let exposure = metrics::display_exposure(&o.indirect);
     write_png(&image_path(dir, "exhaustive"), o.width, o.height, &metrics::display_srgb8(&o.indirect, exposure))?;
     Ok(Reference { width: o.width, height: o.height, indirect: o.indirect, exposure, render_s, rendered: true })
@@ -435,33 +452,18 @@ fn groundtruth(
                 msg: format!("{w}x{h}, not the bench's {}x{}; remove it to recompute", plan.size.0, plan.size.1),
             });
         }
-        let timings = std::fs::read_to_string(&timings_path)
-            .ok()
-            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-            .unwrap_or_default();
-        return Ok(finish(indirect, stderr, &timings, false));
+        return Ok(finish(indirect, stderr, &read_timings(&timings_path), false));
     }
     if stop.load(Ordering::SeqCst) {
         return Err(Error::Unsupported("interrupted before the ground truth was computed".into()));
     }
     let argv = plan.groundtruth_argv();
     println!("bench: the ground truth (one bounce with visibility, once per scene): vplab render {}", argv.join(" "));
-    let spinner = ProgressBar::new_spinner();
-    spinner.set_message("rendering the ground truth");
-    spinner.enable_steady_tick(std::time::Duration::from_millis(250));
-    let t = Instant::now();
-    let run = render_on(gpu, &plan.groundtruth_job(parse)?, true, false)?;
-    let render_s = t.elapsed().as_secs_f64();
-    spinner.finish_and_clear();
-    check_run(&run, &Plan::GROUNDTRUTH)?;
-    let o = run.outputs;
+    let (o, timings, render_s) =
+        render_once(gpu, &plan.groundtruth_job(parse)?, &Plan::GROUNDTRUTH, "the ground truth", &argv, &timings_path)?;
     let stderr = o.indirect_stderr.clone().ok_or_else(|| internal(&Plan::GROUNDTRUTH, "no standard error"))?;
     write_exr(&path, o.width, o.height, &o.indirect)?;
     write_exr(&stderr_path, o.width, o.height, &stderr)?;
-    let mut timings = run.timings.to_json(&run.device, run.parameters, (run.validation_errors, run.validation_warnings));
-    timings["render_s"] = json!(render_s);
-    timings["command"] = json!(format!("vplab render {}", argv.join(" ")));
-    write_json(&timings_path, &timings)?;
     write_png(&image_path(dir, "groundtruth"), o.width, o.height, &metrics::display_srgb8(&o.indirect, reference.exposure))?;
     let gt = finish(o.indirect, stderr, &timings, true);
     println!(

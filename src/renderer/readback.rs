@@ -161,7 +161,7 @@ impl Renderer {
     /// Copies the output images to the host and converts them to RGB.
     pub fn read_back(&self) -> Result<Outputs> {
         let (w, h) = (self.settings.width, self.settings.height);
-        let images = [
+        let mut images = vec![
             &self.composite.final_color,
             &self.direct.irradiance,
             &self.indirect,
@@ -169,6 +169,8 @@ impl Renderer {
             &self.gbuffer.normal,
             &self.gbuffer.albedo,
         ];
+        // The ground truth's standard error, in the same copy.
+        images.extend(self.groundtruth.as_ref().map(|gt| &gt.stderr));
         let bytes = self.download(&images)?;
         let rgb = |i: usize| decode_rgb(images[i].desc.format, &bytes[i]);
         let final_rgb8 = bytes[0].chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
@@ -181,10 +183,7 @@ impl Renderer {
             position: rgb(3),
             normal: rgb(4),
             albedo: rgb(5),
-            indirect_stderr: match &self.groundtruth {
-                Some(gt) => Some(decode_rgb(gt.stderr.desc.format, &self.download(&[&gt.stderr])?[0])),
-                None => None,
-            },
+            indirect_stderr: (images.len() > 6).then(|| rgb(6)),
         })
     }
 
