@@ -150,9 +150,13 @@ impl Renderer {
                     &[(&ind.lowres, SampledCompute), (&self.indirect, StorageCompute)],
                 ]
                 .concat(),
-                |g, cb| ind.upsample.record(g, cb, set, slot),
+                |g, cb| {
+                    ind.upsample.record(g, cb, set, slot);
+                    // The recomputed-pixel counter's copy to the host is the
+                    // upsample's cost too: timed inside its stage.
+                    ind.upsample.record_readback(g, cb, slot);
+                },
             );
-            ind.upsample.record_readback(&self.gpu, cb, slot);
         }
         rec.pass(
             "composite",
