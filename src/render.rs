@@ -464,8 +464,16 @@ pub fn print_timings(t: &Timings) {
         };
         println!("{:<12} {:>10.3} {:>10.3} {:>10.3} {:>14} {:>14}", s.name, s.ms.median, s.ms.min, s.ms.max, v, f);
     }
+    // SPEC §5: the thesis' span (to the blur or the lighting stage) and the
+    // whole indirect cost (with the upsample).
+    if let Some(f) = t.thesis_ms {
+        println!(
+            "{:<12} {:>10.3} {:>10.3} {:>10.3}   (thesis_ms: after rsm to blur, no upsample)",
+            "thesis", f.median, f.min, f.max
+        );
+    }
     if let Some(f) = t.indirect_ms {
-        println!("{:<12} {:>10.3} {:>10.3} {:>10.3}", "indirect", f.median, f.min, f.max);
+        println!("{:<12} {:>10.3} {:>10.3} {:>10.3}   (indirect_ms: thesis_ms + upsample)", "indirect", f.median, f.min, f.max);
     }
     if let Some(f) = t.frame_ms {
         println!("{:<12} {:>10.3} {:>10.3} {:>10.3}", "frame", f.median, f.min, f.max);

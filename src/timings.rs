@@ -1,6 +1,6 @@
 //! Turning stage samples into timings.json (SPEC §2, §5): per stage the
 //! median, min and max over the measured frames, pipeline statistics, and
-//! the frame and indirect spans measured per frame.
+//! the frame, indirect and thesis spans measured per frame.
 //!
 //! Frames are summarised as they retire (`TimingsAccumulator`), in memory
 //! that does not grow with the run: a 100,000-frame render holds what a
@@ -130,21 +130,27 @@ fn bin_value(b: i32) -> f64 {
     }
 }
 
-/// Stages that make up `indirect_ms`: everything after `rsm` up to and
-/// including `blur` or `upsample` (SPEC §5).
-pub const INDIRECT_STAGES: &[&str] = &[
-    "vpl_select",
-    "split",
-    "gather",
-    "splat_depth",
-    "splat",
-    "merge",
-    "discontinuity",
-    "blur",
-    "upsample",
-    "exhaustive",
-    "trace",
-];
+/// Stages that make up `thesis_ms` (SPEC §5): every stage after `rsm` up to
+/// and including the interleaving's `blur`, or the lighting stage when not
+/// interleaved, without the `upsample` — the span the thesis timed. A span
+/// is chosen by stage name: a stage a frame does not record (`merge` or
+/// `discontinuity` in a reconstruction without them) simply does not count.
+pub const THESIS_STAGES: &[&str] =
+    &["vpl_select", "split", "gather", "splat_depth", "splat", "merge", "discontinuity", "blur", "exhaustive", "trace"];
+
+/// The stage `indirect_ms` adds to `thesis_ms`.
+pub const UPSAMPLE_STAGE: &str = "upsample";
+
+/// Whether stage `name` is in `thesis_ms`.
+pub fn in_thesis_span(name: &str) -> bool {
+    THESIS_STAGES.contains(&name)
+}
+
+/// Whether stage `name` is in `indirect_ms`: the thesis' stages and the
+/// upsample, the whole cost of the indirect light.
+pub fn in_indirect_span(name: &str) -> bool {
+    in_thesis_span(name) || name == UPSAMPLE_STAGE
+}
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Summary {
@@ -184,9 +190,12 @@ pub struct Timings {
     pub stages: Vec<StageTiming>,
     /// First stage's start to last stage's end, per frame.
     pub frame_ms: Option<Summary>,
-    /// First indirect stage's start to the last one's end, per frame; null
-    /// when the technique has no indirect stages.
+    /// First indirect stage's start to the last one's end (`upsample`
+    /// included), per frame; null when the technique has no indirect stages.
     pub indirect_ms: Option<Summary>,
+    /// The thesis' span (`THESIS_STAGES`: as `indirect_ms` without the
+    /// upsample), per frame; null when the technique has none of its stages.
+    pub thesis_ms: Option<Summary>,
     /// Pixels the upsample recomputed at full resolution, per frame; null
     /// without an upsample.
     pub upsample_recomputed_pixels: Option<Summary>,
@@ -220,6 +229,7 @@ impl Timings {
             "stages": self.stages,
             "frame_ms": self.frame_ms,
             "indirect_ms": self.indirect_ms,
+            "thesis_ms": self.thesis_ms,
             "upsample_recomputed_pixels": self.upsample_recomputed_pixels,
             // Runs are summarised in bounded memory (TimingsAccumulator).
             "medians": {
@@ -251,6 +261,7 @@ pub struct TimingsAccumulator {
     stages: Vec<StageAccumulator>,
     frame_ms: Accumulator,
     indirect_ms: Accumulator,
+    thesis_ms: Accumulator,
     recomputed_pixels: Accumulator,
     kept: usize,
     first: Vec<Vec<StageSample>>,
@@ -265,6 +276,7 @@ impl TimingsAccumulator {
             stages: Vec::new(),
             frame_ms: Accumulator::default(),
             indirect_ms: Accumulator::default(),
+            thesis_ms: Accumulator::default(),
             recomputed_pixels: Accumulator::default(),
             kept,
             first: Vec::new(),
@@ -299,8 +311,11 @@ impl TimingsAccumulator {
         if let Some(ms) = span(&|_| true) {
             self.frame_ms.push(ms);
         }
-        if let Some(ms) = span(&|s| INDIRECT_STAGES.contains(&s.name.as_str())) {
+        if let Some(ms) = span(&|s| in_indirect_span(&s.name)) {
             self.indirect_ms.push(ms);
+        }
+        if let Some(ms) = span(&|s| in_thesis_span(&s.name)) {
+            self.thesis_ms.push(ms);
         }
         if let Some(n) = recomputed {
             self.recomputed_pixels.push(n as f64);
@@ -323,7 +338,7 @@ impl TimingsAccumulator {
     /// Entries held by the accumulators (see `Accumulator::stored`), and
     /// frames of samples kept: both bounded whatever the run's length.
     pub fn stored(&self) -> (usize, usize) {
-        let accumulators = [&self.frame_ms, &self.indirect_ms, &self.recomputed_pixels];
+        let accumulators = [&self.frame_ms, &self.indirect_ms, &self.thesis_ms, &self.recomputed_pixels];
         let values =
             self.stages.iter().map(|s| s.ms.stored()).sum::<usize>() + accumulators.iter().map(|a| a.stored()).sum::<usize>();
         (values, self.first.len() + self.last.len())
@@ -344,6 +359,7 @@ impl TimingsAccumulator {
                 .collect(),
             frame_ms: self.frame_ms.summary(),
             indirect_ms: self.indirect_ms.summary(),
+            thesis_ms: self.thesis_ms.summary(),
             upsample_recomputed_pixels: self.recomputed_pixels.summary(),
         }
     }
@@ -488,8 +504,54 @@ mod tests {
         let t = Timings::from_frames(&frames, 1);
         assert_eq!(t.indirect_ms.unwrap().min, 3.0);
         assert_eq!(t.indirect_ms.unwrap().max, 4.0);
+        // Without the upsample: the gather alone (2 ms, then 1 ms).
+        assert_eq!(t.thesis_ms.unwrap(), Summary { median: 1.5, min: 1.0, max: 2.0 });
         assert_eq!(t.frame_ms.unwrap().median, 6.0);
         assert_eq!(t.stage("gather").unwrap().ms.median, 1.5);
-        assert!(Timings::from_frames(&[vec![sample("gbuffer", 0.0, 1.0)]], 0).indirect_ms.is_none());
+        let direct = Timings::from_frames(&[vec![sample("gbuffer", 0.0, 1.0)]], 0);
+        assert!(direct.indirect_ms.is_none() && direct.thesis_ms.is_none());
+    }
+
+    /// An interleaved frame: `thesis_ms` runs from the first stage after
+    /// `rsm` (SII's `vpl_select`) to the end of `blur`, `indirect_ms` on to
+    /// the end of `upsample`; stages outside both (`direct`, `composite`) and
+    /// stages a reconstruction leaves out (no `merge`, no `discontinuity`)
+    /// change neither.
+    #[test]
+    fn the_thesis_span_ends_at_the_blur_and_the_indirect_span_at_the_upsample() {
+        let interleaved = |with_merge: bool| {
+            let mut f = vec![
+                sample("rsm", 0.0, 1.0),
+                sample("gbuffer", 1.0, 2.0),
+                sample("direct", 2.0, 3.0),
+                sample("vpl_select", 3.0, 3.5),
+                sample("split", 3.5, 4.0),
+                sample("splat_depth", 4.0, 4.25),
+                sample("splat", 4.25, 6.0),
+            ];
+            if with_merge {
+                f.push(sample("merge", 6.0, 6.5));
+                f.push(sample("discontinuity", 6.5, 7.0));
+            }
+            f.extend([sample("blur", 7.0, 8.0), sample("upsample", 8.0, 10.0), sample("composite", 10.0, 11.0)]);
+            f
+        };
+        for with_merge in [true, false] {
+            let t = Timings::from_frames(&[interleaved(with_merge)], 0);
+            assert_eq!(t.thesis_ms.unwrap().median, 5.0, "vpl_select's start (3) to blur's end (8)");
+            assert_eq!(t.indirect_ms.unwrap().median, 7.0, "vpl_select's start (3) to upsample's end (10)");
+            assert_eq!(t.frame_ms.unwrap().median, 11.0);
+        }
+        for name in THESIS_STAGES {
+            assert!(in_thesis_span(name) && in_indirect_span(name), "{name}");
+        }
+        assert!(!in_thesis_span(UPSAMPLE_STAGE) && in_indirect_span(UPSAMPLE_STAGE));
+        for outside in ["rsm", "gbuffer", "shadow", "direct", "composite", "display", "present"] {
+            assert!(!in_indirect_span(outside), "{outside}");
+        }
+        // The exhaustive technique's span is its sum; its upsample is not the thesis'.
+        let exhaustive = [sample("rsm", 0.0, 1.0), sample("exhaustive", 1.0, 9.0), sample("upsample", 9.0, 10.0)];
+        let t = Timings::from_frames(&[exhaustive.to_vec()], 0);
+        assert_eq!((t.thesis_ms.unwrap().median, t.indirect_ms.unwrap().median), (8.0, 9.0));
     }
 }

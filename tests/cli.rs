@@ -84,9 +84,12 @@ fn rsm_timings_name_every_stage_and_parameter() {
     let t: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("o/timings.json")).unwrap()).unwrap();
     let names: Vec<_> = t["stages"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap().to_string()).collect();
     assert_eq!(names, ["rsm", "gbuffer", "direct", "gather", "upsample", "composite"]);
-    // The indirect span is gather → upsample, no longer than the frame.
+    // The indirect span is gather → upsample, no longer than the frame; the
+    // thesis' span is the gather alone (no upsample).
     let (indirect, frame) = (t["indirect_ms"]["median"].as_f64().unwrap(), t["frame_ms"]["median"].as_f64().unwrap());
     assert!(indirect > 0.0 && indirect <= frame, "indirect {indirect} frame {frame}");
+    let thesis = t["thesis_ms"]["median"].as_f64().unwrap();
+    assert!(thesis > 0.0 && thesis < indirect, "thesis {thesis} indirect {indirect}");
     assert!(t["upsample_recomputed_pixels"]["median"].as_f64().is_some());
     // Every clamp and offset of the indirect light is recorded.
     let p = &t["parameters"]["indirect"];

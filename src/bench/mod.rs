@@ -190,6 +190,7 @@ pub fn run(args: &BenchJob, validation: Validation, stop: &AtomicBool, progress:
             frames: run.timings.frames,
             warmup: run.timings.warmup,
             indirect_ms: run.timings.indirect_ms.ok_or_else(|| internal(c, "no indirect stages were timed"))?,
+            thesis_ms: run.timings.thesis_ms.ok_or_else(|| internal(c, "none of the thesis' stages were timed"))?,
             frame_ms: run.timings.frame_ms.ok_or_else(|| internal(c, "no stages were timed"))?,
             stages: run
                 .timings
@@ -223,8 +224,9 @@ pub fn run(args: &BenchJob, validation: Validation, stop: &AtomicBool, progress:
         bar.inc(c.cost());
         bar.suspend(|| {
             println!(
-                "{:<16} indirect {:>9.2} ms (min {:.2}, max {:.2})  RMSE {:.4e}  FLIP {:.4}  SSD vs 1x1 {:.1}",
+                "{:<16} thesis {:>9.2} ms, indirect {:>9.2} ms (min {:.2}, max {:.2})  RMSE {:.4e}  FLIP {:.4}  SSD vs 1x1 {:.1}",
                 row.id,
+                row.thesis_ms.median,
                 row.indirect_ms.median,
                 row.indirect_ms.min,
                 row.indirect_ms.max,

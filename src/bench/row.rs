@@ -36,7 +36,12 @@ pub struct Row {
     pub driver: String,
     pub frames: usize,
     pub warmup: u32,
+    /// The whole indirect cost: after `rsm` to the end of `upsample` (SPEC §5).
     pub indirect_ms: Summary,
+    /// The thesis' span: after `rsm` to the end of `blur` (or of the
+    /// lighting stage, not interleaved), without `upsample` (SPEC §5). Every
+    /// comparison with the thesis uses it.
+    pub thesis_ms: Summary,
     pub frame_ms: Summary,
     pub stages: Vec<StageRow>,
     /// Against the same technique and VPL count not interleaved (the
@@ -134,7 +139,8 @@ fn num(v: f64) -> String {
 
 /// results.csv: one row per configuration, one column per parameter,
 /// metric, span, and stage time and statistic (empty where a row has no
-/// such stage). `speedup` is the non-interleaved row's indirect_ms over this one's.
+/// such stage). `speedup` is the non-interleaved row's indirect_ms over this
+/// one's, `thesis_speedup` the same of thesis_ms.
 pub fn to_csv(rows: &[Row]) -> String {
     let stages = stage_order(rows);
     let metric_names = ["ssd", "rmse", "rel_mse", "psnr_db", "flip_mean"];
@@ -150,10 +156,14 @@ pub fn to_csv(rows: &[Row]) -> String {
         "indirect_ms_median",
         "indirect_ms_min",
         "indirect_ms_max",
+        "thesis_ms_median",
+        "thesis_ms_min",
+        "thesis_ms_max",
         "frame_ms_median",
         "frame_ms_min",
         "frame_ms_max",
         "speedup",
+        "thesis_speedup",
         "lighting_ms",
         "lighting_speedup",
     ]
@@ -201,10 +211,14 @@ pub fn to_csv(rows: &[Row]) -> String {
             num(r.indirect_ms.median),
             num(r.indirect_ms.min),
             num(r.indirect_ms.max),
+            num(r.thesis_ms.median),
+            num(r.thesis_ms.min),
+            num(r.thesis_ms.max),
             num(r.frame_ms.median),
             num(r.frame_ms.min),
             num(r.frame_ms.max),
             ratio(&|x| x.indirect_ms.median),
+            ratio(&|x| x.thesis_ms.median),
             num(r.lighting_ms()),
             ratio(&|x| x.lighting_ms()),
         ];

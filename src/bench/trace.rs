@@ -16,7 +16,7 @@ pub fn chrome_trace(rows: &[Row]) -> serde_json::Value {
         let end = r.trace.iter().map(|s| s.begin_ms + s.dur_ms).fold(0.0, f64::max);
         events.push(json!({
             "name": "frame", "cat": "frame", "ph": "X", "pid": 1, "tid": tid, "ts": 0.0, "dur": end * 1e3,
-            "args": {"config": r.id, "indirect_ms_median": r.indirect_ms.median, "frame_ms_median": r.frame_ms.median},
+            "args": {"config": r.id, "indirect_ms_median": r.indirect_ms.median, "thesis_ms_median": r.thesis_ms.median, "frame_ms_median": r.frame_ms.median},
         }));
         for s in &r.trace {
             let stats = r.stage(&s.name).and_then(|st| st.statistics);

@@ -218,23 +218,18 @@ impl Viewer {
             self.describe(),
             frame.median,
             t.frames,
-            t.indirect_ms.map(|i| format!(", indirect {:.2} ms", i.median)).unwrap_or_default(),
+            spans(&t, 2),
             stages.join(", ")
         );
         let heading = format!("{} — {}", self.describe(), self.shown_what);
-        let summary = format!(
-            "{fps:.2} fps, GPU frame {:.2} ms{} (medians of {})",
-            frame.median,
-            t.indirect_ms.map(|i| format!(", indirect {:.2} ms", i.median)).unwrap_or_default(),
-            t.frames
-        );
+        let summary = format!("{fps:.2} fps, GPU frame {:.2} ms{} (medians of {})", frame.median, spans(&t, 2), t.frames);
         self.overlay.set(&heading, &summary, &t);
         self.window.set_title(&format!(
             "vplab view — {} — {} — {fps:.1} fps, GPU {:.1} ms{} — {}",
             self.describe(),
             self.shown_what,
             frame.median,
-            t.indirect_ms.map(|i| format!(" (indirect {:.1})", i.median)).unwrap_or_default(),
+            spans(&t, 1),
             stages.join(" ")
         ));
     }
@@ -266,4 +261,11 @@ impl Viewer {
         self.gpu.wait_idle()?;
         Ok(ViewSummary { frames: self.next_index, validation_errors: self.gpu.validation_errors() })
     }
+}
+
+/// ", thesis X ms, indirect Y ms" (SPEC §5: the thesis' span, without the
+/// upsample, and the whole indirect cost), empty for `direct`.
+fn spans(t: &Timings, digits: usize) -> String {
+    let ms = |name: &str, s: Option<Summary>| s.map(|s| format!(", {name} {:.digits$} ms", s.median));
+    [ms("thesis", t.thesis_ms), ms("indirect", t.indirect_ms)].into_iter().flatten().collect()
 }

@@ -114,7 +114,7 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
     );
     let _ = writeln!(
         s,
-        "- `indirect_ms` is the span from the first stage after `rsm` to the end of `upsample` (SPEC §5): VPL selection, split, lighting, merge, discontinuity, blur and upsample."
+        "- Two spans (SPEC §5): `thesis_ms` runs from the first stage after `rsm` to the end of `blur` (of the lighting stage when not interleaved), without `upsample`: VPL selection, split, lighting, merge, discontinuity and blur, the span the thesis timed, which every comparison with the thesis uses. `indirect_ms` is the same plus `upsample`, the whole cost of the indirect light, shown beside it."
     );
     let _ = writeln!(
         s,
@@ -165,7 +165,7 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
     let _ = writeln!(s, "## At {max_vpls} VPLs: time and SSD, with the thesis'\n");
     let _ = writeln!(
         s,
-        "Ratio = indirect_ms / indirect_ms not interleaved (the thesis' 1x1 → 8x8 time ratio: smaller is faster). Lighting = `gather` (RSM) or `splat_depth` + `splat` (SII).{}\n",
+        "Ratio = thesis_ms / thesis_ms not interleaved (the thesis' 1x1 → 8x8 time ratio: smaller is faster); indirect_ms and its ratio (with the upsample) beside it. Lighting = `gather` (RSM) or `splat_depth` + `splat` (SII).{}\n",
         if thesis_sizes {
             String::new()
         } else {
@@ -177,22 +177,25 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
             )
         }
     );
-    let _ = writeln!(s, "| technique | pattern | indirect_ms | ratio | thesis ratio | lighting ms | SSD vs 1x1 | thesis SSD | RMSE vs exhaustive | mean FLIP |");
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "| technique | pattern | thesis_ms | ratio | thesis ratio | indirect_ms (ratio) | lighting ms | SSD vs 1x1 | thesis SSD | RMSE vs exhaustive | mean FLIP |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
     for &t in &techniques {
         let base = find(rows, t, max_vpls, "1x1");
         for p in &patterns {
             let r = find(rows, t, max_vpls, p);
-            let ratio = r.zip(base).map(|(r, b)| r.indirect_ms.median / b.indirect_ms.median);
+            let ratio = r.zip(base).map(|(r, b)| r.thesis_ms.median / b.thesis_ms.median);
+            let indirect_ratio = r.zip(base).map(|(r, b)| r.indirect_ms.median / b.indirect_ms.median);
             let th = |pat: &str| thesis::at(thesis::time_s(t.name(), pat), max_vpls);
             let th_ratio = th(p).zip(th("1x1")).map(|(a, b)| a / b);
             let _ = writeln!(
                 s,
-                "| {} | {p} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {p} | {} | {} | {} | {} ({}) | {} | {} | {} | {} | {} |",
                 t.name(),
-                opt(r.map(|r| r.indirect_ms.median), 2),
+                opt(r.map(|r| r.thesis_ms.median), 2),
                 opt(ratio, 3),
                 opt(th_ratio, 3),
+                opt(r.map(|r| r.indirect_ms.median), 2),
+                opt(indirect_ratio, 3),
                 opt(r.map(|r| r.lighting_ms()), 2),
                 big(r.map(|r| r.vs_not_interleaved.ssd)),
                 big(thesis::at(thesis::ssd(t.name(), p), max_vpls)),
@@ -274,18 +277,19 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
     let _ = writeln!(s, "## Stages at {max_vpls} VPLs (median ms)\n");
     let at_max: Vec<Row> = rows.iter().filter(|r| r.config.vpls == max_vpls).cloned().collect();
     let stages = stage_order(&at_max);
-    let _ = writeln!(s, "| configuration | {} | indirect_ms |", stages.join(" | "));
-    let _ = writeln!(s, "|---|{}---|", "---|".repeat(stages.len()));
+    let _ = writeln!(s, "| configuration | {} | thesis_ms | indirect_ms |", stages.join(" | "));
+    let _ = writeln!(s, "|---|{}---|---|", "---|".repeat(stages.len()));
     for r in &at_max {
         let cells: Vec<String> = stages.iter().map(|n| opt(r.stage(n).map(|st| st.ms.median), 2)).collect();
-        let _ = writeln!(s, "| {} | {} | {:.2} |", r.label(), cells.join(" | "), r.indirect_ms.median);
+        let _ =
+            writeln!(s, "| {} | {} | {:.2} | {:.2} |", r.label(), cells.join(" | "), r.thesis_ms.median, r.indirect_ms.median);
     }
     let _ = writeln!(s);
 
     for &t in &techniques {
         let tn = t.name();
         let _ = writeln!(s, "## {tn}: every VPL count\n");
-        let _ = writeln!(s, "indirect_ms (ratio to 1x1) [thesis ratio]:\n");
+        let _ = writeln!(s, "thesis_ms (ratio to 1x1) [thesis ratio]; indirect_ms (ratio to 1x1), with the upsample:\n");
         let _ = writeln!(s, "| VPLs | {} |", patterns.join(" | "));
         let _ = writeln!(s, "|---|{}", "---|".repeat(patterns.len()));
         for &v in &plan.vpls {
@@ -296,9 +300,17 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
                 .map(|p| match find(rows, t, v, p) {
                     None => "–".into(),
                     Some(r) => {
-                        let ratio = base.map(|b| r.indirect_ms.median / b.indirect_ms.median);
+                        let ratio = base.map(|b| r.thesis_ms.median / b.thesis_ms.median);
+                        let indirect_ratio = base.map(|b| r.indirect_ms.median / b.indirect_ms.median);
                         let th = thesis::at(thesis::time_s(tn, p), v).zip(th1).map(|(a, b)| a / b);
-                        format!("{:.2} ({}) [{}]", r.indirect_ms.median, opt(ratio, 3), opt(th, 3))
+                        format!(
+                            "{:.2} ({}) [{}]; {:.2} ({})",
+                            r.thesis_ms.median,
+                            opt(ratio, 3),
+                            opt(th, 3),
+                            r.indirect_ms.median,
+                            opt(indirect_ratio, 3)
+                        )
                     }
                 })
                 .collect();
@@ -341,9 +353,12 @@ mod tests {
     use crate::metrics::Metrics;
     use crate::timings::Summary;
 
-    fn row(technique: Technique, vpls: u32, pattern: (u32, u32), ms: f64, ssd: f64) -> Row {
+    /// A synthetic row whose thesis_ms is `ms` and whose upsample adds
+    /// `UPSAMPLE_MS` to it (indirect_ms).
+    pub(super) fn row(technique: Technique, vpls: u32, pattern: (u32, u32), ms: f64, ssd: f64) -> Row {
         let m = |ssd| Metrics { ssd, rmse: 0.01, rel_mse: 0.0, psnr_db: 30.0, flip_mean: 0.05 };
         let t = Summary { median: ms, min: ms, max: ms };
+        let indirect = Summary { median: ms + UPSAMPLE_MS, min: ms + UPSAMPLE_MS, max: ms + UPSAMPLE_MS };
         Row {
             id: String::new(),
             config: Config { technique, vpls, pattern },
@@ -352,8 +367,9 @@ mod tests {
             driver: String::new(),
             frames: 2,
             warmup: 0,
-            indirect_ms: t,
-            frame_ms: t,
+            indirect_ms: indirect,
+            thesis_ms: t,
+            frame_ms: indirect,
             stages: Vec::new(),
             vs_not_interleaved: m(ssd),
             vs_exhaustive: m(0.0),
@@ -368,8 +384,10 @@ mod tests {
         }
     }
 
+    pub(super) const UPSAMPLE_MS: f64 = 10.0;
+
     /// The findings on a synthetic grid, each against the thesis figure of
-    /// the same pattern and VPL count.
+    /// the same pattern and VPL count: thesis_ms ratios, indirect_ms ones beside.
     #[test]
     fn findings_follow_the_rows_and_the_thesis_tables() {
         use Technique::{Rsm, Sii};
@@ -391,10 +409,13 @@ mod tests {
         let text = grid(100.0, &all);
         for needle in [
             "**rsm at 8x8, 1024 VPLs**: time ratio 0.100 (10.0× faster than not interleaved) against the thesis' 0.077",
+            // indirect_ms: (100 + 10) / (1000 + 10).
+            "(thesis_ms; indirect_ms, with the upsample: 0.109)",
             "**RSM gains more from interleaving than SII** (0.100 against 0.200); in the thesis RSM gained more (0.077 against 0.219)",
-            // 64 VPLs: 2x4 slower (1.20), where the thesis' RSM was faster at 2x4 (0.67) and 8x8 (0.44).
-            "**rsm at 64 VPLs** (time ratios, ours [thesis']: 2x4 1.20 [0.67], 8x8 0.90 [0.44]): slower interleaved at some pattern the thesis timed, where the thesis' was faster at every one",
-            "**sii at 64 VPLs** (time ratios, ours [thesis']: 2x4 1.20 [2.44], 8x8 0.90 [1.70]): slower interleaved at some pattern the thesis timed, as in the thesis",
+            // 64 VPLs: 2x4 slower (1.20), where the thesis' RSM was faster at
+            // 2x4 (0.67) and 8x8 (0.44); indirect_ms 130/110 and 100/110.
+            "**rsm at 64 VPLs** (thesis_ms ratios, ours [thesis'] {indirect_ms}: 2x4 1.20 [0.67] {1.18}, 8x8 0.90 [0.44] {0.91}): slower interleaved at some pattern the thesis timed, where the thesis' was faster at every one",
+            "**sii at 64 VPLs** (thesis_ms ratios, ours [thesis'] {indirect_ms}: 2x4 1.20 [2.44] {1.18}, 8x8 0.90 [1.70] {0.91}): slower interleaved at some pattern the thesis timed, as in the thesis",
             "**rsm SSD against 1x1 at 8x8** falls from 100 (64 VPLs) to 5.0 (1024 VPLs); the thesis' falls from 8,121 to 1,650.",
             "**sii SSD against 1x1 at 8x8** falls from 100 (64 VPLs) to 5.0 (1024 VPLs); the thesis' grows from 4,328 to 235,973. The thesis' SII subsets were not reweighted",
             "**rsm SSD at 1024 VPLs by pattern** (2x4 10.0, 8x8 5.0): does not grow monotonically with the pattern; the thesis' grows (1,027, 1,650).",

@@ -52,7 +52,12 @@ pub(super) fn comparisons(
     let mut out = Vec::new();
     let interleaved: Vec<&String> = patterns.iter().filter(|p| *p != "1x1").collect();
     let largest = interleaved.last().copied();
+    // Against the thesis: thesis_ms (its span, without the upsample); the
+    // whole indirect cost's ratio is said beside it.
     let ratio = |t: Technique, v: u32, p: &str| -> Option<f64> {
+        Some(find(rows, t, v, p)?.thesis_ms.median / find(rows, t, v, "1x1")?.thesis_ms.median)
+    };
+    let indirect_ratio = |t: Technique, v: u32, p: &str| -> Option<f64> {
         Some(find(rows, t, v, p)?.indirect_ms.median / find(rows, t, v, "1x1")?.indirect_ms.median)
     };
     let th_ratio =
@@ -77,10 +82,11 @@ pub(super) fn comparisons(
                 None => "the thesis has no figure here".into(),
             };
             out.push(format!(
-                "**{} at {p}, {max_vpls} VPLs**: time ratio {r:.3} ({}) against the thesis' {} — {verdict}.",
+                "**{} at {p}, {max_vpls} VPLs**: time ratio {r:.3} ({}) against the thesis' {} — {verdict} (thesis_ms; indirect_ms, with the upsample: {}).",
                 t.name(),
                 faster(r),
-                opt(th, 3)
+                opt(th, 3),
+                opt(indirect_ratio(t, max_vpls, p), 3)
             ));
             ours.push((t, r));
         }
@@ -153,9 +159,14 @@ pub(super) fn comparisons(
         let overhead = at_largest.map(|r| sum(r, &["split", "merge", "discontinuity", "blur"]));
         let fixed = at_largest.map(|r| sum(r, &["vpl_select", "upsample"]));
         out.push(format!(
-            "**{} at {min_vpls} VPLs** (time ratios, ours [thesis']: {}): {verdict}. Interleaving's own stages (split, merge, discontinuity, blur; none depends on the VPL count) cost {} ms at {}, and the stages it does not divide (vpl_select, upsample) {} ms, against a lighting stage of {} ms not interleaved.",
+            "**{} at {min_vpls} VPLs** (thesis_ms ratios, ours [thesis'] {{indirect_ms}}: {}): {verdict}. Interleaving's own stages (split, merge, discontinuity, blur; none depends on the VPL count) cost {} ms at {}, and the stages it does not divide (vpl_select, upsample) {} ms, against a lighting stage of {} ms not interleaved.",
             t.name(),
-            ours.iter().map(|(p, r)| format!("{p} {r:.2} [{}]", opt(th_ratio(t, min_vpls, p), 2))).collect::<Vec<_>>().join(", "),
+            ours.iter()
+                .map(|(p, r)| {
+                    format!("{p} {r:.2} [{}] {{{}}}", opt(th_ratio(t, min_vpls, p), 2), opt(indirect_ratio(t, min_vpls, p), 2))
+                })
+                .collect::<Vec<_>>()
+                .join(", "),
             opt(overhead, 1),
             largest.map_or("the largest pattern", |s| s.as_str()),
             opt(fixed, 1),
