@@ -125,6 +125,9 @@ pub struct GpuArgs {
     /// Capture path template; RenderDoc appends _capture.rdc (render: PATH, default OUT/TECHNIQUE_frameN; bench: PATH/ID, default OUT/captures/ID; view: PATH_frameN, default OUT/view_frameN).
     #[arg(long, value_name = "PATH")]
     pub renderdoc_out: Option<PathBuf>,
+    /// Time each stage on its own: a full memory barrier before its first timestamp, so that no stage overlaps the one before it (default: off, critical-path attribution; the images are the same). Bench: every configuration's render.
+    #[arg(long)]
+    pub serialize_stages: bool,
 }
 
 impl GpuArgs {
@@ -134,6 +137,7 @@ impl GpuArgs {
             validation: self.validation,
             renderdoc_capture: self.renderdoc_capture,
             renderdoc_out: self.renderdoc_out.clone(),
+            serialize_stages: self.serialize_stages,
         }
     }
 }
@@ -552,6 +556,31 @@ mod tests {
         // A capture must fall among the frames --spp renders (8 samples each).
         assert!(job(&["--spp", "16", "--renderdoc-capture", "1"]).check().is_ok());
         assert!(job(&["--spp", "16", "--renderdoc-capture", "2"]).check().is_err());
+    }
+
+    #[test]
+    fn serialize_stages_parses_for_render_bench_and_view() {
+        assert!(!render_job(&[]).unwrap().gpu.serialize_stages, "off by default");
+        assert!(render_job(&["--serialize-stages"]).unwrap().gpu.serialize_stages);
+        let view = |args: &[&str]| match Cli::try_parse_from(["vplab", "view"].iter().chain(args)).unwrap().command {
+            Some(Command::View(v)) => v.job().unwrap(),
+            _ => unreachable!("the view subcommand was given"),
+        };
+        assert!(view(&["--serialize-stages"]).render.gpu.serialize_stages);
+        assert!(!view(&[]).render.gpu.serialize_stages);
+        // The bench passes it on to every configuration's render, in its recorded command.
+        let plan = plan_of(&["--serialize-stages", "--vpls", "64", "--patterns", "1x1,8x8"]).unwrap();
+        assert!(plan.serialize_stages);
+        let parse = crate::cli::render_job_for_bench;
+        for c in plan.configs() {
+            assert!(plan.render_argv(&c, 5, 2).contains(&"--serialize-stages".to_string()), "{}", c.id());
+            assert!(plan.render_job(&c, 5, 2, parse).unwrap().gpu.serialize_stages, "{}", c.id());
+        }
+        assert!(plan.reference_job(parse).unwrap().gpu.serialize_stages);
+        let plain = plan_of(&["--vpls", "64"]).unwrap();
+        assert!(
+            !plain.serialize_stages && !plain.render_argv(&plain.configs()[0], 5, 2).iter().any(|a| a == "--serialize-stages")
+        );
     }
 
     fn plan_of(args: &[&str]) -> Result<crate::bench::plan::Plan> {

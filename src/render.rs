@@ -202,6 +202,8 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         "seed": settings.seed,
         "frames": frames,
         "warmup": warmup,
+        "serialize_stages": job.gpu.serialize_stages,
+        "stage_timing": stage_timing(job.gpu.serialize_stages),
         "light": light_json(&light),
         "light_source": if job.light.is_some() { "command line" } else if scene.lights.is_empty() { "default sun" } else { "scene" },
         "camera": { "eye": camera.eye.to_array(), "target": camera.target.to_array(), "up": camera.up.to_array(), "yfov_deg": camera.yfov.to_degrees() },
@@ -227,6 +229,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         },
     });
     let mut renderer = Renderer::new(gpu, scene, light, camera, settings)?;
+    renderer.set_serialize_stages(job.gpu.serialize_stages);
     if let Some(frame) = job.gpu.renderdoc_capture {
         let default = || job.out.join(format!("{}_frame{frame}", job.settings.technique.name()));
         let template = job.gpu.renderdoc_out.clone().unwrap_or_else(default);
@@ -396,6 +399,15 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         samples: measured.kept_frames(),
         captures,
     })
+}
+
+/// What a stage's span measures (timings.json's `stage_timing`).
+pub fn stage_timing(serialized: bool) -> &'static str {
+    if serialized {
+        "serialized (--serialize-stages): a full memory barrier (ALL_COMMANDS → ALL_COMMANDS, memory read and write) before each stage's first timestamp, both at BOTTOM_OF_PIPE: no stage overlaps the one before it, and its span is its own cost"
+    } else {
+        "critical path: both timestamps at BOTTOM_OF_PIPE, so a stage's span begins when all earlier work has finished and ends when its own has: what it adds to the frame past the earlier work; any of its work that ran alongside earlier stages is not in its span (--serialize-stages times each stage on its own)"
+    }
 }
 
 /// timings.json's `interleave`: what the interleaving stages did (null when

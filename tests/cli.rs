@@ -90,6 +90,7 @@ fn rsm_timings_name_every_stage_and_parameter() {
     assert!(indirect > 0.0 && indirect <= frame, "indirect {indirect} frame {frame}");
     let thesis = t["thesis_ms"]["median"].as_f64().unwrap();
     assert!(thesis > 0.0 && thesis < indirect, "thesis {thesis} indirect {indirect}");
+    assert_eq!(t["parameters"]["serialize_stages"], false, "critical-path attribution by default");
     assert!(t["upsample_recomputed_pixels"]["median"].as_f64().is_some());
     // Every clamp and offset of the indirect light is recorded.
     let p = &t["parameters"]["indirect"];
@@ -170,6 +171,7 @@ fn user_errors_are_one_sentence_and_a_non_zero_exit() {
         (["render", "--renderdoc-out", "x"].map(String::from).to_vec(), "--renderdoc-capture"),
         (["bench", "--", "--renderdoc-capture", "1"].map(String::from).to_vec(), "--renderdoc-capture is a bench option"),
         (["bench", "--renderdoc-capture", "7"].map(String::from).to_vec(), "each configuration renders 7"),
+        (["bench", "--", "--serialize-stages"].map(String::from).to_vec(), "--serialize-stages is a bench option"),
     ];
     for (args, needle) in cases {
         let argv: Vec<&str> = args.iter().map(String::as_str).collect();
@@ -198,4 +200,65 @@ fn a_missing_vulkan_driver_is_one_sentence() {
     let last = stderr.lines().last().unwrap_or_default();
     assert!(last.starts_with("vplab: ") && last.contains("Vulkan"), "{stderr}");
     assert!(!dir.path().join("o").exists(), "outputs were written without a device");
+}
+
+/// `--serialize-stages` puts a full barrier before each stage's first
+/// timestamp: the images are bit-identical to a run without it (it only
+/// orders work), timings.json says which attribution it used, and the spans
+/// keep their order (thesis ≤ indirect ≤ frame). Interleaved RSM and SII, so
+/// that every indirect stage is recorded both ways; under validation.
+#[test]
+fn serialized_stages_change_no_image_and_are_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    for technique in ["rsm", "sii"] {
+        let run = |out: &str, serialize: bool| {
+            let mut args = vec![
+                "render",
+                "--technique",
+                technique,
+                "--pattern",
+                "2x2",
+                "--size",
+                "80x48",
+                "--indirect-size",
+                "40x24",
+                "--rsm-size",
+                "64x32",
+                "--vpls",
+                "32",
+                "--frames",
+                "2",
+                "--warmup",
+                "1",
+                "--out",
+                out,
+            ];
+            if serialize {
+                args.push("--serialize-stages");
+            }
+            args.extend(validation_flag());
+            let (code, stdout, stderr) = vplab(&args, dir.path());
+            assert_eq!(code, 0, "{args:?}\nstdout:\n{stdout}\nstderr:\n{stderr}");
+            assert!(!stderr.contains("validation error"), "{stderr}");
+            assert!(stdout.contains("thesis") && stdout.contains("indirect"), "the printed table shows both spans:\n{stdout}");
+            let out = dir.path().join(out);
+            let t: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("timings.json")).unwrap()).unwrap();
+            assert_eq!(t["parameters"]["serialize_stages"], serialize, "{technique}");
+            let timing = t["parameters"]["stage_timing"].as_str().unwrap();
+            assert!(timing.starts_with(if serialize { "serialized" } else { "critical path" }), "{timing}");
+            assert_eq!(t["validation"]["errors"], 0);
+            let span = |k: &str| t[k]["median"].as_f64().unwrap_or_else(|| panic!("{technique}: no {k}"));
+            let (thesis, indirect, frame) = (span("thesis_ms"), span("indirect_ms"), span("frame_ms"));
+            assert!(0.0 < thesis && thesis < indirect && indirect <= frame, "{technique}: {thesis} {indirect} {frame}");
+            let indirect_exr = image::open(out.join("indirect.exr")).unwrap().to_rgb32f().into_raw();
+            let final_png = image::open(out.join("final.png")).unwrap().to_rgb8().into_raw();
+            let bits: Vec<u32> = indirect_exr.iter().map(|v| v.to_bits()).collect();
+            (bits, final_png)
+        };
+        let plain = run(&format!("{technique}-plain"), false);
+        let serialized = run(&format!("{technique}-serialized"), true);
+        assert!(plain.0.iter().any(|&b| f32::from_bits(b) > 0.0), "{technique}: an indirect image with light in it");
+        assert!(plain.0 == serialized.0, "{technique}: indirect.exr differs with --serialize-stages");
+        assert!(plain.1 == serialized.1, "{technique}: final.png differs with --serialize-stages");
+    }
 }

@@ -59,6 +59,10 @@ pub struct Plan {
     /// every call, so its rows are not comparable with others).
     #[serde(default)]
     pub renderdoc: bool,
+    /// Whether every render serialises its stages (`--serialize-stages`: a
+    /// full barrier before each; spans are then each stage's own cost).
+    #[serde(default)]
+    pub serialize_stages: bool,
     pub size: (u32, u32),
     pub indirect_size: (u32, u32),
     pub rsm_size: (u32, u32),
@@ -102,6 +106,7 @@ impl Plan {
             scene_hash: scene_hash(&args.scene)?,
             validation: args.gpu.validation,
             renderdoc: args.gpu.renderdoc_capture.is_some(),
+            serialize_stages: args.gpu.serialize_stages,
             size: args.size.unwrap_or(size),
             indirect_size: args.indirect_size.unwrap_or(indirect_size),
             rsm_size: args.rsm_size.unwrap_or(rsm_size),
@@ -115,7 +120,8 @@ impl Plan {
             groundtruth: args.groundtruth,
         };
         if let Some(o) = plan.render_options.iter().find(|o| {
-            ["--renderdoc-capture", "--renderdoc-out", "--device", "--validation"].contains(&o.split('=').next().unwrap_or(""))
+            ["--renderdoc-capture", "--renderdoc-out", "--device", "--validation", "--serialize-stages"]
+                .contains(&o.split('=').next().unwrap_or(""))
         }) {
             return Err(Error::arg(
                 "-- (render options)",
@@ -190,6 +196,7 @@ impl Plan {
         ]
         .iter()
         .map(|s| s.to_string())
+        .chain(self.serialize_stages.then(|| "--serialize-stages".to_string()))
         .chain(self.render_options.iter().cloned())
         .collect()
     }

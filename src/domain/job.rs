@@ -28,6 +28,10 @@ pub struct GpuRequest {
     pub renderdoc_capture: Option<u32>,
     /// The capture's path template.
     pub renderdoc_out: Option<PathBuf>,
+    /// A full memory barrier before each stage's first timestamp, so that
+    /// each span is the stage's own cost (`Profiler::set_serialize`); off:
+    /// critical-path attribution. The images are the same either way.
+    pub serialize_stages: bool,
 }
 
 impl GpuRequest {

@@ -150,6 +150,17 @@ impl Renderer {
         Ok(())
     }
 
+    /// `--serialize-stages`: from the next frame on, a full memory barrier
+    /// before each stage's first timestamp, so that each span is the stage's
+    /// own cost (`Profiler::set_serialize`); off, critical-path attribution.
+    pub fn set_serialize_stages(&mut self, on: bool) {
+        self.frames.profiler.get_mut().set_serialize(on);
+    }
+
+    pub fn serializes_stages(&self) -> bool {
+        self.frames.profiler.borrow().serializes()
+    }
+
     /// Records one more stage into `frame` after the renderer's own (the
     /// viewer's display), timed and labelled like them.
     pub fn record_stage(

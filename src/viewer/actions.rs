@@ -27,7 +27,8 @@ impl Viewer {
         self.scenery = None;
         let mut settings = self.args.settings();
         settings.exposure = self.exposure.unwrap_or(1.0);
-        let renderer = Renderer::new(&self.gpu, self.scene.clone(), self.light, self.fly.camera(), settings)?;
+        let mut renderer = Renderer::new(&self.gpu, self.scene.clone(), self.light, self.fly.camera(), settings)?;
+        renderer.set_serialize_stages(self.args.gpu.serialize_stages);
         let (w, h) = (self.args.settings.width, self.args.settings.height);
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
         // sRGB-encoded bytes either way: by the attachment, or by the shader
@@ -213,6 +214,8 @@ impl Viewer {
             "camera": { "eye": cam.eye.to_array(), "target": cam.target.to_array(), "yfov_deg": cam.yfov.to_degrees() },
             "exposure": r.settings.exposure,
             "vsync": self.vsync,
+            "serialize_stages": r.serializes_stages(),
+            "stage_timing": crate::render::stage_timing(r.serializes_stages()),
             "cpu_frame_ms": cpu,
         });
         let json = self.out.join(format!("screenshot-{n}.timings.json"));

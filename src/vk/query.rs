@@ -2,7 +2,7 @@
 //! query, in one query pool per frame in flight. Stages are allocated slots in
 //! the order they are recorded, never numbered by hand.
 use super::owned::{destroy_query_pool, Owned};
-use super::Gpu;
+use super::{memory_barrier, Gpu};
 use crate::Result;
 use ash::vk;
 use std::sync::Arc;
@@ -65,6 +65,8 @@ pub struct Profiler {
     current: usize,
     period_ns: f64,
     valid_mask: u64,
+    /// A full barrier before each stage (`set_serialize`).
+    serialize: bool,
 }
 
 impl Profiler {
@@ -110,7 +112,21 @@ impl Profiler {
             current: 0,
             period_ns: gpu.info.timestamp_period_ns as f64,
             valid_mask: if bits >= 64 { u64::MAX } else { (1u64 << bits) - 1 },
+            serialize: false,
         })
+    }
+
+    /// Serialises the stages (`--serialize-stages`): from the next frame
+    /// recorded, a full memory barrier (ALL_COMMANDS → ALL_COMMANDS, memory
+    /// read and write) comes before each stage's first timestamp, so that no
+    /// stage's work starts before the earlier stages' has finished, and each
+    /// span is that stage's own cost. Off by default (see `begin_stage`).
+    pub fn set_serialize(&mut self, on: bool) {
+        self.serialize = on;
+    }
+
+    pub fn serializes(&self) -> bool {
+        self.serialize
     }
 
     /// Starts recording frame slot `slot`: resets its queries.
@@ -138,12 +154,22 @@ impl Profiler {
         let i = s.stages.len() as u32;
         assert!(i < MAX_STAGES, "more than {MAX_STAGES} stages in one frame");
         s.stages.push((name.to_string(), kind));
+        if self.serialize {
+            // Outside the span: the wait for earlier work is not this stage's cost.
+            let all = (vk::PipelineStageFlags::ALL_COMMANDS, vk::AccessFlags::MEMORY_READ | vk::AccessFlags::MEMORY_WRITE);
+            memory_barrier(&self.gpu.device, cb, all, all);
+        }
         unsafe {
             // BOTTOM_OF_PIPE at both ends: a stage's span starts when all
             // earlier work has finished, so spans tile the frame and no stage
             // is charged for the tail of the one before it (TOP_OF_PIPE would
             // be written as soon as the command is reached). A stage's time
-            // includes its barriers.
+            // includes its barriers. This is critical-path attribution: a
+            // stage's work may start before its first timestamp, alongside
+            // the earlier stages' (where its barriers let it), and that part
+            // is in no span of its own, so its span is what it adds to the
+            // frame past the earlier work, not its own cost. `set_serialize`
+            // makes the span its own cost on GPUs that overlap stages.
             self.gpu.device.cmd_write_timestamp(cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, s.timestamps.raw, 2 * i);
             if let Some(pools) = s.stats.as_ref().filter(|_| counted) {
                 self.gpu.device.cmd_begin_query(cb, pools[kind as usize].raw, i, vk::QueryControlFlags::empty());

@@ -118,6 +118,12 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
     );
     let _ = writeln!(
         s,
+        "- Stage times{}: {}.",
+        if plan.serialize_stages { " (`--serialize-stages`)" } else { "" },
+        crate::render::stage_timing(plan.serialize_stages)
+    );
+    let _ = writeln!(
+        s,
         "- Errors: SSD (the thesis' metric) against the same technique not interleaved; RMSE, relMSE, PSNR and mean FLIP against the exhaustive reference (every RSM texel a VPL, {} s to render). SSD, PSNR and FLIP are on the displayed image: exposure {:.4} (maps the reference's 99th-percentile luminance to 1), clamped to [0, 1].",
         opt(Some(info.reference.render_s), 1),
         info.reference.exposure
