@@ -10,6 +10,7 @@ use crate::domain::Technique;
 use crate::vk::DeviceInfo;
 use std::fmt::Write as _;
 
+pub mod goals;
 mod groundtruth;
 pub mod thesis;
 
@@ -160,6 +161,8 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
         );
     }
     let _ = writeln!(s);
+
+    goals::goals_section(&mut s, plan, rows, info.runs);
 
     let techniques: Vec<Technique> = plan.techniques.clone();
     let patterns: Vec<String> = plan.patterns().iter().map(|p| format!("{}x{}", p.0, p.1)).collect();
