@@ -82,7 +82,7 @@ void main() {
         // by a whole tile pixel more, in case the device rounds the tile's
         // fractional viewport.
         vec2 pad = 2.0 / vec2(frame.output_size);
-        if (frame.lighting_reads_split != 0u) pad += 2.0 * vec2(frame.interleave_pattern) / vec2(frame.indirect_size);
+        if (frame.lighting_receivers != RECEIVERS_GBUFFER) pad += 2.0 * vec2(frame.interleave_pattern) / vec2(frame.indirect_size);
         lo = max(lo - pad, vec2(-1.0));
         hi = min(hi + pad, vec2(1.0));
         if (any(greaterThan(lo, hi))) {

@@ -3,8 +3,8 @@
 //! Every flag lists its default in --help.
 use crate::domain::{
     BenchJob, Choice, Exposure, GatherWeights, GpuRequest, InterleaveStages, OffsetFormat, PositionFormat, Precision, Preset,
-    RenderJob, Settings, SplatCoverage, SplatDraws, SplitMethod, SubsetWeights, Technique, ViewJob, VplAssign, VplDiscArea,
-    VplSampling,
+    Reconstruction, RenderJob, Settings, SplatCoverage, SplatDraws, SplitMethod, SubsetWeights, Technique, ViewJob, VplAssign,
+    VplDiscArea, VplSampling,
 };
 use crate::scene;
 use crate::{Error, Result};
@@ -43,6 +43,7 @@ value_enums!(
     SplatDraws,
     SplatCoverage,
     SplitMethod,
+    Reconstruction,
     VplAssign,
     SubsetWeights,
     InterleaveStages,
@@ -203,9 +204,12 @@ pub struct RenderArgs {
     /// Interleaving pattern NxM (N columns by M rows); 1x1 is not interleaved (rsm, sii).
     #[arg(long, default_value = "1x1", value_parser = parse_pattern)]
     pub pattern: (u32, u32),
-    /// Interleaving: how the G-buffer is split and the lit buffer merged: remap (two lookup-texture passes, as the thesis) or direct (one compute pass).
-    #[arg(long, value_enum, default_value = "direct")]
+    /// Interleaving: how the lighting reads the G-buffer in sub-buffers: in place (none: no split pass), or split first by remap (two lookup-texture passes, as the thesis) or direct (one compute pass); the Gaussian reconstruction's merge uses the same method (direct for none).
+    #[arg(long, value_enum, default_value = "none")]
     pub split: SplitMethod,
+    /// Interleaving: how the lit sub-buffers become one image: an edge-aware box over the NxM block read in place (box), or the thesis' merge, discontinuity and Gaussian blur (gaussian).
+    #[arg(long, value_enum, default_value = "box")]
+    pub reconstruction: Reconstruction,
     /// Interleaving: which VPLs (SII) or gather samples (RSM) light each sub-buffer.
     #[arg(long, value_enum, default_value = "strided")]
     pub vpl_assign: VplAssign,
@@ -215,7 +219,7 @@ pub struct RenderArgs {
     /// Interleaving: run its stages for patterns other than 1x1 (auto), or always (1x1 too: their fixed cost; the same image).
     #[arg(long, value_enum, default_value = "auto")]
     pub interleave: InterleaveStages,
-    /// Interleaving: σ of the geometry-aware blur, as a fraction of the pattern's size along each axis (truncated at 2σ).
+    /// Interleaving, --reconstruction gaussian: σ of the geometry-aware blur, as a fraction of the pattern's size along each axis (truncated at 2σ).
     #[arg(long, default_value_t = 0.5, value_parser = parse_positive_f32)]
     pub blur_sigma: f32,
     /// Output resolution.
@@ -338,6 +342,7 @@ impl RenderArgs {
             pattern: self.pattern,
             interleave: self.interleave,
             split: self.split,
+            reconstruction: self.reconstruction,
             vpl_assign: self.vpl_assign,
             subset_weights: self.subset_weights,
             blur_sigma: self.blur_sigma,

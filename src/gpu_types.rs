@@ -72,8 +72,8 @@ pub struct FrameUniforms {
     pub vpl_texel_disc: u32,
     /// 1: every bounded splat covers the whole buffer (the same image).
     pub splat_whole_buffer: u32,
-    /// 1: the lighting reads the split G-buffer (shaders/common/interleave.glsl).
-    pub lighting_reads_split: u32,
+    /// Where the lighting reads its receivers: `RECEIVERS_*`.
+    pub lighting_receivers: u32,
     pub interleave_pattern: [u32; 2],
 }
 
@@ -188,9 +188,32 @@ pub struct BlurPush {
     pub sigma: f32,
 }
 
+/// `BoxPush` of shaders/blur_box.comp: the axis, the window's radius r
+/// ([t − r, t + r]), whether its two ends weigh 1/2 (an even pattern
+/// size), the pixels each invocation walks, and whether the source is the
+/// lit sub-buffers (read where each pixel lies in them).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct BoxPush {
+    pub step: [i32; 2],
+    pub radius: u32,
+    pub half_ends: u32,
+    pub chunk: u32,
+    pub source_split: u32,
+    pub _pad: [u32; 2],
+}
+
 /// Indirect estimators, as `FrameUniforms::gather[3]` names them to shaders.
 pub const ESTIMATOR_GATHER: u32 = 0;
 pub const ESTIMATOR_EXHAUSTIVE: u32 = 1;
+
+/// Where the lighting reads its receivers (`FrameUniforms::lighting_receivers`,
+/// shaders/common/vpl.glsl's `receiver_pixel`): the G-buffer under each
+/// indirect pixel (not interleaved), the split G-buffer, or the G-buffer at
+/// each sub-buffer pixel's place (interleaved without a split pass).
+pub const RECEIVERS_GBUFFER: u32 = 0;
+pub const RECEIVERS_SPLIT: u32 = 1;
+pub const RECEIVERS_IN_PLACE: u32 = 2;
 
 pub const LIGHT_DIRECTIONAL: u32 = 0;
 pub const LIGHT_SPOT: u32 = 1;

@@ -416,7 +416,6 @@ fn interleave_json(renderer: &Renderer) -> serde_json::Value {
     let s = &renderer.settings;
     let Some(il) = renderer.interleave() else { return serde_json::Value::Null };
     let (lookups, intermediates) = il.remap_memory();
-    let [(rx, sx), (ry, sy)] = il.blur.kernels();
     let sizes: Vec<usize> = renderer.subsets().iter().map(|r| r.len()).collect();
     json!({
         "pattern": [s.pattern.0, s.pattern.1],
@@ -431,10 +430,13 @@ fn interleave_json(renderer: &Renderer) -> serde_json::Value {
         "subset_weights": s.subset_weights,
         "subset_sizes": { "min": sizes.iter().min(), "max": sizes.iter().max() },
         "discontinuity": "another surface: normals apart by more than upsample_normal_cos, or either farther than upsample_plane_tolerance × its camera distance from the other's tangent plane; background; the buffer's edge",
-        "blur": "separable Gaussian, one pass per axis, walking out from each pixel until a discontinuity or the radius; normalised by the weights used",
-        "blur_sigma_fraction_of_pattern": s.blur_sigma,
-        "blur_radius_px": [rx, ry],
-        "blur_sigma_px": [sx, sy],
+        "reconstruction": s.reconstruction,
+        "blur": match s.reconstruction {
+            crate::domain::Reconstruction::Box => "per axis, an edge-aware box over exactly the pattern's size n (even n: n + 1 pixels, the ends weighing 1/2; the first read from the lit sub-buffers in place), then one of n/2 (n ≥ 4): every residue weighs 1; a running sum per run of pixels, stopping at discontinuities; normalised by the weight kept",
+            crate::domain::Reconstruction::Gaussian => "separable Gaussian, one pass per axis, walking out from each pixel until a discontinuity or the radius; normalised by the weights used",
+        },
+        "blur_sigma_fraction_of_pattern": (s.reconstruction == crate::domain::Reconstruction::Gaussian).then_some(s.blur_sigma),
+        "blur_dispatches": il.blur.describe(),
     })
 }
 

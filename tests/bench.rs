@@ -78,7 +78,7 @@ fn quick_preset_at_tiny_sizes_runs_end_to_end() {
         let stages: Vec<&str> = r["stages"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
         let lighting = if r["technique"] == "rsm" { "gather" } else { "splat" };
         assert!(stages.contains(&lighting) && stages.contains(&"upsample"), "{id}: {stages:?}");
-        assert_eq!(stages.contains(&"split"), !not_interleaved, "{id}: {stages:?}");
+        assert_eq!(stages.contains(&"blur"), !not_interleaved, "{id}: {stages:?}");
         assert!(!r["trace"].as_array().unwrap().is_empty(), "{id}");
     }
     let col = |name: &str| header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"));

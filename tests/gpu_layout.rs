@@ -2,7 +2,7 @@
 //! compiler gave its block: member offsets read from the SPIR-V.
 use std::mem::{offset_of, size_of};
 use vplab::gpu_types::{
-    BlurPush, DisplayPush, ExhaustivePush, FrameUniforms, HierarchyPush, MaterialPush, RsmPush, SelectPush, ShadowPush,
+    BlurPush, BoxPush, DisplayPush, ExhaustivePush, FrameUniforms, HierarchyPush, MaterialPush, RsmPush, SelectPush, ShadowPush,
     SubsetPush, UpsamplePush,
 };
 use vplab::vk::pipeline::spirv;
@@ -47,7 +47,7 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
         offset_of!(FrameUniforms, scene_area),
         offset_of!(FrameUniforms, vpl_texel_disc),
         offset_of!(FrameUniforms, splat_whole_buffer),
-        offset_of!(FrameUniforms, lighting_reads_split),
+        offset_of!(FrameUniforms, lighting_receivers),
         offset_of!(FrameUniforms, interleave_pattern),
     ]
     .into_iter()
@@ -72,6 +72,7 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
         "merge.comp",
         "discontinuity.frag",
         "blur.comp",
+        "blur_box.comp",
     ] {
         assert_eq!(offsets(shader, "FrameUniforms"), rust, "{shader}");
     }
@@ -134,6 +135,17 @@ fn push_constants_match() {
     let blur = [offset_of!(BlurPush, step), offset_of!(BlurPush, radius), offset_of!(BlurPush, sigma)];
     assert_eq!(offsets("blur.comp", "BlurPush"), blur.map(|o| o as u32).to_vec());
     assert_eq!(size_of::<BlurPush>(), 16);
+    let boxed = [
+        offset_of!(BoxPush, step),
+        offset_of!(BoxPush, radius),
+        offset_of!(BoxPush, half_ends),
+        offset_of!(BoxPush, chunk),
+        offset_of!(BoxPush, source_split),
+        offset_of!(BoxPush, _pad),
+        offset_of!(BoxPush, _pad) + 4,
+    ];
+    assert_eq!(offsets("blur_box.comp", "BoxPush"), boxed.map(|o| o as u32).to_vec());
+    assert_eq!(size_of::<BoxPush>(), 32);
     let display = [
         offset_of!(DisplayPush, bounds_min),
         offset_of!(DisplayPush, bounds_max),

@@ -1,5 +1,6 @@
 //! Interleaved sampling (SPEC §4): the split and merge are the layout of
-//! src/interleave.rs bit for bit (so split → merge is the identity), 1x1
+//! src/interleave.rs bit for bit (so split → merge is the identity), the
+//! lighting in place reads what the split would have written, 1x1
 //! through every interleaving stage is the non-interleaved image, every
 //! pattern keeps the energy (and the thesis' unweighted SII does not), the
 //! blur never crosses a depth or normal edge, and the splats shade about
@@ -57,6 +58,8 @@ fn split_and_merge_follow_the_layout(size: &str) {
                 "always",
                 "--split",
                 split,
+                "--reconstruction",
+                "gaussian",
             ];
             let run = render(&args);
             let il = run.interleave.as_ref().expect("the interleaving stages ran");
@@ -71,8 +74,9 @@ fn split_and_merge_follow_the_layout(size: &str) {
                     let g = 3 * (src_y * out_w as usize + src_x);
                     let s = 4 * (sy * w + sx) as usize;
                     for c in 0..3 {
-                        assert_eq!(il.split_position[s + c].to_bits(), o.position[g + c].to_bits(), "{p} {split}: position");
-                        assert_eq!(il.split_normal[s + c].to_bits(), o.normal[g + c].to_bits(), "{p} {split}: normal");
+                        let (position, normal) = (il.split_position.as_ref().unwrap(), il.split_normal.as_ref().unwrap());
+                        assert_eq!(position[s + c].to_bits(), o.position[g + c].to_bits(), "{p} {split}: position");
+                        assert_eq!(normal[s + c].to_bits(), o.normal[g + c].to_bits(), "{p} {split}: normal");
                     }
                     // The merge: merged(x, y) = lit(split(x, y)).
                     let m = 4 * (y * w + x) as usize;
@@ -82,8 +86,8 @@ fn split_and_merge_follow_the_layout(size: &str) {
             runs.push(run);
         }
         let (a, b) = (runs[0].interleave.as_ref().unwrap(), runs[1].interleave.as_ref().unwrap());
-        assert_eq!(bits(&a.split_position), bits(&b.split_position), "{p}: remap and direct split positions differ");
-        assert_eq!(bits(&a.split_normal), bits(&b.split_normal), "{p}: remap and direct split normals differ");
+        assert_eq!(a.split_position, b.split_position, "{p}: remap and direct split positions differ");
+        assert_eq!(a.split_normal, b.split_normal, "{p}: remap and direct split normals differ");
         assert_eq!(bits(&a.merged), bits(&b.merged), "{p}: remap and direct merges differ");
         assert_eq!(bits(&runs[0].outputs.indirect), bits(&runs[1].outputs.indirect), "{p}: remap and direct images differ");
         // What the remap costs: four lookup tables of 4 bytes per pixel.
@@ -115,14 +119,21 @@ fn pattern_1x1_through_every_stage_is_the_non_interleaved_image() {
     for technique in ["rsm", "sii"] {
         let plain = render(&[&["--technique", technique][..], &sizes].concat());
         assert!(plain.interleave.is_none());
-        for split in ["direct", "remap"] {
-            let args = [&["--technique", technique, "--interleave", "always", "--split", split][..], &sizes].concat();
+        for (split, reconstruction) in [("direct", "gaussian"), ("remap", "gaussian"), ("none", "box"), ("direct", "box")] {
+            let args = [
+                &["--technique", technique, "--interleave", "always", "--split", split, "--reconstruction", reconstruction][..],
+                &sizes,
+            ]
+            .concat();
             let run = render(&args);
             let names: Vec<&str> = run.timings.stages.iter().map(|s| s.name.as_str()).collect();
-            for stage in ["split", "merge", "discontinuity", "blur"] {
-                assert!(names.contains(&stage), "{technique} {split}: no {stage} stage in {names:?}");
+            let gaussian = reconstruction == "gaussian";
+            for (stage, present) in [("split", split != "none"), ("merge", gaussian), ("discontinuity", gaussian), ("blur", true)]
+            {
+                assert_eq!(names.contains(&stage), present, "{technique} {split} {reconstruction}: {stage} stage in {names:?}");
             }
-            assert_eq!(bits(&run.outputs.indirect), bits(&plain.outputs.indirect), "{technique} {split}: 1x1 differs");
+            let what = format!("{technique} {split} {reconstruction}");
+            assert_eq!(bits(&run.outputs.indirect), bits(&plain.outputs.indirect), "{what}: 1x1 differs");
         }
     }
 }
@@ -215,8 +226,10 @@ fn the_blur_never_crosses_a_normal_edge() {
         let (floor, wall) = by_normal(&plain, [0.0, 1.0, 0.0]);
         assert!(floor.iter().all(|&e| e == 0.0), "{technique}: the premise (an unlit floor) fails");
         assert!(wall.iter().cloned().fold(0.0, f32::max) > 0.0);
-        for p in ["4x4", "8x8", "3x5"] {
-            let run = render(&[&["--technique", technique, "--pattern", p][..], &base].concat());
+        for (p, reconstruction) in [("4x4", "box"), ("8x8", "box"), ("3x5", "box"), ("8x8", "gaussian"), ("3x5", "gaussian")] {
+            let args = [&["--technique", technique, "--pattern", p, "--reconstruction", reconstruction][..], &base].concat();
+            let run = render(&args);
+            let p = format!("{p} {reconstruction}");
             let (floor, wall) = by_normal(&run, [0.0, 1.0, 0.0]);
             let leaked = floor.iter().filter(|&&e| e != 0.0).count();
             assert_eq!(leaked, 0, "{technique} {p}: {leaked} floor pixels took light from the wall");
@@ -302,8 +315,10 @@ fn the_blur_never_crosses_a_depth_edge() {
         assert!(!near.is_empty() && !far.is_empty(), "{technique}: both planes in view");
         assert!(near.iter().all(|&e| e == 0.0), "{technique}: the premise (an unlit near plane) fails");
         assert!(mean(&far) > 0.0);
-        for p in ["4x4", "8x8"] {
-            let run = render(&[&["--technique", technique, "--pattern", p][..], &base].concat());
+        for (p, reconstruction) in [("4x4", "box"), ("8x8", "box"), ("8x8", "gaussian")] {
+            let args = [&["--technique", technique, "--pattern", p, "--reconstruction", reconstruction][..], &base].concat();
+            let run = render(&args);
+            let p = format!("{p} {reconstruction}");
             let (near, far_lit) = near_plane(&run);
             let leaked = near.iter().filter(|&&e| e != 0.0).count();
             assert_eq!(leaked, 0, "{technique} {p}: {leaked} near-plane pixels took light from the far plane");
@@ -339,6 +354,7 @@ fn interleaved_splats_do_not_depend_on_how_they_are_drawn() {
         &["--splat-draws", "per-vpl"],
         &["--splat-depth-test", "false"],
         &["--split", "remap"],
+        &["--split", "direct"],
     ] {
         let run = render(&[&base[..], extra].concat());
         assert_eq!(bits(&run.outputs.indirect), bits(&reference.outputs.indirect), "{extra:?} changes the image");
@@ -378,4 +394,26 @@ fn splats_shade_about_one_in_n_m_fragments() {
     let plain = fragments(&render(&base), "gather").unwrap();
     let tiled = fragments(&render(&[&base[..], &["--pattern", "4x4"]].concat()), "gather").unwrap();
     assert!((tiled / plain - 1.0).abs() < 0.2, "gather fragments {plain} → {tiled}");
+}
+
+#[test]
+fn lighting_in_place_reads_what_the_split_would_have_written() {
+    // Without a split pass the lighting reads the G-buffer where each
+    // sub-buffer pixel lies (interleave_unsplit per pixel): the lit
+    // sub-buffers are the split lighting's, bit for bit, at odd sizes.
+    for technique in ["rsm", "sii"] {
+        for (p, size) in [("3x5", "61x47"), ("8x8", "64x64"), ("2x4", "33x29")] {
+            let args = |split: &'static str| {
+                ["--technique", technique, "--size", "160x96", "--indirect-size", size, "--rsm-size", "40x24", "--vpls", "120"]
+                    .into_iter()
+                    .chain(["--pattern", p, "--split", split])
+                    .collect::<Vec<_>>()
+            };
+            let (in_place, split) = (render(&args("none")), render(&args("direct")));
+            let (a, b) = (in_place.interleave.as_ref().unwrap(), split.interleave.as_ref().unwrap());
+            assert!(a.split_position.is_none() && b.split_position.is_some());
+            assert_eq!(bits(&a.lit), bits(&b.lit), "{technique} {p} at {size}: the lit sub-buffers differ");
+            assert_eq!(bits(&in_place.outputs.indirect), bits(&split.outputs.indirect), "{technique} {p}: the images differ");
+        }
+    }
 }

@@ -69,8 +69,12 @@ fn has_name(xml: &str, name: &str) -> bool {
 #[test]
 fn a_headless_render_capture_holds_every_stage_label_and_the_rsm_images() {
     let dir = tempfile::tempdir().unwrap();
-    for (i, extra) in [["--technique", "sii", "--split", "direct"], ["--technique", "rsm", "--split", "remap"]].iter().enumerate()
-    {
+    let configs = [
+        ["--technique", "sii", "--split", "direct", "--reconstruction", "gaussian"],
+        ["--technique", "rsm", "--split", "remap", "--reconstruction", "box"],
+        ["--technique", "rsm", "--split", "none", "--reconstruction", "box"],
+    ];
+    for (i, extra) in configs.iter().enumerate() {
         let out = format!("o{i}");
         let mut args = vec![
             "render",
@@ -108,22 +112,22 @@ fn a_headless_render_capture_holds_every_stage_label_and_the_rsm_images() {
         assert_eq!(timings["parameters"]["renderdoc"]["capture_frame"], 2);
         let (labels, xml) = labels_of(&files[0]);
         let stages: Vec<&str> = timings["stages"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
-        assert!(stages.len() >= 10, "{stages:?}");
+        assert!(stages.len() >= 7, "{stages:?}");
         for stage in &stages {
             // One frame's labels: each stage exactly once.
             assert_eq!(labels.iter().filter(|l| l == stage).count(), 1, "{extra:?}: label {stage} in {labels:?}");
         }
-        for name in [
-            "rsm.position",
-            "rsm.normal",
-            "rsm.flux",
-            "rsm.depth",
-            "gbuffer.position",
-            "split.position",
-            "interleave.lit",
-            "discontinuity.edges",
-        ] {
+        let mut names = vec!["rsm.position", "rsm.normal", "rsm.flux", "rsm.depth", "gbuffer.position", "interleave.lit"];
+        names.extend((extra[3] != "none").then_some("split.position"));
+        names.extend((extra[5] == "gaussian").then_some("discontinuity.edges"));
+        names.push(if extra[5] == "gaussian" { "blur.between0" } else { "blur.between1" });
+        for name in names {
             assert!(has_name(&xml, name), "{extra:?}: no object named {name}");
+        }
+        for (stage, present) in
+            [("split", extra[3] != "none"), ("merge", extra[5] == "gaussian"), ("discontinuity", extra[5] == "gaussian")]
+        {
+            assert_eq!(stages.contains(&stage), present, "{extra:?}: stage {stage} in {stages:?}");
         }
     }
 }
@@ -180,7 +184,8 @@ fn a_bench_captures_each_configuration_it_measures() {
         ["rsm-16-1x1", "rsm-16-2x2"].iter().map(|id| dir.path().join(format!("b/captures/{id}_capture.rdc"))).collect();
     assert_eq!(files, want, "{stdout}");
     let (labels, _) = labels_of(&files[1]);
-    for stage in ["rsm", "split", "gather", "merge", "discontinuity", "blur", "upsample", "composite"] {
+    // The default interleaving: no split, the box reconstruction.
+    for stage in ["rsm", "gather", "blur", "blur.horizontal", "blur.vertical", "upsample", "composite"] {
         assert!(labels.iter().any(|l| l == stage), "no {stage} in {labels:?}");
     }
     // Its times were taken under RenderDoc: the report says so, and the

@@ -9,6 +9,10 @@
 #define PI 3.14159265358979
 #define ESTIMATOR_GATHER 0u
 #define ESTIMATOR_EXHAUSTIVE 1u
+// Where the lighting reads its receivers (frame.lighting_receivers).
+#define RECEIVERS_GBUFFER 0u
+#define RECEIVERS_SPLIT 1u
+#define RECEIVERS_IN_PLACE 2u
 
 layout(set = 0, binding = 0, std140) uniform FrameUniforms {
     mat4 view_proj;
@@ -64,9 +68,12 @@ layout(set = 0, binding = 0, std140) uniform FrameUniforms {
     float scene_area;
     uint vpl_texel_disc;
     uint splat_whole_buffer;
-    // 1: the lighting reads the split G-buffer (interleave.glsl); the
-    // interleaving pattern N, M (1x1: not interleaved).
-    uint lighting_reads_split;
+    // Where the lighting pass's pixel finds its receiver (vpl.glsl's
+    // receiver_pixel): RECEIVERS_GBUFFER (not interleaved), RECEIVERS_SPLIT
+    // (the split G-buffer), RECEIVERS_IN_PLACE (interleaved, no split: the
+    // G-buffer at the sub-buffer pixel's place); the interleaving pattern
+    // N, M (1x1: not interleaved).
+    uint lighting_receivers;
     uvec2 interleave_pattern;
 } frame;
 

@@ -6,6 +6,7 @@
 #define VPL_GLSL
 #include "frame.glsl"
 #include "lighting.glsl"
+#include "interleave.glsl"
 
 layout(set = 1, binding = 0) uniform sampler2D gbuffer_position;
 layout(set = 1, binding = 1) uniform sampler2D gbuffer_normal;
@@ -20,11 +21,15 @@ layout(set = 1, binding = 5) uniform sampler1D rsm_offsets;
 #endif
 
 // The G-buffer pixel a lighting pass's pixel q reads: q itself in the
-// split G-buffer (bound at 0–1 when interleaving; it holds the G-buffer as
-// the lighting reads it, at indirect resolution), else the output pixel
-// under the indirect pixel's centre.
+// split G-buffer (bound at 0–1 when interleaving with a split pass; it
+// holds the G-buffer as the lighting reads it, at indirect resolution),
+// else the output pixel under the centre of the indirect pixel q stands
+// for: q itself, or (interleaved without a split) the pixel that
+// sub-buffer pixel q holds.
 ivec2 receiver_pixel(ivec2 q) {
-    return frame.lighting_reads_split != 0u ? q : indirect_source_pixel(q);
+    if (frame.lighting_receivers == RECEIVERS_SPLIT) return q;
+    if (frame.lighting_receivers == RECEIVERS_IN_PLACE) q = unsplit_pixel(q);
+    return indirect_source_pixel(q);
 }
 
 // E_p(x)/Φ_p = cosθ_p cosθ_x / (π d² + k·A_p), with d² no smaller than

@@ -169,11 +169,28 @@ choice! {
 choice! {
     /// How the G-buffer is split (`--split`).
     pub enum SplitMethod {
+        /// No split pass: the lighting reads the G-buffer where each
+        /// sub-buffer pixel lies (the layout's inverse, computed per pixel)
+        InPlace = "none",
+        /// One compute pass that computes the addresses from the pattern.
+        Direct = "direct",
         /// Segovia et al.'s two passes (local blocks, then block translation),
         /// each a copy driven by a lookup texture, as the thesis did.
         Remap = "remap",
-        /// One compute pass that computes the addresses from the pattern.
-        Direct = "direct",
+    }
+}
+
+choice! {
+    /// How the lit sub-buffers become one image (`--reconstruction`).
+    pub enum Reconstruction {
+        /// An edge-aware box over exactly the NxM block, read from the lit
+        /// sub-buffers in place: every pixel of a surface receives every
+        /// sub-buffer's estimate once (no blocks), O(1) per pixel whatever
+        /// the pattern; no merge or discontinuity pass
+        Box = "box",
+        /// The thesis' stages: merge, discontinuity, then a separable
+        /// geometry-aware Gaussian of σ = --blur-sigma × the pattern
+        Gaussian = "gaussian",
     }
 }
 
@@ -249,6 +266,7 @@ mod tests {
         check::<SplatDraws>();
         check::<SplatCoverage>();
         check::<SplitMethod>();
+        check::<Reconstruction>();
         check::<VplAssign>();
         check::<SubsetWeights>();
         check::<InterleaveStages>();

@@ -54,13 +54,15 @@ pub struct Settings {
     pub pattern: (u32, u32),
     /// When the interleaving stages run (always: 1x1 too, to time them).
     pub interleave: InterleaveStages,
-    /// How the G-buffer is split and the lit buffer merged.
+    /// How the G-buffer is split for the lighting (or not: read in place).
     pub split: SplitMethod,
+    /// How the lit sub-buffers are merged and blurred into one image.
+    pub reconstruction: Reconstruction,
     /// Which VPLs (SII) or gather samples (RSM) light each sub-buffer.
     pub vpl_assign: VplAssign,
     /// What a subset's VPLs weigh.
     pub subset_weights: SubsetWeights,
-    /// σ of the interleaving blur, as a fraction of the pattern's size along each axis.
+    /// σ of the Gaussian reconstruction's blur, as a fraction of the pattern's size along each axis.
     pub blur_sigma: f32,
     /// Multiplier on outgoing radiance before the tone map.
     pub exposure: f32,
@@ -112,7 +114,8 @@ impl Default for Settings {
             splat_coverage: SplatCoverage::Lobe,
             pattern: (1, 1),
             interleave: InterleaveStages::Auto,
-            split: SplitMethod::Direct,
+            split: SplitMethod::InPlace,
+            reconstruction: Reconstruction::Box,
             vpl_assign: VplAssign::Strided,
             subset_weights: SubsetWeights::Scaled,
             blur_sigma: 0.5,

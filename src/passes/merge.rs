@@ -22,7 +22,10 @@ pub fn merge(
     merged: &Image,
 ) -> Result<Rearrange> {
     match method {
-        SplitMethod::Direct => Rearrange::direct(gpu, frame_layout, samplers, "merge", "merge.comp", &[lit], &[merged]),
+        // Without a split pass, the merge is the direct one.
+        SplitMethod::Direct | SplitMethod::InPlace => {
+            Rearrange::direct(gpu, frame_layout, samplers, "merge", "merge.comp", &[lit], &[merged])
+        }
         SplitMethod::Remap => {
             let tables = layout.remap_tables();
             let remap = Remap::new(

@@ -193,7 +193,10 @@ pub fn split(
     output: [&Image; 2],
 ) -> Result<Rearrange> {
     match method {
-        SplitMethod::Direct => Rearrange::direct(gpu, frame_layout, samplers, "split", "split.comp", &gbuffer, &output),
+        // (In place, the renderer splits nothing; asked, it gets the direct pass.)
+        SplitMethod::Direct | SplitMethod::InPlace => {
+            Rearrange::direct(gpu, frame_layout, samplers, "split", "split.comp", &gbuffer, &output)
+        }
         SplitMethod::Remap => {
             // The first pass maps each indirect pixel to the G-buffer pixel
             // under its centre itself (split_regions.frag).

@@ -2,11 +2,11 @@
 //! renderer: the RSM, the estimator (gather, exhaustive sum or SII's VPL
 //! selection and splats), interleaving's stages, and the upsample.
 use super::{target, FRAMES_IN_FLIGHT};
-use crate::domain::{Settings, Technique};
+use crate::domain::{Reconstruction, Settings, SplitMethod, Technique};
 use crate::formats::{IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT};
 use crate::gpu_scene::GpuScene;
 use crate::interleave::{self, Assignment, Layout, LightingDraw};
-use crate::passes::blur::{self, BlurPass};
+use crate::passes::blur::{self, BlurInputs, BlurPass};
 use crate::passes::exhaustive::ExhaustivePass;
 use crate::passes::fullscreen::FullscreenPass;
 use crate::passes::gather;
@@ -38,29 +38,59 @@ pub(super) struct Indirect {
 }
 
 /// The interleaving stages and the images between them, all at indirect
-/// resolution: split → (lighting into `lit`) → merge → discontinuity →
-/// blur (into `indirect.lowres`).
+/// resolution: [split →] (lighting into `lit`) → blur (box, into
+/// `indirect.lowres`), or the thesis' [split →] lighting → merge →
+/// discontinuity → Gaussian blur.
 pub struct Interleave {
     pub layout: Layout,
-    /// The split G-buffer (position, normal) the lighting reads.
-    pub receivers: [Image; 2],
-    pub(super) split: Rearrange,
+    /// The split G-buffer (position, normal) the lighting reads, and the
+    /// split; None where the lighting reads the G-buffer in place.
+    pub split: Option<Split>,
     /// The lighting's output, in sub-buffers.
     pub lit: Image,
+    /// The Gaussian reconstruction's merge, discontinuity pass and images
+    /// (the box reads `lit` in place and finds edges itself).
+    pub gaussian: Option<GaussianStages>,
+    pub blur: BlurPass,
+}
+
+/// The split pass and the split G-buffer it writes.
+pub struct Split {
+    pub receivers: [Image; 2],
+    pub(super) pass: Rearrange,
+}
+
+/// The thesis' stages between the lighting and the Gaussian blur.
+pub struct GaussianStages {
     pub(super) merge: Rearrange,
     /// The lit buffer in pixel order, before the blur.
     pub merged: Image,
     /// Per pixel, an edge to the right (bit 0) and below (bit 1).
     pub edges: Image,
     pub(super) discontinuity: FullscreenPass,
-    pub blur: BlurPass,
 }
 
 impl Interleave {
     /// Bytes of the split's and merge's lookup tables, and of their intermediate images.
     pub fn remap_memory(&self) -> (u64, u64) {
-        let (a, b) = (self.split.memory(), self.merge.memory());
-        (a.0 + b.0, a.1 + b.1)
+        let passes = self.split.iter().map(|s| &s.pass).chain(self.gaussian.iter().map(|g| &g.merge));
+        passes.map(|p| p.memory()).fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+    }
+
+    /// What the lighting reads its receivers from: the split G-buffer, or the G-buffer itself.
+    pub(super) fn receivers<'a>(&'a self, gbuffer: [&'a Image; 2]) -> [&'a Image; 2] {
+        match &self.split {
+            Some(s) => [&s.receivers[0], &s.receivers[1]],
+            None => gbuffer,
+        }
+    }
+
+    /// What the blur reads.
+    pub(super) fn blur_inputs<'a>(&'a self, gbuffer: [&'a Image; 2]) -> BlurInputs<'a> {
+        match &self.gaussian {
+            Some(g) => BlurInputs::Gaussian { merged: &g.merged, edges: &g.edges },
+            None => BlurInputs::Box { lit: &self.lit, gbuffer },
+        }
     }
 }
 
@@ -119,25 +149,42 @@ impl Indirect {
         let lowres = target(gpu, "indirect.lowres", IRRADIANCE_FORMAT, w, h, avk::ImageUsageFlags::STORAGE)?;
         let interleave = if s.interleaved() {
             let storage = avk::ImageUsageFlags::STORAGE;
-            let receivers = [
-                target(gpu, "split.position", POSITION_FORMAT, w, h, storage)?,
-                target(gpu, "split.normal", NORMAL_FORMAT, w, h, storage)?,
-            ];
-            let split = split::split(gpu, frame_layout, samplers, s.split, &layout, gbuffer, [&receivers[0], &receivers[1]])?;
+            let split = match s.split {
+                SplitMethod::InPlace => None,
+                method => {
+                    let receivers = [
+                        target(gpu, "split.position", POSITION_FORMAT, w, h, storage)?,
+                        target(gpu, "split.normal", NORMAL_FORMAT, w, h, storage)?,
+                    ];
+                    let pass =
+                        split::split(gpu, frame_layout, samplers, method, &layout, gbuffer, [&receivers[0], &receivers[1]])?;
+                    Some(Split { receivers, pass })
+                }
+            };
             let lit = target(gpu, "interleave.lit", IRRADIANCE_FORMAT, w, h, avk::ImageUsageFlags::empty())?;
-            let merged = target(gpu, "interleave.merged", IRRADIANCE_FORMAT, w, h, storage)?;
-            let merge = merge::merge(gpu, frame_layout, samplers, s.split, &layout, &lit, &merged)?;
-            let edges = target(gpu, "discontinuity.edges", blur::EDGES_FORMAT, w, h, avk::ImageUsageFlags::empty())?;
-            let discontinuity = blur::discontinuity(gpu, frame_layout, samplers, gbuffer, &edges)?;
-            let blur = BlurPass::new(gpu, frame_layout, samplers, s.pattern, s.blur_sigma, &merged, &edges, &lowres)?;
-            Some(Interleave { layout, receivers, split, lit, merge, merged, edges, discontinuity, blur })
+            let gaussian = match s.reconstruction {
+                Reconstruction::Box => None,
+                Reconstruction::Gaussian => {
+                    let merged = target(gpu, "interleave.merged", IRRADIANCE_FORMAT, w, h, storage)?;
+                    let merge = merge::merge(gpu, frame_layout, samplers, s.split, &layout, &lit, &merged)?;
+                    let edges = target(gpu, "discontinuity.edges", blur::EDGES_FORMAT, w, h, avk::ImageUsageFlags::empty())?;
+                    let discontinuity = blur::discontinuity(gpu, frame_layout, samplers, gbuffer, &edges)?;
+                    Some(GaussianStages { merge, merged, edges, discontinuity })
+                }
+            };
+            let inputs = match &gaussian {
+                Some(g) => BlurInputs::Gaussian { merged: &g.merged, edges: &g.edges },
+                None => BlurInputs::Box { lit: &lit, gbuffer },
+            };
+            let blur = BlurPass::new(gpu, frame_layout, samplers, s.pattern, s.blur_sigma, &inputs, &lowres)?;
+            Some(Interleave { layout, split, lit, gaussian, blur })
         } else {
             None
         };
         let draws = interleave::lighting_draws(interleave.as_ref().map(|i| &i.layout), &assignment, s.subset_weights, w, h);
         // What the lighting reads and writes: the split buffers when interleaving.
         let (receivers, output) = match &interleave {
-            Some(i) => ([&i.receivers[0], &i.receivers[1]], &i.lit),
+            Some(i) => (i.receivers(gbuffer), &i.lit),
             None => (gbuffer, &lowres),
         };
         let estimator = match (s.technique, &offsets) {

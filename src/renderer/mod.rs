@@ -255,11 +255,15 @@ impl Renderer {
             out.push(v("RSM flux", &ind.rsm.flux, DISPLAY_FLUX));
             match &ind.interleave {
                 Some(il) => {
-                    out.push(v("split position (sub-buffers)", &il.receivers[0], DISPLAY_POSITION));
-                    out.push(v("split normal (sub-buffers)", &il.receivers[1], DISPLAY_NORMAL));
+                    if let Some(split) = &il.split {
+                        out.push(v("split position (sub-buffers)", &split.receivers[0], DISPLAY_POSITION));
+                        out.push(v("split normal (sub-buffers)", &split.receivers[1], DISPLAY_NORMAL));
+                    }
                     out.push(v("lit sub-buffers", &il.lit, DISPLAY_IRRADIANCE));
-                    out.push(v("indirect before blur (merged)", &il.merged, DISPLAY_IRRADIANCE));
-                    out.push(v("discontinuity edges", &il.edges, DISPLAY_EDGES));
+                    if let Some(g) = &il.gaussian {
+                        out.push(v("indirect before blur (merged)", &g.merged, DISPLAY_IRRADIANCE));
+                        out.push(v("discontinuity edges", &g.edges, DISPLAY_EDGES));
+                    }
                     out.push(v("indirect after blur", &ind.lowres, DISPLAY_IRRADIANCE));
                 }
                 None => out.push(v("indirect buffer (before upsample)", &ind.lowres, DISPLAY_IRRADIANCE)),

@@ -57,11 +57,15 @@ pub struct VplReadback {
 pub struct InterleaveReadback {
     pub width: u32,
     pub height: u32,
-    pub split_position: Vec<f32>,
-    pub split_normal: Vec<f32>,
+    /// The split G-buffer (None without a split pass).
+    pub split_position: Option<Vec<f32>>,
+    pub split_normal: Option<Vec<f32>>,
     pub lit: Vec<f32>,
+    /// The lit buffer in pixel order: the merge's output, or (the box,
+    /// which reads `lit` in place) `lit` rearranged here by the layout.
     pub merged: Vec<f32>,
-    pub edges: Vec<u8>,
+    /// The discontinuity pass's edges (None for the box, which tests edges itself).
+    pub edges: Option<Vec<u8>>,
     /// After the blur.
     pub blurred: Vec<f32>,
 }
@@ -211,10 +215,19 @@ impl Renderer {
     /// when they do not run).
     pub fn read_interleave(&self) -> Result<Option<InterleaveReadback>> {
         let (Some(il), Some(ind)) = (self.interleave(), &self.indirect_passes) else { return Ok(None) };
-        let images = [&il.receivers[0], &il.receivers[1], &il.lit, &il.merged, &il.edges, &ind.lowres];
+        let mut images = vec![&il.lit, &ind.lowres];
+        images.extend(il.split.iter().flat_map(|s| &s.receivers));
+        images.extend(il.gaussian.iter().flat_map(|g| [&g.merged, &g.edges]));
         let mut bytes = self.download(&images)?;
         let rgba = |i: usize| decode_rgba(images[i].desc.format, &bytes[i]);
-        let (split_position, split_normal, lit, merged, blurred) = (rgba(0), rgba(1), rgba(2), rgba(3), rgba(5));
+        let (lit, blurred) = (rgba(0), rgba(1));
+        let split = il.split.is_some().then(|| (rgba(2), rgba(3)));
+        let next = if split.is_some() { 4 } else { 2 };
+        let (merged, edges) = match &il.gaussian {
+            Some(_) => (rgba(next), Some(std::mem::take(&mut bytes[next + 1]))),
+            None => (unsplit(&il.layout, &lit), None),
+        };
+        let (split_position, split_normal) = split.unzip();
         Ok(Some(InterleaveReadback {
             width: il.lit.desc.width,
             height: il.lit.desc.height,
@@ -222,7 +235,7 @@ impl Renderer {
             split_normal,
             lit,
             merged,
-            edges: std::mem::take(&mut bytes[4]),
+            edges,
             blurred,
         }))
     }
@@ -263,4 +276,19 @@ impl Renderer {
             cut_irradiance: if area > 0.0 { t * total_flux / (n * area) } else { 0.0 },
         }))
     }
+}
+
+/// `split` (RGBA, in sub-buffers) back in pixel order: pixel (x, y) is
+/// split pixel (layout.x.split(x), layout.y.split(y)).
+fn unsplit(layout: &crate::interleave::Layout, split: &[f32]) -> Vec<f32> {
+    let (w, h) = (layout.x.size as usize, layout.y.size as usize);
+    let mut out = vec![0.0; w * h * 4];
+    for y in 0..h {
+        let sy = layout.y.split(y as u32) as usize;
+        for x in 0..w {
+            let s = (sy * w + layout.x.split(x as u32) as usize) * 4;
+            out[(y * w + x) * 4..][..4].copy_from_slice(&split[s..s + 4]);
+        }
+    }
+    out
 }

@@ -73,7 +73,7 @@ impl Renderer {
             let gbuffer = [&self.gbuffer.position, &self.gbuffer.normal];
             // What the lighting reads its receivers from, and writes.
             let (receivers, lit) = match &ind.interleave {
-                Some(il) => ([&il.receivers[0], &il.receivers[1]], &il.lit),
+                Some(il) => (il.receivers(gbuffer), &il.lit),
                 None => (gbuffer, &ind.lowres),
             };
             // What every estimator reads: its receivers and the RSM.
@@ -81,10 +81,10 @@ impl Renderer {
             if let Estimator::Splat(sii) = &ind.estimator {
                 rec.compute_pass("vpl_select", &sii.select.accesses(r), |g, cb| sii.select.record(g, cb, set));
             }
-            if let Some(il) = &ind.interleave {
-                let split = &il.split;
-                rec.stage("split", split.kind(), &split.accesses(&gbuffer, &receivers), |g, cb| {
-                    split.record(g, cb, set, &receivers)
+            if let Some(split) = ind.interleave.as_ref().and_then(|il| il.split.as_ref()) {
+                let pass = &split.pass;
+                rec.stage("split", pass.kind(), &pass.accesses(&gbuffer, &receivers), |g, cb| {
+                    pass.record(g, cb, set, &receivers)
                 });
             }
             // The estimator's own inputs, which the upsample reads again.
@@ -127,18 +127,19 @@ impl Renderer {
                 ),
             }
             if let Some(il) = &ind.interleave {
-                let merge = &il.merge;
-                rec.stage("merge", merge.kind(), &merge.accesses(&[lit], &[&il.merged]), |g, cb| {
-                    merge.record(g, cb, set, &[&il.merged])
-                });
-                rec.pass(
-                    "discontinuity",
-                    &[(gbuffer[0], SampledFragment), (gbuffer[1], SampledFragment), (&il.edges, ColorAttachment)],
-                    |g, cb| il.discontinuity.record(g, cb, set),
-                );
-                rec.compute_pass("blur", &il.blur.accesses(&il.merged, &il.edges), |g, cb| {
-                    il.blur.record(g, cb, set, &ind.lowres)
-                });
+                if let Some(g) = &il.gaussian {
+                    let merge = &g.merge;
+                    rec.stage("merge", merge.kind(), &merge.accesses(&[lit], &[&g.merged]), |g2, cb| {
+                        merge.record(g2, cb, set, &[&g.merged])
+                    });
+                    rec.pass(
+                        "discontinuity",
+                        &[(gbuffer[0], SampledFragment), (gbuffer[1], SampledFragment), (&g.edges, ColorAttachment)],
+                        |g2, cb| g.discontinuity.record(g2, cb, set),
+                    );
+                }
+                let inputs = il.blur_inputs(gbuffer);
+                rec.compute_pass("blur", &il.blur.accesses(&inputs), |g, cb| il.blur.record(g, cb, set, &ind.lowres));
             }
             estimator_reads.extend(&ind.offsets);
             let estimator_reads: Vec<_> = estimator_reads.into_iter().map(|i| (i, SampledCompute)).collect();

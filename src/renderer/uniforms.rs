@@ -1,7 +1,10 @@
 //! The frame's uniform block (`FrameUniforms`, shaders/common/frame.glsl)
 //! from the scene, light, camera and settings.
-use crate::domain::{GatherWeights, Settings, SplatCoverage, Technique, VplDiscArea};
-use crate::gpu_types::{FrameUniforms, ESTIMATOR_EXHAUSTIVE, ESTIMATOR_GATHER, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
+use crate::domain::{GatherWeights, Settings, SplatCoverage, SplitMethod, Technique, VplDiscArea};
+use crate::gpu_types::{
+    FrameUniforms, ESTIMATOR_EXHAUSTIVE, ESTIMATOR_GATHER, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, RECEIVERS_GBUFFER,
+    RECEIVERS_IN_PLACE, RECEIVERS_SPLIT,
+};
 use crate::scene::{Camera, Light, Scene};
 use crate::view;
 
@@ -63,7 +66,11 @@ pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Setting
         scene_area: scene.surface_area() as f32,
         vpl_texel_disc: (s.vpl_disc_area == VplDiscArea::Texel) as u32,
         splat_whole_buffer: (s.splat_coverage == SplatCoverage::Screen) as u32,
-        lighting_reads_split: s.interleaved() as u32,
+        lighting_receivers: match (s.interleaved(), s.split) {
+            (false, _) => RECEIVERS_GBUFFER,
+            (true, SplitMethod::InPlace) => RECEIVERS_IN_PLACE,
+            (true, _) => RECEIVERS_SPLIT,
+        },
         interleave_pattern: [s.pattern.0, s.pattern.1],
     }
 }

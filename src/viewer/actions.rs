@@ -4,7 +4,7 @@
 //! screenshots are applied without a rebuild.
 use super::controls::{self, Action};
 use super::{Scenery, Viewer};
-use crate::domain::{SplitMethod, Technique};
+use crate::domain::{Choice, SplitMethod, Technique};
 use crate::output::{write_json, write_png};
 use crate::passes::display::DisplayPass;
 use crate::renderer::Renderer;
@@ -82,8 +82,9 @@ impl Viewer {
             Action::MoreVpls => next.settings.vpls = (next.settings.vpls * 2).min(16384),
             Action::FewerVpls => next.settings.vpls = (next.settings.vpls / 2).max(1),
             Action::NextSplit => {
-                next.settings.split =
-                    if next.settings.split == SplitMethod::Direct { SplitMethod::Remap } else { SplitMethod::Direct }
+                let all = SplitMethod::ALL;
+                let i = all.iter().position(|&m| m == next.settings.split).unwrap_or(0);
+                next.settings.split = all[(i + 1) % all.len()];
             }
             Action::NextBuffer | Action::PrevBuffer => {
                 let Some(r) = self.renderer() else { return Ok(()) };

@@ -39,7 +39,7 @@ pub const KEYS: &[(&str, KeyCode, bool, Action, &str)] = &[
     ("P", KeyCode::KeyP, true, Action::PrevPattern, "previous pattern"),
     ("plus", KeyCode::Equal, false, Action::MoreVpls, "twice the VPLs"),
     ("minus", KeyCode::Minus, false, Action::FewerVpls, "half the VPLs"),
-    ("m", KeyCode::KeyM, false, Action::NextSplit, "split implementation (direct, remap)"),
+    ("m", KeyCode::KeyM, false, Action::NextSplit, "split implementation (none, direct, remap)"),
     (
         "b",
         KeyCode::KeyB,
