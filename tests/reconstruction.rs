@@ -127,7 +127,7 @@ fn the_box_is_the_separable_box_of_the_block_on_each_surface() {
                 w * h
             );
             let (n, m) = pattern.split_once('x').map(|(a, b)| (a.parse().unwrap(), b.parse().unwrap())).unwrap();
-            // Per axis the block's box, then one of half its size (from 4 on).
+            // Per axis the block's box twice (a tent; once along an axis of one).
             let axis = |image: &[f32], n: u32, horizontal: bool| {
                 let first = box_axis(image, &surface, w, h, n, horizontal);
                 if n >= 2 {

@@ -89,15 +89,19 @@ enum Push {
 }
 
 /// The reconstruction's dispatches in order: the Gaussian's one per axis;
-/// the box's two per axis, the block's box then one of half its size. The
-/// second keeps each residue's total weight exactly 1 (any kernel convolved
-/// with the block's box spreads every weight evenly over the residues) and
-/// turns into ramps the steps of the block's size that one box leaves
-/// wherever one subset's estimate is steep. Measured on the Cornell box
-/// (640x384, indirect 256², RSM 320x192, 1024 VPLs, 8x8) against
-/// exhaustive, RMSE / mean FLIP: one box rsm 0.02113 / 0.0720, sii 0.01832
-/// / 0.0328; then a half box rsm 0.02099 / 0.0703, sii 0.01803 / 0.0351;
-/// then a whole box (a tent) rsm 0.02140 / 0.0697, sii 0.01809 / 0.0413.
+/// the box's two per axis, the block's box twice (a tent of 2n − 1
+/// pixels). The second keeps each residue's total weight exactly 1 (any
+/// kernel convolved with the block's box spreads every weight evenly over
+/// the residues) and turns into ramps the steps of the block's size that
+/// one box leaves wherever one subset's estimate is steep. Measured on the
+/// Cornell box (640x384, indirect 256², RSM 320x192, 1024 VPLs, 8x8)
+/// against exhaustive, RMSE / mean FLIP: one box rsm 0.02113 / 0.0720, sii
+/// 0.01832 / 0.0328; then a half box rsm 0.02099 / 0.0703, sii 0.01803 /
+/// 0.0351; then the whole box again rsm 0.02140 / 0.0697, sii 0.01809 /
+/// 0.0413. Only the last leaves less pattern-periodic error than the
+/// Gaussian on a small object lit by nearby VPLs (tests/reconstruction.rs:
+/// residue classes 0.031 apart against the Gaussian's 0.047; a half box
+/// 0.045), so it is the one: the others trade blocks for sharpness.
 pub struct BlurPass {
     steps: Vec<Step>,
     /// The images between the dispatches.
@@ -156,10 +160,10 @@ impl BlurPass {
                         _pad: [0; 2],
                     })
                 };
-                // Per axis the block's box, then one of half its size (none
-                // under 2), the last dispatch writing the output; the first
-                // reads the lit sub-buffers (and always runs: it is also the
-                // merge).
+                // Per axis the block's box twice (once for an axis of one:
+                // nothing to average), the last dispatch writing the output;
+                // the first reads the lit sub-buffers (and always runs: it
+                // is also the merge).
                 let mut boxes = vec![([1, 0], pattern.0)];
                 boxes.extend((pattern.0 >= 2).then_some(([1, 0], pattern.0)));
                 boxes.extend((pattern.1 >= 2).then_some(([0, 1], pattern.1)));
