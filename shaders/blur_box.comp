@@ -15,9 +15,11 @@
 // Each invocation walks `chunk` pixels of one line keeping a running sum
 // over the window and a look-ahead to the next edge: every pixel enters
 // and leaves the window once, so the cost per pixel does not grow with the
-// pattern (segmented running sums). The horizontal pass reads the lit
-// sub-buffers where each pixel lies in them (the merge, folded in); the
-// vertical pass reads the horizontal one's output in pixel order.
+// pattern (segmented running sums). The first (horizontal) pass reads the
+// lit sub-buffers where each pixel lies in them (the merge, folded in),
+// tests the edges on the G-buffer, right and below, and writes them into
+// its output's alpha; the passes after (src/passes/blur.rs: the same box
+// again, then twice down the columns) read the edges from there.
 #include "frame.glsl"
 #include "interleave.glsl"
 #include "surface.glsl"
@@ -38,8 +40,13 @@ layout(push_constant) uniform BoxPush {
     uint chunk;
     // 1: `source` holds the lit sub-buffers (read at split_pixel).
     uint source_split;
-    uint pad0;
-    uint pad1;
+    // 0: edges are tested on the G-buffer; 1: read from the source's alpha
+    // (bit 0: an edge to the right, bit 1: below), as the first pass wrote
+    // them.
+    uint edges_from_source;
+    // 1: write the edges into the output's alpha for the passes after
+    // (the first pass tests both axes'; later ones pass them on).
+    uint write_edges;
 } box;
 
 // The pass' line (row or column) and, along the other axis, where that
@@ -104,6 +111,49 @@ void surface(Walk w, out vec4 position, out vec4 normal) {
     normal = texelFetch(gbuffer_normal, s, 0);
 }
 
+// An edge between pixels t and t + 1 of the line: this axis' bit.
+uint axis_bit() {
+    return box.step.x != 0 ? 1u : 2u;
+}
+
+uint edges_at(Walk w) {
+    ivec2 p = box.source_split != 0u ? place(w.split, line_split) : place(w.t, line);
+    return uint(texelFetch(source, p, 0).a);
+}
+
+// Whether an edge follows pixel `ahead` (G-buffer sample pa, na); from the
+// G-buffer, the next pixel's sample in (pb, nb).
+bool edge_after(Walk ahead, vec4 pa, vec4 na, out vec4 pb, out vec4 nb) {
+    pb = pa;
+    nb = na;
+    if (ahead.t == low - 1) return true;
+    if (box.edges_from_source != 0u) return (edges_at(ahead) & axis_bit()) != 0u;
+    Walk next = ahead;
+    walk_next(next);
+    surface(next, pb, nb);
+    return !same_surface(pa, na, pb, nb);
+}
+
+// The first pass' edge below pixel w of its row: the G-buffer one row down
+// (the last row has one).
+bool edge_below(Walk w, int lines) {
+    if (line == lines - 1) return true;
+    vec4 pa, na, pb, nb;
+    surface(w, pa, na);
+    ivec2 s = ivec2(w.source, indirect_source_pixel(ivec2(0, line + 1)).y);
+    pb = texelFetch(gbuffer_position, s, 0);
+    nb = texelFetch(gbuffer_normal, s, 0);
+    return !same_surface(pa, na, pb, nb);
+}
+
+// The alpha the pass writes at pixel `w`: the edges for the passes after,
+// or 1 (the last); `right`: this horizontal pass' edge after w.
+float alpha_at(Walk w, bool right, int lines) {
+    if (box.write_edges == 0u) return 1.0;
+    if (box.edges_from_source != 0u) return float(edges_at(w));
+    return float(uint(right) | (uint(edge_below(w, lines)) << 1));
+}
+
 void main() {
     bool horizontal = box.step.x != 0;
     ivec2 size = ivec2(frame.indirect_size);
@@ -132,64 +182,82 @@ void main() {
     if (r == 0) {
         // A window of one pixel: a copy (1x1 stays bit for bit the
         // non-interleaved image).
-        for (Walk w = walk_at(t0); w.t < t1; walk_next(w)) imageStore(target, place(w.t, line), vec4(value(w), 1.0));
+        for (Walk w = walk_at(t0); w.t < t1; walk_next(w)) {
+            imageStore(target, place(w.t, line), vec4(value(w), alpha_at(w, w.t == low - 1, lines)));
+        }
         return;
     }
-    // The look-ahead: pixels t .. ahead.t lie on t's surface (sample pa,
-    // na); `ahead_edge`: an edge follows ahead.t (the line's end is one),
-    // and (pe, ne) is the sample after it.
+    // The look-ahead: pixels t .. ahead.t lie on t's surface (G-buffer
+    // sample pa, na); `ahead_edge`: an edge follows ahead.t (the line's end
+    // is one), and (pb, nb) is the G-buffer sample after it.
     Walk ahead = walk_at(t0);
-    vec4 pa, na, pe, ne;
-    surface(ahead, pa, na);
-    bool ahead_edge = t0 == low - 1;
+    vec4 pa = vec4(0.0), na = vec4(0.0), pb, nb;
+    if (box.edges_from_source == 0u) surface(ahead, pa, na);
+    bool ahead_edge = edge_after(ahead, pa, na, pb, nb);
     // The surface's first pixel: back from t0 to an edge, or to t0 − r
     // (no window of t0's reaches further).
     int start = t0;
     {
         vec4 p = pa, nr = na;
         while (start > max(t0 - r, 0)) {
-            vec4 pp, nn;
-            surface(walk_at(start - 1), pp, nn);
-            if (!same_surface(pp, nn, p, nr)) break;
+            Walk before = walk_at(start - 1);
+            vec4 pp = vec4(0.0), nn = vec4(0.0), pq, nq;
+            if (box.edges_from_source == 0u) surface(before, pp, nn);
+            if (edge_after(before, pp, nn, pq, nq)) break;
             --start;
-            p = pp;
-            nr = nn;
         }
     }
     // The window [lo.t, hi.t], its sum and its end values; both ends only
     // move forward along a surface.
-    Walk lo = walk_at(start), hi = lo;
+    Walk lo = walk_at(start), hi = lo, at_t = walk_at(t0);
     vec3 v_lo = value(lo), v_hi = v_lo, sum = v_lo;
-    for (int t = t0;;) {
-        // Extend the look-ahead to t + r, stopping at the first edge.
-        while (!ahead_edge && ahead.t < t + r) {
-            Walk next = ahead;
-            walk_next(next);
-            vec4 pb, nb;
-            surface(next, pb, nb);
-            if (!same_surface(pa, na, pb, nb)) {
-                ahead_edge = true;
-                pe = pb;
-                ne = nb;
-                break;
-            }
-            ahead = next;
+    for (int t = t0; t < t1; ++t) {
+        bool restart = t == t0;
+        if (t > ahead.t) {
+            // Past an edge: a new surface starts at t.
+            restart = true;
+            start = t;
+            walk_next(ahead);
             pa = pb;
             na = nb;
-            ahead_edge = ahead.t == low - 1;
+            ahead_edge = edge_after(ahead, pa, na, pb, nb);
+            lo = hi = ahead;
+            v_lo = v_hi = sum = value(ahead);
         }
-        // ahead.t is the surface's last pixel if an edge follows, else t + r.
-        int first = max(start, t - r);
-        int last = min(t + r, ahead.t);
-        while (hi.t < last) {
-            walk_next(hi);
-            v_hi = value(hi);
-            sum += v_hi;
-        }
-        while (lo.t < first) {
-            sum -= v_lo;
-            walk_next(lo);
-            v_lo = value(lo);
+        if (restart) {
+            // A window's start: the look-ahead to t + r (stopping at the
+            // first edge) and the sum to the window's end.
+            while (!ahead_edge && ahead.t < t + r) {
+                walk_next(ahead);
+                pa = pb;
+                na = nb;
+                ahead_edge = edge_after(ahead, pa, na, pb, nb);
+            }
+            while (hi.t < min(t + r, ahead.t)) {
+                walk_next(hi);
+                v_hi = value(hi);
+                sum += v_hi;
+            }
+        } else {
+            // From one pixel to the next, the look-ahead and both ends of
+            // the window [max(start, t − r), min(t + r, ahead.t)] move by
+            // one pixel at most: no loops.
+            if (!ahead_edge && ahead.t < t + r) {
+                walk_next(ahead);
+                pa = pb;
+                na = nb;
+                ahead_edge = edge_after(ahead, pa, na, pb, nb);
+            }
+            if (hi.t < min(t + r, ahead.t)) {
+                walk_next(hi);
+                v_hi = value(hi);
+                sum += v_hi;
+            }
+            if (lo.t < max(start, t - r)) {
+                sum -= v_lo;
+                walk_next(lo);
+                v_lo = value(lo);
+            }
         }
         vec3 s = sum;
         float w = float(hi.t - lo.t + 1);
@@ -204,17 +272,7 @@ void main() {
                 w -= 0.5;
             }
         }
-        imageStore(target, place(t, line), vec4(s / w, 1.0));
-        if (++t >= t1) break;
-        if (t > ahead.t) {
-            // Past an edge: a new surface starts at t.
-            start = t;
-            walk_next(ahead);
-            pa = pe;
-            na = ne;
-            ahead_edge = t == low - 1;
-            lo = hi = ahead;
-            v_lo = v_hi = sum = value(ahead);
-        }
+        imageStore(target, place(t, line), vec4(s / w, alpha_at(at_t, t == ahead.t && ahead_edge, lines)));
+        walk_next(at_t);
     }
 }

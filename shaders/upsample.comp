@@ -1,5 +1,6 @@
 #version 460
-// `upsample` of the RSM gather and the exhaustive sum (common/upsample.glsl).
+// `upsample`'s recomputation (common/upsample.glsl) of the RSM gather and
+// the exhaustive sum.
 #define USE_RSM_OFFSETS
 #include "vpl.glsl"
 #include "upsample.glsl"

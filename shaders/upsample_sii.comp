@@ -1,6 +1,6 @@
 #version 460
-// `upsample` of SII (common/upsample.glsl): pixels with no valid neighbour
-// sum every selected VPL, as the splats would have.
+// `upsample`'s recomputation (common/upsample.glsl) of SII: pixels with no
+// valid neighbour sum every selected VPL, as the splats would have.
 #include "sii.glsl"
 #include "upsample.glsl"
 

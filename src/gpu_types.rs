@@ -190,8 +190,10 @@ pub struct BlurPush {
 
 /// `BoxPush` of shaders/blur_box.comp: the axis, the window's radius r
 /// ([t − r, t + r]), whether its two ends weigh 1/2 (an even pattern
-/// size), the pixels each invocation walks, and whether the source is the
-/// lit sub-buffers (read where each pixel lies in them).
+/// size), the pixels each invocation walks, whether the source is the lit
+/// sub-buffers (read where each pixel lies in them), whether the edges come
+/// from the source's alpha (else the G-buffer), and whether the pass writes
+/// them into its output's alpha.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct BoxPush {
@@ -200,7 +202,8 @@ pub struct BoxPush {
     pub half_ends: u32,
     pub chunk: u32,
     pub source_split: u32,
-    pub _pad: [u32; 2],
+    pub edges_from_source: u32,
+    pub write_edges: u32,
 }
 
 /// Indirect estimators, as `FrameUniforms::gather[3]` names them to shaders.

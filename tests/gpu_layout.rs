@@ -64,6 +64,7 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
         "exhaustive.comp",
         "upsample.comp",
         "upsample_sii.comp",
+        "upsample_interpolate.comp",
         "splat.vert",
         "splat.frag",
         "splat_depth.frag",
@@ -110,6 +111,7 @@ fn push_constants_match() {
     ];
     assert_eq!(offsets("upsample.comp", "UpsamplePush"), upsample_push);
     assert_eq!(offsets("upsample_sii.comp", "UpsamplePush"), upsample_push);
+    assert_eq!(offsets("upsample_interpolate.comp", "UpsamplePush"), upsample_push);
     let hierarchy = [offset_of!(HierarchyPush, atlas), offset_of!(HierarchyPush, layer_height), offset_of!(HierarchyPush, level)];
     assert_eq!(offsets("vpl_hierarchy.comp", "HierarchyPush"), hierarchy.map(|o| o as u32).to_vec());
     assert_eq!(size_of::<HierarchyPush>(), 16);
@@ -141,8 +143,8 @@ fn push_constants_match() {
         offset_of!(BoxPush, half_ends),
         offset_of!(BoxPush, chunk),
         offset_of!(BoxPush, source_split),
-        offset_of!(BoxPush, _pad),
-        offset_of!(BoxPush, _pad) + 4,
+        offset_of!(BoxPush, edges_from_source),
+        offset_of!(BoxPush, write_edges),
     ];
     assert_eq!(offsets("blur_box.comp", "BoxPush"), boxed.map(|o| o as u32).to_vec());
     assert_eq!(size_of::<BoxPush>(), 32);

@@ -149,15 +149,16 @@ impl BlurPass {
                 ]
             }
             BlurInputs::Box { .. } => {
-                let push = |step: [i32; 2], n: u32, source_split: bool| {
+                let push = |step: [i32; 2], n: u32, first: bool, last: bool| {
                     let (radius, half) = box_window(n);
                     Push::Box(BoxPush {
                         step,
                         radius,
                         half_ends: half as u32,
                         chunk: box_chunk(radius),
-                        source_split: source_split as u32,
-                        _pad: [0; 2],
+                        source_split: first as u32,
+                        edges_from_source: !first as u32,
+                        write_edges: !last as u32,
                     })
                 };
                 // Per axis the block's box twice (once for an axis of one:
@@ -176,7 +177,7 @@ impl BlurPass {
                         let label = if step[0] != 0 { "blur.horizontal" } else { "blur.vertical" };
                         let source = (i > 0).then_some((i + 1) % 2);
                         let target = (i < last).then_some(i % 2);
-                        (label, push(step, n, i == 0), source, target)
+                        (label, push(step, n, i == 0, i == last), source, target)
                     })
                     .collect()
             }

@@ -1,15 +1,19 @@
 //! `upsample`: the indirect buffer to output resolution with normal- and
-//! depth-aware bilinear interpolation; pixels with no valid neighbour are
-//! recomputed at full resolution with the frame's estimator and counted
-//! (shaders/upsample.comp). One counter per frame in flight, in device
-//! memory (the shader's atomics stay on the GPU), copied after the stage to
-//! a host-visible buffer read after the frame's fence. The RSM gather and
-//! the exhaustive sum recompute with shaders/upsample.comp (binding 5: the
-//! gather's offsets), SII with shaders/upsample_sii.comp (binding 5: the VPL
-//! positions; 9: their weights).
+//! depth-aware bilinear interpolation (shaders/upsample_interpolate.comp,
+//! label `upsample.interpolate`); the pixels with no valid neighbour are
+//! listed, and one invocation each recomputes them at full resolution with
+//! the frame's estimator (`upsample.recompute`, an indirect dispatch the
+//! interpolation sizes). The list and its count are per frame in flight,
+//! in device memory (the atomics stay on the GPU); the count is copied
+//! after the stage to a host-visible buffer read after the frame's fence.
+//! The RSM gather and the exhaustive sum recompute with
+//! shaders/upsample.comp (binding 5: the gather's offsets), SII with
+//! shaders/upsample_sii.comp (binding 5: the VPL positions; 9: their
+//! weights).
 use super::compute::ComputePass;
 use super::rsm::RsmImages;
 use super::Samplers;
+use crate::frame::{begin_label, end_label};
 use crate::gpu_types::UpsamplePush;
 use crate::vk::{memory_barrier, Buffer, Gpu, Image, Resource, SetLayout};
 use crate::Result;
@@ -29,14 +33,24 @@ pub enum UpsampleInputs<'a> {
 }
 
 pub struct UpsamplePass {
-    pass: ComputePass,
-    counters: Buffer,
+    interpolate: ComputePass,
+    recompute: ComputePass,
+    /// Per frame slot: the recomputed pixels' count, their dispatch
+    /// (VkDispatchIndirectCommand), then the pixels (`list_words`).
+    lists: Buffer,
     readback: Buffer,
     width: u32,
     height: u32,
-    /// (layer, first row, end row) per dispatch: one band covering nothing
-    /// but the first dispatch's interpolation, except for the exhaustive sum.
+    /// (layer, first row, end row) per recomputation dispatch: one band
+    /// (the estimator's whole sum), except for the exhaustive sum.
     bands: Vec<(u32, u32, u32)>,
+    pixels: u64,
+}
+
+/// Words of one frame slot's list: the count, the indirect dispatch
+/// (groups, 1, 1), and room for every pixel.
+fn list_words(pixels: u64) -> u64 {
+    4 + pixels
 }
 
 impl UpsamplePass {
@@ -52,11 +66,15 @@ impl UpsamplePass {
         estimator: UpsampleInputs,
         slots: usize,
     ) -> Result<Self> {
-        let counters = Buffer::new(
+        let pixels = output.desc.width as u64 * output.desc.height as u64;
+        let lists = Buffer::new(
             gpu,
-            "upsample.recomputed",
-            4 * slots as u64,
-            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST | vk::BufferUsageFlags::TRANSFER_SRC,
+            "upsample.recompute",
+            4 * list_words(pixels) * slots as u64,
+            vk::BufferUsageFlags::STORAGE_BUFFER
+                | vk::BufferUsageFlags::INDIRECT_BUFFER
+                | vk::BufferUsageFlags::TRANSFER_DST
+                | vk::BufferUsageFlags::TRANSFER_SRC,
             MemoryLocation::GpuOnly,
         )?;
         let readback = Buffer::new(
@@ -67,7 +85,6 @@ impl UpsamplePass {
             MemoryLocation::GpuToCpu,
         )?;
         let mut resources: Vec<(u32, Resource)> = super::rsm::vpl_resources(samplers, gbuffer, rsm);
-        let pixels = output.desc.width as u64 * output.desc.height as u64;
         let mut bands = vec![(0, 0, 0)];
         let shader = match estimator {
             UpsampleInputs::Rsm { offsets } => {
@@ -87,35 +104,64 @@ impl UpsamplePass {
                 "upsample_sii.comp"
             }
         };
-        resources.push((6, Resource::Sampled(lowres.view, samplers.nearest.raw)));
         resources.push((7, Resource::StorageImage(output.view)));
-        resources.push((8, Resource::Storage(counters.handle)));
-        let pass =
-            ComputePass::new(gpu, "upsample", shader, frame_layout, &resources, std::mem::size_of::<UpsamplePush>() as u32)?;
-        Ok(UpsamplePass { pass, counters, readback, width: output.desc.width, height: output.desc.height, bands })
+        resources.push((8, Resource::Storage(lists.handle)));
+        let push = std::mem::size_of::<UpsamplePush>() as u32;
+        let recompute = ComputePass::new(gpu, "upsample.recompute", shader, frame_layout, &resources, push)?;
+        let s = samplers.nearest.raw;
+        let interpolate = ComputePass::new(
+            gpu,
+            "upsample.interpolate",
+            "upsample_interpolate.comp",
+            frame_layout,
+            &[
+                (0, Resource::Sampled(gbuffer[0].view, s)),
+                (1, Resource::Sampled(gbuffer[1].view, s)),
+                (6, Resource::Sampled(lowres.view, s)),
+                (7, Resource::StorageImage(output.view)),
+                (8, Resource::Storage(lists.handle)),
+            ],
+            push,
+        )?;
+        let (width, height) = (output.desc.width, output.desc.height);
+        Ok(UpsamplePass { interpolate, recompute, lists, readback, width, height, bands, pixels })
     }
 
-    /// Records the pass for frame slot `slot`: zeroes its counter and upsamples.
+    /// Records the pass for frame slot `slot`: resets its list, interpolates
+    /// (listing the pixels it cannot), and recomputes the listed pixels.
     pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, slot: usize) {
         use vk::{AccessFlags as A, PipelineStageFlags as S};
-        // The counter was last read by the copy of two frames ago.
-        memory_barrier(&gpu.device, cb, (S::TRANSFER, A::TRANSFER_READ), (S::TRANSFER, A::TRANSFER_WRITE));
-        unsafe { gpu.device.cmd_fill_buffer(cb, self.counters.handle, 4 * slot as u64, 4, 0) };
+        let list = 4 * list_words(self.pixels) * slot as u64;
+        // The count was last read by the copy of two frames ago, the
+        // dispatch by that frame's recomputation.
+        let last_use = (S::TRANSFER | S::DRAW_INDIRECT, A::TRANSFER_READ | A::INDIRECT_COMMAND_READ);
+        memory_barrier(&gpu.device, cb, last_use, (S::TRANSFER, A::TRANSFER_WRITE));
+        let header: [u32; 4] = [0, 0, 1, 1];
+        // SAFETY: `cb` is recording outside a render pass; the slot's list starts with these 16 bytes.
+        unsafe { gpu.device.cmd_update_buffer(cb, self.lists.handle, list, bytemuck::bytes_of(&header)) };
         memory_barrier(&gpu.device, cb, (S::TRANSFER, A::TRANSFER_WRITE), (S::COMPUTE_SHADER, A::SHADER_READ | A::SHADER_WRITE));
-        self.pass.bind(gpu, cb, frame_set);
+        begin_label(gpu, cb, "upsample.interpolate");
+        self.interpolate.bind(gpu, cb, frame_set);
+        let push = UpsamplePush { slot: slot as u32, ..Default::default() };
+        self.interpolate.pipeline.push(gpu, cb, &push);
+        self.interpolate.dispatch_2d(gpu, cb, self.width, self.height);
+        end_label(gpu, cb);
+        begin_label(gpu, cb, "upsample.recompute");
+        let written = (S::COMPUTE_SHADER, A::SHADER_WRITE);
+        let reads = (S::COMPUTE_SHADER | S::DRAW_INDIRECT, A::SHADER_READ | A::SHADER_WRITE | A::INDIRECT_COMMAND_READ);
+        self.recompute.bind(gpu, cb, frame_set);
         for (band, &(layer, row_begin, row_end)) in self.bands.iter().enumerate() {
-            if band > 0 {
-                // Each band adds to what the one before wrote.
-                let write = (S::COMPUTE_SHADER, A::SHADER_WRITE);
-                memory_barrier(&gpu.device, cb, write, (S::COMPUTE_SHADER, A::SHADER_READ | A::SHADER_WRITE));
-            }
+            // The list, its dispatch and (a later band) what the band before wrote.
+            memory_barrier(&gpu.device, cb, written, reads);
             let push = UpsamplePush { slot: slot as u32, layer, row_begin, row_end, band: band as u32, _pad: [0; 3] };
-            self.pass.pipeline.push(gpu, cb, &push);
-            self.pass.dispatch_2d(gpu, cb, self.width, self.height);
+            self.recompute.pipeline.push(gpu, cb, &push);
+            // SAFETY: the slot's list holds a VkDispatchIndirectCommand at word 1.
+            unsafe { gpu.device.cmd_dispatch_indirect(cb, self.lists.handle, list + 4) };
         }
+        end_label(gpu, cb);
     }
 
-    /// Dispatches per frame (bands of the exhaustive recomputation).
+    /// Recomputation dispatches per frame (bands of the exhaustive sum).
     pub fn dispatches(&self) -> usize {
         self.bands.len()
     }
@@ -125,8 +171,10 @@ impl UpsamplePass {
     pub fn record_readback(&self, gpu: &Gpu, cb: vk::CommandBuffer, slot: usize) {
         use vk::{AccessFlags as A, PipelineStageFlags as S};
         memory_barrier(&gpu.device, cb, (S::COMPUTE_SHADER, A::SHADER_WRITE), (S::TRANSFER, A::TRANSFER_READ));
-        let region = vk::BufferCopy { src_offset: 4 * slot as u64, dst_offset: 4 * slot as u64, size: 4 };
-        unsafe { gpu.device.cmd_copy_buffer(cb, self.counters.handle, self.readback.handle, &[region]) };
+        let list = 4 * list_words(self.pixels) * slot as u64;
+        let region = vk::BufferCopy { src_offset: list, dst_offset: 4 * slot as u64, size: 4 };
+        // SAFETY: `cb` is recording outside a render pass; both ranges lie in their buffers.
+        unsafe { gpu.device.cmd_copy_buffer(cb, self.lists.handle, self.readback.handle, &[region]) };
         memory_barrier(&gpu.device, cb, (S::TRANSFER, A::TRANSFER_WRITE), (S::HOST, A::HOST_READ));
     }
 
