@@ -179,31 +179,19 @@ pub struct SubsetPush {
 }
 
 /// `BlurPush` of shaders/blur.comp: the axis (one pixel along it), the
-/// radius in pixels and the Gaussian's σ.
+/// radius in pixels, the Gaussian's σ, or the box's tent and the pattern's
+/// size it is built for, and whether the source is the lit sub-buffers
+/// (read where each pixel lies in them).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct BlurPush {
     pub step: [i32; 2],
     pub radius: i32,
     pub sigma: f32,
-}
-
-/// `BoxPush` of shaders/blur_box.comp: the axis, the window's radius r
-/// ([t − r, t + r]), whether its two ends weigh 1/2 (an even pattern
-/// size), the pixels each invocation walks, whether the source is the lit
-/// sub-buffers (read where each pixel lies in them), whether the edges come
-/// from the source's alpha (else the G-buffer), and whether the pass writes
-/// them into its output's alpha.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct BoxPush {
-    pub step: [i32; 2],
-    pub radius: u32,
-    pub half_ends: u32,
-    pub chunk: u32,
+    pub box_weights: u32,
+    pub box_size: u32,
     pub source_split: u32,
-    pub edges_from_source: u32,
-    pub write_edges: u32,
+    pub _pad: u32,
 }
 
 /// Indirect estimators, as `FrameUniforms::gather[3]` names them to shaders.

@@ -2,7 +2,7 @@
 //! compiler gave its block: member offsets read from the SPIR-V.
 use std::mem::{offset_of, size_of};
 use vplab::gpu_types::{
-    BlurPush, BoxPush, DisplayPush, ExhaustivePush, FrameUniforms, HierarchyPush, MaterialPush, RsmPush, SelectPush, ShadowPush,
+    BlurPush, DisplayPush, ExhaustivePush, FrameUniforms, HierarchyPush, MaterialPush, RsmPush, SelectPush, ShadowPush,
     SubsetPush, UpsamplePush,
 };
 use vplab::vk::pipeline::spirv;
@@ -73,7 +73,6 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
         "merge.comp",
         "discontinuity.frag",
         "blur.comp",
-        "blur_box.comp",
     ] {
         assert_eq!(offsets(shader, "FrameUniforms"), rust, "{shader}");
     }
@@ -134,20 +133,17 @@ fn push_constants_match() {
     assert_eq!(offsets("gather.frag", "SubsetPush"), subset.map(|o| o as u32).to_vec());
     assert_eq!(offsets("splat.vert", "SubsetPush"), subset.map(|o| o as u32).to_vec());
     assert_eq!(size_of::<SubsetPush>(), 16);
-    let blur = [offset_of!(BlurPush, step), offset_of!(BlurPush, radius), offset_of!(BlurPush, sigma)];
-    assert_eq!(offsets("blur.comp", "BlurPush"), blur.map(|o| o as u32).to_vec());
-    assert_eq!(size_of::<BlurPush>(), 16);
-    let boxed = [
-        offset_of!(BoxPush, step),
-        offset_of!(BoxPush, radius),
-        offset_of!(BoxPush, half_ends),
-        offset_of!(BoxPush, chunk),
-        offset_of!(BoxPush, source_split),
-        offset_of!(BoxPush, edges_from_source),
-        offset_of!(BoxPush, write_edges),
+    let blur = [
+        offset_of!(BlurPush, step),
+        offset_of!(BlurPush, radius),
+        offset_of!(BlurPush, sigma),
+        offset_of!(BlurPush, box_weights),
+        offset_of!(BlurPush, box_size),
+        offset_of!(BlurPush, source_split),
+        offset_of!(BlurPush, _pad),
     ];
-    assert_eq!(offsets("blur_box.comp", "BoxPush"), boxed.map(|o| o as u32).to_vec());
-    assert_eq!(size_of::<BoxPush>(), 32);
+    assert_eq!(offsets("blur.comp", "BlurPush"), blur.map(|o| o as u32).to_vec());
+    assert_eq!(size_of::<BlurPush>(), 32);
     let display = [
         offset_of!(DisplayPush, bounds_min),
         offset_of!(DisplayPush, bounds_max),

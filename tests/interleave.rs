@@ -128,8 +128,7 @@ fn pattern_1x1_through_every_stage_is_the_non_interleaved_image() {
             let run = render(&args);
             let names: Vec<&str> = run.timings.stages.iter().map(|s| s.name.as_str()).collect();
             let gaussian = reconstruction == "gaussian";
-            for (stage, present) in [("split", split != "none"), ("merge", gaussian), ("discontinuity", gaussian), ("blur", true)]
-            {
+            for (stage, present) in [("split", split != "none"), ("merge", gaussian), ("discontinuity", true), ("blur", true)] {
                 assert_eq!(names.contains(&stage), present, "{technique} {split} {reconstruction}: {stage} stage in {names:?}");
             }
             let what = format!("{technique} {split} {reconstruction}");

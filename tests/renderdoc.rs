@@ -119,14 +119,11 @@ fn a_headless_render_capture_holds_every_stage_label_and_the_rsm_images() {
         }
         let mut names = vec!["rsm.position", "rsm.normal", "rsm.flux", "rsm.depth", "gbuffer.position", "interleave.lit"];
         names.extend((extra[3] != "none").then_some("split.position"));
-        names.extend((extra[5] == "gaussian").then_some("discontinuity.edges"));
-        names.push(if extra[5] == "gaussian" { "blur.between0" } else { "blur.between1" });
+        names.extend(["discontinuity.edges", "blur.between0"]);
         for name in names {
             assert!(has_name(&xml, name), "{extra:?}: no object named {name}");
         }
-        for (stage, present) in
-            [("split", extra[3] != "none"), ("merge", extra[5] == "gaussian"), ("discontinuity", extra[5] == "gaussian")]
-        {
+        for (stage, present) in [("split", extra[3] != "none"), ("merge", extra[5] == "gaussian"), ("discontinuity", true)] {
             assert_eq!(stages.contains(&stage), present, "{extra:?}: stage {stage} in {stages:?}");
         }
     }
@@ -185,7 +182,7 @@ fn a_bench_captures_each_configuration_it_measures() {
     assert_eq!(files, want, "{stdout}");
     let (labels, _) = labels_of(&files[1]);
     // The default interleaving: no split, the box reconstruction.
-    for stage in ["rsm", "gather", "blur", "blur.horizontal", "blur.vertical", "upsample", "composite"] {
+    for stage in ["rsm", "gather", "discontinuity", "blur", "blur.horizontal", "blur.vertical", "upsample", "composite"] {
         assert!(labels.iter().any(|l| l == stage), "no {stage} in {labels:?}");
     }
     // Its times were taken under RenderDoc: the report says so, and the

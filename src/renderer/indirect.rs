@@ -38,9 +38,9 @@ pub(super) struct Indirect {
 }
 
 /// The interleaving stages and the images between them, all at indirect
-/// resolution: [split →] (lighting into `lit`) → blur (box, into
-/// `indirect.lowres`), or the thesis' [split →] lighting → merge →
-/// discontinuity → Gaussian blur.
+/// resolution: [split →] (lighting into `lit`) → discontinuity → blur
+/// (the box, reading `lit` in place, into `indirect.lowres`), or the
+/// thesis' [split →] lighting → merge → discontinuity → Gaussian blur.
 pub struct Interleave {
     pub layout: Layout,
     /// The split G-buffer (position, normal) the lighting reads, and the
@@ -48,9 +48,11 @@ pub struct Interleave {
     pub split: Option<Split>,
     /// The lighting's output, in sub-buffers.
     pub lit: Image,
-    /// The Gaussian reconstruction's merge, discontinuity pass and images
-    /// (the box reads `lit` in place and finds edges itself).
-    pub gaussian: Option<GaussianStages>,
+    /// The Gaussian reconstruction's merge (the box reads `lit` in place).
+    pub merge: Option<Merge>,
+    /// Per pixel, an edge to the right (bit 0) and below (bit 1).
+    pub edges: Image,
+    pub(super) discontinuity: FullscreenPass,
     pub blur: BlurPass,
 }
 
@@ -60,20 +62,16 @@ pub struct Split {
     pub(super) pass: Rearrange,
 }
 
-/// The thesis' stages between the lighting and the Gaussian blur.
-pub struct GaussianStages {
-    pub(super) merge: Rearrange,
-    /// The lit buffer in pixel order, before the blur.
+/// The merge and the lit buffer in pixel order it writes.
+pub struct Merge {
+    pub(super) pass: Rearrange,
     pub merged: Image,
-    /// Per pixel, an edge to the right (bit 0) and below (bit 1).
-    pub edges: Image,
-    pub(super) discontinuity: FullscreenPass,
 }
 
 impl Interleave {
     /// Bytes of the split's and merge's lookup tables, and of their intermediate images.
     pub fn remap_memory(&self) -> (u64, u64) {
-        let passes = self.split.iter().map(|s| &s.pass).chain(self.gaussian.iter().map(|g| &g.merge));
+        let passes = self.split.iter().map(|s| &s.pass).chain(self.merge.iter().map(|m| &m.pass));
         passes.map(|p| p.memory()).fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
     }
 
@@ -86,10 +84,10 @@ impl Interleave {
     }
 
     /// What the blur reads.
-    pub(super) fn blur_inputs<'a>(&'a self, gbuffer: [&'a Image; 2]) -> BlurInputs<'a> {
-        match &self.gaussian {
-            Some(g) => BlurInputs::Gaussian { merged: &g.merged, edges: &g.edges },
-            None => BlurInputs::Box { lit: &self.lit, gbuffer },
+    pub(super) fn blur_inputs(&self) -> BlurInputs<'_> {
+        match &self.merge {
+            Some(m) => BlurInputs::Gaussian { merged: &m.merged, edges: &self.edges },
+            None => BlurInputs::Box { lit: &self.lit, edges: &self.edges },
         }
     }
 }
@@ -162,22 +160,22 @@ impl Indirect {
                 }
             };
             let lit = target(gpu, "interleave.lit", IRRADIANCE_FORMAT, w, h, avk::ImageUsageFlags::empty())?;
-            let gaussian = match s.reconstruction {
+            let merge = match s.reconstruction {
                 Reconstruction::Box => None,
                 Reconstruction::Gaussian => {
                     let merged = target(gpu, "interleave.merged", IRRADIANCE_FORMAT, w, h, storage)?;
-                    let merge = merge::merge(gpu, frame_layout, samplers, s.split, &layout, &lit, &merged)?;
-                    let edges = target(gpu, "discontinuity.edges", blur::EDGES_FORMAT, w, h, avk::ImageUsageFlags::empty())?;
-                    let discontinuity = blur::discontinuity(gpu, frame_layout, samplers, gbuffer, &edges)?;
-                    Some(GaussianStages { merge, merged, edges, discontinuity })
+                    let pass = merge::merge(gpu, frame_layout, samplers, s.split, &layout, &lit, &merged)?;
+                    Some(Merge { pass, merged })
                 }
             };
-            let inputs = match &gaussian {
-                Some(g) => BlurInputs::Gaussian { merged: &g.merged, edges: &g.edges },
-                None => BlurInputs::Box { lit: &lit, gbuffer },
+            let edges = target(gpu, "discontinuity.edges", blur::EDGES_FORMAT, w, h, avk::ImageUsageFlags::empty())?;
+            let discontinuity = blur::discontinuity(gpu, frame_layout, samplers, gbuffer, &edges)?;
+            let inputs = match &merge {
+                Some(m) => BlurInputs::Gaussian { merged: &m.merged, edges: &edges },
+                None => BlurInputs::Box { lit: &lit, edges: &edges },
             };
             let blur = BlurPass::new(gpu, frame_layout, samplers, s.pattern, s.blur_sigma, &inputs, &lowres)?;
-            Some(Interleave { layout, split, lit, gaussian, blur })
+            Some(Interleave { layout, split, lit, merge, edges, discontinuity, blur })
         } else {
             None
         };

@@ -260,10 +260,10 @@ impl Renderer {
                         out.push(v("split normal (sub-buffers)", &split.receivers[1], DISPLAY_NORMAL));
                     }
                     out.push(v("lit sub-buffers", &il.lit, DISPLAY_IRRADIANCE));
-                    if let Some(g) = &il.gaussian {
-                        out.push(v("indirect before blur (merged)", &g.merged, DISPLAY_IRRADIANCE));
-                        out.push(v("discontinuity edges", &g.edges, DISPLAY_EDGES));
+                    if let Some(m) = &il.merge {
+                        out.push(v("indirect before blur (merged)", &m.merged, DISPLAY_IRRADIANCE));
                     }
+                    out.push(v("discontinuity edges", &il.edges, DISPLAY_EDGES));
                     out.push(v("indirect after blur", &ind.lowres, DISPLAY_IRRADIANCE));
                 }
                 None => out.push(v("indirect buffer (before upsample)", &ind.lowres, DISPLAY_IRRADIANCE)),

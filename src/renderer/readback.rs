@@ -64,8 +64,8 @@ pub struct InterleaveReadback {
     /// The lit buffer in pixel order: the merge's output, or (the box,
     /// which reads `lit` in place) `lit` rearranged here by the layout.
     pub merged: Vec<f32>,
-    /// The discontinuity pass's edges (None for the box, which tests edges itself).
-    pub edges: Option<Vec<u8>>,
+    /// The discontinuity pass's edges.
+    pub edges: Vec<u8>,
     /// After the blur.
     pub blurred: Vec<f32>,
 }
@@ -217,16 +217,18 @@ impl Renderer {
         let (Some(il), Some(ind)) = (self.interleave(), &self.indirect_passes) else { return Ok(None) };
         let mut images = vec![&il.lit, &ind.lowres];
         images.extend(il.split.iter().flat_map(|s| &s.receivers));
-        images.extend(il.gaussian.iter().flat_map(|g| [&g.merged, &g.edges]));
+        images.push(&il.edges);
+        images.extend(il.merge.iter().map(|m| &m.merged));
         let mut bytes = self.download(&images)?;
         let rgba = |i: usize| decode_rgba(images[i].desc.format, &bytes[i]);
         let (lit, blurred) = (rgba(0), rgba(1));
         let split = il.split.is_some().then(|| (rgba(2), rgba(3)));
         let next = if split.is_some() { 4 } else { 2 };
-        let (merged, edges) = match &il.gaussian {
-            Some(_) => (rgba(next), Some(std::mem::take(&mut bytes[next + 1]))),
-            None => (unsplit(&il.layout, &lit), None),
+        let merged = match &il.merge {
+            Some(_) => rgba(next + 1),
+            None => unsplit(&il.layout, &lit),
         };
+        let edges = std::mem::take(&mut bytes[next]);
         let (split_position, split_normal) = split.unzip();
         Ok(Some(InterleaveReadback {
             width: il.lit.desc.width,

@@ -127,18 +127,18 @@ impl Renderer {
                 ),
             }
             if let Some(il) = &ind.interleave {
-                if let Some(g) = &il.gaussian {
-                    let merge = &g.merge;
-                    rec.stage("merge", merge.kind(), &merge.accesses(&[lit], &[&g.merged]), |g2, cb| {
-                        merge.record(g2, cb, set, &[&g.merged])
+                if let Some(m) = &il.merge {
+                    let pass = &m.pass;
+                    rec.stage("merge", pass.kind(), &pass.accesses(&[lit], &[&m.merged]), |g, cb| {
+                        pass.record(g, cb, set, &[&m.merged])
                     });
-                    rec.pass(
-                        "discontinuity",
-                        &[(gbuffer[0], SampledFragment), (gbuffer[1], SampledFragment), (&g.edges, ColorAttachment)],
-                        |g2, cb| g.discontinuity.record(g2, cb, set),
-                    );
                 }
-                let inputs = il.blur_inputs(gbuffer);
+                rec.pass(
+                    "discontinuity",
+                    &[(gbuffer[0], SampledFragment), (gbuffer[1], SampledFragment), (&il.edges, ColorAttachment)],
+                    |g, cb| il.discontinuity.record(g, cb, set),
+                );
+                let inputs = il.blur_inputs();
                 rec.compute_pass("blur", &il.blur.accesses(&inputs), |g, cb| il.blur.record(g, cb, set, &ind.lowres));
             }
             estimator_reads.extend(&ind.offsets);
