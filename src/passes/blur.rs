@@ -18,12 +18,15 @@
 //!   window holds all N columns of a block); an axis of one (1xM) is not
 //!   blurred.
 //!
-//! A box of running sums (O(1) per pixel whatever the pattern: each
-//! invocation walking a run of pixels) was built and measured first: at
-//! the thesis' sizes on lavapipe it cost 96 ms at 8x8 against this walk's
-//! 9 taps per pass, because invocations walking their own runs load
+//! Boxes of running sums (O(1) per pixel whatever the pattern: each
+//! invocation walks a run of pixels, a pixel entering and leaving the
+//! window once) were built and measured first, at the thesis' sizes on
+//! lavapipe at 8x8: one box per axis about 35 ms, the tent as two boxes
+//! per axis 96 ms, against this walk's tent (2n + 1 taps) 42 ms plus the
+//! discontinuity pass' 7.5: invocations walking their own runs load
 //! scattered texels where neighbouring invocations here load neighbouring
-//! ones.
+//! ones. A tent of running sums in one pass per axis (sums of sums) is
+//! what would make it O(1); not built.
 use super::compute::ComputePass;
 use super::fullscreen::FullscreenPass;
 use super::Samplers;
