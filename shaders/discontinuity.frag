@@ -1,8 +1,8 @@
 #version 460
-// `discontinuity` (--reconstruction gaussian): per indirect pixel, whether
-// it lies on another surface than its right neighbour (bit 0) and the
-// pixel below (bit 1) (common/surface.glsl: a normal or depth edge, or
-// background), or the buffer's edge. The Gaussian blur stops at these.
+// `discontinuity`: per indirect pixel, whether it lies on another surface
+// than its right neighbour (bit 0) and the pixel below (bit 1)
+// (common/surface.glsl: a normal or depth edge, or background), or the
+// buffer's edge. The blur (box or Gaussian) stops at these.
 #include "frame.glsl"
 #include "surface.glsl"
 

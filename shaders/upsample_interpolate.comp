@@ -5,7 +5,7 @@
 // and within frame.same_surface_plane_tolerance of the pixel's tangent
 // plane); where none is kept it lists itself for the recomputation
 // (common/upsample.glsl), counting one more invocation group for its
-// indirect dispatch every 64 pixels. The recomputation's code is in
+// indirect dispatch every 64 pixels (at most 65535). The recomputation's code is in
 // another pipeline: beside the interpolation it made this pass three times
 // slower on lavapipe even where no pixel ran it (measured: 183 → 64 ms at
 // 1280x768).
@@ -66,6 +66,8 @@ void main() {
     }
     uint list = push.slot * (4u + frame.output_size.x * frame.output_size.y);
     uint i = atomicAdd(recompute[list], 1u);
-    if (i % 64u == 0u) atomicAdd(recompute[list + 1u], 1u);
+    // One more group every 64 pixels, up to the 65535 a dispatch may have
+    // (the recomputation's invocations then take several pixels each).
+    if (i % 64u == 0u && i / 64u < 65535u) atomicAdd(recompute[list + 1u], 1u);
     recompute[list + 4u + i] = uint(p.x) | (uint(p.y) << 16);
 }

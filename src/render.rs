@@ -432,7 +432,7 @@ fn interleave_json(renderer: &Renderer) -> serde_json::Value {
         "discontinuity": "another surface: normals apart by more than upsample_normal_cos, or either farther than upsample_plane_tolerance × its camera distance from the other's tangent plane; background; the buffer's edge",
         "reconstruction": s.reconstruction,
         "blur": match s.reconstruction {
-            crate::domain::Reconstruction::Box => "per axis, an edge-aware box over exactly the pattern's size n (even n: n + 1 pixels, the ends weighing 1/2; the first read from the lit sub-buffers in place), then the same box again (a tent of 2n − 1 pixels): every residue weighs 1; a running sum per run of pixels, stopping at discontinuities; normalised by the weight kept",
+            crate::domain::Reconstruction::Box => "separable, one pass per axis: the box over exactly the pattern's size n (even n: n + 1 pixels, the ends weighing 1/2) convolved with itself, a tent of 2n + 1 taps (2n − 1 for odd n) whose weights of every residue mod n sum alike; the horizontal pass reads the lit sub-buffers in place; walking out from each pixel until a discontinuity; normalised by the weights used",
             crate::domain::Reconstruction::Gaussian => "separable Gaussian, one pass per axis, walking out from each pixel until a discontinuity or the radius; normalised by the weights used",
         },
         "blur_sigma_fraction_of_pattern": (s.reconstruction == crate::domain::Reconstruction::Gaussian).then_some(s.blur_sigma),

@@ -119,7 +119,14 @@ fn pattern_1x1_through_every_stage_is_the_non_interleaved_image() {
     for technique in ["rsm", "sii"] {
         let plain = render(&[&["--technique", technique][..], &sizes].concat());
         assert!(plain.interleave.is_none());
-        for (split, reconstruction) in [("direct", "gaussian"), ("remap", "gaussian"), ("none", "box"), ("direct", "box")] {
+        for (split, reconstruction) in [
+            ("direct", "gaussian"),
+            ("remap", "gaussian"),
+            ("none", "gaussian"),
+            ("none", "box"),
+            ("direct", "box"),
+            ("remap", "box"),
+        ] {
             let args = [
                 &["--technique", technique, "--interleave", "always", "--split", split, "--reconstruction", reconstruction][..],
                 &sizes,

@@ -217,7 +217,7 @@ fn a_small_object_lit_by_nearby_vpls_shows_fewer_blocks_with_the_box() {
         spread
     };
     let (boxed, gaussian) = (spread("box"), spread("gaussian"));
-    // Measured: box 0.0388, Gaussian 0.0471. What the box leaves is the
+    // Measured on lavapipe: box 0.0388, Gaussian 0.0471. What the box leaves is the
     // aliasing of contributions narrower than the pattern's spacing (a VPL
     // a few centimetres from the floor lights a spot that only every 8th
     // pixel samples), which no reconstruction of the sub-buffers removes;

@@ -3,7 +3,7 @@
 // geometry, their normals are within frame.same_surface_normal_cos, and
 // each lies within frame.same_surface_plane_tolerance × its camera
 // distance of the other's tangent plane. Symmetric. The discontinuity pass
-// and the box reconstruction stop at pixels where it fails.
+// marks an edge where it fails; the blur stops there.
 #ifndef SURFACE_GLSL
 #define SURFACE_GLSL
 #include "frame.glsl"

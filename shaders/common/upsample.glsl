@@ -35,15 +35,18 @@ vec3 upsample_recompute(vec3 x, vec3 n);
 
 void main() {
     uint base = push.slot * (4u + frame.output_size.x * frame.output_size.y);
-    uint i = gl_GlobalInvocationID.x;
-    if (i >= recompute[base]) return;
-    uint packed = recompute[base + 4u + i];
-    ivec2 p = ivec2(packed & 0xffffu, packed >> 16);
-    vec3 x = texelFetch(gbuffer_position, p, 0).xyz;
-    vec3 n = normalize(texelFetch(gbuffer_normal, p, 0).xyz);
-    vec3 e = upsample_recompute(x, n);
-    if (push.band > 0u) e += imageLoad(indirect, p).rgb;
-    imageStore(indirect, p, vec4(e, 1.0));
+    uint count = recompute[base];
+    // The dispatch has at most 65535 groups: beyond 64 × 65535 listed
+    // pixels each invocation takes every (64 × 65535)th.
+    for (uint i = gl_GlobalInvocationID.x; i < count; i += 64u * 65535u) {
+        uint packed = recompute[base + 4u + i];
+        ivec2 p = ivec2(packed & 0xffffu, packed >> 16);
+        vec3 x = texelFetch(gbuffer_position, p, 0).xyz;
+        vec3 n = normalize(texelFetch(gbuffer_normal, p, 0).xyz);
+        vec3 e = upsample_recompute(x, n);
+        if (push.band > 0u) e += imageLoad(indirect, p).rgb;
+        imageStore(indirect, p, vec4(e, 1.0));
+    }
 }
 
 #endif

@@ -183,10 +183,10 @@ choice! {
 choice! {
     /// How the lit sub-buffers become one image (`--reconstruction`).
     pub enum Reconstruction {
-        /// An edge-aware box over exactly the NxM block, read from the lit
-        /// sub-buffers in place: every pixel of a surface receives every
-        /// sub-buffer's estimate once (no blocks), O(1) per pixel whatever
-        /// the pattern; no merge or discontinuity pass
+        /// The box over exactly the pattern's block convolved with itself (a
+        /// tent), edge-aware, read from the lit sub-buffers in place: every
+        /// pixel of a surface weighs every sub-buffer's estimate alike (no
+        /// blocks); no merge pass
         Box = "box",
         /// The thesis' stages: merge, discontinuity, then a separable
         /// geometry-aware Gaussian of σ = --blur-sigma × the pattern

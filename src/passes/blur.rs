@@ -8,10 +8,11 @@
 //! an edge to its right and below (R8_UINT); shaders/blur.comp walks out
 //! from each pixel until an edge or its radius.
 //!
-//! - `box`: an edge-aware box over exactly the pattern's size along the
-//!   axis, twice per axis (a tent), so that every pixel of a surface gets
-//!   every sub-buffer's estimate with equal weight (no blocks). Its first
-//!   pass reads the lit sub-buffers in place: no merge pass.
+//! - `box`: the box over exactly the pattern's size along the axis
+//!   convolved with itself (a tent, in one pass per axis), so that every
+//!   pixel of a surface weighs every sub-buffer's estimate alike (no
+//!   blocks). Its horizontal pass reads the lit sub-buffers in place: no
+//!   merge pass.
 //! - `gaussian`, the thesis': after `merge`, one wider kernel per axis, not
 //!   repeated small ones: σ = blur_sigma × the pattern's size along the
 //!   axis, truncated at 2σ (and never below ⌊N/2⌋, the least radius whose
@@ -105,15 +106,17 @@ struct Step {
 /// every weight evenly over the residues — and, where one box would leave
 /// steps of the block's size wherever one subset's estimate is steep,
 /// ramps. Measured on the Cornell box (640x384, indirect 256², RSM 320x192,
-/// 1024 VPLs, 8x8) against exhaustive, RMSE / mean FLIP, as box passes:
-/// one box rsm 0.02113 / 0.0720, sii 0.01832 / 0.0328; a box then a half
-/// box rsm 0.02099 / 0.0703, sii 0.01803 / 0.0351; the box twice (the
-/// tent) rsm 0.02140 / 0.0697, sii 0.01809 / 0.0413. Only the tent leaves
-/// less pattern-periodic error than the Gaussian on a small object lit by
-/// nearby VPLs (tests/reconstruction.rs: residue classes 0.031 apart as
-/// two box passes, 0.039 as this one tent pass, against the Gaussian's
-/// 0.047; a box and a half box 0.045), so it is the one. One pass of the tent's 2n + 1 taps per axis costs what the
-/// Gaussian's 2·2σ + 1 = 2n + 1 do (σ = n/2).
+/// 1024 VPLs, 8x8) against exhaustive, RMSE / mean FLIP: one box pass per
+/// axis rsm 0.02113 / 0.0720, sii 0.01832 / 0.0328; a box then a half box
+/// rsm 0.02099 / 0.0703, sii 0.01803 / 0.0351; the box twice (each pass
+/// clipped at edges) rsm 0.02140 / 0.0697, sii 0.01809 / 0.0413; this tent
+/// in one pass rsm 0.02091 / 0.0690, sii 0.01806 / 0.0410; the Gaussian
+/// rsm 0.02131 / 0.0695, sii 0.01840 / 0.0440. Only the tent leaves less
+/// pattern-periodic error than the Gaussian on a small object lit by nearby
+/// VPLs (tests/reconstruction.rs: residue classes 0.031 apart as two box
+/// passes, 0.039 as this one tent pass, against the Gaussian's 0.047; a box
+/// and a half box 0.045), so it is the one. One pass of the tent's 2n + 1
+/// taps per axis costs what the Gaussian's 2·2σ + 1 = 2n + 1 do (σ = n/2).
 pub struct BlurPass {
     steps: Vec<Step>,
     /// The images between the dispatches.
@@ -171,7 +174,8 @@ impl BlurPass {
                 .to_vec(),
         };
         let last = dispatches.len() - 1;
-        let count = last;
+        // The ping-pong below needs at most two.
+        let count = last.min(2);
         let temporaries = (0..count).map(|i| temporary(&format!("blur.between{i}"))).collect::<Result<Vec<_>>>()?;
         let mut steps = Vec::new();
         for (i, (step, push)) in dispatches.into_iter().enumerate() {

@@ -67,6 +67,17 @@ impl UpsamplePass {
         slots: usize,
     ) -> Result<Self> {
         let pixels = output.desc.width as u64 * output.desc.height as u64;
+        let range = gpu.limits.max_storage_buffer_range as u64;
+        let list_bytes = 4 * list_words(pixels) * slots as u64;
+        if list_bytes > range {
+            return Err(crate::Error::Unsupported(format!(
+                "--size {}x{}: the upsample's list of pixels to recompute needs {} MiB, more than this device's largest storage buffer ({} MiB)",
+                output.desc.width,
+                output.desc.height,
+                list_bytes >> 20,
+                range >> 20
+            )));
+        }
         let lists = Buffer::new(
             gpu,
             "upsample.recompute",

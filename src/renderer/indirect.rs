@@ -180,7 +180,8 @@ impl Indirect {
             None
         };
         let draws = interleave::lighting_draws(interleave.as_ref().map(|i| &i.layout), &assignment, s.subset_weights, w, h);
-        // What the lighting reads and writes: the split buffers when interleaving.
+        // What the lighting reads (the G-buffer, or the split one) and writes
+        // (the sub-buffers when interleaving).
         let (receivers, output) = match &interleave {
             Some(i) => (i.receivers(gbuffer), &i.lit),
             None => (gbuffer, &lowres),
