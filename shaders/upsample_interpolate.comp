@@ -9,26 +9,13 @@
 // another pipeline: beside the interpolation it made this pass three times
 // slower on lavapipe even where no pixel ran it (measured: 183 → 64 ms at
 // 1280x768).
-#include "frame.glsl"
+#include "upsample_list.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 1, binding = 0) uniform sampler2D gbuffer_position;
 layout(set = 1, binding = 1) uniform sampler2D gbuffer_normal;
 layout(set = 1, binding = 6) uniform sampler2D indirect_lowres;
 layout(set = 1, binding = 7, rgba32f) uniform writeonly image2D indirect;
-layout(set = 1, binding = 8, std430) buffer Recompute {
-    uint recompute[];
-};
-layout(push_constant) uniform UpsamplePush {
-    uint slot;
-    uint layer;
-    uint row_begin;
-    uint row_end;
-    uint band;
-    uint pad0;
-    uint pad1;
-    uint pad2;
-} push;
 
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
@@ -64,7 +51,7 @@ void main() {
         imageStore(indirect, p, vec4(sum / total, 1.0));
         return;
     }
-    uint list = push.slot * (4u + frame.output_size.x * frame.output_size.y);
+    uint list = recompute_list();
     uint i = atomicAdd(recompute[list], 1u);
     // One more group every 64 pixels, up to the 65535 a dispatch may have
     // (the recomputation's invocations then take several pixels each).

@@ -55,28 +55,14 @@ fn render_writes_every_output_atomically() {
     assert!(t["indirect_ms"].is_null(), "direct has no indirect span");
 }
 
+/// Sizes, VPLs and frames of the small indirect renders below.
+const SMALL_INDIRECT: [&str; 12] =
+    ["--size", "80x48", "--indirect-size", "40x24", "--rsm-size", "64x32", "--vpls", "32", "--frames", "2", "--warmup", "1"];
+
 #[test]
 fn rsm_timings_name_every_stage_and_parameter() {
     let dir = tempfile::tempdir().unwrap();
-    let mut args = vec![
-        "render",
-        "--technique",
-        "rsm",
-        "--size",
-        "80x48",
-        "--indirect-size",
-        "40x24",
-        "--rsm-size",
-        "64x32",
-        "--vpls",
-        "32",
-        "--frames",
-        "2",
-        "--warmup",
-        "1",
-        "--out",
-        "o",
-    ];
+    let mut args = [&["render", "--technique", "rsm"][..], &SMALL_INDIRECT, &["--out", "o"]].concat();
     args.extend(validation_flag());
     let (code, stdout, stderr) = vplab(&args, dir.path());
     assert_eq!(code, 0, "stdout:\n{stdout}\nstderr:\n{stderr}");
@@ -212,27 +198,8 @@ fn serialized_stages_change_no_image_and_are_recorded() {
     let dir = tempfile::tempdir().unwrap();
     for technique in ["rsm", "sii"] {
         let run = |out: &str, serialize: bool| {
-            let mut args = vec![
-                "render",
-                "--technique",
-                technique,
-                "--pattern",
-                "2x2",
-                "--size",
-                "80x48",
-                "--indirect-size",
-                "40x24",
-                "--rsm-size",
-                "64x32",
-                "--vpls",
-                "32",
-                "--frames",
-                "2",
-                "--warmup",
-                "1",
-                "--out",
-                out,
-            ];
+            let mut args =
+                [&["render", "--technique", technique, "--pattern", "2x2"][..], &SMALL_INDIRECT, &["--out", out]].concat();
             if serialize {
                 args.push("--serialize-stages");
             }

@@ -6,7 +6,8 @@
 //! blur never crosses a depth or normal edge, and the splats shade about
 //! 1/(N·M) of the fragments.
 mod common;
-use common::{base64, render_checked_with};
+use common::gltf_files::write_quads;
+use common::{indirect_source_pixel, render_checked_with};
 use vplab::interleave::Layout;
 use vplab::render::RenderRun;
 
@@ -68,10 +69,8 @@ fn split_and_merge_follow_the_layout(size: &str) {
             for sy in 0..h {
                 for sx in 0..w {
                     let (x, y) = (layout.x.unsplit(sx), layout.y.unsplit(sy));
-                    // frame.glsl's indirect_source_pixel.
-                    let src_x = ((2 * x as u64 + 1) * out_w as u64 / (2 * w as u64)) as usize;
-                    let src_y = ((2 * y as u64 + 1) * out_h as u64 / (2 * h as u64)) as usize;
-                    let g = 3 * (src_y * out_w as usize + src_x);
+                    let (low, full) = ((w as usize, h as usize), (out_w as usize, out_h as usize));
+                    let g = 3 * indirect_source_pixel((y * w + x) as usize, low, full);
                     let s = 4 * (sy * w + sx) as usize;
                     for c in 0..3 {
                         let (position, normal) = (il.split_position.as_ref().unwrap(), il.split_normal.as_ref().unwrap());
@@ -249,41 +248,6 @@ fn the_blur_never_crosses_a_normal_edge() {
     }
 }
 
-/// A glTF of quads (each four corners, one material), as a data URI.
-fn quads_gltf(quads: &[[[f32; 3]; 4]]) -> String {
-    let positions: Vec<u8> = quads.iter().flatten().flatten().flat_map(|f| f.to_le_bytes()).collect();
-    let indices: Vec<u8> =
-        (0..quads.len() as u16).flat_map(|q| [0, 1, 2, 0, 2, 3].map(|i| 4 * q + i)).flat_map(|i| i.to_le_bytes()).collect();
-    let mut bin = positions.clone();
-    bin.extend(&indices);
-    let (mut min, mut max) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-    for p in quads.iter().flatten() {
-        for c in 0..3 {
-            min[c] = min[c].min(p[c]);
-            max[c] = max[c].max(p[c]);
-        }
-    }
-    let b64 = base64(&bin);
-    serde_json::json!({
-        "asset": {"version": "2.0"},
-        "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": [{"mesh": 0}],
-        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.8, 0.8, 1.0], "metallicFactor": 0.0}}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}],
-        "buffers": [{"byteLength": bin.len(), "uri": format!("data:application/octet-stream;base64,{b64}")}],
-        "bufferViews": [
-            {"buffer": 0, "byteOffset": 0, "byteLength": positions.len()},
-            {"buffer": 0, "byteOffset": positions.len(), "byteLength": indices.len()},
-        ],
-        "accessors": [
-            {"bufferView": 0, "componentType": 5126, "count": 4 * quads.len(), "type": "VEC3", "min": min, "max": max},
-            {"bufferView": 1, "componentType": 5123, "count": 6 * quads.len(), "type": "SCALAR"},
-        ],
-    })
-    .to_string()
-}
-
 #[test]
 fn the_blur_never_crosses_a_depth_edge() {
     // Two planes facing the camera side by side, a depth jump of 1 m apart
@@ -294,9 +258,7 @@ fn the_blur_never_crosses_a_depth_edge() {
     let far = [[0.0, 0.0, -1.0], [1.0, 0.0, -1.0], [1.0, 1.0, -1.0], [0.0, 1.0, -1.0]];
     let strip = [[0.0, 0.0, -1.0], [1.0, 0.0, -1.0], [1.0, 0.0, -0.2], [0.0, 0.0, -0.2]];
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("step.gltf");
-    std::fs::write(&path, quads_gltf(&[near, far, strip])).unwrap();
-    let path = path.display().to_string();
+    let path = write_quads(dir.path(), "step.gltf", &[near, far, strip]);
     let base = [&["--scene", &path, "--sun", "0,-1,0:1", "--camera", "0,0.5,3:0,0.5,0:40"][..], &EDGE_SIZES].concat();
     // The near plane's pixels: normal +z and depth z = 0.
     let near_plane = |run: &RenderRun| -> (Vec<f32>, Vec<f32>) {

@@ -6,7 +6,8 @@
 //! a small object lit by nearby VPLs it leaves less pattern-periodic
 //! structure than the thesis' Gaussian (measured).
 mod common;
-use common::gltf_files::Builder;
+use common::gltf_files::write_quads;
+use common::indirect_source_pixel;
 use common::render_checked_with;
 use vplab::passes::blur::{tent_radius, tent_weight};
 use vplab::render::RenderRun;
@@ -15,24 +16,6 @@ fn render(args: &[&str]) -> RenderRun {
     let mut all = vec!["--frames", "1", "--warmup", "0", "--exposure", "1"];
     all.extend(args);
     render_checked_with(&all, true)
-}
-
-/// A glTF of quads (four corners each, one grey material).
-fn quads(dir: &std::path::Path, name: &str, quads: &[[[f32; 3]; 4]]) -> String {
-    let mut b = Builder::default();
-    let positions: Vec<[f32; 3]> = quads.iter().flatten().copied().collect();
-    let indices: Vec<u32> = (0..quads.len() as u32).flat_map(|q| [0, 1, 2, 0, 2, 3].map(|i| 4 * q + i)).collect();
-    let position = b.vec3(&positions);
-    let index = b.indices(&indices, 5125);
-    let primitive = serde_json::json!({"attributes": {"POSITION": position}, "indices": index, "material": 0});
-    let extra = serde_json::json!({
-        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.8, 0.8, 1.0], "metallicFactor": 0.0}}],
-        "meshes": [{"primitives": [primitive]}],
-        "nodes": [{"mesh": 0}],
-        "scenes": [{"nodes": [0]}],
-        "scene": 0,
-    });
-    b.write_gltf(dir, name, extra).display().to_string()
 }
 
 /// One axis of the box on the CPU (RGBA rows of `w`; `surface`: each
@@ -80,7 +63,7 @@ fn the_box_is_the_separable_box_of_the_block_on_each_surface() {
     let wall = [[-4.0, -1.0, -1.0], [4.0, -1.0, -1.0], [4.0, 4.0, -1.0], [-4.0, 4.0, -1.0]];
     let panel = [[-4.0, -1.0, -0.5], [-0.23, -1.0, -0.5], [-0.23, 1.5, -0.5], [-4.0, 1.5, -0.5]];
     let floor = [[-4.0, 0.0, 2.0], [4.0, 0.0, 2.0], [4.0, 0.0, -1.0], [-4.0, 0.0, -1.0]];
-    let scene = quads(dir.path(), "wall.gltf", &[wall, panel, floor]);
+    let scene = write_quads(dir.path(), "wall.gltf", &[wall, panel, floor]);
     for (pattern, size) in [("8x8", "97x61"), ("3x5", "64x64"), ("2x4", "51x40"), ("1x6", "40x33")] {
         for technique in ["rsm", "sii"] {
             let args = [
@@ -111,14 +94,9 @@ fn the_box_is_the_separable_box_of_the_block_on_each_surface() {
             assert_eq!(lit, w * h, "{technique} {pattern}: the wall and panel fill the view, lit");
             // Each indirect pixel's surface (frame.glsl's indirect_source_pixel): the panel's z is −0.5.
             let o = &run.outputs;
-            let surface: Vec<u8> = (0..w * h)
-                .map(|i| {
-                    let (x, y) = (i % w, i / w);
-                    let sx = (2 * x + 1) * o.width as usize / (2 * w);
-                    let sy = (2 * y + 1) * o.height as usize / (2 * h);
-                    (o.position[3 * (sy * o.width as usize + sx) + 2] > -0.75) as u8
-                })
-                .collect();
+            let full = (o.width as usize, o.height as usize);
+            let surface: Vec<u8> =
+                (0..w * h).map(|i| (o.position[3 * indirect_source_pixel(i, (w, h), full) + 2] > -0.75) as u8).collect();
             let panel = surface.iter().filter(|&&s| s == 1).count();
             assert!(
                 panel > w * h / 8 && panel < w * h / 2,
@@ -176,7 +154,7 @@ fn a_small_object_lit_by_nearby_vpls_shows_fewer_blocks_with_the_box() {
     ];
     let floor = [[-1.0, 0.0, 1.0], [1.0, 0.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 0.0, -1.0]];
     let wall = [[-1.0, 0.0, -1.0], [1.0, 0.0, -1.0], [1.0, 2.0, -1.0], [-1.0, 2.0, -1.0]];
-    let scene = quads(dir.path(), "cube.gltf", &[&[floor, wall][..], &cube].concat());
+    let scene = write_quads(dir.path(), "cube.gltf", &[&[floor, wall][..], &cube].concat());
     let base = [
         "--scene",
         &scene,
@@ -202,13 +180,8 @@ fn a_small_object_lit_by_nearby_vpls_shows_fewer_blocks_with_the_box() {
     let (w, h) = (il.width as usize, il.height as usize);
     // The floor: its normal is +y.
     let o = &plain.outputs;
-    let floor: Vec<bool> = (0..w * h)
-        .map(|i| {
-            let sx = (2 * (i % w) + 1) * o.width as usize / (2 * w);
-            let sy = (2 * (i / w) + 1) * o.height as usize / (2 * h);
-            o.normal[3 * (sy * o.width as usize + sx) + 1] > 0.999
-        })
-        .collect();
+    let full = (o.width as usize, o.height as usize);
+    let floor: Vec<bool> = (0..w * h).map(|i| o.normal[3 * indirect_source_pixel(i, (w, h), full) + 1] > 0.999).collect();
     assert!(floor.iter().filter(|&&f| f).count() > w * h / 3, "the floor fills a third of the view");
     let spread = |reconstruction: &str| {
         let run = render(&[&base[..], &["--pattern", "8x8", "--reconstruction", reconstruction]].concat());

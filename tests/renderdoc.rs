@@ -119,7 +119,7 @@ fn a_headless_render_capture_holds_every_stage_label_and_the_rsm_images() {
         }
         let mut names = vec!["rsm.position", "rsm.normal", "rsm.flux", "rsm.depth", "gbuffer.position", "interleave.lit"];
         names.extend((extra[3] != "none").then_some("split.position"));
-        names.extend(["discontinuity.edges", "blur.between0"]);
+        names.extend(["discontinuity.edges", "blur.between"]);
         for name in names {
             assert!(has_name(&xml, name), "{extra:?}: no object named {name}");
         }

@@ -8,33 +8,16 @@
 // one dispatch each: band 0 writes, each later band adds its rows' sum.
 #ifndef UPSAMPLE_GLSL
 #define UPSAMPLE_GLSL
-#include "frame.glsl"
+#include "upsample_list.glsl"
 
 layout(local_size_x = 64) in;
 layout(set = 1, binding = 7, rgba32f) uniform image2D indirect;
-// Per frame slot: count, the dispatch's group count and 1, 1 (a
-// VkDispatchIndirectCommand), then the listed pixels (x | y << 16).
-layout(set = 1, binding = 8, std430) buffer Recompute {
-    uint recompute[];
-};
-layout(push_constant) uniform UpsamplePush {
-    uint slot;
-    // The band: RSM layer and rows [row_begin, row_end) (the exhaustive
-    // sum's recomputation), and its index (0: the first, which writes).
-    uint layer;
-    uint row_begin;
-    uint row_end;
-    uint band;
-    uint pad0;
-    uint pad1;
-    uint pad2;
-} push;
 
 // The frame's estimator at one pixel, defined by the including shader.
 vec3 upsample_recompute(vec3 x, vec3 n);
 
 void main() {
-    uint base = push.slot * (4u + frame.output_size.x * frame.output_size.y);
+    uint base = recompute_list();
     uint count = recompute[base];
     // The dispatch has at most 65535 groups: beyond 64 × 65535 listed
     // pixels each invocation takes every (64 × 65535)th.

@@ -90,17 +90,7 @@ pub fn tent_weight(n: u32, k: u32) -> f64 {
     }
 }
 
-/// One dispatch of the blur: its pipeline and push constants, and where it
-/// reads and writes (`None`: the blur's input, or its output).
-struct Step {
-    pass: ComputePass,
-    label: &'static str,
-    push: BlurPush,
-    source: Option<usize>,
-    target: Option<usize>,
-}
-
-/// The reconstruction's dispatches in order, one per axis. The box's tent
+/// The reconstruction: one pass per axis, horizontal then vertical. The box's tent
 /// (the block's box convolved with itself) keeps each residue's total
 /// weight exactly 1 — any kernel convolved with the block's box spreads
 /// every weight evenly over the residues — and, where one box would leave
@@ -118,9 +108,11 @@ struct Step {
 /// and a half box 0.045), so it is the one. One pass of the tent's 2n + 1
 /// taps per axis costs what the Gaussian's 2·2σ + 1 = 2n + 1 do (σ = n/2).
 pub struct BlurPass {
-    steps: Vec<Step>,
-    /// The images between the dispatches.
-    temporaries: Vec<Image>,
+    horizontal: ComputePass,
+    vertical: ComputePass,
+    /// After the horizontal pass.
+    pub between: Image,
+    pushes: [BlurPush; 2],
 }
 
 /// The images the blur reads: the lit buffer (merged in pixel order for the
@@ -128,6 +120,16 @@ pub struct BlurPass {
 pub enum BlurInputs<'a> {
     Gaussian { merged: &'a Image, edges: &'a Image },
     Box { lit: &'a Image, edges: &'a Image },
+}
+
+impl<'a> BlurInputs<'a> {
+    /// (the lit buffer, the edges).
+    fn images(&self) -> (&'a Image, &'a Image) {
+        match *self {
+            BlurInputs::Gaussian { merged, edges } => (merged, edges),
+            BlurInputs::Box { lit, edges } => (lit, edges),
+        }
+    }
 }
 
 impl BlurPass {
@@ -144,67 +146,45 @@ impl BlurPass {
     ) -> Result<BlurPass> {
         let (w, h) = (output.desc.width, output.desc.height);
         let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC;
-        let temporary = |name: &str| Image::new(gpu, name, ImageDesc::new_2d(output.desc.format, w, h, usage));
+        let between = Image::new(gpu, "blur.between", ImageDesc::new_2d(output.desc.format, w, h, usage))?;
+        let (input, edges) = inputs.images();
         let s = samplers.nearest.raw;
-        let (input, edges) = match inputs {
-            BlurInputs::Gaussian { merged, edges } => (*merged, *edges),
-            BlurInputs::Box { lit, edges } => (*lit, *edges),
-        };
-        // (axis, push) of each dispatch.
-        let dispatches: Vec<([i32; 2], BlurPush)> = match inputs {
-            BlurInputs::Gaussian { .. } => [([1, 0], pattern.0), ([0, 1], pattern.1)]
-                .map(|(step, n)| {
-                    let (radius, sigma) = kernel(n, sigma_scale);
-                    (step, BlurPush { step, radius: radius as i32, sigma, ..Default::default() })
-                })
-                .to_vec(),
-            BlurInputs::Box { .. } => [([1, 0], pattern.0), ([0, 1], pattern.1)]
-                .map(|(step, n)| {
-                    let push = BlurPush {
-                        step,
-                        radius: tent_radius(n) as i32,
-                        sigma: 0.0,
-                        box_weights: 1,
-                        box_size: n,
-                        source_split: (step[0] != 0) as u32,
-                        _pad: 0,
-                    };
-                    (step, push)
-                })
-                .to_vec(),
-        };
-        let last = dispatches.len() - 1;
-        // The ping-pong below needs at most two.
-        let count = last.min(2);
-        let temporaries = (0..count).map(|i| temporary(&format!("blur.between{i}"))).collect::<Result<Vec<_>>>()?;
-        let mut steps = Vec::new();
-        for (i, (step, push)) in dispatches.into_iter().enumerate() {
-            // Ping-pong between the temporaries, the last dispatch writing the output.
-            let source = (i > 0).then_some((i + 1) % 2);
-            let target = (i < last).then_some(i % 2);
-            let src = source.map_or(input, |k| &temporaries[k]);
-            let dst = target.map_or(output, |k| &temporaries[k]);
-            let label = if step[0] != 0 { "blur.horizontal" } else { "blur.vertical" };
+        let pass = |name: &str, src: &Image, dst: &Image| {
             let resources = [
                 (0, Resource::Sampled(src.view, s)),
                 (1, Resource::Sampled(edges.view, s)),
                 (2, Resource::StorageImage(dst.view)),
             ];
-            let size = std::mem::size_of::<BlurPush>() as u32;
-            let pass = ComputePass::new(gpu, &format!("{label}.{i}"), "blur.comp", frame_layout, &resources, size)?;
-            steps.push(Step { pass, label, push, source, target });
-        }
-        Ok(BlurPass { steps, temporaries })
+            ComputePass::new(gpu, name, "blur.comp", frame_layout, &resources, std::mem::size_of::<BlurPush>() as u32)
+        };
+        let horizontal = pass("blur.horizontal", input, &between)?;
+        let vertical = pass("blur.vertical", &between, output)?;
+        let push = |step: [i32; 2], n: u32| match inputs {
+            BlurInputs::Gaussian { .. } => {
+                let (radius, sigma) = kernel(n, sigma_scale);
+                BlurPush { step, radius: radius as i32, sigma, ..Default::default() }
+            }
+            BlurInputs::Box { .. } => BlurPush {
+                step,
+                radius: tent_radius(n) as i32,
+                box_weights: 1,
+                box_size: n,
+                // The horizontal pass reads the sub-buffers in place.
+                source_split: (step[0] != 0) as u32,
+                ..Default::default()
+            },
+        };
+        let pushes = [push([1, 0], pattern.0), push([0, 1], pattern.1)];
+        Ok(BlurPass { horizontal, vertical, between, pushes })
     }
 
-    /// The reconstruction's dispatches, for timings.json.
+    /// The reconstruction's two passes, for timings.json.
     pub fn describe(&self) -> serde_json::Value {
-        let steps: Vec<_> = self
-            .steps
+        let passes: Vec<_> = self
+            .pushes
             .iter()
-            .map(|s| {
-                let p = &s.push;
-                let axis = if p.step[0] != 0 { "x" } else { "y" };
+            .zip(["x", "y"])
+            .map(|(p, axis)| {
                 if p.box_weights != 0 {
                     serde_json::json!({"axis": axis, "kernel": "tent (the pattern's box convolved with itself)", "pattern_size": p.box_size, "radius": p.radius, "reads_sub_buffers": p.source_split != 0})
                 } else {
@@ -212,41 +192,28 @@ impl BlurPass {
                 }
             })
             .collect();
-        serde_json::json!(steps)
+        serde_json::json!(passes)
     }
 
-    /// What the first dispatch reads (the blur's own images are
-    /// transitioned as its dispatches go).
     pub fn accesses<'a>(&'a self, inputs: &BlurInputs<'a>) -> Vec<(&'a Image, Access)> {
-        let (input, edges) = match inputs {
-            BlurInputs::Gaussian { merged, edges } => (*merged, *edges),
-            BlurInputs::Box { lit, edges } => (*lit, *edges),
-        };
-        vec![(input, Access::SampledCompute), (edges, Access::SampledCompute)]
+        let (input, edges) = inputs.images();
+        vec![(input, Access::SampledCompute), (edges, Access::SampledCompute), (&self.between, Access::StorageCompute)]
     }
 
     pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, output: &Image) {
         let (w, h) = (output.desc.width, output.desc.height);
-        let mut open: Option<&str> = None;
-        for step in &self.steps {
-            if open != Some(step.label) {
-                if open.is_some() {
-                    end_label(gpu, cb);
-                }
-                begin_label(gpu, cb, step.label);
-                open = Some(step.label);
-            }
-            if let Some(k) = step.source {
-                self.temporaries[k].transition(cb, Access::SampledCompute);
-            }
-            step.target.map_or(output, |k| &self.temporaries[k]).transition(cb, Access::StorageCompute);
-            step.pass.bind(gpu, cb, frame_set);
-            step.pass.pipeline.push(gpu, cb, &step.push);
-            step.pass.dispatch_2d(gpu, cb, w, h);
-        }
-        if open.is_some() {
-            end_label(gpu, cb);
-        }
+        begin_label(gpu, cb, "blur.horizontal");
+        self.horizontal.bind(gpu, cb, frame_set);
+        self.horizontal.pipeline.push(gpu, cb, &self.pushes[0]);
+        self.horizontal.dispatch_2d(gpu, cb, w, h);
+        end_label(gpu, cb);
+        begin_label(gpu, cb, "blur.vertical");
+        self.between.transition(cb, Access::SampledCompute);
+        output.transition(cb, Access::StorageCompute);
+        self.vertical.bind(gpu, cb, frame_set);
+        self.vertical.pipeline.push(gpu, cb, &self.pushes[1]);
+        self.vertical.dispatch_2d(gpu, cb, w, h);
+        end_label(gpu, cb);
     }
 }
 

@@ -142,7 +142,7 @@ impl UpsamplePass {
     /// (listing the pixels it cannot), and recomputes the listed pixels.
     pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, slot: usize) {
         use vk::{AccessFlags as A, PipelineStageFlags as S};
-        let list = 4 * list_words(self.pixels) * slot as u64;
+        let list = self.list_offset(slot);
         // The count was last read by the copy of two frames ago, the
         // dispatch by that frame's recomputation.
         let last_use = (S::TRANSFER | S::DRAW_INDIRECT, A::TRANSFER_READ | A::INDIRECT_COMMAND_READ);
@@ -172,6 +172,11 @@ impl UpsamplePass {
         end_label(gpu, cb);
     }
 
+    /// Byte offset of frame slot `slot`'s list.
+    fn list_offset(&self, slot: usize) -> u64 {
+        4 * list_words(self.pixels) * slot as u64
+    }
+
     /// Recomputation dispatches per frame (bands of the exhaustive sum).
     pub fn dispatches(&self) -> usize {
         self.bands.len()
@@ -182,7 +187,7 @@ impl UpsamplePass {
     pub fn record_readback(&self, gpu: &Gpu, cb: vk::CommandBuffer, slot: usize) {
         use vk::{AccessFlags as A, PipelineStageFlags as S};
         memory_barrier(&gpu.device, cb, (S::COMPUTE_SHADER, A::SHADER_WRITE), (S::TRANSFER, A::TRANSFER_READ));
-        let list = 4 * list_words(self.pixels) * slot as u64;
+        let list = self.list_offset(slot);
         let region = vk::BufferCopy { src_offset: list, dst_offset: 4 * slot as u64, size: 4 };
         // SAFETY: `cb` is recording outside a render pass; both ranges lie in their buffers.
         unsafe { gpu.device.cmd_copy_buffer(cb, self.lists.handle, self.readback.handle, &[region]) };

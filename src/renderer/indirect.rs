@@ -85,10 +85,16 @@ impl Interleave {
 
     /// What the blur reads.
     pub(super) fn blur_inputs(&self) -> BlurInputs<'_> {
-        match &self.merge {
-            Some(m) => BlurInputs::Gaussian { merged: &m.merged, edges: &self.edges },
-            None => BlurInputs::Box { lit: &self.lit, edges: &self.edges },
-        }
+        blur_inputs(&self.merge, &self.lit, &self.edges)
+    }
+}
+
+/// What the blur reads: the merged lit buffer (the Gaussian), or the lit
+/// sub-buffers in place (the box, without a merge); and the edges.
+fn blur_inputs<'a>(merge: &'a Option<Merge>, lit: &'a Image, edges: &'a Image) -> BlurInputs<'a> {
+    match merge {
+        Some(m) => BlurInputs::Gaussian { merged: &m.merged, edges },
+        None => BlurInputs::Box { lit, edges },
     }
 }
 
@@ -170,10 +176,7 @@ impl Indirect {
             };
             let edges = target(gpu, "discontinuity.edges", blur::EDGES_FORMAT, w, h, avk::ImageUsageFlags::empty())?;
             let discontinuity = blur::discontinuity(gpu, frame_layout, samplers, gbuffer, &edges)?;
-            let inputs = match &merge {
-                Some(m) => BlurInputs::Gaussian { merged: &m.merged, edges: &edges },
-                None => BlurInputs::Box { lit: &lit, edges: &edges },
-            };
+            let inputs = blur_inputs(&merge, &lit, &edges);
             let blur = BlurPass::new(gpu, frame_layout, samplers, s.pattern, s.blur_sigma, &inputs, &lowres)?;
             Some(Interleave { layout, split, lit, merge, edges, discontinuity, blur })
         } else {

@@ -209,3 +209,22 @@ pub fn write_json(dir: &Path, name: &str, doc: &Value) -> PathBuf {
     std::fs::write(&path, serde_json::to_vec(doc).unwrap()).unwrap();
     path
 }
+
+/// Writes `name` (.gltf): quads of four corners each (two triangles, u32
+/// indices), one grey material; returns its path.
+pub fn write_quads(dir: &Path, name: &str, quads: &[[[f32; 3]; 4]]) -> String {
+    let mut b = Builder::default();
+    let positions: Vec<[f32; 3]> = quads.iter().flatten().copied().collect();
+    let indices: Vec<u32> = (0..quads.len() as u32).flat_map(|q| [0, 1, 2, 0, 2, 3].map(|i| 4 * q + i)).collect();
+    let position = b.vec3(&positions);
+    let index = b.indices(&indices, 5125);
+    let primitive = json!({"attributes": {"POSITION": position}, "indices": index, "material": 0});
+    let extra = json!({
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.8, 0.8, 1.0], "metallicFactor": 0.0}}],
+        "meshes": [{"primitives": [primitive]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+        "scene": 0,
+    });
+    b.write_gltf(dir, name, extra).display().to_string()
+}

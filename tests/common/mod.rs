@@ -116,6 +116,15 @@ pub fn vpl_irradiance_f64(x: DVec3, n: DVec3, texel: ([f32; 4], [f32; 3], [f32; 
     flux * (cos_p * cos_x / (std::f64::consts::PI * d2.max(d_min * d_min) + k * p[3] as f64))
 }
 
+/// The output pixel (row-major index) under the centre of pixel `i` of a
+/// `low`-sized indirect buffer: frame.glsl's indirect_source_pixel.
+pub fn indirect_source_pixel(i: usize, low: (usize, usize), full: (usize, usize)) -> usize {
+    let (x, y) = (i % low.0, i / low.0);
+    let sx = (2 * x + 1) * full.0 / (2 * low.0);
+    let sy = (2 * y + 1) * full.1 / (2 * low.1);
+    sy * full.0 + sx
+}
+
 pub fn px3(v: &[f32], i: usize) -> [f32; 3] {
     [v[3 * i], v[3 * i + 1], v[3 * i + 2]]
 }
