@@ -48,7 +48,7 @@ vec3 fetch(ivec2 p, int i, int a, int row) {
 float weight(int k, float falloff) {
     if (blur.box_weights == 0u) return exp(float(k * k) * falloff);
     int size = int(blur.box_size);
-    if (size % 2 == 1) return float(size - k);
+    if ((size & 1) == 1) return float(size - k);
     return k == 0 ? float(size) - 0.5 : k == size ? 0.25 : float(size - k);
 }
 
@@ -57,12 +57,12 @@ void main() {
     if (any(greaterThanEqual(uvec2(p), frame.indirect_size))) return;
     n = int(frame.interleave_pattern.x);
     int size = int(frame.indirect_size.x);
-    q = size / n;
-    rem = size % n;
+    q = int(udiv(uint(size), uint(n)));
+    rem = size - q * n;
     int i0 = 0, a0 = 0, row = 0;
     if (blur.source_split != 0u) {
-        i0 = p.x % n;
-        a0 = p.x / n;
+        a0 = int(udiv(uint(p.x), uint(n)));
+        i0 = p.x - a0 * n;
         row = int(interleave_split(uint(p.y), frame.indirect_size.y, frame.interleave_pattern.y));
     }
     // Bit 0: an edge to the right; bit 1: below.

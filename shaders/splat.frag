@@ -2,6 +2,7 @@
 // `splat`: one VPL's irradiance at the G-buffer pixel an indirect pixel
 // stands for, added to the indirect buffer by the blend stage.
 #include "sii.glsl"
+#include "subset.glsl"
 
 layout(early_fragment_tests) in;
 layout(location = 0) flat in vec4 in_position;

@@ -1,7 +1,9 @@
 #version 460
 // `splat_depth`: the depth of the receiver each indirect pixel stands for
-// (its G-buffer pixel's), which the splats are depth-tested against.
+// (its G-buffer pixel's), which the splats are depth-tested against; one
+// draw per lighting draw, for its tile's receivers.
 #include "vpl.glsl"
+#include "subset.glsl"
 
 void main() {
     ivec2 src = receiver_pixel(ivec2(gl_FragCoord.xy));

@@ -168,7 +168,9 @@ pub struct SelectPush {
 }
 
 /// `SubsetPush` of shaders/common/subset.glsl: the VPL slots a lighting
-/// draw uses and the scale of their weights.
+/// draw uses and the scale of their weights, and the draw's tile: where
+/// it starts in the lighting's target (x, y) and the residue (i, j) its
+/// pixels hold (zero when not interleaved).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct SubsetPush {
@@ -176,6 +178,7 @@ pub struct SubsetPush {
     pub count: u32,
     pub scale: f32,
     pub _pad: u32,
+    pub tile: [u32; 4],
 }
 
 /// `BlurPush` of shaders/blur.comp: the axis (one pixel along it), the

@@ -233,6 +233,8 @@ pub fn lighting_draws(
 ) -> Vec<LightingDraw> {
     let draw = |rect: [u32; 4], viewport: [f32; 4], k: usize| {
         let range = &assignment.subsets[k];
+        let pattern = layout.map_or(1, |l| l.x.n) as usize;
+        let tile = [rect[0], rect[1], (k % pattern) as u32, (k / pattern) as u32];
         LightingDraw {
             viewport: vk::Viewport {
                 x: viewport[0],
@@ -246,7 +248,13 @@ pub fn lighting_draws(
                 offset: vk::Offset2D { x: rect[0] as i32, y: rect[1] as i32 },
                 extent: vk::Extent2D { width: rect[2], height: rect[3] },
             },
-            subset: SubsetPush { first: range.start, count: range.len() as u32, scale: assignment.scale(k, weights), _pad: 0 },
+            subset: SubsetPush {
+                first: range.start,
+                count: range.len() as u32,
+                scale: assignment.scale(k, weights),
+                _pad: 0,
+                tile,
+            },
         }
     };
     match layout {

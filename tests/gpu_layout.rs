@@ -129,10 +129,11 @@ fn push_constants_match() {
         offset_of!(SubsetPush, count),
         offset_of!(SubsetPush, scale),
         offset_of!(SubsetPush, _pad),
+        offset_of!(SubsetPush, tile),
     ];
     assert_eq!(offsets("gather.frag", "SubsetPush"), subset.map(|o| o as u32).to_vec());
     assert_eq!(offsets("splat.vert", "SubsetPush"), subset.map(|o| o as u32).to_vec());
-    assert_eq!(size_of::<SubsetPush>(), 16);
+    assert_eq!(size_of::<SubsetPush>(), 32);
     let blur = [
         offset_of!(BlurPush, step),
         offset_of!(BlurPush, radius),

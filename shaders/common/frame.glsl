@@ -2,6 +2,7 @@
 // src/gpu_types.rs (std140; a test checks the offsets against this block).
 #ifndef FRAME_GLSL
 #define FRAME_GLSL
+#include "udiv.glsl"
 
 #define LIGHT_DIRECTIONAL 0u
 #define LIGHT_SPOT 1u
@@ -82,7 +83,8 @@ layout(set = 0, binding = 0, std140) uniform FrameUniforms {
 ivec2 indirect_source_pixel(ivec2 q) {
     uvec2 full = frame.output_size;
     uvec2 low = frame.indirect_size;
-    return ivec2((2u * uvec2(q) + 1u) * full / (2u * low));
+    uvec2 n = (2u * uvec2(q) + 1u) * full;
+    return ivec2(udiv(n.x, 2u * low.x), udiv(n.y, 2u * low.y));
 }
 
 #endif

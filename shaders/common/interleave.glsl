@@ -5,23 +5,26 @@
 #ifndef INTERLEAVE_GLSL
 #define INTERLEAVE_GLSL
 #include "frame.glsl"
+#include "udiv.glsl"
 
 uint interleave_split(uint x, uint size, uint n) {
-    uint i = x % n;
-    return i * (size / n) + min(i, size % n) + x / n;
+    uint a = udiv(x, n), i = x - a * n;
+    uint q = udiv(size, n);
+    return i * q + min(i, size - q * n) + a;
 }
 
 uint interleave_unsplit(uint s, uint size, uint n) {
-    uint q = size / n, r = size % n;
+    uint q = udiv(size, n), r = size - q * n;
     uint wide = r * (q + 1u);
     uint i, a;
     if (s < wide) {
-        i = s / (q + 1u);
-        a = s % (q + 1u);
+        i = udiv(s, q + 1u);
+        a = s - i * (q + 1u);
     } else {
         uint narrow = max(q, 1u);
-        i = r + (s - wide) / narrow;
-        a = (s - wide) % narrow;
+        uint k = udiv(s - wide, narrow);
+        i = r + k;
+        a = s - wide - k * narrow;
     }
     return a * n + i;
 }

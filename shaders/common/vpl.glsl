@@ -20,18 +20,6 @@ layout(set = 1, binding = 4) uniform sampler2DArray rsm_flux;
 layout(set = 1, binding = 5) uniform sampler1D rsm_offsets;
 #endif
 
-// The G-buffer pixel a lighting pass's pixel q reads: q itself in the
-// split G-buffer (bound at 0–1 when interleaving with a split pass; it
-// holds the G-buffer as the lighting reads it, at indirect resolution),
-// else the output pixel under the centre of the indirect pixel q stands
-// for: q itself, or (interleaved without a split) the pixel that
-// sub-buffer pixel q holds.
-ivec2 receiver_pixel(ivec2 q) {
-    if (frame.lighting_receivers == RECEIVERS_SPLIT) return q;
-    if (frame.lighting_receivers == RECEIVERS_IN_PLACE) q = unsplit_pixel(q);
-    return indirect_source_pixel(q);
-}
-
 // E_p(x)/Φ_p = cosθ_p cosθ_x / (π d² + k·A_p), with d² no smaller than
 // frame.vpl_min_distance2, for a VPL at xp (normal np, patch area A_p). It spreads the VPL over a Lambertian disc of area
 // k·A_p (A_p its patch's area; on the disc's axis Φ/(π d² + k·A_p) is exact),

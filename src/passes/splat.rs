@@ -82,7 +82,7 @@ impl SplatPass {
                     fragment: Some("splat_depth.frag"),
                     input: VertexInput::None,
                     sets: &sets,
-                    push_bytes: 0,
+                    push_bytes: std::mem::size_of::<SubsetPush>() as u32,
                     depth: Some(DepthTest { compare: vk::CompareOp::ALWAYS, write: true }),
                     blend: Blend::NoColor,
                     depth_bias: None,
@@ -121,14 +121,18 @@ impl SplatPass {
         self.depth.as_ref().map(|d| &d.0)
     }
 
-    /// Records `splat_depth` (only with the depth test); its depth image
-    /// must be a `DepthAttachment` and the G-buffer `SampledGraphics`.
-    pub fn record_depth(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet) {
+    /// Records `splat_depth` (only with the depth test), one triangle per
+    /// lighting draw over its tile; its depth image must be a
+    /// `DepthAttachment` and the G-buffer `SampledGraphics`.
+    pub fn record_depth(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, draws: &[LightingDraw]) {
         if let Some((_, target, pipeline)) = &self.depth {
             target.begin(gpu, cb);
             pipeline.bind(gpu, cb, &[frame_set, self.set.sets[0]]);
-            // SAFETY: inside the render pass `target.begin` opened.
-            unsafe { gpu.device.cmd_draw(cb, 3, 1, 0, 0) };
+            for d in draws {
+                d.set(gpu, cb, pipeline);
+                // SAFETY: inside the render pass `target.begin` opened.
+                unsafe { gpu.device.cmd_draw(cb, 3, 1, 0, 0) };
+            }
             target.end(gpu, cb);
         }
     }

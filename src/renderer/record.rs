@@ -105,7 +105,7 @@ impl Renderer {
                         rec.pass(
                             "splat_depth",
                             &[(receivers[0], SampledGraphics), (receivers[1], SampledGraphics), (depth, DepthAttachment)],
-                            |g, cb| splat.record_depth(g, cb, set),
+                            |g, cb| splat.record_depth(g, cb, set, &ind.draws),
                         );
                     }
                     rec.pass(

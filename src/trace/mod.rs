@@ -132,40 +132,12 @@ pub fn fits(name: &str, sizes: &[u64], range: u64, heap: u64) -> Result<u64> {
 /// traversal (shaders/bvh_probe.comp): the scene triangle and the distance,
 /// or None. For tests, which compare it with `bvh::Bvh::intersect`.
 pub fn probe(gpu: &Arc<Gpu>, scene: &TraceScene, rays: &[(glam::Vec3, glam::Vec3)]) -> Result<Vec<Option<(u32, f32)>>> {
-    use crate::passes::compute::ComputePass;
-    use crate::vk::{one_shot, write_set, DescriptorSets, SetLayout};
-    let data: Vec<[f32; 4]> = rays.iter().flat_map(|(o, d)| [o.extend(0.0).to_array(), d.extend(0.0).to_array()]).collect();
-    let ray_buffer = Buffer::with_data(gpu, "bvh_probe.rays", vk::BufferUsageFlags::STORAGE_BUFFER, &non_empty(&data))?;
-    let hits = Buffer::new(
-        gpu,
-        "bvh_probe.hits",
-        16 * rays.len().max(1) as u64,
-        vk::BufferUsageFlags::STORAGE_BUFFER,
-        gpu_allocator::MemoryLocation::GpuToCpu,
-    )?;
-    // The probe reads no frame uniforms; its pipeline still has set 0.
-    let frame_layout =
-        SetLayout::new(gpu, "bvh_probe.frame_layout", &[(0, vk::DescriptorType::UNIFORM_BUFFER, vk::ShaderStageFlags::COMPUTE)])?;
-    let frame_ubo = Buffer::with_data(gpu, "bvh_probe.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[[0u32; 4]])?;
-    let frame_set = DescriptorSets::new(gpu, "bvh_probe.frame_set", &frame_layout, 1)?;
-    write_set(gpu, frame_set.sets[0], &[(0, Resource::Uniform(frame_ubo.handle))]);
-    let mut resources: Vec<(u32, Resource)> = scene.resources().into_iter().collect();
-    resources.push((7, Resource::Storage(ray_buffer.handle)));
-    resources.push((8, Resource::Storage(hits.handle)));
-    let pass = ComputePass::new(gpu, "bvh_probe", "bvh_probe.comp", &frame_layout, &resources, 0)?;
-    one_shot(gpu, "bvh_probe", |cb| {
-        pass.bind(gpu, cb, frame_set.sets[0]);
-        // SAFETY: `cb` is recording; the pipeline and its sets are bound.
-        unsafe { gpu.device.cmd_dispatch(cb, (rays.len() as u32).div_ceil(64), 1, 1) };
-        use vk::{AccessFlags as A, PipelineStageFlags as S};
-        crate::vk::memory_barrier(&gpu.device, cb, (S::COMPUTE_SHADER, A::SHADER_WRITE), (S::HOST, A::HOST_READ));
-    })?;
-    let words: Vec<u32> = hits.read_bytes().chunks_exact(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
-    Ok(words
-        .chunks_exact(4)
-        .take(rays.len())
-        .map(|h| (h[0] != u32::MAX).then(|| (scene.slots[h[0] as usize], f32::from_bits(h[1]))))
-        .collect())
+    let data: Vec<u32> =
+        rays.iter().flat_map(|(o, d)| [o.extend(0.0).to_array(), d.extend(0.0).to_array()]).flatten().map(f32::to_bits).collect();
+    let resources: Vec<(u32, Resource)> = scene.resources().into_iter().collect();
+    let n = rays.len();
+    let words = crate::passes::compute::probe(gpu, "bvh_probe", &resources, (7, 8), &data, 4 * n, n as u32)?;
+    Ok(words.chunks_exact(4).map(|h| (h[0] != u32::MAX).then(|| (scene.slots[h[0] as usize], f32::from_bits(h[1])))).collect())
 }
 
 /// A buffer may not be empty: one zeroed element stands in.

@@ -61,6 +61,7 @@ impl DescriptorSets {
 }
 
 /// What to bind at one binding of a set.
+#[derive(Clone, Copy)]
 pub enum Resource {
     Uniform(vk::Buffer),
     Storage(vk::Buffer),
