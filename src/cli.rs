@@ -154,7 +154,7 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub vpls: u32,
     /// RSM gather disc radius r_max as a fraction of the RSM's diagonal (1 covers the whole map from any texel).
-    #[arg(long, default_value_t = 1.0, value_parser = parse_positive_f32)]
+    #[arg(long, default_value_t = 1.0, value_parser = parse_positive_f32, allow_negative_numbers = true)]
     pub rsm_radius: f32,
     /// RSM gather weights: consistent (2π r_max² ξ1 / N, SPEC §4) or the paper's ξ1².
     #[arg(long, value_enum, default_value = "consistent")]
@@ -166,16 +166,16 @@ pub struct RenderArgs {
     #[arg(long, value_enum, default_value = "f16")]
     pub rsm_flux: Precision,
     /// k of the regularised VPL kernel Φ cosθp cosθ / (π d² + k·A), A the area of the VPL's patch; 0 is the point kernel.
-    #[arg(long, default_value_t = 2.0, value_parser = parse_nonneg_f32)]
+    #[arg(long, default_value_t = 2.0, value_parser = parse_nonneg_f32, allow_negative_numbers = true)]
     pub vpl_disc_scale: f32,
     /// Smallest VPL-to-receiver distance the kernel's d² sees, as a fraction of the scene's bounding-box diagonal.
-    #[arg(long, default_value_t = 1e-5, value_parser = parse_positive_f32)]
+    #[arg(long, default_value_t = 1e-5, value_parser = parse_positive_f32, allow_negative_numbers = true)]
     pub vpl_min_distance: f32,
     /// Upsampling: least cosine between the normals of a pixel and a low-resolution sample it interpolates.
     #[arg(long, default_value_t = 0.9, allow_negative_numbers = true)]
     pub upsample_normal_cos: f32,
     /// Upsampling: largest distance of a sample from the pixel's tangent plane, as a fraction of the pixel's camera distance.
-    #[arg(long, default_value_t = 0.02, value_parser = parse_nonneg_f32)]
+    #[arg(long, default_value_t = 0.02, value_parser = parse_nonneg_f32, allow_negative_numbers = true)]
     pub upsample_plane_tolerance: f32,
     /// SII: how the VPLs are chosen from the RSM: a regular grid, or importance sampling of the flux by hierarchical warping.
     #[arg(long, value_enum, default_value = "importance")]
@@ -193,7 +193,7 @@ pub struct RenderArgs {
     #[arg(long, value_enum, default_value = "instanced")]
     pub splat_draws: SplatDraws,
     /// SII: t, where a splat stops: its VPL adds less than t × its 1/N share of the bounce's mean irradiance over the scene's surface (0: unbounded splats).
-    #[arg(long, default_value_t = 0.1, value_parser = parse_nonneg_f32)]
+    #[arg(long, default_value_t = 0.1, value_parser = parse_nonneg_f32, allow_negative_numbers = true)]
     pub splat_threshold: f32,
     /// SII: depth-test bounded splats against the receivers (true or false; unbounded splats never are).
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
@@ -220,7 +220,7 @@ pub struct RenderArgs {
     #[arg(long, value_enum, default_value = "auto")]
     pub interleave: InterleaveStages,
     /// Interleaving, --reconstruction gaussian: σ of the geometry-aware blur, as a fraction of the pattern's size along each axis (truncated at 2σ).
-    #[arg(long, default_value_t = 0.5, value_parser = parse_positive_f32)]
+    #[arg(long, default_value_t = 0.5, value_parser = parse_positive_f32, allow_negative_numbers = true)]
     pub blur_sigma: f32,
     /// Output resolution.
     #[arg(long, default_value = "1280x768", value_parser = parse_size)]
@@ -259,10 +259,10 @@ pub struct RenderArgs {
     #[arg(long, allow_hyphen_values = true)]
     pub camera: Option<String>,
     /// Multiplier on radiance before the tone map, or auto: the 95th percentile of directly lit radiance maps to 0.8.
-    #[arg(long, default_value = "auto", value_parser = parse_exposure)]
+    #[arg(long, default_value = "auto", value_parser = parse_exposure, allow_negative_numbers = true)]
     pub exposure: Exposure,
     /// Shadow lookup offset along the surface normal, in shadow-map texels.
-    #[arg(long, default_value_t = 1.5, value_parser = parse_nonneg_f32)]
+    #[arg(long, default_value_t = 1.5, value_parser = parse_nonneg_f32, allow_negative_numbers = true)]
     pub shadow_normal_offset: f32,
     /// Most VPL kernel evaluations one dispatch of the exhaustive sum (and of its upsample's recomputation) may do: lower it for GPUs with short watchdogs.
     #[arg(long, default_value_t = 1 << 30, value_parser = clap::value_parser!(u64).range(1..))]
@@ -271,7 +271,7 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=1 << 20))]
     pub spp: u32,
     /// Ground truth: stop once the mean relative standard error over lit pixels is at most E (0: always --spp samples).
-    #[arg(long, default_value_t = 0.01, value_parser = parse_nonneg_f32)]
+    #[arg(long, default_value_t = 0.01, value_parser = parse_nonneg_f32, allow_negative_numbers = true)]
     pub target_error: f32,
     #[command(flatten)]
     pub gpu: GpuArgs,
@@ -465,7 +465,7 @@ pub struct CompareArgs {
     /// The reference (e.g. the exhaustive technique's indirect.exr), of the same size.
     pub b: PathBuf,
     /// Display exposure for SSD, PSNR and FLIP (default: the one mapping B's 99th-percentile luminance to 1, as the bench does).
-    #[arg(long, value_parser = parse_positive_f32)]
+    #[arg(long, value_parser = parse_positive_f32, allow_negative_numbers = true)]
     pub exposure: Option<f32>,
 }
 

@@ -8,6 +8,7 @@ pub mod formats;
 pub mod frame;
 pub mod gpu_scene;
 pub mod gpu_types;
+pub mod input;
 pub mod interleave;
 pub mod metrics;
 pub mod output;

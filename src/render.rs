@@ -58,7 +58,58 @@ pub fn prepare_scene(job: &RenderJob, quiet: bool) -> Result<(Scene, Light, Came
         Scene::default_light()
     };
     let camera = job.camera.or(scene.camera).unwrap_or_else(|| scene.auto_camera());
+    let source = match job.light {
+        Some(Light::Directional { .. }) => LightSource::Option("--sun"),
+        Some(Light::Spot { .. }) => LightSource::Option("--spot"),
+        Some(Light::Point { .. }) => LightSource::Option("--point"),
+        None => LightSource::Scene,
+    };
+    check_light_range(&light, &scene, &job.settings, source, &job.scene)?;
     Ok((scene, light, camera))
+}
+
+/// Where the light came from, for its refusal.
+enum LightSource {
+    Option(&'static str),
+    Scene,
+}
+
+/// The most irradiance (W/m²) any output may reach in the worst case:
+/// f32 holds 3.4e38, and the sums over VPLs and pixels keep a margin.
+pub const MAX_IRRADIANCE: f64 = 1e30;
+
+/// Refuses a light so strong that some output could overflow f32 (a point
+/// light of 1e35 W/sr once ended in "internal error: non-finite values").
+/// The bound is the worst case, whatever the geometry: the direct light at
+/// its smallest distance, and every VPL's flux (at most the light's whole
+/// power into the map) at the VPL kernel's smallest distance.
+fn check_light_range(light: &Light, scene: &Scene, s: &crate::domain::Settings, source: LightSource, spec: &str) -> Result<()> {
+    let diagonal = scene.bounds.diagonal().max(1e-30) as f64;
+    let d_direct = s.direct_min_distance as f64 * diagonal;
+    let d_vpl = s.vpl_min_distance as f64 * diagonal;
+    let (strength, what, worst) = match *light {
+        Light::Directional { irradiance, .. } => {
+            let e = irradiance.max_element() as f64;
+            // The flux the map can hold is E_L times the scene's footprint (< diagonal²).
+            (e, "irradiance (W/m²)", e.max(e * diagonal * diagonal / (std::f64::consts::PI * d_vpl * d_vpl)))
+        }
+        Light::Spot { intensity, .. } | Light::Point { intensity, .. } => {
+            let i = intensity.max_element() as f64;
+            // Direct: I/d²; the VPLs carry at most 4π·I in all, each spread over π·d².
+            (i, "intensity (W/sr)", (i / (d_direct * d_direct)).max(4.0 * i / (d_vpl * d_vpl)))
+        }
+    };
+    if worst.is_finite() && worst <= MAX_IRRADIANCE {
+        return Ok(());
+    }
+    let msg = format!(
+        "a light of {what} {strength:.3e} could make the irradiance reach {worst:.1e} W/m² at the smallest distances the estimators use \
+         (in this scene of diagonal {diagonal:.3e} m), beyond the {MAX_IRRADIANCE:e} vplab's f32 outputs hold; give a weaker light"
+    );
+    Err(match source {
+        LightSource::Option(flag) => Error::arg(flag, msg),
+        LightSource::Scene => Error::scene(spec, format!("its first light: {msg}")),
+    })
 }
 
 fn light_json(light: &Light) -> serde_json::Value {

@@ -202,6 +202,11 @@ fn an_interrupted_bench_resumes_without_measuring_again() {
         assert!(child.try_wait().unwrap().is_none(), "the bench ended before it was interrupted");
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
+    // A second bench into the folder while the first runs is refused.
+    let o = vplab(&r_args).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && stderr.contains("in use by another vplab bench"), "{stderr}");
+    assert!(child.try_wait().unwrap().is_none(), "the first bench ended while the second was refused");
     let killed = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
     assert!(killed.success());
     let o = child.wait_with_output().unwrap();

@@ -130,6 +130,12 @@ fn user_errors_are_one_sentence_and_a_non_zero_exit() {
         (vec!["render".into(), "--rsm-weights".into(), "fancy".into()], "--rsm-weights"),
         (vec!["render".into(), "--device".into(), "no-such-gpu".into()], "no-such-gpu"),
         (vec!["render".into(), "--sun".into(), "0,0,0".into()], "--sun"),
+        // Issue 19: a negative number is a value (refused by its parser), not a flag.
+        (["render", "--exposure", "-1"].map(String::from).to_vec(), "expected a positive finite number, got '-1'"),
+        (["render", "--rsm-radius", "-0.5"].map(String::from).to_vec(), "got '-0.5'"),
+        // Issue 19: a light whose outputs could overflow f32 is refused up front, named.
+        (["render", "--point", "0,1,0:1e35"].map(String::from).to_vec(), "--point: a light of intensity (W/sr) 1.000e35"),
+        (["render", "--sun", "0,-1,0:1e30"].map(String::from).to_vec(), "--sun: a light of irradiance"),
         (vec!["render".into(), "--frames".into(), "0".into()], "frames"),
         (["render", "--technique", "groundtruth", "--frames", "3"].map(String::from).to_vec(), "--spp"),
         (["render", "--technique", "groundtruth", "--spp", "0"].map(String::from).to_vec(), "--spp"),

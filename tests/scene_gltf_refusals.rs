@@ -251,6 +251,63 @@ fn bad_files_give_clear_errors() {
 
 /// Every prefix and many single-byte corruptions of a valid .glb and .gltf
 /// either load or fail with an error naming the file: never a panic.
+/// Issue 19: only regular files are read (a FIFO once hung, /dev/zero read
+/// until the kernel killed vplab), and fields outside what glTF allows or
+/// what f32 holds are refused, each naming the file and the field.
+#[test]
+fn special_files_and_out_of_range_fields_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (b, good) = good_triangle();
+    let fifo = d.join("pipe.gltf");
+    assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    must_fail(&fifo, "a FIFO (named pipe), not a regular file");
+    must_fail(std::path::Path::new("/dev/zero"), "a character device, not a regular file");
+    must_fail(d, "a directory, not a regular file");
+
+    // A buffer that is a FIFO, or a device, is not read either.
+    let fifo_bin = d.join("pipe.bin");
+    assert!(std::process::Command::new("mkfifo").arg(&fifo_bin).status().unwrap().success());
+    let p = b.write_gltf(d, "fifobuffer.gltf", good.clone());
+    let mut doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&p).unwrap()).unwrap();
+    doc["buffers"][0]["uri"] = json!("pipe.bin");
+    let m = must_fail(&write_json(d, "fifobuffer.gltf", &doc), "FIFO");
+    assert!(m.contains("buffer 0"), "{m}");
+    doc["buffers"][0]["uri"] = json!("file:///dev/zero");
+    must_fail(&write_json(d, "zerobuffer.gltf", &doc), "a character device");
+
+    // A buffer file longer than its byteLength is read for byteLength bytes.
+    let long = d.join("long.bin");
+    let mut bytes = b.bin.clone();
+    bytes.extend(std::iter::repeat_n(0u8, 1000));
+    std::fs::write(&long, &bytes).unwrap();
+    doc["buffers"][0]["uri"] = json!("long.bin");
+    load_ok(&write_json(d, "long.gltf", &doc));
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["accessors"][1]["normalized"] = json!(true);
+    must_fail(&write_json(d, "normindex.gltf", &doc), "accessor 1 (indices of mesh 'tri') is normalized, which glTF forbids");
+
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["materials"] = json!([{"pbrMetallicRoughness": {"baseColorFactor": [1.5, 0.5, 0.5, 1.0]}}]);
+    doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+    must_fail(&write_json(d, "factor.gltf", &doc), "material 0's baseColorFactor [1.5, 0.5, 0.5, 1.0] lies outside [0, 1]");
+
+    for (name, node) in [
+        ("scale", json!({"mesh": 0, "scale": [1e19, 1e19, 1e19]})),
+        ("translation", json!({"mesh": 0, "translation": [3e38, 0.0, 0.0]})),
+    ] {
+        let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+        doc["nodes"][0] = node;
+        let m = must_fail(&write_json(d, &format!("{name}.gltf"), &doc), "beyond the ±1e15 m vplab holds");
+        assert!(m.contains("mesh 'tri'"), "{m}");
+    }
+    // Large but held: 1e12 m.
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["nodes"][0] = json!({"mesh": 0, "scale": [1e12, 1e12, 1e12]});
+    load_ok(&write_json(d, "large.gltf", &doc));
+}
+
 #[test]
 fn corrupted_files_never_panic() {
     let dir = tempfile::tempdir().unwrap();

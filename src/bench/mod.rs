@@ -92,6 +92,8 @@ pub fn run(args: &BenchJob, validation: Validation, stop: &AtomicBool, progress:
     if let Some(first) = plan.configs().first() {
         crate::render::prepare_scene(&plan.render_job(first, plan.frames, plan.warmup, args.parse)?, true)?;
     }
+    // Before anything is written; a bench that started meanwhile holds it.
+    let _lock = lock_folder(&dir)?;
     let gpu = open_gpu(&args.gpu, validation)?;
     println!("{}", describe_device(&gpu.info));
     let device = format!("{} ({} {})", gpu.info.name, gpu.info.driver_name, gpu.info.driver_info);
@@ -275,10 +277,37 @@ struct Manifest {
     runs: Vec<serde_json::Value>,
 }
 
+/// The bench folder's lock file (kept: a process killed while holding it
+/// releases the lock with it, so a resume is never refused).
+const LOCK_FILE: &str = ".bench.lock";
+
+/// Takes the folder for this run: two benches writing into one folder would
+/// mix their rows (the last writer's files winning), so the second is
+/// refused while the first runs. An advisory lock (flock), released by the
+/// kernel however the holder ends.
+fn lock_folder(dir: &Path) -> Result<std::fs::File> {
+    let io = |e: std::io::Error| Error::arg("--out", format!("{} cannot be used as the bench's folder: {e}", dir.display()));
+    std::fs::create_dir_all(dir).map_err(io)?;
+    let file = std::fs::File::options().create(true).truncate(false).write(true).open(dir.join(LOCK_FILE)).map_err(io)?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => Err(Error::arg(
+            "--out",
+            format!(
+                "{} is in use by another vplab bench, which is still running; wait for it, or give another --out",
+                dir.display()
+            ),
+        )),
+        Err(std::fs::TryLockError::Error(e)) => Err(io(e)),
+    }
+}
+
 fn read_manifest(dir: &Path) -> Result<Option<Manifest>> {
     let path = dir.join("bench.json");
     if !path.exists() {
-        let occupied = std::fs::read_dir(dir).map(|mut d| d.next().is_some()).unwrap_or(false);
+        let occupied = std::fs::read_dir(dir)
+            .map(|d| d.flatten().any(|e| e.file_name() != std::ffi::OsStr::new(LOCK_FILE)))
+            .unwrap_or(false);
         if occupied {
             return Err(Error::arg(
                 "--out",

@@ -246,7 +246,8 @@ fn scene_hash(scene: &str) -> Result<String> {
     if crate::scene::Scene::BUILTIN.contains(&scene) {
         return Ok("builtin".into());
     }
-    let bytes = std::fs::read(scene).map_err(|e| Error::scene(scene, e.to_string()))?;
+    let bytes = crate::input::read_regular(std::path::Path::new(scene), crate::input::MAX_FILE_BYTES)
+        .map_err(|e| Error::scene(scene, e.to_string()))?;
     Ok(super::row::hash_bytes(&bytes))
 }
 

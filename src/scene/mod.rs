@@ -103,6 +103,11 @@ impl Aabb {
     }
 }
 
+/// The largest world coordinate a scene may have (m): squared distances
+/// (up to 4·3·MAX²) and triangle areas stay far inside f32's range, where
+/// a node scaled by 1e19 once rendered black with exit 0.
+pub const MAX_COORDINATE: f32 = 1e15;
+
 /// A scene flattened to world space. Invariants (checked by `validate`):
 /// `positions`, `normals` and `uvs` have the same length; every index is in
 /// range; `draws` cover `indices` without overlap; normals are unit length;

@@ -218,6 +218,10 @@ impl Loader<'_> {
                 )))
             }
         }
+        if acc.normalized() {
+            // Normalised, every index would read as a fraction in [0, 1].
+            return Err(self.err(format!("accessor {} ({what}) is normalized, which glTF forbids for indices", acc.index())));
+        }
         let (flat, _) = self.read_accessor(acc, what, &[Dimensions::Scalar])?;
         Ok(flat.into_iter().map(|v| v as u32).collect())
     }

@@ -92,8 +92,9 @@ fn has_scheme(uri: &str) -> bool {
 }
 
 impl Loader<'_> {
-    /// Reads a relative (or data:) URI's bytes.
-    pub(super) fn read_uri(&self, uri: &str, what: &str) -> Result<Vec<u8>> {
+    /// Reads a relative (or data:) URI's bytes: at most `limit` of a file
+    /// (a regular file only; crate::input).
+    pub(super) fn read_uri(&self, uri: &str, what: &str, limit: u64) -> Result<Vec<u8>> {
         if uri.starts_with("data:") {
             return match gltf::buffer::Data::from_source(gltf::buffer::Source::Uri(uri), None) {
                 Ok(data) => Ok(data.0),
@@ -112,7 +113,7 @@ impl Loader<'_> {
         let decoded = percent_decode(rel);
         let rel = String::from_utf8_lossy(&decoded).to_string();
         let file = self.base.join(&rel);
-        std::fs::read(&file).map_err(|e| match e.kind() {
+        crate::input::read_regular(&file, limit).map_err(|e| match e.kind() {
             std::io::ErrorKind::NotFound => self.err(format!("{what} file '{uri}' not found (looked for {})", file.display())),
             _ => self.err(format!("{what} file '{}' cannot be read: {e}", file.display())),
         })
@@ -128,7 +129,8 @@ impl Loader<'_> {
                     Some(b) => b.to_vec(),
                     None => return Err(self.err(format!("{what} refers to the binary chunk, but the file has none"))),
                 },
-                gltf::buffer::Source::Uri(uri) => self.read_uri(uri, &what)?,
+                // No more than the declared length, which is all it is used for.
+                gltf::buffer::Source::Uri(uri) => self.read_uri(uri, &what, buffer.length() as u64)?,
             };
             if data.len() < buffer.length() {
                 return Err(self.err(format!(

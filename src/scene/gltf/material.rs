@@ -16,6 +16,12 @@ impl Loader<'_> {
                 if factor.iter().any(|v| !v.is_finite()) {
                     return Err(self.err(format!("material {i} has a non-finite baseColorFactor")));
                 }
+                if factor.iter().any(|v| !(0.0..=1.0).contains(v)) {
+                    // An albedo above 1 reflects more than it receives.
+                    return Err(
+                        self.err(format!("material {i}'s baseColorFactor {factor:?} lies outside [0, 1], as glTF requires"))
+                    );
+                }
                 let texture = match pbr.base_color_texture() {
                     Some(info) => Some(self.texture_index(&info.texture().source())?),
                     None => None,
@@ -47,7 +53,7 @@ impl Loader<'_> {
             gltf::image::Source::View { view, .. } => (self.view_bytes(&view)?.to_vec(), None),
             gltf::image::Source::Uri { uri, .. } => {
                 let short = if uri.starts_with("data:") { None } else { Some(uri.to_string()) };
-                (self.read_uri(uri, &what)?, short)
+                (self.read_uri(uri, &what, crate::input::MAX_FILE_BYTES)?, short)
             }
         };
         let decoded = image::load_from_memory(&bytes)

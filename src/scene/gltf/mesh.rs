@@ -143,6 +143,14 @@ impl Loader<'_> {
         if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
             return Err(self.err(format!("vertex {i} of {label} is not finite once transformed to world space")));
         }
+        if let Some(i) = positions.iter().position(|p| p.abs().max_element() > crate::scene::MAX_COORDINATE) {
+            return Err(self.err(format!(
+                "vertex {i} of {label} lies at {} once its nodes' transforms (scale, translation or matrix) are applied, \
+                 beyond the ±{:e} m vplab holds (squared distances and areas would overflow)",
+                positions[i],
+                crate::scene::MAX_COORDINATE
+            )));
+        }
         let mut normals: Vec<Vec3> = match normal_acc {
             Some(acc) => {
                 let file = self.read_vec::<3>(acc, &format!("NORMAL of {label}"), Dimensions::Vec3, true)?;

@@ -119,12 +119,15 @@ impl<'a> Loader<'a> {
     }
 
     fn load(path: &Path) -> Result<Scene> {
-        let bytes = std::fs::read(path).map_err(|e| match e.kind() {
+        let bytes = crate::input::read_regular(path, crate::input::MAX_FILE_BYTES).map_err(|e| match e.kind() {
             std::io::ErrorKind::NotFound => Error::scene(path, "file not found"),
             _ => Error::scene(path, format!("the file cannot be read: {e}")),
         })?;
         if bytes.is_empty() {
             return Err(Error::scene(path, "the file is empty"));
+        }
+        if bytes.len() as u64 >= crate::input::MAX_FILE_BYTES {
+            return Err(Error::scene(path, "the file is 4 GiB or larger, more than a glTF file can hold"));
         }
         let is_glb_ext = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("glb"));
         let (json_bytes, blob) = if bytes.starts_with(b"glTF") {
