@@ -226,10 +226,32 @@ fn bad_files_give_clear_errors() {
     let m = must_fail(&write_json(d, "noimage.gltf", &doc), "not found");
     assert!(m.contains("missing.png"), "{m}");
 
+    // An image that cannot be decoded (issue 19: a KTX2 image refused the
+    // whole scene) leaves its material with the factor alone, and a note.
     let p = d.join("notpng.png");
     std::fs::write(&p, b"not an image").unwrap();
-    doc["images"] = json!([{"uri": "notpng.png"}]);
-    must_fail(&write_json(d, "badimage.gltf", &doc), "cannot be decoded");
+    doc["images"] = json!([{"uri": "notpng.png", "name": "bark"}]);
+    doc["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"] = json!([0.5, 0.25, 0.125, 1.0]);
+    let scene = load_ok(&write_json(d, "badimage.gltf", &doc));
+    assert_eq!(scene.materials[0].base_color_texture, None);
+    assert_eq!(scene.materials[0].base_color_factor, [0.5, 0.25, 0.125, 1.0]);
+    assert!(scene.textures.is_empty());
+    assert!(
+        scene.notes.iter().any(|n| n.contains("image 0 ('bark') cannot be decoded") && n.contains("baseColorFactor alone")),
+        "{:?}",
+        scene.notes
+    );
+
+    // Animations are ignored, so one with no target node
+    // (KHR_animation_pointer) does not refuse the file (issue 19).
+    let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+    doc["extensionsUsed"] = json!(["KHR_animation_pointer"]);
+    doc["animations"] = json!([{
+        "channels": [{"sampler": 0, "target": {"path": "pointer", "extensions": {"KHR_animation_pointer": {"pointer": "/nodes/0/translation"}}}}],
+        "samplers": [{"input": 0, "output": 0}],
+    }]);
+    let scene = load_ok(&write_json(d, "pointer.gltf", &doc));
+    assert!(scene.notes.iter().any(|n| n.contains("1 animation ignored")), "{:?}", scene.notes);
 
     let mut doc = b.doc(Some(&b.data_uri()), good.clone());
     doc["extensions"] = json!({"KHR_lights_punctual": {"lights": [{"type": "spot"}]}});

@@ -62,6 +62,7 @@ impl Builder {
             lights,
             camera: Some(camera),
             bounds,
+            notes: Vec::new(),
         }
     }
 }

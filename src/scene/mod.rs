@@ -125,6 +125,9 @@ pub struct Scene {
     pub lights: Vec<Light>,
     pub camera: Option<Camera>,
     pub bounds: Aabb,
+    /// What the loader approximated or ignored, one sentence each (also
+    /// printed as notes when the scene loads).
+    pub notes: Vec<String>,
 }
 
 impl Scene {

@@ -23,7 +23,7 @@ impl Loader<'_> {
                     );
                 }
                 let texture = match pbr.base_color_texture() {
-                    Some(info) => Some(self.texture_index(&info.texture().source())?),
+                    Some(info) => self.texture_index(&info.texture().source())?,
                     None => None,
                 };
                 Material {
@@ -40,7 +40,10 @@ impl Loader<'_> {
         Ok(index)
     }
 
-    fn texture_index(&mut self, image: &gltf::Image) -> Result<u32> {
+    /// The scene texture of `image`, or None where it cannot be decoded
+    /// (a KTX2 or WebP image, say): its materials then use their factor
+    /// alone, which a note says.
+    fn texture_index(&mut self, image: &gltf::Image) -> Result<Option<u32>> {
         let i = image.index();
         if let Some(&t) = self.texture_map.get(&i) {
             return Ok(t);
@@ -56,8 +59,16 @@ impl Loader<'_> {
                 (self.read_uri(uri, &what, crate::input::MAX_FILE_BYTES)?, short)
             }
         };
-        let decoded = image::load_from_memory(&bytes)
-            .map_err(|e| self.err(format!("{what} cannot be decoded as a PNG or JPEG image: {e}")))?;
+        let decoded = match image::load_from_memory(&bytes) {
+            Ok(d) => d,
+            Err(e) => {
+                self.notes.push(format!(
+                    "{what} cannot be decoded as a PNG or JPEG image ({e}); the materials using it have their baseColorFactor alone"
+                ));
+                self.texture_map.insert(i, None);
+                return Ok(None);
+            }
+        };
         let rgba = decoded.to_rgba8();
         let texture = Texture {
             name: image.name().map(str::to_string).or(uri_name).unwrap_or_else(|| format!("image {i}")),
@@ -67,7 +78,7 @@ impl Loader<'_> {
         };
         let index = self.textures.len() as u32;
         self.textures.push(texture);
-        self.texture_map.insert(i, index);
-        Ok(index)
+        self.texture_map.insert(i, Some(index));
+        Ok(Some(index))
     }
 }

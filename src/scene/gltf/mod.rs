@@ -105,12 +105,14 @@ struct Loader<'a> {
     material_map: HashMap<Option<usize>, u32>,
     textures: Vec<Texture>,
     /// glTF image index → scene texture.
-    texture_map: HashMap<usize, u32>,
+    texture_map: HashMap<usize, Option<u32>>,
     lights: Vec<Light>,
     camera: Option<Camera>,
     ignored_ortho: Option<String>,
     /// Primitives whose file normals had non-finite values, and how many.
     repaired_normals: Vec<(String, usize)>,
+    /// What was approximated or ignored (Scene::notes).
+    notes: Vec<String>,
 }
 
 impl<'a> Loader<'a> {
@@ -145,7 +147,7 @@ impl<'a> Loader<'a> {
         while let Some((b'\0', rest)) = json_bytes.split_last() {
             json_bytes = rest;
         }
-        let root: json::Root = json::deserialize::from_slice(json_bytes).map_err(|e| {
+        let json_error = |e: serde_json::Error| {
             Error::scene(
                 path,
                 if e.is_eof() {
@@ -156,7 +158,22 @@ impl<'a> Loader<'a> {
                     format!("malformed glTF JSON: {e}")
                 },
             )
-        })?;
+        };
+        let mut value: serde_json::Value = serde_json::from_slice(json_bytes).map_err(json_error)?;
+        // Animations are not rendered, and one without a target node (valid
+        // with KHR_animation_pointer) would not deserialize: they are
+        // dropped before the document is read.
+        let mut notes = Vec::new();
+        if let Some(animations) = value.as_object_mut().and_then(|o| o.remove("animations")) {
+            let n = animations.as_array().map_or(0, Vec::len);
+            if n > 0 {
+                notes.push(format!(
+                    "{n} animation{} ignored (the scene is rendered as it stands, unanimated)",
+                    if n == 1 { "" } else { "s" }
+                ));
+            }
+        }
+        let root: json::Root = serde_json::from_value(value).map_err(json_error)?;
         let doc = Loader::validate(path, root)?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let mut loader = Loader {
@@ -176,6 +193,7 @@ impl<'a> Loader<'a> {
             camera: None,
             ignored_ortho: None,
             repaired_normals: Vec::new(),
+            notes,
         };
         loader.load_buffers(blob)?;
         loader.walk()?;
@@ -244,19 +262,19 @@ impl<'a> Loader<'a> {
         Ok(gltf::Document::from_json_without_validation(root))
     }
 
-    fn finish(self) -> Result<Scene> {
+    fn finish(mut self) -> Result<Scene> {
         if let (Some(name), None) = (&self.ignored_ortho, &self.camera) {
-            eprintln!(
-                "note: {}: orthographic camera {name} ignored (only perspective cameras are used); the scene will be framed automatically",
-                self.path.display()
-            );
+            self.notes.push(format!(
+                "orthographic camera {name} ignored (only perspective cameras are used); the scene will be framed automatically"
+            ));
         }
         if let Some((first, _)) = self.repaired_normals.first() {
             let count: usize = self.repaired_normals.iter().map(|r| r.1).sum();
-            eprintln!(
-                "note: {}: {count} non-finite normals (first in {first}) replaced by normals generated from the triangles",
-                self.path.display()
-            );
+            self.notes
+                .push(format!("{count} non-finite normals (first in {first}) replaced by normals generated from the triangles"));
+        }
+        for note in &self.notes {
+            eprintln!("note: {}: {note}", self.path.display());
         }
         let total: usize = self.triangles.iter().map(Vec::len).sum();
         if total == 0 {
@@ -293,6 +311,7 @@ impl<'a> Loader<'a> {
             lights: self.lights,
             camera: self.camera,
             bounds,
+            notes: self.notes,
         })
     }
 }
