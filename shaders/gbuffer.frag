@@ -9,6 +9,8 @@ layout(location = 2) in vec2 v_uv;
 layout(set = 1, binding = 0) uniform sampler2D base_color_texture;
 layout(push_constant) uniform MaterialPush {
     vec4 base_color;
+    // Alpha below it is not surface (glTF MASK; -1: opaque).
+    float alpha_cutoff;
 } material;
 
 // xyz: world position; w: distance to the camera.
@@ -32,5 +34,6 @@ void main() {
     out_position = vec4(v_position, length(to_eye));
     out_normal = vec4(n, 1.0);
     vec4 albedo = material.base_color * texture(base_color_texture, v_uv);
+    if (albedo.a < material.alpha_cutoff) discard;
     out_albedo = vec4(clamp(albedo.rgb, 0.0, 1.0), 1.0);
 }

@@ -13,6 +13,8 @@ layout(set = 1, binding = 0) uniform sampler2D base_color_texture;
 layout(push_constant) uniform RsmPush {
     vec4 base_color;
     uint layer;
+    // Alpha below it is not surface (glTF MASK; -1: opaque).
+    float alpha_cutoff;
 } push;
 
 // xyz: world position; w: area of the texel's patch on the surface (m²),
@@ -40,7 +42,9 @@ void main() {
     vec3 to_light = light_type() == LIGHT_DIRECTIONAL ? -frame.light_direction : frame.light_position - p;
     if (any(isnan(n))) n = normalize(to_light);
     if (dot(n, to_light) < 0.0) n = -n;
-    vec3 albedo = clamp((push.base_color * texture(base_color_texture, v_uv)).rgb, 0.0, 1.0);
+    vec4 base = push.base_color * texture(base_color_texture, v_uv);
+    if (base.a < push.alpha_cutoff) discard;
+    vec3 albedo = clamp(base.rgb, 0.0, 1.0);
     vec3 light = frame.light_color;
     float strength = max(light.r, max(light.g, light.b));
     vec3 flux;

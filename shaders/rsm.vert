@@ -9,6 +9,7 @@ layout(location = 2) in vec2 in_uv;
 layout(push_constant) uniform RsmPush {
     vec4 base_color;
     uint layer;
+    float alpha_cutoff;
 } push;
 
 layout(location = 0) out vec3 v_position;

@@ -153,13 +153,26 @@ impl GpuScene {
         cb: avk::CommandBuffer,
         scene: &Scene,
         pipeline: &vk::Pipeline,
+        push: impl FnMut(&crate::scene::Material),
+    ) {
+        self.draw_materials(gpu, cb, scene, pipeline, |_| true, push)
+    }
+
+    /// `draw_by_material`, for the draws whose material `keep` accepts.
+    pub fn draw_materials(
+        &self,
+        gpu: &Gpu,
+        cb: avk::CommandBuffer,
+        scene: &Scene,
+        pipeline: &vk::Pipeline,
+        keep: impl Fn(&crate::scene::Material) -> bool,
         mut push: impl FnMut(&crate::scene::Material),
     ) {
         unsafe {
             gpu.device.cmd_bind_vertex_buffers(cb, 0, &[self.positions.handle, self.attributes.handle], &[0, 0]);
             gpu.device.cmd_bind_index_buffer(cb, self.indices.handle, 0, avk::IndexType::UINT32);
         }
-        for draw in &scene.draws {
+        for draw in scene.draws.iter().filter(|d| keep(&scene.materials[d.material as usize])) {
             push(&scene.materials[draw.material as usize]);
             unsafe {
                 gpu.device.cmd_bind_descriptor_sets(

@@ -82,6 +82,9 @@ pub struct FrameUniforms {
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct MaterialPush {
     pub base_color: [f32; 4],
+    /// `Material::shader_alpha_cutoff`.
+    pub alpha_cutoff: f32,
+    pub _pad: [u32; 3],
 }
 
 /// `ShadowPush` of shaders/shadow.vert.
@@ -97,7 +100,9 @@ pub struct ShadowPush {
 pub struct RsmPush {
     pub base_color: [f32; 4],
     pub layer: u32,
-    pub _pad: [u32; 3],
+    /// `Material::shader_alpha_cutoff`.
+    pub alpha_cutoff: f32,
+    pub _pad: [u32; 2],
 }
 
 /// `ExhaustivePush` of shaders/exhaustive.comp: the RSM rows one dispatch

@@ -83,13 +83,17 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
 
 #[test]
 fn push_constants_match() {
-    assert_eq!(offsets("gbuffer.frag", "MaterialPush"), vec![offset_of!(MaterialPush, base_color) as u32]);
-    assert_eq!(size_of::<MaterialPush>(), 16);
+    let material = vec![offset_of!(MaterialPush, base_color) as u32, offset_of!(MaterialPush, alpha_cutoff) as u32];
+    assert_eq!(offsets("gbuffer.frag", "MaterialPush"), material);
+    assert_eq!(size_of::<MaterialPush>(), 32);
     assert_eq!(offsets("shadow.vert", "ShadowPush"), vec![offset_of!(ShadowPush, layer) as u32]);
     assert_eq!(size_of::<ShadowPush>(), 4);
-    let rsm = vec![offset_of!(RsmPush, base_color) as u32, offset_of!(RsmPush, layer) as u32];
+    let rsm =
+        vec![offset_of!(RsmPush, base_color) as u32, offset_of!(RsmPush, layer) as u32, offset_of!(RsmPush, alpha_cutoff) as u32];
     assert_eq!(offsets("rsm.vert", "RsmPush"), rsm);
     assert_eq!(offsets("rsm.frag", "RsmPush"), rsm);
+    assert_eq!(offsets("shadow_masked.frag", "RsmPush"), rsm);
+    assert_eq!(size_of::<RsmPush>(), 32);
     let exhaustive = [
         offset_of!(ExhaustivePush, layer),
         offset_of!(ExhaustivePush, row_begin),

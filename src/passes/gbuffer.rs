@@ -39,7 +39,15 @@ impl GBufferPass {
         self.target.begin(gpu, cb);
         self.pipeline.bind(gpu, cb, &[frame_set]);
         gpu_scene.draw_by_material(gpu, cb, scene, &self.pipeline, |material| {
-            self.pipeline.push(gpu, cb, &MaterialPush { base_color: material.base_color_factor })
+            self.pipeline.push(
+                gpu,
+                cb,
+                &MaterialPush {
+                    base_color: material.base_color_factor,
+                    alpha_cutoff: material.shader_alpha_cutoff(),
+                    _pad: [0; 3],
+                },
+            )
         });
         self.target.end(gpu, cb);
     }

@@ -88,7 +88,12 @@ impl RsmPass {
             target.begin(gpu, cb);
             self.pipeline.bind(gpu, cb, &[frame_set]);
             gpu_scene.draw_by_material(gpu, cb, scene, &self.pipeline, |material| {
-                let push = RsmPush { base_color: material.base_color_factor, layer: layer as u32, _pad: [0; 3] };
+                let push = RsmPush {
+                    base_color: material.base_color_factor,
+                    layer: layer as u32,
+                    alpha_cutoff: material.shader_alpha_cutoff(),
+                    _pad: [0; 2],
+                };
                 self.pipeline.push(gpu, cb, &push)
             });
             target.end(gpu, cb);

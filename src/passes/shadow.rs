@@ -1,9 +1,10 @@
 //! `shadow`: depth-only rendering of the scene from the light into the shadow
 //! map (one layer, or six cube faces for a point light), with slope-scaled
-//! depth bias.
+//! depth bias. Alpha-masked materials (glTF MASK) are drawn by a second
+//! pipeline whose fragment shader cuts them (shadow_masked.frag).
 use crate::frame::{begin_label, end_label};
 use crate::gpu_scene::GpuScene;
-use crate::gpu_types::ShadowPush;
+use crate::gpu_types::{RsmPush, ShadowPush};
 use crate::scene::Scene;
 use crate::vk::{Blend, DepthTest, Gpu, GraphicsDesc, Image, Pipeline, RenderTarget, SetLayout, VertexInput};
 use crate::Result;
@@ -17,10 +18,18 @@ pub const SHADOW_DEPTH_BIAS: (f32, f32) = (1.0, 1.5);
 pub struct ShadowPass {
     targets: Vec<RenderTarget>,
     pipeline: Pipeline,
+    /// For the masked materials' draws, when the scene has any.
+    masked: Option<Pipeline>,
 }
 
 impl ShadowPass {
-    pub fn new(gpu: &Arc<Gpu>, shadow_map: &Image, frame_layout: &SetLayout) -> Result<Self> {
+    pub fn new(
+        gpu: &Arc<Gpu>,
+        shadow_map: &Image,
+        frame_layout: &SetLayout,
+        scene: &Scene,
+        gpu_scene: &GpuScene,
+    ) -> Result<Self> {
         let layers = shadow_map.desc.layers;
         let targets = (0..layers)
             .map(|l| RenderTarget::new(gpu, &format!("shadow.layer{l}"), &[], Some(shadow_map), Some(l)))
@@ -40,7 +49,29 @@ impl ShadowPass {
                 depth_bias: Some(SHADOW_DEPTH_BIAS),
             },
         )?;
-        Ok(ShadowPass { targets, pipeline })
+        let masked = scene
+            .materials
+            .iter()
+            .any(|m| m.alpha_cutoff.is_some())
+            .then(|| {
+                Pipeline::graphics(
+                    gpu,
+                    &targets[0],
+                    &GraphicsDesc {
+                        name: "shadow.masked",
+                        vertex: "rsm.vert",
+                        fragment: Some("shadow_masked.frag"),
+                        input: VertexInput::PositionsAttributes,
+                        sets: &[frame_layout, &gpu_scene.material_layout],
+                        push_bytes: std::mem::size_of::<RsmPush>() as u32,
+                        depth: DepthTest::NEAREST,
+                        blend: Blend::Replace,
+                        depth_bias: Some(SHADOW_DEPTH_BIAS),
+                    },
+                )
+            })
+            .transpose()?;
+        Ok(ShadowPass { targets, pipeline, masked })
     }
 
     pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, scene: &Scene, gpu_scene: &GpuScene) {
@@ -54,8 +85,27 @@ impl ShadowPass {
             unsafe {
                 gpu.device.cmd_bind_vertex_buffers(cb, 0, &[gpu_scene.positions.handle], &[0]);
                 gpu.device.cmd_bind_index_buffer(cb, gpu_scene.indices.handle, 0, vk::IndexType::UINT32);
-                // Material does not matter to depth: one draw for the scene.
-                gpu.device.cmd_draw_indexed(cb, scene.indices.len() as u32, 1, 0, 0, 0);
+            }
+            match &self.masked {
+                // Material does not matter to opaque depth: one draw for the scene.
+                None => unsafe { gpu.device.cmd_draw_indexed(cb, scene.indices.len() as u32, 1, 0, 0, 0) },
+                Some(masked) => {
+                    for d in scene.draws.iter().filter(|d| scene.materials[d.material as usize].alpha_cutoff.is_none()) {
+                        // SAFETY: inside the render pass, the pipeline and buffers bound.
+                        unsafe { gpu.device.cmd_draw_indexed(cb, d.index_count, 1, d.first_index, 0, 0) };
+                    }
+                    masked.bind(gpu, cb, &[frame_set]);
+                    let is_masked = |m: &crate::scene::Material| m.alpha_cutoff.is_some();
+                    gpu_scene.draw_materials(gpu, cb, scene, masked, is_masked, |m| {
+                        let push = RsmPush {
+                            base_color: m.base_color_factor,
+                            layer: layer as u32,
+                            alpha_cutoff: m.shader_alpha_cutoff(),
+                            _pad: [0; 2],
+                        };
+                        masked.push(gpu, cb, &push)
+                    });
+                }
             }
             target.end(gpu, cb);
             if self.targets.len() > 1 {

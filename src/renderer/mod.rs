@@ -158,7 +158,7 @@ impl Renderer {
                     &[indirect.full_range()],
                 );
             })?;
-            (Some(Shadow::new(gpu, s, layers, frame_layout)?), None)
+            (Some(Shadow::new(gpu, s, layers, frame_layout, &scene, &gpu_scene)?), None)
         };
         let shadow_view = shadow_depth(&shadow, &indirect_passes);
         let direct = DirectLight::new(gpu, s, frame_layout, &samplers, &gbuffer, shadow_view)?;

@@ -46,7 +46,14 @@ pub(super) struct Shadow {
 }
 
 impl Shadow {
-    pub(super) fn new(gpu: &Arc<Gpu>, s: &Settings, layers: u32, frame_layout: &SetLayout) -> Result<Shadow> {
+    pub(super) fn new(
+        gpu: &Arc<Gpu>,
+        s: &Settings,
+        layers: u32,
+        frame_layout: &SetLayout,
+        scene: &crate::scene::Scene,
+        gpu_scene: &crate::gpu_scene::GpuScene,
+    ) -> Result<Shadow> {
         let mut desc = ImageDesc::new_2d(
             DEPTH_FORMAT,
             s.shadow_size,
@@ -56,7 +63,7 @@ impl Shadow {
         desc.layers = layers;
         desc.array = true;
         let map = Image::new(gpu, "shadow.map", desc)?;
-        let pass = ShadowPass::new(gpu, &map, frame_layout)?;
+        let pass = ShadowPass::new(gpu, &map, frame_layout, scene, gpu_scene)?;
         Ok(Shadow { map, pass })
     }
 }

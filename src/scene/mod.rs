@@ -26,6 +26,18 @@ pub struct Material {
     pub base_color_factor: [f32; 4],
     /// Index into `Scene::textures`.
     pub base_color_texture: Option<u32>,
+    /// glTF alphaMode MASK: fragments whose alpha (factor × texture) is
+    /// below this are not surface, in the G-buffer, the shadow map and the
+    /// RSM. None: opaque.
+    pub alpha_cutoff: Option<f32>,
+}
+
+impl Material {
+    /// The cutoff the passes' push constants carry: alpha below it is cut
+    /// (-1 for opaque materials: no alpha is below it).
+    pub fn shader_alpha_cutoff(&self) -> f32 {
+        self.alpha_cutoff.unwrap_or(-1.0)
+    }
 }
 
 /// An 8-bit RGBA texture whose colour channels are sRGB-encoded (glTF

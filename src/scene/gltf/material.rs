@@ -9,7 +9,12 @@ impl Loader<'_> {
             return Ok(m);
         }
         let m = match material.index() {
-            None => Material { name: "default".to_string(), base_color_factor: [1.0; 4], base_color_texture: None },
+            None => Material {
+                name: "default".to_string(),
+                base_color_factor: [1.0; 4],
+                base_color_texture: None,
+                alpha_cutoff: None,
+            },
             Some(i) => {
                 let pbr = material.pbr_metallic_roughness();
                 let factor = pbr.base_color_factor();
@@ -26,11 +31,26 @@ impl Loader<'_> {
                     Some(info) => self.texture_index(&info.texture().source())?,
                     None => None,
                 };
-                Material {
-                    name: material.name().map(str::to_string).unwrap_or_else(|| format!("material {i}")),
-                    base_color_factor: factor,
-                    base_color_texture: texture,
-                }
+                let name = material.name().map(str::to_string).unwrap_or_else(|| format!("material {i}"));
+                let alpha_cutoff = match material.alpha_mode() {
+                    gltf::material::AlphaMode::Opaque => None,
+                    gltf::material::AlphaMode::Mask => {
+                        let cutoff = material.alpha_cutoff().unwrap_or(0.5);
+                        if !(cutoff.is_finite() && cutoff >= 0.0) {
+                            return Err(self.err(format!("material {i}'s alphaCutoff {cutoff} is not a finite number ≥ 0")));
+                        }
+                        Some(cutoff)
+                    }
+                    // Blending needs sorted transparent surfaces, which a
+                    // G-buffer and an RSM (one surface per texel) cannot hold.
+                    gltf::material::AlphaMode::Blend => {
+                        self.notes.push(format!(
+                            "material {i} ('{name}') has alphaMode BLEND, rendered as MASK with alphaCutoff 0.5 (one surface per pixel and RSM texel)"
+                        ));
+                        Some(0.5)
+                    }
+                };
+                Material { name, base_color_factor: factor, base_color_texture: texture, alpha_cutoff }
             }
         };
         let index = self.materials.len() as u32;
