@@ -16,6 +16,22 @@ pub struct GpuScene {
     pub sampler: Owned<avk::Sampler>,
     pub material_layout: SetLayout,
     pub material_sets: DescriptorSets,
+    /// What the upload changed (textures beyond the device's largest 2D
+    /// image, downscaled), one sentence each; also printed as notes.
+    pub notes: Vec<String>,
+}
+
+/// `rgba8` (width × height) scaled down so that neither side exceeds
+/// `max` (aspect kept), or None where it fits. Filtered in its sRGB
+/// encoding, as a mip chain's blits would.
+pub fn fit_texture(width: u32, height: u32, rgba8: &[u8], max: u32) -> Option<(u32, u32, Vec<u8>)> {
+    if width <= max && height <= max {
+        return None;
+    }
+    let scale = max as f64 / width.max(height) as f64;
+    let (w, h) = (((width as f64 * scale).round() as u32).clamp(1, max), ((height as f64 * scale).round() as u32).clamp(1, max));
+    let image = image::RgbaImage::from_raw(width, height, rgba8.to_vec())?;
+    Some((w, h, image::imageops::resize(&image, w, h, image::imageops::FilterType::Triangle).into_raw()))
 }
 
 /// Device-local buffer filled through a staging copy.
@@ -196,9 +212,26 @@ impl GpuScene {
         let attributes = device_buffer(gpu, "scene.attributes", usage_v, &attributes)?;
         let indices = device_buffer(gpu, "scene.indices", avk::BufferUsageFlags::INDEX_BUFFER, &scene.indices)?;
         let mut textures = Vec::new();
+        let mut notes = Vec::new();
+        let max = gpu.limits.max_image_dimension2_d;
         for (i, t) in scene.textures.iter().enumerate() {
             let name = if t.name.is_empty() { format!("texture[{i}]") } else { format!("texture[{i}] {}", t.name) };
-            textures.push(upload_texture(gpu, &name, t.width, t.height, &t.rgba8)?);
+            // An image beyond the limit is invalid Vulkan (a validation
+            // error, undefined without the layer).
+            let image = match fit_texture(t.width, t.height, &t.rgba8, max) {
+                Some((w, h, rgba8)) => {
+                    notes.push(format!(
+                        "{name} is {}x{}, larger than the device's largest 2D image ({max}); downscaled to {w}x{h}",
+                        t.width, t.height
+                    ));
+                    upload_texture(gpu, &name, w, h, &rgba8)?
+                }
+                None => upload_texture(gpu, &name, t.width, t.height, &t.rgba8)?,
+            };
+            textures.push(image);
+        }
+        for note in &notes {
+            eprintln!("note: scene {}: {note}", scene.name);
         }
         // Materials without a texture sample a 1x1 white one.
         let white_index = textures.len();
@@ -214,6 +247,6 @@ impl GpuScene {
             let t = m.base_color_texture.map(|t| t as usize).unwrap_or(white_index);
             write_set(gpu, set, &[(0, Resource::Sampled(textures[t].view, sampler.raw))]);
         }
-        Ok(GpuScene { positions, attributes, indices, textures, sampler, material_layout, material_sets })
+        Ok(GpuScene { positions, attributes, indices, textures, sampler, material_layout, material_sets, notes })
     }
 }

@@ -109,3 +109,25 @@ fn base_color_texture_times_factor_lands_in_the_albedo_buffer() {
     }
     assert!(checked.iter().all(|&n| n > 500), "pixels checked per quadrant: {checked:?}");
 }
+
+/// Issue 19: a texture larger than the device's largest 2D image is
+/// downscaled (aspect kept) with a note, instead of an invalid image.
+#[test]
+fn textures_beyond_the_device_limit_are_downscaled_with_a_note() {
+    assert!(vplab::gpu_scene::fit_texture(4, 2, &[0; 32], 4).is_none());
+    let (w, h, px) = vplab::gpu_scene::fit_texture(8, 2, &[255; 64], 4).unwrap();
+    assert_eq!((w, h, px.len()), (4, 1, 16));
+    assert!(px.iter().all(|&v| v == 255), "a constant image stays constant");
+    let gpu = common::validated_gpu();
+    let max = gpu.limits.max_image_dimension2_d;
+    let mut scene = vplab::scene::builtin::corner();
+    scene.textures.push(vplab::scene::Texture { name: "wide".into(), width: max + 1, height: 2, rgba8: vec![128; (max as usize + 1) * 8] });
+    scene.materials[0].base_color_texture = Some(0);
+    let before = gpu.validation_errors();
+    let gs = vplab::gpu_scene::GpuScene::new(&gpu, &scene).unwrap();
+    let expected = format!("texture[0] wide is {}x2, larger than the device's largest 2D image ({max}); downscaled to {max}x2", max + 1);
+    assert_eq!(gs.notes, vec![expected]);
+    assert_eq!(gs.textures[0].desc.width, max);
+    drop(gs);
+    assert_eq!(gpu.validation_errors(), before, "validation errors");
+}
