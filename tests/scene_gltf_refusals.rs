@@ -324,6 +324,23 @@ fn special_files_and_out_of_range_fields_are_refused() {
         let m = must_fail(&write_json(d, &format!("{name}.gltf"), &doc), "beyond the ±1e15 m vplab holds");
         assert!(m.contains("mesh 'tri'"), "{m}");
     }
+    // A scene too large for this machine's memory is refused before any
+    // buffer is read, with its numbers: a 1 TiB buffer (a sparse file,
+    // nothing on disk) of positions.
+    let huge = d.join("huge.bin");
+    std::fs::File::create(&huge).unwrap().set_len(1 << 40).unwrap();
+    let n = (1u64 << 40) / 12;
+    let doc = json!({
+        "asset": {"version": "2.0"},
+        "buffers": [{"uri": "huge.bin", "byteLength": 1u64 << 40}],
+        "bufferViews": [{"buffer": 0, "byteLength": n * 12}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": n, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 1]}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+        "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}], "scene": 0,
+    });
+    let m = must_fail(&write_json(d, "huge.gltf", &doc), "GB of memory to flatten");
+    assert!(m.contains(&format!("({n} vertices and {n} indices in 1 mesh instances)")), "{m}");
+
     // Large but held: 1e12 m.
     let mut doc = b.doc(Some(&b.data_uri()), good.clone());
     doc["nodes"][0] = json!({"mesh": 0, "scale": [1e12, 1e12, 1e12]});

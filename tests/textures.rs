@@ -121,11 +121,17 @@ fn textures_beyond_the_device_limit_are_downscaled_with_a_note() {
     let gpu = common::validated_gpu();
     let max = gpu.limits.max_image_dimension2_d;
     let mut scene = vplab::scene::builtin::corner();
-    scene.textures.push(vplab::scene::Texture { name: "wide".into(), width: max + 1, height: 2, rgba8: vec![128; (max as usize + 1) * 8] });
+    scene.textures.push(vplab::scene::Texture {
+        name: "wide".into(),
+        width: max + 1,
+        height: 2,
+        rgba8: vec![128; (max as usize + 1) * 8],
+    });
     scene.materials[0].base_color_texture = Some(0);
     let before = gpu.validation_errors();
     let gs = vplab::gpu_scene::GpuScene::new(&gpu, &scene).unwrap();
-    let expected = format!("texture[0] wide is {}x2, larger than the device's largest 2D image ({max}); downscaled to {max}x2", max + 1);
+    let expected =
+        format!("texture[0] wide is {}x2, larger than the device's largest 2D image ({max}); downscaled to {max}x2", max + 1);
     assert_eq!(gs.notes, vec![expected]);
     assert_eq!(gs.textures[0].desc.width, max);
     drop(gs);

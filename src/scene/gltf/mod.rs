@@ -195,6 +195,7 @@ impl<'a> Loader<'a> {
             repaired_normals: Vec::new(),
             notes,
         };
+        loader.check_memory()?;
         loader.load_buffers(blob)?;
         loader.walk()?;
         loader.finish()

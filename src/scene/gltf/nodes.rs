@@ -18,6 +18,51 @@ impl<'a> Loader<'a> {
         self.doc.nodes().filter(|n| !is_child[n.index()]).collect()
     }
 
+    /// Refuses, before any buffer is read, a scene whose flattened
+    /// world-space copy would not fit in this machine's available memory
+    /// (a heavily instanced scene of 118M triangles once aborted on a failed
+    /// allocation). Counts every mesh instance's vertices and indices from
+    /// the accessors (those that do not fit their buffer views are left to
+    /// the reader, which says so).
+    pub(super) fn check_memory(&self) -> Result<()> {
+        let fits = |a: &gltf::Accessor| {
+            let view = a.view().map_or(0, |v| v.length() as u128);
+            a.count() as u128 * a.size() as u128 <= view
+        };
+        let count = |a: Option<gltf::Accessor>| a.filter(|a| fits(a)).map_or(0u128, |a| a.count() as u128);
+        let mut seen = vec![false; self.doc.nodes().len()];
+        let mut stack = self.roots();
+        let (mut vertices, mut indices, mut instances) = (0u128, 0u128, 0u64);
+        while let Some(node) = stack.pop() {
+            if std::mem::replace(&mut seen[node.index()], true) {
+                continue; // walk refuses a node reached twice
+            }
+            if let Some(mesh) = node.mesh() {
+                instances += 1;
+                for p in mesh.primitives() {
+                    let v = count(p.get(&gltf::Semantic::Positions));
+                    vertices += v;
+                    indices += if p.indices().is_some() { count(p.indices()) } else { v };
+                }
+            }
+            stack.extend(node.children());
+        }
+        // Per vertex a position, normal and uv (32 bytes) and per index 4,
+        // held twice at the most (the scene, and the GPU upload's staging).
+        let bytes = 2 * (32 * vertices + 4 * indices);
+        let Some(available) = available_memory() else { return Ok(()) };
+        if bytes > available as u128 {
+            let gb = |b: f64| b / 1e9;
+            return Err(self.err(format!(
+                "the scene would need about {:.1} GB of memory to flatten ({vertices} vertices and {indices} indices in {instances} mesh instances), \
+                 more than the {:.1} GB this machine has available",
+                gb(bytes as f64),
+                gb(available as f64)
+            )));
+        }
+        Ok(())
+    }
+
     pub(super) fn walk(&mut self) -> Result<()> {
         let doc = self.doc;
         let roots = self.roots();
@@ -131,4 +176,12 @@ fn node_label(node: &gltf::Node) -> String {
         Some(n) => format!("{} ('{n}')", node.index()),
         None => node.index().to_string(),
     }
+}
+
+/// MemAvailable of /proc/meminfo, in bytes (None where it cannot be read).
+fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
 }
