@@ -416,6 +416,11 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
     parameters["exposure_mode"] =
         json!(if job.exposure == Exposure::Auto { "auto (95th percentile of direct radiance → 0.8)" } else { "fixed" });
     let outputs = renderer.read_back()?;
+    let lit = lit_fraction(&outputs);
+    parameters["direct_lit_fraction"] = json!(lit);
+    if let Some(f) = lit.filter(|&f| f < LIT_WARNING && !quiet) {
+        eprintln!("warning: {}", unlit_warning(f));
+    }
     let rsm = if keep_rsm { renderer.read_rsm()? } else { None };
     let vpls = renderer.read_vpls()?;
     if let Some(v) = &vpls {
@@ -489,6 +494,34 @@ fn interleave_json(renderer: &Renderer) -> serde_json::Value {
         "blur_sigma_fraction_of_pattern": (s.reconstruction == crate::domain::Reconstruction::Gaussian).then_some(s.blur_sigma),
         "blur_dispatches": il.blur.describe(),
     })
+}
+
+/// Below this fraction of the visible surfaces lit directly, a render
+/// warns: the light hardly reaches what the camera sees.
+pub const LIT_WARNING: f64 = 0.01;
+
+/// The fraction of the visible surfaces (pixels with geometry) that the
+/// light reaches directly (None: no geometry in view).
+pub fn lit_fraction(o: &Outputs) -> Option<f64> {
+    let px = |v: &[f32], i: usize| [v[3 * i], v[3 * i + 1], v[3 * i + 2]];
+    let (mut surface, mut lit) = (0u64, 0u64);
+    for i in 0..(o.width * o.height) as usize {
+        if px(&o.normal, i) != [0.0; 3] {
+            surface += 1;
+            lit += px(&o.direct, i).iter().any(|&c| c > 0.0) as u64;
+        }
+    }
+    (surface > 0).then(|| lit as f64 / surface as f64)
+}
+
+/// The warning for a render whose light reaches `fraction` of the visible
+/// surfaces.
+pub fn unlit_warning(fraction: f64) -> String {
+    format!(
+        "the light reaches {:.2}% of the visible surfaces directly, so the image is (almost) black: an enclosed scene (a sky box, a room) \
+         may block the default sun; give a light inside it (--point, --spot) or choose one of the scene's",
+        100.0 * fraction
+    )
 }
 
 /// Counts the NaN/Inf values of each float output; an empty list is clean.

@@ -235,3 +235,37 @@ fn serialized_stages_change_no_image_and_are_recorded() {
         assert!(plain.1 == serialized.1, "{technique}: final.png differs with --serialize-stages");
     }
 }
+
+/// Issue 19: inside a closed box the default sun reaches no visible
+/// surface; the render says so (and records the fraction lit), where the
+/// Cornell box's spot lights 13% of what the camera sees.
+#[test]
+fn a_light_that_reaches_nothing_visible_is_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = |x: f32, y: f32, z: f32| [x, y, z];
+    // The six faces of the cube [-1, 1]³.
+    let faces = [
+        [c(-1., -1., -1.), c(1., -1., -1.), c(1., -1., 1.), c(-1., -1., 1.)],
+        [c(-1., 1., -1.), c(1., 1., -1.), c(1., 1., 1.), c(-1., 1., 1.)],
+        [c(-1., -1., -1.), c(-1., 1., -1.), c(-1., 1., 1.), c(-1., -1., 1.)],
+        [c(1., -1., -1.), c(1., 1., -1.), c(1., 1., 1.), c(1., -1., 1.)],
+        [c(-1., -1., -1.), c(1., -1., -1.), c(1., 1., -1.), c(-1., 1., -1.)],
+        [c(-1., -1., 1.), c(1., -1., 1.), c(1., 1., 1.), c(-1., 1., 1.)],
+    ];
+    let scene = common::gltf_files::write_quads(dir.path(), "box.gltf", &faces);
+    let lit_fraction = |out: &str| -> f64 {
+        let t: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.path().join(out).join("timings.json")).unwrap()).unwrap();
+        t["parameters"]["direct_lit_fraction"].as_f64().unwrap()
+    };
+    let args = ["render", "--technique", "direct", "--size", "64x48", "--frames", "1", "--warmup", "0"];
+    let (code, _, stderr) =
+        vplab(&[&args[..], &["--scene", &scene, "--camera", "0,0,0:0,0,-1:60", "--out", "inside"]].concat(), dir.path());
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stderr.contains("warning: the light reaches 0.00% of the visible surfaces directly"), "{stderr}");
+    assert_eq!(lit_fraction("inside"), 0.0);
+    let (code, _, stderr) = vplab(&[&args[..], &["--out", "cornell"]].concat(), dir.path());
+    assert_eq!(code, 0, "{stderr}");
+    assert!(!stderr.contains("warning: the light reaches"), "{stderr}");
+    assert!(lit_fraction("cornell") > 0.05, "{}", lit_fraction("cornell"));
+}
