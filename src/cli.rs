@@ -68,6 +68,14 @@ pub enum Command {
     Compare(CompareArgs),
     /// Interactive viewer.
     View(ViewArgs),
+    /// Describe a scene: triangles, bounds, materials, textures, lights, cameras, and what was approximated or ignored.
+    Info(InfoArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct InfoArgs {
+    /// `cornell`, `corner`, or a .gltf/.glb path.
+    pub scene: String,
 }
 
 /// `AxB` with both numbers in 1..=max; `form` names the two for messages.
@@ -258,6 +266,12 @@ pub struct RenderArgs {
     /// Camera EYE:TARGET[:FOV] replacing the scene's: vertical field of view in degrees (default 45).
     #[arg(long, allow_hyphen_values = true)]
     pub camera: Option<String>,
+    /// The scene's light to use, by index (from 0, in node order) or name (default: its first; `vplab info SCENE` lists them).
+    #[arg(long, value_name = "INDEX|NAME", conflicts_with_all = ["sun", "spot", "point"])]
+    pub light: Option<String>,
+    /// The scene's perspective camera to use, by index (from 0, in node order) or name (default: its first; `vplab info SCENE` lists them).
+    #[arg(long, value_name = "INDEX|NAME", conflicts_with = "camera")]
+    pub gltf_camera: Option<String>,
     /// Multiplier on radiance before the tone map, or auto: the 95th percentile of directly lit radiance maps to 0.8.
     #[arg(long, default_value = "auto", value_parser = parse_exposure, allow_negative_numbers = true)]
     pub exposure: Exposure,
@@ -302,6 +316,8 @@ impl RenderArgs {
             scene: self.scene.clone(),
             light,
             camera: self.camera.as_deref().map(scene::parse_camera).transpose()?,
+            scene_light: self.light.clone(),
+            scene_camera: self.gltf_camera.clone(),
             frames: self.frames,
             warmup: self.warmup,
             exposure: self.exposure,

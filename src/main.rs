@@ -5,7 +5,7 @@ use std::io::IsTerminal;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use vplab::bench;
-use vplab::cli::{BenchArgs, Cli, Command, CompareArgs, RenderArgs, ViewArgs};
+use vplab::cli::{BenchArgs, Cli, Command, CompareArgs, InfoArgs, RenderArgs, ViewArgs};
 use vplab::render;
 use vplab::viewer;
 use vplab::vk::Validation;
@@ -61,6 +61,12 @@ fn run_bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+fn run_info(args: &InfoArgs) -> anyhow::Result<ExitCode> {
+    let scene = vplab::scene::Scene::load(&args.scene)?;
+    print!("{}", vplab::scene::info::describe(&args.scene, &scene));
+    Ok(ExitCode::SUCCESS)
+}
+
 fn run_compare(args: &CompareArgs) -> anyhow::Result<ExitCode> {
     let (m, exposure, (w, h)) = bench::compare_files(&args.a, &args.b, args.exposure)?;
     println!("{} against {} (the reference), {w}x{h}", args.a.display(), args.b.display());
@@ -93,6 +99,7 @@ fn main() -> ExitCode {
         Some(Command::Bench(args)) => run_bench(args),
         Some(Command::Compare(args)) => run_compare(args),
         Some(Command::View(args)) => run_view(args),
+        Some(Command::Info(args)) => run_info(args),
     };
     match result {
         Ok(code) => code,

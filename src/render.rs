@@ -47,9 +47,23 @@ impl RenderRun {
 /// file's first, else a stated default sun and an automatic framing.
 pub fn prepare_scene(job: &RenderJob, quiet: bool) -> Result<(Scene, Light, Camera)> {
     let scene = Scene::load(&job.scene)?;
+    let names: Vec<&str> = scene.light_names.iter().map(String::as_str).collect();
+    let mut light_index = 0;
     let light = if let Some(l) = job.light {
         l
+    } else if let Some(pick) = &job.scene_light {
+        light_index = choose("--light", "light", pick, &names, &job.scene)?;
+        scene.lights[light_index]
     } else if let Some(l) = scene.lights.first() {
+        if !quiet && scene.lights.len() > 1 {
+            println!(
+                "scene {} has {} lights: using light 0 '{}'; not used: {} (--light INDEX|NAME chooses)",
+                job.scene,
+                scene.lights.len(),
+                names[0],
+                names[1..].iter().enumerate().map(|(i, n)| format!("{} '{n}'", i + 1)).collect::<Vec<_>>().join(", ")
+            );
+        }
         *l
     } else {
         if !quiet {
@@ -57,21 +71,45 @@ pub fn prepare_scene(job: &RenderJob, quiet: bool) -> Result<(Scene, Light, Came
         }
         Scene::default_light()
     };
-    let camera = job.camera.or(scene.camera).unwrap_or_else(|| scene.auto_camera());
+    let camera_names: Vec<&str> = scene.cameras.iter().map(|c| c.0.as_str()).collect();
+    let chosen_camera = match &job.scene_camera {
+        Some(pick) => Some(scene.cameras[choose("--gltf-camera", "camera", pick, &camera_names, &job.scene)?].1),
+        None => scene.camera,
+    };
+    let camera = job.camera.or(chosen_camera).unwrap_or_else(|| scene.auto_camera());
     let source = match job.light {
         Some(Light::Directional { .. }) => LightSource::Option("--sun"),
         Some(Light::Spot { .. }) => LightSource::Option("--spot"),
         Some(Light::Point { .. }) => LightSource::Option("--point"),
-        None => LightSource::Scene,
+        None => LightSource::Scene(light_index),
     };
     check_light_range(&light, &scene, &job.settings, source, &job.scene)?;
     Ok((scene, light, camera))
 }
 
+/// The index of the scene's `what` named or numbered `pick` among `names`
+/// (a name first: "2" may be a name), or an error listing them.
+fn choose(flag: &str, what: &str, pick: &str, names: &[&str], scene: &str) -> Result<usize> {
+    if let Some(i) = names.iter().position(|n| *n == pick) {
+        return Ok(i);
+    }
+    if let Some(i) = pick.parse::<usize>().ok().filter(|&i| i < names.len()) {
+        return Ok(i);
+    }
+    let listed = if names.is_empty() {
+        format!("scene {scene} has no {what}s")
+    } else {
+        let all: Vec<String> = names.iter().enumerate().map(|(i, n)| format!("{i} '{n}'")).collect();
+        format!("scene {scene} has the {what}s {}", all.join(", "))
+    };
+    Err(Error::arg(flag, format!("{listed}; none is '{pick}'")))
+}
+
 /// Where the light came from, for its refusal.
 enum LightSource {
     Option(&'static str),
-    Scene,
+    /// The scene's light of this index.
+    Scene(usize),
 }
 
 /// The most irradiance (W/m²) any output may reach in the worst case:
@@ -108,7 +146,7 @@ fn check_light_range(light: &Light, scene: &Scene, s: &crate::domain::Settings, 
     );
     Err(match source {
         LightSource::Option(flag) => Error::arg(flag, msg),
-        LightSource::Scene => Error::scene(spec, format!("its first light: {msg}")),
+        LightSource::Scene(i) => Error::scene(spec, format!("its light {i}: {msg}")),
     })
 }
 

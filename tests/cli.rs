@@ -269,3 +269,75 @@ fn a_light_that_reaches_nothing_visible_is_warned_about() {
     assert!(!stderr.contains("warning: the light reaches"), "{stderr}");
     assert!(lit_fraction("cornell") > 0.05, "{}", lit_fraction("cornell"));
 }
+
+/// Issue 19: `vplab info` lists a scene's lights and cameras (and what is
+/// ignored); `--light` and `--gltf-camera` choose among them by index or
+/// name, a render says which lights it did not use, and a choice that is
+/// not there is refused with the list.
+#[test]
+fn scene_lights_and_cameras_are_listed_and_chosen() {
+    use common::gltf_files::{Builder, TRI};
+    let dir = tempfile::tempdir().unwrap();
+    let mut b = Builder::default();
+    let pos = b.vec3(&TRI);
+    let doc = serde_json::json!({
+        "extensionsUsed": ["KHR_lights_punctual", "KHR_texture_transform"],
+        "extensions": {"KHR_lights_punctual": {"lights": [
+            {"type": "directional", "name": "key", "intensity": 2},
+            {"type": "point", "name": "fill", "intensity": 5},
+        ]}},
+        "cameras": [
+            {"type": "perspective", "name": "rig", "perspective": {"yfov": 0.8, "znear": 0.1}},
+            {"type": "perspective", "name": "front", "perspective": {"yfov": 0.6, "znear": 0.1}},
+        ],
+        "scenes": [{"nodes": [0, 1, 2, 3, 4]}],
+        "nodes": [
+            {"mesh": 0},
+            {"extensions": {"KHR_lights_punctual": {"light": 0}}},
+            {"translation": [0.2, 0.2, 1], "extensions": {"KHR_lights_punctual": {"light": 1}}},
+            {"translation": [0.3, 0.3, 3], "camera": 0},
+            {"translation": [0.1, 0.4, 2], "camera": 1},
+        ],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": pos}}]}],
+    });
+    let scene = b.write_gltf(dir.path(), "two.gltf", doc);
+    let scene = scene.to_str().unwrap();
+    let (code, stdout, stderr) = vplab(&["info", scene], dir.path());
+    assert_eq!(code, 0, "{stderr}");
+    for needle in [
+        "1 triangles",
+        "lights (2):",
+        "  0 'key': directional",
+        "  1 'fill': point at (0.2000, 0.2000, 1.0000), intensity (5.0000, 5.0000, 5.0000) W/sr",
+        "cameras (2):",
+        "  0 'rig': eye (0.3000, 0.3000, 3.0000)",
+        "  1 'front': eye (0.1000, 0.4000, 2.0000)",
+        "  - the extension KHR_texture_transform is ignored",
+    ] {
+        assert!(stdout.contains(needle), "info lacks '{needle}':\n{stdout}");
+    }
+    let timings = |out: &str| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(dir.path().join(out).join("timings.json")).unwrap()).unwrap()
+    };
+    let render = ["render", "--scene", scene, "--technique", "direct", "--size", "32x24", "--frames", "1", "--warmup", "0"];
+    let (code, stdout, stderr) = vplab(&[&render[..], &["--out", "first"]].concat(), dir.path());
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("has 2 lights: using light 0 'key'; not used: 1 'fill'"), "{stdout}");
+    let t = timings("first");
+    assert_eq!(t["parameters"]["light"]["type"], "directional");
+    assert_eq!(t["parameters"]["camera"]["eye"], serde_json::json!([0.3, 0.3, 3.0].map(|v: f32| v as f64)));
+    for pick in ["fill", "1"] {
+        let (code, _, stderr) =
+            vplab(&[&render[..], &["--light", pick, "--gltf-camera", "front", "--out", pick]].concat(), dir.path());
+        assert_eq!(code, 0, "{stderr}");
+        let t = timings(pick);
+        assert_eq!(t["parameters"]["light"]["type"], "point", "--light {pick}");
+        assert_eq!(t["parameters"]["camera"]["eye"], serde_json::json!([0.1, 0.4, 2.0].map(|v: f32| v as f64)));
+    }
+    let (code, _, stderr) = vplab(&[&render[..], &["--light", "5"]].concat(), dir.path());
+    assert_ne!(code, 0);
+    assert!(stderr.contains("--light: scene ") && stderr.contains("has the lights 0 'key', 1 'fill'; none is '5'"), "{stderr}");
+    let (code, _, stderr) = vplab(&[&render[..], &["--gltf-camera", "side"]].concat(), dir.path());
+    assert_ne!(code, 0);
+    assert!(stderr.contains("has the cameras 0 'rig', 1 'front'; none is 'side'"), "{stderr}");
+}

@@ -66,6 +66,11 @@ pub struct RenderJob {
     pub light: Option<Light>,
     /// A camera replacing the scene's (None: its first, else a framing of its bounds).
     pub camera: Option<Camera>,
+    /// Which of the scene's lights to use (`--light`: an index or a name;
+    /// None: the first).
+    pub scene_light: Option<String>,
+    /// Which of the scene's cameras to use (`--gltf-camera`; None: the first).
+    pub scene_camera: Option<String>,
     /// Measured frames K (None: 10, 1 for exhaustive).
     pub frames: Option<u32>,
     /// Warm-up frames W (None: 3, 0 for exhaustive).

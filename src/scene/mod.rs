@@ -6,6 +6,7 @@ use std::path::Path;
 
 pub mod builtin;
 pub mod gltf;
+pub mod info;
 pub mod overrides;
 
 pub use overrides::{parse_camera, parse_point, parse_spot, parse_sun};
@@ -135,7 +136,13 @@ pub struct Scene {
     pub materials: Vec<Material>,
     pub textures: Vec<Texture>,
     pub lights: Vec<Light>,
+    /// Each light's name (the file's, else "light N"), as `lights`.
+    pub light_names: Vec<String>,
+    /// The first of `cameras`: the one rendered unless another is chosen.
     pub camera: Option<Camera>,
+    /// Every perspective camera, in node order, with its name (the file's,
+    /// else "camera N").
+    pub cameras: Vec<(String, Camera)>,
     pub bounds: Aabb,
     /// What the loader approximated or ignored, one sentence each (also
     /// printed as notes when the scene loads).

@@ -28,7 +28,10 @@ impl Loader<'_> {
                     );
                 }
                 let texture = match pbr.base_color_texture() {
-                    Some(info) => self.texture_index(&info.texture().source())?,
+                    Some(info) => {
+                        self.note_sampler(&info.texture());
+                        self.texture_index(&info.texture().source())?
+                    }
                     None => None,
                 };
                 let name = material.name().map(str::to_string).unwrap_or_else(|| format!("material {i}"));
@@ -100,5 +103,38 @@ impl Loader<'_> {
         self.textures.push(texture);
         self.texture_map.insert(i, Some(index));
         Ok(Some(index))
+    }
+
+    /// Says once what the material sampler changes of `texture`'s: every
+    /// texture is sampled with repeat, linear filtering and mipmaps.
+    fn note_sampler(&mut self, texture: &gltf::Texture) {
+        use gltf::texture::WrappingMode;
+        let sampler = texture.sampler();
+        let wrap = |w: WrappingMode| match w {
+            WrappingMode::ClampToEdge => Some("clamp-to-edge"),
+            WrappingMode::MirroredRepeat => Some("mirrored-repeat"),
+            WrappingMode::Repeat => None,
+        };
+        if let Some(mode) = wrap(sampler.wrap_s()).or(wrap(sampler.wrap_t())) {
+            self.note_once(format!("samplers wrapping {mode} are sampled with repeat (texture {} is one)", texture.index()));
+        }
+        let nearest = matches!(sampler.mag_filter(), Some(gltf::texture::MagFilter::Nearest))
+            || matches!(
+                sampler.min_filter(),
+                Some(gltf::texture::MinFilter::Nearest | gltf::texture::MinFilter::NearestMipmapNearest)
+            );
+        if nearest {
+            self.note_once(format!(
+                "nearest-filtering samplers are sampled with linear filtering and mipmaps (texture {} is one)",
+                texture.index()
+            ));
+        }
+    }
+
+    /// Adds `note` to the scene's notes unless an equal one is there.
+    pub(super) fn note_once(&mut self, note: String) {
+        if !self.notes.contains(&note) {
+            self.notes.push(note);
+        }
     }
 }

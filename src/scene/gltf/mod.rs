@@ -107,13 +107,24 @@ struct Loader<'a> {
     /// glTF image index → scene texture.
     texture_map: HashMap<usize, Option<u32>>,
     lights: Vec<Light>,
-    camera: Option<Camera>,
+    light_names: Vec<String>,
+    cameras: Vec<(String, Camera)>,
     ignored_ortho: Option<String>,
     /// Primitives whose file normals had non-finite values, and how many.
     repaired_normals: Vec<(String, usize)>,
     /// What was approximated or ignored (Scene::notes).
     notes: Vec<String>,
 }
+
+/// Extensions a file may use that change what vplab renders but which it
+/// does not implement: each is said as a note when a file uses it.
+const IGNORED_EXTENSIONS: [&str; 5] = [
+    "KHR_texture_transform",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_transmission",
+    "KHR_materials_volume",
+    "KHR_materials_variants",
+];
 
 impl<'a> Loader<'a> {
     fn err(&self, msg: impl Into<String>) -> Error {
@@ -174,6 +185,9 @@ impl<'a> Loader<'a> {
             }
         }
         let root: json::Root = serde_json::from_value(value).map_err(json_error)?;
+        for ext in root.extensions_used.iter().filter(|e| IGNORED_EXTENSIONS.contains(&e.as_str())) {
+            notes.push(format!("the extension {ext} is ignored"));
+        }
         let doc = Loader::validate(path, root)?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let mut loader = Loader {
@@ -190,7 +204,8 @@ impl<'a> Loader<'a> {
             textures: Vec::new(),
             texture_map: HashMap::new(),
             lights: Vec::new(),
-            camera: None,
+            light_names: Vec::new(),
+            cameras: Vec::new(),
             ignored_ortho: None,
             repaired_normals: Vec::new(),
             notes,
@@ -264,7 +279,7 @@ impl<'a> Loader<'a> {
     }
 
     fn finish(mut self) -> Result<Scene> {
-        if let (Some(name), None) = (&self.ignored_ortho, &self.camera) {
+        if let (Some(name), true) = (&self.ignored_ortho, self.cameras.is_empty()) {
             self.notes.push(format!(
                 "orthographic camera {name} ignored (only perspective cameras are used); the scene will be framed automatically"
             ));
@@ -310,7 +325,9 @@ impl<'a> Loader<'a> {
             materials: self.materials,
             textures: self.textures,
             lights: self.lights,
-            camera: self.camera,
+            light_names: self.light_names,
+            camera: self.cameras.first().map(|c| c.1),
+            cameras: self.cameras,
             bounds,
             notes: self.notes,
         })

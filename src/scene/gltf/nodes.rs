@@ -106,9 +106,6 @@ impl<'a> Loader<'a> {
     }
 
     fn add_camera(&mut self, node: &gltf::Node, camera: &gltf::Camera, world: &Mat4) -> Result<()> {
-        if self.camera.is_some() {
-            return Ok(());
-        }
         let name = camera.name().map(|n| format!("'{n}'")).unwrap_or_else(|| format!("{}", camera.index()));
         match camera.projection() {
             gltf::camera::Projection::Orthographic(_) => {
@@ -135,7 +132,8 @@ impl<'a> Loader<'a> {
                 if up == Vec3::ZERO || up.cross(forward).length() < 1e-4 {
                     up = if forward.y.abs() < 0.99 { Vec3::Y } else { Vec3::Z };
                 }
-                self.camera = Some(Camera { eye, target: eye + forward, up, yfov });
+                let label = camera.name().map(str::to_string).unwrap_or_else(|| format!("camera {}", camera.index()));
+                self.cameras.push((label, Camera { eye, target: eye + forward, up, yfov }));
             }
         }
         Ok(())
@@ -154,6 +152,7 @@ impl<'a> Loader<'a> {
         if needs_direction && direction == Vec3::ZERO {
             return Err(self.err(format!("light {name} on node {} has a degenerate transform (no direction)", node_label(node))));
         }
+        self.light_names.push(light.name().map(str::to_string).unwrap_or_else(|| format!("light {}", light.index())));
         self.lights.push(match light.kind() {
             Kind::Directional => Light::Directional { direction, irradiance: power },
             Kind::Point => Light::Point { position, intensity: power },

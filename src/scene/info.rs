@@ -1,0 +1,84 @@
+//! `vplab info SCENE`: what a scene holds (triangles, bounds, materials,
+//! textures, lights, cameras) and what the loader approximated or ignored,
+//! so that a user knows what is rendered before rendering it.
+use super::{Light, Scene};
+use std::fmt::Write;
+
+fn v3(v: glam::Vec3) -> String {
+    format!("({:.4}, {:.4}, {:.4})", v.x, v.y, v.z)
+}
+
+/// The description `vplab info` prints.
+pub fn describe(spec: &str, scene: &Scene) -> String {
+    let mut s = String::new();
+    let b = &scene.bounds;
+    // Writing to a String cannot fail.
+    let _ = writeln!(
+        s,
+        "scene {spec}: {} triangles, {} vertices, {} draws",
+        scene.triangle_count(),
+        scene.positions.len(),
+        scene.draws.len()
+    );
+    let _ = writeln!(s, "bounds: min {}, max {}, diagonal {:.4} m", v3(b.min), v3(b.max), b.diagonal());
+    let _ = writeln!(s, "materials ({}):", scene.materials.len());
+    for (i, m) in scene.materials.iter().enumerate() {
+        let texture = match m.base_color_texture {
+            Some(t) => {
+                let t2 = &scene.textures[t as usize];
+                format!("texture {t} '{}' ({}x{})", t2.name, t2.width, t2.height)
+            }
+            None => "no texture".to_string(),
+        };
+        let alpha = match m.alpha_cutoff {
+            Some(c) => format!("alpha masked below {c}"),
+            None => "opaque".to_string(),
+        };
+        let _ = writeln!(s, "  {i} '{}': baseColorFactor {:?}, {texture}, {alpha}", m.name, m.base_color_factor);
+    }
+    let _ = writeln!(s, "lights ({}):", scene.lights.len());
+    if scene.lights.is_empty() {
+        let _ = writeln!(s, "  none: renders use the default sun (--sun 0.3,-1,-0.4:3) unless given one");
+    }
+    for (i, (l, name)) in scene.lights.iter().zip(&scene.light_names).enumerate() {
+        let what = match *l {
+            Light::Directional { direction, irradiance } => {
+                format!("directional, travelling {}, irradiance {} W/m²", v3(direction), v3(irradiance))
+            }
+            Light::Spot { position, direction, intensity, inner_cone, outer_cone } => format!(
+                "spot at {}, towards {}, intensity {} W/sr, cone {:.1}°–{:.1}°",
+                v3(position),
+                v3(direction),
+                v3(intensity),
+                inner_cone.to_degrees(),
+                outer_cone.to_degrees()
+            ),
+            Light::Point { position, intensity } => format!("point at {}, intensity {} W/sr", v3(position), v3(intensity)),
+        };
+        let used = if i == 0 { " (used by default; --light chooses)" } else { "" };
+        let _ = writeln!(s, "  {i} '{name}': {what}{used}");
+    }
+    let _ = writeln!(s, "cameras ({}):", scene.cameras.len());
+    if scene.cameras.is_empty() {
+        let _ = writeln!(s, "  none: renders frame the bounds automatically unless given --camera");
+    }
+    for (i, (name, c)) in scene.cameras.iter().enumerate() {
+        let used = if i == 0 { " (used by default; --gltf-camera chooses)" } else { "" };
+        let _ = writeln!(
+            s,
+            "  {i} '{name}': eye {}, looking towards {}, up {}, vertical field of view {:.1}°{used}",
+            v3(c.eye),
+            v3(c.target),
+            v3(c.up),
+            c.yfov.to_degrees()
+        );
+    }
+    let _ = writeln!(s, "approximated or ignored ({}):", scene.notes.len());
+    if scene.notes.is_empty() {
+        let _ = writeln!(s, "  nothing");
+    }
+    for n in &scene.notes {
+        let _ = writeln!(s, "  - {n}");
+    }
+    s
+}
