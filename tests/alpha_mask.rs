@@ -20,14 +20,7 @@ fn write_scene(dir: &std::path::Path, mode: serde_json::Value) -> std::path::Pat
     // u follows x across both quads.
     let uvs: Vec<[f32; 2]> = positions.iter().map(|p| [p[0].clamp(0.0, 1.0), p[2].clamp(0.0, 1.0)]).collect();
     let indices: [u16; 12] = [0, 2, 1, 0, 3, 2, 4, 6, 5, 4, 7, 6];
-    let mut bin = Vec::new();
-    positions
-        .iter()
-        .flatten()
-        .chain(normals.iter().flatten())
-        .chain(uvs.iter().flatten())
-        .for_each(|f| bin.extend(f.to_le_bytes()));
-    indices.iter().for_each(|i| bin.extend(i.to_le_bytes()));
+    let bin = common::gltf_files::vertex_bytes(&positions, &normals, &uvs, &indices);
     std::fs::write(dir.join("card.bin"), &bin).unwrap();
     let mut card = serde_json::json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}, "doubleSided": true});
     for (k, v) in mode.as_object().unwrap() {

@@ -27,14 +27,7 @@ fn write_scene(dir: &std::path::Path) -> std::path::PathBuf {
     // glTF's uv origin is the image's top-left corner.
     let uvs: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
     let indices: [u16; 6] = [0, 1, 2, 0, 2, 3];
-    let mut bin = Vec::new();
-    positions
-        .iter()
-        .flatten()
-        .chain(normals.iter().flatten())
-        .chain(uvs.iter().flatten())
-        .for_each(|f| bin.extend(f.to_le_bytes()));
-    indices.iter().for_each(|i| bin.extend(i.to_le_bytes()));
+    let bin = common::gltf_files::vertex_bytes(&positions, &normals, &uvs, &indices);
     std::fs::write(dir.join("quad.bin"), &bin).unwrap();
     let gltf = serde_json::json!({
         "asset": {"version": "2.0"},

@@ -228,3 +228,18 @@ pub fn write_quads(dir: &Path, name: &str, quads: &[[[f32; 3]; 4]]) -> String {
     });
     b.write_gltf(dir, name, extra).display().to_string()
 }
+
+/// The bytes of a buffer holding `positions`, `normals` and `uvs` one after
+/// another (f32), then u16 `indices`: the layout the texture tests'
+/// bufferViews describe.
+pub fn vertex_bytes(positions: &[[f32; 3]], normals: &[[f32; 3]], uvs: &[[f32; 2]], indices: &[u16]) -> Vec<u8> {
+    let mut bin = Vec::new();
+    positions
+        .iter()
+        .flatten()
+        .chain(normals.iter().flatten())
+        .chain(uvs.iter().flatten())
+        .for_each(|f| bin.extend(f.to_le_bytes()));
+    indices.iter().for_each(|i| bin.extend(i.to_le_bytes()));
+    bin
+}

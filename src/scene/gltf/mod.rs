@@ -279,9 +279,19 @@ impl<'a> Loader<'a> {
     }
 
     fn finish(mut self) -> Result<Scene> {
-        if let (Some(name), true) = (&self.ignored_ortho, self.cameras.is_empty()) {
+        if let Some(name) = &self.ignored_ortho {
+            let then = if self.cameras.is_empty() {
+                "the scene will be framed automatically"
+            } else {
+                "the perspective ones can be chosen"
+            };
+            self.notes.push(format!("orthographic camera {name} ignored (only perspective cameras are used); {then}"));
+        }
+        let skins = self.doc.skins().len();
+        if skins > 0 {
             self.notes.push(format!(
-                "orthographic camera {name} ignored (only perspective cameras are used); the scene will be framed automatically"
+                "{skins} skin{} ignored: meshes are rendered in their bind pose",
+                if skins == 1 { "" } else { "s" }
             ));
         }
         if let Some((first, _)) = self.repaired_normals.first() {
