@@ -61,6 +61,9 @@ impl Loader<'_> {
         let uv_set = material.pbr_metallic_roughness().base_color_texture().map(|t| t.tex_coord()).unwrap_or(0);
         let normal_acc = prim.get(&Semantic::Normals);
         let uv_acc = prim.get(&Semantic::TexCoords(uv_set));
+        if prim.morph_targets().len() > 0 {
+            self.note_once("morph targets ignored: the base shape is rendered, without the mesh's default weights".to_string());
+        }
         if prim.get(&Semantic::Colors(0)).is_some() {
             self.note_once("COLOR_0 vertex colours are ignored (the albedo is baseColorFactor × baseColorTexture)".to_string());
         }
