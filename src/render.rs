@@ -74,7 +74,7 @@ pub fn prepare_scene(job: &RenderJob, quiet: bool) -> Result<(Scene, Light, Came
     let camera_names: Vec<&str> = scene.cameras.iter().map(|c| c.0.as_str()).collect();
     let chosen_camera = match &job.scene_camera {
         Some(pick) => Some(scene.cameras[choose("--gltf-camera", "camera", pick, &camera_names, &job.scene)?].1),
-        None => scene.camera,
+        None => scene.camera(),
     };
     let camera = job.camera.or(chosen_camera).unwrap_or_else(|| scene.auto_camera());
     let source = match job.light {

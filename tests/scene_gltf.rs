@@ -52,7 +52,7 @@ fn load_shared(rel: &str, triangles: usize) -> Scene {
     assert_eq!(scene.name, path.file_stem().unwrap().to_str().unwrap());
     assert!(scene.bounds.diagonal() > 0.0);
     // The README: none of them has a camera.
-    assert!(scene.camera.is_none(), "{rel}");
+    assert!(scene.camera().is_none(), "{rel}");
     scene
 }
 
@@ -515,7 +515,7 @@ fn lights_and_camera() {
     let Light::Spot { inner_cone, outer_cone, .. } = s.lights[3] else { panic!("{:?}", s.lights[3]) };
     assert_eq!((inner_cone, outer_cone), (0.0, std::f32::consts::FRAC_PI_4));
 
-    let c = s.camera.expect("the perspective camera");
+    let c = s.camera().expect("the perspective camera");
     assert_close3(c.eye, Vec3::new(0.0, 1.0, 10.0), 1e-5, "eye");
     assert_close3(c.target, Vec3::new(-1.0, 1.0, 10.0), 1e-5, "target");
     assert_close3(c.up, Vec3::Y, 1e-5, "up");
@@ -534,7 +534,7 @@ fn orthographic_camera_alone_is_ignored() {
         "meshes": [{"primitives": [{"attributes": {"POSITION": pos}}]}],
     });
     let s = load_ok(&b.write_gltf(dir.path(), "ortho.gltf", doc));
-    assert!(s.camera.is_none());
+    assert!(s.camera().is_none());
 }
 
 #[test]

@@ -6,7 +6,6 @@
 #define VPL_GLSL
 #include "frame.glsl"
 #include "lighting.glsl"
-#include "interleave.glsl"
 
 layout(set = 1, binding = 0) uniform sampler2D gbuffer_position;
 layout(set = 1, binding = 1) uniform sampler2D gbuffer_normal;

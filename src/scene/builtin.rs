@@ -61,7 +61,6 @@ impl Builder {
             textures: Vec::new(),
             light_names: (0..lights.len()).map(|i| format!("light {i}")).collect(),
             lights,
-            camera: Some(camera),
             cameras: vec![("camera 0".to_string(), camera)],
             bounds,
             notes: Vec::new(),

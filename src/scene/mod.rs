@@ -138,8 +138,6 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// Each light's name (the file's, else "light N"), as `lights`.
     pub light_names: Vec<String>,
-    /// The first of `cameras`: the one rendered unless another is chosen.
-    pub camera: Option<Camera>,
     /// Every perspective camera, in node order, with its name (the file's,
     /// else "camera N").
     pub cameras: Vec<(String, Camera)>,
@@ -150,6 +148,11 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// The first of `cameras`: the one rendered unless another is chosen.
+    pub fn camera(&self) -> Option<Camera> {
+        self.cameras.first().map(|c| c.1)
+    }
+
     pub fn triangle_count(&self) -> usize {
         self.indices.len() / 3
     }

@@ -336,7 +336,6 @@ impl<'a> Loader<'a> {
             textures: self.textures,
             lights: self.lights,
             light_names: self.light_names,
-            camera: self.cameras.first().map(|c| c.1),
             cameras: self.cameras,
             bounds,
             notes: self.notes,
