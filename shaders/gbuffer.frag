@@ -5,6 +5,8 @@
 layout(location = 0) in vec3 v_position;
 layout(location = 1) in vec3 v_normal;
 layout(location = 2) in vec2 v_uv;
+// COLOR_0, multiplying the base colour (glTF).
+layout(location = 3) in vec4 v_color;
 
 layout(set = 1, binding = 0) uniform sampler2D base_color_texture;
 layout(push_constant) uniform MaterialPush {
@@ -33,7 +35,7 @@ void main() {
     if (dot(n, to_eye) < 0.0) n = -n;
     out_position = vec4(v_position, length(to_eye));
     out_normal = vec4(n, 1.0);
-    vec4 albedo = material.base_color * texture(base_color_texture, v_uv);
+    vec4 albedo = material.base_color * v_color * texture(base_color_texture, v_uv);
     if (albedo.a < material.alpha_cutoff) discard;
     out_albedo = vec4(clamp(albedo.rgb, 0.0, 1.0), 1.0);
 }

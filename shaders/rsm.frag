@@ -8,6 +8,8 @@
 layout(location = 0) in vec3 v_position;
 layout(location = 1) in vec3 v_normal;
 layout(location = 2) in vec2 v_uv;
+// COLOR_0, multiplying the base colour (glTF).
+layout(location = 3) in vec4 v_color;
 
 layout(set = 1, binding = 0) uniform sampler2D base_color_texture;
 layout(push_constant) uniform RsmPush {
@@ -42,7 +44,7 @@ void main() {
     vec3 to_light = light_type() == LIGHT_DIRECTIONAL ? -frame.light_direction : frame.light_position - p;
     if (any(isnan(n))) n = normalize(to_light);
     if (dot(n, to_light) < 0.0) n = -n;
-    vec4 base = push.base_color * texture(base_color_texture, v_uv);
+    vec4 base = push.base_color * v_color * texture(base_color_texture, v_uv);
     if (base.a < push.alpha_cutoff) discard;
     vec3 albedo = clamp(base.rgb, 0.0, 1.0);
     vec3 light = frame.light_color;

@@ -5,6 +5,8 @@
 layout(location = 0) in vec3 v_position;
 layout(location = 1) in vec3 v_normal;
 layout(location = 2) in vec2 v_uv;
+// COLOR_0, multiplying the base colour (glTF).
+layout(location = 3) in vec4 v_color;
 
 layout(set = 1, binding = 0) uniform sampler2D base_color_texture;
 layout(push_constant) uniform RsmPush {
@@ -14,5 +16,5 @@ layout(push_constant) uniform RsmPush {
 } push;
 
 void main() {
-    if ((push.base_color * texture(base_color_texture, v_uv)).a < push.alpha_cutoff) discard;
+    if ((push.base_color * v_color * texture(base_color_texture, v_uv)).a < push.alpha_cutoff) discard;
 }

@@ -25,11 +25,11 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 1, binding = 0) uniform sampler2D gbuffer_position;
 layout(set = 1, binding = 1) uniform sampler2D gbuffer_normal;
 // rgb: Σ values, w: samples; rgb: Σ values².
-layout(set = 1, binding = 7, rgba32f) uniform image2D trace_sum;
-layout(set = 1, binding = 8, rgba32f) uniform image2D trace_sum_squares;
-layout(set = 1, binding = 9, rgba32f) uniform writeonly image2D direct_irradiance;
-layout(set = 1, binding = 10, rgba32f) uniform writeonly image2D indirect_irradiance;
-layout(set = 1, binding = 11, rgba32f) uniform writeonly image2D indirect_stderr;
+layout(set = 1, binding = 8, rgba32f) uniform image2D trace_sum;
+layout(set = 1, binding = 9, rgba32f) uniform image2D trace_sum_squares;
+layout(set = 1, binding = 10, rgba32f) uniform writeonly image2D direct_irradiance;
+layout(set = 1, binding = 11, rgba32f) uniform writeonly image2D indirect_irradiance;
+layout(set = 1, binding = 12, rgba32f) uniform writeonly image2D indirect_stderr;
 layout(push_constant) uniform TracePush {
     // Samples already in the sums (0: the first dispatch, which starts them).
     uint sample_base;
@@ -121,14 +121,12 @@ Surface surface_at(vec3 origin, vec3 dir, BvhHit h) {
     vec3 geometric = normalize(cross(tri_positions[3u * s + 1u].xyz - v0, tri_positions[3u * s + 2u].xyz - v0));
     if (dot(geometric, dir) > 0.0) geometric = -geometric;
     vec4 a = tri_shading[4u * s], b = tri_shading[4u * s + 1u], c = tri_shading[4u * s + 2u];
-    vec4 extra = tri_shading[4u * s + 3u];
     float w = 1.0 - h.u - h.v;
     vec3 n = w * a.xyz + h.u * b.xyz + h.v * c.xyz;
     float len = length(n);
     n = len > 1e-12 ? n / len : geometric;
     if (dot(n, geometric) < 0.0) n = -n;
-    vec2 uv = w * vec2(a.w, extra.x) + h.u * vec2(b.w, extra.y) + h.v * vec2(c.w, extra.z);
-    return Surface(origin + h.t * dir, geometric, n, trace_albedo(floatBitsToUint(extra.w), uv));
+    return Surface(origin + h.t * dir, geometric, n, trace_albedo(s, h.u, h.v));
 }
 
 // The light's irradiance at y on its side facing `toward` (its shading

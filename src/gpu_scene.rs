@@ -1,8 +1,12 @@
 //! The scene on the GPU: a position stream (read by every pass that draws the
-//! scene), an attribute stream (normal + uv, read by the G-buffer only), the
-//! index buffer, the base-colour textures and one descriptor set per material.
-use crate::scene::Scene;
-use crate::vk::{self, one_shot, write_set, Access, Buffer, DescriptorSets, Gpu, Image, ImageDesc, Owned, Resource, SetLayout};
+//! scene), an attribute stream (normal + uv, read by the G-buffer and the
+//! RSM), a colour stream (COLOR_0, or one white colour where a scene has
+//! none), the index buffer, the base-colour textures, one sampler per
+//! distinct glTF sampler and one descriptor set per material.
+use crate::scene::{Mipmaps, Scene, Wrap};
+use crate::vk::{
+    self, one_shot, write_set, Access, Buffer, DescriptorSets, Gpu, Image, ImageDesc, Owned, Resource, SetLayout, VertexInput,
+};
 use crate::Result;
 use ash::vk as avk;
 use gpu_allocator::MemoryLocation;
@@ -11,9 +15,13 @@ use std::sync::Arc;
 pub struct GpuScene {
     pub positions: Buffer,
     pub attributes: Buffer,
+    /// RGBA16 unorm per vertex, or one white element (`per_vertex_colors`).
+    pub colors: Buffer,
+    pub per_vertex_colors: bool,
     pub indices: Buffer,
     pub textures: Vec<Image>,
-    pub sampler: Owned<avk::Sampler>,
+    /// One per distinct `scene::Sampler` the materials use.
+    pub samplers: Vec<Owned<avk::Sampler>>,
     pub material_layout: SetLayout,
     pub material_sets: DescriptorSets,
     /// What the upload changed (textures beyond the device's largest 2D
@@ -52,6 +60,33 @@ pub(crate) fn device_buffer<T: bytemuck::Pod>(
         );
     })?;
     Ok(buffer)
+}
+
+/// The Vulkan sampler of a glTF one. glTF's minification without mipmaps
+/// (minFilter NEAREST or LINEAR) is level 0 alone: nearest mipmaps with
+/// maxLod 0.25, as the Vulkan specification advises, so that minification
+/// still filters with `min_filter`.
+fn material_sampler(gpu: &Arc<Gpu>, name: &str, s: &crate::scene::Sampler) -> Result<Owned<avk::Sampler>> {
+    let address = |w: Wrap| match w {
+        Wrap::Repeat => avk::SamplerAddressMode::REPEAT,
+        Wrap::MirroredRepeat => avk::SamplerAddressMode::MIRRORED_REPEAT,
+        Wrap::ClampToEdge => avk::SamplerAddressMode::CLAMP_TO_EDGE,
+    };
+    let filter = |nearest: bool| if nearest { avk::Filter::NEAREST } else { avk::Filter::LINEAR };
+    let (mipmap, max_lod) = match s.mipmaps {
+        Mipmaps::None => (avk::SamplerMipmapMode::NEAREST, 0.25),
+        Mipmaps::Nearest => (avk::SamplerMipmapMode::NEAREST, avk::LOD_CLAMP_NONE),
+        Mipmaps::Linear => (avk::SamplerMipmapMode::LINEAR, avk::LOD_CLAMP_NONE),
+    };
+    let info = avk::SamplerCreateInfo::default()
+        .mag_filter(filter(s.mag_nearest))
+        .min_filter(filter(s.min_nearest))
+        .mipmap_mode(mipmap)
+        .address_mode_u(address(s.wrap_s))
+        .address_mode_v(address(s.wrap_t))
+        .address_mode_w(avk::SamplerAddressMode::REPEAT)
+        .max_lod(max_lod);
+    vk::sampler_from(gpu, name, &info)
 }
 
 fn mip_count(w: u32, h: u32) -> u32 {
@@ -160,7 +195,12 @@ fn upload_texture(gpu: &Arc<Gpu>, name: &str, width: u32, height: u32, rgba8: &[
 }
 
 impl GpuScene {
-    /// Binds both vertex streams and the indices, then records every draw of
+    /// The vertex input of the pipelines that read the attribute streams.
+    pub fn attribute_input(&self) -> VertexInput {
+        VertexInput::PositionsAttributes { per_vertex_colors: self.per_vertex_colors }
+    }
+
+    /// Binds the vertex streams and the indices, then records every draw of
     /// `scene` with its material's set at set 1 of `pipeline`, after
     /// `push(material)` has set the push constants it needs.
     pub fn draw_by_material(
@@ -185,7 +225,12 @@ impl GpuScene {
         mut push: impl FnMut(&crate::scene::Material),
     ) {
         unsafe {
-            gpu.device.cmd_bind_vertex_buffers(cb, 0, &[self.positions.handle, self.attributes.handle], &[0, 0]);
+            gpu.device.cmd_bind_vertex_buffers(
+                cb,
+                0,
+                &[self.positions.handle, self.attributes.handle, self.colors.handle],
+                &[0, 0, 0],
+            );
             gpu.device.cmd_bind_index_buffer(cb, self.indices.handle, 0, avk::IndexType::UINT32);
         }
         for draw in scene.draws.iter().filter(|d| keep(&scene.materials[d.material as usize])) {
@@ -210,6 +255,9 @@ impl GpuScene {
         let attributes: Vec<[f32; 5]> =
             scene.normals.iter().zip(&scene.uvs).map(|(n, uv)| [n[0], n[1], n[2], uv[0], uv[1]]).collect();
         let attributes = device_buffer(gpu, "scene.attributes", usage_v, &attributes)?;
+        let per_vertex_colors = !scene.colors.is_empty();
+        let colors: &[[u16; 4]] = if per_vertex_colors { &scene.colors } else { &[[u16::MAX; 4]] };
+        let colors = device_buffer(gpu, "scene.colors", usage_v, colors)?;
         let indices = device_buffer(gpu, "scene.indices", avk::BufferUsageFlags::INDEX_BUFFER, &scene.indices)?;
         let mut textures = Vec::new();
         let mut notes = Vec::new();
@@ -236,7 +284,17 @@ impl GpuScene {
         // Materials without a texture sample a 1x1 white one.
         let white_index = textures.len();
         textures.push(upload_texture(gpu, "texture.white", 1, 1, &[255, 255, 255, 255])?);
-        let sampler = vk::sampler(gpu, "sampler.material", avk::Filter::LINEAR, avk::SamplerAddressMode::REPEAT, false)?;
+        let mut kinds: Vec<crate::scene::Sampler> = Vec::new();
+        for m in &scene.materials {
+            if !kinds.contains(&m.sampler) {
+                kinds.push(m.sampler);
+            }
+        }
+        let samplers = kinds
+            .iter()
+            .enumerate()
+            .map(|(i, s)| material_sampler(gpu, &format!("sampler.material[{i}]"), s))
+            .collect::<Result<Vec<_>>>()?;
         let material_layout = SetLayout::new(
             gpu,
             "material.set_layout",
@@ -245,8 +303,20 @@ impl GpuScene {
         let material_sets = DescriptorSets::new(gpu, "material.sets", &material_layout, scene.materials.len() as u32)?;
         for (m, &set) in scene.materials.iter().zip(&material_sets.sets) {
             let t = m.base_color_texture.map(|t| t as usize).unwrap_or(white_index);
+            let sampler = &samplers[kinds.iter().position(|k| *k == m.sampler).expect("every material's sampler was made")];
             write_set(gpu, set, &[(0, Resource::Sampled(textures[t].view, sampler.raw))]);
         }
-        Ok(GpuScene { positions, attributes, indices, textures, sampler, material_layout, material_sets, notes })
+        Ok(GpuScene {
+            positions,
+            attributes,
+            colors,
+            per_vertex_colors,
+            indices,
+            textures,
+            samplers,
+            material_layout,
+            material_sets,
+            notes,
+        })
     }
 }

@@ -158,3 +158,36 @@ fn masked_texels_are_not_surface_in_the_gbuffer_the_shadow_map_and_the_rsm() {
     assert_eq!(scene.materials[1].alpha_cutoff, Some(0.5));
     assert!(scene.notes.iter().any(|n| n.contains("BLEND, rendered as MASK with alphaCutoff 0.5")), "{:?}", scene.notes);
 }
+
+/// The ground truth's rays pass through the cut half as the rasterised
+/// passes do: straight down, they meet the floor (t = 1) under the cut and
+/// the card (t = 0.5) under the opaque half; an opaque card stops both.
+#[test]
+fn the_ground_truths_rays_pass_through_masked_texels() {
+    let dir = tempfile::tempdir().unwrap();
+    let gpu = common::validated_gpu();
+    for (mode, masked) in [
+        (serde_json::json!({"alphaMode": "MASK", "alphaCutoff": 0.5}), true),
+        (serde_json::json!({"alphaMode": "OPAQUE"}), false),
+    ] {
+        let scene = vplab::scene::gltf::load(&write_scene(dir.path(), mode.clone())).unwrap();
+        let traced = vplab::trace::TraceScene::new(&gpu, &scene).unwrap();
+        let points: Vec<[f32; 2]> = (0..400).map(|k| [(k % 20) as f32 / 20.0 + 0.025, (k / 20) as f32 / 20.0 + 0.025]).collect();
+        let rays: Vec<_> = points.iter().map(|p| (glam::Vec3::new(p[0], 1.0, p[1]), glam::Vec3::NEG_Y)).collect();
+        let hits = vplab::trace::probe(&gpu, &traced, &rays).unwrap();
+        let (mut cut, mut opaque) = (0, 0);
+        for (p, hit) in points.iter().zip(&hits) {
+            let t = hit.expect("every ray meets the card or the floor").t;
+            if over(*p, true) {
+                cut += 1;
+                let want = if masked { 1.0 } else { 1.0 - CARD_Y };
+                assert!((t - want).abs() < 1e-5, "{mode}: the ray at {p:?} stops at t {t}, want {want}");
+            } else if over(*p, false) {
+                opaque += 1;
+                assert!((t - (1.0 - CARD_Y)).abs() < 1e-5, "{mode}: the ray at {p:?} stops at t {t}");
+            }
+        }
+        assert!(cut > 100 && opaque > 100, "{cut} rays over the cut, {opaque} over the opaque half");
+    }
+    assert_eq!(gpu.validation_errors(), 0);
+}

@@ -281,7 +281,7 @@ fn scene_lights_and_cameras_are_listed_and_chosen() {
     let mut b = Builder::default();
     let pos = b.vec3(&TRI);
     let doc = serde_json::json!({
-        "extensionsUsed": ["KHR_lights_punctual", "KHR_texture_transform"],
+        "extensionsUsed": ["KHR_lights_punctual", "KHR_materials_transmission"],
         "extensions": {"KHR_lights_punctual": {"lights": [
             {"type": "directional", "name": "key", "intensity": 2},
             {"type": "point", "name": "fill", "intensity": 5},
@@ -312,7 +312,7 @@ fn scene_lights_and_cameras_are_listed_and_chosen() {
         "cameras (2):",
         "  0 'rig': eye (0.3000, 0.3000, 3.0000)",
         "  1 'front': eye (0.1000, 0.4000, 2.0000)",
-        "  - the extension KHR_texture_transform is ignored",
+        "  - the extension KHR_materials_transmission is ignored",
     ] {
         assert!(stdout.contains(needle), "info lacks '{needle}':\n{stdout}");
     }

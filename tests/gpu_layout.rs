@@ -161,6 +161,29 @@ fn push_constants_match() {
 }
 
 #[test]
+fn trace_materials_match_the_ground_truth_shaders() {
+    use vplab::trace::TraceMaterial;
+    let rust = [
+        offset_of!(TraceMaterial, base_color_factor),
+        offset_of!(TraceMaterial, texel_offset),
+        offset_of!(TraceMaterial, width),
+        offset_of!(TraceMaterial, height),
+        offset_of!(TraceMaterial, sampler_bits),
+        offset_of!(TraceMaterial, alpha_cutoff),
+        offset_of!(TraceMaterial, _pad),
+        offset_of!(TraceMaterial, _pad) + 4,
+        offset_of!(TraceMaterial, _pad) + 8,
+    ]
+    .map(|o| o as u32)
+    .to_vec();
+    for shader in ["trace.comp", "bvh_probe.comp"] {
+        assert_eq!(offsets(shader, "TraceMaterial"), rust, "{shader}");
+    }
+    // std430 rounds the array stride up to the vec4's 16 bytes.
+    assert_eq!(size_of::<TraceMaterial>(), 48);
+}
+
+#[test]
 fn display_modes_match_the_shader() {
     // The GLSL constants, read from the source the build compiled.
     let source = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/display.frag")).unwrap();

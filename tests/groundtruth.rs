@@ -288,9 +288,10 @@ fn gpu_and_cpu_traversals_agree_on_the_hit_triangle_and_distance() {
         for ((o, d), g) in rays.iter().zip(&gpu_hits) {
             let c = bvh.intersect(&scene, *o, *d, f32::INFINITY);
             match (g, c) {
-                (Some((tri, t)), Some(c)) => {
+                (Some(g), Some(c)) => {
+                    let (tri, t) = (g.triangle, g.t);
                     hits += 1;
-                    same_triangle += (*tri == c.triangle) as usize;
+                    same_triangle += (tri == c.triangle) as usize;
                     // FMA contraction may round the GPU's differently; a tie
                     // at a shared edge may pick the neighbour.
                     assert!((t - c.t).abs() <= 1e-4 * c.t.max(1e-3 * scene.bounds.diagonal()), "{spec}: GPU t {t} vs CPU {c:?}");

@@ -1,7 +1,8 @@
 // The ground truth's scene: its BVH (src/trace/bvh.rs builds and mirrors
 // it), the triangles in BVH order, their shading data and materials, and
-// the base-colour texels (sampled by hand: bilinear at level 0, repeat).
-// Set 1, bindings 2-6 of every pass that traces.
+// the base-colour texels (sampled by hand at level 0, with the material's
+// wrap modes and magnification filter) and the vertex colours.
+// Set 1, bindings 2-7 of every pass that traces.
 #ifndef BVH_GLSL
 #define BVH_GLSL
 
@@ -15,7 +16,8 @@ struct BvhNode {
     uint first;
 };
 layout(set = 1, binding = 2, std430) readonly buffer BvhNodes { BvhNode bvh_nodes[]; };
-// Per triangle slot: its three vertices (w unused).
+// Per triangle slot: its three vertices; the first one's w is 1 where the
+// triangle's material is alpha-masked (its alpha is tested at every hit).
 layout(set = 1, binding = 3, std430) readonly buffer TriPositions { vec4 tri_positions[]; };
 // Per triangle slot: normals with u (xyz, w) at its three vertices, then
 // (v0, v1, v2, material index as bits).
@@ -26,11 +28,26 @@ struct TraceMaterial {
     uint texel_offset;
     uint width;
     uint height;
-    uint _pad;
+    // Bits 0-1: wrap s, bits 2-3: wrap t (TRACE_WRAP_*); bit 4: nearest
+    // magnification (a hit has no footprint: level 0, magnified).
+    uint sampler_bits;
+    // Alpha below it is not surface (glTF MASK; -1: opaque).
+    float alpha_cutoff;
+    uint _pad0;
+    uint _pad1;
+    uint _pad2;
 };
+#define TRACE_WRAP_REPEAT 0u
+#define TRACE_WRAP_MIRROR 1u
+#define TRACE_WRAP_CLAMP 2u
+#define TRACE_NEAREST 16u
 layout(set = 1, binding = 5, std430) readonly buffer Materials { TraceMaterial trace_materials[]; };
 // RGBA8, sRGB-encoded colour, red in the low byte.
 layout(set = 1, binding = 6, std430) readonly buffer Texels { uint texels[]; };
+// Per triangle slot: COLOR_0 at its three vertices, RGBA16 unorm as
+// (packUnorm2x16(r, g), packUnorm2x16(b, a)); a single element where the
+// scene has no colours (every vertex white).
+layout(set = 1, binding = 7, std430) readonly buffer TriColors { uvec2 tri_colors[]; };
 
 // Most levels the stack holds (src/trace/bvh.rs's MAX_DEPTH refuses deeper builds).
 #define BVH_STACK 64
@@ -41,6 +58,84 @@ struct BvhHit {
     float u;
     float v;
 };
+
+float srgb_to_linear(float c) {
+    return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4);
+}
+
+// Texel index i of a row or column of n under a wrap mode (as Vulkan's
+// repeat, mirrored repeat and clamp to edge).
+int trace_wrap(int i, int n, uint mode) {
+    if (mode == TRACE_WRAP_CLAMP) return clamp(i, 0, n - 1);
+    if (mode == TRACE_WRAP_MIRROR) {
+        int m = ((i % (2 * n)) + 2 * n) % (2 * n);
+        return m < n ? m : 2 * n - 1 - m;
+    }
+    return ((i % n) + n) % n;
+}
+
+vec4 trace_texel(TraceMaterial m, ivec2 t) {
+    int w = int(m.width), h = int(m.height);
+    t = ivec2(trace_wrap(t.x, w, m.sampler_bits & 3u), trace_wrap(t.y, h, (m.sampler_bits >> 2) & 3u));
+    uint rgba = texels[m.texel_offset + uint(t.y * w + t.x)];
+    vec4 c = vec4(rgba & 0xffu, (rgba >> 8) & 0xffu, (rgba >> 16) & 0xffu, rgba >> 24) / 255.0;
+    return vec4(srgb_to_linear(c.r), srgb_to_linear(c.g), srgb_to_linear(c.b), c.a);
+}
+
+// The texture coordinates at barycentrics (u, v) of a triangle slot.
+vec2 trace_uv(uint slot, float u, float v) {
+    vec4 extra = tri_shading[4u * slot + 3u];
+    float w = 1.0 - u - v;
+    return w * vec2(tri_shading[4u * slot].w, extra.x) + u * vec2(tri_shading[4u * slot + 1u].w, extra.y)
+        + v * vec2(tri_shading[4u * slot + 2u].w, extra.z);
+}
+
+// COLOR_0 at barycentrics (u, v) of a triangle slot (white without one).
+vec4 trace_vertex_color(uint slot, float u, float v) {
+    if (uint(tri_colors.length()) < 3u * slot + 3u) return vec4(1.0);
+    vec4 c[3];
+    for (uint k = 0u; k < 3u; ++k) {
+        uvec2 p = tri_colors[3u * slot + k];
+        c[k] = vec4(unpackUnorm2x16(p.x), unpackUnorm2x16(p.y));
+    }
+    return (1.0 - u - v) * c[0] + u * c[1] + v * c[2];
+}
+
+// The base colour at a hit: factor × texture × vertex colour, the texture
+// at level 0 (the rasterised passes filter the mip chain; a ray hit has no
+// footprint), bilinear unless the sampler magnifies with nearest.
+vec4 trace_base_color(uint slot, float u, float v) {
+    TraceMaterial m = trace_materials[floatBitsToUint(tri_shading[4u * slot + 3u].w)];
+    vec4 c = m.base_color_factor * trace_vertex_color(slot, u, v);
+    if (m.width > 0u) {
+        vec2 st = trace_uv(slot, u, v) * vec2(m.width, m.height);
+        if ((m.sampler_bits & TRACE_NEAREST) != 0u) {
+            c *= trace_texel(m, ivec2(floor(st)));
+        } else {
+            st -= 0.5;
+            ivec2 i = ivec2(floor(st));
+            vec2 f = st - floor(st);
+            vec4 a = mix(trace_texel(m, i), trace_texel(m, i + ivec2(1, 0)), f.x);
+            vec4 b = mix(trace_texel(m, i + ivec2(0, 1)), trace_texel(m, i + ivec2(1, 1)), f.x);
+            c *= mix(a, b, f.y);
+        }
+    }
+    return c;
+}
+
+// Whether a ray meeting a slot at (u, v) meets surface: always, unless the
+// triangle's material is alpha-masked and the base colour's alpha there is
+// below its cutoff (as the G-buffer, RSM and shadow map cut it).
+bool trace_is_surface(uint slot, float u, float v) {
+    if (tri_positions[3u * slot].w == 0.0) return true;
+    TraceMaterial m = trace_materials[floatBitsToUint(tri_shading[4u * slot + 3u].w)];
+    return trace_base_color(slot, u, v).a >= m.alpha_cutoff;
+}
+
+// The albedo at a hit, clamped to [0, 1] as the rasterised passes do.
+vec3 trace_albedo(uint slot, float u, float v) {
+    return clamp(trace_base_color(slot, u, v).rgb, 0.0, 1.0);
+}
 
 // The direction with zero components replaced by ±1e-30, so that the slab
 // test's (plane − origin)·(1/d) is never 0·∞ (NaN) when the origin lies on a
@@ -96,7 +191,7 @@ bool bvh_intersect(vec3 origin, vec3 dir, float t_max, bool any_hit, out BvhHit 
         if (count > 0u) {
             for (uint slot = first; slot < first + count; ++slot) {
                 vec3 tuv = bvh_triangle(slot, origin, dir);
-                if (tuv.x > 0.0 && tuv.x < hit.t) {
+                if (tuv.x > 0.0 && tuv.x < hit.t && trace_is_surface(slot, tuv.y, tuv.z)) {
                     hit = BvhHit(tuv.x, slot, tuv.y, tuv.z);
                     found = true;
                     if (any_hit) return true;
@@ -118,35 +213,6 @@ bool bvh_intersect(vec3 origin, vec3 dir, float t_max, bool any_hit, out BvhHit 
         }
     }
     return found;
-}
-
-float srgb_to_linear(float c) {
-    return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4);
-}
-
-vec4 trace_texel(TraceMaterial m, ivec2 t) {
-    int w = int(m.width), h = int(m.height);
-    t = ivec2(((t.x % w) + w) % w, ((t.y % h) + h) % h);
-    uint rgba = texels[m.texel_offset + uint(t.y * w + t.x)];
-    vec4 c = vec4(rgba & 0xffu, (rgba >> 8) & 0xffu, (rgba >> 16) & 0xffu, rgba >> 24) / 255.0;
-    return vec4(srgb_to_linear(c.r), srgb_to_linear(c.g), srgb_to_linear(c.b), c.a);
-}
-
-// The albedo at a hit: the base-colour factor times its texture, bilinear
-// at level 0 with repeat wrapping (the rasterised passes filter the mip
-// chain; a ray hit has no footprint), clamped to [0, 1] as they do.
-vec3 trace_albedo(uint material, vec2 uv) {
-    TraceMaterial m = trace_materials[material];
-    vec4 c = m.base_color_factor;
-    if (m.width > 0u) {
-        vec2 st = uv * vec2(m.width, m.height) - 0.5;
-        ivec2 i = ivec2(floor(st));
-        vec2 f = st - floor(st);
-        vec4 a = mix(trace_texel(m, i), trace_texel(m, i + ivec2(1, 0)), f.x);
-        vec4 b = mix(trace_texel(m, i + ivec2(0, 1)), trace_texel(m, i + ivec2(1, 1)), f.x);
-        c *= mix(a, b, f.y);
-    }
-    return clamp(c.rgb, 0.0, 1.0);
 }
 
 #endif

@@ -4,7 +4,7 @@
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::MaterialPush;
 use crate::scene::Scene;
-use crate::vk::{Blend, DepthTest, Gpu, GraphicsDesc, Image, Pipeline, RenderTarget, SetLayout, VertexInput};
+use crate::vk::{Blend, DepthTest, Gpu, GraphicsDesc, Image, Pipeline, RenderTarget, SetLayout};
 use crate::Result;
 use ash::vk;
 use std::sync::Arc;
@@ -24,7 +24,7 @@ impl GBufferPass {
                 name: "gbuffer",
                 vertex: "gbuffer.vert",
                 fragment: Some("gbuffer.frag"),
-                input: VertexInput::PositionsAttributes,
+                input: scene.attribute_input(),
                 sets: &[frame_layout, &scene.material_layout],
                 push_bytes: std::mem::size_of::<MaterialPush>() as u32,
                 depth: DepthTest::NEAREST,

@@ -10,9 +10,7 @@ use crate::frame::{begin_label, end_label};
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::RsmPush;
 use crate::scene::Scene;
-use crate::vk::{
-    Blend, DepthTest, Gpu, GraphicsDesc, Image, ImageDesc, Pipeline, RenderTarget, Resource, SetLayout, VertexInput,
-};
+use crate::vk::{Blend, DepthTest, Gpu, GraphicsDesc, Image, ImageDesc, Pipeline, RenderTarget, Resource, SetLayout};
 use crate::Result;
 use ash::vk;
 use std::sync::Arc;
@@ -68,7 +66,7 @@ impl RsmPass {
                 name: "rsm",
                 vertex: "rsm.vert",
                 fragment: Some("rsm.frag"),
-                input: VertexInput::PositionsAttributes,
+                input: scene.attribute_input(),
                 sets: &[frame_layout, &scene.material_layout],
                 push_bytes: std::mem::size_of::<RsmPush>() as u32,
                 depth: DepthTest::NEAREST,

@@ -61,7 +61,7 @@ impl ShadowPass {
                         name: "shadow.masked",
                         vertex: "rsm.vert",
                         fragment: Some("shadow_masked.frag"),
-                        input: VertexInput::PositionsAttributes,
+                        input: gpu_scene.attribute_input(),
                         sets: &[frame_layout, &gpu_scene.material_layout],
                         push_bytes: std::mem::size_of::<RsmPush>() as u32,
                         depth: DepthTest::NEAREST,

@@ -79,7 +79,7 @@ impl TracePass {
         let mut resources = vec![(0, Resource::Sampled(gbuffer[0].view, s)), (1, Resource::Sampled(gbuffer[1].view, s))];
         resources.extend(scene.resources());
         for (b, image) in
-            [(7, images.sum), (8, images.sum_squares), (9, images.direct), (10, images.indirect), (11, images.stderr)]
+            [(8, images.sum), (9, images.sum_squares), (10, images.direct), (11, images.indirect), (12, images.stderr)]
         {
             resources.push((b, Resource::StorageImage(image.view)));
         }

@@ -36,13 +36,6 @@ impl GroundTruth {
         indirect: &Image,
     ) -> Result<GroundTruth> {
         let traced = TraceScene::new(gpu, scene)?;
-        if let Some(m) = scene.materials.iter().find(|m| m.alpha_cutoff.is_some()) {
-            // Its rays would need the texture's alpha at every hit.
-            eprintln!(
-                "note: the ground truth's rays treat alpha-masked materials (such as '{}') as opaque, where the G-buffer, the RSM and the shadow map cut them",
-                m.name
-            );
-        }
         let storage = avk::ImageUsageFlags::STORAGE;
         let (w, h) = (s.width, s.height);
         let sum = target(gpu, "trace.sum", IRRADIANCE_FORMAT, w, h, storage)?;

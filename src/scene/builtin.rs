@@ -55,6 +55,7 @@ impl Builder {
             positions,
             normals,
             uvs,
+            colors: Vec::new(),
             indices,
             draws,
             materials: self.materials,
@@ -69,7 +70,13 @@ impl Builder {
 }
 
 fn material(name: &str, rgb: [f32; 3]) -> Material {
-    Material { name: name.into(), base_color_factor: [rgb[0], rgb[1], rgb[2], 1.0], base_color_texture: None, alpha_cutoff: None }
+    Material {
+        name: name.into(),
+        base_color_factor: [rgb[0], rgb[1], rgb[2], 1.0],
+        base_color_texture: None,
+        sampler: Default::default(),
+        alpha_cutoff: None,
+    }
 }
 
 fn mm(x: f32, y: f32, z: f32) -> Vec3 {

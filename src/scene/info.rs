@@ -1,11 +1,36 @@
 //! `vplab info SCENE`: what a scene holds (triangles, bounds, materials,
 //! textures, lights, cameras) and what the loader approximated or ignored,
 //! so that a user knows what is rendered before rendering it.
-use super::{Light, Scene};
+use super::{Light, Mipmaps, Sampler, Scene, Wrap};
 use std::fmt::Write;
 
 fn v3(v: glam::Vec3) -> String {
     format!("({:.4}, {:.4}, {:.4})", v.x, v.y, v.z)
+}
+
+/// A sampler in words, or None for the default (repeat, linear, mipmaps).
+fn sampler_words(s: &Sampler) -> Option<String> {
+    if *s == Sampler::default() {
+        return None;
+    }
+    let wrap = |w: Wrap| match w {
+        Wrap::Repeat => "repeat",
+        Wrap::MirroredRepeat => "mirrored repeat",
+        Wrap::ClampToEdge => "clamp to edge",
+    };
+    let filter = |nearest: bool| if nearest { "nearest" } else { "linear" };
+    let mipmaps = match s.mipmaps {
+        Mipmaps::None => "no mipmaps",
+        Mipmaps::Nearest => "nearest mipmap",
+        Mipmaps::Linear => "linear mipmaps",
+    };
+    Some(format!(
+        "wrap {} × {}, magnified {}, minified {} with {mipmaps}",
+        wrap(s.wrap_s),
+        wrap(s.wrap_t),
+        filter(s.mag_nearest),
+        filter(s.min_nearest)
+    ))
 }
 
 /// The description `vplab info` prints.
@@ -15,9 +40,10 @@ pub fn describe(spec: &str, scene: &Scene) -> String {
     // Writing to a String cannot fail.
     let _ = writeln!(
         s,
-        "scene {spec}: {} triangles, {} vertices, {} draws",
+        "scene {spec}: {} triangles, {} vertices{}, {} draws",
         scene.triangle_count(),
         scene.positions.len(),
+        if scene.colors.is_empty() { "" } else { " with COLOR_0 vertex colours" },
         scene.draws.len()
     );
     let _ = writeln!(s, "bounds: min {}, max {}, diagonal {:.4} m", v3(b.min), v3(b.max), b.diagonal());
@@ -26,7 +52,8 @@ pub fn describe(spec: &str, scene: &Scene) -> String {
         let texture = match m.base_color_texture {
             Some(t) => {
                 let t2 = &scene.textures[t as usize];
-                format!("texture {t} '{}' ({}x{})", t2.name, t2.width, t2.height)
+                let sampler = sampler_words(&m.sampler).map(|w| format!(", {w}")).unwrap_or_default();
+                format!("texture {t} '{}' ({}x{}{sampler})", t2.name, t2.width, t2.height)
             }
             None => "no texture".to_string(),
         };

@@ -1,6 +1,7 @@
 //! Scenes: the built-in Cornell box and corner, and glTF 2.0 files, all
 //! flattened into one world-space triangle list. Only the attributes the passes
-//! read are kept: position, normal, TEXCOORD_0 and the base colour.
+//! read are kept: position, normal, the base colour texture's coordinates (its
+//! KHR_texture_transform applied) and, where a file has them, COLOR_0.
 use glam::Vec3;
 use std::path::Path;
 
@@ -19,7 +20,40 @@ pub struct Draw {
     pub material: u32,
 }
 
-/// Lambertian material: albedo = base_color_factor × texture (sRGB-decoded).
+/// How a texture coordinate outside [0, 1] wraps (glTF sampler wrapS/wrapT).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Wrap {
+    #[default]
+    Repeat,
+    MirroredRepeat,
+    ClampToEdge,
+}
+
+/// Between mip levels (glTF's minFilter names it with the in-level filter).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Mipmaps {
+    /// Level 0 only (minFilter NEAREST or LINEAR).
+    None,
+    Nearest,
+    #[default]
+    Linear,
+}
+
+/// A base colour texture's sampler (glTF `samplers`). The default, where a
+/// file names none or leaves a filter out: repeat, linear, linear mipmaps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Sampler {
+    pub wrap_s: Wrap,
+    pub wrap_t: Wrap,
+    /// magFilter NEAREST.
+    pub mag_nearest: bool,
+    /// minFilter NEAREST, NEAREST_MIPMAP_*.
+    pub min_nearest: bool,
+    pub mipmaps: Mipmaps,
+}
+
+/// Lambertian material: albedo = base_color_factor × texture (sRGB-decoded)
+/// × the vertex colour (COLOR_0, white where a scene has none).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
     pub name: String,
@@ -27,6 +61,8 @@ pub struct Material {
     pub base_color_factor: [f32; 4],
     /// Index into `Scene::textures`.
     pub base_color_texture: Option<u32>,
+    /// How `base_color_texture` is sampled.
+    pub sampler: Sampler,
     /// glTF alphaMode MASK: fragments whose alpha (factor × texture) is
     /// below this are not surface, in the G-buffer, the shadow map and the
     /// RSM. None: opaque.
@@ -122,7 +158,8 @@ impl Aabb {
 pub const MAX_COORDINATE: f32 = 1e15;
 
 /// A scene flattened to world space. Invariants (checked by `validate`):
-/// `positions`, `normals` and `uvs` have the same length; every index is in
+/// `positions`, `normals` and `uvs` have the same length, `colors` that
+/// length or none; every index is in
 /// range; `draws` cover `indices` without overlap; normals are unit length;
 /// every value is finite.
 #[derive(Clone, Debug)]
@@ -131,6 +168,10 @@ pub struct Scene {
     pub positions: Vec<[f32; 3]>,
     pub normals: Vec<[f32; 3]>,
     pub uvs: Vec<[f32; 2]>,
+    /// Linear RGBA vertex colours (COLOR_0) as 16-bit unorm, multiplying the
+    /// base colour; empty where no primitive has any (the GPU then reads
+    /// one white colour for every vertex, storing none).
+    pub colors: Vec<[u16; 4]>,
     pub indices: Vec<u32>,
     pub draws: Vec<Draw>,
     pub materials: Vec<Material>,
@@ -171,6 +212,9 @@ impl Scene {
         let n = self.positions.len();
         if self.normals.len() != n || self.uvs.len() != n {
             return Err(format!("{} positions, {} normals and {} uvs: the counts differ", n, self.normals.len(), self.uvs.len()));
+        }
+        if !self.colors.is_empty() && self.colors.len() != n {
+            return Err(format!("{n} positions but {} colours", self.colors.len()));
         }
         if !self.indices.len().is_multiple_of(3) {
             return Err(format!("{} indices is not a multiple of 3", self.indices.len()));

@@ -1,7 +1,7 @@
 //! The ground truth's scene on the GPU: the BVH (bvh.rs), the triangles in
 //! BVH order with what a hit needs (shading normals, texture coordinates,
-//! material), the materials and the base-colour texels, in storage buffers
-//! (set 1, bindings 2-6 of shaders/common/bvh.glsl).
+//! material, vertex colours), the materials and the base-colour texels, in
+//! storage buffers (set 1, bindings 2-7 of shaders/common/bvh.glsl).
 pub mod bvh;
 
 use crate::gpu_scene::device_buffer;
@@ -29,7 +29,24 @@ pub struct TraceMaterial {
     pub texel_offset: u32,
     pub width: u32,
     pub height: u32,
-    pub _pad: u32,
+    /// Wrap s (bits 0-1), wrap t (bits 2-3), nearest magnification (bit 4).
+    pub sampler_bits: u32,
+    /// `Material::shader_alpha_cutoff`.
+    pub alpha_cutoff: f32,
+    pub _pad: [u32; 3],
+}
+
+impl TraceMaterial {
+    /// The `sampler_bits` of `sampler` (TRACE_WRAP_*, TRACE_NEAREST).
+    pub fn sampler_bits(sampler: &crate::scene::Sampler) -> u32 {
+        use crate::scene::Wrap;
+        let wrap = |w: Wrap| match w {
+            Wrap::Repeat => 0,
+            Wrap::MirroredRepeat => 1,
+            Wrap::ClampToEdge => 2,
+        };
+        wrap(sampler.wrap_s) | wrap(sampler.wrap_t) << 2 | (sampler.mag_nearest as u32) << 4
+    }
 }
 
 /// What a traced scene holds on the GPU, and how it was built.
@@ -39,6 +56,7 @@ pub struct TraceScene {
     pub shading: Buffer,
     pub materials: Buffer,
     pub texels: Buffer,
+    pub colors: Buffer,
     pub stats: TraceStats,
     /// The scene triangle of each BVH slot.
     pub slots: Vec<u32>,
@@ -57,7 +75,7 @@ pub struct TraceStats {
 impl TraceScene {
     pub fn new(gpu: &Arc<Gpu>, scene: &Scene) -> Result<TraceScene> {
         let bvh = Bvh::build(scene)?;
-        let (mut positions, mut shading) = triangle_data(scene, &bvh);
+        let (mut positions, mut shading, colors) = triangle_data(scene, &bvh);
         let (materials, texels) = material_data(scene);
         // A scene without triangles: one leaf of one all-zero triangle, which
         // no ray hits (its determinant is 0).
@@ -73,6 +91,7 @@ impl TraceScene {
             std::mem::size_of_val(shading.as_slice()),
             std::mem::size_of_val(materials.as_slice()),
             std::mem::size_of_val(texels.as_slice()),
+            std::mem::size_of_val(colors.as_slice()),
         ];
         let sizes = sizes.map(|b| b as u64);
         let bytes = fits(&scene.name, &sizes, gpu.limits.max_storage_buffer_range as u64, gpu.device_local_bytes())?;
@@ -91,19 +110,28 @@ impl TraceScene {
             shading: device_buffer(gpu, "trace.triangle_shading", usage, &non_empty(&shading))?,
             materials: device_buffer(gpu, "trace.materials", usage, &non_empty(&materials))?,
             texels: device_buffer(gpu, "trace.texels", usage, &non_empty(&texels))?,
+            // One white element where the scene has no colours (the shader
+            // reads the length).
+            colors: device_buffer(
+                gpu,
+                "trace.triangle_colors",
+                usage,
+                if colors.is_empty() { &[[u32::MAX; 2]] } else { &colors },
+            )?,
             stats,
             slots: bvh.triangles,
         })
     }
 
-    /// Bindings 2-6 of shaders/common/bvh.glsl.
-    pub fn resources(&self) -> [(u32, Resource); 5] {
+    /// Bindings 2-7 of shaders/common/bvh.glsl.
+    pub fn resources(&self) -> [(u32, Resource); 6] {
         [
             (2, Resource::Storage(self.bvh_nodes.handle)),
             (3, Resource::Storage(self.positions.handle)),
             (4, Resource::Storage(self.shading.handle)),
             (5, Resource::Storage(self.materials.handle)),
             (6, Resource::Storage(self.texels.handle)),
+            (7, Resource::Storage(self.colors.handle)),
         ]
     }
 }
@@ -128,16 +156,36 @@ pub fn fits(name: &str, sizes: &[u64], range: u64, heap: u64) -> Result<u64> {
     Ok(bytes)
 }
 
+/// What `probe` found along one ray.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ProbeHit {
+    /// The scene triangle.
+    pub triangle: u32,
+    pub t: f32,
+    /// Linear RGBA: factor × texture (level 0) × vertex colour, unclamped.
+    pub base_color: [f32; 4],
+}
+
 /// The nearest hit of each ray (origin, unit direction) through the GPU's
-/// traversal (shaders/bvh_probe.comp): the scene triangle and the distance,
-/// or None. For tests, which compare it with `bvh::Bvh::intersect`.
-pub fn probe(gpu: &Arc<Gpu>, scene: &TraceScene, rays: &[(glam::Vec3, glam::Vec3)]) -> Result<Vec<Option<(u32, f32)>>> {
+/// traversal (shaders/bvh_probe.comp), alpha masks included, or None. For
+/// tests, which compare it with `bvh::Bvh::intersect` and with the
+/// rasterised passes' albedo.
+pub fn probe(gpu: &Arc<Gpu>, scene: &TraceScene, rays: &[(glam::Vec3, glam::Vec3)]) -> Result<Vec<Option<ProbeHit>>> {
     let data: Vec<u32> =
         rays.iter().flat_map(|(o, d)| [o.extend(0.0).to_array(), d.extend(0.0).to_array()]).flatten().map(f32::to_bits).collect();
     let resources: Vec<(u32, Resource)> = scene.resources().into_iter().collect();
     let n = rays.len();
-    let words = crate::passes::compute::probe(gpu, "bvh_probe", &resources, (7, 8), &data, 4 * n, n as u32)?;
-    Ok(words.chunks_exact(4).map(|h| (h[0] != u32::MAX).then(|| (scene.slots[h[0] as usize], f32::from_bits(h[1])))).collect())
+    let words = crate::passes::compute::probe(gpu, "bvh_probe", &resources, (8, 9), &data, 8 * n, n as u32)?;
+    Ok(words
+        .chunks_exact(8)
+        .map(|h| {
+            (h[0] != u32::MAX).then(|| ProbeHit {
+                triangle: scene.slots[h[0] as usize],
+                t: f32::from_bits(h[1]),
+                base_color: [h[4], h[5], h[6], h[7]].map(f32::from_bits),
+            })
+        })
+        .collect())
 }
 
 /// A buffer may not be empty: one zeroed element stands in.
@@ -149,9 +197,13 @@ fn non_empty<T: bytemuck::Pod + bytemuck::Zeroable>(v: &[T]) -> std::borrow::Cow
     }
 }
 
-/// Per BVH slot: the three vertices (vec4 each), and the shading data
-/// (normal + u at each vertex, then v0, v1, v2 and the material's bits).
-fn triangle_data(scene: &Scene, bvh: &Bvh) -> (Vec<[f32; 4]>, Vec<[f32; 4]>) {
+/// Per BVH slot: the three vertices (vec4 each; the first's w is 1 for an
+/// alpha-masked material), the shading data (normal + u at each vertex,
+/// then v0, v1, v2 and the material's bits), and the vertex colours (two
+/// words each; none where the scene has none).
+type TriangleData = (Vec<[f32; 4]>, Vec<[f32; 4]>, Vec<[u32; 2]>);
+
+fn triangle_data(scene: &Scene, bvh: &Bvh) -> TriangleData {
     let mut material_of = vec![0u32; scene.triangle_count()];
     for d in &scene.draws {
         for t in d.first_index / 3..(d.first_index + d.index_count) / 3 {
@@ -160,20 +212,27 @@ fn triangle_data(scene: &Scene, bvh: &Bvh) -> (Vec<[f32; 4]>, Vec<[f32; 4]>) {
     }
     let mut positions = Vec::with_capacity(3 * bvh.triangles.len());
     let mut shading = Vec::with_capacity(4 * bvh.triangles.len());
+    let mut colors = Vec::with_capacity(if scene.colors.is_empty() { 0 } else { 3 * bvh.triangles.len() });
     for &tri in &bvh.triangles {
         let idx = &scene.indices[3 * tri as usize..3 * tri as usize + 3];
+        let material = material_of[tri as usize];
+        let masked = scene.materials[material as usize].alpha_cutoff.is_some();
         let mut vs = [0.0f32; 3];
         for (k, &i) in idx.iter().enumerate() {
             let [x, y, z] = scene.positions[i as usize];
-            positions.push([x, y, z, 0.0]);
+            positions.push([x, y, z, if k == 0 && masked { 1.0 } else { 0.0 }]);
+            if let Some(&[r, g, b, a]) = scene.colors.get(i as usize) {
+                // packUnorm2x16's layout: the first component in the low half.
+                colors.push([r as u32 | (g as u32) << 16, b as u32 | (a as u32) << 16]);
+            }
             let [nx, ny, nz] = scene.normals[i as usize];
             let [u, v] = scene.uvs[i as usize];
             shading.push([nx, ny, nz, u]);
             vs[k] = v;
         }
-        shading.push([vs[0], vs[1], vs[2], f32::from_bits(material_of[tri as usize])]);
+        shading.push([vs[0], vs[1], vs[2], f32::from_bits(material)]);
     }
-    (positions, shading)
+    (positions, shading, colors)
 }
 
 /// The materials, and every texture's RGBA8 texels one after another.
@@ -194,7 +253,9 @@ fn material_data(scene: &Scene) -> (Vec<TraceMaterial>, Vec<u32>) {
                 texel_offset: texture.map_or(0, |(o, _)| o),
                 width: texture.map_or(0, |(_, t)| t.width),
                 height: texture.map_or(0, |(_, t)| t.height),
-                _pad: 0,
+                sampler_bits: TraceMaterial::sampler_bits(&m.sampler),
+                alpha_cutoff: m.shader_alpha_cutoff(),
+                _pad: [0; 3],
             }
         })
         .collect();

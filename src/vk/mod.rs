@@ -18,7 +18,7 @@ pub use descriptor::{write_set, DescriptorSets, Resource, SetLayout};
 pub use device::{DeviceInfo, Gpu, GpuOptions, Validation};
 pub use memory::{Buffer, Image, ImageDesc};
 pub use owned::Owned;
-pub use pipeline::{sampler, Blend, DepthTest, GraphicsDesc, Pipeline, VertexInput};
+pub use pipeline::{sampler, sampler_from, Blend, DepthTest, GraphicsDesc, Pipeline, VertexInput};
 pub use query::{PipelineStats, Profiler, StageKind, StageSample};
 pub use render_pass::RenderTarget;
 pub use swapchain::{semaphore, Surface, SwapStatus, Swapchain};

@@ -57,8 +57,11 @@ pub enum VertexInput {
     None,
     /// Binding 0: position (vec3).
     Positions,
-    /// Binding 0: position (vec3); binding 1: normal (vec3) + uv (vec2).
-    PositionsAttributes,
+    /// Binding 0: position (vec3); binding 1: normal (vec3) + uv (vec2);
+    /// binding 2: colour (RGBA16 unorm), per vertex, or where the scene has
+    /// no colours one element read by every vertex (an instance-rate
+    /// binding: draws are of instance 0 only).
+    PositionsAttributes { per_vertex_colors: bool },
 }
 
 /// How a graphics pipeline tests and writes depth.
@@ -128,10 +131,15 @@ impl Pipeline {
                 vec![vk::VertexInputBindingDescription { binding: 0, stride: 12, input_rate: vk::VertexInputRate::VERTEX }],
                 vec![vk::VertexInputAttributeDescription { location: 0, binding: 0, format: vec3, offset: 0 }],
             ),
-            VertexInput::PositionsAttributes => (
+            VertexInput::PositionsAttributes { per_vertex_colors } => (
                 vec![
                     vk::VertexInputBindingDescription { binding: 0, stride: 12, input_rate: vk::VertexInputRate::VERTEX },
                     vk::VertexInputBindingDescription { binding: 1, stride: 20, input_rate: vk::VertexInputRate::VERTEX },
+                    vk::VertexInputBindingDescription {
+                        binding: 2,
+                        stride: 8,
+                        input_rate: if per_vertex_colors { vk::VertexInputRate::VERTEX } else { vk::VertexInputRate::INSTANCE },
+                    },
                 ],
                 vec![
                     vk::VertexInputAttributeDescription { location: 0, binding: 0, format: vec3, offset: 0 },
@@ -141,6 +149,12 @@ impl Pipeline {
                         binding: 1,
                         format: vk::Format::R32G32_SFLOAT,
                         offset: 12,
+                    },
+                    vk::VertexInputAttributeDescription {
+                        location: 3,
+                        binding: 2,
+                        format: vk::Format::R16G16B16A16_UNORM,
+                        offset: 0,
                     },
                 ],
             ),
@@ -251,5 +265,10 @@ pub fn sampler(
         .compare_enable(compare)
         .compare_op(vk::CompareOp::LESS_OR_EQUAL)
         .max_lod(if compare { 0.0 } else { vk::LOD_CLAMP_NONE });
-    Ok(Owned::new(gpu, unsafe { gpu.device.create_sampler(&info, None) }?, name, destroy_sampler))
+    sampler_from(gpu, name, &info)
+}
+
+/// A sampler made from `info`, named `name`.
+pub fn sampler_from(gpu: &Arc<Gpu>, name: &str, info: &vk::SamplerCreateInfo) -> Result<Owned<vk::Sampler>> {
+    Ok(Owned::new(gpu, unsafe { gpu.device.create_sampler(info, None) }?, name, destroy_sampler))
 }

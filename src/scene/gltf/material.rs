@@ -1,6 +1,7 @@
 //! Materials and textures: a glTF material's base colour, and the decoding
 //! of its base colour image, each made once and shared by index.
 use super::{Loader, Material, Texture};
+use crate::scene::{Mipmaps, Sampler, Wrap};
 use crate::Result;
 
 impl Loader<'_> {
@@ -13,6 +14,7 @@ impl Loader<'_> {
                 name: "default".to_string(),
                 base_color_factor: [1.0; 4],
                 base_color_texture: None,
+                sampler: Sampler::default(),
                 alpha_cutoff: None,
             },
             Some(i) => {
@@ -27,12 +29,9 @@ impl Loader<'_> {
                         self.err(format!("material {i}'s baseColorFactor {factor:?} lies outside [0, 1], as glTF requires"))
                     );
                 }
-                let texture = match pbr.base_color_texture() {
-                    Some(info) => {
-                        self.note_sampler(&info.texture());
-                        self.texture_index(&info.texture().source())?
-                    }
-                    None => None,
+                let (texture, sampler) = match pbr.base_color_texture() {
+                    Some(info) => (self.texture_index(&info.texture().source())?, sampler(&info.texture())),
+                    None => (None, Sampler::default()),
                 };
                 let name = material.name().map(str::to_string).unwrap_or_else(|| format!("material {i}"));
                 let alpha_cutoff = match material.alpha_mode() {
@@ -53,7 +52,7 @@ impl Loader<'_> {
                         Some(0.5)
                     }
                 };
-                Material { name, base_color_factor: factor, base_color_texture: texture, alpha_cutoff }
+                Material { name, base_color_factor: factor, base_color_texture: texture, sampler, alpha_cutoff }
             }
         };
         let index = self.materials.len() as u32;
@@ -105,30 +104,21 @@ impl Loader<'_> {
         Ok(Some(index))
     }
 
-    /// Says once what the material sampler changes of `texture`'s: every
-    /// texture is sampled with repeat, linear filtering and mipmaps.
-    fn note_sampler(&mut self, texture: &gltf::Texture) {
-        use gltf::texture::WrappingMode;
-        let sampler = texture.sampler();
-        let wrap = |w: WrappingMode| match w {
-            WrappingMode::ClampToEdge => Some("clamp-to-edge"),
-            WrappingMode::MirroredRepeat => Some("mirrored-repeat"),
-            WrappingMode::Repeat => None,
-        };
-        if let Some(mode) = wrap(sampler.wrap_s()).or(wrap(sampler.wrap_t())) {
-            self.note_once(format!("samplers wrapping {mode} are sampled with repeat (texture {} is one)", texture.index()));
+    /// The texture coordinate set `material`'s base colour texture reads
+    /// (0 without one) and its KHR_texture_transform, if any, as the affine
+    /// map (a, b, c, d, e, f) of mesh.rs's `VertexSources::uv_transform`:
+    /// the extension's translation × rotation × scale.
+    pub(super) fn base_color_coordinates(&self, material: &gltf::Material) -> Result<(u32, Option<[f32; 6]>)> {
+        let Some(info) = material.pbr_metallic_roughness().base_color_texture() else { return Ok((0, None)) };
+        let Some(transform) = info.texture_transform() else { return Ok((info.tex_coord(), None)) };
+        let ([ox, oy], rotation, [sx, sy]) = (transform.offset(), transform.rotation(), transform.scale());
+        if ![ox, oy, rotation, sx, sy].iter().all(|v| v.is_finite()) {
+            let which = material.index().map_or("the default material".to_string(), |i| format!("material {i}"));
+            return Err(self.err(format!("{which}'s KHR_texture_transform has a non-finite offset, rotation or scale")));
         }
-        let nearest = matches!(sampler.mag_filter(), Some(gltf::texture::MagFilter::Nearest))
-            || matches!(
-                sampler.min_filter(),
-                Some(gltf::texture::MinFilter::Nearest | gltf::texture::MinFilter::NearestMipmapNearest)
-            );
-        if nearest {
-            self.note_once(format!(
-                "nearest-filtering samplers are sampled with linear filtering and mipmaps (texture {} is one)",
-                texture.index()
-            ));
-        }
+        let (sin, cos) = rotation.sin_cos();
+        let map = [cos * sx, sin * sy, -sin * sx, cos * sy, ox, oy];
+        Ok((transform.tex_coord().unwrap_or(info.tex_coord()), Some(map)))
     }
 
     /// Adds `note` to the scene's notes unless an equal one is there.
@@ -136,5 +126,31 @@ impl Loader<'_> {
         if !self.notes.contains(&note) {
             self.notes.push(note);
         }
+    }
+}
+
+/// The glTF sampler of `texture`, as the passes sample it.
+fn sampler(texture: &gltf::Texture) -> Sampler {
+    use gltf::texture::{MagFilter, MinFilter, WrappingMode};
+    let s = texture.sampler();
+    let wrap = |w: WrappingMode| match w {
+        WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+        WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+        WrappingMode::Repeat => Wrap::Repeat,
+    };
+    let (min_nearest, mipmaps) = match s.min_filter() {
+        None | Some(MinFilter::LinearMipmapLinear) => (false, Mipmaps::Linear),
+        Some(MinFilter::Nearest) => (true, Mipmaps::None),
+        Some(MinFilter::Linear) => (false, Mipmaps::None),
+        Some(MinFilter::NearestMipmapNearest) => (true, Mipmaps::Nearest),
+        Some(MinFilter::LinearMipmapNearest) => (false, Mipmaps::Nearest),
+        Some(MinFilter::NearestMipmapLinear) => (true, Mipmaps::Linear),
+    };
+    Sampler {
+        wrap_s: wrap(s.wrap_s()),
+        wrap_t: wrap(s.wrap_t()),
+        mag_nearest: s.mag_filter() == Some(MagFilter::Nearest),
+        min_nearest,
+        mipmaps,
     }
 }

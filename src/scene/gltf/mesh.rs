@@ -19,9 +19,29 @@ fn mode_name(mode: Mode) -> &'static str {
     }
 }
 
-/// The per-node (instance) state of a primitive's vertices, so that
-/// primitives of one mesh sharing their vertex accessors share vertices.
-type VertexKey = (usize, usize, Option<usize>);
+/// What a primitive's vertices are made of, so that primitives of one mesh
+/// instance made of the same share their vertices.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+struct VertexKey {
+    position: usize,
+    normal: usize,
+    uv: Option<usize>,
+    /// The bits of the texture transform baked into the uvs.
+    uv_transform: Option<[u32; 6]>,
+    color: Option<usize>,
+}
+
+/// The accessors a primitive's vertices are read from.
+struct VertexSources<'a, 'b> {
+    position: &'a gltf::Accessor<'b>,
+    normal: Option<&'a gltf::Accessor<'b>>,
+    /// The base colour texture's set, and its index.
+    uv: Option<(&'a gltf::Accessor<'b>, u32)>,
+    /// KHR_texture_transform as (a, b, c, d, e, f): u' = a·u + b·v + e,
+    /// v' = c·u + d·v + f.
+    uv_transform: Option<[f32; 6]>,
+    color: Option<&'a gltf::Accessor<'b>>,
+}
 
 impl Loader<'_> {
     pub(super) fn add_mesh(&mut self, mesh: &gltf::Mesh, world: &Mat4) -> Result<()> {
@@ -58,14 +78,12 @@ impl Loader<'_> {
         }
         let pos_acc = prim.get(&Semantic::Positions).ok_or_else(|| self.err(format!("{label} has no POSITION attribute")))?;
         let material = prim.material();
-        let uv_set = material.pbr_metallic_roughness().base_color_texture().map(|t| t.tex_coord()).unwrap_or(0);
+        let (uv_set, uv_transform) = self.base_color_coordinates(&material)?;
         let normal_acc = prim.get(&Semantic::Normals);
         let uv_acc = prim.get(&Semantic::TexCoords(uv_set));
+        let color_acc = prim.get(&Semantic::Colors(0));
         if prim.morph_targets().len() > 0 {
             self.note_once("morph targets ignored: the base shape is rendered, without the mesh's default weights".to_string());
-        }
-        if prim.get(&Semantic::Colors(0)).is_some() {
-            self.note_once("COLOR_0 vertex colours are ignored (the albedo is baseColorFactor × baseColorTexture)".to_string());
         }
 
         let n = pos_acc.count();
@@ -100,23 +118,29 @@ impl Loader<'_> {
         }
 
         // Vertices: shared with an earlier primitive of this instance when it
-        // reads the same accessors (its normals do not depend on triangles).
-        let key = normal_acc.as_ref().map(|na| (pos_acc.index(), na.index(), uv_acc.as_ref().map(|a| a.index())));
+        // reads the same accessors with the same texture transform (its
+        // normals do not depend on triangles).
+        let key = normal_acc.as_ref().map(|na| VertexKey {
+            position: pos_acc.index(),
+            normal: na.index(),
+            uv: uv_acc.as_ref().map(|a| a.index()),
+            uv_transform: uv_transform.map(|t| t.map(f32::to_bits)),
+            color: color_acc.as_ref().map(|a| a.index()),
+        });
         let base = match key.and_then(|k| shared.get(&k).copied()) {
             Some((base, count)) => {
                 debug_assert_eq!(count, n);
                 base
             }
             None => {
-                let base = self.add_vertices(
-                    &pos_acc,
-                    normal_acc.as_ref(),
-                    uv_acc.as_ref().map(|a| (a, uv_set)),
-                    label,
-                    world,
-                    normal_matrix,
-                    &tris,
-                )?;
+                let sources = VertexSources {
+                    position: &pos_acc,
+                    normal: normal_acc.as_ref(),
+                    uv: uv_acc.as_ref().map(|a| (a, uv_set)),
+                    uv_transform,
+                    color: color_acc.as_ref(),
+                };
+                let base = self.add_vertices(&sources, label, world, normal_matrix, &tris)?;
                 if let Some(k) = key {
                     shared.insert(k, (base, n));
                 }
@@ -132,18 +156,15 @@ impl Loader<'_> {
     /// Appends a primitive's vertices in world space and returns the index
     /// of the first. `tris` (local indices, final winding) are used to
     /// generate normals where the file has none or a degenerate one.
-    #[allow(clippy::too_many_arguments)]
     fn add_vertices(
         &mut self,
-        pos_acc: &gltf::Accessor,
-        normal_acc: Option<&gltf::Accessor>,
-        uv_acc: Option<(&gltf::Accessor, u32)>,
+        sources: &VertexSources,
         label: &str,
         world: &Mat4,
         normal_matrix: &Mat3,
         tris: &[u32],
     ) -> Result<u32> {
-        let local = self.read_vec::<3>(pos_acc, &format!("POSITION of {label}"), Dimensions::Vec3, false)?;
+        let local = self.read_vec::<3>(sources.position, &format!("POSITION of {label}"), Dimensions::Vec3, false)?;
         let n = local.len();
         let positions: Vec<Vec3> = local.iter().map(|p| world.transform_point3(Vec3::from(*p))).collect();
         if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
@@ -157,7 +178,7 @@ impl Loader<'_> {
                 crate::scene::MAX_COORDINATE
             )));
         }
-        let mut normals: Vec<Vec3> = match normal_acc {
+        let mut normals: Vec<Vec3> = match sources.normal {
             Some(acc) => {
                 let file = self.read_vec::<3>(acc, &format!("NORMAL of {label}"), Dimensions::Vec3, true)?;
                 if file.len() != n {
@@ -179,7 +200,7 @@ impl Loader<'_> {
                 }
             }
         }
-        let uvs: Vec<[f32; 2]> = match uv_acc {
+        let mut uvs: Vec<[f32; 2]> = match sources.uv {
             Some((acc, set)) => {
                 let name = format!("TEXCOORD_{set} of {label}");
                 let uv = self.read_vec::<2>(acc, &name, Dimensions::Vec2, false)?;
@@ -190,14 +211,72 @@ impl Loader<'_> {
             }
             None => vec![[0.0; 2]; n],
         };
+        if let Some([a, b, c, d, e, f]) = sources.uv_transform {
+            for uv in &mut uvs {
+                let [u, v] = *uv;
+                *uv = [a * u + b * v + e, c * u + d * v + f];
+            }
+            if let Some(i) = uvs.iter().position(|uv| !(uv[0].is_finite() && uv[1].is_finite())) {
+                return Err(self.err(format!(
+                    "texture coordinate {i} of {label} overflows once its material's KHR_texture_transform is applied"
+                )));
+            }
+        }
+        let colors = match sources.color {
+            Some(acc) => Some(self.read_colors(acc, label, n)?),
+            None => None,
+        };
         let base = self.positions.len();
         if base + n > u32::MAX as usize {
             return Err(self.err("the scene has more than 2^32 vertices"));
+        }
+        const WHITE: [u16; 4] = [u16::MAX; 4];
+        match colors {
+            Some(colors) => {
+                // The first coloured primitive: the vertices before it are white.
+                if self.colors.is_empty() {
+                    self.colors.resize(base, WHITE);
+                }
+                self.colors.extend(colors);
+            }
+            None if !self.colors.is_empty() => self.colors.resize(base + n, WHITE),
+            None => {}
         }
         self.positions.extend(positions.iter().map(|p| p.to_array()));
         self.normals.extend(normals.iter().map(|v| v.to_array()));
         self.uvs.extend(uvs);
         Ok(base as u32)
+    }
+
+    /// COLOR_0 as linear RGBA in 16-bit unorm (alpha 1 for VEC3). glTF
+    /// allows floats and normalized unsigned bytes or shorts; floats
+    /// outside [0, 1] are clamped, with a note.
+    fn read_colors(&mut self, acc: &gltf::Accessor, label: &str, n: usize) -> Result<Vec<[u16; 4]>> {
+        use gltf::accessor::DataType;
+        let name = format!("COLOR_0 of {label}");
+        let integer = matches!(acc.data_type(), DataType::U8 | DataType::U16);
+        if !(acc.data_type() == DataType::F32 || integer && acc.normalized()) {
+            return Err(self.err(format!(
+                "accessor {} ({name}) has component type {:?}{}; glTF allows floats or normalized unsigned bytes or shorts",
+                acc.index(),
+                acc.data_type(),
+                if acc.normalized() { " (normalized)" } else { "" }
+            )));
+        }
+        let rgba: Vec<[f32; 4]> = match acc.dimensions() {
+            Dimensions::Vec3 => {
+                self.read_vec::<3>(acc, &name, Dimensions::Vec3, false)?.into_iter().map(|[r, g, b]| [r, g, b, 1.0]).collect()
+            }
+            _ => self.read_vec::<4>(acc, &name, Dimensions::Vec4, false)?,
+        };
+        if rgba.len() != n {
+            return Err(self.err(format!("{name} has {} elements but POSITION has {n}", rgba.len())));
+        }
+        let outside = rgba.iter().flatten().filter(|c| !(0.0..=1.0).contains(*c)).count();
+        if outside > 0 {
+            self.notes.push(format!("{outside} components of {name} lie outside [0, 1] and were clamped"));
+        }
+        Ok(rgba.iter().map(|c| c.map(|v| (v.clamp(0.0, 1.0) * 65535.0).round() as u16)).collect())
     }
 }
 

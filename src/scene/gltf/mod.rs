@@ -10,9 +10,11 @@
 //! Kept: POSITION, NORMAL (generated when absent: smooth, area-weighted; a
 //! zero or non-finite file normal, which real exporters write for degenerate
 //! triangles, is replaced by a generated one with a note on stderr), the
-//! TEXCOORD set that the base colour texture uses (zeros when absent),
-//! baseColorFactor and baseColorTexture, KHR_lights_punctual lights and the
-//! first perspective camera. Triangle strips and fans become triangle lists;
+//! TEXCOORD set that the base colour texture uses (zeros when absent) with
+//! its KHR_texture_transform baked in (an affine map, exact under the
+//! rasteriser's linear interpolation), COLOR_0, baseColorFactor,
+//! baseColorTexture and its sampler, alphaMode and alphaCutoff,
+//! KHR_lights_punctual lights and the perspective cameras. Triangle strips and fans become triangle lists;
 //! points and lines are rejected. Sparse accessors, accessors without a
 //! buffer view (zeros) and KHR_mesh_quantization's integer attributes are
 //! read. Skins, morph targets and animations are ignored (the bind pose is
@@ -39,7 +41,10 @@ use container::split_glb;
 /// Required extensions that can be honoured (or safely ignored by a
 /// Lambertian renderer). Any other required extension is rejected.
 fn extension_supported(name: &str) -> bool {
-    name == "KHR_lights_punctual" || name == "KHR_mesh_quantization" || name.starts_with("KHR_materials_")
+    name == "KHR_lights_punctual"
+        || name == "KHR_mesh_quantization"
+        || name == "KHR_texture_transform"
+        || name.starts_with("KHR_materials_")
 }
 
 /// Loads a .gltf or .glb file into a world-space [`Scene`].
@@ -98,6 +103,9 @@ struct Loader<'a> {
     positions: Vec<[f32; 3]>,
     normals: Vec<[f32; 3]>,
     uvs: Vec<[f32; 2]>,
+    /// Empty until a primitive has COLOR_0; from then on one per vertex
+    /// (white for the vertices of primitives without).
+    colors: Vec<[u16; 4]>,
     /// Triangle indices per scene material.
     triangles: Vec<Vec<u32>>,
     materials: Vec<Material>,
@@ -118,13 +126,8 @@ struct Loader<'a> {
 
 /// Extensions a file may use that change what vplab renders but which it
 /// does not implement: each is said as a note when a file uses it.
-const IGNORED_EXTENSIONS: [&str; 5] = [
-    "KHR_texture_transform",
-    "KHR_materials_emissive_strength",
-    "KHR_materials_transmission",
-    "KHR_materials_volume",
-    "KHR_materials_variants",
-];
+const IGNORED_EXTENSIONS: [&str; 4] =
+    ["KHR_materials_emissive_strength", "KHR_materials_transmission", "KHR_materials_volume", "KHR_materials_variants"];
 
 impl<'a> Loader<'a> {
     fn err(&self, msg: impl Into<String>) -> Error {
@@ -198,6 +201,7 @@ impl<'a> Loader<'a> {
             positions: Vec::new(),
             normals: Vec::new(),
             uvs: Vec::new(),
+            colors: Vec::new(),
             triangles: Vec::new(),
             materials: Vec::new(),
             material_map: HashMap::new(),
@@ -330,6 +334,7 @@ impl<'a> Loader<'a> {
             positions: self.positions,
             normals: self.normals,
             uvs: self.uvs,
+            colors: self.colors,
             indices,
             draws,
             materials: self.materials,

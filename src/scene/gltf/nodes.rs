@@ -32,7 +32,7 @@ impl<'a> Loader<'a> {
         let count = |a: Option<gltf::Accessor>| a.filter(|a| fits(a)).map_or(0u128, |a| a.count() as u128);
         let mut seen = vec![false; self.doc.nodes().len()];
         let mut stack = self.roots();
-        let (mut vertices, mut indices, mut instances) = (0u128, 0u128, 0u64);
+        let (mut vertices, mut colored, mut indices, mut instances) = (0u128, 0u128, 0u128, 0u64);
         while let Some(node) = stack.pop() {
             if std::mem::replace(&mut seen[node.index()], true) {
                 continue; // walk refuses a node reached twice
@@ -42,14 +42,20 @@ impl<'a> Loader<'a> {
                 for p in mesh.primitives() {
                     let v = count(p.get(&gltf::Semantic::Positions));
                     vertices += v;
+                    if p.get(&gltf::Semantic::Colors(0)).is_some() {
+                        colored += v;
+                    }
                     indices += if p.indices().is_some() { count(p.indices()) } else { v };
                 }
             }
             stack.extend(node.children());
         }
-        // Per vertex a position, normal and uv (32 bytes) and per index 4,
-        // held twice at the most (the scene, and the GPU upload's staging).
-        let bytes = 2 * (32 * vertices + 4 * indices);
+        // Per vertex a position, normal and uv (32 bytes; a colour, 8 more)
+        // and per index 4, held twice at the most (the scene, and the GPU
+        // upload's staging). Colours are counted for colourless vertices
+        // too: once one primitive has them, every vertex does.
+        let colors = if colored > 0 { 8 * vertices } else { 0 };
+        let bytes = 2 * (32 * vertices + colors + 4 * indices);
         let Some(available) = available_memory() else { return Ok(()) };
         if bytes > available as u128 {
             let gb = |b: f64| b / 1e9;
