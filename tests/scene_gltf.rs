@@ -566,3 +566,54 @@ fn nan_normals_are_regenerated() {
     let s = load_ok(&path);
     assert_eq!(s.normals, [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]]);
 }
+
+/// KHR_node_visibility: `visible: false` hides a node's mesh and light and
+/// those of every node below it, even one marked visible; cameras stay. A
+/// non-boolean is refused, and a scene whose every mesh is hidden says so.
+#[test]
+fn hidden_nodes_are_not_rendered() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut b = Builder::default();
+    let pos = b.vec3(&TRI);
+    let hide = |visible: serde_json::Value| json!({"KHR_node_visibility": {"visible": visible}});
+    let doc = |root_visible: serde_json::Value| {
+        json!({
+            "extensionsUsed": ["KHR_lights_punctual", "KHR_node_visibility"],
+            "extensionsRequired": ["KHR_node_visibility"],
+            "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point"}, {"type": "directional"}]}},
+            "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
+            "scenes": [{"nodes": [0, 1]}],
+            "nodes": [
+                {"mesh": 0, "translation": [5, 0, 0]},
+                {"extensions": hide(root_visible), "children": [2, 3, 4]},
+                {"mesh": 0, "extensions": hide(json!(true))},
+                {"extensions": {"KHR_lights_punctual": {"light": 0}}},
+                {"camera": 0, "translation": [0, 0, 4]},
+            ],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": pos}}]}],
+        })
+    };
+    let s = load_ok(&b.write_gltf(dir.path(), "hidden.gltf", doc(json!(false))));
+    assert_eq!(s.triangle_count(), 1, "the visible mesh alone");
+    assert!(s.positions.iter().all(|p| p[0] >= 5.0), "{:?}", s.positions);
+    assert!(s.lights.is_empty(), "the hidden node's light is not rendered: {:?}", s.lights);
+    assert_eq!(s.cameras.len(), 1, "cameras are not hidden");
+    assert!(
+        s.notes.iter().any(|n| n.contains("2 nodes with a mesh or a light are hidden by KHR_node_visibility")),
+        "{:?}",
+        s.notes
+    );
+    let shown = load_ok(&b.write_gltf(dir.path(), "shown.gltf", doc(json!(true))));
+    assert_eq!((shown.triangle_count(), shown.lights.len()), (2, 1));
+
+    must_fail(
+        &b.write_gltf(dir.path(), "number.gltf", doc(json!(0))),
+        "node 1's KHR_node_visibility.visible is 0, not a boolean",
+    );
+    let mut all_hidden = doc(json!(false));
+    all_hidden["scenes"] = json!([{"nodes": [1]}]);
+    must_fail(
+        &b.write_gltf(dir.path(), "all.gltf", all_hidden),
+        "the scene contains no triangles (the file has 1 mesh and 5 nodes; 2 nodes are hidden by KHR_node_visibility)",
+    );
+}

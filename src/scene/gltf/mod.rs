@@ -44,6 +44,7 @@ fn extension_supported(name: &str) -> bool {
     name == "KHR_lights_punctual"
         || name == "KHR_mesh_quantization"
         || name == "KHR_texture_transform"
+        || name == "KHR_node_visibility"
         || name.starts_with("KHR_materials_")
 }
 
@@ -118,6 +119,8 @@ struct Loader<'a> {
     light_names: Vec<String>,
     cameras: Vec<(String, Camera)>,
     ignored_ortho: Option<String>,
+    /// Nodes with a mesh or a light that KHR_node_visibility hides.
+    hidden_nodes: usize,
     /// Primitives whose file normals had non-finite values, and how many.
     repaired_normals: Vec<(String, usize)>,
     /// What was approximated or ignored (Scene::notes).
@@ -211,6 +214,7 @@ impl<'a> Loader<'a> {
             light_names: Vec::new(),
             cameras: Vec::new(),
             ignored_ortho: None,
+            hidden_nodes: 0,
             repaired_normals: Vec::new(),
             notes,
         };
@@ -309,8 +313,12 @@ impl<'a> Loader<'a> {
         let total: usize = self.triangles.iter().map(Vec::len).sum();
         if total == 0 {
             let count = |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+            let hidden = match self.hidden_nodes {
+                0 => String::new(),
+                n => format!("; {} hidden by KHR_node_visibility", count(n, "node is", "nodes are")),
+            };
             return Err(self.err(format!(
-                "the scene contains no triangles (the file has {} and {})",
+                "the scene contains no triangles (the file has {} and {}{hidden})",
                 count(self.doc.meshes().len(), "mesh", "meshes"),
                 count(self.doc.nodes().len(), "node", "nodes")
             )));

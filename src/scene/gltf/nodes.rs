@@ -1,5 +1,7 @@
 //! The node hierarchy: the scene's roots, world transforms, and the cameras
-//! and lights found on nodes (meshes are handed to mesh.rs).
+//! and lights found on nodes (meshes are handed to mesh.rs). A node hidden
+//! by KHR_node_visibility hides its meshes and lights and those of every
+//! node below it; its cameras stay (as the extension says).
 use super::{Camera, Light, Loader};
 use crate::Result;
 use glam::{Mat4, Quat, Vec3};
@@ -37,6 +39,9 @@ impl<'a> Loader<'a> {
             if std::mem::replace(&mut seen[node.index()], true) {
                 continue; // walk refuses a node reached twice
             }
+            if matches!(self.node_visible(&node), Ok(false)) {
+                continue; // hidden with everything below it
+            }
             if let Some(mesh) = node.mesh() {
                 instances += 1;
                 for p in mesh.primitives() {
@@ -73,8 +78,9 @@ impl<'a> Loader<'a> {
         let doc = self.doc;
         let roots = self.roots();
         let mut visited = vec![false; doc.nodes().len()];
-        let mut stack: Vec<(gltf::Node, Mat4)> = roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY)).collect();
-        while let Some((node, parent)) = stack.pop() {
+        let mut stack: Vec<(gltf::Node, Mat4, bool)> = roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY, true)).collect();
+        let mut hidden = 0usize;
+        while let Some((node, parent, parent_visible)) = stack.pop() {
             let i = node.index();
             if visited[i] {
                 return Err(self.err(format!(
@@ -94,21 +100,44 @@ impl<'a> Loader<'a> {
             if !world.is_finite() {
                 return Err(self.err(format!("node {} has a non-finite transform", node_label(&node))));
             }
+            let visible = parent_visible && self.node_visible(&node)?;
             if let Some(camera) = node.camera() {
                 self.add_camera(&node, &camera, &world)?;
             }
-            if let Some(light) = node.light() {
-                self.add_light(&node, &light, &world)?;
-            }
-            if let Some(mesh) = node.mesh() {
-                self.add_mesh(&mesh, &world)?;
+            if !visible {
+                hidden += (node.mesh().is_some() || node.light().is_some()) as usize;
+            } else {
+                if let Some(light) = node.light() {
+                    self.add_light(&node, &light, &world)?;
+                }
+                if let Some(mesh) = node.mesh() {
+                    self.add_mesh(&mesh, &world)?;
+                }
             }
             let children: Vec<_> = node.children().collect();
             for child in children.into_iter().rev() {
-                stack.push((child, world));
+                stack.push((child, world, visible));
             }
         }
+        self.hidden_nodes = hidden;
+        if hidden > 0 {
+            self.notes.push(format!(
+                "{hidden} nodes with a mesh or a light are hidden by KHR_node_visibility (visible: false on them or above) and not rendered"
+            ));
+        }
         Ok(())
+    }
+
+    /// KHR_node_visibility's `visible` of `node` (default true).
+    fn node_visible(&self, node: &gltf::Node) -> Result<bool> {
+        let Some(ext) = node.extension_value("KHR_node_visibility") else { return Ok(true) };
+        match ext.get("visible") {
+            None => Ok(true),
+            Some(serde_json::Value::Bool(v)) => Ok(*v),
+            Some(other) => {
+                Err(self.err(format!("node {}'s KHR_node_visibility.visible is {other}, not a boolean", node_label(node))))
+            }
+        }
     }
 
     fn add_camera(&mut self, node: &gltf::Node, camera: &gltf::Camera, world: &Mat4) -> Result<()> {
