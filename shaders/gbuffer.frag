@@ -1,6 +1,7 @@
 #version 460
 // G-buffer: world position, unit normal facing the camera, linear albedo.
 #include "frame.glsl"
+#include "material.glsl"
 
 layout(location = 0) in vec3 v_position;
 layout(location = 1) in vec3 v_normal;
@@ -36,6 +37,6 @@ void main() {
     out_position = vec4(v_position, length(to_eye));
     out_normal = vec4(n, 1.0);
     vec4 albedo = material.base_color * v_color * texture(base_color_texture, v_uv);
-    if (albedo.a < material.alpha_cutoff) discard;
+    if (alpha_cut(material.base_color.a * v_color.a, material.alpha_cutoff, base_color_texture, v_uv)) discard;
     out_albedo = vec4(clamp(albedo.rgb, 0.0, 1.0), 1.0);
 }

@@ -4,6 +4,7 @@
 // frame.rsm_flux_unit so that half floats hold it at any light strength.
 #include "frame.glsl"
 #include "lighting.glsl"
+#include "material.glsl"
 
 layout(location = 0) in vec3 v_position;
 layout(location = 1) in vec3 v_normal;
@@ -45,7 +46,7 @@ void main() {
     if (any(isnan(n))) n = normalize(to_light);
     if (dot(n, to_light) < 0.0) n = -n;
     vec4 base = push.base_color * v_color * texture(base_color_texture, v_uv);
-    if (base.a < push.alpha_cutoff) discard;
+    if (alpha_cut(push.base_color.a * v_color.a, push.alpha_cutoff, base_color_texture, v_uv)) discard;
     vec3 albedo = clamp(base.rgb, 0.0, 1.0);
     vec3 light = frame.light_color;
     float strength = max(light.r, max(light.g, light.b));

@@ -2,6 +2,8 @@
 // The shadow map's alpha-masked surfaces (glTF MASK): depth from the light
 // (vertex shader rsm.vert) where the base colour's alpha reaches the
 // material's cutoff; opaque surfaces are drawn without a fragment shader.
+#include "material.glsl"
+
 layout(location = 0) in vec3 v_position;
 layout(location = 1) in vec3 v_normal;
 layout(location = 2) in vec2 v_uv;
@@ -16,5 +18,5 @@ layout(push_constant) uniform RsmPush {
 } push;
 
 void main() {
-    if ((push.base_color * v_color * texture(base_color_texture, v_uv)).a < push.alpha_cutoff) discard;
+    if (alpha_cut(push.base_color.a * v_color.a, push.alpha_cutoff, base_color_texture, v_uv)) discard;
 }

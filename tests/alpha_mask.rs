@@ -13,6 +13,11 @@ const CARD_Y: f32 = 0.5;
 /// beyond, under material `mode` (and its cutoff).
 fn write_scene(dir: &std::path::Path, mode: serde_json::Value) -> std::path::PathBuf {
     let img = image::RgbaImage::from_fn(16, 16, |x, _| image::Rgba([200, 200, 200, if x < 8 { 0 } else { 255 }]));
+    write_scene_with(dir, mode, &img)
+}
+
+/// `write_scene` with the card's texture `img`.
+fn write_scene_with(dir: &std::path::Path, mode: serde_json::Value, img: &image::RgbaImage) -> std::path::PathBuf {
     img.save(dir.join("cut.png")).unwrap();
     let quad = |y: f32, lo: f32, hi: f32| [[lo, y, lo], [hi, y, lo], [hi, y, hi], [lo, y, hi]];
     let positions: Vec<[f32; 3]> = [quad(0.0, -1.0, 2.0), quad(CARD_Y, 0.0, 1.0)].concat();
@@ -190,4 +195,48 @@ fn the_ground_truths_rays_pass_through_masked_texels() {
         assert!(cut > 100 && opaque > 100, "{cut} rays over the cut, {opaque} over the opaque half");
     }
     assert_eq!(gpu.validation_errors(), 0);
+}
+
+/// The cutoff tests the texture's alpha at level 0, as the rays do: a card
+/// whose texels are opaque at random, one in four, seen from afar (about
+/// five texels to a pixel), still covers a share of its pixels. Filtered
+/// through the mip chain, its alpha would average to about 0.25 and every
+/// pixel would be cut: foliage thins out with distance and light leaks
+/// through the shadow map and the RSM that see it from the light.
+#[test]
+fn the_cutoff_reads_level_zero_so_distance_keeps_the_coverage() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut rng = vplab::sampling::SplitMix64(5);
+    let img =
+        image::RgbaImage::from_fn(256, 256, |_, _| image::Rgba([200, 200, 200, if rng.next_f64() < 0.25 { 255 } else { 0 }]));
+    let path = write_scene_with(dir.path(), serde_json::json!({"alphaMode": "MASK", "alphaCutoff": 0.5}), &img);
+    let args = [
+        "--scene",
+        path.to_str().unwrap(),
+        "--technique",
+        "direct",
+        "--size",
+        "64x64",
+        "--frames",
+        "1",
+        "--warmup",
+        "0",
+        "--sun",
+        "0,-1,0:3",
+        "--camera",
+        "0.5,3,0.55:0.5,0,0.5:25",
+    ];
+    let o = common::render_checked(&args).outputs;
+    let (mut card, mut floor) = (0, 0);
+    for i in 0..(o.width * o.height) as usize {
+        let p = common::px3(&o.position, i);
+        if common::px3(&o.normal, i) == [0.0; 3] || !over([p[0], p[2]], true) && !over([p[0], p[2]], false) {
+            continue;
+        }
+        card += ((p[1] - CARD_Y).abs() < 1e-3) as usize;
+        floor += (p[1].abs() < 1e-3) as usize;
+    }
+    let coverage = card as f64 / (card + floor) as f64;
+    assert!(card + floor > 1000, "{card} + {floor} pixels over the card");
+    assert!((0.1..0.4).contains(&coverage), "the card covers {coverage:.3} of its pixels ({card} of {})", card + floor);
 }
