@@ -19,7 +19,7 @@ void main() {
     vec3 p = texelFetch(gbuffer_position, px, 0).xyz;
     vec3 n = normalize(normal.xyz);
     vec3 l;
-    vec3 e = light_irradiance(p, n, l);
+    vec3 e = normal.w == GBUFFER_LIGHT_BEHIND ? vec3(0.0) : light_irradiance(p, n, l);
     float v = max(e.r, max(e.g, e.b)) > 0.0 ? shadow_visibility(shadow_map, p, n) : 0.0;
     out_direct = vec4(e * v, 1.0);
 }

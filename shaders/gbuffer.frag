@@ -1,6 +1,7 @@
 #version 460
 // G-buffer: world position, unit normal facing the camera, linear albedo.
 #include "frame.glsl"
+#include "lighting.glsl"
 #include "material.glsl"
 
 layout(location = 0) in vec3 v_position;
@@ -18,7 +19,8 @@ layout(push_constant) uniform MaterialPush {
 
 // xyz: world position; w: distance to the camera.
 layout(location = 0) out vec4 out_position;
-// xyz: unit normal; w: 1 where there is geometry (cleared to 0).
+// xyz: unit normal; w: 1 where there is geometry (cleared to 0),
+// GBUFFER_LIGHT_BEHIND where the light is behind the side seen.
 layout(location = 1) out vec4 out_normal;
 layout(location = 2) out vec4 out_albedo;
 
@@ -34,8 +36,15 @@ void main() {
     if (any(isnan(n))) n = normalize(to_eye);
     // Scenes are double-sided: the normal faces the viewer.
     if (dot(n, to_eye) < 0.0) n = -n;
+    // The side seen is the geometric normal's towards the camera; a light
+    // behind it lights the other side alone.
+    float side = 1.0;
+    if (!any(isnan(geometric))) {
+        vec3 g = dot(geometric, to_eye) < 0.0 ? -geometric : geometric;
+        if (dot(g, direction_to_light(v_position)) < 0.0) side = GBUFFER_LIGHT_BEHIND;
+    }
     out_position = vec4(v_position, length(to_eye));
-    out_normal = vec4(n, 1.0);
+    out_normal = vec4(n, side);
     vec4 albedo = material.base_color * v_color * texture(base_color_texture, v_uv);
     if (alpha_cut(material.base_color.a * v_color.a, material.alpha_cutoff, base_color_texture, v_uv)) discard;
     out_albedo = vec4(clamp(albedo.rgb, 0.0, 1.0), 1.0);

@@ -239,7 +239,9 @@ void main() {
             sum += value;
             sum_squares += value * value;
         }
-        if (push.sample_base == 0u) direct = traced_direct(x, n);
+        // A light behind the side seen: the shadow ray would meet the
+        // surface itself (or slip past its edge within the ray offset).
+        if (push.sample_base == 0u && normal.w != GBUFFER_LIGHT_BEHIND) direct = traced_direct(x, n);
     }
     vec4 total = vec4(sum, float(push.samples));
     vec3 total_squares = sum_squares;

@@ -1,7 +1,8 @@
 //! Direct irradiance against closed-form values (SPEC §3), on lavapipe with
 //! validation: the Cornell floor under the spot light, the corner scene under
 //! a sun and under a point light (whose six cube faces must not shadow
-//! anything they should not).
+//! anything they should not); a surface whose shading normal leans towards
+//! a light behind it.
 mod common;
 use common::{px3, render_checked, visible};
 use glam::Vec3;
@@ -185,4 +186,50 @@ fn corner_under_a_point_light_is_unshadowed_on_every_cube_face() {
         checked += 1;
     }
     assert!(checked > 5000, "only {checked} pixels checked");
+}
+
+/// A quad (y = 0, geometric normal +y, seen from above) whose vertex normals
+/// lean 60° towards +x. Lit from the seen side, it receives E·(n·l) with
+/// the shading normal, in the direct pass and the ground truth alike. Lit
+/// from behind (the light 17° below the plane), the side seen receives
+/// nothing, though n·l = 0.69: the ground truth's shadow rays meet the quad
+/// itself, and the direct pass must agree rather than light it through its
+/// own surface (as a leaf with bent normals was, by 2.06 W/m²).
+#[test]
+fn a_light_behind_the_side_seen_gives_no_direct_light_whatever_the_shading_normal() {
+    use common::gltf_files::{one_mesh, Builder};
+    let dir = tempfile::tempdir().unwrap();
+    let n = Vec3::new(60f32.to_radians().sin(), 60f32.to_radians().cos(), 0.0);
+    let mut b = Builder::default();
+    let position = b.vec3(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 1.0], [0.0, 0.0, 1.0]]);
+    let normal = b.vec3(&[n.to_array(); 4]);
+    let indices = b.indices(&[0, 2, 1, 0, 3, 2], 5123);
+    let mut doc = one_mesh(serde_json::json!({"attributes": {"POSITION": position, "NORMAL": normal}, "indices": indices}));
+    doc["materials"] = serde_json::json!([{"doubleSided": true}]);
+    let path = b.write_gltf(dir.path(), "leaning.gltf", doc);
+    let path = path.to_str().unwrap();
+    for (to_light, lit) in [(Vec3::new(1.0, 1.0, 0.0), true), (Vec3::new(1.0, -0.3, 0.0), false)] {
+        let l = to_light.normalize();
+        let sun = format!("{},{},{}:3", -l.x, -l.y, -l.z);
+        let want = if lit { 3.0 * n.dot(l) } else { 0.0 };
+        assert!(!lit || want > 2.8, "{want}");
+        assert!(lit || n.dot(l) > 0.6, "the shading normal faces the light behind");
+        for technique in ["direct", "groundtruth"] {
+            let mut args = vec!["--scene", path, "--technique", technique, "--size", "48x48", "--sun", &sun];
+            args.extend(["--camera", "0.5,2,0.55:0.5,0,0.5:40"]);
+            args.extend(if technique == "direct" { ["--frames", "1", "--warmup", "0"] } else { ["--spp", "8", "--seed", "1"] });
+            let o = render_checked(&args).outputs;
+            let mut checked = 0;
+            for i in 0..(o.width * o.height) as usize {
+                let p = px3(&o.position, i);
+                if px3(&o.normal, i) == [0.0; 3] || !(0.1..0.9).contains(&p[0]) || !(0.1..0.9).contains(&p[2]) {
+                    continue;
+                }
+                let e = px3(&o.direct, i)[1];
+                assert!((e - want).abs() < 0.01, "{technique}, light towards {l}: E {e} at {p:?}, want {want}");
+                checked += 1;
+            }
+            assert!(checked > 500, "{technique}: {checked} pixels");
+        }
+    }
 }
