@@ -220,6 +220,9 @@ fn vertex_colours_are_read_in_every_allowed_type() {
     let raw = b.accessor(json!({"bufferView": view, "componentType": 5121, "count": 3, "type": "VEC4"}));
     let path = b.write_gltf(dir.path(), "raw.gltf", one_mesh(json!({"attributes": {"POSITION": position, "COLOR_0": raw}})));
     must_fail(&path, "COLOR_0 of mesh 'tri') has component type U8; glTF allows floats or normalized unsigned");
+    let pair = b.vec2(&[[0.5; 2]; 3]);
+    let path = b.write_gltf(dir.path(), "pair.gltf", one_mesh(json!({"attributes": {"POSITION": position, "COLOR_0": pair}})));
+    must_fail(&path, "COLOR_0 of mesh 'tri') has type VEC2; glTF allows VEC3 or VEC4");
 }
 
 #[test]

@@ -8,7 +8,7 @@ use gltf::accessor::{DataType, Dimensions};
 /// such an accessor is taken as corrupt rather than allocated.
 const MAX_ZERO_FILLED_ELEMENTS: usize = 1 << 24;
 
-fn dims_name(d: Dimensions) -> &'static str {
+pub(super) fn dims_name(d: Dimensions) -> &'static str {
     match d {
         Dimensions::Scalar => "SCALAR",
         Dimensions::Vec2 => "VEC2",

@@ -39,7 +39,10 @@ impl Loader<'_> {
                     gltf::material::AlphaMode::Mask => {
                         let cutoff = material.alpha_cutoff().unwrap_or(0.5);
                         if !(cutoff.is_finite() && cutoff >= 0.0) {
-                            return Err(self.err(format!("material {i}'s alphaCutoff {cutoff} is not a finite number ≥ 0")));
+                            return Err(self.err(format!(
+                                "material {i}'s alphaCutoff {} is not a finite number ≥ 0",
+                                super::number(cutoff)
+                            )));
                         }
                         Some(cutoff)
                     }

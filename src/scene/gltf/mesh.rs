@@ -267,7 +267,11 @@ impl Loader<'_> {
             Dimensions::Vec3 => {
                 self.read_vec::<3>(acc, &name, Dimensions::Vec3, false)?.into_iter().map(|[r, g, b]| [r, g, b, 1.0]).collect()
             }
-            _ => self.read_vec::<4>(acc, &name, Dimensions::Vec4, false)?,
+            Dimensions::Vec4 => self.read_vec::<4>(acc, &name, Dimensions::Vec4, false)?,
+            d => {
+                let d = super::accessor::dims_name(d);
+                return Err(self.err(format!("accessor {} ({name}) has type {d}; glTF allows VEC3 or VEC4", acc.index())));
+            }
         };
         if rgba.len() != n {
             return Err(self.err(format!("{name} has {} elements but POSITION has {n}", rgba.len())));

@@ -86,6 +86,16 @@ fn catch_unwind_silently<R>(f: impl FnOnce() -> R) -> std::thread::Result<R> {
     result
 }
 
+/// A number for a message: plain where that is short, else in exponent
+/// form (f32's Display writes -1e38 with 38 digits).
+fn number(v: f32) -> String {
+    if v == 0.0 || (1e-4..1e6).contains(&v.abs()) || !v.is_finite() {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 fn lower_first(s: &str) -> String {
     let mut c = s.chars();
     match c.next() {

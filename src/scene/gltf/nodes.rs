@@ -121,8 +121,9 @@ impl<'a> Loader<'a> {
         }
         self.hidden_nodes = hidden;
         if hidden > 0 {
+            let nodes = if hidden == 1 { "node with a mesh or a light is" } else { "nodes with a mesh or a light are" };
             self.notes.push(format!(
-                "{hidden} nodes with a mesh or a light are hidden by KHR_node_visibility (visible: false on them or above) and not rendered"
+                "{hidden} {nodes} hidden by KHR_node_visibility (visible: false on them or above) and not rendered"
             ));
         }
         Ok(())
@@ -179,7 +180,8 @@ impl<'a> Loader<'a> {
         let name = light.name().map(|n| format!("'{n}'")).unwrap_or_else(|| format!("{}", light.index()));
         let power = Vec3::from(light.color()) * light.intensity();
         if !power.is_finite() || power.min_element() < 0.0 {
-            return Err(self.err(format!("light {name} has a negative or non-finite colour × intensity {power}")));
+            let [r, g, b] = power.to_array().map(super::number);
+            return Err(self.err(format!("light {name} has a negative or non-finite colour × intensity [{r}, {g}, {b}]")));
         }
         let position = world.transform_point3(Vec3::ZERO);
         let direction = world.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
