@@ -33,11 +33,6 @@ vec3 light_irradiance(vec3 p, vec3 n, out vec3 l) {
     return color * attenuation * max(0.0, dot(n, l)) / max(dist2, min_dist * min_dist);
 }
 
-// The unit direction from p towards the light.
-vec3 direction_to_light(vec3 p) {
-    return light_type() == LIGHT_DIRECTIONAL ? -frame.light_direction : normalize(frame.light_position - p);
-}
-
 // G-buffer normal.w where the light lies behind the side of the surface the
 // camera sees (its geometric normal faces away from the light), so that no
 // direct light reaches that side whatever its shading normal says (a bent
