@@ -1,6 +1,7 @@
 //! `gbuffer`: rasterises the scene from the camera into world position
-//! (RGBA32F: xyz, distance to camera), normal (RGBA16F: xyz, coverage) and
-//! albedo (RGBA8), with a D32 depth buffer.
+//! (RGBA32F: xyz, distance to camera), normal (RGBA16F: xyz; w: 1 on
+//! geometry, 0.5 where the light is behind the side seen, 0 on background)
+//! and albedo (RGBA8), with a D32 depth buffer.
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::MaterialPush;
 use crate::scene::Scene;
