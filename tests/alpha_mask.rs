@@ -210,23 +210,7 @@ fn the_cutoff_reads_level_zero_so_distance_keeps_the_coverage() {
     let img =
         image::RgbaImage::from_fn(256, 256, |_, _| image::Rgba([200, 200, 200, if rng.next_f64() < 0.25 { 255 } else { 0 }]));
     let path = write_scene_with(dir.path(), serde_json::json!({"alphaMode": "MASK", "alphaCutoff": 0.5}), &img);
-    let args = [
-        "--scene",
-        path.to_str().unwrap(),
-        "--technique",
-        "direct",
-        "--size",
-        "64x64",
-        "--frames",
-        "1",
-        "--warmup",
-        "0",
-        "--sun",
-        "0,-1,0:3",
-        "--camera",
-        "0.5,3,0.55:0.5,0,0.5:25",
-    ];
-    let o = common::render_checked(&args).outputs;
+    let o = common::render_top_down(&path, "64x64", 25).outputs;
     let (mut card, mut floor) = (0, 0);
     for i in 0..(o.width * o.height) as usize {
         let p = common::px3(&o.position, i);

@@ -6,6 +6,7 @@
 //! the glTF and Vulkan specifications.
 mod common;
 use common::gltf_files::{load_ok, must_fail, one_mesh, Builder, TRI};
+use common::srgb_to_linear;
 use glam::{DVec2, DVec4};
 use serde_json::json;
 use vplab::scene::{Mipmaps, Sampler, Wrap};
@@ -16,15 +17,6 @@ const TEXTURE_SIZE: i32 = 4;
 
 fn texel_srgb(i: i32, j: i32) -> [u8; 4] {
     [(30 + 60 * i) as u8, (30 + 60 * j) as u8, (220 - 50 * i) as u8, 255]
-}
-
-fn srgb_to_linear(c: u8) -> f64 {
-    let c = c as f64 / 255.0;
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
 }
 
 fn write_texture(dir: &std::path::Path) {
@@ -241,34 +233,13 @@ fn a_texture_transform_that_overflows_the_coordinates_is_refused() {
     must_fail(&path, "texture coordinate 1 of mesh 'tri' overflows once its material's KHR_texture_transform is applied");
 }
 
-/// The view of the GPU tests: straight down onto the quad (tilted a little,
-/// so that the up vector is defined), the sun straight down.
-fn render_quad(path: &std::path::Path) -> vplab::render::RenderRun {
-    common::render_checked(&[
-        "--scene",
-        path.to_str().unwrap(),
-        "--technique",
-        "direct",
-        "--size",
-        "128x128",
-        "--frames",
-        "1",
-        "--warmup",
-        "0",
-        "--sun",
-        "0,-1,0:3",
-        "--camera",
-        "0.5,3,0.55:0.5,0,0.5:22",
-    ])
-}
-
 /// The G-buffer's albedo (RGBA8 unorm) is the reference's at every pixel of
 /// the quad away from a texel edge: the transform, the texture's own set,
 /// both wrap modes, nearest filtering and the vertex colours.
 #[test]
 fn the_gbuffer_albedo_follows_the_transform_the_sampler_and_the_vertex_colours() {
     let dir = tempfile::tempdir().unwrap();
-    let o = render_quad(&write_quad(dir.path())).outputs;
+    let o = common::render_top_down(&write_quad(dir.path()), "128x128", 22).outputs;
     let (mut checked, mut clamped, mut mirrored, mut worst) = (0, 0, 0, 0.0f64);
     for i in 0..(o.width * o.height) as usize {
         let p = common::px3(&o.position, i);

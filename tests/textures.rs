@@ -7,12 +7,7 @@ mod common;
 use common::{px3, render_checked};
 
 fn srgb_to_linear(c: u8) -> f32 {
-    let c = c as f32 / 255.0;
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
+    common::srgb_to_linear(c) as f32
 }
 
 const QUADRANTS: [[u8; 3]; 4] = [[255, 0, 0], [0, 255, 0], [0, 0, 255], [128, 128, 128]]; // TL, TR, BL, BR

@@ -63,6 +63,28 @@ pub fn render_checked_with(args: &[&str], keep_rsm: bool) -> RenderRun {
     run
 }
 
+/// The direct technique over the unit square y = 0 (x and z in [0, 1]),
+/// looked at from 3 m above it (tilted a little, so that the up vector is
+/// defined) with a vertical field of view of `fov_degrees`, under a sun
+/// straight down of irradiance 3, at `size` (WxH).
+pub fn render_top_down(scene: &std::path::Path, size: &str, fov_degrees: u32) -> RenderRun {
+    let camera = format!("0.5,3,0.55:0.5,0,0.5:{fov_degrees}");
+    let scene = scene.to_str().unwrap();
+    let args = ["--scene", scene, "--technique", "direct", "--size", size, "--frames", "1", "--warmup", "0"];
+    render_checked(&[&args[..], &["--sun", "0,-1,0:3", "--camera", &camera]].concat())
+}
+
+/// An 8-bit sRGB-encoded value decoded to linear (the sRGB transfer
+/// function), as the GPU's sRGB formats decode it.
+pub fn srgb_to_linear(c: u8) -> f64 {
+    let c = c as f64 / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 /// A device with the validation layer where it is installed (tests that
 /// render many times on one instance, or record by hand).
 pub fn validated_gpu() -> std::sync::Arc<vplab::vk::Gpu> {
