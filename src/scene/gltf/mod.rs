@@ -14,7 +14,8 @@
 //! its KHR_texture_transform baked in (an affine map, exact under the
 //! rasteriser's linear interpolation), COLOR_0, baseColorFactor,
 //! baseColorTexture and its sampler, alphaMode and alphaCutoff,
-//! KHR_lights_punctual lights and the perspective cameras. Triangle strips and fans become triangle lists;
+//! KHR_lights_punctual lights, KHR_node_visibility (nodes.rs) and the
+//! perspective cameras. Triangle strips and fans become triangle lists;
 //! points and lines are rejected. Sparse accessors, accessors without a
 //! buffer view (zeros) and KHR_mesh_quantization's integer attributes are
 //! read. Skins, morph targets and animations are ignored (the bind pose is
