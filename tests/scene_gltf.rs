@@ -60,6 +60,14 @@ fn load_shared(rel: &str, triangles: usize) -> Scene {
 fn bevy_cornell_box() {
     let s = load_shared("bevy_cornell_box/CornellBox.glb", 36);
     assert!(s.lights.is_empty());
+    // Its light is an emissive quad, which vplab does not render as a light:
+    // said, and COLOR_0 (white, on the emitter) is read.
+    assert!(
+        s.notes.iter().any(|n| n.starts_with("1 material is emissive (first: material") && n.contains("'Emitter_Light_temp'")),
+        "{:?}",
+        s.notes
+    );
+    assert_eq!(s.colors.len(), s.positions.len());
 }
 
 #[test]

@@ -313,6 +313,23 @@ impl<'a> Loader<'a> {
                 if skins == 1 { "" } else { "s" }
             ));
         }
+        // Emission changes the light a scene was made with (an emissive
+        // quad lights bevy's Cornell box), and vplab's lights are points.
+        let mut emissive: Vec<usize> = self
+            .material_map
+            .keys()
+            .flatten()
+            .copied()
+            .filter(|&i| self.doc.materials().nth(i).is_some_and(|m| m.emissive_factor().iter().any(|&c| c > 0.0)))
+            .collect();
+        emissive.sort_unstable();
+        if let Some(&first) = emissive.first() {
+            let name = self.doc.materials().nth(first).and_then(|m| m.name()).map(|n| format!(" ('{n}')")).unwrap_or_default();
+            self.notes.push(format!(
+                "{} emissive (first: material {first}{name}): emission is not rendered; the light is a KHR_lights_punctual light, the command line's or the default sun",
+                if emissive.len() == 1 { "1 material is".to_string() } else { format!("{} materials are", emissive.len()) }
+            ));
+        }
         if let Some((first, _)) = self.repaired_normals.first() {
             let count: usize = self.repaired_normals.iter().map(|r| r.1).sum();
             self.notes
