@@ -49,6 +49,24 @@ fn mirrored_repeat(i: i32, n: i32) -> i32 {
     (n - 1) - mirror(i.rem_euclid(2 * n) - n)
 }
 
+/// glTF's wrap modes, by their GL enums.
+const REPEAT: u32 = 10497;
+const CLAMP: u32 = 33071;
+const MIRROR: u32 = 33648;
+
+/// The wrapS and wrapT of the quad's sampler in each GPU test: every mode on
+/// both sides of [0, 1] (the transform maps the quad to s in [-0.5, 2.1] and
+/// t in [-1.05, 1.3]).
+const WRAPS: [[u32; 2]; 2] = [[CLAMP, MIRROR], [REPEAT, REPEAT]];
+
+fn wrap(i: i32, n: i32, mode: u32) -> i32 {
+    match mode {
+        CLAMP => clamp_to_edge(i, n),
+        MIRROR => mirrored_repeat(i, n),
+        _ => i.rem_euclid(n),
+    }
+}
+
 /// The vertex colour of the quad, affine in (x, z) so that interpolation
 /// over either triangle gives it exactly.
 fn vertex_color(x: f64, z: f64) -> DVec4 {
@@ -59,13 +77,13 @@ const FACTOR: [f32; 4] = [0.9, 0.8, 1.0, 1.0];
 
 /// The base colour at (x, z) of the quad, or None within a tenth of a
 /// texel of a texel edge (where rounding may pick either neighbour).
-fn expected_base_color(x: f64, z: f64) -> Option<DVec4> {
+fn expected_base_color(x: f64, z: f64, wraps: [u32; 2]) -> Option<DVec4> {
     let st = transformed(DVec2::new(x, z)) * TEXTURE_SIZE as f64;
     if (st - st.round()).abs().min_element() < 0.1 {
         return None;
     }
-    let i = clamp_to_edge(st.x.floor() as i32, TEXTURE_SIZE);
-    let j = mirrored_repeat(st.y.floor() as i32, TEXTURE_SIZE);
+    let i = wrap(st.x.floor() as i32, TEXTURE_SIZE, wraps[0]);
+    let j = wrap(st.y.floor() as i32, TEXTURE_SIZE, wraps[1]);
     let t = texel_srgb(i, j);
     let texel = DVec4::new(srgb_to_linear(t[0]), srgb_to_linear(t[1]), srgb_to_linear(t[2]), t[3] as f64 / 255.0);
     Some(DVec4::from(FACTOR.map(|f| f as f64)) * vertex_color(x, z) * texel)
@@ -73,9 +91,9 @@ fn expected_base_color(x: f64, z: f64) -> Option<DVec4> {
 
 /// The quad y = 0, x and z in [0, 1], facing up: TEXCOORD_0 a constant the
 /// texture must not read, TEXCOORD_1 = (x, z) (the transform's texCoord),
-/// COLOR_0 as unsigned-short unorm; a nearest-filtered texture clamped in s
-/// and mirrored in t, under KHR_texture_transform (required).
-fn write_quad(dir: &std::path::Path) -> std::path::PathBuf {
+/// COLOR_0 as unsigned-short unorm; a nearest-filtered texture wrapped in s
+/// and t by `wraps`, under KHR_texture_transform (required).
+fn write_quad(dir: &std::path::Path, wraps: [u32; 2]) -> std::path::PathBuf {
     write_texture(dir);
     let corners = [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 1.0], [0.0, 0.0, 1.0]];
     let mut b = Builder::default();
@@ -105,7 +123,7 @@ fn write_quad(dir: &std::path::Path) -> std::path::PathBuf {
         }}},
     }, "doubleSided": true}]);
     doc["textures"] = json!([{"source": 0, "sampler": 0}]);
-    doc["samplers"] = json!([{"magFilter": 9728, "minFilter": 9728, "wrapS": 33071, "wrapT": 33648}]);
+    doc["samplers"] = json!([{"magFilter": 9728, "minFilter": 9728, "wrapS": wraps[0], "wrapT": wraps[1]}]);
     doc["images"] = json!([{"uri": "grid.png"}]);
     b.write_gltf(dir, "quad.gltf", doc)
 }
@@ -113,7 +131,7 @@ fn write_quad(dir: &std::path::Path) -> std::path::PathBuf {
 #[test]
 fn the_loader_bakes_the_texture_transform_and_reads_colours_and_samplers() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = load_ok(&write_quad(dir.path()));
+    let scene = load_ok(&write_quad(dir.path(), [CLAMP, MIRROR]));
     assert_eq!(scene.uvs.len(), 4);
     for ((p, uv), color) in scene.positions.iter().zip(&scene.uvs).zip(&scene.colors) {
         let want = transformed(DVec2::new(p[0] as f64, p[2] as f64));
@@ -239,27 +257,32 @@ fn a_texture_transform_that_overflows_the_coordinates_is_refused() {
 #[test]
 fn the_gbuffer_albedo_follows_the_transform_the_sampler_and_the_vertex_colours() {
     let dir = tempfile::tempdir().unwrap();
-    let o = common::render_top_down(&write_quad(dir.path()), "128x128", 22).outputs;
-    let (mut checked, mut clamped, mut mirrored, mut worst) = (0, 0, 0, 0.0f64);
-    for i in 0..(o.width * o.height) as usize {
-        let p = common::px3(&o.position, i);
-        let n = common::px3(&o.normal, i);
-        if n == [0.0; 3] || !(0.0..=1.0).contains(&p[0]) || !(0.0..=1.0).contains(&p[2]) {
-            continue;
+    for wraps in WRAPS {
+        let o = common::render_top_down(&write_quad(dir.path(), wraps), "128x128", 22).outputs;
+        let (mut checked, mut outside_s, mut outside_t, mut worst) = (0, 0, 0, 0.0f64);
+        for i in 0..(o.width * o.height) as usize {
+            let p = common::px3(&o.position, i);
+            let n = common::px3(&o.normal, i);
+            if n == [0.0; 3] || !(0.0..=1.0).contains(&p[0]) || !(0.0..=1.0).contains(&p[2]) {
+                continue;
+            }
+            let (x, z) = (p[0] as f64, p[2] as f64);
+            let Some(want) = expected_base_color(x, z, wraps) else { continue };
+            let got = common::px3(&o.albedo, i);
+            let err = (0..3).map(|c| (got[c] as f64 - want[c].clamp(0.0, 1.0)).abs()).fold(0.0, f64::max);
+            worst = worst.max(err);
+            assert!(err < 3.0 / 255.0, "wraps {wraps:?}: pixel {i} at ({x:.4}, {z:.4}): albedo {got:?}, want {want}");
+            let st = transformed(DVec2::new(x, z));
+            outside_s += !(0.0..=1.0).contains(&st.x) as usize;
+            outside_t += !(0.0..=1.0).contains(&st.y) as usize;
+            checked += 1;
         }
-        let (x, z) = (p[0] as f64, p[2] as f64);
-        let Some(want) = expected_base_color(x, z) else { continue };
-        let got = common::px3(&o.albedo, i);
-        let err = (0..3).map(|c| (got[c] as f64 - want[c].clamp(0.0, 1.0)).abs()).fold(0.0, f64::max);
-        worst = worst.max(err);
-        assert!(err < 3.0 / 255.0, "pixel {i} at ({x:.4}, {z:.4}): albedo {got:?}, want {want}");
-        let st = transformed(DVec2::new(x, z));
-        clamped += !(0.0..=1.0).contains(&st.x) as usize;
-        mirrored += !(0.0..=1.0).contains(&st.y) as usize;
-        checked += 1;
+        assert!(
+            checked > 5000 && outside_s > 1000 && outside_t > 1000,
+            "{checked} pixels, {outside_s} wrapped in s, {outside_t} in t"
+        );
+        eprintln!("wraps {wraps:?}: {checked} pixels; largest albedo error {worst:.5}");
     }
-    assert!(checked > 5000 && clamped > 1000 && mirrored > 1000, "{checked} pixels, {clamped} clamped, {mirrored} mirrored");
-    eprintln!("{checked} pixels; largest albedo error {worst:.5}");
 }
 
 /// The ground truth's rays see the same base colour as the reference
@@ -268,24 +291,26 @@ fn the_gbuffer_albedo_follows_the_transform_the_sampler_and_the_vertex_colours()
 #[test]
 fn the_ground_truths_rays_see_the_same_base_colour() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = vplab::scene::gltf::load(&write_quad(dir.path())).unwrap();
     let gpu = common::validated_gpu();
-    let traced = vplab::trace::TraceScene::new(&gpu, &scene).unwrap();
-    let n = 96;
-    let points: Vec<(f64, f64)> =
-        (0..n * n).map(|k| ((k % n) as f64 + 0.5, (k / n) as f64 + 0.5)).map(|(a, b)| (a / n as f64, b / n as f64)).collect();
-    let rays: Vec<_> =
-        points.iter().map(|&(x, z)| (glam::Vec3::new(x as f32, 1.0, z as f32), glam::Vec3::new(0.0, -1.0, 0.0))).collect();
-    let hits = vplab::trace::probe(&gpu, &traced, &rays).unwrap();
-    let mut checked = 0;
-    for (&(x, z), hit) in points.iter().zip(&hits) {
-        let hit = hit.unwrap_or_else(|| panic!("the ray at ({x}, {z}) missed the quad"));
-        assert!((hit.t - 1.0).abs() < 1e-5, "t {}", hit.t);
-        let Some(want) = expected_base_color(x, z) else { continue };
-        let got = DVec4::from(hit.base_color.map(|c| c as f64));
-        assert!((got - want).abs().max_element() < 1e-4, "({x:.4}, {z:.4}): base colour {got}, want {want}");
-        checked += 1;
+    for wraps in WRAPS {
+        let scene = vplab::scene::gltf::load(&write_quad(dir.path(), wraps)).unwrap();
+        let traced = vplab::trace::TraceScene::new(&gpu, &scene).unwrap();
+        let n = 96;
+        let points: Vec<(f64, f64)> =
+            (0..n * n).map(|k| ((k % n) as f64 + 0.5, (k / n) as f64 + 0.5)).map(|(a, b)| (a / n as f64, b / n as f64)).collect();
+        let rays: Vec<_> =
+            points.iter().map(|&(x, z)| (glam::Vec3::new(x as f32, 1.0, z as f32), glam::Vec3::new(0.0, -1.0, 0.0))).collect();
+        let hits = vplab::trace::probe(&gpu, &traced, &rays).unwrap();
+        let mut checked = 0;
+        for (&(x, z), hit) in points.iter().zip(&hits) {
+            let hit = hit.unwrap_or_else(|| panic!("the ray at ({x}, {z}) missed the quad"));
+            assert!((hit.t - 1.0).abs() < 1e-5, "t {}", hit.t);
+            let Some(want) = expected_base_color(x, z, wraps) else { continue };
+            let got = DVec4::from(hit.base_color.map(|c| c as f64));
+            assert!((got - want).abs().max_element() < 1e-4, "wraps {wraps:?}: ({x:.4}, {z:.4}): base colour {got}, want {want}");
+            checked += 1;
+        }
+        assert!(checked > 4000, "{checked} rays checked");
     }
-    assert!(checked > 4000, "{checked} rays checked");
     assert_eq!(gpu.validation_errors(), 0);
 }

@@ -29,7 +29,7 @@ fn udiv_is_integer_division_over_its_domain() {
     }
     let input: Vec<u32> = pairs.iter().flatten().copied().collect();
     let out =
-        vplab::passes::compute::probe(&gpu, "udiv_probe", &[], (0, 1), &input, 2 * pairs.len(), pairs.len() as u32).unwrap();
+        vplab::passes::compute::probe(&gpu, "udiv_probe", &[], &[], (0, 1), &input, 2 * pairs.len(), pairs.len() as u32).unwrap();
     let mut wrong = Vec::new();
     for (p, q) in pairs.iter().zip(out.chunks_exact(2)) {
         let (n, d) = (p[0], p[1]);

@@ -49,6 +49,13 @@ layout(set = 1, binding = 6, std430) readonly buffer Texels { uint texels[]; };
 // scene has no colours (every vertex white).
 layout(set = 1, binding = 7, std430) readonly buffer TriColors { uvec2 tri_colors[]; };
 
+// Specialization constants (src/trace/mod.rs TraceScene::specialization):
+// whether a material is alpha-masked, whether the scene has vertex colours.
+// False, their code folds away: the mask test sits in the traversal's
+// innermost loop.
+layout(constant_id = 0) const bool TRACE_ALPHA_MASKS = false;
+layout(constant_id = 1) const bool TRACE_VERTEX_COLORS = false;
+
 // Most levels the stack holds (src/trace/bvh.rs's MAX_DEPTH refuses deeper builds).
 #define BVH_STACK 64
 
@@ -63,23 +70,56 @@ float srgb_to_linear(float c) {
     return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4);
 }
 
-// Texel index i of a row or column of n under a wrap mode (as Vulkan's
-// repeat, mirrored repeat and clamp to edge).
-int trace_wrap(int i, int n, uint mode) {
-    if (mode == TRACE_WRAP_CLAMP) return clamp(i, 0, n - 1);
-    if (mode == TRACE_WRAP_MIRROR) {
-        int m = ((i % (2 * n)) + 2 * n) % (2 * n);
-        return m < n ? m : 2 * n - 1 - m;
-    }
-    return ((i % n) + n) % n;
+// t mod p for an integer-valued t, in [0, p): from a float quotient, one
+// step corrects its rounding. Integer `%` is what lavapipe runs one SIMD
+// lane at a time (shaders/common/udiv.glsl), and the mask test runs this
+// at every candidate hit: with it the traversal of a tree's leaves cost 3×.
+float trace_mod(float t, float p) {
+    float r = t - p * floor(t / p);
+    if (r < 0.0) r += p;
+    if (r >= p) r -= p;
+    return r;
 }
 
-vec4 trace_texel(TraceMaterial m, ivec2 t) {
-    int w = int(m.width), h = int(m.height);
-    t = ivec2(trace_wrap(t.x, w, m.sampler_bits & 3u), trace_wrap(t.y, h, (m.sampler_bits >> 2) & 3u));
-    uint rgba = texels[m.texel_offset + uint(t.y * w + t.x)];
+// Texel index t (integer-valued) of a row or column of n under a wrap mode
+// (as Vulkan's repeat, mirrored repeat and clamp to edge). Far outside the
+// texture, where floats step by more than a texel, the clamp still keeps
+// every read inside it.
+uint trace_wrap(float t, float n, uint mode) {
+    float r = t;
+    if (mode == TRACE_WRAP_MIRROR) {
+        r = trace_mod(t, 2.0 * n);
+        r = r < n ? r : 2.0 * n - 1.0 - r;
+    } else if (mode != TRACE_WRAP_CLAMP) {
+        r = trace_mod(t, n);
+    }
+    return uint(clamp(r, 0.0, n - 1.0));
+}
+
+// Texel t (integer-valued) of m's texture, wrapped; its colour decoded from
+// sRGB unless `alpha_only` (the mask test reads alpha, which is linear;
+// every call passes a constant, so the decode folds away there).
+vec4 trace_texel(TraceMaterial m, vec2 t, bool alpha_only) {
+    uint x = trace_wrap(t.x, float(m.width), m.sampler_bits & 3u);
+    uint y = trace_wrap(t.y, float(m.height), (m.sampler_bits >> 2) & 3u);
+    uint rgba = texels[m.texel_offset + y * m.width + x];
     vec4 c = vec4(rgba & 0xffu, (rgba >> 8) & 0xffu, (rgba >> 16) & 0xffu, rgba >> 24) / 255.0;
+    if (alpha_only) return c;
     return vec4(srgb_to_linear(c.r), srgb_to_linear(c.g), srgb_to_linear(c.b), c.a);
+}
+
+// m's texture at uv, level 0 (the rasterised passes filter the mip chain; a
+// ray hit has no footprint), bilinear unless the sampler magnifies with
+// nearest. Only its alpha is meaningful when `alpha_only`.
+vec4 trace_texture(TraceMaterial m, vec2 uv, bool alpha_only) {
+    vec2 st = uv * vec2(m.width, m.height);
+    if ((m.sampler_bits & TRACE_NEAREST) != 0u) return trace_texel(m, floor(st), alpha_only);
+    st -= 0.5;
+    vec2 i = floor(st);
+    vec2 f = st - i;
+    vec4 a = mix(trace_texel(m, i, alpha_only), trace_texel(m, i + vec2(1, 0), alpha_only), f.x);
+    vec4 b = mix(trace_texel(m, i + vec2(0, 1), alpha_only), trace_texel(m, i + vec2(1, 1), alpha_only), f.x);
+    return mix(a, b, f.y);
 }
 
 // The texture coordinates at barycentrics (u, v) of a triangle slot.
@@ -92,7 +132,7 @@ vec2 trace_uv(uint slot, float u, float v) {
 
 // COLOR_0 at barycentrics (u, v) of a triangle slot (white without one).
 vec4 trace_vertex_color(uint slot, float u, float v) {
-    if (uint(tri_colors.length()) < 3u * slot + 3u) return vec4(1.0);
+    if (!TRACE_VERTEX_COLORS || uint(tri_colors.length()) < 3u * slot + 3u) return vec4(1.0);
     vec4 c[3];
     for (uint k = 0u; k < 3u; ++k) {
         uvec2 p = tri_colors[3u * slot + k];
@@ -101,35 +141,24 @@ vec4 trace_vertex_color(uint slot, float u, float v) {
     return (1.0 - u - v) * c[0] + u * c[1] + v * c[2];
 }
 
-// The base colour at a hit: factor × texture × vertex colour, the texture
-// at level 0 (the rasterised passes filter the mip chain; a ray hit has no
-// footprint), bilinear unless the sampler magnifies with nearest.
+// The base colour at a hit: factor × texture × vertex colour.
 vec4 trace_base_color(uint slot, float u, float v) {
     TraceMaterial m = trace_materials[floatBitsToUint(tri_shading[4u * slot + 3u].w)];
     vec4 c = m.base_color_factor * trace_vertex_color(slot, u, v);
-    if (m.width > 0u) {
-        vec2 st = trace_uv(slot, u, v) * vec2(m.width, m.height);
-        if ((m.sampler_bits & TRACE_NEAREST) != 0u) {
-            c *= trace_texel(m, ivec2(floor(st)));
-        } else {
-            st -= 0.5;
-            ivec2 i = ivec2(floor(st));
-            vec2 f = st - floor(st);
-            vec4 a = mix(trace_texel(m, i), trace_texel(m, i + ivec2(1, 0)), f.x);
-            vec4 b = mix(trace_texel(m, i + ivec2(0, 1)), trace_texel(m, i + ivec2(1, 1)), f.x);
-            c *= mix(a, b, f.y);
-        }
-    }
+    if (m.width > 0u) c *= trace_texture(m, trace_uv(slot, u, v), false);
     return c;
 }
 
 // Whether a ray meeting a slot at (u, v) meets surface: always, unless the
 // triangle's material is alpha-masked and the base colour's alpha there is
-// below its cutoff (as the G-buffer, RSM and shadow map cut it).
+// below its cutoff (as the G-buffer, RSM and shadow map cut it, reading the
+// texture at level 0 too).
 bool trace_is_surface(uint slot, float u, float v) {
-    if (tri_positions[3u * slot].w == 0.0) return true;
+    if (!TRACE_ALPHA_MASKS || tri_positions[3u * slot].w == 0.0) return true;
     TraceMaterial m = trace_materials[floatBitsToUint(tri_shading[4u * slot + 3u].w)];
-    return trace_base_color(slot, u, v).a >= m.alpha_cutoff;
+    float alpha = m.base_color_factor.a * trace_vertex_color(slot, u, v).a;
+    if (m.width > 0u) alpha *= trace_texture(m, trace_uv(slot, u, v), true).a;
+    return alpha >= m.alpha_cutoff;
 }
 
 // The albedo at a hit, clamped to [0, 1] as the rasterised passes do.

@@ -21,11 +21,25 @@ impl ComputePass {
         resources: &[(u32, Resource)],
         push_bytes: u32,
     ) -> Result<ComputePass> {
+        Self::specialized(gpu, name, shader, frame_layout, resources, push_bytes, &[])
+    }
+
+    /// `new`, with the shader's specialization constants (constant_id i =
+    /// `constants[i]`, see `Pipeline::compute_specialized`).
+    pub fn specialized(
+        gpu: &Arc<Gpu>,
+        name: &str,
+        shader: &str,
+        frame_layout: &SetLayout,
+        resources: &[(u32, Resource)],
+        push_bytes: u32,
+        constants: &[u32],
+    ) -> Result<ComputePass> {
         let bindings: Vec<_> = resources.iter().map(|(b, r)| (*b, r.descriptor_type(), vk::ShaderStageFlags::COMPUTE)).collect();
         let layout = SetLayout::new(gpu, &format!("{name}.inputs_layout"), &bindings)?;
         let set = DescriptorSets::new(gpu, &format!("{name}.inputs"), &layout, 1)?;
         write_set(gpu, set.sets[0], resources);
-        let pipeline = Pipeline::compute(gpu, name, shader, &[frame_layout, &layout], push_bytes)?;
+        let pipeline = Pipeline::compute_specialized(gpu, name, shader, &[frame_layout, &layout], push_bytes, constants)?;
         Ok(ComputePass { pipeline, _layout: layout, set })
     }
 
@@ -40,15 +54,17 @@ impl ComputePass {
 }
 
 /// Runs the test shader `{name}.comp` once (`invocations` threads in groups of
-/// 64) with `resources` and `input` (set 1, binding `bindings.0`, a storage
-/// buffer) and returns `output_words` words of its output (binding
-/// `bindings.1`). Its frame set holds a zeroed uniform buffer: a probe
-/// reads no frame uniforms. For tests, which compare shared shader code
-/// with the CPU's.
+/// 64) with `resources`, specialization `constants` and `input` (set 1,
+/// binding `bindings.0`, a storage buffer) and returns `output_words` words
+/// of its output (binding `bindings.1`). Its frame set holds a zeroed
+/// uniform buffer: a probe reads no frame uniforms. For tests, which compare
+/// shared shader code with the CPU's.
+#[allow(clippy::too_many_arguments)]
 pub fn probe(
     gpu: &Arc<Gpu>,
     name: &str,
     resources: &[(u32, Resource)],
+    constants: &[u32],
     bindings: (u32, u32),
     input: &[u32],
     output_words: usize,
@@ -66,7 +82,7 @@ pub fn probe(
     let mut all = resources.to_vec();
     all.push((bindings.0, Resource::Storage(input.handle)));
     all.push((bindings.1, Resource::Storage(output.handle)));
-    let pass = ComputePass::new(gpu, name, &format!("{name}.comp"), &frame_layout, &all, 0)?;
+    let pass = ComputePass::specialized(gpu, name, &format!("{name}.comp"), &frame_layout, &all, 0, constants)?;
     one_shot(gpu, name, |cb| {
         pass.bind(gpu, cb, frame_set.sets[0]);
         // SAFETY: `cb` is recording; the pipeline and its sets are bound.

@@ -83,8 +83,8 @@ impl TracePass {
         {
             resources.push((b, Resource::StorageImage(image.view)));
         }
-        let pass =
-            ComputePass::new(gpu, "trace", "trace.comp", frame_layout, &resources, std::mem::size_of::<TracePush>() as u32)?;
+        let push = std::mem::size_of::<TracePush>() as u32;
+        let pass = ComputePass::specialized(gpu, "trace", "trace.comp", frame_layout, &resources, push, &scene.specialization())?;
         let (width, height) = (images.indirect.desc.width, images.indirect.desc.height);
         let per_row = width as u64 * SAMPLES_PER_FRAME as u64 * RAYS_PER_SAMPLE;
         let rows = (RAYS_PER_DISPATCH / per_row.max(1)).clamp(1, height as u64) as u32;

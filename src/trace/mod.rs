@@ -57,6 +57,10 @@ pub struct TraceScene {
     pub materials: Buffer,
     pub texels: Buffer,
     pub colors: Buffer,
+    /// Whether a material is alpha-masked, and whether the scene has
+    /// vertex colours (`specialization`).
+    pub alpha_masks: bool,
+    pub vertex_colors: bool,
     pub stats: TraceStats,
     /// The scene triangle of each BVH slot.
     pub slots: Vec<u32>,
@@ -118,9 +122,20 @@ impl TraceScene {
                 usage,
                 if colors.is_empty() { &[[u32::MAX; 2]] } else { &colors },
             )?,
+            alpha_masks: scene.materials.iter().any(|m| m.alpha_cutoff.is_some()),
+            vertex_colors: !scene.colors.is_empty(),
             stats,
             slots: bvh.triangles,
         })
+    }
+
+    /// The specialization constants of shaders/common/bvh.glsl:
+    /// TRACE_ALPHA_MASKS (some material is alpha-masked) and
+    /// TRACE_VERTEX_COLORS (the scene has COLOR_0). A scene without either
+    /// compiles their code out: on lavapipe the mask test alone, inside
+    /// the traversal loop, made an opaque scene's ground truth 2.6× slower.
+    pub fn specialization(&self) -> [u32; 2] {
+        [self.alpha_masks as u32, self.vertex_colors as u32]
     }
 
     /// Bindings 2-7 of shaders/common/bvh.glsl.
@@ -175,7 +190,8 @@ pub fn probe(gpu: &Arc<Gpu>, scene: &TraceScene, rays: &[(glam::Vec3, glam::Vec3
         rays.iter().flat_map(|(o, d)| [o.extend(0.0).to_array(), d.extend(0.0).to_array()]).flatten().map(f32::to_bits).collect();
     let resources: Vec<(u32, Resource)> = scene.resources().into_iter().collect();
     let n = rays.len();
-    let words = crate::passes::compute::probe(gpu, "bvh_probe", &resources, (8, 9), &data, 8 * n, n as u32)?;
+    let constants = scene.specialization();
+    let words = crate::passes::compute::probe(gpu, "bvh_probe", &resources, &constants, (8, 9), &data, 8 * n, n as u32)?;
     Ok(words
         .chunks_exact(8)
         .map(|h| {

@@ -221,10 +221,31 @@ impl Pipeline {
     }
 
     pub fn compute(gpu: &Arc<Gpu>, name: &str, shader: &str, sets: &[&SetLayout], push_bytes: u32) -> Result<Pipeline> {
+        Self::compute_specialized(gpu, name, shader, sets, push_bytes, &[])
+    }
+
+    /// `compute`, with specialization constant i (a 32-bit scalar: uint,
+    /// int, float bits or a bool as 0/1) set to `constants[i]`; the driver
+    /// folds them, so code behind a false one costs nothing.
+    pub fn compute_specialized(
+        gpu: &Arc<Gpu>,
+        name: &str,
+        shader: &str,
+        sets: &[&SetLayout],
+        push_bytes: u32,
+        constants: &[u32],
+    ) -> Result<Pipeline> {
         let layout = pipeline_layout(gpu, name, sets, push_bytes)?;
         let cs = shader_module(gpu, shader)?;
-        let stage =
+        let entries: Vec<vk::SpecializationMapEntry> =
+            (0..constants.len() as u32).map(|i| vk::SpecializationMapEntry { constant_id: i, offset: 4 * i, size: 4 }).collect();
+        let data: &[u8] = bytemuck::cast_slice(constants);
+        let specialization = vk::SpecializationInfo::default().map_entries(&entries).data(data);
+        let mut stage =
             vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::COMPUTE).module(cs.raw).name(c"main");
+        if !constants.is_empty() {
+            stage = stage.specialization_info(&specialization);
+        }
         let info = vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout.raw);
         let raw =
             unsafe { gpu.device.create_compute_pipelines(vk::PipelineCache::null(), &[info], None) }.map_err(|(_, e)| e)?[0];
