@@ -314,3 +314,45 @@ fn the_ground_truths_rays_see_the_same_base_colour() {
     }
     assert_eq!(gpu.validation_errors(), 0);
 }
+
+/// Texture coordinates of 1e38 are finite, so the loader keeps them, but
+/// times the texture's size they are infinite: the rays' wrap must still
+/// read inside the texture (a NaN remainder would index anywhere), and the
+/// G-buffer and the rays give a finite colour of the texture's.
+#[test]
+fn huge_texture_coordinates_stay_inside_the_texture() {
+    let dir = tempfile::tempdir().unwrap();
+    write_texture(dir.path());
+    let corners = [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 1.0], [0.0, 0.0, 1.0]];
+    let mut b = Builder::default();
+    let position = b.vec3(&corners);
+    let uv = b.vec2(&corners.map(|p| [p[0], p[2]]));
+    let indices = b.indices(&[0, 2, 1, 0, 3, 2], 5123);
+    let mut doc = one_mesh(json!({"attributes": {"POSITION": position, "TEXCOORD_0": uv}, "indices": indices, "material": 0}));
+    doc["extensionsUsed"] = json!(["KHR_texture_transform"]);
+    doc["materials"] = json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0,
+        "extensions": {"KHR_texture_transform": {"scale": [1e38, 1e38], "offset": [-1e38, 0.0]}}}}}]);
+    doc["textures"] = json!([{"source": 0}]);
+    doc["images"] = json!([{"uri": "grid.png"}]);
+    let path = b.write_gltf(dir.path(), "huge.gltf", doc);
+    let scene = load_ok(&path);
+    assert!(scene.uvs.iter().flatten().any(|c| c.abs() > 1e37), "{:?}", scene.uvs);
+    let o = common::render_top_down(&path, "32x32", 22).outputs;
+    assert!(o.albedo.iter().all(|c| (0.0..=1.0).contains(c)));
+    let gpu = common::validated_gpu();
+    let traced = vplab::trace::TraceScene::new(&gpu, &scene).unwrap();
+    let rays: Vec<_> = (0..64)
+        .map(|k| (glam::Vec3::new((k % 8) as f32 / 8.0 + 0.06, 1.0, (k / 8) as f32 / 8.0 + 0.06), glam::Vec3::NEG_Y))
+        .collect();
+    let texels: Vec<[f64; 3]> =
+        (0..16).map(|k| texel_srgb(k % 4, k / 4)).map(|t| [0, 1, 2].map(|c| srgb_to_linear(t[c]))).collect();
+    for hit in vplab::trace::probe(&gpu, &traced, &rays).unwrap() {
+        let c = hit.expect("every ray meets the quad").base_color;
+        let rgb = [0, 1, 2].map(|i| c[i] as f64);
+        assert!(
+            texels.iter().any(|t| (0..3).all(|i| (t[i] - rgb[i]).abs() < 1e-3)),
+            "the rays' colour {c:?} is not a texel's (a read outside the texture?)"
+        );
+    }
+    assert_eq!(gpu.validation_errors(), 0);
+}

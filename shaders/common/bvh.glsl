@@ -83,8 +83,8 @@ float trace_mod(float t, float p) {
 
 // Texel index t (integer-valued) of a row or column of n under a wrap mode
 // (as Vulkan's repeat, mirrored repeat and clamp to edge). Far outside the
-// texture, where floats step by more than a texel, the clamp still keeps
-// every read inside it.
+// texture, where floats step by more than a texel, the last line still
+// keeps every read inside it (a NaN included).
 uint trace_wrap(float t, float n, uint mode) {
     float r = t;
     if (mode == TRACE_WRAP_MIRROR) {
@@ -93,7 +93,7 @@ uint trace_wrap(float t, float n, uint mode) {
     } else if (mode != TRACE_WRAP_CLAMP) {
         r = trace_mod(t, n);
     }
-    return uint(clamp(r, 0.0, n - 1.0));
+    return r >= 0.0 ? uint(min(r, n - 1.0)) : 0u;
 }
 
 // Texel t (integer-valued) of m's texture, wrapped; its colour decoded from
@@ -112,7 +112,9 @@ vec4 trace_texel(TraceMaterial m, vec2 t, bool alpha_only) {
 // ray hit has no footprint), bilinear unless the sampler magnifies with
 // nearest. Only its alpha is meaningful when `alpha_only`.
 vec4 trace_texture(TraceMaterial m, vec2 uv, bool alpha_only) {
-    vec2 st = uv * vec2(m.width, m.height);
+    // A finite uv of 1e38 times the size is infinite, and inf − floor(inf)
+    // a NaN filter weight: bounded, the weights stay finite.
+    vec2 st = clamp(uv * vec2(m.width, m.height), vec2(-1e30), vec2(1e30));
     if ((m.sampler_bits & TRACE_NEAREST) != 0u) return trace_texel(m, floor(st), alpha_only);
     st -= 0.5;
     vec2 i = floor(st);
