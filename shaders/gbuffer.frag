@@ -41,8 +41,7 @@ void main() {
     float side = 1.0;
     if (!any(isnan(geometric))) {
         vec3 g = dot(geometric, to_eye) < 0.0 ? -geometric : geometric;
-        vec3 to_light = light_type() == LIGHT_DIRECTIONAL ? -frame.light_direction : frame.light_position - v_position;
-        if (dot(g, to_light) < 0.0) side = GBUFFER_LIGHT_BEHIND;
+        if (dot(g, light_vector(v_position)) < 0.0) side = GBUFFER_LIGHT_BEHIND;
     }
     out_position = vec4(v_position, length(to_eye));
     out_normal = vec4(n, side);

@@ -42,7 +42,7 @@ void main() {
     float len = length(v_normal);
     vec3 geometric = normalize(cross(dFdx(p), dFdy(p)));
     vec3 n = len > 1e-12 ? v_normal / len : geometric;
-    vec3 to_light = light_type() == LIGHT_DIRECTIONAL ? -frame.light_direction : frame.light_position - p;
+    vec3 to_light = light_vector(p);
     if (any(isnan(n))) n = normalize(to_light);
     if (dot(n, to_light) < 0.0) n = -n;
     vec4 base = push.base_color * v_color * texture(base_color_texture, v_uv);

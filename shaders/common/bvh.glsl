@@ -45,8 +45,8 @@ layout(set = 1, binding = 5, std430) readonly buffer Materials { TraceMaterial t
 // RGBA8, sRGB-encoded colour, red in the low byte.
 layout(set = 1, binding = 6, std430) readonly buffer Texels { uint texels[]; };
 // Per triangle slot: COLOR_0 at its three vertices, RGBA16 unorm as
-// (packUnorm2x16(r, g), packUnorm2x16(b, a)); a single element where the
-// scene has no colours (every vertex white).
+// (packUnorm2x16(r, g), packUnorm2x16(b, a)); a single element, unread,
+// where the scene has none (TRACE_VERTEX_COLORS false).
 layout(set = 1, binding = 7, std430) readonly buffer TriColors { uvec2 tri_colors[]; };
 
 // Specialization constants (src/trace/mod.rs TraceScene::specialization):
@@ -73,7 +73,7 @@ float srgb_to_linear(float c) {
 // t mod p for an integer-valued t, in [0, p): from a float quotient, one
 // step corrects its rounding. Integer `%` is what lavapipe runs one SIMD
 // lane at a time (shaders/common/udiv.glsl), and the mask test runs this
-// at every candidate hit: with it the traversal of a tree's leaves cost 3×.
+// at every candidate hit: with it a tree's ground truth took 2.2× as long.
 float trace_mod(float t, float p) {
     float r = t - p * floor(t / p);
     if (r < 0.0) r += p;
@@ -132,9 +132,10 @@ vec2 trace_uv(uint slot, float u, float v) {
         + v * vec2(tri_shading[4u * slot + 2u].w, extra.z);
 }
 
-// COLOR_0 at barycentrics (u, v) of a triangle slot (white without one).
+// COLOR_0 at barycentrics (u, v) of a triangle slot (white where the scene
+// has none: then tri_colors holds one placeholder element).
 vec4 trace_vertex_color(uint slot, float u, float v) {
-    if (!TRACE_VERTEX_COLORS || uint(tri_colors.length()) < 3u * slot + 3u) return vec4(1.0);
+    if (!TRACE_VERTEX_COLORS) return vec4(1.0);
     vec4 c[3];
     for (uint k = 0u; k < 3u; ++k) {
         uvec2 p = tri_colors[3u * slot + k];

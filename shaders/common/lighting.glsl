@@ -17,6 +17,12 @@ float spot_falloff(vec3 l) {
     return t * t;
 }
 
+// From p towards the light, unnormalised: the way back along a sun's
+// direction, else to the light's position (its length the distance).
+vec3 light_vector(vec3 p) {
+    return light_type() == LIGHT_DIRECTIONAL ? -frame.light_direction : frame.light_position - p;
+}
+
 // Irradiance at p (unit normal n) from the light, without visibility; `l` is
 // the unit direction from p towards the light.
 vec3 light_irradiance(vec3 p, vec3 n, out vec3 l) {

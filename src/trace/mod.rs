@@ -114,8 +114,8 @@ impl TraceScene {
             shading: device_buffer(gpu, "trace.triangle_shading", usage, &non_empty(&shading))?,
             materials: device_buffer(gpu, "trace.materials", usage, &non_empty(&materials))?,
             texels: device_buffer(gpu, "trace.texels", usage, &non_empty(&texels))?,
-            // One white element where the scene has no colours (the shader
-            // reads the length).
+            // A buffer may not be empty: one element, which the shader does
+            // not read (TRACE_VERTEX_COLORS is false).
             colors: device_buffer(
                 gpu,
                 "trace.triangle_colors",
