@@ -49,8 +49,20 @@ value_enums!(
     InterleaveStages,
 );
 
+/// What `vplab --help` opens with: the README's first paragraph.
+const ABOUT: &str = "vplab: a Vulkan research renderer for one-bounce indirect light from virtual point lights \
+(reflective shadow maps, splatting indirect illumination, and interleaved sampling of both), with every stage \
+timed on the GPU and every image measured against an exhaustive sum and a ray-traced ground truth.
+
+With no command, vplab runs the quick bench on the built-in Cornell box and writes ./vplab-report/report.md.";
+
+/// Where `vplab --help` sends a reader next.
+const MANUAL: &str = "`vplab COMMAND --help` lists a command's flags with their defaults. \
+The manual is docs/ in vplab's source tree: docs/cli.md (every command, flag, output file), \
+docs/timings.md (every timings.json key), docs/techniques.md, docs/bench.md.";
+
 #[derive(Parser, Debug)]
-#[command(name = "vplab", version, about = "Vulkan research renderer: RSM, SII and interleaved sampling, timed per stage")]
+#[command(name = "vplab", version, about = ABOUT, after_help = MANUAL)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
@@ -60,15 +72,15 @@ pub struct Cli {
 // Parsed once per run: the size of the render variant does not matter.
 #[allow(clippy::large_enum_variant)]
 pub enum Command {
-    /// Render a scene, write final.png, the irradiance and G-buffer EXRs and timings.json.
+    /// Render one configuration: final.png, the irradiance and G-buffer EXRs, timings.json with every stage's GPU time.
     Render(RenderArgs),
-    /// Sweep techniques × VPL counts × patterns and report speed against error.
+    /// Sweep techniques × VPL counts × patterns; report speed against error (report.md, results.csv, charts).
     Bench(BenchArgs),
-    /// Print the metrics of SPEC §6 between two EXR images.
+    /// Compare two EXR images: SSD, RMSE, relMSE, PSNR and mean FLIP (SPEC §6).
     Compare(CompareArgs),
-    /// Interactive viewer.
+    /// Open a window on any configuration: fly, switch technique, pattern and buffer, watch the stage times.
     View(ViewArgs),
-    /// Describe a scene: triangles, bounds, materials, textures, lights, cameras, and what was approximated or ignored.
+    /// Describe a scene: triangles, bounds, materials, textures, lights, cameras, and what is approximated or ignored.
     Info(InfoArgs),
 }
 
@@ -156,6 +168,7 @@ pub struct RenderArgs {
     /// cornell, corner, or a .gltf/.glb path.
     #[arg(long, default_value = "cornell")]
     pub scene: String,
+    /// What lights the scene: direct light only, or one of the indirect techniques (docs/techniques.md).
     #[arg(long, value_enum, default_value = "direct")]
     pub technique: Technique,
     /// Number of VPLs: samples per pixel of the RSM gather, splats of SII.
@@ -536,6 +549,81 @@ impl ViewArgs {
             help_keys: self.help_keys,
         })
     }
+}
+
+/// docs/cli.md's reference part, generated from the definitions above
+/// (tests/docs.rs checks the committed page against it), so that the manual
+/// cannot disagree with `--help`: per command its description, usage, and a
+/// table of every flag with its default, values and help.
+pub fn manual_markdown() -> String {
+    use clap::CommandFactory;
+    use std::fmt::Write as _;
+    let cell = |s: &str| s.trim().replace('|', "\\|").replace("\n\n", " ").replace('\n', " ");
+    let mut cli = Cli::command();
+    cli.build();
+    let mut s = String::new();
+    let _ = writeln!(s, "## `vplab`\n");
+    let _ = writeln!(s, "{}\n", cli.get_about().map(|a| a.to_string()).unwrap_or_default());
+    let _ = writeln!(s, "| command | what it does |\n|---|---|");
+    for sub in cli.get_subcommands().filter(|c| c.get_name() != "help") {
+        let about = sub.get_about().map(|a| a.to_string()).unwrap_or_default();
+        let _ = writeln!(s, "| [`vplab {0}`](#vplab-{0}) | {1} |", sub.get_name(), cell(&about));
+    }
+    let _ = writeln!(s);
+    let names: Vec<String> = cli.get_subcommands().map(|c| c.get_name().to_string()).filter(|n| n != "help").collect();
+    for name in names {
+        let sub = cli.find_subcommand_mut(&name).expect("listed above");
+        let usage = sub.render_usage().to_string();
+        let about = sub.get_long_about().or(sub.get_about()).map(|a| a.to_string()).unwrap_or_default();
+        let _ = writeln!(s, "## `vplab {name}`\n");
+        let _ = writeln!(s, "{}\n", about.trim());
+        let _ = writeln!(s, "```text\n{}\n```\n", usage.trim().trim_start_matches("Usage: "));
+        let _ = writeln!(s, "| flag | default | meaning |\n|---|---|---|");
+        for arg in sub.get_arguments().filter(|a| !a.is_hide_set()) {
+            let id = arg.get_id().as_str();
+            if id == "help" || id == "version" {
+                continue;
+            }
+            let value = arg.get_value_names().map(|v| v.iter().map(|n| format!("<{n}>")).collect::<Vec<_>>().join(" "));
+            let takes_value = arg.get_num_args().is_some_and(|n| n.takes_values());
+            let flag = match (arg.get_long(), arg.get_short()) {
+                (Some(long), _) if takes_value => format!("`--{long} {}`", value.unwrap_or_else(|| "<VALUE>".into())),
+                (Some(long), _) => format!("`--{long}`"),
+                (None, Some(short)) => format!("`-{short}`"),
+                (None, None) => format!("`{}`", value.unwrap_or_else(|| format!("<{}>", id.to_uppercase()))),
+            };
+            let defaults: Vec<String> = arg.get_default_values().iter().map(|v| v.to_string_lossy().into_owned()).collect();
+            let default = if !takes_value && arg.get_long().is_some() {
+                "off".to_string()
+            } else if defaults.is_empty() {
+                "–".to_string()
+            } else {
+                format!("`{}`", defaults.join(","))
+            };
+            let help = arg.get_long_help().or(arg.get_help()).map(|h| h.to_string()).unwrap_or_default();
+            let values: Vec<String> = arg
+                .get_possible_values()
+                .iter()
+                .filter(|v| !v.is_hide_set())
+                .map(|v| match v.get_help() {
+                    Some(h) => format!("`{}`: {}", v.get_name(), h),
+                    None => format!("`{}`", v.get_name()),
+                })
+                .collect();
+            // clap's long help lists the values again: keep one list.
+            let help = help.split("\n\nPossible values:").next().unwrap_or_default().to_string();
+            let mut meaning = cell(&help);
+            if !meaning.is_empty() && !meaning.ends_with(['.', ')', ':']) {
+                meaning.push('.');
+            }
+            if !values.is_empty() {
+                meaning = format!("{meaning} Values: {}.", cell(&values.join("; ")));
+            }
+            let _ = writeln!(s, "| {flag} | {default} | {} |", meaning.trim());
+        }
+        let _ = writeln!(s);
+    }
+    s.trim_end().to_string()
 }
 
 #[cfg(test)]

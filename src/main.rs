@@ -12,8 +12,15 @@ use vplab::vk::Validation;
 
 fn run_render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     let job = args.job()?;
+    eprintln!("vplab render: {} on {} ...", job.settings.technique.name(), job.scene);
     let run = render::render(&job, Validation::Off, false)?;
+    // The result first, then the per-stage table, then the parameters.
+    println!("{}\n", render::result_line(&job, &run));
     render::print_timings(&run.timings);
+    println!();
+    for line in &run.summary {
+        println!("{line}");
+    }
     render::write_outputs(&job.out, &run)?;
     for c in &run.captures {
         println!("RenderDoc capture of frame {}: {}", job.gpu.renderdoc_capture.unwrap_or_default(), c.display());
@@ -69,16 +76,27 @@ fn run_info(args: &InfoArgs) -> anyhow::Result<ExitCode> {
 
 fn run_compare(args: &CompareArgs) -> anyhow::Result<ExitCode> {
     let (m, exposure, (w, h)) = bench::compare_files(&args.a, &args.b, args.exposure)?;
-    println!("{} against {} (the reference), {w}x{h}", args.a.display(), args.b.display());
+    let psnr = if m.psnr_db.is_infinite() { "inf".to_string() } else { format!("{:.4}", m.psnr_db) };
+    // The result first, then what it was measured on.
     println!(
-        "display exposure {exposure} ({})",
-        if args.exposure.is_some() { "--exposure" } else { "maps the reference's 99th-percentile luminance to 1" }
+        "{} against {}: RMSE {:.4e}, PSNR {psnr} dB, mean FLIP {:.4}",
+        args.a.display(),
+        args.b.display(),
+        m.rmse,
+        m.flip_mean
     );
+    println!();
     println!("thesis SSD  {:.6}", m.ssd);
     println!("RMSE        {:.6e}", m.rmse);
     println!("relMSE      {:.6e}", m.rel_mse);
-    println!("PSNR        {} dB", if m.psnr_db.is_infinite() { "inf".to_string() } else { format!("{:.4}", m.psnr_db) });
+    println!("PSNR        {psnr} dB");
     println!("mean FLIP   {:.6}", m.flip_mean);
+    println!();
+    println!("{w}x{h} pixels; {} is the reference", args.b.display());
+    println!(
+        "display exposure {exposure} ({}); SSD, PSNR and FLIP are on the displayed image, RMSE and relMSE on linear irradiance",
+        if args.exposure.is_some() { "--exposure" } else { "maps the reference's 99th-percentile luminance to 1" }
+    );
     Ok(ExitCode::SUCCESS)
 }
 

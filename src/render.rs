@@ -35,6 +35,11 @@ pub struct RenderRun {
     pub samples: Vec<Vec<StageSample>>,
     /// RenderDoc capture files written (`--renderdoc-capture`).
     pub captures: Vec<std::path::PathBuf>,
+    /// The parameters as lines for a person (device, sizes, the estimator's
+    /// options), which `vplab render` prints after its result.
+    pub summary: Vec<String>,
+    /// The ground truth's own outcome in one line (samples, error reached).
+    pub groundtruth_line: Option<String>,
 }
 
 impl RenderRun {
@@ -56,8 +61,8 @@ pub fn prepare_scene(job: &RenderJob, quiet: bool) -> Result<(Scene, Light, Came
         scene.lights[light_index]
     } else if let Some(l) = scene.lights.first() {
         if !quiet && scene.lights.len() > 1 {
-            println!(
-                "scene {} has {} lights: using light 0 '{}'; not used: {} (--light INDEX|NAME chooses)",
+            eprintln!(
+                "note: scene {} has {} lights: using light 0 '{}'; not used: {} (--light INDEX|NAME chooses)",
                 job.scene,
                 scene.lights.len(),
                 names[0],
@@ -67,7 +72,7 @@ pub fn prepare_scene(job: &RenderJob, quiet: bool) -> Result<(Scene, Light, Came
         *l
     } else {
         if !quiet {
-            println!("scene {} has no light: using the default sun (--sun 0.3,-1,-0.4:3)", job.scene);
+            eprintln!("note: scene {} has no light: using the default sun (--sun 0.3,-1,-0.4:3)", job.scene);
         }
         Scene::default_light()
     };
@@ -176,10 +181,9 @@ pub fn render(job: &RenderJob, validation: Validation, quiet: bool) -> Result<Re
 pub fn render_with(job: &RenderJob, validation: Validation, quiet: bool, keep_rsm: bool) -> Result<RenderRun> {
     job.check()?;
     let gpu = open_gpu(&job.gpu, validation)?;
-    if !quiet {
-        println!("{}", describe_device(&gpu.info));
-    }
-    render_on(&gpu, job, quiet, keep_rsm)
+    let mut run = render_on(&gpu, job, quiet, keep_rsm)?;
+    run.summary.insert(0, describe_device(&gpu.info));
+    Ok(run)
 }
 
 /// The device `gpu` asks for, with validation as `--validation` says, else
@@ -221,7 +225,8 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
     let settings = job.settings();
     let device = gpu.info.clone();
     let (errors_before, warnings_before) = (gpu.validation_errors(), gpu.validation_warnings());
-    if !quiet {
+    let mut summary = Vec::new();
+    {
         let maps = if settings.technique == Technique::Groundtruth {
             format!(
                 "shadow and bounce rays through a BVH, up to {} samples per pixel (stopping at a mean relative standard error of {})",
@@ -240,42 +245,51 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         } else {
             format!(", {frames} frames after {warmup} warm-up")
         };
-        println!(
+        summary.push(format!(
             "render: scene {} ({} triangles), technique {}, size {}x{}, {maps}{frames}",
             job.scene,
             scene.triangle_count(),
             settings.technique.name(),
             settings.width,
             settings.height,
-        );
+        ));
         if settings.technique == Technique::Rsm {
-            println!(
-                "gather: {} samples, r_max {} of the RSM diagonal, {:?} weights, {:?} offsets, {:?} flux",
-                settings.vpls, settings.rsm_radius, settings.gather_weights, settings.offsets_format, settings.flux_precision
-            );
+            summary.push(format!(
+                "gather: {} samples, r_max {} of the RSM diagonal, {} weights, {} offsets, {} flux",
+                settings.vpls,
+                settings.rsm_radius,
+                settings.gather_weights.name(),
+                settings.offsets_format.name(),
+                settings.flux_precision.name()
+            ));
         }
     }
-    if !quiet && settings.technique == Technique::Sii {
-        println!(
-            "sii: {} VPLs by {:?} sampling, {:?} draws, splat threshold {}{}, {:?} flux",
+    if settings.technique == Technique::Sii {
+        summary.push(format!(
+            "sii: {} VPLs by {} sampling, {} draws, splat threshold {}{}, {} flux",
             settings.vpls,
-            settings.vpl_sampling,
-            settings.splat_draws,
+            settings.vpl_sampling.name(),
+            settings.splat_draws.name(),
             settings.splat_threshold,
             if settings.splat_depth_tested() { ", depth-tested" } else { "" },
-            settings.flux_precision
-        );
+            settings.flux_precision.name()
+        ));
     }
-    if !quiet && settings.interleaved() {
-        println!(
-            "interleave: pattern {}x{}, {:?} split, {:?} VPL assignment, {:?} subset weights, blur σ {} × the pattern",
+    if settings.interleaved() {
+        summary.push(format!(
+            "interleave: pattern {}x{}, split {}, VPL assignment {}, subset weights {}, reconstruction {}{}",
             settings.pattern.0,
             settings.pattern.1,
-            settings.split,
-            settings.vpl_assign,
-            settings.subset_weights,
-            settings.blur_sigma
-        );
+            settings.split.name(),
+            settings.vpl_assign.name(),
+            settings.subset_weights.name(),
+            settings.reconstruction.name(),
+            if settings.reconstruction == crate::domain::Reconstruction::Gaussian {
+                format!(" (σ {} × the pattern)", settings.blur_sigma)
+            } else {
+                String::new()
+            }
+        ));
     }
     let diagonal = scene.bounds.diagonal();
     let parameters = json!({
@@ -393,11 +407,11 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         }
         parameters["interleave"] = interleave_json(&renderer);
     }
-    if let Some(stats) = renderer.trace_stats().filter(|_| !quiet) {
-        println!(
+    if let Some(stats) = renderer.trace_stats() {
+        summary.push(format!(
             "groundtruth: BVH of {} triangles ({} slots), {} nodes, depth {}, built in {:.1} ms; {} bytes on the GPU",
             stats.triangles, stats.triangle_slots, stats.nodes, stats.depth, stats.build_ms, stats.bytes
-        );
+        ));
     }
     if let Some(stats) = renderer.trace_stats() {
         parameters["groundtruth"] = json!({
@@ -419,20 +433,20 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
             "gpu_bytes": stats.bytes,
         });
     }
+    let mut groundtruth_line = None;
     let (measured, warmup) = if settings.technique == Technique::Groundtruth {
         let (measured, run) = renderer.render_groundtruth()?;
         let trace_s = run.trace_ms * 1e-3;
-        if !quiet {
-            println!(
-                "groundtruth: {} samples per pixel in {} frames, mean relative standard error {:.4} over {} lit pixels{}; {:.1} Mrays/s",
-                run.spp,
-                run.frames,
-                run.mean_relative_stderr,
-                run.lit_pixels,
-                if run.reached_target { " (the target)" } else { "" },
-                run.rays as f64 / trace_s.max(1e-9) * 1e-6
-            );
-        }
+        groundtruth_line = Some(format!(
+            "{} samples per pixel in {} frames ({:.1} s of tracing), mean relative standard error {:.4} over {} lit pixels{}; {:.1} Mrays/s",
+            run.spp,
+            run.frames,
+            trace_s,
+            run.mean_relative_stderr,
+            run.lit_pixels,
+            if run.reached_target { " (the target)" } else { "" },
+            run.rays as f64 / trace_s.max(1e-9) * 1e-6
+        ));
         let gt = &mut parameters["groundtruth"];
         gt["spp"] = json!(run.spp);
         gt["frames"] = json!(run.frames);
@@ -492,7 +506,34 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         interleave,
         samples: measured.kept_frames(),
         captures,
+        summary,
+        groundtruth_line,
     })
+}
+
+/// `vplab render`'s first line: what was rendered and what it cost (or,
+/// for the ground truth, the noise it reached).
+pub fn result_line(job: &RenderJob, run: &RenderRun) -> String {
+    let s = &job.settings;
+    let what = match s.technique {
+        Technique::Rsm | Technique::Sii => {
+            format!("{} {}x{}, {} VPLs", s.technique.name(), s.pattern.0, s.pattern.1, s.vpls)
+        }
+        t => t.name().to_string(),
+    };
+    let t = &run.timings;
+    if let Some(gt) = &run.groundtruth_line {
+        return format!("{what} on {}: {gt}", job.scene);
+    }
+    let ms = |name: &str, v: Option<crate::timings::Summary>| v.map(|v| format!("{name} {:.2} ms", v.median));
+    let spans: Vec<String> =
+        [ms("indirect_ms", t.indirect_ms), ms("thesis_ms", t.thesis_ms), ms("frame", t.frame_ms)].into_iter().flatten().collect();
+    let of = if t.frames < 2 {
+        "one frame: not a timing".to_string()
+    } else {
+        format!("medians of {} frames after {} warm-up", t.frames, t.warmup)
+    };
+    format!("{what} on {}: {} ({of}, {})", job.scene, spans.join(", "), run.device.name)
 }
 
 /// What a stage's span measures (timings.json's `stage_timing`).

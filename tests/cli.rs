@@ -320,9 +320,12 @@ fn scene_lights_and_cameras_are_listed_and_chosen() {
         serde_json::from_slice(&std::fs::read(dir.path().join(out).join("timings.json")).unwrap()).unwrap()
     };
     let render = ["render", "--scene", scene, "--technique", "direct", "--size", "32x24", "--frames", "1", "--warmup", "0"];
-    let (code, stdout, stderr) = vplab(&[&render[..], &["--out", "first"]].concat(), dir.path());
+    let (code, _, stderr) = vplab(&[&render[..], &["--out", "first"]].concat(), dir.path());
     assert_eq!(code, 0, "{stderr}");
-    assert!(stdout.contains("has 2 lights: using light 0 'key'; not used: 1 'fill'"), "{stdout}");
+    assert!(
+        stderr.contains("note: scene") && stderr.contains("has 2 lights: using light 0 'key'; not used: 1 'fill'"),
+        "{stderr}"
+    );
     let t = timings("first");
     assert_eq!(t["parameters"]["light"]["type"], "directional");
     assert_eq!(t["parameters"]["camera"]["eye"], serde_json::json!([0.3, 0.3, 3.0].map(|v: f32| v as f64)));

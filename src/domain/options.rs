@@ -6,10 +6,15 @@ use crate::{Error, Result};
 choice! {
     /// The technique a render runs (SPEC §1).
     pub enum Technique {
+        /// Direct light alone, through a shadow map
         Direct = "direct",
+        /// Reflective shadow maps: N samples of the RSM gathered per indirect pixel
         Rsm = "rsm",
+        /// Splatting indirect illumination: N VPLs chosen from the RSM, each splatted over the pixels it lights
         Sii = "sii",
+        /// Every RSM texel a VPL, summed per pixel: what rsm and sii converge to (the reference)
         Exhaustive = "exhaustive",
+        /// One bounce with visibility, by rays through a BVH, with its standard error per pixel
         Groundtruth = "groundtruth",
     }
 }

@@ -49,7 +49,7 @@ pub struct MessageCounts {
 }
 
 /// What the device is, for reports and timings.json.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct DeviceInfo {
     pub index: usize,
     pub name: String,

@@ -10,6 +10,7 @@ use crate::domain::Technique;
 use crate::vk::DeviceInfo;
 use std::fmt::Write as _;
 
+mod answer;
 pub mod goals;
 mod groundtruth;
 pub mod thesis;
@@ -88,6 +89,15 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
     let mut s = String::new();
     let total = plan.configs().len();
     let _ = writeln!(s, "# vplab bench: {} preset on {}\n", plan.preset.name(), plan.scene);
+    // The answer first (at most five lines), then the method, then the tables.
+    {
+        let patterns: Vec<String> = plan.patterns().iter().map(|p| format!("{}x{}", p.0, p.1)).collect();
+        let max_vpls = plan.vpls.iter().copied().max().unwrap_or(0);
+        for line in answer::answer(rows, &plan.techniques, &patterns, max_vpls, info.groundtruth, d) {
+            let _ = writeln!(s, "- {line}");
+        }
+        let _ = writeln!(s, "\n## Method\n");
+    }
     if !info.complete {
         let _ = writeln!(
             s,
@@ -229,9 +239,11 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
     let _ = writeln!(s, "| budget | fastest configuration | indirect_ms | mean FLIP | RMSE |");
     let _ = writeln!(s, "|---|---|---|---|---|");
     let best_rmse = rows.iter().map(|r| r.vs_exhaustive.rmse).fold(f64::INFINITY, f64::min);
-    // (name, largest mean FLIP, largest RMSE) against exhaustive.
-    let mut budgets: Vec<(String, f64, f64)> = [0.02, 0.05, 0.1].map(|f| (format!("mean FLIP ≤ {f}"), f, f64::INFINITY)).to_vec();
-    for k in [1.1, 1.25, 1.5] {
+    // (name, largest mean FLIP, largest RMSE) against exhaustive; the answer
+    // at the top quotes the middle ones.
+    let mut budgets: Vec<(String, f64, f64)> =
+        [0.02, answer::FLIP_BUDGET, 0.1].map(|f| (format!("mean FLIP ≤ {f}"), f, f64::INFINITY)).to_vec();
+    for k in [1.1, answer::RMSE_BUDGET, 1.5] {
         budgets.push((
             format!("RMSE ≤ {k} × the lowest measured ({})", opt(Some(best_rmse * k), 5)),
             f64::INFINITY,
@@ -239,9 +251,7 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
         ));
     }
     for (name, max_flip, max_rmse) in &budgets {
-        let ok = |r: &&Row| r.vs_exhaustive.flip_mean <= *max_flip && r.vs_exhaustive.rmse <= *max_rmse;
-        let best = rows.iter().filter(ok).min_by(|a, b| a.indirect_ms.median.total_cmp(&b.indirect_ms.median));
-        match best {
+        match answer::fastest_within(rows, *max_flip, *max_rmse) {
             Some(r) => {
                 let _ = writeln!(
                     s,
