@@ -20,16 +20,21 @@
 #include "frame.glsl"
 #include "lighting.glsl"
 #include "bvh.glsl"
+#include "random.glsl"
+
+#define RAY_KINDS 5
 
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 1, binding = 0) uniform sampler2D gbuffer_position;
 layout(set = 1, binding = 1) uniform sampler2D gbuffer_normal;
-// rgb: Σ values, w: samples; rgb: Σ values².
+// rgb: Σ values, w: samples; rgb: Σ values², w: the largest channel of any sample.
 layout(set = 1, binding = 8, rgba32f) uniform image2D trace_sum;
 layout(set = 1, binding = 9, rgba32f) uniform image2D trace_sum_squares;
 layout(set = 1, binding = 10, rgba32f) uniform writeonly image2D direct_irradiance;
 layout(set = 1, binding = 11, rgba32f) uniform writeonly image2D indirect_irradiance;
 layout(set = 1, binding = 12, rgba32f) uniform writeonly image2D indirect_stderr;
+// The rays cast, by kind (RAY_*), as 64-bit counts: (low, high) words.
+layout(set = 1, binding = 13, std430) buffer RayCounts { uint ray_counts[2 * RAY_KINDS]; };
 layout(push_constant) uniform TracePush {
     // Samples already in the sums (0: the first dispatch, which starts them).
     uint sample_base;
@@ -47,23 +52,20 @@ layout(push_constant) uniform TracePush {
     vec4 sun_edge_v;
 } push;
 
-// PCG hash (Jarzynski and Olano 2020).
-uint pcg(uint v) {
-    uint state = v * 747796405u + 2891336453u;
-    uint word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
-    return (word >> 22u) ^ word;
-}
-
 // Two uniform numbers in [0, 1) for sample k of pixel p, stream `stream`.
 vec2 random2(uvec2 p, uint k, uint stream) {
-    // The sample index is hashed before it meets the pixel's hash, so that
-    // no two pixels share their sequence of keys (a plain XOR would pair
-    // pixels whose hashes differ only in the low bits).
-    uint key = pcg(pcg(p.x + pcg(p.y)) ^ pcg(k + pcg(push.seed)));
-    uint h = pcg(key + stream * 0x68bc21ebu);
-    uint g = pcg(h ^ 0x9e3779b9u);
-    return vec2(h >> 8, g >> 8) * (1.0 / 16777216.0);
+    return key_random2(sample_key(p, frame.output_size.x, k, push.seed), stream);
 }
+
+// Rays this invocation cast, by kind: counted where each is cast, summed
+// over the group in shared memory and added to ray_counts once per group.
+const uint RAY_BOUNCE = 0u;     // strategy a: a cosine-weighted ray from x
+const uint RAY_LIGHT = 1u;      // strategy b: a ray leaving the light
+const uint RAY_SHADOW = 2u;     // from a surface y a bounce ray found, to the light
+const uint RAY_CONNECTION = 3u; // from a surface y a light ray found, to x
+const uint RAY_DIRECT = 4u;     // from x to the light, once (direct.exr)
+uint cast_rays[RAY_KINDS];
+shared uint group_rays[RAY_KINDS];
 
 // Two unit vectors completing the unit vector n to an orthonormal basis
 // (Duff et al. 2017).
@@ -93,15 +95,18 @@ float ray_offset(vec3 p) {
 }
 
 // The light's irradiance at p (unit normal n, the side the light must be
-// on), with a shadow ray from p offset along n.
-vec3 traced_direct(vec3 p, vec3 n) {
+// on), with a shadow ray from p offset along n, counted as `kind`.
+vec3 traced_direct(vec3 p, vec3 n, uint kind) {
     vec3 l;
     vec3 e = light_irradiance(p, n, l);
     if (all(equal(e, vec3(0.0)))) return e;
+    cast_rays[kind] += 1u;
     float eps = ray_offset(p);
     vec3 origin = p + n * eps;
+    // To the light itself, as rays from the light start at it: geometry at
+    // any distance short of the light blocks both.
     float t_max = 3.4e38;
-    if (light_type() != LIGHT_DIRECTIONAL) t_max = length(frame.light_position - origin) - eps;
+    if (light_type() != LIGHT_DIRECTIONAL) t_max = length(frame.light_position - origin);
     BvhHit h;
     return bvh_intersect(origin, l, t_max, true, h) ? vec3(0.0) : e;
 }
@@ -134,7 +139,7 @@ Surface surface_at(vec3 origin, vec3 dir, BvhHit h) {
 // whether the light sees that side at all (for the pdf of strategy b).
 vec3 lit_irradiance(Surface y, out bool lit) {
     lit = false;
-    vec3 e = traced_direct(y.p, y.geometric);
+    vec3 e = traced_direct(y.p, y.geometric, RAY_SHADOW);
     if (all(equal(e, vec3(0.0)))) return e;
     lit = true;
     vec3 l;
@@ -194,6 +199,7 @@ vec3 sample_indirect(vec3 x, vec3 n, vec3 origin, uvec2 pixel, uint k) {
     // a) A cosine-weighted direction.
     vec3 w = cosine_direction(n, random2(pixel, k, 0u));
     BvhHit h;
+    cast_rays[RAY_BOUNCE] += 1u;
     if (bvh_intersect(origin, w, 3.4e38, false, h)) {
         Surface y = surface_at(origin, w, h);
         bool lit;
@@ -203,6 +209,7 @@ vec3 sample_indirect(vec3 x, vec3 n, vec3 origin, uvec2 pixel, uint k) {
     // b) A ray from the light, connected to x.
     vec3 lo, ld;
     sample_light_ray(random2(pixel, k, 1u), lo, ld);
+    cast_rays[RAY_LIGHT] += 1u;
     if (bvh_intersect(lo, ld, 3.4e38, false, h)) {
         Surface y = surface_at(lo, ld, h);
         vec3 to_x = x - y.p;
@@ -216,20 +223,31 @@ vec3 sample_indirect(vec3 x, vec3 n, vec3 origin, uvec2 pixel, uint k) {
             vec3 from = y.p + y.geometric * eps;
             float reach = length(origin - from);
             BvhHit blocker;
-            if (any(greaterThan(e, vec3(0.0))) && !bvh_intersect(from, (origin - from) / reach, reach, true, blocker)) {
-                value += y.albedo / PI * e * dot(n, w_x) / pdf_sum(n, w_x, dist, y, true);
+            if (any(greaterThan(e, vec3(0.0)))) {
+                cast_rays[RAY_CONNECTION] += 1u;
+                if (!bvh_intersect(from, (origin - from) / reach, reach, true, blocker)) {
+                    value += y.albedo / PI * e * dot(n, w_x) / pdf_sum(n, w_x, dist, y, true);
+                }
             }
         }
     }
     return value;
 }
 
-void main() {
-    ivec2 p = ivec2(gl_GlobalInvocationID.xy) + ivec2(0, int(push.row_begin));
-    if (p.x >= int(frame.output_size.x) || p.y >= int(push.row_end)) return;
+// Adds `n` to the 64-bit count of `kind` (its low word's carry goes to the
+// high word: each add sees the value it added to).
+void add_count(uint kind, uint n) {
+    uint before = atomicAdd(ray_counts[2u * kind], n);
+    if (before > 0xFFFFFFFFu - n) atomicAdd(ray_counts[2u * kind + 1u], 1u);
+}
+
+void trace_pixel(ivec2 p) {
     vec4 normal = texelFetch(gbuffer_normal, p, 0);
     vec3 sum = vec3(0.0), sum_squares = vec3(0.0);
     vec3 direct = vec3(0.0);
+    // The largest channel of any one sample: a pixel whose samples are all
+    // zero is given the standard error one such sample would have made.
+    float peak = 0.0;
     if (normal.w != 0.0) {
         vec3 x = texelFetch(gbuffer_position, p, 0).xyz;
         vec3 n = normalize(normal.xyz);
@@ -238,25 +256,43 @@ void main() {
             vec3 value = sample_indirect(x, n, origin, uvec2(p), push.sample_base + i);
             sum += value;
             sum_squares += value * value;
+            peak = max(peak, max(value.r, max(value.g, value.b)));
         }
         // A light behind the side seen: the shadow ray would meet the
         // surface itself (or slip past its edge within the ray offset).
-        if (push.sample_base == 0u && normal.w != GBUFFER_LIGHT_BEHIND) direct = traced_direct(x, n);
+        if (push.sample_base == 0u && normal.w != GBUFFER_LIGHT_BEHIND) direct = traced_direct(x, n, RAY_DIRECT);
     }
     vec4 total = vec4(sum, float(push.samples));
     vec3 total_squares = sum_squares;
     if (push.sample_base != 0u) {
         total += imageLoad(trace_sum, p);
-        total_squares += imageLoad(trace_sum_squares, p).rgb;
+        vec4 before = imageLoad(trace_sum_squares, p);
+        total_squares += before.rgb;
+        peak = max(peak, before.w);
     } else {
         imageStore(direct_irradiance, p, vec4(direct, 1.0));
     }
     imageStore(trace_sum, p, total);
-    imageStore(trace_sum_squares, p, vec4(total_squares, 1.0));
+    imageStore(trace_sum_squares, p, vec4(total_squares, peak));
     float n_samples = total.w;
     vec3 mean = total.rgb / n_samples;
     // The sample variance (n − 1), and the mean's standard error.
     vec3 variance = max(total_squares - n_samples * mean * mean, 0.0) / max(n_samples - 1.0, 1.0);
     imageStore(indirect_irradiance, p, vec4(mean, 1.0));
     imageStore(indirect_stderr, p, vec4(sqrt(variance / n_samples), 1.0));
+}
+
+void main() {
+    for (uint k = 0u; k < RAY_KINDS; ++k) cast_rays[k] = 0u;
+    if (gl_LocalInvocationIndex < RAY_KINDS) group_rays[gl_LocalInvocationIndex] = 0u;
+    barrier();
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy) + ivec2(0, int(push.row_begin));
+    if (p.x < int(frame.output_size.x) && p.y < int(push.row_end)) trace_pixel(p);
+    for (uint k = 0u; k < RAY_KINDS; ++k) {
+        if (cast_rays[k] != 0u) atomicAdd(group_rays[k], cast_rays[k]);
+    }
+    barrier();
+    if (gl_LocalInvocationIndex < RAY_KINDS && group_rays[gl_LocalInvocationIndex] != 0u) {
+        add_count(gl_LocalInvocationIndex, group_rays[gl_LocalInvocationIndex]);
+    }
 }

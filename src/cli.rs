@@ -116,6 +116,16 @@ fn parse_positive_f32(s: &str) -> std::result::Result<f32, String> {
     }
 }
 
+/// The ground truth's samples per pixel: 2..=2^20 (one sample estimates
+/// no standard error, and the run states its own).
+fn parse_spp(s: &str) -> std::result::Result<u32, String> {
+    match s.parse::<u32>() {
+        Ok(n) if (2..=1 << 20).contains(&n) => Ok(n),
+        Ok(1) => Err("one sample per pixel gives no estimate of the ground truth's own error; give 2 or more".into()),
+        _ => Err(format!("expected a number of samples per pixel in 2..={}, got '{s}'", 1 << 20)),
+    }
+}
+
 fn parse_exposure(s: &str) -> std::result::Result<Exposure, String> {
     if s == "auto" {
         Ok(Exposure::Auto)
@@ -295,9 +305,9 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 1 << 30, value_parser = clap::value_parser!(u64).range(1..))]
     pub dispatch_evaluations: u64,
     /// Ground truth: most samples per pixel (each a cosine-weighted bounce ray and a ray from the light, combined by MIS); it stops earlier at --target-error.
-    #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=1 << 20))]
+    #[arg(long, default_value_t = 512, value_parser = parse_spp)]
     pub spp: u32,
-    /// Ground truth: stop once the mean relative standard error over lit pixels is at most E (0: always --spp samples).
+    /// Ground truth: stop once the relative standard error over lit pixels, √mean(se²) / mean(E) of their luminance, is at most E (0: always --spp samples).
     #[arg(long, default_value_t = 0.01, value_parser = parse_nonneg_f32, allow_negative_numbers = true)]
     pub target_error: f32,
     #[command(flatten)]

@@ -229,7 +229,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
     {
         let maps = if settings.technique == Technique::Groundtruth {
             format!(
-                "shadow and bounce rays through a BVH, up to {} samples per pixel (stopping at a mean relative standard error of {})",
+                "shadow and bounce rays through a BVH, up to {} samples per pixel (stopping at a relative standard error of {})",
                 settings.spp, settings.target_error
             )
         } else if settings.technique.uses_rsm() {
@@ -420,7 +420,8 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
             "stderr": "indirect_stderr.exr: per pixel and channel, the sample standard deviation over √N",
             "spp_max": settings.spp,
             "target_error": settings.target_error,
-            "target_error_measure": "mean over pixels whose indirect luminance is above zero of luminance(stderr) / luminance(mean), checked after every frame from 64 samples per pixel on",
+            "target_error_measure": "relative_stderr: over the pixels whose indirect luminance is above zero, √(mean of luminance(stderr)²) / mean of luminance(mean), checked after every frame from 64 samples per pixel on",
+            "zero_pixel_bound": "a pixel with geometry whose every sample was zero gets, in indirect_stderr.exr, the standard error one sample of the image's largest channel value would have given it (that value / spp), or, when every sample of the image was zero, one sample of the largest value a sample can take (2 × the light's largest irradiance, at the distance clamp): a bound, not an estimate",
             "samples_per_frame": crate::trace::SAMPLES_PER_FRAME,
             "rays_per_dispatch_max": crate::trace::RAYS_PER_DISPATCH,
             "ray_offset": "1e-5 × the scene's diagonal + 6e-5 × the largest coordinate of the point, along the normal",
@@ -438,12 +439,17 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         let (measured, run) = renderer.render_groundtruth()?;
         let trace_s = run.trace_ms * 1e-3;
         groundtruth_line = Some(format!(
-            "{} samples per pixel in {} frames ({:.1} s of tracing), mean relative standard error {:.4} over {} lit pixels{}; {:.1} Mrays/s",
+            "{} samples per pixel in {} frames ({:.1} s of tracing), relative standard error {:.4} over {} lit pixels{}{}; {:.1} Mrays/s",
             run.spp,
             run.frames,
             trace_s,
-            run.mean_relative_stderr,
+            run.relative_stderr,
             run.lit_pixels,
+            if run.zero_pixels > 0 {
+                format!(" ({} pixels with every sample zero: standard error bounded by {:.3e})", run.zero_pixels, run.zero_pixel_stderr)
+            } else {
+                String::new()
+            },
             if run.reached_target { " (the target)" } else { "" },
             run.rays as f64 / trace_s.max(1e-9) * 1e-6
         ));
@@ -451,9 +457,18 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         gt["spp"] = json!(run.spp);
         gt["frames"] = json!(run.frames);
         gt["rays"] = json!(run.rays);
+        gt["rays_by_kind"] = crate::passes::trace::RAY_KINDS
+            .iter()
+            .zip(run.rays_by_kind)
+            .map(|(k, n)| (k.to_string(), json!(n)))
+            .collect::<serde_json::Map<_, _>>()
+            .into();
+        gt["rays_counted"] = json!("on the GPU, where each ray is cast (a group's sum, one atomic add per kind)");
         gt["trace_ms"] = json!(run.trace_ms);
         gt["rays_per_second"] = json!(run.rays as f64 / trace_s.max(1e-9));
-        gt["mean_relative_stderr"] = json!(run.mean_relative_stderr);
+        gt["relative_stderr"] = json!(run.relative_stderr);
+        gt["zero_pixels"] = json!(run.zero_pixels);
+        gt["zero_pixel_stderr"] = json!(run.zero_pixel_stderr);
         gt["lit_pixels"] = json!(run.lit_pixels);
         gt["reached_target"] = json!(run.reached_target);
         (measured, 0)

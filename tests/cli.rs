@@ -139,6 +139,10 @@ fn user_errors_are_one_sentence_and_a_non_zero_exit() {
         (vec!["render".into(), "--frames".into(), "0".into()], "frames"),
         (["render", "--technique", "groundtruth", "--frames", "3"].map(String::from).to_vec(), "--spp"),
         (["render", "--technique", "groundtruth", "--spp", "0"].map(String::from).to_vec(), "--spp"),
+        (
+            ["render", "--technique", "groundtruth", "--spp", "1"].map(String::from).to_vec(),
+            "gives no estimate of the ground truth's own error",
+        ),
         (["view", "--technique", "groundtruth"].map(String::from).to_vec(), "vplab render --technique groundtruth"),
         (["bench", "--techniques", "direct"].map(String::from).to_vec(), "--techniques"),
         (["bench", "--vpls", "32", "--patterns", "1x1,8x8"].map(String::from).to_vec(), "--vpls"),

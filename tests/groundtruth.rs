@@ -311,7 +311,7 @@ fn a_target_error_stops_the_run_once_it_is_reached() {
     let args = ["--scene", "corner", "--technique", "groundtruth", "--size", "48x36"];
     let run = render_checked(&[&args[..], &["--spp", "1024", "--target-error", "0.15"]].concat());
     let gt = &run.parameters["groundtruth"];
-    let (spp, error) = (gt["spp"].as_u64().unwrap(), gt["mean_relative_stderr"].as_f64().unwrap());
+    let (spp, error) = (gt["spp"].as_u64().unwrap(), gt["relative_stderr"].as_f64().unwrap());
     assert_eq!(gt["reached_target"], true, "{gt}");
     // Not before 64 samples (the standard error must be estimated first),
     // and as soon as a frame's 8 samples reach it.
@@ -321,4 +321,151 @@ fn a_target_error_stops_the_run_once_it_is_reached() {
     let all = render_checked(&[&args[..], &["--spp", "96", "--target-error", "0"]].concat());
     assert_eq!(all.parameters["groundtruth"]["spp"], 96);
     assert_eq!(all.parameters["groundtruth"]["reached_target"], false);
+}
+
+/// shaders/common/random.glsl's `pcg`, on the CPU.
+fn pcg(v: u32) -> u32 {
+    let state = v.wrapping_mul(747796405).wrapping_add(2891336453);
+    let word = ((state >> ((state >> 28) + 4)) ^ state).wrapping_mul(277803737);
+    (word >> 22) ^ word
+}
+
+/// `sample_key` of random.glsl, on the CPU.
+fn sample_key(x: u32, y: u32, width: u32, k: u32, seed: u32) -> u32 {
+    pcg(pcg(y * width + x) ^ pcg(k.wrapping_add(pcg(seed))))
+}
+
+/// The ground truth's sample keys on the GPU (shaders/random_probe.comp):
+/// one per pixel of a width × height image, for sample k.
+fn gpu_keys(gpu: &std::sync::Arc<vplab::vk::Gpu>, width: u32, height: u32, k: u32, seed: u32) -> Vec<u32> {
+    let pixels = (width * height) as usize;
+    vplab::passes::compute::probe(
+        gpu,
+        "random_probe",
+        &[],
+        &[],
+        (0, 1),
+        &[width, height, k, seed],
+        pixels,
+        (pixels as u32).div_ceil(16),
+    )
+    .unwrap()
+}
+
+/// Independent sequences per pixel: no two pixels of a 3840x2160 image share
+/// a key at the first or the 64th sample (so none shares its first 64), and
+/// the GPU computes the keys the CPU does. The key the ground truth used
+/// before, x + pcg(y) hashed, was shared by whole sequences of pixels.
+#[test]
+fn no_two_pixels_of_a_4k_image_share_their_sample_keys() {
+    let gpu = common::validated_gpu();
+    let (w, h, seed) = (3840u32, 2160u32, 1u32);
+    for k in [0, 63] {
+        let keys = gpu_keys(&gpu, w, h, k, seed);
+        for (i, &key) in keys.iter().enumerate().step_by(997) {
+            let (x, y) = (i as u32 % w, i as u32 / w);
+            assert_eq!(key, sample_key(x, y, w, k, seed), "pixel ({x}, {y}), sample {k}");
+        }
+        let mut sorted = keys.clone();
+        sorted.sort_unstable();
+        sorted.dedup();
+        assert_eq!(sorted.len(), keys.len(), "sample {k}: {} pixels share a key", keys.len() - sorted.len());
+    }
+    assert_eq!(gpu.validation_errors(), 0);
+    // What the test guards against: the old key of the pixel, pcg(x + pcg(y)),
+    // repeats at 2560x1440 (pixels sharing it share every sample's key).
+    let mut old: Vec<u32> = (0..1440u32).flat_map(|y| (0..2560u32).map(move |x| pcg(x.wrapping_add(pcg(y))))).collect();
+    old.sort_unstable();
+    let shared = old.windows(2).filter(|p| p[0] == p[1]).count();
+    assert!(shared > 1000, "the old key collides {shared} times");
+}
+
+/// Rays are counted where they are cast: every pixel with geometry casts a
+/// bounce ray and a light ray per sample (exactly), background pixels none,
+/// and shadow and connection rays only where a hit can use them, so the
+/// total is below the 4 per sample and pixel counted before.
+#[test]
+fn rays_are_counted_where_they_are_cast() {
+    let spp = 16u64;
+    let run = render_checked(&[
+        "--scene",
+        "corner",
+        "--technique",
+        "groundtruth",
+        "--size",
+        "64x48",
+        "--spp",
+        "16",
+        "--target-error",
+        "0",
+        "--camera",
+        "1.5,1.2,2.5:0.3,0.3,0.5:35",
+    ]);
+    let o = &run.outputs;
+    let pixels = (o.width * o.height) as u64;
+    let geometry = (0..pixels as usize).filter(|&i| px3(&o.normal, i) != [0.0; 3]).count() as u64;
+    assert!(geometry > pixels / 4 && geometry < pixels, "{geometry} of {pixels} pixels see the corner: the test needs both");
+    let gt = &run.parameters["groundtruth"];
+    let kind = |k: &str| gt["rays_by_kind"][k].as_u64().unwrap_or_else(|| panic!("rays_by_kind.{k}: {gt}"));
+    assert_eq!(kind("bounce"), geometry * spp, "{gt}");
+    assert_eq!(kind("light"), geometry * spp, "{gt}");
+    // The sun lights both planes: each visible pixel casts one direct shadow ray.
+    assert_eq!(kind("direct"), geometry, "{gt}");
+    assert!(kind("shadow") > 0 && kind("shadow") <= kind("bounce"), "{gt}");
+    assert!(kind("connection") > 0 && kind("connection") <= kind("light"), "{gt}");
+    let total: u64 = ["bounce", "light", "shadow", "connection", "direct"].iter().map(|k| kind(k)).sum();
+    assert_eq!(gt["rays"].as_u64(), Some(total), "{gt}");
+    assert!(total < pixels * spp * 4 + pixels, "{gt}");
+}
+
+/// Geometry between a surface and a point light, closer to the light than
+/// a ray offset, blocks the surface's shadow ray as it blocks the rays that
+/// leave the light: shadow rays run to the light itself. (They stopped a
+/// ray offset short of it, so a 2 cm card 20 µm under the light left the
+/// floor under it lit in direct.exr.)
+#[test]
+fn geometry_next_to_the_light_blocks_shadow_rays_as_it_blocks_light_rays() {
+    let dir = tempfile::tempdir().unwrap();
+    let (c, y) = (0.01f32, 0.5f32 - 2e-5);
+    let scene = common::gltf_files::write_quads(
+        dir.path(),
+        "card_under_light.gltf",
+        &[
+            [[-1.0, 0.0, -1.0], [1.0, 0.0, -1.0], [1.0, 0.0, 1.0], [-1.0, 0.0, 1.0]],
+            [[-c, y, -c], [c, y, -c], [c, y, c], [-c, y, c]],
+        ],
+    );
+    let run = render_checked(&[
+        "--scene",
+        &scene,
+        "--technique",
+        "groundtruth",
+        "--size",
+        "48x48",
+        "--spp",
+        "8",
+        "--target-error",
+        "0",
+        "--point",
+        "0,0.5,0:1",
+        "--camera",
+        "0,2,0.6:0,0,0:50",
+    ]);
+    let o = &run.outputs;
+    let floor: Vec<usize> = (0..(o.width * o.height) as usize)
+        .filter(|&i| px3(&o.normal, i) != [0.0; 3] && px3(&o.position, i)[1].abs() < 1e-3)
+        .collect();
+    assert!(floor.len() > 1000, "{} floor pixels", floor.len());
+    let lit = floor.iter().filter(|&&i| px3(&o.direct, i) != [0.0; 3]).count();
+    assert_eq!(lit, 0, "{lit} of {} floor pixels see the light past the card", floor.len());
+    // Nothing reaches the floor by a bounce either: every sample is zero, and
+    // its standard error is the stated one-hit bound, not 0.
+    let gt = &run.parameters["groundtruth"];
+    let bound = gt["zero_pixel_stderr"].as_f64().unwrap() as f32;
+    assert!(gt["zero_pixels"].as_u64().unwrap() as usize >= floor.len(), "{gt}");
+    let stderr = o.indirect_stderr.as_ref().unwrap();
+    for &i in &floor {
+        assert_eq!(px3(&o.indirect, i), [0.0; 3]);
+        assert!(bound > 0.0 && px3(stderr, i) == [bound; 3], "pixel {i}: {:?}, bound {bound}", px3(stderr, i));
+    }
 }

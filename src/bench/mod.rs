@@ -49,9 +49,10 @@ pub struct GroundTruth {
     pub indirect: Vec<f32>,
     pub stderr: Vec<f32>,
     pub render_s: f64,
-    /// Its samples per pixel and mean relative standard error (timings.json).
+    /// Its samples per pixel and relative standard error (timings.json).
     pub spp: u64,
-    pub mean_relative_stderr: f64,
+    /// The ground truth's relative standard error (renderer::relative_stderr).
+    pub relative_stderr: f64,
     pub rendered: bool,
     /// The exhaustive reference against it: the cost of ignoring visibility.
     pub exhaustive: NoisyReferenceMetrics,
@@ -460,14 +461,22 @@ fn groundtruth(
     let folder = dir.join("groundtruth");
     let (path, stderr_path, timings_path) =
         (folder.join("indirect.exr"), folder.join("indirect_stderr.exr"), folder.join("timings.json"));
-    let finish = |indirect: Vec<f32>, stderr: Vec<f32>, timings: &serde_json::Value, rendered: bool| {
+    let finish = |indirect: Vec<f32>, mut stderr: Vec<f32>, timings: &serde_json::Value, rendered: bool| {
         let (w, h) = plan.size;
+        // A pixel whose samples were all zero carries a bound on its error
+        // in indirect_stderr.exr, not an estimate of its noise: the noise
+        // correction takes none from it (its samples estimate a variance of 0).
+        for (e, m) in stderr.chunks_exact_mut(3).zip(indirect.chunks_exact(3)) {
+            if m == [0.0; 3] {
+                e.fill(0.0);
+            }
+        }
         let exhaustive = metrics::compare_noisy(&reference.indirect, &indirect, &stderr, w, h, reference.exposure);
         let gt = &timings["parameters"]["groundtruth"];
         GroundTruth {
             render_s: timings["render_s"].as_f64().unwrap_or(f64::NAN),
             spp: gt["spp"].as_u64().unwrap_or(0),
-            mean_relative_stderr: gt["mean_relative_stderr"].as_f64().unwrap_or(f64::NAN),
+            relative_stderr: gt["relative_stderr"].as_f64().unwrap_or(f64::NAN),
             indirect,
             stderr,
             rendered,
@@ -498,8 +507,8 @@ fn groundtruth(
     write_png(&image_path(dir, "groundtruth"), o.width, o.height, &metrics::display_srgb8(&o.indirect, reference.exposure))?;
     let gt = finish(o.indirect, stderr, &timings, true);
     println!(
-        "bench: the ground truth took {render_s:.1} s ({} samples per pixel, mean relative standard error {:.3}); exhaustive against it: RMSE {:.4e}",
-        gt.spp, gt.mean_relative_stderr, gt.exhaustive.rmse_corrected
+        "bench: the ground truth took {render_s:.1} s ({} samples per pixel, relative standard error {:.3}); exhaustive against it: RMSE {:.4e}",
+        gt.spp, gt.relative_stderr, gt.exhaustive.rmse_corrected
     );
     Ok(gt)
 }
@@ -556,7 +565,7 @@ fn write_results(dir: &Path, info: &report::BenchInfo, rows: &[Row]) -> Result<(
             "reference": { "image": "reference/indirect.exr", "timings": "reference/timings.json", "render_s": info.reference.render_s },
             "groundtruth": info.groundtruth.map(|g| json!({
                 "image": "groundtruth/indirect.exr", "stderr": "groundtruth/indirect_stderr.exr", "timings": "groundtruth/timings.json",
-                "render_s": g.render_s, "spp": g.spp, "mean_relative_stderr": g.mean_relative_stderr, "exhaustive_vs_groundtruth": g.exhaustive,
+                "render_s": g.render_s, "spp": g.spp, "relative_stderr": g.relative_stderr, "exhaustive_vs_groundtruth": g.exhaustive,
             })),
             "metrics": metrics_json(),
             "rows": rows,

@@ -79,7 +79,7 @@ pub struct Settings {
     /// Ground truth: most samples per pixel (each a bounce ray and a ray from
     /// the light, combined by MIS).
     pub spp: u32,
-    /// Ground truth: stop once the mean relative standard error over lit
+    /// Ground truth: stop once the relative standard error over lit
     /// pixels is at most this (0: run all `spp`).
     pub target_error: f32,
 }

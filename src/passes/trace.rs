@@ -9,7 +9,7 @@ use super::compute::ComputePass;
 use super::Samplers;
 use crate::gpu_types::TracePush;
 use crate::trace::{TraceScene, RAYS_PER_DISPATCH, SAMPLES_PER_FRAME};
-use crate::vk::{Access, Gpu, Image, Resource, SetLayout};
+use crate::vk::{memory_barrier, Access, Buffer, Gpu, Image, Resource, SetLayout};
 use crate::Result;
 use ash::vk;
 use std::sync::Arc;
@@ -59,8 +59,34 @@ pub fn sun_rectangle(direction: glam::Vec3, bounds: &crate::scene::Aabb) -> [[f3
 
 /// Rays per sample and pixel, at most: a bounce ray and its hit's shadow
 /// ray, a ray from the light and its connection to the pixel (the pixel's
-/// own shadow ray is cast once, in the first frame).
+/// own shadow ray is cast once, in the first frame). What was cast is
+/// counted on the GPU (`RAY_KINDS`).
 pub const RAYS_PER_SAMPLE: u64 = 4;
+
+/// The kinds of ray shaders/trace.comp counts (`RAY_*` there, in order).
+pub const RAY_KINDS: [&str; 5] = ["bounce", "light", "shadow", "connection", "direct"];
+
+/// The buffer the trace counts its rays into: a 64-bit count per kind, as
+/// (low, high) 32-bit words, zero at creation; host-visible, read once the
+/// run's last frame has retired.
+pub fn ray_count_buffer(gpu: &Arc<Gpu>) -> Result<Buffer> {
+    let words = [0u32; 2 * RAY_KINDS.len()];
+    let buffer = Buffer::new(
+        gpu,
+        "trace.ray_counts",
+        std::mem::size_of_val(&words) as u64,
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        gpu_allocator::MemoryLocation::GpuToCpu,
+    )?;
+    buffer.write(0, &words);
+    Ok(buffer)
+}
+
+/// The counts of `ray_count_buffer`, by kind.
+pub fn read_ray_counts(buffer: &Buffer) -> [u64; RAY_KINDS.len()] {
+    let words: Vec<u32> = buffer.read_bytes().chunks_exact(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+    std::array::from_fn(|k| words[2 * k] as u64 | (words[2 * k + 1] as u64) << 32)
+}
 
 impl TracePass {
     #[allow(clippy::too_many_arguments)]
@@ -71,6 +97,7 @@ impl TracePass {
         gbuffer: [&Image; 2],
         scene: &TraceScene,
         images: &TraceImages,
+        ray_counts: &Buffer,
         spp: u32,
         seed: u64,
         sun: [[f32; 4]; 3],
@@ -83,6 +110,7 @@ impl TracePass {
         {
             resources.push((b, Resource::StorageImage(image.view)));
         }
+        resources.push((13, Resource::Storage(ray_counts.handle)));
         let push = std::mem::size_of::<TracePush>() as u32;
         let pass = ComputePass::specialized(gpu, "trace", "trace.comp", frame_layout, &resources, push, &scene.specialization())?;
         let (width, height) = (images.indirect.desc.width, images.indirect.desc.height);
@@ -120,7 +148,12 @@ impl TracePass {
         }
         self.pass.bind(gpu, cb, frame_set);
         let sample_base = (index * SAMPLES_PER_FRAME as u64) as u32;
+        use vk::{AccessFlags as A, PipelineStageFlags as S};
+        let rw = A::SHADER_READ | A::SHADER_WRITE;
         for (i, &(row_begin, row_end)) in self.bands.iter().enumerate() {
+            // Every dispatch adds to the ray counts (atomics: read and write),
+            // after the frame before and the band before.
+            memory_barrier(&gpu.device, cb, (S::COMPUTE_SHADER, rw), (S::COMPUTE_SHADER, rw));
             if i > 0 {
                 // Bands write disjoint rows; the barrier orders them for tools.
                 for image in images {
@@ -142,5 +175,7 @@ impl TracePass {
             self.pass.pipeline.push(gpu, cb, &push);
             self.pass.dispatch_2d(gpu, cb, self.width, row_end - row_begin);
         }
+        // The counts are read on the host after the run's last fence.
+        memory_barrier(&gpu.device, cb, (S::COMPUTE_SHADER, A::SHADER_WRITE), (S::HOST, A::HOST_READ));
     }
 }

@@ -83,7 +83,7 @@ pub struct RsmReadback {
 }
 
 /// The RGBA channels of tightly packed texels of `format`, as f32.
-fn decode_rgba(format: avk::Format, bytes: &[u8]) -> Vec<f32> {
+pub(super) fn decode_rgba(format: avk::Format, bytes: &[u8]) -> Vec<f32> {
     let texels = bytes.chunks_exact(texel_bytes(format) as usize);
     match format {
         avk::Format::R32G32B32A32_SFLOAT => {
@@ -178,16 +178,27 @@ impl Renderer {
         let bytes = self.download(&images)?;
         let rgb = |i: usize| decode_rgb(images[i].desc.format, &bytes[i]);
         let final_rgb8 = bytes[0].chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        let (indirect, normal) = (rgb(2), rgb(4));
+        let mut indirect_stderr = (images.len() > 6).then(|| rgb(6));
+        // The ground truth's pixels with geometry whose samples were all
+        // zero: their stated bound, not the 0 their samples give.
+        if let (Some(se), Some(bound)) = (&mut indirect_stderr, self.groundtruth.as_ref().and_then(|gt| gt.zero_pixel_stderr)) {
+            for ((e, m), n) in se.chunks_exact_mut(3).zip(indirect.chunks_exact(3)).zip(normal.chunks_exact(3)) {
+                if n != [0.0; 3] && m == [0.0; 3] {
+                    e.fill(bound);
+                }
+            }
+        }
         Ok(Outputs {
             width: w,
             height: h,
             final_rgb8,
             direct: rgb(1),
-            indirect: rgb(2),
+            indirect,
             position: rgb(3),
-            normal: rgb(4),
+            normal,
             albedo: rgb(5),
-            indirect_stderr: (images.len() > 6).then(|| rgb(6)),
+            indirect_stderr,
         })
     }
 

@@ -64,6 +64,9 @@ pub struct TraceScene {
     pub stats: TraceStats,
     /// The scene triangle of each BVH slot.
     pub slots: Vec<u32>,
+    /// The root node's box: the bounds of what the rays can hit (a sun's
+    /// light rays start on a rectangle over it).
+    pub root_bounds: crate::scene::Aabb,
 }
 
 #[derive(Clone, Copy, Debug, serde::Serialize)]
@@ -126,6 +129,7 @@ impl TraceScene {
             vertex_colors: !scene.colors.is_empty(),
             stats,
             slots: bvh.triangles,
+            root_bounds: crate::scene::Aabb { min: glam::Vec3::from(nodes[0].min), max: glam::Vec3::from(nodes[0].max) },
         })
     }
 

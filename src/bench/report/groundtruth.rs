@@ -34,10 +34,10 @@ pub(super) fn groundtruth_section(
     let _ = writeln!(s, "## Against the ground truth (one bounce with visibility)\n");
     let _ = writeln!(
         s,
-        "The ground truth (`groundtruth/`, `vplab render --technique groundtruth`: rays through a BVH, a shadow ray at every hit) took {} s at {} samples per pixel; its mean relative standard error over lit pixels is {}, and its noise adds {} to an MSE in expectation (√: {}), which the corrected RMSEs below take out (±: two standard deviations of that estimate).\n",
+        "The ground truth (`groundtruth/`, `vplab render --technique groundtruth`: rays through a BVH, a shadow ray at every hit) took {} s at {} samples per pixel; its relative standard error over lit pixels (√mean(se²) / mean(E) of their luminance) is {}, and its noise adds {} to an MSE in expectation (√: {}), which the corrected RMSEs below take out (±: two standard deviations of that estimate).\n",
         opt(Some(gt.render_s), 1),
         gt.spp,
-        opt(Some(gt.mean_relative_stderr), 4),
+        opt(Some(gt.relative_stderr), 4),
         sci(ex.noise_mse),
         sci(ex.noise_mse.sqrt()),
     );
