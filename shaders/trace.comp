@@ -86,12 +86,23 @@ vec3 cosine_direction(vec3 n, vec2 xi) {
     return normalize(r * cos(phi) * t + r * sin(phi) * bt + sqrt(max(0.0, 1.0 - xi.x)) * n);
 }
 
-// Ray offset off a surface at p: a fixed fraction of the scene's size plus
-// a few float steps of p's own magnitude, so that it is scale-invariant and
-// above the rounding of p.
-float ray_offset(vec3 p) {
-    vec3 a = abs(p);
-    return 1e-5 * frame.scene_diagonal + 6e-5 * max(max(a.x, a.y), a.z);
+// Float steps each coordinate of a ray's origin moves off its surface:
+// above the rounding of a point (the G-buffer's interpolated position, a
+// hit rebuilt from its barycentrics: a step or two of its own coordinates).
+const int OFFSET_STEPS = 4;
+
+// A ray's origin off the surface at p along its unit normal n: OFFSET_STEPS
+// float steps of each coordinate, scaled by n's component (Wächter and
+// Binder, Ray Tracing Gems, ch. 6), so that the offset follows the
+// rounding of p wherever the scene sits, plus 1e-6 × the scene's diagonal
+// for a point near the origin, whose steps are tiny. (It was 1e-5 × the
+// diagonal + 6e-5 × max|p|, about 500 steps: 6 cm for a scene at 1 km.)
+vec3 offset_point(vec3 p, vec3 n) {
+    ivec3 steps = ivec3(float(OFFSET_STEPS) * n);
+    // Away from zero for a positive coordinate, toward it for a negative one.
+    ivec3 signed_steps = mix(steps, -steps, lessThan(p, vec3(0.0)));
+    vec3 q = intBitsToFloat(floatBitsToInt(p) + signed_steps);
+    return q + n * (1e-6 * frame.scene_diagonal);
 }
 
 // The light's irradiance at p (unit normal n, the side the light must be
@@ -101,8 +112,7 @@ vec3 traced_direct(vec3 p, vec3 n, uint kind) {
     vec3 e = light_irradiance(p, n, l);
     if (all(equal(e, vec3(0.0)))) return e;
     cast_rays[kind] += 1u;
-    float eps = ray_offset(p);
-    vec3 origin = p + n * eps;
+    vec3 origin = offset_point(p, n);
     // To the light itself, as rays from the light start at it: geometry at
     // any distance short of the light blocks both.
     float t_max = 3.4e38;
@@ -127,11 +137,14 @@ Surface surface_at(vec3 origin, vec3 dir, BvhHit h) {
     if (dot(geometric, dir) > 0.0) geometric = -geometric;
     vec4 a = tri_shading[4u * s], b = tri_shading[4u * s + 1u], c = tri_shading[4u * s + 2u];
     float w = 1.0 - h.u - h.v;
+    // The hit rebuilt from its barycentrics: its rounding is that of the
+    // triangle's coordinates, not of origin + t·dir (the ray's length).
+    vec3 p = w * v0 + h.u * tri_positions[3u * s + 1u].xyz + h.v * tri_positions[3u * s + 2u].xyz;
     vec3 n = w * a.xyz + h.u * b.xyz + h.v * c.xyz;
     float len = length(n);
     n = len > 1e-12 ? n / len : geometric;
     if (dot(n, geometric) < 0.0) n = -n;
-    return Surface(origin + h.t * dir, geometric, n, trace_albedo(s, h.u, h.v));
+    return Surface(p, geometric, n, trace_albedo(s, h.u, h.v));
 }
 
 // The light's irradiance at y on its side facing `toward` (its shading
@@ -204,7 +217,8 @@ vec3 sample_indirect(vec3 x, vec3 n, vec3 origin, uvec2 pixel, uint k) {
         Surface y = surface_at(origin, w, h);
         bool lit;
         vec3 e = lit_irradiance(y, lit);
-        if (lit) value += y.albedo / PI * e * max(dot(n, w), 0.0) / pdf_sum(n, w, h.t, y, lit);
+        // Distances from x, as strategy b measures them.
+        if (lit) value += y.albedo / PI * e * max(dot(n, w), 0.0) / pdf_sum(n, w, distance(x, y.p), y, lit);
     }
     // b) A ray from the light, connected to x.
     vec3 lo, ld;
@@ -219,8 +233,7 @@ vec3 sample_indirect(vec3 x, vec3 n, vec3 origin, uvec2 pixel, uint k) {
         if (dot(y.geometric, to_x) > 0.0 && dot(n, w_x) > 0.0) {
             vec3 l;
             vec3 e = light_irradiance(y.p, y.n, l);
-            float eps = ray_offset(y.p);
-            vec3 from = y.p + y.geometric * eps;
+            vec3 from = offset_point(y.p, y.geometric);
             float reach = length(origin - from);
             BvhHit blocker;
             if (any(greaterThan(e, vec3(0.0)))) {
@@ -251,7 +264,7 @@ void trace_pixel(ivec2 p) {
     if (normal.w != 0.0) {
         vec3 x = texelFetch(gbuffer_position, p, 0).xyz;
         vec3 n = normalize(normal.xyz);
-        vec3 origin = x + n * ray_offset(x);
+        vec3 origin = offset_point(x, n);
         for (uint i = 0u; i < push.samples; ++i) {
             vec3 value = sample_indirect(x, n, origin, uvec2(p), push.sample_base + i);
             sum += value;

@@ -469,3 +469,56 @@ fn geometry_next_to_the_light_blocks_shadow_rays_as_it_blocks_light_rays() {
         assert!(bound > 0.0 && px3(stderr, i) == [bound; 3], "pixel {i}: {:?}, bound {bound}", px3(stderr, i));
     }
 }
+
+/// Ray offsets that follow the rounding of a point wherever the scene sits:
+/// the corner translated to 1e3 and 1e5 matches its exact irradiance
+/// within its standard error as it does at the origin. (Offsets of
+/// 6e-5 × max|p|, 60 cm at 1e4, moved it off by a median 5.4%.)
+#[test]
+fn the_ground_truth_is_the_same_wherever_the_scene_sits() {
+    use vplab::scene::builtin::{CORNER_FLOOR_ALBEDO, CORNER_WALL_ALBEDO};
+    let dir = tempfile::tempdir().unwrap();
+    for offset in [[0.0f32; 3], [1e3, 500.0, -1e3], [1e5, 5e4, -1e5]] {
+        let path = common::write_corner_at(dir.path(), 1.0, offset);
+        let [ox, oy, oz] = offset;
+        let camera = format!("{},{},{}:{},{},{}:60", 1.3 + ox, 0.9 + oy, 1.5 + oz, 0.3 + ox, 0.3 + oy, 0.5 + oz);
+        let run = render_checked(&[
+            "--scene",
+            path.to_str().unwrap(),
+            "--technique",
+            "groundtruth",
+            "--size",
+            "48x36",
+            "--spp",
+            "256",
+            "--target-error",
+            "0",
+            "--sun",
+            "-1,-1,0:1",
+            "--camera",
+            &camera,
+        ]);
+        let o = &run.outputs;
+        let se = o.indirect_stderr.as_ref().unwrap();
+        let mut z = Vec::new();
+        for i in 0..(o.width * o.height) as usize {
+            let p = px3(&o.position, i);
+            let local = DVec3::new(p[0] as f64 - ox as f64, p[1] as f64 - oy as f64, p[2] as f64 - oz as f64);
+            let n = dvec(px3(&o.normal, i));
+            // corner_exact is the built-in corner's; this one is 0.7 throughout.
+            let Some(exact) = corner_exact(local, n, 0.03) else { continue };
+            let source = if n.x > 0.5 { CORNER_FLOOR_ALBEDO } else { CORNER_WALL_ALBEDO };
+            let exact = exact * 0.7 / source as f64;
+            z.push((px3(&o.indirect, i)[0] as f64 - exact) / (px3(se, i)[0] as f64).max(1e-12));
+        }
+        let n = z.len() as f64;
+        let mean = z.iter().sum::<f64>() / n;
+        let rms = (z.iter().map(|z| z * z).sum::<f64>() / n).sqrt();
+        eprintln!("offset {offset:?}: {} pixels, mean z {mean:.3}, rms z {rms:.3}", z.len());
+        assert!(z.len() > 400, "offset {offset:?}: {} pixels", z.len());
+        // Unbiased, with a right standard error: z about N(0, 1). A bias of
+        // 1% against standard errors of about 3% moves the mean by 0.3.
+        assert!(mean.abs() < 4.0 / n.sqrt() + 0.05, "offset {offset:?}: mean z {mean}");
+        assert!((0.8..1.25).contains(&rms), "offset {offset:?}: rms z {rms}");
+    }
+}

@@ -229,6 +229,11 @@ pub fn base64(data: &[u8]) -> String {
 /// The `corner` scene (floor y = 0 and wall x = 0, unit quads) multiplied by
 /// `scale`, as glTF.
 pub fn write_corner(dir: &std::path::Path, scale: f32) -> std::path::PathBuf {
+    write_corner_at(dir, scale, [0.0; 3])
+}
+
+/// `write_corner`, translated by `offset` (after the scale).
+pub fn write_corner_at(dir: &std::path::Path, scale: f32, offset: [f32; 3]) -> std::path::PathBuf {
     let vertices: Vec<[f32; 3]> = [
         [0.0, 0.0, 0.0],
         [1.0, 0.0, 0.0],
@@ -240,7 +245,7 @@ pub fn write_corner(dir: &std::path::Path, scale: f32) -> std::path::PathBuf {
         [0.0, 0.0, 1.0],
     ]
     .into_iter()
-    .map(|v: [f32; 3]| v.map(|c| c * scale))
+    .map(|v: [f32; 3]| [v[0] * scale + offset[0], v[1] * scale + offset[1], v[2] * scale + offset[2]])
     .collect();
     let indices: [u16; 12] = [0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7];
     let mut bin = Vec::new();
