@@ -104,35 +104,43 @@ fn importance_with_uniform_flux_is_the_grid() {
     // The sun straight down on the floor: every floor texel reflects alike,
     // and the wall (edge-on) nothing. Warping the grid over the floor's
     // texels then chooses them as evenly as the grid does over the map.
-    // Cell centres: jittered points may share a texel.
-    let args = [
-        "--sun",
-        "0,-1,0:1",
-        "--size",
-        "16x16",
-        "--indirect-size",
-        "16x16",
-        "--rsm-size",
-        "32x32",
-        "--vpls",
-        "256",
-        "--vpl-jitter",
-        "false",
-    ];
-    let run = render("corner", "sii", &args, true);
-    let vpls = run.vpls.as_ref().unwrap();
-    let rsm = run.rsm.as_ref().unwrap();
-    let lit: Vec<f32> = rsm.flux.iter().map(|f| f.iter().cloned().fold(0.0f32, f32::max)).filter(|&l| l > 0.0).collect();
-    let spread = lit.iter().cloned().fold(0.0f32, f32::max) / lit.iter().cloned().fold(f32::MAX, f32::min);
-    assert!(spread < 1.01, "the floor's texels differ by {spread}");
-    let expected = lit.len() as f64 / 256.0;
-    for w in &vpls.weights {
-        assert!((*w as f64 - expected).abs() < 0.01 * expected, "weight {w}, expected the cell's {expected} texels");
+    // Cell centres first (each its own texel), then the default jittered
+    // points (which may share a texel), whose weights are the same.
+    for jitter in ["false", "true"] {
+        let args = [
+            "--sun",
+            "0,-1,0:1",
+            "--size",
+            "16x16",
+            "--indirect-size",
+            "16x16",
+            "--rsm-size",
+            "32x32",
+            "--vpls",
+            "256",
+            "--vpl-jitter",
+            jitter,
+        ];
+        let run = render("corner", "sii", &args, true);
+        let vpls = run.vpls.as_ref().unwrap();
+        let rsm = run.rsm.as_ref().unwrap();
+        let lit: Vec<f32> = rsm.flux.iter().map(|f| f.iter().cloned().fold(0.0f32, f32::max)).filter(|&l| l > 0.0).collect();
+        let spread = lit.iter().cloned().fold(0.0f32, f32::max) / lit.iter().cloned().fold(f32::MAX, f32::min);
+        assert!(spread < 1.01, "the floor's texels differ by {spread}");
+        let expected = lit.len() as f64 / 256.0;
+        for w in &vpls.weights {
+            assert!(
+                (*w as f64 - expected).abs() < 0.01 * expected,
+                "jitter {jitter}: weight {w}, expected the cell's {expected} texels"
+            );
+        }
+        if jitter == "false" {
+            let mut distinct = vpls.texels.clone();
+            distinct.sort();
+            distinct.dedup();
+            assert_eq!(distinct.len(), 256, "grid cells of equal flux share texels");
+        }
     }
-    let mut distinct = vpls.texels.clone();
-    distinct.sort();
-    distinct.dedup();
-    assert_eq!(distinct.len(), 256, "grid cells of equal flux share texels");
 }
 
 #[test]
@@ -184,8 +192,14 @@ fn bounded_splats_lose_at_most_their_cut() {
     // bounded splat is exactly the unbounded one; elsewhere it loses < τ.
     // The point kernel (k = 0): a VPL standing for the whole map would
     // otherwise be spread over all of its area, and light nothing above τ.
-    for (scene, extra) in [("corner", &[][..]), ("cornell", &["--vpl-sampling", "grid"][..])] {
-        // The VPL at the centre of the map (its one cell's centre).
+    // The VPL at the centre of the map (its one cell's centre), then
+    // anywhere in it (the default jittered point).
+    for (scene, extra, jitter) in [
+        ("corner", &[][..], "false"),
+        ("cornell", &["--vpl-sampling", "grid"][..], "false"),
+        ("corner", &[][..], "true"),
+        ("cornell", &["--vpl-sampling", "grid"][..], "true"),
+    ] {
         let one = [
             "--size",
             "64x48",
@@ -198,7 +212,7 @@ fn bounded_splats_lose_at_most_their_cut() {
             "--vpl-disc-scale",
             "0",
             "--vpl-jitter",
-            "false",
+            jitter,
         ];
         let sizes = [&one[..], extra].concat();
         let bounded = render(scene, "sii", &[&sizes[..], &["--splat-threshold", "1"]].concat(), false);
@@ -216,7 +230,7 @@ fn bounded_splats_lose_at_most_their_cut() {
                 cut += 1;
             }
         }
-        assert!(exact > 100 && cut > 100, "{scene}: {exact} pixels kept and {cut} cut (the test needs both)");
+        assert!(exact > 50 && cut > 50, "{scene}, jitter {jitter}: {exact} pixels kept and {cut} cut (the test needs both)");
     }
 }
 

@@ -22,6 +22,28 @@ pub enum Validation {
     Required,
 }
 
+/// Set (non-empty; tools/test sets it), a test that asks for validation
+/// where available fails where the layer is missing, so that "no
+/// validation error" cannot pass because nothing validated.
+pub const EXPECT_VALIDATION: &str = "VPLAB_EXPECT_VALIDATION";
+
+/// Whether to load the layer: `option`, given whether it is installed and
+/// whether `EXPECT_VALIDATION` is set.
+pub fn validation_wanted(option: Validation, installed: bool, expected: bool) -> Result<bool> {
+    match option {
+        Validation::Off => Ok(false),
+        Validation::IfAvailable if installed => Ok(true),
+        Validation::IfAvailable if !expected => Ok(false),
+        Validation::IfAvailable => Err(Error::Device(format!(
+            "{EXPECT_VALIDATION} is set, but VK_LAYER_KHRONOS_validation is not installed (apt-get install vulkan-validationlayers)"
+        ))),
+        Validation::Required if installed => Ok(true),
+        Validation::Required => Err(Error::Device(
+            "--validation needs VK_LAYER_KHRONOS_validation, which is not installed (apt-get install vulkan-validationlayers)".into(),
+        )),
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct GpuOptions {
     pub validation: Validation,
@@ -181,16 +203,8 @@ impl Gpu {
         let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::NoVulkan(e.to_string()))?;
         let layers = unsafe { entry.enumerate_instance_layer_properties() }?;
         let has_validation = layers.iter().any(|l| l.layer_name_as_c_str() == Ok(VALIDATION_LAYER));
-        let validation = match options.validation {
-            Validation::Off => false,
-            Validation::IfAvailable => has_validation,
-            Validation::Required if has_validation => true,
-            Validation::Required => {
-                return Err(Error::Device(
-                    "--validation needs VK_LAYER_KHRONOS_validation, which is not installed (apt-get install vulkan-validationlayers)".into(),
-                ))
-            }
-        };
+        let expected = std::env::var_os(EXPECT_VALIDATION).is_some_and(|v| !v.is_empty());
+        let validation = validation_wanted(options.validation, has_validation, expected)?;
         if validation {
             enable_submit_time_sync_validation();
         }
@@ -430,5 +444,22 @@ impl Drop for Gpu {
             self.debug_instance.destroy_debug_utils_messenger(self.messenger, None);
             self.instance.destroy_instance(None);
         }
+    }
+}
+
+#[cfg(test)]
+mod validation_tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_layer_fails_only_where_it_is_expected_or_required() {
+        use Validation::*;
+        assert!(!validation_wanted(Off, true, true).unwrap());
+        assert!(validation_wanted(IfAvailable, true, false).unwrap());
+        assert!(!validation_wanted(IfAvailable, false, false).unwrap());
+        let e = validation_wanted(IfAvailable, false, true).unwrap_err().to_string();
+        assert!(e.contains(EXPECT_VALIDATION) && e.contains("not installed"), "{e}");
+        assert!(validation_wanted(Required, true, false).unwrap());
+        assert!(validation_wanted(Required, false, false).is_err());
     }
 }

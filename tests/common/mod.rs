@@ -11,9 +11,12 @@ use vplab::vk::Validation;
 /// Where Debian's vulkan-validationlayers installs the layer.
 pub const VALIDATION_MANIFEST: &str = "/usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json";
 
-/// `--validation` where the layer is installed (binary runs fail on its errors).
+/// `--validation` where the layer is installed (binary runs fail on its
+/// errors), and always under tools/test (VPLAB_EXPECT_VALIDATION), so that a
+/// missing layer fails the run instead of passing it unvalidated.
 pub fn validation_flag() -> Vec<&'static str> {
-    if std::path::Path::new(VALIDATION_MANIFEST).exists() {
+    let expected = std::env::var_os(vplab::vk::device::EXPECT_VALIDATION).is_some_and(|v| !v.is_empty());
+    if expected || std::path::Path::new(VALIDATION_MANIFEST).exists() {
         vec!["--validation"]
     } else {
         vec![]
