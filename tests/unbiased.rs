@@ -9,6 +9,18 @@
 //! Interleaved estimators are checked on the merged image, before the blur
 //! (the estimate each pixel gets from its sub-buffer; the blur is a
 //! reconstruction, not an estimator).
+//!
+//! Per pixel too (`pixel_z`): each pixel's mean over the seeds against the
+//! exhaustive image, in its standard errors over the seeds. Energy alone
+//! misses a bias that moves light without losing it: with the gather's
+//! receivers shifted by one pixel (a mutation tried once), the energy check
+//! passed for both spots (0.981, 0.980) while the per-pixel RMS z was 23–328
+//! for every light. A shift of the RSM texels a sample reads by one was seen
+//! by neither at these sizes (RMS z 0.84–1.21, as unmutated). Unbiased, the
+//! RMS z measured 0.76–1.26 (limit 1.4) and at most 0.28% of the pixels lay
+//! beyond 4 (limit 2%). SII is checked with unbounded splats (a bounded
+//! splat's cut is a stated, systematic bias per pixel), and the interleaved
+//! SII and 8x8 RSM for their energy only (see their tests).
 mod common;
 use common::{dvec, px3, render_on_checked, validated_gpu, vpl_irradiance_f64};
 use glam::{DVec3, Vec3};
@@ -43,12 +55,44 @@ fn energy_rgb(v: &[f32]) -> f64 {
     v.iter().map(|&x| x as f64).sum()
 }
 
-/// The estimate's energy: the output's, or the merged image's (RGBA) when interleaved.
-fn estimate_energy(run: &RenderRun) -> f64 {
+/// The estimate per pixel (the sum of its channels): the output's, or the
+/// merged image's (RGBA) when interleaved (SIZES make the upsample the
+/// identity, so both are at the output's pixels).
+fn estimate_pixels(run: &RenderRun) -> Vec<f64> {
     match &run.interleave {
-        Some(il) => il.merged.chunks(4).map(|p| (p[0] + p[1] + p[2]) as f64).sum(),
-        None => energy_rgb(&run.outputs.indirect),
+        Some(il) => il.merged.chunks(4).map(|p| (p[0] + p[1] + p[2]) as f64).collect(),
+        None => run.outputs.indirect.chunks(3).map(|p| (p[0] + p[1] + p[2]) as f64).collect(),
     }
+}
+
+/// Per pixel, the mean over the seeds against the exhaustive image, in
+/// units of the mean's standard error over the seeds: (RMS of z over the
+/// pixels, the fraction with |z| > 4, pixels). Unbiased, each z is
+/// t-distributed with SEEDS − 1 degrees of freedom (RMS √(15/13) = 1.07,
+/// P(|z| > 4) = 0.1%), however the pixels correlate; a bias that keeps the
+/// image's energy (light moved by a texel) shows here, not in the energy.
+fn pixel_z(images: &[Vec<f64>], exhaustive: &[f64]) -> (f64, f64, usize) {
+    let n = images.len() as f64;
+    let (mut squares, mut beyond, mut count) = (0.0, 0usize, 0usize);
+    for (i, &e) in exhaustive.iter().enumerate() {
+        let values: Vec<f64> = images.iter().map(|im| im[i]).collect();
+        let mean = values.iter().sum::<f64>() / n;
+        let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        let se = (var / n).sqrt();
+        if se <= 1e-9 * e.abs().max(1e-30) {
+            // A pixel every seed gives the same value: it must be exhaustive's.
+            if (mean - e).abs() > 1e-4 * e.abs().max(1e-12) {
+                beyond += 1;
+                count += 1;
+            }
+            continue;
+        }
+        let z = (mean - e) / se;
+        squares += z * z;
+        beyond += (z.abs() > 4.0) as usize;
+        count += 1;
+    }
+    ((squares / count.max(1) as f64).sqrt(), beyond as f64 / count.max(1) as f64, count)
 }
 
 /// Mean and standard error of `ratios`.
@@ -59,24 +103,45 @@ fn mean_and_error(ratios: &[f64]) -> (f64, f64) {
     (mean, (var / n).sqrt())
 }
 
+/// Largest RMS of the per-pixel z (`pixel_z`) an unbiased estimator may
+/// show: 1.07 in expectation; measured 0.76–1.26 over the estimators and
+/// lights below (a margin of 0.14 over the largest).
+const MAX_PIXEL_Z_RMS: f64 = 1.4;
+/// Largest fraction of pixels beyond 4 standard errors: 0.1% in expectation.
+const MAX_PIXEL_Z_BEYOND_4: f64 = 0.02;
+
 /// For every light: the estimator's energy over SEEDS seeds against
-/// `expected(gpu, light)`, within TOLERANCE.
+/// `expected(gpu, light)`, within TOLERANCE; with `per_pixel`, also each
+/// pixel against the exhaustive image (`pixel_z`).
 fn check(estimator: &str, extra: &[&str], expected: impl Fn(&Arc<Gpu>, &[&str]) -> f64) {
+    check_with(estimator, extra, expected, true)
+}
+
+fn check_with(estimator: &str, extra: &[&str], expected: impl Fn(&Arc<Gpu>, &[&str]) -> f64, per_pixel: bool) {
     let gpu = validated_gpu();
     let interleaved = extra.contains(&"--pattern");
     let mut failures = Vec::new();
     for (light, scene) in LIGHTS {
         let reference = expected(&gpu, scene);
         assert!(reference > 0.0, "{light}: no indirect light to compare");
-        let ratios: Vec<f64> = (1..=SEEDS)
+        let images: Vec<Vec<f64>> = (1..=SEEDS)
             .map(|seed| {
                 let s = seed.to_string();
                 let args: Vec<&str> = extra.iter().copied().chain(["--seed", &s]).collect();
-                estimate_energy(&render(&gpu, scene, &args, interleaved)) / reference
+                estimate_pixels(&render(&gpu, scene, &args, interleaved))
             })
             .collect();
+        let ratios: Vec<f64> = images.iter().map(|im| im.iter().sum::<f64>() / reference).collect();
         let (mean, error) = mean_and_error(&ratios);
         eprintln!("{estimator}, {light}: energy {mean:.4} ± {error:.4} of the expected");
+        if per_pixel {
+            let ex = exhaustive_pixels(&gpu, scene);
+            let (rms, beyond, count) = pixel_z(&images, &ex);
+            eprintln!("{estimator}, {light}: per-pixel z over {count} pixels: RMS {rms:.3}, beyond 4: {:.2}%", 100.0 * beyond);
+            if rms > MAX_PIXEL_Z_RMS || beyond > MAX_PIXEL_Z_BEYOND_4 {
+                failures.push(format!("{light}: per-pixel z RMS {rms:.3}, {:.2}% beyond 4", 100.0 * beyond));
+            }
+        }
         assert!(error <= MAX_STANDARD_ERROR, "{estimator}, {light}: standard error {error:.4} too large to see a 5% bias");
         if (mean - 1.0).abs() > TOLERANCE {
             failures.push(format!("{light}: {mean:.4} ± {error:.4}"));
@@ -88,6 +153,16 @@ fn check(estimator: &str, extra: &[&str], expected: impl Fn(&Arc<Gpu>, &[&str]) 
 /// The exhaustive image's energy: what every consistent estimator estimates.
 fn exhaustive(gpu: &Arc<Gpu>, scene: &[&str]) -> f64 {
     energy_rgb(&render(gpu, scene, &["--technique", "exhaustive"], false).outputs.indirect)
+}
+
+/// The exhaustive image per pixel (the sum of its channels).
+fn exhaustive_pixels(gpu: &Arc<Gpu>, scene: &[&str]) -> Vec<f64> {
+    render(gpu, scene, &["--technique", "exhaustive"], false)
+        .outputs
+        .indirect
+        .chunks(3)
+        .map(|p| (p[0] + p[1] + p[2]) as f64)
+        .collect()
 }
 
 #[test]
@@ -102,26 +177,42 @@ fn rsm_gather_interleaved_2x2() {
 
 #[test]
 fn rsm_gather_interleaved_8x8() {
-    check("rsm 8x8", &["--technique", "rsm", "--vpls", "4096", "--pattern", "8x8"], exhaustive);
+    // Per pixel, 64 samples a sub-buffer are too few for the z-test's
+    // t-distribution: 3.3% of the narrow spot's pixels lie beyond 4 (RMS
+    // 1.17); not checked per pixel until that is understood.
+    check_with("rsm 8x8", &["--technique", "rsm", "--vpls", "4096", "--pattern", "8x8"], exhaustive, false);
 }
 
 #[test]
 fn sii_grid() {
+    // Unbounded splats: a bounded splat's cut (at most τ per VPL, a stated
+    // bias, tests/sii.rs) is systematic per pixel, and the z-test sees it.
     check(
         "sii grid",
-        &["--technique", "sii", "--vpls", "1024", "--vpl-sampling", "grid", "--vpl-disc-area", "texel"],
+        &["--technique", "sii", "--vpls", "1024", "--vpl-sampling", "grid", "--vpl-disc-area", "texel", "--splat-threshold", "0"],
         exhaustive,
     );
 }
 
 #[test]
 fn sii_importance() {
-    check("sii importance", &["--technique", "sii", "--vpls", "1024", "--vpl-disc-area", "texel"], exhaustive);
+    check(
+        "sii importance",
+        &["--technique", "sii", "--vpls", "1024", "--vpl-disc-area", "texel", "--splat-threshold", "0"],
+        exhaustive,
+    );
 }
 
 #[test]
 fn sii_interleaved_2x2() {
-    check("sii 2x2", &["--technique", "sii", "--vpls", "1024", "--vpl-disc-area", "texel", "--pattern", "2x2"], exhaustive);
+    // Energy only: strided subsets carry a fixed bias per sub-buffer (below),
+    // which the per-pixel z-test sees (RMS z 2.6–27 over the four lights).
+    check_with(
+        "sii 2x2",
+        &["--technique", "sii", "--vpls", "1024", "--vpl-disc-area", "texel", "--pattern", "2x2"],
+        exhaustive,
+        false,
+    );
 }
 
 /// Strided subsets (the default) are fixed sets of grid cells, so each
@@ -131,7 +222,13 @@ fn sii_interleaved_2x2() {
 /// noisy at 16 seeds for this check).
 #[test]
 fn sii_interleaved_8x8() {
-    check("sii 8x8", &["--technique", "sii", "--vpls", "1024", "--vpl-disc-area", "texel", "--pattern", "8x8"], exhaustive);
+    // Energy only: per pixel the fixed subsets' bias is RMS z 52–314.
+    check_with(
+        "sii 8x8",
+        &["--technique", "sii", "--vpls", "1024", "--vpl-disc-area", "texel", "--pattern", "8x8"],
+        exhaustive,
+        false,
+    );
 }
 
 /// Where the ray from `c` along unit `d` leaves [0,w]×[0,h].
@@ -215,7 +312,7 @@ fn paper_expectation(gpu: &Arc<Gpu>, scene: &[&str]) -> f64 {
 
 #[test]
 fn rsm_gather_paper_weights_against_their_expectation() {
-    check("rsm paper", &["--technique", "rsm", "--vpls", "4096", "--rsm-weights", "paper"], paper_expectation);
+    check_with("rsm paper", &["--technique", "rsm", "--vpls", "4096", "--rsm-weights", "paper"], paper_expectation, false);
 }
 
 #[test]
