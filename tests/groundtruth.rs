@@ -53,9 +53,10 @@ fn corner_ground_truth_matches_the_exact_irradiance_within_its_standard_error() 
     assert_eq!(gt["spp"], 256, "{gt}");
 }
 
-/// The Cornell box's triangles and albedos in f64, for the CPU estimate.
+/// A scene's triangles, vertex normals and albedos in f64, for the CPU estimate.
 struct CpuScene {
     tris: Vec<[DVec3; 3]>,
+    normals: Vec<[DVec3; 3]>,
     albedo: Vec<DVec3>,
 }
 
@@ -63,6 +64,8 @@ impl CpuScene {
     fn new(scene: &vplab::scene::Scene) -> CpuScene {
         let p = |i: u32| dvec(scene.positions[i as usize]);
         let tris = scene.indices.chunks(3).map(|t| [p(t[0]), p(t[1]), p(t[2])]).collect();
+        let n = |i: u32| dvec(scene.normals[i as usize]);
+        let normals = scene.indices.chunks(3).map(|t| [n(t[0]), n(t[1]), n(t[2])]).collect();
         let mut albedo = vec![DVec3::ZERO; scene.triangle_count()];
         for d in &scene.draws {
             let f = scene.materials[d.material as usize].base_color_factor;
@@ -70,11 +73,12 @@ impl CpuScene {
                 albedo[t as usize] = DVec3::new(f[0] as f64, f[1] as f64, f[2] as f64);
             }
         }
-        CpuScene { tris, albedo }
+        CpuScene { tris, normals, albedo }
     }
 
-    /// The nearest triangle the ray meets at t in (t_min, t_max), by trying every one.
-    fn nearest(&self, o: DVec3, d: DVec3, t_min: f64, t_max: f64) -> Option<(f64, usize)> {
+    /// The nearest triangle the ray meets at t in (t_min, t_max), by trying
+    /// every one: (t, triangle, barycentrics of its second and third vertex).
+    fn nearest(&self, o: DVec3, d: DVec3, t_min: f64, t_max: f64) -> Option<(f64, usize, f64, f64)> {
         let mut best = None;
         let mut t_best = t_max;
         for (i, [a, b, c]) in self.tris.iter().enumerate() {
@@ -91,7 +95,7 @@ impl CpuScene {
             let t = e2.dot(q) / det;
             if (0.0..=1.0).contains(&u) && v >= 0.0 && u + v <= 1.0 && t > t_min && t < t_best {
                 t_best = t;
-                best = Some((t, i));
+                best = Some((t, i, u, v));
             }
         }
         best
@@ -135,16 +139,24 @@ fn cpu_estimate(s: &CpuScene, light: &vplab::scene::Light, x: DVec3, n: DVec3, s
         let (r, phi) = (r1.sqrt(), std::f64::consts::TAU * r2);
         let d = (u * (r * phi.cos()) + v * (r * phi.sin()) + n * (1.0 - r1).max(0.0).sqrt()).normalize();
         let mut value = 0.0;
-        if let Some((t, tri)) = s.nearest(x + n * eps, d, 0.0, f64::INFINITY) {
+        if let Some((t, tri, bu, bv)) = s.nearest(x + n * eps, d, 0.0, f64::INFINITY) {
             let [a, b, c] = s.tris[tri];
             let mut ng = (b - a).cross(c - a).normalize();
             if ng.dot(d) > 0.0 {
                 ng = -ng;
             }
+            // The shading normal, on the geometric normal's side.
+            let [n0, n1, n2] = s.normals[tri];
+            let mut ns = (n0 * (1.0 - bu - bv) + n1 * bu + n2 * bv).normalize();
+            if ns.dot(ng) < 0.0 {
+                ns = -ns;
+            }
             let y = x + n * eps + d * t;
+            // Lit where the light reaches the side seen (geometric normal);
+            // its irradiance there by the shading normal.
             let (e, l, dist) = spot_irradiance(light, y, ng);
-            if e.x > 0.0 && s.nearest(y + ng * eps, l, 0.0, dist - eps).is_none() {
-                value = s.albedo[tri].x * e.x;
+            if e.x > 0.0 && s.nearest(y + ng * eps, l, 0.0, dist).is_none() {
+                value = s.albedo[tri].x * spot_irradiance(light, y, ns).0.x;
             }
         }
         sum += value;
@@ -159,14 +171,21 @@ fn cpu_estimate(s: &CpuScene, light: &vplab::scene::Light, x: DVec3, n: DVec3, s
 /// The ground truth of the Cornell box under `light` (extra arguments)
 /// against the CPU estimate on every 4th pixel: z-scores near N(0, 1).
 fn cornell_against_the_cpu(light: &[&str]) -> vplab::render::RenderRun {
+    against_the_cpu("cornell", light, 4)
+}
+
+/// The ground truth of `scene` (extra arguments) against the CPU estimate
+/// on every `step`th pixel.
+fn against_the_cpu(scene: &str, light: &[&str], step: usize) -> vplab::render::RenderRun {
     let size = ["--size", "48x36"];
-    let gt = render_checked(&[&size[..], &["--technique", "groundtruth", "--spp", "512", "--target-error", "0"], light].concat());
-    let scene = vplab::scene::Scene::load("cornell").unwrap();
+    let args = [&size[..], &["--scene", scene, "--technique", "groundtruth", "--spp", "512", "--target-error", "0"], light];
+    let gt = render_checked(&args.concat());
+    let scene = vplab::scene::Scene::load(scene).unwrap();
     let cpu = CpuScene::new(&scene);
     let o = &gt.outputs;
     let stderr = o.indirect_stderr.as_ref().unwrap();
     let mut z = Vec::new();
-    for i in (0..(o.width * o.height) as usize).step_by(4) {
+    for i in (0..(o.width * o.height) as usize).step_by(step) {
         let normal = px3(&o.normal, i);
         if normal == [0.0; 3] {
             continue;
@@ -189,6 +208,47 @@ fn cornell_against_the_cpu(light: &[&str]) -> vplab::render::RenderRun {
     assert!(mean_z.abs() < 4.0 / (z.len() as f64).sqrt() + 0.05, "{light:?}: mean z {mean_z}");
     assert!((0.75..1.3).contains(&rms_z), "{light:?}: rms z {rms_z}");
     gt
+}
+
+/// Smooth shading normals (the Cornell box is flat): an open prism of 4
+/// facets with radial vertex normals (45° off the facets' at the edges) on
+/// a floor, under a point light. The receivers' normals (the G-buffer's)
+/// and the hits' (interpolated, the irradiance's cosine) are shading
+/// normals; whether a hit is lit is its geometric side's. Measured: mean z
+/// 0.01, RMS 0.91 over 493 pixels; with the hits' geometric normal in the
+/// cosine instead (a mutation tried once) mean z 0.35, which fails.
+#[test]
+fn smooth_shading_normals_match_a_brute_force_cpu_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut b = common::gltf_files::Builder::default();
+    let (segments, radius, height) = (4usize, 0.25f32, 0.5f32);
+    let mut positions = vec![[-1.0, 0.0, -1.0], [1.0, 0.0, -1.0], [1.0, 0.0, 1.0], [-1.0, 0.0, 1.0]];
+    let mut normals = vec![[0.0, 1.0, 0.0]; 4];
+    let mut indices: Vec<u32> = vec![0, 2, 1, 0, 3, 2];
+    for k in 0..segments {
+        let a = std::f32::consts::TAU * k as f32 / segments as f32;
+        let (c, s) = (a.cos(), a.sin());
+        positions.extend([[radius * c, 0.0, radius * s], [radius * c, height, radius * s]]);
+        normals.extend([[c, 0.0, s], [c, 0.0, s]]);
+        let (i, j) = (4 + 2 * k as u32, 4 + 2 * ((k + 1) % segments) as u32);
+        indices.extend([i, i + 1, j + 1, i, j + 1, j]);
+    }
+    let position = b.vec3(&positions);
+    let normal = b.vec3(&normals);
+    let index = b.indices(&indices, 5125);
+    let extra = serde_json::json!({
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.8, 0.8, 1.0], "metallicFactor": 0.0}}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": position, "NORMAL": normal}, "indices": index, "material": 0}]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+        "scene": 0,
+    });
+    let path = b.write_gltf(dir.path(), "cylinder.gltf", extra);
+    let scene = path.to_str().unwrap();
+    let loaded = vplab::scene::Scene::load(scene).unwrap();
+    // The facets' normals differ from the vertices' by up to 45°.
+    assert!(loaded.normals.iter().any(|n| n[0].abs() > 0.9), "radial normals survived loading");
+    against_the_cpu(scene, &["--point", "0.6,0.7,0.4:0.5", "--camera", "1.6,1.2,1.8:0,0.2,0:50"], 1);
 }
 
 #[test]
