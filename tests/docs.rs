@@ -17,6 +17,7 @@
 //! with (decimals, or a mantissa's decimals for 3.070e-2).
 mod common;
 
+use common::csv_fields;
 use std::collections::{BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 
@@ -46,24 +47,6 @@ struct Sources {
     root: PathBuf,
     csv: HashMap<String, HashMap<String, HashMap<String, String>>>,
     json: HashMap<String, serde_json::Value>,
-}
-
-/// One CSV line split into fields (quoted fields may hold commas; `""` is a quote).
-fn csv_fields(line: &str) -> Vec<String> {
-    let (mut out, mut cur, mut quoted, mut chars) = (Vec::new(), String::new(), false, line.chars().peekable());
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                cur.push('"');
-                chars.next();
-            }
-            ('"', _) => quoted = !quoted,
-            (',', false) => out.push(std::mem::take(&mut cur)),
-            _ => cur.push(c),
-        }
-    }
-    out.push(cur);
-    out
 }
 
 impl Sources {

@@ -282,30 +282,38 @@ fn cornell_ground_truth_matches_a_brute_force_cpu_estimate_and_differs_from_exha
     assert!(energy_ex > energy_gt * 1.03, "ignoring visibility adds light: {energy_ex} vs {energy_gt}");
 }
 
+/// The ground truth of the corner written at `path` (scaled by `scale`,
+/// then moved by `offset`), 48x36 at `spp`, under a sun of 1 along
+/// (−1, −1, 0), from a camera scaled and moved with it.
+fn corner_groundtruth(path: &std::path::Path, offset: [f32; 3], scale: f32, spp: u32) -> vplab::render::RenderRun {
+    let at = |v: [f32; 3]| format!("{},{},{}", v[0] * scale + offset[0], v[1] * scale + offset[1], v[2] * scale + offset[2]);
+    let camera = format!("{}:{}:60", at([1.3, 0.9, 1.5]), at([0.3, 0.3, 0.5]));
+    let spp = spp.to_string();
+    render_checked(&[
+        "--scene",
+        path.to_str().unwrap(),
+        "--technique",
+        "groundtruth",
+        "--size",
+        "48x36",
+        "--spp",
+        &spp,
+        "--target-error",
+        "0",
+        "--sun",
+        "-1,-1,0:1",
+        "--camera",
+        &camera,
+    ])
+}
+
 #[test]
 fn the_ground_truth_is_the_same_from_a_millimetre_to_ten_kilometres() {
     let dir = tempfile::tempdir().unwrap();
     let mut images = Vec::new();
     for scale in [1e-3f32, 1.0, 1e4] {
         let path = common::write_corner(dir.path(), scale);
-        let camera =
-            format!("{},{},{}:{},{},{}:60", 1.3 * scale, 0.9 * scale, 1.5 * scale, 0.3 * scale, 0.3 * scale, 0.5 * scale);
-        let run = render_checked(&[
-            "--scene",
-            path.to_str().unwrap(),
-            "--technique",
-            "groundtruth",
-            "--size",
-            "48x36",
-            "--spp",
-            "64",
-            "--target-error",
-            "0",
-            "--sun",
-            "-1,-1,0:1",
-            "--camera",
-            &camera,
-        ]);
+        let run = corner_groundtruth(&path, [0.0; 3], scale, 64);
         let o = &run.outputs;
         images.push((o.indirect.clone(), o.indirect_stderr.clone().unwrap(), o.direct.clone()));
     }
@@ -541,23 +549,7 @@ fn the_ground_truth_is_the_same_wherever_the_scene_sits() {
     for offset in [[0.0f32; 3], [1e3, 500.0, -1e3], [1e5, 5e4, -1e5]] {
         let path = common::write_corner_at(dir.path(), 1.0, offset);
         let [ox, oy, oz] = offset;
-        let camera = format!("{},{},{}:{},{},{}:60", 1.3 + ox, 0.9 + oy, 1.5 + oz, 0.3 + ox, 0.3 + oy, 0.5 + oz);
-        let run = render_checked(&[
-            "--scene",
-            path.to_str().unwrap(),
-            "--technique",
-            "groundtruth",
-            "--size",
-            "48x36",
-            "--spp",
-            "256",
-            "--target-error",
-            "0",
-            "--sun",
-            "-1,-1,0:1",
-            "--camera",
-            &camera,
-        ]);
+        let run = corner_groundtruth(&path, offset, 1.0, 256);
         let o = &run.outputs;
         let se = o.indirect_stderr.as_ref().unwrap();
         let mut z = Vec::new();

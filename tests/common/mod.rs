@@ -291,3 +291,22 @@ pub fn corner_exact(x: DVec3, n: DVec3, margin: f64) -> Option<f64> {
         None
     }
 }
+
+/// The fields of one CSV line (RFC 4180 quoting; no field holds a newline):
+/// results.csv, read by the bench's and the documentation's tests.
+pub fn csv_fields(line: &str) -> Vec<String> {
+    let (mut out, mut cur, mut quoted, mut chars) = (Vec::new(), String::new(), false, line.chars().peekable());
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            _ => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
