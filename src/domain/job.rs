@@ -1,6 +1,6 @@
 //! What a command asks for: a render (`RenderJob`), a bench (`BenchJob`),
 //! the viewer (`ViewJob`), and the device they run on (`GpuRequest`). The
-//! command line maps its arguments onto these (cli.rs); the checks here are
+//! command line maps its arguments onto these (src/cli/); the checks here are
 //! those no single argument can make, and name the options they concern.
 use super::options::{InterleaveStages, Preset, Technique};
 use super::settings::Settings;

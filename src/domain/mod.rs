@@ -1,6 +1,6 @@
 //! The domain's vocabulary in plain types: what a render, a bench and the
 //! viewer are asked to do (`RenderJob`, `BenchJob`, `Settings`) and every
-//! option they choose among (`options`). The command line (`cli.rs`) maps
+//! option they choose among (`options`). The command line (`cli/`) maps
 //! its arguments onto these; nothing here knows of clap, and the renderer,
 //! the passes, the bench and the viewer know only these.
 pub mod job;
