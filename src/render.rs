@@ -38,8 +38,8 @@ pub struct RenderRun {
     /// The parameters as lines for a person (device, sizes, the estimator's
     /// options), which `vplab render` prints after its result.
     pub summary: Vec<String>,
-    /// The ground truth's own outcome in one line (samples, error reached).
-    pub groundtruth_line: Option<String>,
+    /// How the ground truth's run went (samples, rays, error reached).
+    pub groundtruth: Option<crate::renderer::GroundTruthRun>,
 }
 
 impl RenderRun {
@@ -434,25 +434,9 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
             "gpu_bytes": stats.bytes,
         });
     }
-    let mut groundtruth_line = None;
+    let mut groundtruth = None;
     let (measured, warmup) = if settings.technique == Technique::Groundtruth {
         let (measured, run) = renderer.render_groundtruth()?;
-        let trace_s = run.trace_ms * 1e-3;
-        groundtruth_line = Some(format!(
-            "{} samples per pixel in {} frames ({:.1} s of tracing), relative standard error {:.4} over {} lit pixels{}{}; {:.1} Mrays/s",
-            run.spp,
-            run.frames,
-            trace_s,
-            run.relative_stderr,
-            run.lit_pixels,
-            if run.zero_pixels > 0 {
-                format!(" ({} pixels with every sample zero: standard error bounded by {:.3e})", run.zero_pixels, run.zero_pixel_stderr)
-            } else {
-                String::new()
-            },
-            if run.reached_target { " (the target)" } else { "" },
-            run.rays as f64 / trace_s.max(1e-9) * 1e-6
-        ));
         let gt = &mut parameters["groundtruth"];
         gt["spp"] = json!(run.spp);
         gt["frames"] = json!(run.frames);
@@ -465,12 +449,13 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
             .into();
         gt["rays_counted"] = json!("on the GPU, where each ray is cast (a group's sum, one atomic add per kind)");
         gt["trace_ms"] = json!(run.trace_ms);
-        gt["rays_per_second"] = json!(run.rays as f64 / trace_s.max(1e-9));
+        gt["rays_per_second"] = json!(run.rays_per_second());
         gt["relative_stderr"] = json!(run.relative_stderr);
         gt["zero_pixels"] = json!(run.zero_pixels);
         gt["zero_pixel_stderr"] = json!(run.zero_pixel_stderr);
         gt["lit_pixels"] = json!(run.lit_pixels);
         gt["reached_target"] = json!(run.reached_target);
+        groundtruth = Some(run);
         (measured, 0)
     } else {
         (renderer.render(frames, warmup)?, warmup)
@@ -522,7 +507,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         samples: measured.kept_frames(),
         captures,
         summary,
-        groundtruth_line,
+        groundtruth,
     })
 }
 
@@ -537,8 +522,23 @@ pub fn result_line(job: &RenderJob, run: &RenderRun) -> String {
         t => t.name().to_string(),
     };
     let t = &run.timings;
-    if let Some(gt) = &run.groundtruth_line {
-        return format!("{what} on {}: {gt}", job.scene);
+    if let Some(gt) = &run.groundtruth {
+        let trace_s = gt.trace_ms * 1e-3;
+        let zero = if gt.zero_pixels > 0 {
+            format!(" ({} pixels with every sample zero: standard error bounded by {:.3e})", gt.zero_pixels, gt.zero_pixel_stderr)
+        } else {
+            String::new()
+        };
+        return format!(
+            "{what} on {}: {} samples per pixel in {} frames ({trace_s:.1} s of tracing), relative standard error {:.4} over {} lit pixels{zero}{}; {:.1} Mrays/s",
+            job.scene,
+            gt.spp,
+            gt.frames,
+            gt.relative_stderr,
+            gt.lit_pixels,
+            if gt.reached_target { " (the target)" } else { "" },
+            gt.rays_per_second() * 1e-6
+        );
     }
     let ms = |name: &str, v: Option<crate::timings::Summary>| v.map(|v| format!("{name} {:.2} ms", v.median));
     let spans: Vec<String> =

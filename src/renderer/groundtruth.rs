@@ -92,6 +92,13 @@ pub struct GroundTruthRun {
     pub reached_target: bool,
 }
 
+impl GroundTruthRun {
+    /// Rays cast per second of the `trace` stage's GPU time.
+    pub fn rays_per_second(&self) -> f64 {
+        self.rays as f64 / (self.trace_ms * 1e-3).max(1e-9)
+    }
+}
+
 /// The luminance of linear RGB.
 fn luminance(c: &[f32]) -> f64 {
     0.2126 * c[0] as f64 + 0.7152 * c[1] as f64 + 0.0722 * c[2] as f64

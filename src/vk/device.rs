@@ -27,6 +27,11 @@ pub enum Validation {
 /// validation error" cannot pass because nothing validated.
 pub const EXPECT_VALIDATION: &str = "VPLAB_EXPECT_VALIDATION";
 
+/// Whether `EXPECT_VALIDATION` is set (non-empty).
+pub fn validation_expected() -> bool {
+    std::env::var_os(EXPECT_VALIDATION).is_some_and(|v| !v.is_empty())
+}
+
 /// Whether to load the layer: `option`, given whether it is installed and
 /// whether `EXPECT_VALIDATION` is set.
 pub fn validation_wanted(option: Validation, installed: bool, expected: bool) -> Result<bool> {
@@ -203,8 +208,7 @@ impl Gpu {
         let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::NoVulkan(e.to_string()))?;
         let layers = unsafe { entry.enumerate_instance_layer_properties() }?;
         let has_validation = layers.iter().any(|l| l.layer_name_as_c_str() == Ok(VALIDATION_LAYER));
-        let expected = std::env::var_os(EXPECT_VALIDATION).is_some_and(|v| !v.is_empty());
-        let validation = validation_wanted(options.validation, has_validation, expected)?;
+        let validation = validation_wanted(options.validation, has_validation, validation_expected())?;
         if validation {
             enable_submit_time_sync_validation();
         }

@@ -15,8 +15,7 @@ pub const VALIDATION_MANIFEST: &str = "/usr/share/vulkan/explicit_layer.d/VkLaye
 /// errors), and always under tools/test (VPLAB_EXPECT_VALIDATION), so that a
 /// missing layer fails the run instead of passing it unvalidated.
 pub fn validation_flag() -> Vec<&'static str> {
-    let expected = std::env::var_os(vplab::vk::device::EXPECT_VALIDATION).is_some_and(|v| !v.is_empty());
-    if expected || std::path::Path::new(VALIDATION_MANIFEST).exists() {
+    if vplab::vk::device::validation_expected() || std::path::Path::new(VALIDATION_MANIFEST).exists() {
         vec!["--validation"]
     } else {
         vec![]
