@@ -1,17 +1,15 @@
 #version 460
 // `blur`: one axis of the separable, geometry-aware reconstruction of the
-// lit sub-buffers (src/passes/blur.rs). From each pixel it walks out
-// `radius` pixels each way along `step`, stopping at the first
-// discontinuity (a pixel on another surface contributes nothing), and
-// normalises by the weights it used. The weights: a Gaussian of σ
-// (--reconstruction gaussian, the thesis'), or (--reconstruction box) the
-// box over exactly the pattern's n pixels along the axis convolved with
-// itself, a tent whose weights of every residue mod n sum alike (the box:
-// 1 within ⌊n/2⌋, and for even n its n + 1 pixels' two ends 1/2; the tent:
-// n − |k| for odd n, |k| < n; for even n, n − 1/2 at 0, n − |k| for
-// 0 < |k| < n, 1/4 at ±n). The box's horizontal pass reads the lit
-// sub-buffers where each pixel lies in them (the merge, folded in),
-// stepping the split coordinate without division.
+// lit sub-buffers (src/passes/blur.rs). From each pixel it finds how far
+// its surface runs each way along `step` (up to `radius` pixels, stopping
+// at the first discontinuity: a pixel on another surface contributes
+// nothing), then sums the pixels there. The weights: a Gaussian of σ
+// (--reconstruction gaussian, the thesis'), normalised by the weights
+// kept; or (--reconstruction box) one per residue mod n, the pattern's size
+// along the axis: each residue present on the surface within n − 1 pixels
+// weighs 1 and the residues present are averaged (see main). The box's
+// horizontal pass reads the lit sub-buffers where each pixel lies in them
+// (the merge, folded in), stepping the split coordinate without division.
 #include "frame.glsl"
 #include "interleave.glsl"
 
@@ -23,9 +21,9 @@ layout(push_constant) uniform BlurPush {
     ivec2 step;
     int radius;
     float sigma;
-    // 1: the box's tent (else the Gaussian's weights).
+    // 1: the box's per-residue weights (else the Gaussian's).
     uint box_weights;
-    // The pattern's size n along the axis (the tent's).
+    // The pattern's size along the axis (the box's).
     uint box_size;
     // 1: `source` holds the lit sub-buffers (horizontal passes only).
     uint source_split;
@@ -45,11 +43,21 @@ vec3 fetch(ivec2 p, int i, int a, int row) {
     return texelFetch(source, p, 0).rgb;
 }
 
-float weight(int k, float falloff) {
-    if (blur.box_weights == 0u) return exp(float(k * k) * falloff);
-    int size = int(blur.box_size);
-    if ((size & 1) == 1) return float(size - k);
-    return k == 0 ? float(size) - 0.5 : k == size ? 0.25 : float(size - k);
+// The pixel `offset` pixels along the axis from p (residue i0, quotient a0
+// of p.x in the split row `row`); |offset| < n.
+vec3 at(ivec2 p, int offset, int i0, int a0, int row) {
+    int i = i0 + offset, a = a0;
+    if (blur.source_split != 0u) {
+        while (i < 0) {
+            i += n;
+            --a;
+        }
+        while (i >= n) {
+            i -= n;
+            ++a;
+        }
+    }
+    return fetch(p + offset * blur.step, i, a, row);
 }
 
 void main() {
@@ -67,37 +75,54 @@ void main() {
     }
     // Bit 0: an edge to the right; bit 1: below.
     uint edge = blur.step.x != 0 ? 1u : 2u;
-    float falloff = blur.sigma > 0.0 ? -0.5 / (blur.sigma * blur.sigma) : 0.0;
-    float centre = weight(0, falloff);
-    vec3 sum = centre * fetch(p, i0, a0, row);
-    float total = centre;
-    ivec2 s = p;
-    int i = i0, a = a0;
-    for (int k = 1; k <= blur.radius; ++k) {
-        if ((texelFetch(discontinuity, s, 0).x & edge) != 0u) break;
-        s += blur.step;
-        if (++i == n) {
-            i = 0;
-            ++a;
+    // How far the pixel's surface runs each way along the axis, up to the radius.
+    int forward = 0, backward = 0;
+    for (ivec2 s = p; forward < blur.radius && (texelFetch(discontinuity, s, 0).x & edge) == 0u; s += blur.step) ++forward;
+    for (ivec2 s = p - blur.step; backward < blur.radius && all(greaterThanEqual(s, ivec2(0)))
+         && (texelFetch(discontinuity, s, 0).x & edge) == 0u; s -= blur.step) ++backward;
+    vec3 sum = fetch(p, i0, a0, row);
+    float total = 1.0;
+    if (blur.box_weights != 0u) {
+        // The box: each residue mod n (box) is one subset's estimate. The
+        // pixel's own residue is its own value; each other residue present
+        // is interpolated linearly between its nearest pixels on the
+        // surface either side (at −d and n − d), or, where the surface ends
+        // on one side, is its nearest pixel on the other. The residues
+        // present are averaged: every one weighs 1 at every pixel, at an
+        // edge as in the open, where this is the tent n − |k| (the box over
+        // the n residues convolved with itself). Every weight is positive:
+        // the result lies within its inputs' range. (Extrapolating a residue
+        // from its two nearest pixels on one side instead was tried: it can
+        // go below zero, and it amplified rsm's noise; docs/measurements.md.)
+        int box = int(blur.box_size);
+        float inv_box = 1.0 / float(box);
+        for (int d = 1; d < box; ++d) {
+            int e = box - d;
+            float t = float(d) * inv_box, u = float(e) * inv_box;
+            if (d <= backward && e <= forward) {
+                sum += u * at(p, -d, i0, a0, row) + t * at(p, e, i0, a0, row);
+            } else if (d <= backward) {
+                sum += at(p, -d, i0, a0, row);
+            } else if (e <= forward) {
+                sum += at(p, e, i0, a0, row);
+            } else {
+                continue;
+            }
+            total += 1.0;
         }
-        float w = weight(k, falloff);
-        sum += w * fetch(s, i, a, row);
-        total += w;
-    }
-    s = p;
-    i = i0;
-    a = a0;
-    for (int k = 1; k <= blur.radius; ++k) {
-        ivec2 back = s - blur.step;
-        if (any(lessThan(back, ivec2(0))) || (texelFetch(discontinuity, back, 0).x & edge) != 0u) break;
-        s = back;
-        if (--i < 0) {
-            i = n - 1;
-            --a;
+    } else {
+        // The Gaussian (the thesis'): its weights, normalised by those kept.
+        float falloff = blur.sigma > 0.0 ? -0.5 / (blur.sigma * blur.sigma) : 0.0;
+        for (int k = 1; k <= forward; ++k) {
+            float w = exp(float(k * k) * falloff);
+            sum += w * at(p, k, i0, a0, row);
+            total += w;
         }
-        float w = weight(k, falloff);
-        sum += w * fetch(s, i, a, row);
-        total += w;
+        for (int k = 1; k <= backward; ++k) {
+            float w = exp(float(k * k) * falloff);
+            sum += w * at(p, -k, i0, a0, row);
+            total += w;
+        }
     }
     imageStore(target, p, vec4(sum / total, 1.0));
 }

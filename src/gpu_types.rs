@@ -75,6 +75,9 @@ pub struct FrameUniforms {
     /// Where the lighting reads its receivers: `RECEIVERS_*`.
     pub lighting_receivers: u32,
     pub interleave_pattern: [u32; 2],
+    /// The discontinuity pass's least cosine between neighbours' normals.
+    pub edge_normal_cos: f32,
+    pub _pad: [u32; 3],
 }
 
 /// `MaterialPush` of shaders/gbuffer.frag.

@@ -579,10 +579,11 @@ fn interleave_json(renderer: &Renderer) -> serde_json::Value {
         "vpl_assign": s.vpl_assign,
         "subset_weights": s.subset_weights,
         "subset_sizes": { "min": sizes.iter().min(), "max": sizes.iter().max() },
-        "discontinuity": "another surface: normals apart by more than upsample_normal_cos, or either farther than upsample_plane_tolerance × its camera distance from the other's tangent plane; background; the buffer's edge",
+        "discontinuity": "another surface: normals apart by more than edge_normal_cos, or the chord between the two points farther from perpendicular to their normals' bisector than upsample_plane_tolerance × their mean camera distance (a sphere's or cylinder's chords are perpendicular to it); background; the buffer's edge",
+        "edge_normal_cos": s.edge_normal_cos,
         "reconstruction": s.reconstruction,
         "blur": match s.reconstruction {
-            crate::domain::Reconstruction::Box => "separable, one pass per axis: the box over exactly the pattern's size n (even n: n + 1 pixels, the ends weighing 1/2) convolved with itself, a tent of 2n + 1 taps (2n − 1 for odd n) whose weights of every residue mod n sum alike; the horizontal pass reads the lit sub-buffers in place; walking out from each pixel until a discontinuity; normalised by the weights used",
+            crate::domain::Reconstruction::Box => "separable, one pass per axis, per residue mod the pattern's size n: the pixel's own residue is its value; each other residue on the pixel's surface is interpolated linearly between its nearest pixels either side, or is its nearest on the one side there is; the residues present are averaged (in the open, the tent n − |k|); the horizontal pass reads the lit sub-buffers in place",
             crate::domain::Reconstruction::Gaussian => "separable Gaussian, one pass per axis, walking out from each pixel until a discontinuity or the radius; normalised by the weights used",
         },
         "blur_sigma_fraction_of_pattern": (s.reconstruction == crate::domain::Reconstruction::Gaussian).then_some(s.blur_sigma),

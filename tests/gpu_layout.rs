@@ -49,6 +49,7 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
         offset_of!(FrameUniforms, splat_whole_buffer),
         offset_of!(FrameUniforms, lighting_receivers),
         offset_of!(FrameUniforms, interleave_pattern),
+        offset_of!(FrameUniforms, edge_normal_cos),
     ]
     .into_iter()
     .map(|o| o as u32)
@@ -76,8 +77,8 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
     ] {
         assert_eq!(offsets(shader, "FrameUniforms"), rust, "{shader}");
     }
-    // The last member is a uvec2 that ends the block on a 16-byte row.
-    assert_eq!(size_of::<FrameUniforms>(), *rust.last().unwrap() as usize + 8);
+    // The last member is a float, padded to the block's 16-byte row.
+    assert_eq!(size_of::<FrameUniforms>(), *rust.last().unwrap() as usize + 16);
     assert_eq!(size_of::<FrameUniforms>() % 16, 0);
 }
 

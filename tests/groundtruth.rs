@@ -220,7 +220,6 @@ fn against_the_cpu(scene: &str, light: &[&str], step: usize) -> vplab::render::R
 #[test]
 fn smooth_shading_normals_match_a_brute_force_cpu_estimate() {
     let dir = tempfile::tempdir().unwrap();
-    let mut b = common::gltf_files::Builder::default();
     let (segments, radius, height) = (4usize, 0.25f32, 0.5f32);
     let mut positions = vec![[-1.0, 0.0, -1.0], [1.0, 0.0, -1.0], [1.0, 0.0, 1.0], [-1.0, 0.0, 1.0]];
     let mut normals = vec![[0.0, 1.0, 0.0]; 4];
@@ -233,18 +232,8 @@ fn smooth_shading_normals_match_a_brute_force_cpu_estimate() {
         let (i, j) = (4 + 2 * k as u32, 4 + 2 * ((k + 1) % segments) as u32);
         indices.extend([i, i + 1, j + 1, i, j + 1, j]);
     }
-    let position = b.vec3(&positions);
-    let normal = b.vec3(&normals);
-    let index = b.indices(&indices, 5125);
-    let extra = serde_json::json!({
-        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.8, 0.8, 1.0], "metallicFactor": 0.0}}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": position, "NORMAL": normal}, "indices": index, "material": 0}]}],
-        "nodes": [{"mesh": 0}],
-        "scenes": [{"nodes": [0]}],
-        "scene": 0,
-    });
-    let path = b.write_gltf(dir.path(), "cylinder.gltf", extra);
-    let scene = path.to_str().unwrap();
+    let path = common::gltf_files::write_mesh(dir.path(), "cylinder.gltf", &positions, &normals, &indices);
+    let scene = path.as_str();
     let loaded = vplab::scene::Scene::load(scene).unwrap();
     // The facets' normals differ from the vertices' by up to 45°.
     assert!(loaded.normals.iter().any(|n| n[0].abs() > 0.9), "radial normals survived loading");
@@ -572,5 +561,82 @@ fn the_ground_truth_is_the_same_wherever_the_scene_sits() {
         // 1% against standard errors of about 3% moves the mean by 0.3.
         assert!(mean.abs() < 4.0 / n.sqrt() + 0.05, "offset {offset:?}: mean z {mean}");
         assert!((0.8..1.25).contains(&rms), "offset {offset:?}: rms z {rms}");
+    }
+}
+
+/// The Cornell box (spot-lit, two blocks, coloured walls) written as glTF
+/// at the origin and translated to 1e3 and 1e5, camera and spot moved
+/// with it: the same image within the noise, pixel by pixel (z of the
+/// difference against the two standard errors). The spot hangs 5 cm under
+/// the ceiling instead of the box's 1 mm: at y = 5e4 a float's step is
+/// 3.9 mm, and there the box's own spot rounds onto or above the ceiling
+/// (tried: the indirect light lost 21 %, the shadow-mapped direct 96 %).
+/// At 1e5 the box spans 70 float steps of 7.8 mm: its corners move by up
+/// to 3.9 mm (0.7 % of the box) and rays leave 4 steps (3 cm) off their
+/// surfaces, so the scene itself is not quite the same; the bounds there
+/// are wider. Measured on lavapipe: at 1e3 mean z −0.02, RMS z 0.99,
+/// energy 0.990; at 1e5 mean z −0.12, RMS z 1.35, energy 0.995. (The
+/// offsets of 6e-5 × max|p| that came before were 6 m there.)
+#[test]
+fn the_cornell_box_s_ground_truth_is_the_same_wherever_it_sits() {
+    use vplab::scene::builtin::cornell_box;
+    let dir = tempfile::tempdir().unwrap();
+    let cornell = cornell_box();
+    let camera = &cornell.cameras[0].1;
+    // Another seed for each: with one, the same samples make the images
+    // agree far within their noise, and z would say nothing.
+    let render_at = |offset: [f32; 3], seed: &str| {
+        let name = format!("cornell_{}.gltf", offset[0]);
+        let path = common::gltf_files::write_scene_at(dir.path(), &name, &cornell, offset);
+        let at = |v: glam::Vec3| format!("{},{},{}", v.x + offset[0], v.y + offset[1], v.z + offset[2]);
+        let camera = format!("{}:{}:{}", at(camera.eye), at(camera.target), camera.yfov.to_degrees());
+        let spot = format!("{}:0,-1,0:26", at(glam::Vec3::new(0.278, 0.5, 0.2795)));
+        render_checked(&[
+            "--scene",
+            &path,
+            "--technique",
+            "groundtruth",
+            "--size",
+            "64x48",
+            "--spp",
+            "256",
+            "--target-error",
+            "0",
+            "--spot",
+            &spot,
+            "--camera",
+            &camera,
+            "--seed",
+            seed,
+        ])
+    };
+    let base = render_at([0.0; 3], "1");
+    let (b, bse) = (&base.outputs.indirect, base.outputs.indirect_stderr.as_ref().unwrap());
+    for (offset, seed) in [([1e3f32, 500.0, -1e3], "2"), ([1e5, 5e4, -1e5], "3")] {
+        let run = render_at(offset, seed);
+        let o = &run.outputs;
+        let se = o.indirect_stderr.as_ref().unwrap();
+        let mut z = Vec::new();
+        for i in 0..(o.width * o.height) as usize {
+            // The same surface under the pixel, and light to compare.
+            let same = (0..3).all(|c| (o.normal[3 * i + c] - base.outputs.normal[3 * i + c]).abs() < 1e-3);
+            if !same || b[3 * i] <= 0.0 || o.indirect[3 * i] <= 0.0 {
+                continue;
+            }
+            for c in 0..3 {
+                let s = ((se[3 * i + c] as f64).powi(2) + (bse[3 * i + c] as f64).powi(2)).sqrt();
+                z.push((o.indirect[3 * i + c] as f64 - b[3 * i + c] as f64) / s.max(1e-12));
+            }
+        }
+        let n = z.len() as f64;
+        let mean = z.iter().sum::<f64>() / n;
+        let rms = (z.iter().map(|z| z * z).sum::<f64>() / n).sqrt();
+        let (sum, base_sum): (f64, f64) = (o.indirect.iter().map(|&v| v as f64).sum(), b.iter().map(|&v| v as f64).sum());
+        eprintln!("offset {offset:?}: {} samples, mean z {mean:.3}, rms z {rms:.3}, energy {:.4}", z.len(), sum / base_sum);
+        assert!(z.len() > 3 * 1900, "offset {offset:?}: {} pixels compared", z.len() / 3);
+        let (mean_bound, rms_bound) = if offset[0] < 1e4 { (0.1, 1.25) } else { (0.25, 1.6) };
+        assert!(mean.abs() < mean_bound, "offset {offset:?}: mean z {mean}");
+        assert!((0.8..rms_bound).contains(&rms), "offset {offset:?}: rms z {rms}");
+        assert!((sum / base_sum - 1.0).abs() < 0.015, "offset {offset:?}: energy {:.4} of the origin's", sum / base_sum);
     }
 }

@@ -76,6 +76,8 @@ layout(set = 0, binding = 0, std140) uniform FrameUniforms {
     // N, M (1x1: not interleaved).
     uint lighting_receivers;
     uvec2 interleave_pattern;
+    // The discontinuity pass's least cosine between neighbours' normals.
+    float edge_normal_cos;
 } frame;
 
 // The full-resolution G-buffer pixel an indirect-buffer pixel stands for:

@@ -211,6 +211,9 @@ pub struct RenderArgs {
     /// Upsampling: largest distance of a sample from the pixel's tangent plane, as a fraction of the pixel's camera distance.
     #[arg(long, default_value_t = 0.02, value_parser = parse_nonneg_f32, allow_negative_numbers = true)]
     pub upsample_plane_tolerance: f32,
+    /// Interleaving's reconstruction: least cosine between the normals of neighbouring pixels on one surface (its discontinuity test; a curved surface turns up to this much per pixel and stays one surface).
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    pub edge_normal_cos: f32,
     /// SII: how the VPLs are chosen from the RSM: a regular grid, or importance sampling of the flux by hierarchical warping.
     #[arg(long, value_enum, default_value = "importance")]
     pub vpl_sampling: VplSampling,
@@ -374,6 +377,7 @@ impl RenderArgs {
             vpl_min_distance: self.vpl_min_distance,
             upsample_normal_cos: self.upsample_normal_cos,
             upsample_plane_tolerance: self.upsample_plane_tolerance,
+            edge_normal_cos: self.edge_normal_cos,
             vpl_sampling: self.vpl_sampling,
             vpl_positions: self.vpl_positions,
             vpl_disc_area: self.vpl_disc_area,

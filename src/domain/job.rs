@@ -114,8 +114,10 @@ impl RenderJob {
         }
         let (frames, warmup) = self.frames_and_warmup();
         self.gpu.check_capture(Some(frames + warmup), |n| format!("{n} are rendered ({warmup} warm-up + {frames})"), false)?;
-        if !(-1.0..=1.0).contains(&s.upsample_normal_cos) {
-            return Err(Error::arg("--upsample-normal-cos", format!("{} is not a cosine in [-1, 1]", s.upsample_normal_cos)));
+        for (flag, cos) in [("--upsample-normal-cos", s.upsample_normal_cos), ("--edge-normal-cos", s.edge_normal_cos)] {
+            if !(-1.0..=1.0).contains(&cos) {
+                return Err(Error::arg(flag, format!("{cos} is not a cosine in [-1, 1]")));
+            }
         }
         let interleaved = s.pattern != (1, 1) || s.interleave == InterleaveStages::Always;
         if interleaved && !matches!(s.technique, Technique::Rsm | Technique::Sii) {

@@ -33,6 +33,9 @@ pub struct Settings {
     /// Largest distance of such a neighbour from the pixel's tangent plane,
     /// as a fraction of the pixel's distance to the camera.
     pub upsample_plane_tolerance: f32,
+    /// The discontinuity pass (interleaving's reconstruction): least cosine
+    /// between the normals of neighbours on one surface.
+    pub edge_normal_cos: f32,
     /// How SII chooses its VPLs.
     pub vpl_sampling: VplSampling,
     /// Format of SII's VPL positions texture.
@@ -105,6 +108,7 @@ impl Default for Settings {
             vpl_min_distance: 1e-5,
             upsample_normal_cos: 0.9,
             upsample_plane_tolerance: 0.02,
+            edge_normal_cos: 0.5,
             vpl_sampling: VplSampling::Importance,
             vpl_positions: PositionFormat::Auto,
             vpl_disc_area: VplDiscArea::Represented,

@@ -5,14 +5,18 @@
 //! per axis (`blur.horizontal`, `blur.vertical`):
 //!
 //! `discontinuity` (shaders/discontinuity.frag) marks, per indirect pixel,
-//! an edge to its right and below (R8_UINT); shaders/blur.comp walks out
-//! from each pixel until an edge or its radius.
+//! an edge to its right and below (R8_UINT; shaders/common/surface.glsl's
+//! test, which keeps a curved surface one surface); shaders/blur.comp
+//! reads from each pixel as far as its surface runs, up to a radius.
 //!
-//! - `box`: the box over exactly the pattern's size along the axis
-//!   convolved with itself (a tent, in one pass per axis), so that every
-//!   pixel of a surface weighs every sub-buffer's estimate alike (no
-//!   blocks). Its horizontal pass reads the lit sub-buffers in place: no
-//!   merge pass.
+//! - `box`: per residue mod the pattern's size along the axis: each
+//!   residue present on the surface is interpolated linearly between its
+//!   own nearest pixels (or, where the surface ends on one side, is its
+//!   nearest on the other), and the
+//!   residues present are averaged, so that every pixel of a surface weighs
+//!   every sub-buffer's estimate alike, at edges too (no blocks); in the
+//!   open, the tent n − |k|. Its horizontal pass reads the lit sub-buffers
+//!   in place: no merge pass.
 //! - `gaussian`, the thesis': after `merge`, one wider kernel per axis, not
 //!   repeated small ones: σ = blur_sigma × the pattern's size along the
 //!   axis, truncated at 2σ (and never below ⌊N/2⌋, the least radius whose
@@ -69,29 +73,27 @@ pub fn kernel(n: u32, sigma_scale: f32) -> (u32, f32) {
     ((2.0 * sigma).ceil().max((n / 2) as f32) as u32, sigma)
 }
 
-/// The radius of the box's tent along an axis of `n` pattern cells: the
-/// box over the n residues (r = ⌊n/2⌋) convolved with itself, 2r (n − 1 for
-/// odd n, n for even n, whose box's n + 1 pixels weigh 1/2 at its ends).
-pub fn tent_radius(n: u32) -> u32 {
-    2 * (n / 2)
+/// How far the box reads along an axis of `n` pattern cells: a residue's
+/// nearest pixel on a side is at most n − 1 away.
+pub fn box_reach(n: u32) -> u32 {
+    n.saturating_sub(1)
 }
 
-/// The tent's weight at offset k (shaders/blur.comp's `weight`).
+/// The box's weight, in the open, at offset k < n: the tent n − k (the box
+/// over the pixels [0, n) convolved with the box over (−n, 0]), which is
+/// n × the mean over the residues of each one's linear interpolation
+/// between its nearest pixels either side. Near an edge the shader weighs
+/// each residue present by 1 instead (shaders/blur.comp).
 pub fn tent_weight(n: u32, k: u32) -> f64 {
-    let (n, k) = (n as f64, k as f64);
-    if n % 2.0 == 1.0 {
-        n - k
-    } else if k == 0.0 {
-        n - 0.5
-    } else if k == n {
-        0.25
-    } else {
-        n - k
-    }
+    n as f64 - k as f64
 }
 
-/// The reconstruction: one pass per axis, horizontal then vertical. The box's tent
-/// (the block's box convolved with itself) keeps each residue's total
+/// The reconstruction: one pass per axis, horizontal then vertical. The
+/// box weighs each residue 1 at every pixel (per residue, shaders/blur.comp;
+/// before, a tent normalised by the weights it kept, which at an edge
+/// weighed residues up to 2n − 1 : 1; docs/measurements.md compares them).
+/// In the open it is a tent, chosen as follows. The tent (the block's box
+/// convolved with itself) keeps each residue's total
 /// weight exactly 1 — any kernel convolved with the block's box spreads
 /// every weight evenly over the residues — and, where one box would leave
 /// steps of the block's size wherever one subset's estimate is steep,
@@ -166,7 +168,7 @@ impl BlurPass {
             }
             BlurInputs::Box { .. } => BlurPush {
                 step,
-                radius: tent_radius(n) as i32,
+                radius: box_reach(n) as i32,
                 box_weights: 1,
                 box_size: n,
                 // The horizontal pass reads the sub-buffers in place.
@@ -186,7 +188,7 @@ impl BlurPass {
             .zip(["x", "y"])
             .map(|(p, axis)| {
                 if p.box_weights != 0 {
-                    serde_json::json!({"axis": axis, "kernel": "tent (the pattern's box convolved with itself)", "pattern_size": p.box_size, "radius": p.radius, "reads_sub_buffers": p.source_split != 0})
+                    serde_json::json!({"axis": axis, "kernel": "box: each residue mod the pattern's size interpolated linearly on the surface, the residues present averaged", "pattern_size": p.box_size, "radius": p.radius, "reads_sub_buffers": p.source_split != 0})
                 } else {
                     serde_json::json!({"axis": axis, "kernel": "gaussian", "radius": p.radius, "sigma": p.sigma})
                 }
@@ -222,29 +224,20 @@ mod tests {
     use super::*;
 
     #[test]
-    fn tents_weigh_every_residue_alike_and_are_the_box_convolved_with_itself() {
+    fn tents_weigh_every_residue_alike_and_are_two_boxes_convolved() {
         for n in 1..=17u32 {
-            let r = (n / 2) as i64;
-            let half = n.is_multiple_of(2) && n > 1;
-            let boxed = |j: i64| {
-                if j.abs() > r {
-                    0.0
-                } else if half && j.abs() == r {
-                    0.5
-                } else {
-                    1.0
-                }
-            };
-            let radius = tent_radius(n) as i64;
+            let n64 = n as i64;
+            // The box over [0, n) convolved with the box over (−n, 0].
+            let radius = n as i64 - 1;
             for k in -radius - 2..=radius + 2 {
-                let convolved: f64 = (-r..=r).map(|j| boxed(j) * boxed(k - j)).sum();
+                let convolved = (0..n64).filter(|&j| (-n64 + 1..=0).contains(&(k - j))).count() as f64;
                 let tent = if k.abs() > radius { 0.0 } else { tent_weight(n, k.unsigned_abs() as u32) };
                 assert_eq!(tent, convolved, "n = {n}, k = {k}");
             }
             // Every residue mod n: the same total weight, n.
             let mut residues = vec![0.0f64; n as usize];
             for k in -radius..=radius {
-                residues[k.rem_euclid(n as i64) as usize] += tent_weight(n, k.unsigned_abs() as u32);
+                residues[k.rem_euclid(n64) as usize] += tent_weight(n, k.unsigned_abs() as u32);
             }
             assert!(residues.iter().all(|&w| w == n as f64), "n = {n}: {residues:?}");
         }

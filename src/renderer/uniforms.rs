@@ -72,5 +72,7 @@ pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Setting
             (true, _) => RECEIVERS_SPLIT,
         },
         interleave_pattern: [s.pattern.0, s.pattern.1],
+        edge_normal_cos: s.edge_normal_cos,
+        ..Default::default()
     }
 }

@@ -243,3 +243,97 @@ pub fn vertex_bytes(positions: &[[f32; 3]], normals: &[[f32; 3]], uvs: &[[f32; 2
     indices.iter().for_each(|i| bin.extend(i.to_le_bytes()));
     bin
 }
+
+/// Writes `name` (.gltf): one triangle list with vertex normals (u32
+/// indices), one grey material; returns its path.
+pub fn write_mesh(dir: &Path, name: &str, positions: &[[f32; 3]], normals: &[[f32; 3]], indices: &[u32]) -> String {
+    let mut b = Builder::default();
+    let position = b.vec3(positions);
+    let normal = b.vec3(normals);
+    let index = b.indices(indices, 5125);
+    let extra = json!({
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.8, 0.8, 1.0], "metallicFactor": 0.0}}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": position, "NORMAL": normal}, "indices": index, "material": 0}]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+        "scene": 0,
+    });
+    b.write_gltf(dir, name, extra).display().to_string()
+}
+
+/// A triangle mesh under construction: positions, their normals, indices.
+#[derive(Default)]
+pub struct Mesh {
+    pub positions: Vec<[f32; 3]>,
+    pub normals: Vec<[f32; 3]>,
+    pub indices: Vec<u32>,
+}
+
+impl Mesh {
+    /// A quad of four corners (counter-clockwise seen from `normal`'s side).
+    pub fn quad(&mut self, corners: [[f32; 3]; 4], normal: [f32; 3]) -> &mut Mesh {
+        let base = self.positions.len() as u32;
+        self.positions.extend(corners);
+        self.normals.extend([normal; 4]);
+        self.indices.extend([0, 1, 2, 0, 2, 3].map(|i| base + i));
+        self
+    }
+
+    /// A UV sphere with smooth (radial) normals, facing outwards.
+    pub fn sphere(&mut self, centre: [f32; 3], radius: f32, rings: u32, segments: u32) -> &mut Mesh {
+        let base = self.positions.len() as u32;
+        for i in 0..=rings {
+            let theta = std::f32::consts::PI * i as f32 / rings as f32;
+            for j in 0..=segments {
+                let phi = std::f32::consts::TAU * j as f32 / segments as f32;
+                let n = [theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin()];
+                self.positions.push([0, 1, 2].map(|k| centre[k] + radius * n[k]));
+                self.normals.push(n);
+            }
+        }
+        for i in 0..rings {
+            for j in 0..segments {
+                let a = base + i * (segments + 1) + j;
+                let b = a + segments + 1;
+                self.indices.extend([a, a + 1, b, a + 1, b + 1, b]);
+            }
+        }
+        self
+    }
+
+    pub fn write(&self, dir: &Path, name: &str) -> String {
+        write_mesh(dir, name, &self.positions, &self.normals, &self.indices)
+    }
+}
+
+/// Writes `scene`'s geometry translated by `offset` as `name` (.gltf): one
+/// primitive per draw, each with its material's base colour (textures,
+/// lights and cameras are not written); returns its path.
+pub fn write_scene_at(dir: &Path, name: &str, scene: &Scene, offset: [f32; 3]) -> String {
+    let mut b = Builder::default();
+    let positions: Vec<[f32; 3]> = scene.positions.iter().map(|p| [0, 1, 2].map(|k| p[k] + offset[k])).collect();
+    let position = b.vec3(&positions);
+    let normal = b.vec3(&scene.normals);
+    let primitives: Vec<Value> = scene
+        .draws
+        .iter()
+        .map(|d| {
+            let range = d.first_index as usize..(d.first_index + d.index_count) as usize;
+            let index = b.indices(&scene.indices[range], 5125);
+            json!({"attributes": {"POSITION": position, "NORMAL": normal}, "indices": index, "material": d.material})
+        })
+        .collect();
+    let materials: Vec<Value> = scene
+        .materials
+        .iter()
+        .map(|m| json!({"pbrMetallicRoughness": {"baseColorFactor": m.base_color_factor, "metallicFactor": 0.0}}))
+        .collect();
+    let extra = json!({
+        "materials": materials,
+        "meshes": [{"primitives": primitives}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+        "scene": 0,
+    });
+    b.write_gltf(dir, name, extra).display().to_string()
+}
