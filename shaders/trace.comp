@@ -10,7 +10,7 @@
 //   a) cosine-weighted about n (pdf cosθ_x/π): good where the lit surfaces
 //      are large or far;
 //   b) from the light: a ray leaving the light by its emission (a uniform
-//      direction of a point light or a spot's outer cone, a uniform point
+//      direction of a point light, a spot's in proportion to its falloff, a uniform point
 //      of the rectangle a sun's light crosses) hits y, connected to x by a
 //      visibility ray: good where the lit surfaces are small (a spot's patch).
 // Each sample adds g(ω_a)/(p_a + p_b) + g(ω_b)/(p_a + p_b), pdfs in solid
@@ -159,6 +159,21 @@ vec3 lit_irradiance(Surface y, out bool lit) {
     return light_irradiance(y.p, y.n, l);
 }
 
+// A spot's falloff (lighting.glsl's spot_falloff: 1 inside the inner
+// cone, ((cosθ − cos_outer) / D)² in the ring, D = max(0.001, cos_inner −
+// cos_outer)) integrated over directions, ∫ falloff dω = 2π (cap + ring):
+// the cap where it is 1 and the ring's (1/3 of its cosine range).
+float spot_cap_measure() {
+    float d = max(0.001, frame.light_cos_inner - frame.light_cos_outer);
+    return max(0.0, 1.0 - (frame.light_cos_outer + d));
+}
+float spot_ring_measure() {
+    float d = max(0.001, frame.light_cos_inner - frame.light_cos_outer);
+    // The ring runs from cos_outer to min(1, cos_outer + d).
+    float top = min(1.0, frame.light_cos_outer + d) - frame.light_cos_outer;
+    return top * top * top / (3.0 * d * d);
+}
+
 // Strategy b's density of a lit surface point y, per unit area: the
 // light's pdf of the direction (or sun point) that reaches it, times the
 // cosine at y over the squared distance (1 for a sun).
@@ -172,8 +187,10 @@ float light_area_pdf(Surface y) {
     vec3 w = d * inversesqrt(d2);
     float direction_pdf = 1.0 / (4.0 * PI);
     if (light_type() == LIGHT_SPOT) {
-        if (dot(w, frame.light_direction) < frame.light_cos_outer) return 0.0;
-        direction_pdf = 1.0 / (2.0 * PI * (1.0 - frame.light_cos_outer));
+        // Directions in proportion to the spot's falloff.
+        float falloff = spot_falloff(-w);
+        if (falloff <= 0.0) return 0.0;
+        direction_pdf = falloff / (2.0 * PI * (spot_cap_measure() + spot_ring_measure()));
     }
     return direction_pdf * abs(dot(y.geometric, w)) / d2;
 }
@@ -186,9 +203,22 @@ void sample_light_ray(vec2 xi, out vec3 origin, out vec3 dir) {
         return;
     }
     origin = frame.light_position;
-    // Uniform over the sphere (point) or over the spot's outer cone.
-    float cos_max = light_type() == LIGHT_SPOT ? frame.light_cos_outer : -1.0;
-    float z = 1.0 - xi.x * (1.0 - cos_max);
+    // Uniform over the sphere (point); a spot's in proportion to its
+    // falloff: the cap (uniform in cosθ) or the ring, whose density in cosθ
+    // grows as (cosθ − cos_outer)², chosen by their measures.
+    float z = 1.0 - 2.0 * xi.x;
+    if (light_type() == LIGHT_SPOT) {
+        float cap = spot_cap_measure(), ring = spot_ring_measure();
+        float d = max(0.001, frame.light_cos_inner - frame.light_cos_outer);
+        float u = xi.x * (cap + ring);
+        if (u < ring) {
+            float top = min(1.0, frame.light_cos_outer + d) - frame.light_cos_outer;
+            z = frame.light_cos_outer + top * pow(u / ring, 1.0 / 3.0);
+        } else {
+            z = 1.0 - (u - ring);
+        }
+        z = min(z, 1.0);
+    }
     float r = sqrt(max(0.0, 1.0 - z * z));
     float phi = 2.0 * PI * xi.y;
     vec3 axis = light_type() == LIGHT_SPOT ? frame.light_direction : vec3(0.0, 0.0, 1.0);

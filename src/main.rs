@@ -71,6 +71,10 @@ fn run_bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
 fn run_info(args: &InfoArgs) -> anyhow::Result<ExitCode> {
     let scene = vplab::scene::Scene::load(&args.scene)?;
     print!("{}", vplab::scene::info::describe(&args.scene, &scene));
+    if let Some(dir) = &args.export {
+        vplab::scene::export::export(&scene, dir)?;
+        println!("exported to {}: {} PLY files and scene.json", dir.display(), scene.draws.len());
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -109,6 +113,14 @@ fn run_view(args: &ViewArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn main() -> ExitCode {
+    // Rust ignores SIGPIPE, so a closed pipe (`vplab info x | head -1`)
+    // made println! panic; with the default disposition the process ends
+    // as any Unix tool does.
+    #[cfg(unix)]
+    // SAFETY: called first, before any thread exists; SIG_DFL is a valid disposition.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match &cli.command {
         Some(Command::Render(args)) => run_render(args),

@@ -348,3 +348,39 @@ fn scene_lights_and_cameras_are_listed_and_chosen() {
     assert_ne!(code, 0);
     assert!(stderr.contains("has the cameras 0 'rig', 1 'front'; none is 'side'"), "{stderr}");
 }
+
+/// `vplab info SCENE --export DIR`: one PLY per draw holding that draw's
+/// triangles and vertices as loaded (every triangle once), and scene.json
+/// naming each with its base colour, the light and the camera.
+#[test]
+fn info_exports_the_scene_as_loaded() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, stdout, stderr) = vplab(&["info", "cornell", "--export", "out"], dir.path());
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("exported to out: 3 PLY files"), "{stdout}");
+    let scene = vplab::scene::Scene::load("cornell").unwrap();
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("out/scene.json")).unwrap()).unwrap();
+    let meshes = doc["meshes"].as_array().unwrap();
+    assert_eq!(meshes.len(), scene.draws.len());
+    let mut triangles = 0;
+    for (m, draw) in meshes.iter().zip(&scene.draws) {
+        let bytes = std::fs::read(dir.path().join("out").join(m["file"].as_str().unwrap())).unwrap();
+        let end = bytes.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
+        let header = std::str::from_utf8(&bytes[..end]).unwrap();
+        let count = |element: &str| -> usize {
+            header.lines().find_map(|l| l.strip_prefix(&format!("element {element} "))).unwrap().parse().unwrap()
+        };
+        let (vertices, faces) = (count("vertex"), count("face"));
+        assert_eq!(faces, draw.index_count as usize / 3);
+        // 6 floats per vertex, then per face a count byte and 3 u32 indices.
+        assert_eq!(bytes.len() - end, vertices * 24 + faces * 13, "{}", m["file"]);
+        let material = &scene.materials[draw.material as usize];
+        let colour: Vec<f32> = m["base_color"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap() as f32).collect();
+        assert_eq!(colour, material.base_color_factor.to_vec());
+        triangles += faces;
+    }
+    assert_eq!(triangles, scene.indices.len() / 3);
+    assert_eq!(doc["lights"][0]["type"], "spot");
+    assert_eq!(doc["lights"][0]["outer_cone_degrees"].as_f64().unwrap().round(), 26.0);
+    assert_eq!(doc["cameras"].as_array().unwrap().len(), 1);
+}

@@ -91,6 +91,9 @@ pub enum Command {
 pub struct InfoArgs {
     /// `cornell`, `corner`, or a .gltf/.glb path.
     pub scene: String,
+    /// Also write the scene as loaded into DIR, for another renderer: one PLY per draw (world-space positions and normals) and scene.json (each file's base colour, the lights, the cameras; textures are not written).
+    #[arg(long, value_name = "DIR")]
+    pub export: Option<std::path::PathBuf>,
 }
 
 /// `AxB` with both numbers in 1..=max; `form` names the two for messages.
@@ -289,6 +292,9 @@ pub struct RenderArgs {
     /// Spot light POS:DIR:ANGLE[:I] replacing the scene's: outer half-angle in degrees, I the intensity (scalar or r,g,b; default 1).
     #[arg(long, allow_hyphen_values = true)]
     pub spot: Option<String>,
+    /// With --spot: the inner cone's half-angle in degrees, where the falloff begins (default 0.8 × the outer; equal to it: a hard edge).
+    #[arg(long, requires = "spot", value_parser = parse_nonneg_f32)]
+    pub spot_inner: Option<f32>,
     /// Point light POS[:I] replacing the scene's: I the radiant intensity (scalar or r,g,b; default 1).
     #[arg(long, conflicts_with_all = ["sun", "spot"], allow_hyphen_values = true)]
     pub point: Option<String>,
@@ -335,7 +341,7 @@ impl RenderArgs {
         let light = if let Some(s) = &self.sun {
             Some(scene::parse_sun(s)?)
         } else if let Some(s) = &self.spot {
-            Some(scene::parse_spot(s)?)
+            Some(scene::parse_spot(s, self.spot_inner)?)
         } else if let Some(s) = &self.point {
             Some(scene::parse_point(s)?)
         } else {

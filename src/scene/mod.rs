@@ -6,6 +6,7 @@ use glam::Vec3;
 use std::path::Path;
 
 pub mod builtin;
+pub mod export;
 pub mod gltf;
 pub mod info;
 pub mod overrides;

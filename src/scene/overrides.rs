@@ -98,9 +98,10 @@ pub fn parse_sun(s: &str) -> Result<Light> {
 }
 
 /// `--spot POS:DIR:ANGLE[:I]`: a spot light at POS along DIR, outer cone
-/// half-angle ANGLE degrees, inner cone [`SPOT_INNER_FRACTION`] of it, and
-/// radiant intensity I (default [`DEFAULT_SPOT_INTENSITY`]).
-pub fn parse_spot(s: &str) -> Result<Light> {
+/// half-angle ANGLE degrees, inner cone `inner` degrees (`--spot-inner`,
+/// default [`SPOT_INNER_FRACTION`] of ANGLE), and radiant intensity I
+/// (default [`DEFAULT_SPOT_INTENSITY`]).
+pub fn parse_spot(s: &str, inner: Option<f32>) -> Result<Light> {
     let fail = |why: String| fail("--spot", SPOT_FORM, s, &why);
     let parts = split_parts(s, 3, 4).map_err(fail)?;
     let position = vec3(parts[0], "the position").map_err(fail)?;
@@ -116,7 +117,14 @@ pub fn parse_spot(s: &str) -> Result<Light> {
         None => Vec3::splat(DEFAULT_SPOT_INTENSITY),
     };
     let outer_cone = angle.to_radians();
-    Ok(Light::Spot { position, direction, intensity, inner_cone: SPOT_INNER_FRACTION * outer_cone, outer_cone })
+    let inner_cone = match inner {
+        None => SPOT_INNER_FRACTION * outer_cone,
+        Some(i) if i <= angle => i.to_radians(),
+        Some(i) => {
+            return Err(Error::arg("--spot-inner", format!("{i} degrees is wider than the outer cone's {angle}")));
+        }
+    };
+    Ok(Light::Spot { position, direction, intensity, inner_cone, outer_cone })
 }
 
 const POINT_FORM: &str = "POS[:I] (position x,y,z; intensity a scalar or r,g,b)";
@@ -213,7 +221,7 @@ mod tests {
 
     #[test]
     fn spot_parses() {
-        let Light::Spot { position, direction, intensity, inner_cone, outer_cone } = parse_spot("1,2,3:0,0,-5:30").unwrap()
+        let Light::Spot { position, direction, intensity, inner_cone, outer_cone } = parse_spot("1,2,3:0,0,-5:30", None).unwrap()
         else {
             panic!()
         };
@@ -222,9 +230,12 @@ mod tests {
         assert_eq!(intensity, Vec3::ONE);
         assert!((outer_cone - 30f32.to_radians()).abs() < 1e-6);
         assert!((inner_cone - 0.8 * 30f32.to_radians()).abs() < 1e-6);
-        let Light::Spot { intensity, .. } = parse_spot("0,0,0:1,0,0:45:10,20,30").unwrap() else { panic!() };
+        let Light::Spot { inner_cone, .. } = parse_spot("1,2,3:0,0,-5:30", Some(30.0)).unwrap() else { panic!() };
+        assert!((inner_cone - 30f32.to_radians()).abs() < 1e-6, "--spot-inner sets the inner cone");
+        assert!(message(parse_spot("1,2,3:0,0,-5:30", Some(31.0)).unwrap_err()).contains("--spot-inner"));
+        let Light::Spot { intensity, .. } = parse_spot("0,0,0:1,0,0:45:10,20,30", None).unwrap() else { panic!() };
         assert_eq!(intensity, Vec3::new(10.0, 20.0, 30.0));
-        let Light::Spot { intensity, .. } = parse_spot("0,0,0:1,0,0:45:7").unwrap() else { panic!() };
+        let Light::Spot { intensity, .. } = parse_spot("0,0,0:1,0,0:45:7", None).unwrap() else { panic!() };
         assert_eq!(intensity, Vec3::splat(7.0));
     }
 
@@ -243,12 +254,12 @@ mod tests {
             "0,0:0,-1,0:30",
             "0,NaN,0:0,-1,0:30",
         ] {
-            let m = message(parse_spot(bad).unwrap_err());
+            let m = message(parse_spot(bad, None).unwrap_err());
             assert!(m.contains("--spot"), "{m}");
             assert!(m.contains(&format!("got '{bad}'")), "{m}");
             assert!(m.contains("expected POS:DIR:ANGLE[:I]"), "{m}");
         }
-        assert!(message(parse_spot("0,0,0:0,-1,0:90").unwrap_err()).contains("between 0 and 90"));
+        assert!(message(parse_spot("0,0,0:0,-1,0:90", None).unwrap_err()).contains("between 0 and 90"));
     }
 
     #[test]
