@@ -44,7 +44,8 @@ vec3 fetch(ivec2 p, int i, int a, int row) {
 }
 
 // The pixel `offset` pixels along the axis from p (residue i0, quotient a0
-// of p.x in the split row `row`); |offset| < n.
+// of p.x in the split row `row`). Only the box reads split sources, within
+// n − 1 pixels, so each loop below turns at most once.
 vec3 at(ivec2 p, int offset, int i0, int a0, int row) {
     int i = i0 + offset, a = a0;
     if (blur.source_split != 0u) {

@@ -92,7 +92,8 @@ pub fn tent_weight(n: u32, k: u32) -> f64 {
 /// box weighs each residue 1 at every pixel (per residue, shaders/blur.comp;
 /// before, a tent normalised by the weights it kept, which at an edge
 /// weighed residues up to 2n − 1 : 1; docs/measurements.md compares them).
-/// In the open it is a tent, chosen as follows. The tent (the block's box
+/// In the open it is a tent, chosen as follows (measured when, for even n,
+/// the box was n + 1 pixels with halved ends). The tent (the block's box
 /// convolved with itself) keeps each residue's total
 /// weight exactly 1 — any kernel convolved with the block's box spreads
 /// every weight evenly over the residues — and, where one box would leave
