@@ -12,6 +12,11 @@ use common::render_checked_with;
 use vplab::passes::blur::tent_weight;
 use vplab::render::RenderRun;
 
+/// A 2 m floor (facing +y) and, along its far edge, a 2 m wall (facing +z):
+/// the stage of the small-object tests.
+const FLOOR: [[f32; 3]; 4] = [[-1.0, 0.0, 1.0], [1.0, 0.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 0.0, -1.0]];
+const WALL: [[f32; 3]; 4] = [[-1.0, 0.0, -1.0], [1.0, 0.0, -1.0], [1.0, 2.0, -1.0], [-1.0, 2.0, -1.0]];
+
 fn render(args: &[&str]) -> RenderRun {
     let mut all = vec!["--frames", "1", "--warmup", "0", "--exposure", "1"];
     all.extend(args);
@@ -181,9 +186,7 @@ fn a_small_object_lit_by_nearby_vpls_shows_fewer_blocks_with_the_box() {
         [[-s, 0.0, -s], [-s, 0.0, s], [-s, h, s], [-s, h, -s]],
         [[-s, h, s], [s, h, s], [s, h, -s], [-s, h, -s]],
     ];
-    let floor = [[-1.0, 0.0, 1.0], [1.0, 0.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 0.0, -1.0]];
-    let wall = [[-1.0, 0.0, -1.0], [1.0, 0.0, -1.0], [1.0, 2.0, -1.0], [-1.0, 2.0, -1.0]];
-    let scene = write_quads(dir.path(), "cube.gltf", &[&[floor, wall][..], &cube].concat());
+    let scene = write_quads(dir.path(), "cube.gltf", &[&[FLOOR, WALL][..], &cube].concat());
     let base = [
         "--scene",
         &scene,
@@ -277,9 +280,7 @@ fn a_small_curved_object_shows_no_plateaus_at_8x8() {
     let dir = tempfile::tempdir().unwrap();
     let radius = 0.05f32;
     let mut mesh = common::gltf_files::Mesh::default();
-    mesh.quad([[-1.0, 0.0, 1.0], [1.0, 0.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 0.0, -1.0]], [0.0, 1.0, 0.0])
-        .quad([[-1.0, 0.0, -1.0], [1.0, 0.0, -1.0], [1.0, 2.0, -1.0], [-1.0, 2.0, -1.0]], [0.0, 0.0, 1.0])
-        .sphere([0.0, radius, 0.0], radius, 48, 96);
+    mesh.quad(FLOOR, [0.0, 1.0, 0.0]).quad(WALL, [0.0, 0.0, 1.0]).sphere([0.0, radius, 0.0], radius, 48, 96);
     let scene = mesh.write(dir.path(), "sphere.gltf");
     let base = [
         "--scene",
