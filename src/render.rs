@@ -155,21 +155,6 @@ fn check_light_range(light: &Light, scene: &Scene, s: &crate::domain::Settings, 
     })
 }
 
-fn light_json(light: &Light) -> serde_json::Value {
-    match *light {
-        Light::Directional { direction, irradiance } => {
-            json!({"type": "directional", "direction": direction.to_array(), "irradiance": irradiance.to_array()})
-        }
-        Light::Spot { position, direction, intensity, inner_cone, outer_cone } => json!({
-            "type": "spot", "position": position.to_array(), "direction": direction.to_array(),
-            "intensity": intensity.to_array(), "inner_cone_deg": inner_cone.to_degrees(), "outer_cone_deg": outer_cone.to_degrees(),
-        }),
-        Light::Point { position, intensity } => {
-            json!({"type": "point", "position": position.to_array(), "intensity": intensity.to_array()})
-        }
-    }
-}
-
 /// Renders as `job` says, with the given validation mode; prints progress
 /// unless `quiet`.
 pub fn render(job: &RenderJob, validation: Validation, quiet: bool) -> Result<RenderRun> {
@@ -307,10 +292,10 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         "warmup": warmup,
         "serialize_stages": job.gpu.serialize_stages,
         "stage_timing": stage_timing(job.gpu.serialize_stages),
-        "light": light_json(&light),
+        "light": light.to_json(),
         "light_source": if job.light.is_some() { "command line" } else if scene.lights.is_empty() { "default sun" } else { "scene" },
-        "camera": { "eye": camera.eye.to_array(), "target": camera.target.to_array(), "up": camera.up.to_array(), "yfov_deg": camera.yfov.to_degrees() },
-        "builtin_cornell_light": if job.scene == "cornell" { light_json(&builtin::cornell_light()) } else { serde_json::Value::Null },
+        "camera": camera.to_json(),
+        "builtin_cornell_light": if job.scene == "cornell" { builtin::cornell_light().to_json() } else { serde_json::Value::Null },
         "tone_map": "ACES (Narkowicz fit), sRGB",
         "shadow_size": if settings.technique == Technique::Direct { json!(settings.shadow_size) } else { serde_json::Value::Null },
         "shadow_map": match settings.technique {

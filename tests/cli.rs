@@ -381,6 +381,6 @@ fn info_exports_the_scene_as_loaded() {
     }
     assert_eq!(triangles, scene.indices.len() / 3);
     assert_eq!(doc["lights"][0]["type"], "spot");
-    assert_eq!(doc["lights"][0]["outer_cone_degrees"].as_f64().unwrap().round(), 26.0);
+    assert_eq!(doc["lights"][0]["outer_cone_deg"].as_f64().unwrap().round(), 26.0);
     assert_eq!(doc["cameras"].as_array().unwrap().len(), 1);
 }

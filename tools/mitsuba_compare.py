@@ -91,7 +91,7 @@ def main():
 
     if args.camera:
         eye, target, fov = args.camera.split(":")
-        camera = {"eye": vec(eye), "target": vec(target), "up": [0, 1, 0], "yfov_degrees": float(fov)}
+        camera = {"eye": vec(eye), "target": vec(target), "up": [0, 1, 0], "yfov_deg": float(fov)}
     else:
         camera = scene_json["cameras"][0]
     light_args, emitter = [], None
@@ -118,7 +118,7 @@ def main():
             "beam_width": angle - 0.01,
         }
     camera_arg = "{}:{}:{}".format(
-        ",".join(map(str, camera["eye"])), ",".join(map(str, camera["target"])), camera["yfov_degrees"]
+        ",".join(map(str, camera["eye"])), ",".join(map(str, camera["target"])), camera["yfov_deg"]
     )
 
     # vplab.
@@ -138,7 +138,7 @@ def main():
         "type": "scene",
         "sensor": {
             "type": "perspective",
-            "fov": camera["yfov_degrees"],
+            "fov": camera["yfov_deg"],
             "fov_axis": "y",
             "to_world": T().look_at(origin=camera["eye"], target=camera["target"], up=camera["up"]),
             "film": {"type": "hdrfilm", "width": width, "height": height, "rfilter": {"type": "box"}},

@@ -4,31 +4,14 @@
 //! node transform) and `scene.json` naming each file with its material's
 //! base colour, plus the scene's lights and cameras. Textures, vertex
 //! colours and alpha masks are not exported; `scene.json` says where a
-//! material has them.
-use super::{Light, Scene};
+//! material has them. Lights and cameras are written as timings.json
+//! writes them (`Light::to_json`, `Camera::to_json`).
+use super::Scene;
 use crate::output::write_atomic;
 use crate::Result;
 use serde_json::json;
 use std::io::Write;
 use std::path::Path;
-
-fn v3(v: glam::Vec3) -> serde_json::Value {
-    json!([v.x, v.y, v.z])
-}
-
-/// The light as `scene.json` holds it (the units of scene::Light).
-pub fn light_json(light: &Light) -> serde_json::Value {
-    match *light {
-        Light::Directional { direction, irradiance } => {
-            json!({"type": "directional", "direction": v3(direction), "irradiance": v3(irradiance)})
-        }
-        Light::Spot { position, direction, intensity, inner_cone, outer_cone } => json!({
-            "type": "spot", "position": v3(position), "direction": v3(direction), "intensity": v3(intensity),
-            "inner_cone_degrees": inner_cone.to_degrees(), "outer_cone_degrees": outer_cone.to_degrees(),
-        }),
-        Light::Point { position, intensity } => json!({"type": "point", "position": v3(position), "intensity": v3(intensity)}),
-    }
-}
 
 /// Writes DIR/draw_K.ply for every draw and DIR/scene.json.
 pub fn export(scene: &Scene, dir: &Path) -> Result<()> {
@@ -82,9 +65,13 @@ pub fn export(scene: &Scene, dir: &Path) -> Result<()> {
     let cameras: Vec<_> = scene
         .cameras
         .iter()
-        .map(|(name, c)| json!({"name": name, "eye": v3(c.eye), "target": v3(c.target), "up": v3(c.up), "yfov_degrees": c.yfov.to_degrees()}))
+        .map(|(name, c)| {
+            let mut c = c.to_json();
+            c["name"] = json!(name);
+            c
+        })
         .collect();
-    let lights: Vec<_> = scene.lights.iter().map(light_json).collect();
+    let lights: Vec<_> = scene.lights.iter().map(|l| l.to_json()).collect();
     let doc = json!({
         "scene": scene.name,
         "meshes": meshes,

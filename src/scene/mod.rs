@@ -110,6 +110,35 @@ pub struct Camera {
     pub yfov: f32,
 }
 
+impl Light {
+    /// The light as timings.json and `vplab info --export` record it (the
+    /// units above; cone half-angles in degrees).
+    pub fn to_json(&self) -> serde_json::Value {
+        use serde_json::json;
+        match *self {
+            Light::Directional { direction, irradiance } => {
+                json!({"type": "directional", "direction": direction.to_array(), "irradiance": irradiance.to_array()})
+            }
+            Light::Spot { position, direction, intensity, inner_cone, outer_cone } => json!({
+                "type": "spot", "position": position.to_array(), "direction": direction.to_array(),
+                "intensity": intensity.to_array(), "inner_cone_deg": inner_cone.to_degrees(), "outer_cone_deg": outer_cone.to_degrees(),
+            }),
+            Light::Point { position, intensity } => {
+                json!({"type": "point", "position": position.to_array(), "intensity": intensity.to_array()})
+            }
+        }
+    }
+}
+
+impl Camera {
+    /// The camera as timings.json and `vplab info --export` record it.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "eye": self.eye.to_array(), "target": self.target.to_array(), "up": self.up.to_array(), "yfov_deg": self.yfov.to_degrees(),
+        })
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Aabb {
     pub min: Vec3,
