@@ -25,4 +25,5 @@ void main() {
     }
     if (push.accumulate != 0u) sum += imageLoad(indirect_lowres, q).rgb;
     imageStore(indirect_lowres, q, vec4(sum, 1.0));
+    visibility_count(VISIBILITY_STAGE_LIGHTING, uint(q.x + q.y));
 }

@@ -17,4 +17,5 @@ void main() {
     }
     vec3 x = texelFetch(gbuffer_position, src, 0).xyz;
     out_indirect = vec4(rsm_gather_subset(x, normalize(normal.xyz), subset.first, subset.count, subset.scale), 1.0);
+    visibility_count(VISIBILITY_STAGE_LIGHTING, uint(gl_FragCoord.x) + uint(gl_FragCoord.y));
 }

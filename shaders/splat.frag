@@ -8,6 +8,7 @@ layout(early_fragment_tests) in;
 layout(location = 0) flat in vec4 in_position;
 layout(location = 1) flat in vec3 in_normal;
 layout(location = 2) flat in vec4 in_flux;
+layout(location = 3) flat in uint in_index;
 layout(location = 0) out vec4 out_indirect;
 
 void main() {
@@ -18,6 +19,7 @@ void main() {
         return;
     }
     Vpl v;
+    v.index = in_index;
     v.position = in_position.xyz;
     v.area = in_position.w;
     v.normal = in_normal;
@@ -25,4 +27,5 @@ void main() {
     v.radius2 = in_flux.w;
     vec3 x = texelFetch(gbuffer_position, src, 0).xyz;
     out_indirect = vec4(sii_irradiance(v, x, normalize(normal.xyz)), 0.0);
+    visibility_count(VISIBILITY_STAGE_LIGHTING, uint(gl_FragCoord.x) + uint(gl_FragCoord.y));
 }

@@ -13,6 +13,7 @@
 layout(location = 0) flat out vec4 out_position;
 layout(location = 1) flat out vec3 out_normal;
 layout(location = 2) flat out vec4 out_flux;
+layout(location = 3) flat out uint out_index;
 
 // Nothing drawn: every vertex at one point.
 const vec4 NOTHING = vec4(2.0, 2.0, 2.0, 1.0);
@@ -21,6 +22,7 @@ void main() {
     Vpl v = sii_vpl(gl_InstanceIndex);
     out_position = vec4(v.position, v.area);
     out_normal = v.normal;
+    out_index = v.index;
     // The subset's scale weights the VPL, not its lobe: R, set by τ, stays
     // the full estimate's (each of the subset's VPLs is one of N/scale).
     out_flux = vec4(v.flux * subset.scale, v.radius2);

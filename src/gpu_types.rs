@@ -77,7 +77,11 @@ pub struct FrameUniforms {
     pub interleave_pattern: [u32; 2],
     /// The discontinuity pass's least cosine between neighbours' normals.
     pub edge_normal_cos: f32,
-    pub _pad: [u32; 3],
+    /// ISM: each VPL's map side (texels), the atlas's tiles per row, and
+    /// the depth test's bias (m).
+    pub ism_size: u32,
+    pub ism_columns: u32,
+    pub ism_bias: f32,
 }
 
 /// `MaterialPush` of shaders/gbuffer.frag.
@@ -106,6 +110,19 @@ pub struct RsmPush {
     /// `Material::shader_alpha_cutoff`.
     pub alpha_cutoff: f32,
     pub _pad: [u32; 2],
+}
+
+/// `IsmPush` of shaders/ism.comp.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct IsmPush {
+    /// Points in the scene's set.
+    pub points: u32,
+    /// Points each VPL's map is rendered from.
+    pub points_per_vpl: u32,
+    /// N·GROUP modulo `points`: the step between one invocation's points.
+    pub group_step: u32,
+    pub _pad: u32,
 }
 
 /// `ExhaustivePush` of shaders/exhaustive.comp: the RSM rows one dispatch

@@ -136,7 +136,7 @@ fn bin_value(b: i32) -> f64 {
 /// is chosen by stage name: a stage a frame does not record (`merge` or
 /// `discontinuity` in a reconstruction without them) simply does not count.
 pub const THESIS_STAGES: &[&str] =
-    &["vpl_select", "split", "gather", "splat_depth", "splat", "merge", "discontinuity", "blur", "exhaustive", "trace"];
+    &["vpl_select", "ism", "split", "gather", "splat_depth", "splat", "merge", "discontinuity", "blur", "exhaustive", "trace"];
 
 /// The stage `indirect_ms` adds to `thesis_ms`.
 pub const UPSAMPLE_STAGE: &str = "upsample";
@@ -199,6 +199,9 @@ pub struct Timings {
     /// Pixels the upsample recomputed at full resolution, per frame; null
     /// without an upsample.
     pub upsample_recomputed_pixels: Option<Summary>,
+    /// `--vpl-visibility rays`: the shadow rays the last measured frame
+    /// cast, by stage (`passes::visibility::RAY_STAGES`); None without.
+    pub visibility_rays: Option<[u64; 2]>,
 }
 
 impl Timings {
@@ -206,7 +209,7 @@ impl Timings {
     pub fn from_frames(frames: &[Vec<StageSample>], warmup: u32) -> Timings {
         let mut acc = TimingsAccumulator::new(0);
         for f in frames {
-            acc.push(f, None);
+            acc.push(f, None, None);
         }
         acc.timings(warmup)
     }
@@ -263,6 +266,7 @@ pub struct TimingsAccumulator {
     indirect_ms: Accumulator,
     thesis_ms: Accumulator,
     recomputed_pixels: Accumulator,
+    visibility_rays: Option<[u64; 2]>,
     kept: usize,
     first: Vec<Vec<StageSample>>,
     last: VecDeque<Vec<StageSample>>,
@@ -278,15 +282,18 @@ impl TimingsAccumulator {
             indirect_ms: Accumulator::default(),
             thesis_ms: Accumulator::default(),
             recomputed_pixels: Accumulator::default(),
+            visibility_rays: None,
             kept,
             first: Vec::new(),
             last: VecDeque::new(),
         }
     }
 
-    /// Adds the next measured frame: its stages, and the pixels the
-    /// upsample recomputed (None without an upsample).
-    pub fn push(&mut self, samples: &[StageSample], recomputed: Option<u32>) {
+    /// Adds the next measured frame: its stages, the pixels the upsample
+    /// recomputed (None without an upsample) and the shadow rays cast by
+    /// stage (None without rays).
+    pub fn push(&mut self, samples: &[StageSample], recomputed: Option<u32>, rays: Option<[u64; 2]>) {
+        self.visibility_rays = rays;
         if self.frames == 0 {
             self.stages = samples
                 .iter()
@@ -361,6 +368,7 @@ impl TimingsAccumulator {
             indirect_ms: self.indirect_ms.summary(),
             thesis_ms: self.thesis_ms.summary(),
             upsample_recomputed_pixels: self.recomputed_pixels.summary(),
+            visibility_rays: self.visibility_rays,
         }
     }
 
@@ -461,7 +469,7 @@ mod tests {
         };
         let mut acc = TimingsAccumulator::new(KEPT_FRAMES);
         for i in 0..100_000 {
-            acc.push(&frame(i), Some(i as u32 % 5));
+            acc.push(&frame(i), Some(i as u32 % 5), None);
         }
         let (values, kept) = acc.stored();
         assert!(values < 100, "{values} entries");

@@ -2,7 +2,7 @@
 //! compiler gave its block: member offsets read from the SPIR-V.
 use std::mem::{offset_of, size_of};
 use vplab::gpu_types::{
-    BlurPush, DisplayPush, ExhaustivePush, FrameUniforms, HierarchyPush, MaterialPush, RsmPush, SelectPush, ShadowPush,
+    BlurPush, DisplayPush, ExhaustivePush, FrameUniforms, HierarchyPush, IsmPush, MaterialPush, RsmPush, SelectPush, ShadowPush,
     SubsetPush, UpsamplePush,
 };
 use vplab::vk::pipeline::spirv;
@@ -50,6 +50,9 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
         offset_of!(FrameUniforms, lighting_receivers),
         offset_of!(FrameUniforms, interleave_pattern),
         offset_of!(FrameUniforms, edge_normal_cos),
+        offset_of!(FrameUniforms, ism_size),
+        offset_of!(FrameUniforms, ism_columns),
+        offset_of!(FrameUniforms, ism_bias),
     ]
     .into_iter()
     .map(|o| o as u32)
@@ -74,11 +77,19 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
         "merge.comp",
         "discontinuity.frag",
         "blur.comp",
+        "gather.rays.frag",
+        "splat.rays.frag",
+        "splat.ism.frag",
+        "exhaustive.rays.comp",
+        "upsample.rays.comp",
+        "upsample_sii.rays.comp",
+        "upsample_sii.ism.comp",
+        "ism.comp",
     ] {
         assert_eq!(offsets(shader, "FrameUniforms"), rust, "{shader}");
     }
-    // The last member is a float, padded to the block's 16-byte row.
-    assert_eq!(size_of::<FrameUniforms>(), *rust.last().unwrap() as usize + 16);
+    // The last member is a float, the last of the block's 16-byte row.
+    assert_eq!(size_of::<FrameUniforms>(), *rust.last().unwrap() as usize + 4);
     assert_eq!(size_of::<FrameUniforms>() % 16, 0);
 }
 
@@ -103,6 +114,14 @@ fn push_constants_match() {
     ];
     assert_eq!(offsets("exhaustive.comp", "ExhaustivePush"), exhaustive.map(|o| o as u32).to_vec());
     assert_eq!(size_of::<ExhaustivePush>(), 16);
+    let ism = [
+        offset_of!(IsmPush, points),
+        offset_of!(IsmPush, points_per_vpl),
+        offset_of!(IsmPush, group_step),
+        offset_of!(IsmPush, _pad),
+    ];
+    assert_eq!(offsets("ism.comp", "IsmPush"), ism.map(|o| o as u32).to_vec());
+    assert_eq!(size_of::<IsmPush>(), 16);
     let upsample_push = vec![
         offset_of!(UpsamplePush, slot) as u32,
         offset_of!(UpsamplePush, layer) as u32,

@@ -2,9 +2,15 @@
 // it), the triangles in BVH order, their shading data and materials, and
 // the base-colour texels (sampled by hand at level 0, with the material's
 // wrap modes and magnification filter) and the vertex colours.
-// Set 1, bindings 2-7 of every pass that traces.
+// Set BVH_SET, bindings BVH_BINDING .. BVH_BINDING + 5 of every pass that
+// traces: set 1, bindings 2-7 unless the including shader defines them
+// (the VPL estimators' shadow rays bind them at set 2, visibility.glsl).
 #ifndef BVH_GLSL
 #define BVH_GLSL
+#ifndef BVH_SET
+#define BVH_SET 1
+#define BVH_BINDING 2
+#endif
 
 // Inner node (count 0): children at first and first + 1; leaf: triangles
 // first .. first + count - 1. A scene without triangles has one leaf holding
@@ -15,13 +21,13 @@ struct BvhNode {
     vec3 max_corner;
     uint first;
 };
-layout(set = 1, binding = 2, std430) readonly buffer BvhNodes { BvhNode bvh_nodes[]; };
+layout(set = BVH_SET, binding = BVH_BINDING + 0, std430) readonly buffer BvhNodes { BvhNode bvh_nodes[]; };
 // Per triangle slot: its three vertices; the first one's w is 1 where the
 // triangle's material is alpha-masked (its alpha is tested at every hit).
-layout(set = 1, binding = 3, std430) readonly buffer TriPositions { vec4 tri_positions[]; };
+layout(set = BVH_SET, binding = BVH_BINDING + 1, std430) readonly buffer TriPositions { vec4 tri_positions[]; };
 // Per triangle slot: normals with u (xyz, w) at its three vertices, then
 // (v0, v1, v2, material index as bits).
-layout(set = 1, binding = 4, std430) readonly buffer TriShading { vec4 tri_shading[]; };
+layout(set = BVH_SET, binding = BVH_BINDING + 2, std430) readonly buffer TriShading { vec4 tri_shading[]; };
 struct TraceMaterial {
     vec4 base_color_factor;
     // First texel in `texels`, size; width 0: no texture.
@@ -41,13 +47,13 @@ struct TraceMaterial {
 #define TRACE_WRAP_MIRROR 1u
 #define TRACE_WRAP_CLAMP 2u
 #define TRACE_NEAREST 16u
-layout(set = 1, binding = 5, std430) readonly buffer Materials { TraceMaterial trace_materials[]; };
+layout(set = BVH_SET, binding = BVH_BINDING + 3, std430) readonly buffer Materials { TraceMaterial trace_materials[]; };
 // RGBA8, sRGB-encoded colour, red in the low byte.
-layout(set = 1, binding = 6, std430) readonly buffer Texels { uint texels[]; };
+layout(set = BVH_SET, binding = BVH_BINDING + 4, std430) readonly buffer Texels { uint texels[]; };
 // Per triangle slot: COLOR_0 at its three vertices, RGBA16 unorm as
 // (packUnorm2x16(r, g), packUnorm2x16(b, a)); a single element, unread,
 // where the scene has none (TRACE_VERTEX_COLORS false).
-layout(set = 1, binding = 7, std430) readonly buffer TriColors { uvec2 tri_colors[]; };
+layout(set = BVH_SET, binding = BVH_BINDING + 5, std430) readonly buffer TriColors { uvec2 tri_colors[]; };
 
 // Specialization constants (src/trace/mod.rs TraceScene::specialization):
 // whether a material is alpha-masked, whether the scene has vertex colours.

@@ -78,6 +78,11 @@ layout(set = 0, binding = 0, std140) uniform FrameUniforms {
     uvec2 interleave_pattern;
     // The discontinuity pass's least cosine between neighbours' normals.
     float edge_normal_cos;
+    // Imperfect shadow maps (ism.glsl): each VPL's map side in texels, the
+    // atlas's tiles per row, and the depth test's bias in m.
+    uint ism_size;
+    uint ism_columns;
+    float ism_bias;
 } frame;
 
 // The full-resolution G-buffer pixel an indirect-buffer pixel stands for:

@@ -17,6 +17,8 @@ layout(set = 1, binding = 9, std430) readonly buffer VplWeights {
 } vpl_weights;
 
 struct Vpl {
+    // Its index among the N (its imperfect shadow map's tile).
+    uint index;
     vec3 position;
     // The area of the kernel's disc (k times it): the area the VPL stands
     // for, max(w_i, 1)·A_p (A_p its texel's patch area), so that a VPL
@@ -54,6 +56,7 @@ Vpl sii_vpl(int i) {
     vec4 position = texelFetch(rsm_position, texel, 0);
     vec3 flux = texelFetch(rsm_flux, texel, 0).rgb * w;
     Vpl v;
+    v.index = uint(i);
     v.position = position.xyz;
     // max(w, 1): a texel chosen about 1/w times (w < 1) is spread over its
     // own patch, not less, so that the copies add up to its exhaustive term.
@@ -70,7 +73,8 @@ Vpl sii_vpl(int i) {
 
 // E_i(x) at receiver x (unit normal n), in W/m²; zero outside the VPL's
 // lobe when splats are bounded, so that the result does not depend on the
-// rasterised shape (any shape holding the lobe gives the same image).
+// rasterised shape (any shape holding the lobe gives the same image); with
+// visibility, times V(x, x_i) where the kernel is positive.
 vec3 sii_irradiance(Vpl v, vec3 x, vec3 n) {
     if (sii_bounded()) {
         vec3 d = x - v.position;
@@ -78,7 +82,13 @@ vec3 sii_irradiance(Vpl v, vec3 x, vec3 n) {
         // d ≤ R √cosθ_p ⇔ d³ ≤ R² (n_p·d).
         if (d2 * sqrt(d2) > v.radius2 * dot(v.normal, d)) return vec3(0.0);
     }
-    return v.flux * vpl_kernel(x, n, v.position, v.area, v.normal);
+    float kernel = vpl_kernel(x, n, v.position, v.area, v.normal);
+#if VPL_VISIBILITY == VISIBILITY_RAYS
+    if (kernel > 0.0) kernel *= vpl_visibility_ray(x, n, v.position, normalize(v.normal));
+#elif VPL_VISIBILITY == VISIBILITY_ISM
+    if (kernel > 0.0) kernel *= vpl_visibility_ism(v.index, x, v.position, normalize(v.normal));
+#endif
+    return v.flux * kernel;
 }
 
 // The SII estimate at x: every VPL, in order (the upsample's recomputation).

@@ -9,6 +9,7 @@
 #ifndef UPSAMPLE_GLSL
 #define UPSAMPLE_GLSL
 #include "upsample_list.glsl"
+#include "visibility.glsl"
 
 layout(local_size_x = 64) in;
 layout(set = 1, binding = 7, rgba32f) uniform image2D indirect;
@@ -30,6 +31,7 @@ void main() {
         if (push.band > 0u) e += imageLoad(indirect, p).rgb;
         imageStore(indirect, p, vec4(e, 1.0));
     }
+    visibility_count(VISIBILITY_STAGE_UPSAMPLE, gl_GlobalInvocationID.x);
 }
 
 #endif

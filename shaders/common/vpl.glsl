@@ -6,6 +6,7 @@
 #define VPL_GLSL
 #include "frame.glsl"
 #include "lighting.glsl"
+#include "visibility.glsl"
 
 layout(set = 1, binding = 0) uniform sampler2D gbuffer_position;
 layout(set = 1, binding = 1) uniform sampler2D gbuffer_normal;
@@ -38,13 +39,18 @@ float vpl_kernel(vec3 x, vec3 n, vec3 xp, float area, vec3 np) {
     return cos_p * cos_x / max(denominator, 1e-37);
 }
 
-// E_p(x) of the VPL of RSM texel `texel`, in units of Φ_unit.
+// E_p(x) of the VPL of RSM texel `texel`, in units of Φ_unit; with rays,
+// times V(x, x_p) where the kernel is positive (one shadow ray each).
 vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel) {
     vec3 flux = texelFetch(rsm_flux, texel, 0).rgb;
     if (max(flux.r, max(flux.g, flux.b)) <= 0.0) return vec3(0.0);
     vec4 position = texelFetch(rsm_position, texel, 0);
     vec3 np = texelFetch(rsm_normal, texel, 0).xyz;
-    return flux * vpl_kernel(x, n, position.xyz, position.w, np);
+    float kernel = vpl_kernel(x, n, position.xyz, position.w, np);
+#if VPL_VISIBILITY == VISIBILITY_RAYS
+    if (kernel > 0.0) kernel *= vpl_visibility_ray(x, n, position.xyz, normalize(np));
+#endif
+    return flux * kernel;
 }
 
 // The RSM layer and the continuous texel coordinates x projects to,

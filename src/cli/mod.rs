@@ -4,7 +4,7 @@
 use crate::domain::{
     BenchJob, Choice, Exposure, GatherWeights, GpuRequest, InterleaveStages, OffsetFormat, PositionFormat, Precision, Preset,
     Reconstruction, RenderJob, Settings, SplatCoverage, SplatDraws, SplitMethod, SubsetWeights, Technique, ViewJob, VplAssign,
-    VplDiscArea, VplSampling,
+    VplDiscArea, VplSampling, VplVisibility,
 };
 use crate::scene;
 use crate::{Error, Result};
@@ -45,6 +45,7 @@ value_enums!(
     PositionFormat,
     SplatDraws,
     SplatCoverage,
+    VplVisibility,
     SplitMethod,
     Reconstruction,
     VplAssign,
@@ -119,6 +120,15 @@ fn parse_positive_f32(s: &str) -> std::result::Result<f32, String> {
     match s.parse::<f32>() {
         Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
         _ => Err(format!("expected a positive finite number, got '{s}'")),
+    }
+}
+
+/// An ISM tile's side: a power of two from 4 to 64 (its pull-push pyramid
+/// halves it to one texel, in one workgroup's shared memory).
+fn parse_ism_size(s: &str) -> std::result::Result<u32, String> {
+    match s.parse::<u32>() {
+        Ok(n) if (4..=64).contains(&n) && n.is_power_of_two() => Ok(n),
+        _ => Err(format!("expected a power of two from 4 to 64, got '{s}'")),
     }
 }
 
@@ -262,6 +272,21 @@ pub struct RenderArgs {
     /// Interleaving, --reconstruction gaussian: σ of the geometry-aware blur, as a fraction of the pattern's size along each axis (truncated at 2σ).
     #[arg(long, default_value_t = 0.5, value_parser = parse_positive_f32, allow_negative_numbers = true)]
     pub blur_sigma: f32,
+    /// VPL-to-receiver visibility (rsm, sii, exhaustive, and the upsample's recomputation): none (the thesis: no cost; light leaks through occluders, the bias the ground truth measures), rays (a shadow ray through the ground truth's BVH for every receiver-VPL pair evaluated: exact, one ray per gather sample or splat fragment, interleaving divides them by N·M like the lighting; leaves only the RSM's discretisation), or ism (sii only: imperfect shadow maps, one paraboloid map per VPL from --ism-points-per-vpl points, a stage `ism` costing VPLs × points; leaks near contact within --ism-bias and through thin or sparsely sampled geometry).
+    #[arg(long, value_enum, default_value = "none")]
+    pub vpl_visibility: VplVisibility,
+    /// ISM: points spread uniformly over the scene's area once per scene, from which each VPL draws its own subset.
+    #[arg(long, default_value_t = 1 << 20, value_parser = clap::value_parser!(u32).range(1..=1 << 24))]
+    pub ism_points: u32,
+    /// ISM: points each VPL's map is rendered from (its own random subset of --ism-points).
+    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..=1 << 20))]
+    pub ism_points_per_vpl: u32,
+    /// ISM: side of each VPL's paraboloid depth map in texels (a power of two, 4 to 64), one tile of the atlas.
+    #[arg(long, default_value_t = 16, value_parser = parse_ism_size)]
+    pub ism_size: u32,
+    /// ISM: depth-test bias, as a fraction of the scene's bounding-box diagonal (larger: fewer false shadows from sparse points, more light leaking near contact).
+    #[arg(long, default_value_t = 0.01, value_parser = parse_nonneg_f32, allow_negative_numbers = true)]
+    pub ism_bias: f32,
     /// Output resolution.
     #[arg(long, default_value = "1280x768", value_parser = parse_size)]
     pub size: (u32, u32),
@@ -401,6 +426,11 @@ impl RenderArgs {
             shadow_normal_offset: self.shadow_normal_offset,
             vpl_jitter: self.vpl_jitter,
             dispatch_evaluations: self.dispatch_evaluations,
+            vpl_visibility: self.vpl_visibility,
+            ism_points: self.ism_points,
+            ism_points_per_vpl: self.ism_points_per_vpl,
+            ism_size: self.ism_size,
+            ism_bias: self.ism_bias,
             spp: self.spp,
             target_error: self.target_error,
             // Set from the job's exposure (RenderJob::settings).

@@ -2,7 +2,7 @@
 //! the viewer (`ViewJob`), and the device they run on (`GpuRequest`). The
 //! command line maps its arguments onto these (src/cli/); the checks here are
 //! those no single argument can make, and name the options they concern.
-use super::options::{InterleaveStages, Preset, Technique};
+use super::options::{InterleaveStages, Preset, Technique, VplVisibility};
 use super::settings::Settings;
 use crate::scene::{Camera, Light};
 use crate::{Error, Result};
@@ -117,6 +117,41 @@ impl RenderJob {
         for (flag, cos) in [("--upsample-normal-cos", s.upsample_normal_cos), ("--edge-normal-cos", s.edge_normal_cos)] {
             if !(-1.0..=1.0).contains(&cos) {
                 return Err(Error::arg(flag, format!("{cos} is not a cosine in [-1, 1]")));
+            }
+        }
+        match (s.vpl_visibility, s.technique) {
+            (VplVisibility::None, _) | (VplVisibility::Rays, Technique::Rsm | Technique::Sii | Technique::Exhaustive) => {}
+            (VplVisibility::Ism, Technique::Sii) => {
+                if s.ism_points_per_vpl > s.ism_points {
+                    return Err(Error::arg(
+                        "--ism-points-per-vpl",
+                        format!(
+                            "{} is more than the {} points of --ism-points it is drawn from",
+                            s.ism_points_per_vpl, s.ism_points
+                        ),
+                    ));
+                }
+            }
+            (VplVisibility::Ism, Technique::Rsm | Technique::Exhaustive) => {
+                return Err(Error::arg(
+                    "--vpl-visibility",
+                    format!(
+                        "ism needs one global set of VPLs to render a map for each, which sii has; {}'s VPLs are {} (use rays)",
+                        s.technique.name(),
+                        if s.technique == Technique::Rsm {
+                            "drawn around each receiver's own projection, a different set for every pixel"
+                        } else {
+                            "every RSM texel, one map each"
+                        }
+                    ),
+                ));
+            }
+            (v, t) => {
+                let why = if t == Technique::Groundtruth { "traces full visibility already" } else { "has no VPLs" };
+                return Err(Error::arg(
+                    "--vpl-visibility",
+                    format!("{} is a visibility of VPLs, and {} {why}", v.name(), t.name()),
+                ));
             }
         }
         let interleaved = s.pattern != (1, 1) || s.interleave == InterleaveStages::Always;

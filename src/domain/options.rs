@@ -150,6 +150,18 @@ impl PositionFormat {
 }
 
 choice! {
+    /// VPL-to-receiver visibility (`--vpl-visibility`, SPEC §3).
+    pub enum VplVisibility {
+        /// None: every VPL lights every receiver it faces (the thesis)
+        None = "none",
+        /// A shadow ray per (receiver, VPL) pair through the ground truth's BVH
+        Rays = "rays",
+        /// Imperfect shadow maps (Ritschel et al. 2008), one per VPL, from points over the scene
+        Ism = "ism",
+    }
+}
+
+choice! {
     /// How the splats are drawn (`--splat-draws`).
     pub enum SplatDraws {
         /// One instanced draw of all VPLs.

@@ -79,6 +79,16 @@ pub struct Settings {
     /// Nearest light distance the direct term's 1/d² sees, as a fraction of
     /// the scene's bounding-box diagonal.
     pub direct_min_distance: f32,
+    /// VPL-to-receiver visibility of rsm, sii and exhaustive (none: the thesis).
+    pub vpl_visibility: VplVisibility,
+    /// ISM: points spread uniformly over the scene's area, once per scene.
+    pub ism_points: u32,
+    /// ISM: points each VPL's map is rendered from (its own subset of them).
+    pub ism_points_per_vpl: u32,
+    /// ISM: side of each VPL's paraboloid map, in texels.
+    pub ism_size: u32,
+    /// ISM: depth-test bias, as a fraction of the scene's bounding-box diagonal.
+    pub ism_bias: f32,
     /// Ground truth: most samples per pixel (each a bounce ray and a ray from
     /// the light, combined by MIS).
     pub spp: u32,
@@ -128,6 +138,11 @@ impl Default for Settings {
             vpl_jitter: true,
             dispatch_evaluations: 1 << 30,
             direct_min_distance: 1e-4,
+            vpl_visibility: VplVisibility::None,
+            ism_points: 1 << 20,
+            ism_points_per_vpl: 1024,
+            ism_size: 16,
+            ism_bias: 0.01,
             spp: 512,
             target_error: 0.01,
         }

@@ -1,5 +1,6 @@
 //! A compute pass: one pipeline, the frame's set at 0 and the pass's own
 //! resources at set 1; and `probe`, which runs a test shader once.
+use super::visibility::Visibility;
 use crate::vk::{one_shot, write_set, Buffer, DescriptorSets, Gpu, Pipeline, Resource, SetLayout};
 use crate::Result;
 use ash::vk;
@@ -9,6 +10,8 @@ pub struct ComputePass {
     pub pipeline: Pipeline,
     _layout: SetLayout,
     set: DescriptorSets,
+    /// Set 2, where the pass reads VPL visibility (passes/visibility.rs).
+    visibility: Option<vk::DescriptorSet>,
 }
 
 impl ComputePass {
@@ -35,16 +38,51 @@ impl ComputePass {
         push_bytes: u32,
         constants: &[u32],
     ) -> Result<ComputePass> {
+        Self::build(gpu, name, shader, frame_layout, resources, push_bytes, constants, None)
+    }
+
+    /// `new`, with `visibility`'s set 2, its shader variant of `shader` and
+    /// its specialization constants (none: `new`).
+    pub fn with_visibility(
+        gpu: &Arc<Gpu>,
+        name: &str,
+        shader: &str,
+        frame_layout: &SetLayout,
+        resources: &[(u32, Resource)],
+        push_bytes: u32,
+        visibility: Option<&Visibility>,
+    ) -> Result<ComputePass> {
+        match visibility {
+            None => Self::new(gpu, name, shader, frame_layout, resources, push_bytes),
+            Some(v) => Self::build(gpu, name, &v.shader(shader), frame_layout, resources, push_bytes, v.constants(), Some(v)),
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn build(
+        gpu: &Arc<Gpu>,
+        name: &str,
+        shader: &str,
+        frame_layout: &SetLayout,
+        resources: &[(u32, Resource)],
+        push_bytes: u32,
+        constants: &[u32],
+        visibility: Option<&Visibility>,
+    ) -> Result<ComputePass> {
         let bindings: Vec<_> = resources.iter().map(|(b, r)| (*b, r.descriptor_type(), vk::ShaderStageFlags::COMPUTE)).collect();
         let layout = SetLayout::new(gpu, &format!("{name}.inputs_layout"), &bindings)?;
         let set = DescriptorSets::new(gpu, &format!("{name}.inputs"), &layout, 1)?;
         write_set(gpu, set.sets[0], resources);
-        let pipeline = Pipeline::compute_specialized(gpu, name, shader, &[frame_layout, &layout], push_bytes, constants)?;
-        Ok(ComputePass { pipeline, _layout: layout, set })
+        let mut layouts = vec![frame_layout, &layout];
+        layouts.extend(visibility.map(|v| v.layout()));
+        let pipeline = Pipeline::compute_specialized(gpu, name, shader, &layouts, push_bytes, constants)?;
+        Ok(ComputePass { pipeline, _layout: layout, set, visibility: visibility.map(|v| v.set()) })
     }
 
     pub fn bind(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet) {
-        self.pipeline.bind(gpu, cb, &[frame_set, self.set.sets[0]]);
+        let mut sets = vec![frame_set, self.set.sets[0]];
+        sets.extend(self.visibility);
+        self.pipeline.bind(gpu, cb, &sets);
     }
 
     /// Dispatches enough 8x8 groups to cover `width`×`height` invocations.

@@ -87,6 +87,7 @@ impl DisplayPass {
                 depth: None,
                 blend: Blend::Replace,
                 depth_bias: None,
+                fragment_constants: &[],
             },
         )?;
         Ok(DisplayPass { target, pipeline, _layout: layout, sets, bindings, _sampler: sampler, _stand_ins: stand_ins })

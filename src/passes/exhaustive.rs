@@ -3,6 +3,7 @@
 //! the indirect buffer in a fixed order (so the result is deterministic).
 use super::compute::ComputePass;
 use super::rsm::RsmImages;
+use super::visibility::Visibility;
 use super::Samplers;
 use crate::gpu_types::ExhaustivePush;
 use crate::vk::{Access, Gpu, Image, Resource, SetLayout};
@@ -27,6 +28,20 @@ pub fn row_bands(receivers: u64, rsm: &RsmImages, evaluations: u64) -> Vec<(u32,
         .collect()
 }
 
+/// About how many kernel evaluations a shadow ray costs on lavapipe (a
+/// BVH traversal against a multiply-add): with rays, a dispatch holds that
+/// many times fewer evaluations, so that it runs about as long.
+pub const RAY_EVALUATION_COST: u64 = 16;
+
+/// The evaluations one dispatch may do, `--dispatch-evaluations` divided
+/// by a shadow ray's cost where each evaluation casts one.
+pub fn evaluations_per_dispatch(evaluations: u64, visibility: Option<&Visibility>) -> u64 {
+    match visibility {
+        Some(v) if v.mode == crate::domain::VplVisibility::Rays => (evaluations / RAY_EVALUATION_COST).max(1),
+        _ => evaluations,
+    }
+}
+
 pub struct ExhaustivePass {
     pass: ComputePass,
     /// (layer, first row, end row) of each dispatch.
@@ -36,6 +51,7 @@ pub struct ExhaustivePass {
 }
 
 impl ExhaustivePass {
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         gpu: &Arc<Gpu>,
         frame_layout: &SetLayout,
@@ -44,19 +60,15 @@ impl ExhaustivePass {
         gbuffer: [&Image; 2],
         rsm: &RsmImages,
         evaluations: u64,
+        visibility: Option<&Visibility>,
     ) -> Result<Self> {
         let mut resources: Vec<(u32, Resource)> = super::rsm::vpl_resources(samplers, gbuffer, rsm);
         resources.push((7, Resource::StorageImage(output.view)));
-        let pass = ComputePass::new(
-            gpu,
-            "exhaustive",
-            "exhaustive.comp",
-            frame_layout,
-            &resources,
-            std::mem::size_of::<ExhaustivePush>() as u32,
-        )?;
+        let push = std::mem::size_of::<ExhaustivePush>() as u32;
+        let pass =
+            ComputePass::with_visibility(gpu, "exhaustive", "exhaustive.comp", frame_layout, &resources, push, visibility)?;
         let (width, height) = (output.desc.width, output.desc.height);
-        let bands = row_bands(width as u64 * height as u64, rsm, evaluations);
+        let bands = row_bands(width as u64 * height as u64, rsm, evaluations_per_dispatch(evaluations, visibility));
         Ok(ExhaustivePass { pass, bands, width, height })
     }
 

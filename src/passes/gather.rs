@@ -3,6 +3,7 @@
 //! (R16G16_SFLOAT as the thesis does, or R32G32_SFLOAT).
 use super::fullscreen::FullscreenPass;
 use super::rsm::RsmImages;
+use super::visibility::Visibility;
 use super::Samplers;
 use crate::domain::Precision;
 use crate::sampling::SplitMix64;
@@ -67,7 +68,9 @@ pub fn upload_offsets(gpu: &Arc<Gpu>, offsets: &[[f32; 2]], precision: Precision
 }
 
 /// `output`: the indirect buffer at indirect resolution, or the split one;
-/// `receivers`: the G-buffer, or the split G-buffer.
+/// `receivers`: the G-buffer, or the split G-buffer; `visibility`: the
+/// VPLs' (none: the thesis' gather).
+#[allow(clippy::too_many_arguments)]
 pub fn new(
     gpu: &Arc<Gpu>,
     frame_layout: &SetLayout,
@@ -76,11 +79,12 @@ pub fn new(
     receivers: [&Image; 2],
     rsm: &RsmImages,
     offsets: &Image,
+    visibility: Option<&Visibility>,
 ) -> Result<FullscreenPass> {
     let mut inputs = super::rsm::vpl_inputs(samplers, receivers, rsm).to_vec();
     inputs.push((offsets.view, samplers.nearest.raw));
     let push = std::mem::size_of::<crate::gpu_types::SubsetPush>() as u32;
-    FullscreenPass::with_push(gpu, "gather", "gather.frag", &[output], frame_layout, &inputs, push)
+    FullscreenPass::with_visibility(gpu, "gather", "gather.frag", &[output], frame_layout, &inputs, push, visibility)
 }
 
 #[cfg(test)]

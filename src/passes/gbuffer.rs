@@ -31,6 +31,7 @@ impl GBufferPass {
                 depth: DepthTest::NEAREST,
                 blend: Blend::Replace,
                 depth_bias: None,
+                fragment_constants: &[],
             },
         )?;
         Ok(GBufferPass { target, pipeline })

@@ -9,6 +9,7 @@ pub mod exhaustive;
 pub mod fullscreen;
 pub mod gather;
 pub mod gbuffer;
+pub mod ism;
 pub mod merge;
 pub mod rsm;
 pub mod shadow;
@@ -16,6 +17,7 @@ pub mod splat;
 pub mod split;
 pub mod trace;
 pub mod upsample;
+pub mod visibility;
 pub mod vpl_select;
 
 use crate::domain::Precision;

@@ -73,6 +73,7 @@ impl RsmPass {
                 blend: Blend::Replace,
                 // The same bias as the shadow pass: this depth is the shadow map.
                 depth_bias: Some(super::shadow::SHADOW_DEPTH_BIAS),
+                fragment_constants: &[],
             },
         )?;
         Ok(RsmPass { targets, pipeline })

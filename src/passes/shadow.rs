@@ -47,6 +47,7 @@ impl ShadowPass {
                 depth: DepthTest::NEAREST,
                 blend: Blend::Replace,
                 depth_bias: Some(SHADOW_DEPTH_BIAS),
+                fragment_constants: &[],
             },
         )?;
         let masked = scene
@@ -67,6 +68,7 @@ impl ShadowPass {
                         depth: DepthTest::NEAREST,
                         blend: Blend::Replace,
                         depth_bias: Some(SHADOW_DEPTH_BIAS),
+                        fragment_constants: &[],
                     },
                 )
             })

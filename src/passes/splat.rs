@@ -11,6 +11,7 @@
 //! receiver depth, and each rectangle, drawn at its lobe's farthest depth,
 //! passes only where the receiver is not behind the lobe.
 use super::rsm::RsmImages;
+use super::visibility::Visibility;
 use super::Samplers;
 use crate::domain::SplatDraws;
 use crate::gpu_types::SubsetPush;
@@ -36,6 +37,8 @@ pub struct SplatPass {
     _layout: SetLayout,
     set: DescriptorSets,
     draws: SplatDraws,
+    /// Set 2, where the splats read VPL visibility (passes/visibility.rs).
+    visibility: Option<vk::DescriptorSet>,
 }
 
 impl SplatPass {
@@ -51,6 +54,7 @@ impl SplatPass {
         weights: &Buffer,
         draws: SplatDraws,
         depth_test: bool,
+        visibility: Option<&Visibility>,
     ) -> Result<Self> {
         let props = unsafe { gpu.instance.get_physical_device_format_properties(gpu.physical_device, output.desc.format) };
         if !props.optimal_tiling_features.contains(vk::FormatFeatureFlags::COLOR_ATTACHMENT_BLEND) {
@@ -86,6 +90,7 @@ impl SplatPass {
                     depth: Some(DepthTest { compare: vk::CompareOp::ALWAYS, write: true }),
                     blend: Blend::NoColor,
                     depth_bias: None,
+                    fragment_constants: &[],
                 },
             )?;
             Some((image, target, pipeline))
@@ -96,24 +101,28 @@ impl SplatPass {
             Some((image, ..)) => RenderTarget::with_loaded_depth(gpu, "splat", &[output], image)?,
             None => RenderTarget::new(gpu, "splat", &[output], None, None)?,
         };
+        let fragment = visibility.map_or("splat.frag".to_string(), |v| v.shader("splat.frag"));
+        let mut splat_sets = sets.to_vec();
+        splat_sets.extend(visibility.map(|v| v.layout()));
         let pipeline = Pipeline::graphics_with_topology(
             gpu,
             &target,
             &GraphicsDesc {
                 name: "splat",
                 vertex: "splat.vert",
-                fragment: Some("splat.frag"),
+                fragment: Some(&fragment),
                 input: VertexInput::None,
-                sets: &sets,
+                sets: &splat_sets,
                 push_bytes: std::mem::size_of::<SubsetPush>() as u32,
                 // Receivers inside the lobe are no farther than its far depth.
                 depth: depth_test.then_some(DepthTest { compare: vk::CompareOp::GREATER_OR_EQUAL, write: false }),
                 blend: Blend::Additive,
                 depth_bias: None,
+                fragment_constants: visibility.map_or(&[], |v| v.constants()),
             },
             vk::PrimitiveTopology::TRIANGLE_STRIP,
         )?;
-        Ok(SplatPass { target, pipeline, depth, _layout: layout, set, draws })
+        Ok(SplatPass { target, pipeline, depth, _layout: layout, set, draws, visibility: visibility.map(|v| v.set()) })
     }
 
     /// The receivers' depth image, when the splats are depth-tested.
@@ -141,7 +150,9 @@ impl SplatPass {
     /// per lighting draw (one, or one per sub-buffer) its subset's VPLs.
     pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, draws: &[LightingDraw]) {
         self.target.begin(gpu, cb);
-        self.pipeline.bind(gpu, cb, &[frame_set, self.set.sets[0]]);
+        let mut sets = vec![frame_set, self.set.sets[0]];
+        sets.extend(self.visibility);
+        self.pipeline.bind(gpu, cb, &sets);
         for d in draws {
             let SubsetPush { first, count, .. } = d.subset;
             d.set(gpu, cb, &self.pipeline);

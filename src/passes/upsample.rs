@@ -12,6 +12,7 @@
 //! weights).
 use super::compute::ComputePass;
 use super::rsm::RsmImages;
+use super::visibility::Visibility;
 use super::Samplers;
 use crate::frame::{begin_label, end_label};
 use crate::gpu_types::UpsamplePush;
@@ -65,6 +66,7 @@ impl UpsamplePass {
         rsm: &RsmImages,
         estimator: UpsampleInputs,
         slots: usize,
+        visibility: Option<&Visibility>,
     ) -> Result<Self> {
         let pixels = output.desc.width as u64 * output.desc.height as u64;
         let range = gpu.limits.max_storage_buffer_range as u64;
@@ -106,7 +108,8 @@ impl UpsamplePass {
                 resources.push((5, Resource::Sampled(offsets.view, samplers.nearest.raw)));
                 // Every pixel might recompute the whole sum: the exhaustive
                 // pass's bands, so that no dispatch trips a GPU watchdog.
-                bands = super::exhaustive::row_bands(pixels, rsm, dispatch_evaluations);
+                let evaluations = super::exhaustive::evaluations_per_dispatch(dispatch_evaluations, visibility);
+                bands = super::exhaustive::row_bands(pixels, rsm, evaluations);
                 "upsample.comp"
             }
             UpsampleInputs::Sii { positions, weights } => {
@@ -118,7 +121,8 @@ impl UpsamplePass {
         resources.push((7, Resource::StorageImage(output.view)));
         resources.push((8, Resource::Storage(lists.handle)));
         let push = std::mem::size_of::<UpsamplePush>() as u32;
-        let recompute = ComputePass::new(gpu, "upsample.recompute", shader, frame_layout, &resources, push)?;
+        let recompute =
+            ComputePass::with_visibility(gpu, "upsample.recompute", shader, frame_layout, &resources, push, visibility)?;
         let s = samplers.nearest.raw;
         let interpolate = ComputePass::new(
             gpu,

@@ -75,6 +75,8 @@ pub struct Measured {
     pub stages: Vec<StageSample>,
     /// Pixels the upsample recomputed (None without an upsample).
     pub recomputed: Option<u32>,
+    /// Shadow rays cast, by stage (None without `--vpl-visibility rays`).
+    pub rays: Option<[u64; 2]>,
 }
 
 impl Renderer {
@@ -85,7 +87,7 @@ impl Renderer {
         let mut measured = TimingsAccumulator::new(KEPT_FRAMES);
         let mut keep = |m: Measured| {
             if m.index >= warmup as u64 {
-                measured.push(&m.stages, m.recomputed);
+                measured.push(&m.stages, m.recomputed, m.rays);
             }
         };
         for i in 0..(warmup + frames) as u64 {
@@ -114,8 +116,9 @@ impl Renderer {
         }
         let stages = self.frames.profiler.borrow().resolve(slot)?;
         let recomputed = self.indirect_passes.as_ref().map(|ind| ind.upsample.recomputed(slot));
+        let rays = self.indirect_passes.as_ref().and_then(|ind| ind.visibility.as_ref()).and_then(|v| v.rays_cast(slot));
         let index = self.frames.in_slot[slot].take().expect("slot had a frame");
-        Ok(Some(Measured { index, stages, recomputed }))
+        Ok(Some(Measured { index, stages, recomputed, rays }))
     }
 
     /// Starts frame `index` in slot `index mod FRAMES_IN_FLIGHT`: waits for

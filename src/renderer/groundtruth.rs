@@ -177,7 +177,7 @@ impl Renderer {
             self.submit_frame(frame, &[], &[])?;
             for m in self.finish_frames()? {
                 run.trace_ms += m.stages.iter().filter(|s| s.name == "trace").map(|s| s.ms()).sum::<f64>();
-                measured.push(&m.stages, m.recomputed);
+                measured.push(&m.stages, m.recomputed, m.rays);
             }
             let gt = self.groundtruth.as_ref().expect("checked above");
             let samples = gt.pass.samples_in_frame(i);

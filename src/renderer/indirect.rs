@@ -2,7 +2,7 @@
 //! renderer: the RSM, the estimator (gather, exhaustive sum or SII's VPL
 //! selection and splats), interleaving's stages, and the upsample.
 use super::{target, FRAMES_IN_FLIGHT};
-use crate::domain::{Reconstruction, Settings, SplitMethod, Technique};
+use crate::domain::{Reconstruction, Settings, SplitMethod, Technique, VplVisibility};
 use crate::formats::{IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT};
 use crate::gpu_scene::GpuScene;
 use crate::interleave::{self, Assignment, Layout, LightingDraw};
@@ -10,12 +10,15 @@ use crate::passes::blur::{self, BlurInputs, BlurPass};
 use crate::passes::exhaustive::ExhaustivePass;
 use crate::passes::fullscreen::FullscreenPass;
 use crate::passes::gather;
+use crate::passes::ism::IsmPass;
 use crate::passes::rsm::{RsmImages, RsmPass};
 use crate::passes::splat::SplatPass;
 use crate::passes::split::Rearrange;
 use crate::passes::upsample::{UpsampleInputs, UpsamplePass};
+use crate::passes::visibility::Visibility;
 use crate::passes::vpl_select::{self, VplSelectPass};
 use crate::passes::{merge, split, Samplers};
+use crate::scene::Scene;
 use crate::vk::{Gpu, Image, SetLayout};
 use crate::{Error, Result};
 use ash::vk as avk;
@@ -35,6 +38,9 @@ pub(super) struct Indirect {
     pub(super) draws: Vec<LightingDraw>,
     pub(super) interleave: Option<Interleave>,
     pub(super) upsample: UpsamplePass,
+    /// The VPLs' visibility (None: the thesis' none), which the estimator
+    /// and the upsample's recomputation bind at set 2.
+    pub(super) visibility: Option<Visibility>,
 }
 
 /// The interleaving stages and the images between them, all at indirect
@@ -104,9 +110,11 @@ pub(super) enum Estimator {
     Splat(Box<Sii>),
 }
 
-/// SII's two passes: the VPL selection and the splats.
+/// SII's passes: the VPL selection, their imperfect shadow maps (with
+/// `--vpl-visibility ism`) and the splats.
 pub(super) struct Sii {
     pub(super) select: VplSelectPass,
+    pub(super) ism: Option<IsmPass>,
     pub(super) splat: SplatPass,
 }
 
@@ -118,6 +126,7 @@ impl Indirect {
         layers: u32,
         frame_layout: &SetLayout,
         samplers: &Samplers,
+        scene: &Scene,
         gpu_scene: &GpuScene,
         gbuffer: [&Image; 2],
         indirect: &Image,
@@ -189,10 +198,22 @@ impl Indirect {
             Some(i) => (i.receivers(gbuffer), &i.lit),
             None => (gbuffer, &lowres),
         };
+        let mut visibility = match s.vpl_visibility {
+            VplVisibility::Rays => Some(Visibility::rays(gpu, scene, FRAMES_IN_FLIGHT)?),
+            // Built with SII's VPLs, below.
+            VplVisibility::Ism | VplVisibility::None => None,
+        };
         let estimator = match (s.technique, &offsets) {
-            (Technique::Rsm, Some(offsets)) => {
-                Estimator::Gather(gather::new(gpu, frame_layout, samplers, output, receivers, &rsm, offsets)?)
-            }
+            (Technique::Rsm, Some(offsets)) => Estimator::Gather(gather::new(
+                gpu,
+                frame_layout,
+                samplers,
+                output,
+                receivers,
+                &rsm,
+                offsets,
+                visibility.as_ref(),
+            )?),
             (Technique::Exhaustive, _) => Estimator::Exhaustive(ExhaustivePass::new(
                 gpu,
                 frame_layout,
@@ -201,6 +222,7 @@ impl Indirect {
                 gbuffer,
                 &rsm,
                 s.dispatch_evaluations,
+                visibility.as_ref(),
             )?),
             (Technique::Sii, _) => {
                 let select = VplSelectPass::new(
@@ -213,6 +235,25 @@ impl Indirect {
                     s.vpl_positions,
                     s.vpl_jitter.then_some(s.seed),
                 )?;
+                let ism = match s.vpl_visibility {
+                    VplVisibility::Ism => {
+                        let ism = IsmPass::new(
+                            gpu,
+                            frame_layout,
+                            samplers,
+                            scene,
+                            &rsm,
+                            &select.positions,
+                            &select.weights,
+                            s.vpls,
+                            (s.ism_points, s.ism_points_per_vpl, s.ism_size),
+                            s.seed,
+                        )?;
+                        visibility = Some(Visibility::ism(gpu, samplers, &ism.atlas)?);
+                        Some(ism)
+                    }
+                    _ => None,
+                };
                 let splat = SplatPass::new(
                     gpu,
                     frame_layout,
@@ -224,8 +265,9 @@ impl Indirect {
                     &select.weights,
                     s.splat_draws,
                     s.splat_depth_tested(),
+                    visibility.as_ref(),
                 )?;
-                Estimator::Splat(Box::new(Sii { select, splat }))
+                Estimator::Splat(Box::new(Sii { select, ism, splat }))
             }
             (t, _) => return Err(Error::Unsupported(format!("--technique {} is not implemented yet", t.name()))),
         };
@@ -237,8 +279,18 @@ impl Indirect {
             (_, Some(offsets)) => UpsampleInputs::Rsm { offsets },
             _ => unreachable!("the gather and the exhaustive sum have offsets"),
         };
-        let upsample =
-            UpsamplePass::new(gpu, frame_layout, samplers, &lowres, indirect, gbuffer, &rsm, inputs, FRAMES_IN_FLIGHT)?;
-        Ok(Indirect { rsm, rsm_pass, offsets, lowres, estimator, draws, interleave, upsample })
+        let upsample = UpsamplePass::new(
+            gpu,
+            frame_layout,
+            samplers,
+            &lowres,
+            indirect,
+            gbuffer,
+            &rsm,
+            inputs,
+            FRAMES_IN_FLIGHT,
+            visibility.as_ref(),
+        )?;
+        Ok(Indirect { rsm, rsm_pass, offsets, lowres, estimator, draws, interleave, upsample, visibility })
     }
 }

@@ -143,7 +143,7 @@ impl Renderer {
         let layers = view::shadow_layers(&light);
         let (shadow, indirect_passes) = if s.technique.uses_rsm() {
             let receivers = [&gbuffer.position, &gbuffer.normal];
-            (None, Some(Indirect::new(gpu, s, layers, frame_layout, &samplers, &gpu_scene, receivers, &indirect)?))
+            (None, Some(Indirect::new(gpu, s, layers, frame_layout, &samplers, &scene, &gpu_scene, receivers, &indirect)?))
         } else if s.technique == Technique::Groundtruth {
             (None, None)
         } else {

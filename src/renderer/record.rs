@@ -21,6 +21,10 @@ impl Renderer {
         let mut profiler = self.frames.profiler.borrow_mut();
         let mut rec = Recorder::new(&self.gpu, cb, &mut profiler);
         use Access::*;
+        if let Some(v) = self.indirect_passes.as_ref().and_then(|ind| ind.visibility.as_ref()) {
+            // Outside every stage: the rays' counters, zeroed for this frame.
+            v.record_reset(&self.gpu, cb);
+        }
         if let Some(shadow) = &self.shadow {
             rec.pass("shadow", &[(&shadow.map, DepthAttachment)], |g, cb| shadow.pass.record(g, cb, set, scene, gs));
         }
@@ -80,6 +84,9 @@ impl Renderer {
             let vpl_reads = |receivers, access| vpl_reads(receivers, r, access);
             if let Estimator::Splat(sii) = &ind.estimator {
                 rec.compute_pass("vpl_select", &sii.select.accesses(r), |g, cb| sii.select.record(g, cb, set));
+                if let Some(ism) = &sii.ism {
+                    rec.compute_pass("ism", &ism.accesses(r, &sii.select.positions), |g, cb| ism.record(g, cb, set));
+                }
             }
             if let Some(split) = ind.interleave.as_ref().and_then(|il| il.split.as_ref()) {
                 let pass = &split.pass;
@@ -113,12 +120,14 @@ impl Renderer {
                         &[
                             &vpl_reads(receivers, SampledGraphics)[..],
                             &[(&select.positions, SampledGraphics)],
+                            &sii.ism.iter().map(|ism| (&ism.atlas, SampledGraphics)).collect::<Vec<_>>()[..],
                             &splat.accesses(lit)[..],
                         ]
                         .concat(),
                         |g, cb| splat.record(g, cb, set, &ind.draws),
                     );
                     estimator_reads.push(&select.positions);
+                    estimator_reads.extend(sii.ism.iter().map(|ism| &ism.atlas));
                 }
                 Estimator::Exhaustive(pass) => rec.compute_pass(
                     "exhaustive",
@@ -156,6 +165,10 @@ impl Renderer {
                     // The recomputed-pixel counter's copy to the host is the
                     // upsample's cost too: timed inside its stage.
                     ind.upsample.record_readback(g, cb, slot);
+                    // And the rays' counters, after the last stage that casts them.
+                    if let Some(v) = &ind.visibility {
+                        v.record_readback(g, cb, slot);
+                    }
                 },
             );
         }

@@ -33,7 +33,7 @@ impl Viewer {
 
     fn keep(&mut self, stages: Vec<StageSample>) {
         if self.frames_since_reset >= SUMMARY_WARMUP {
-            self.summary.push(&stages, None);
+            self.summary.push(&stages, None, None);
         }
         self.frames_since_reset += 1;
         if self.recent.len() == RECENT_FRAMES {

@@ -99,6 +99,9 @@ pub struct GraphicsDesc<'a> {
     pub blend: Blend,
     /// Constant and slope depth bias (shadow maps), or none.
     pub depth_bias: Option<(f32, f32)>,
+    /// The fragment shader's specialization constants (constant_id i =
+    /// `fragment_constants[i]`, as `Pipeline::compute_specialized`).
+    pub fragment_constants: &'a [u32],
 }
 
 impl Pipeline {
@@ -119,10 +122,16 @@ impl Pipeline {
         let fs = desc.fragment.map(|f| shader_module(gpu, f)).transpose()?;
         let mut stages =
             vec![vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs.raw).name(c"main")];
+        let entries = specialization_entries(desc.fragment_constants);
+        let specialization =
+            vk::SpecializationInfo::default().map_entries(&entries).data(bytemuck::cast_slice(desc.fragment_constants));
         if let Some(fs) = &fs {
-            stages.push(
-                vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs.raw).name(c"main"),
-            );
+            let mut stage =
+                vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs.raw).name(c"main");
+            if !desc.fragment_constants.is_empty() {
+                stage = stage.specialization_info(&specialization);
+            }
+            stages.push(stage);
         }
         let vec3 = vk::Format::R32G32B32_SFLOAT;
         let (bindings, attributes): (Vec<_>, Vec<_>) = match desc.input {
@@ -237,8 +246,7 @@ impl Pipeline {
     ) -> Result<Pipeline> {
         let layout = pipeline_layout(gpu, name, sets, push_bytes)?;
         let cs = shader_module(gpu, shader)?;
-        let entries: Vec<vk::SpecializationMapEntry> =
-            (0..constants.len() as u32).map(|i| vk::SpecializationMapEntry { constant_id: i, offset: 4 * i, size: 4 }).collect();
+        let entries = specialization_entries(constants);
         let data: &[u8] = bytemuck::cast_slice(constants);
         let specialization = vk::SpecializationInfo::default().map_entries(&entries).data(data);
         let mut stage =
@@ -264,6 +272,11 @@ impl Pipeline {
     pub fn push<T: bytemuck::Pod>(&self, gpu: &Gpu, cb: vk::CommandBuffer, data: &T) {
         unsafe { gpu.device.cmd_push_constants(cb, self.layout.raw, PUSH_STAGES, 0, bytemuck::bytes_of(data)) };
     }
+}
+
+/// Specialization constant i at bytes 4i..4i+4 of the constants' data.
+fn specialization_entries(constants: &[u32]) -> Vec<vk::SpecializationMapEntry> {
+    (0..constants.len() as u32).map(|i| vk::SpecializationMapEntry { constant_id: i, offset: 4 * i, size: 4 }).collect()
 }
 
 /// A sampler. `compare` makes a depth-comparison sampler (shadow maps).

@@ -1,0 +1,44 @@
+// Imperfect shadow maps (Ritschel et al. 2008): each VPL's hemisphere over
+// its normal, as a paraboloid map (Brabec et al. 2002) of ism_size² texels,
+// one tile of the atlas per VPL (tile i at column i mod ism_columns, row i
+// div ism_columns). A texel holds the distance from the VPL to the nearest
+// point seen through it. shaders/ism.comp renders the maps from points,
+// visibility.glsl looks a receiver up in them.
+#ifndef ISM_GLSL
+#define ISM_GLSL
+#include "frame.glsl"
+
+// The VPL's tangent frame (Duff et al. 2017), the map's axes.
+void ism_basis(vec3 n, out vec3 t, out vec3 b) {
+    float s = n.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (s + n.z);
+    float m = n.x * n.y * a;
+    t = vec3(1.0 + s * n.x * n.x * a, s * m, -s * n.x);
+    b = vec3(m, s + n.y * n.y * a, -n.y);
+}
+
+// Where q lies in the map of a VPL at p (unit normal n): the texel of its
+// tile (in [0, ism_size)²) and its distance, or false where q is not in
+// front of the VPL (nothing it lights lies there).
+bool ism_project(vec3 q, vec3 p, vec3 n, out ivec2 texel, out float distance) {
+    vec3 v = q - p;
+    distance = length(v);
+    float z = dot(v, n);
+    if (!(z > 0.0)) return false;
+    vec3 t, b;
+    ism_basis(n, t, b);
+    // The paraboloid's projection: the hemisphere onto the unit disc.
+    vec2 uv = vec2(dot(v, t), dot(v, b)) / (distance + z);
+    int size = int(frame.ism_size);
+    texel = clamp(ivec2(floor((uv * 0.5 + 0.5) * float(size))), ivec2(0), ivec2(size - 1));
+    return true;
+}
+
+// The atlas texel of `texel` in VPL i's tile.
+ivec2 ism_atlas_texel(uint i, ivec2 texel) {
+    uint columns = max(frame.ism_columns, 1u);
+    uint row = udiv(i, columns);
+    return ivec2(i - row * columns, row) * int(frame.ism_size) + texel;
+}
+
+#endif

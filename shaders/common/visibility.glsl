@@ -1,0 +1,81 @@
+// VPL-to-receiver visibility V(x, x_p) (SPEC §3, `--vpl-visibility`), which
+// the estimators multiply each VPL's kernel by where it is positive. The
+// including shader is compiled once per mode (build.rs's VARIANTS), with
+// VPL_VISIBILITY defined to:
+//   0 (or undefined): none, the thesis; nothing here is compiled in;
+//   1 (VISIBILITY_RAYS): a shadow ray through the ground truth's BVH, set
+//     2 bindings 0-5, any hit ending it; the rays cast are counted at
+//     binding 6 (src/passes/visibility.rs);
+//   2 (VISIBILITY_ISM): the VPL's imperfect shadow map, set 2 binding 0.
+#ifndef VISIBILITY_GLSL
+#define VISIBILITY_GLSL
+#include "frame.glsl"
+
+#define VISIBILITY_RAYS 1
+#define VISIBILITY_ISM 2
+#ifndef VPL_VISIBILITY
+#define VPL_VISIBILITY 0
+#endif
+
+// Which counter the rays of a stage add to (RAY_STAGES in visibility.rs).
+#define VISIBILITY_STAGE_LIGHTING 0u
+#define VISIBILITY_STAGE_UPSAMPLE 1u
+// Counters per stage: invocations spread their adds over them by pixel,
+// so that a GPU's atomics do not all meet at one address.
+#define VISIBILITY_SPREAD 32u
+
+#if VPL_VISIBILITY == VISIBILITY_RAYS
+#define BVH_SET 2
+#define BVH_BINDING 0
+#include "bvh.glsl"
+#include "ray_offset.glsl"
+
+// Per stage and spread slot, a 64-bit count as (low, high) words; zeroed
+// before the frame's lighting, copied back after its upsample.
+layout(set = 2, binding = 6, std430) buffer VisibilityRays { uint visibility_rays[]; };
+
+// Rays this invocation cast (visibility_count adds them once).
+uint visibility_rays_cast = 0u;
+
+// V(x, x_p) by a shadow ray between the two points, each off its surface
+// along its normal as the ground truth's rays are (ray_offset.glsl): 0 if
+// anything opaque (alpha masks honoured) lies between them.
+float vpl_visibility_ray(vec3 x, vec3 n, vec3 xp, vec3 np) {
+    vec3 origin = offset_point(x, n);
+    vec3 target = offset_point(xp, np);
+    vec3 d = target - origin;
+    float len = length(d);
+    if (!(len > 0.0)) return 1.0;
+    visibility_rays_cast += 1u;
+    BvhHit hit;
+    return bvh_intersect(origin, d / len, len, true, hit) ? 0.0 : 1.0;
+}
+
+// Adds this invocation's rays to `stage`'s counters (`key`: a pixel index).
+void visibility_count(uint stage, uint key) {
+    if (visibility_rays_cast == 0u) return;
+    uint slot = 2u * (stage * VISIBILITY_SPREAD + (key & (VISIBILITY_SPREAD - 1u)));
+    uint before = atomicAdd(visibility_rays[slot], visibility_rays_cast);
+    if (before > 0xFFFFFFFFu - visibility_rays_cast) atomicAdd(visibility_rays[slot + 1u], 1u);
+}
+#else
+void visibility_count(uint stage, uint key) {}
+#endif
+
+#if VPL_VISIBILITY == VISIBILITY_ISM
+#include "ism.glsl"
+layout(set = 2, binding = 0) uniform sampler2D ism_atlas;
+
+// V(x, x_p) by VPL i's imperfect shadow map: 1 where x is no farther from
+// the VPL than the nearest point the map holds in x's direction, plus the
+// bias (frame.ism_bias, m).
+float vpl_visibility_ism(uint i, vec3 x, vec3 xp, vec3 np) {
+    ivec2 texel;
+    float distance;
+    if (!ism_project(x, xp, np, texel, distance)) return 1.0;
+    float nearest = texelFetch(ism_atlas, ism_atlas_texel(i, texel), 0).r;
+    return distance <= nearest + frame.ism_bias ? 1.0 : 0.0;
+}
+#endif
+
+#endif

@@ -1,0 +1,224 @@
+//! `ism`: imperfect shadow maps (Ritschel et al. 2008) for SII's VPLs
+//! (shaders/ism.comp). Points are spread uniformly over the scene's area
+//! once, on the CPU, in random order; each frame one workgroup per VPL
+//! renders the VPL's paraboloid map from its own subset of them into one
+//! tile of the atlas and fills its holes by pull-push.
+use super::compute::ComputePass;
+use super::rsm::RsmImages;
+use super::Samplers;
+use crate::gpu_scene::device_buffer;
+use crate::gpu_types::IsmPush;
+use crate::sampling::SplitMix64;
+use crate::scene::{Scene, Wrap};
+use crate::vk::{Access, Buffer, Gpu, Image, ImageDesc, Resource, SetLayout};
+use crate::{Error, Result};
+use ash::vk;
+use glam::Vec3;
+use std::sync::Arc;
+
+/// The atlas's format: one distance per texel.
+pub const ATLAS_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
+/// Invocations per VPL's workgroup (GROUP of ism.comp).
+const GROUP: u32 = 256;
+
+/// Tiles per row of the atlas of `vpls` maps: the square's side, rounded up.
+pub fn atlas_columns(vpls: u32) -> u32 {
+    let mut c = (vpls as f64).sqrt().floor() as u32;
+    while c * c < vpls {
+        c += 1;
+    }
+    c.max(1)
+}
+
+/// The atlas's size in texels for `vpls` maps of `size`² each.
+pub fn atlas_size(vpls: u32, size: u32) -> (u32, u32) {
+    let columns = atlas_columns(vpls);
+    (columns * size, vpls.div_ceil(columns) * size)
+}
+
+/// `count` points uniform over the scene's surface area, in random order
+/// (from `seed`): a triangle chosen in proportion to its area, a point
+/// uniform in it. Where an alpha-masked material's alpha (factor × vertex
+/// colour × the texture's nearest texel) is below its cutoff there is no
+/// surface, and the point is drawn again.
+pub fn scene_points(scene: &Scene, count: u32, seed: u64) -> Result<Vec<[f32; 3]>> {
+    let p = |i: u32| Vec3::from(scene.positions[i as usize]);
+    let triangles = scene.indices.len() / 3;
+    let mut cumulative = Vec::with_capacity(triangles);
+    let mut total = 0.0f64;
+    for t in scene.indices.chunks_exact(3) {
+        total += 0.5 * (p(t[1]) - p(t[0])).cross(p(t[2]) - p(t[0])).length() as f64;
+        cumulative.push(total);
+    }
+    if total <= 0.0 || !total.is_finite() {
+        return Err(Error::scene(&scene.name, "it has no surface area to spread imperfect shadow maps' points over".to_string()));
+    }
+    let mut material_of = vec![0u32; triangles];
+    for d in &scene.draws {
+        for t in d.first_index / 3..(d.first_index + d.index_count) / 3 {
+            material_of[t as usize] = d.material;
+        }
+    }
+    let mut rng = SplitMix64(seed ^ 0x15A7_0000_0000_0001);
+    let mut points = Vec::with_capacity(count as usize);
+    // A scene cut away almost everywhere could reject forever: after this
+    // many draws per point the mask is not honoured for the rest.
+    let mut tries_left = 64 * count as u64;
+    while points.len() < count as usize {
+        let target = rng.next_f64() * total;
+        let t = cumulative.partition_point(|&c| c <= target).min(triangles - 1);
+        let (mut u, mut v) = (rng.next_f64() as f32, rng.next_f64() as f32);
+        if u + v > 1.0 {
+            (u, v) = (1.0 - u, 1.0 - v);
+        }
+        let idx = &scene.indices[3 * t..3 * t + 3];
+        if tries_left > 0 && !is_surface(scene, material_of[t], idx, u, v) {
+            tries_left -= 1;
+            continue;
+        }
+        let q = p(idx[0]) * (1.0 - u - v) + p(idx[1]) * u + p(idx[2]) * v;
+        points.push(q.to_array());
+    }
+    Ok(points)
+}
+
+/// Whether an alpha-masked material has surface at barycentrics (u, v).
+fn is_surface(scene: &Scene, material: u32, idx: &[u32], u: f32, v: f32) -> bool {
+    let m = &scene.materials[material as usize];
+    let Some(cutoff) = m.alpha_cutoff else { return true };
+    let w = [1.0 - u - v, u, v];
+    let mut alpha = m.base_color_factor[3];
+    if !scene.colors.is_empty() {
+        alpha *= idx.iter().zip(w).map(|(&i, w)| w * scene.colors[i as usize][3] as f32 / 65535.0).sum::<f32>();
+    }
+    if let Some(texture) = m.base_color_texture.and_then(|t| scene.textures.get(t as usize)) {
+        let uv = idx.iter().zip(w).fold([0.0f32; 2], |a, (&i, w)| {
+            let t = scene.uvs[i as usize];
+            [a[0] + w * t[0], a[1] + w * t[1]]
+        });
+        let texel = |c: f32, n: u32, wrap: Wrap| -> u32 {
+            let t = (c * n as f32).floor();
+            let n = n as f32;
+            let r = match wrap {
+                Wrap::Repeat => t.rem_euclid(n),
+                Wrap::MirroredRepeat => {
+                    let r = t.rem_euclid(2.0 * n);
+                    if r < n {
+                        r
+                    } else {
+                        2.0 * n - 1.0 - r
+                    }
+                }
+                Wrap::ClampToEdge => t.clamp(0.0, n - 1.0),
+            };
+            (r.max(0.0) as u32).min(n as u32 - 1)
+        };
+        let x = texel(uv[0], texture.width, m.sampler.wrap_s);
+        let y = texel(uv[1], texture.height, m.sampler.wrap_t);
+        alpha *= texture.rgba8[4 * (y * texture.width + x) as usize + 3] as f32 / 255.0;
+    }
+    alpha >= cutoff
+}
+
+pub struct IsmPass {
+    pass: ComputePass,
+    pub atlas: Image,
+    _points: Buffer,
+    points: u32,
+    points_per_vpl: u32,
+    vpls: u32,
+}
+
+impl IsmPass {
+    /// The maps of `vpls` VPLs (SII's `positions` and `weights`) from
+    /// `points` points over `scene`, `points_per_vpl` each, `size`² texels each.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        gpu: &Arc<Gpu>,
+        frame_layout: &SetLayout,
+        samplers: &Samplers,
+        scene: &Scene,
+        rsm: &RsmImages,
+        positions: &Image,
+        weights: &Buffer,
+        vpls: u32,
+        (points, points_per_vpl, size): (u32, u32, u32),
+        seed: u64,
+    ) -> Result<IsmPass> {
+        let (w, h) = atlas_size(vpls, size);
+        let max = gpu.limits.max_image_dimension2_d;
+        if w > max || h > max {
+            return Err(Error::arg(
+                "--ism-size",
+                format!("{vpls} maps of {size}² texels need a {w}x{h} atlas, beyond the device's 2D image limit of {max}"),
+            ));
+        }
+        let cloud = scene_points(scene, points, seed)?;
+        let flat: Vec<f32> = cloud.iter().flatten().copied().collect();
+        let buffer = device_buffer(gpu, "ism.points", vk::BufferUsageFlags::STORAGE_BUFFER, &flat)?;
+        let usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC;
+        let atlas = Image::new(gpu, "ism.atlas", ImageDesc::new_2d(ATLAS_FORMAT, w, h, usage))?;
+        let mut resources = super::rsm::vpl_resources(samplers, [&rsm.position, &rsm.normal], rsm);
+        // The G-buffer bindings are not read: only the RSM's (2-4).
+        resources.drain(0..2);
+        resources.push((5, Resource::Sampled(positions.view, samplers.nearest.raw)));
+        resources.push((9, Resource::Storage(weights.handle)));
+        resources.push((10, Resource::Storage(buffer.handle)));
+        resources.push((11, Resource::StorageImage(atlas.view)));
+        let push = std::mem::size_of::<IsmPush>() as u32;
+        let pass = ComputePass::new(gpu, "ism", "ism.comp", frame_layout, &resources, push)?;
+        Ok(IsmPass { pass, atlas, _points: buffer, points, points_per_vpl, vpls })
+    }
+
+    /// Records every VPL's map; the atlas must be `StorageCompute`, SII's
+    /// VPLs and the RSM `SampledCompute`.
+    pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet) {
+        self.pass.bind(gpu, cb, frame_set);
+        let group_step = ((self.vpls as u64 * GROUP as u64) % self.points as u64) as u32;
+        let push = IsmPush { points: self.points, points_per_vpl: self.points_per_vpl, group_step, _pad: 0 };
+        self.pass.pipeline.push(gpu, cb, &push);
+        // SAFETY: `cb` is recording outside a render pass; the pipeline and its sets are bound.
+        unsafe { gpu.device.cmd_dispatch(cb, self.vpls, 1, 1) };
+    }
+
+    /// What the stage reads and writes besides SII's VPLs.
+    pub fn accesses<'a>(&'a self, rsm: &'a RsmImages, positions: &'a Image) -> Vec<(&'a Image, Access)> {
+        vec![
+            (&rsm.position, Access::SampledCompute),
+            (&rsm.normal, Access::SampledCompute),
+            (&rsm.flux, Access::SampledCompute),
+            (positions, Access::SampledCompute),
+            (&self.atlas, Access::StorageCompute),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_atlas_holds_every_map() {
+        for vpls in [1, 2, 3, 4, 5, 63, 64, 65, 1000, 1024, 16384] {
+            let c = atlas_columns(vpls);
+            assert!(c * c >= vpls && (c - 1) * (c - 1) < vpls, "{vpls}: {c}");
+            let (w, h) = atlas_size(vpls, 16);
+            assert!((w / 16) * (h / 16) >= vpls && h / 16 <= c, "{vpls}: {w}x{h}");
+        }
+    }
+
+    #[test]
+    fn points_are_uniform_over_the_area() {
+        // The corner: a floor and a wall of equal area, so half the points
+        // on each (within 4 standard deviations), every one on one of them.
+        let scene = crate::scene::builtin::corner();
+        let points = scene_points(&scene, 4096, 1).unwrap();
+        assert_eq!(points.len(), 4096);
+        assert!(points.iter().all(|p| p[0].abs() < 1e-6 || p[1].abs() < 1e-6), "a point off both quads");
+        let floor = points.iter().filter(|p| p[1].abs() < 1e-6 && p[0] > 1e-6).count() as f64 / 4096.0;
+        assert!((floor - 0.5).abs() < 4.0 * (0.25f64 / 4096.0).sqrt(), "{floor}");
+        // Another seed, other points; the same seed, the same points.
+        assert_ne!(scene_points(&scene, 16, 2).unwrap(), points[..16]);
+        assert_eq!(scene_points(&scene, 16, 1).unwrap(), points[..16]);
+    }
+}
