@@ -77,10 +77,10 @@ pub struct FrameUniforms {
     pub interleave_pattern: [u32; 2],
     /// The discontinuity pass's least cosine between neighbours' normals.
     pub edge_normal_cos: f32,
-    /// ISM: each VPL's map side (texels), the atlas's tiles per row, and
-    /// the depth test's bias (m).
+    /// ISM: each VPL's map side (texels), the floats of one map with its
+    /// pull-push pyramid ((4 size² − 1)/3), and the depth test's bias (m).
     pub ism_size: u32,
-    pub ism_columns: u32,
+    pub ism_map_texels: u32,
     pub ism_bias: f32,
 }
 
@@ -120,8 +120,8 @@ pub struct IsmPush {
     pub points: u32,
     /// Points each VPL's map is rendered from.
     pub points_per_vpl: u32,
-    /// N·GROUP modulo `points`: the step between one invocation's points.
-    pub group_step: u32,
+    /// N modulo `points`: the step between one VPL's points.
+    pub vpl_step: u32,
     pub _pad: u32,
 }
 

@@ -508,18 +508,17 @@ fn visibility_json(s: &Settings, t: &Timings) -> serde_json::Value {
         "what": match mode {
             VplVisibility::None => "none: every VPL lights every receiver it faces (the thesis)",
             VplVisibility::Rays => "a shadow ray for every (receiver, VPL) pair whose kernel is positive, through the ground truth's BVH (any hit ends it; alpha masks honoured), between the two points each offset off its surface as the ground truth's rays",
-            VplVisibility::Ism => "imperfect shadow maps (Ritschel et al. 2008): per VPL a paraboloid map of its hemisphere rendered from its own subset of points spread over the scene, holes filled by pull-push; a receiver is lit where it is no farther than the map's distance plus the bias",
+            VplVisibility::Ism => "imperfect shadow maps (Ritschel et al. 2008): per VPL a paraboloid map of its hemisphere rendered from its own subset of points spread over the scene, holes filled by pull-push; a receiver is lit where it is no farther than the map's distance plus the bias: bias_fraction_of_diagonal × the diagonal + its distance × 4/map_size × tan(its angle to the VPL), at most 8",
         },
     });
     if mode == VplVisibility::Ism {
-        let (w, h) = crate::passes::ism::atlas_size(s.vpls, s.ism_size);
         v["ism"] = json!({
             "points": s.ism_points,
             "points_per_vpl": s.ism_points_per_vpl,
             "points_disjoint": s.ism_points_per_vpl as u64 * s.vpls as u64 <= s.ism_points as u64,
             "map_size": s.ism_size,
-            "atlas_size": [w, h],
-            "atlas_format": format!("{:?}", crate::passes::ism::ATLAS_FORMAT),
+            "maps_bytes": 4 * crate::passes::ism::map_texels(s.ism_size) as u64 * s.vpls as u64,
+            "maps_format": "one f32 distance per texel, each map followed by its pull-push pyramid",
             "bias_fraction_of_diagonal": s.ism_bias,
             "hole_filling": "pull-push: each coarser level the mean of its valid children, then each empty texel its parent's value",
         });

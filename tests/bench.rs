@@ -35,16 +35,28 @@ fn quick_preset_at_tiny_sizes_runs_end_to_end() {
     let (stdout, stderr) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
     assert!(o.status.success(), "stdout:\n{stdout}\nstderr:\n{stderr}");
 
-    // One row per configuration, in plan order, every numeric cell finite.
+    // One row per configuration, in plan order, every numeric cell finite:
+    // the grid, then the preset's rows with VPL visibility.
     let rows = rows_json(&out);
-    assert_eq!(rows.len(), 2 * 6 * 5);
+    let extra = vplab::bench::plan::PRESET_VISIBILITY_ROWS.len();
+    assert_eq!(rows.len(), 2 * 6 * 5 + extra);
+    assert!(rows[..60].iter().all(|r| r["visibility"] == "none") && rows[60..].iter().all(|r| r["visibility"] != "none"));
     let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
-    assert_eq!(text.lines().count(), 61);
+    assert_eq!(text.lines().count(), 61 + extra);
     let header = fields(text.lines().next().unwrap());
     for r in &rows {
         let id = r["id"].as_str().unwrap();
         assert_eq!(r["validation_errors"], 0, "{id}");
-        for key in ["vs_exhaustive", "vs_not_interleaved"] {
+        let stages: Vec<&str> = r["stages"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
+        // A visibility row whose 1x1 is not in the plan has no SSD against it.
+        let baseline_measured = rows.iter().any(|b| {
+            b["technique"] == r["technique"]
+                && b["vpls"] == r["vpls"]
+                && b["visibility"] == r["visibility"]
+                && b["pattern"] == serde_json::json!([1, 1])
+        });
+        assert_eq!(r["vs_not_interleaved"].is_null(), !baseline_measured, "{id}");
+        for key in ["vs_exhaustive", "vs_not_interleaved"].into_iter().filter(|k| !r[*k].is_null()) {
             for m in ["ssd", "rmse", "rel_mse", "flip_mean"] {
                 let v = r[key][m].as_f64().unwrap_or_else(|| panic!("{id} {key}.{m}"));
                 assert!(v.is_finite() && v >= 0.0, "{id} {key}.{m} = {v}");
@@ -52,14 +64,19 @@ fn quick_preset_at_tiny_sizes_runs_end_to_end() {
         }
         let not_interleaved = r["pattern"] == serde_json::json!([1, 1]);
         // Against itself: zero error, infinite PSNR (null in JSON).
-        assert_eq!(r["vs_not_interleaved"]["rmse"].as_f64() == Some(0.0), not_interleaved, "{id}");
-        assert_eq!(r["vs_not_interleaved"]["psnr_db"].is_null(), not_interleaved, "{id}");
+        if baseline_measured {
+            assert_eq!(r["vs_not_interleaved"]["rmse"].as_f64() == Some(0.0), not_interleaved, "{id}");
+            assert_eq!(r["vs_not_interleaved"]["psnr_db"].is_null(), not_interleaved, "{id}");
+        }
+        // Shadow rays are counted, and only with rays.
+        let rays = r["visibility_rays"]["lighting"].as_u64();
+        assert_eq!(rays.is_some_and(|n| n > 0), r["visibility"] == "rays", "{id}: {}", r["visibility_rays"]);
+        assert_eq!(stages.contains(&"ism"), r["visibility"] == "ism", "{id}: {stages:?}");
         let psnr = r["vs_exhaustive"]["psnr_db"].as_f64().unwrap_or_else(|| panic!("{id}: PSNR against exhaustive"));
         assert!(psnr.is_finite() && psnr > 0.0, "{id}");
         assert!(r["vs_exhaustive"]["rmse"].as_f64().unwrap() > 0.0, "{id}: a sampled estimate equals the reference");
         let ms = r["indirect_ms"]["median"].as_f64().unwrap();
         assert!(ms.is_finite() && ms > 0.0 && r["indirect_ms"]["min"].as_f64().unwrap() <= ms, "{id}");
-        let stages: Vec<&str> = r["stages"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
         let lighting = if r["technique"] == "rsm" { "gather" } else { "splat" };
         assert!(stages.contains(&lighting) && stages.contains(&"upsample"), "{id}: {stages:?}");
         assert_eq!(stages.contains(&"blur"), !not_interleaved, "{id}: {stages:?}");
@@ -69,6 +86,8 @@ fn quick_preset_at_tiny_sizes_runs_end_to_end() {
     for line in text.lines().skip(1) {
         let cells = fields(line);
         assert_eq!(cells.len(), header.len(), "{line}");
+        // Rows with visibility whose 1x1 the preset leaves out have no SSD or speed-up.
+        let no_baseline = ["rsm-256-8x8-rays", "rsm-1024-8x8-rays", "sii-1024-8x8-rays"].iter().any(|id| line.starts_with(id));
         for name in [
             "indirect_ms_median",
             "speedup",
@@ -86,6 +105,10 @@ fn quick_preset_at_tiny_sizes_runs_end_to_end() {
             let cell = cells[col(name)].as_str();
             if name == "gather_ms_median" && line.starts_with("sii") {
                 assert_eq!(cell, "", "SII has no gather: {line}");
+                continue;
+            }
+            if no_baseline && ["speedup", "ssd_vs_1x1"].contains(&name) {
+                assert_eq!(cell, "", "{name} without a 1x1: {line}");
                 continue;
             }
             let v: f64 = cell.parse().unwrap_or_else(|_| panic!("{name} = '{cell}' in {line}"));
@@ -114,6 +137,11 @@ fn quick_preset_at_tiny_sizes_runs_end_to_end() {
     }
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("## Against the ground truth") && report.contains("The cost of ignoring visibility"), "{report}");
+    // The preset's visibility rows, each beside its row without visibility.
+    for (group, mode, vpls) in [("sii 8x8", "ism", 1024), ("sii 1x1", "rays", 256), ("rsm 8x8", "rays", 256)] {
+        let ratio = visibility_ratio(&report, group, mode, vpls);
+        assert!(ratio.is_finite() && ratio > 0.0, "{group} {mode} {vpls}: {ratio}");
+    }
     for chart in ["time_vs_vpls", "rmse_vs_vpls", "flip_vs_vpls", "ssd_vs_vpls", "speed_vs_error", "speed_vs_groundtruth_error"] {
         let img =
             image::open(out.join("charts").join(format!("{chart}.png"))).unwrap_or_else(|e| panic!("{chart}: {e}")).to_rgb8();
@@ -134,9 +162,9 @@ fn quick_preset_at_tiny_sizes_runs_end_to_end() {
     let trace: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("trace.json")).unwrap()).unwrap();
     let events = trace["traceEvents"].as_array().unwrap();
     let tracks = events.iter().filter(|e| e["name"] == "thread_name").count();
-    assert_eq!(tracks, 60);
+    assert_eq!(tracks, rows.len());
     let gathers = events.iter().filter(|e| e["ph"] == "X" && e["name"] == "gather").count();
-    assert_eq!(gathers, 30, "one gather per RSM configuration");
+    assert_eq!(gathers, rows.iter().filter(|r| r["technique"] == "rsm").count(), "one gather per RSM configuration");
     assert!(events.iter().filter(|e| e["ph"] == "X").all(|e| e["dur"].as_f64().is_some_and(|d| d >= 0.0)));
 
     // The report names every pattern at the largest count, the thesis' figures and a fastest configuration.
@@ -160,6 +188,80 @@ fn quick_preset_at_tiny_sizes_runs_end_to_end() {
     let args: Vec<&str> = command.strip_prefix("vplab render ").unwrap().split(' ').collect();
     let run = common::render_checked(&args);
     assert_eq!(vplab::bench::row::hash_f32(&run.outputs.indirect), row["indirect_hash"].as_str().unwrap());
+}
+
+/// The visibility section's ratio (corrected RMSE against the ground truth
+/// with visibility over without) for `mode` at `vpls` in the table of
+/// `group` ("sii 8x8"); NaN where it says none.
+fn visibility_ratio(report: &str, group: &str, mode: &str, vpls: u32) -> f64 {
+    let section = report.split("## VPL visibility").nth(1).expect("report.md has the visibility section");
+    let table = section.split(&format!("### {group}\n")).nth(1).unwrap_or_else(|| panic!("no table for {group}:\n{section}"));
+    let line = table
+        .lines()
+        .take_while(|l| !l.starts_with("###"))
+        .find(|l| l.starts_with(&format!("| {mode} | {vpls} |")))
+        .unwrap_or_else(|| panic!("no {mode} row at {vpls} VPLs in {group}:\n{table}"));
+    let header = table.lines().find(|l| l.starts_with('|')).unwrap();
+    let at = header.split('|').position(|c| c.trim() == "ratio").expect("a ratio column");
+    line.split('|').nth(at).unwrap().trim().parse().unwrap_or(f64::NAN)
+}
+
+#[test]
+fn a_visibility_axis_is_planned_measured_and_reported() {
+    // The plan: the grid at each visibility, the rays rows' render commands with it.
+    let job = vplab::cli::BenchArgs::parse_args(&["--visibilities", "none,rays", "--vpls", "64", "--patterns", "1x1,2x2"])
+        .unwrap()
+        .job();
+    let plan = vplab::bench::plan::Plan::new(&job).unwrap();
+    let ids: Vec<String> = plan.configs().iter().map(|c| c.id()).collect();
+    let expected = ["64-1x1", "64-2x2", "64-1x1-rays", "64-2x2-rays"];
+    let want: Vec<String> = ["rsm", "sii"].iter().flat_map(|t| expected.iter().map(move |e| format!("{t}-{e}"))).collect();
+    assert_eq!(ids, want);
+    for c in plan.configs() {
+        let argv = plan.render_argv(&c, 2, 0).join(" ");
+        assert_eq!(argv.contains("--vpl-visibility rays"), c.id().ends_with("-rays"), "{}: {argv}", c.id());
+    }
+
+    // A tiny real bench: sii at 64 VPLs, with and without shadow rays.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let mut args = vec!["bench", "--out", out.to_str().unwrap(), "--techniques", "sii", "--vpls", "64"];
+    args.extend(["--patterns", "1x1,2x2", "--visibilities", "none,rays"]);
+    args.extend(TINY);
+    let o = vplab(&args).output().unwrap();
+    assert!(o.status.success(), "{}\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    let rows = rows_json(&out);
+    let ids: Vec<&str> = rows.iter().map(|r| r["id"].as_str().unwrap()).collect();
+    assert_eq!(ids, ["sii-64-1x1", "sii-64-2x2", "sii-64-1x1-rays", "sii-64-2x2-rays"]);
+    let row = |id: &str| rows.iter().find(|r| r["id"] == id).unwrap();
+    for id in ["sii-64-1x1-rays", "sii-64-2x2-rays"] {
+        let r = row(id);
+        assert_eq!(r["visibility"], "rays", "{id}");
+        assert!(r["command"].as_str().unwrap().contains("--vpl-visibility rays"), "{id}");
+        assert!(r["visibility_rays"]["lighting"].as_u64().unwrap() > 0, "{id}: {}", r["visibility_rays"]);
+        // Shadow rays change the image.
+        assert_ne!(r["indirect_hash"], row(id.trim_end_matches("-rays"))["indirect_hash"], "{id}");
+    }
+    // The 2x2 with rays is compared with the 1x1 with rays: the same SSD
+    // as a render of that 1x1 would give, not zero and not the none row's.
+    let ssd = |id: &str| row(id)["vs_not_interleaved"]["ssd"].as_f64().unwrap();
+    assert!(ssd("sii-64-2x2-rays") > 0.0 && ssd("sii-64-2x2-rays") != ssd("sii-64-2x2"));
+    assert_eq!(ssd("sii-64-1x1-rays"), 0.0);
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let header = fields(csv.lines().next().unwrap());
+    let col = header.iter().position(|h| h == "visibility").unwrap();
+    let column: Vec<String> = csv.lines().skip(1).map(|l| fields(l)[col].clone()).collect();
+    assert_eq!(column, ["none", "none", "rays", "rays"]);
+
+    // report.md's visibility section: each rays row against the same
+    // configuration without, against the ground truth.
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for pattern in ["1x1", "2x2"] {
+        let ratio = visibility_ratio(&report, &format!("sii {pattern}"), "rays", 64);
+        assert!(ratio.is_finite() && ratio > 0.0, "{pattern}: {ratio}\n{report}");
+    }
+    // The thesis' tables hold the rows without visibility only.
+    assert!(!report.split("## VPL visibility").next().unwrap().contains("VPLs 2x2 rays"), "{report}");
 }
 
 #[test]

@@ -51,7 +51,7 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
         offset_of!(FrameUniforms, interleave_pattern),
         offset_of!(FrameUniforms, edge_normal_cos),
         offset_of!(FrameUniforms, ism_size),
-        offset_of!(FrameUniforms, ism_columns),
+        offset_of!(FrameUniforms, ism_map_texels),
         offset_of!(FrameUniforms, ism_bias),
     ]
     .into_iter()
@@ -117,7 +117,7 @@ fn push_constants_match() {
     let ism = [
         offset_of!(IsmPush, points),
         offset_of!(IsmPush, points_per_vpl),
-        offset_of!(IsmPush, group_step),
+        offset_of!(IsmPush, vpl_step),
         offset_of!(IsmPush, _pad),
     ];
     assert_eq!(offsets("ism.comp", "IsmPush"), ism.map(|o| o as u32).to_vec());

@@ -79,9 +79,9 @@ layout(set = 0, binding = 0, std140) uniform FrameUniforms {
     // The discontinuity pass's least cosine between neighbours' normals.
     float edge_normal_cos;
     // Imperfect shadow maps (ism.glsl): each VPL's map side in texels, the
-    // atlas's tiles per row, and the depth test's bias in m.
+    // floats of one map with its pyramid, and the depth test's bias in m.
     uint ism_size;
-    uint ism_columns;
+    uint ism_map_texels;
     float ism_bias;
 } frame;
 

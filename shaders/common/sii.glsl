@@ -86,7 +86,7 @@ vec3 sii_irradiance(Vpl v, vec3 x, vec3 n) {
 #if VPL_VISIBILITY == VISIBILITY_RAYS
     if (kernel > 0.0) kernel *= vpl_visibility_ray(x, n, v.position, normalize(v.normal));
 #elif VPL_VISIBILITY == VISIBILITY_ISM
-    if (kernel > 0.0) kernel *= vpl_visibility_ism(v.index, x, v.position, normalize(v.normal));
+    if (kernel > 0.0) kernel *= vpl_visibility_ism(v.index, x, n, v.position, normalize(v.normal));
 #endif
     return v.flux * kernel;
 }

@@ -6,7 +6,8 @@
 //   1 (VISIBILITY_RAYS): a shadow ray through the ground truth's BVH, set
 //     2 bindings 0-5, any hit ending it; the rays cast are counted at
 //     binding 6 (src/passes/visibility.rs);
-//   2 (VISIBILITY_ISM): the VPL's imperfect shadow map, set 2 binding 0.
+//   2 (VISIBILITY_ISM): the VPL's imperfect shadow map, set 2 binding 0
+//     (the buffer of maps the `ism` stage renders).
 #ifndef VISIBILITY_GLSL
 #define VISIBILITY_GLSL
 #include "frame.glsl"
@@ -64,17 +65,24 @@ void visibility_count(uint stage, uint key) {}
 
 #if VPL_VISIBILITY == VISIBILITY_ISM
 #include "ism.glsl"
-layout(set = 2, binding = 0) uniform sampler2D ism_atlas;
+// The maps, as shaders/ism.comp wrote them.
+layout(set = 2, binding = 0, std430) readonly buffer IsmMaps { float ism_maps[]; };
 
-// V(x, x_p) by VPL i's imperfect shadow map: 1 where x is no farther from
-// the VPL than the nearest point the map holds in x's direction, plus the
-// bias (frame.ism_bias, m).
-float vpl_visibility_ism(uint i, vec3 x, vec3 xp, vec3 np) {
+// V(x, x_p) by VPL i's imperfect shadow map: 1 where x (unit normal n) is
+// no farther from the VPL than the nearest point the map holds in x's
+// direction plus a bias: frame.ism_bias (m) and the depth x's own surface
+// spans across one texel (its distance × the texel's angle, at most 4/size
+// rad on the paraboloid, × the tangent of x's angle to the VPL, capped at
+// 8), without which a receiver's own points shadow it.
+float vpl_visibility_ism(uint i, vec3 x, vec3 n, vec3 xp, vec3 np) {
     ivec2 texel;
     float distance;
     if (!ism_project(x, xp, np, texel, distance)) return 1.0;
-    float nearest = texelFetch(ism_atlas, ism_atlas_texel(i, texel), 0).r;
-    return distance <= nearest + frame.ism_bias ? 1.0 : 0.0;
+    float nearest = ism_maps[ism_map_index(i, texel)];
+    float c = clamp(dot(n, xp - x) / max(distance, 1e-30), 1e-3, 1.0);
+    float slope = min(sqrt(max(1.0 - c * c, 0.0)) / c, 8.0);
+    float bias = frame.ism_bias + distance * (4.0 / float(frame.ism_size)) * slope;
+    return distance <= nearest + bias ? 1.0 : 0.0;
 }
 #endif
 

@@ -197,7 +197,12 @@ fn speed_vs_error(path: &Path, rows: &[Row], axis: &ErrorAxis) -> Result<()> {
             let color = PALETTE[k % PALETTE.len()];
             let of = |t: Technique| {
                 rows.iter()
-                    .filter(move |r| r.config.pattern_name() == *p && r.config.technique == t && (axis.value)(r).is_finite())
+                    .filter(move |r| {
+                        r.config.pattern_name() == *p
+                            && r.config.technique == t
+                            && !r.config.has_visibility()
+                            && (axis.value)(r).is_finite()
+                    })
                     .map(point)
             };
             chart
@@ -206,6 +211,26 @@ fn speed_vs_error(path: &Path, rows: &[Row], axis: &ErrorAxis) -> Result<()> {
                 .label(p.to_string())
                 .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.filled()));
             chart.draw_series(of(Technique::Sii).map(|q| TriangleMarker::new(q, 6, color.filled()))).map_err(&e)?;
+            // Rows with VPL visibility: a cross in the pattern's colour,
+            // labelled with the technique and visibility.
+            let visible: Vec<&Row> = rows
+                .iter()
+                .filter(|r| r.config.pattern_name() == *p && r.config.has_visibility() && (axis.value)(r).is_finite())
+                .collect();
+            chart.draw_series(visible.iter().map(|r| Cross::new(point(r), 7, color.stroke_width(2)))).map_err(&e)?;
+            chart
+                .draw_series(visible.iter().map(|r| {
+                    let label = format!("{} {} {}", r.config.technique.name(), r.config.vpls, r.config.visibility.name());
+                    EmptyElement::at(point(r)) + Text::new(label, (9, -6), (FAMILY, 12).into_font().color(&BLACK))
+                }))
+                .map_err(&e)?;
+        }
+        if rows.iter().any(|r| r.config.has_visibility() && (axis.value)(r).is_finite()) {
+            chart
+                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+                .map_err(&e)?
+                .label("× with VPL visibility (labelled)")
+                .legend(|(x, y)| Cross::new((x + 8, y), 6, BLACK.stroke_width(2)));
         }
         let front: Vec<(f64, f64)> = (axis.front)(rows).into_iter().map(|i| point(&rows[i])).collect();
         chart
@@ -243,10 +268,16 @@ pub fn write_all(dir: &Path, rows: &[Row]) -> Result<Vec<Chart>> {
             "ssd_vs_vpls.png",
             "thesis SSD against the same technique at 1x1",
             "SSD against 1x1 (thesis)",
-            |r| r.vs_not_interleaved.ssd,
+            |r| r.vs_not_interleaved.map_or(f64::NAN, |m| m.ssd),
             true,
         ),
     ];
+    // The thesis' grid: visibility rows are only on the chart against the
+    // ground truth (against exhaustive, which has no visibility, the bias
+    // they remove would count as error).
+    let all = rows;
+    let plain: Vec<Row> = rows.iter().filter(|r| !r.config.has_visibility()).cloned().collect();
+    let rows = &plain[..];
     for (file, title, y_desc, value, skip_1x1) in per_vpl_count {
         per_pattern(&add(file, title), rows, y_desc, &value, skip_1x1)?;
     }
@@ -257,15 +288,16 @@ pub fn write_all(dir: &Path, rows: &[Row]) -> Result<Vec<Chart>> {
         front: pareto_front,
     };
     speed_vs_error(&add("speed_vs_error.png", "speed against error, Pareto front marked"), rows, &flip)?;
-    if rows.iter().any(|r| r.vs_groundtruth.is_some()) {
+    if all.iter().any(|r| r.vs_groundtruth.is_some()) {
         let truth = ErrorAxis {
             caption: "speed against error against the ground truth",
             desc: "RMSE against the ground truth (its noise out)",
             value: |r| r.vs_groundtruth.as_ref().map_or(f64::NAN, |g| g.rmse_corrected),
             front: pareto_front_groundtruth,
         };
-        let title = "speed against RMSE against the ground truth (visibility), Pareto front marked";
-        speed_vs_error(&add("speed_vs_groundtruth_error.png", title), rows, &truth)?;
+        let title =
+            "speed against RMSE against the ground truth (visibility), Pareto front marked, rows with VPL visibility as crosses";
+        speed_vs_error(&add("speed_vs_groundtruth_error.png", title), all, &truth)?;
     }
     Ok(out)
 }
@@ -293,7 +325,7 @@ pub fn side_by_side(dir: &Path, plan: &Plan, rows: &[Row]) -> Result<Option<Stri
         let y = 4 + j as u32 * (cell_h + label_h + 4);
         let mut cells = vec![(reference.clone(), "exhaustive".to_string())];
         for &pattern in &patterns {
-            let c = Config { technique: *t, vpls: max_vpls, pattern };
+            let c = Config { technique: *t, vpls: max_vpls, pattern, visibility: crate::domain::VplVisibility::None };
             cells.push((load(&c.id()), format!("{} {}", t.name(), c.pattern_name())));
         }
         for (i, (img, label)) in cells.into_iter().enumerate() {

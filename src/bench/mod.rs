@@ -155,7 +155,7 @@ pub fn run(args: &BenchJob, validation: Validation, stop: &AtomicBool, progress:
             interrupted = true;
             break;
         }
-        bar.set_message(format!("{} {} VPLs {}", c.technique.name(), c.vpls, c.pattern_name()));
+        bar.set_message(c.id());
         let t = Instant::now();
         let mut job = plan.render_job(c, plan.frames, plan.warmup, args.parse)?;
         if let Some(frame) = args.gpu.renderdoc_capture {
@@ -180,9 +180,16 @@ pub fn run(args: &BenchJob, validation: Validation, stop: &AtomicBool, progress:
         if !c.interleaved() {
             baseline = Some((*c, image.clone()));
         } else if baseline.as_ref().is_none_or(|(b, _)| *b != c.baseline()) {
-            baseline = Some((c.baseline(), baseline_image(&gpu, &plan, args.parse, &dir, c)?));
+            // A grid without 1x1 renders its baselines (one untimed frame);
+            // a visibility row whose 1x1 the plan leaves out has no SSD
+            // (its 1x1 is the slowest of renders: PRESET_VISIBILITY_ROWS).
+            baseline = if !c.has_visibility() || configs.contains(&c.baseline()) {
+                Some((c.baseline(), baseline_image(&gpu, &plan, args.parse, &dir, c)?))
+            } else {
+                None
+            };
         }
-        let base = &baseline.as_ref().expect("baseline set above").1;
+        let base = baseline.as_ref().filter(|(b, _)| *b == c.baseline()).map(|(_, image)| image);
         let (w, h) = (run.outputs.width, run.outputs.height);
         let row = Row {
             id: c.id(),
@@ -201,13 +208,14 @@ pub fn run(args: &BenchJob, validation: Validation, stop: &AtomicBool, progress:
                 .iter()
                 .map(|s| StageRow { name: s.name.clone(), ms: s.ms, statistics: s.statistics })
                 .collect(),
-            vs_not_interleaved: metrics::compare(image, base, w, h, reference.exposure),
+            vs_not_interleaved: base.map(|base| metrics::compare(image, base, w, h, reference.exposure)),
             vs_exhaustive: metrics::compare(image, &reference.indirect, w, h, reference.exposure),
             vs_groundtruth: truth
                 .as_ref()
                 .map(|g| metrics::compare_noisy(image, &g.indirect, &g.stderr, w, h, reference.exposure)),
             upsample_recomputed_pixels: run.timings.upsample_recomputed_pixels.map(|s| s.median),
             evaluations_per_pixel: evaluations_per_pixel(c, &run, plan.indirect_size),
+            visibility_rays: row::VisibilityRays::from_parameters(&run.parameters),
             indirect_hash: hash_f32(image),
             validation_errors: run.validation_errors,
             validation_warnings: run.validation_warnings,
@@ -227,7 +235,7 @@ pub fn run(args: &BenchJob, validation: Validation, stop: &AtomicBool, progress:
         bar.inc(c.cost());
         bar.suspend(|| {
             println!(
-                "{:<16} thesis {:>9.2} ms, indirect {:>9.2} ms (min {:.2}, max {:.2})  RMSE {:.4e}  FLIP {:.4}  SSD vs 1x1 {:.1}",
+                "{:<16} thesis {:>9.2} ms, indirect {:>9.2} ms (min {:.2}, max {:.2})  RMSE {:.4e}  FLIP {:.4}  SSD vs 1x1 {}",
                 row.id,
                 row.thesis_ms.median,
                 row.indirect_ms.median,
@@ -235,7 +243,7 @@ pub fn run(args: &BenchJob, validation: Validation, stop: &AtomicBool, progress:
                 row.indirect_ms.max,
                 row.vs_exhaustive.rmse,
                 row.vs_exhaustive.flip_mean,
-                row.vs_not_interleaved.ssd
+                row.vs_not_interleaved.map_or("– (its 1x1 is not measured)".to_string(), |m| format!("{:.1}", m.ssd))
             );
         });
     }
@@ -586,7 +594,9 @@ fn metrics_json() -> serde_json::Value {
         "psnr_db": "10·log10(1/MSE) of the displayed RGB (peak 1); null (inf in results.csv) for identical images",
         "flip_mean": "mean LDR-FLIP of the displayed images, sRGB, 67 pixels per degree",
         "displayed": "times display_exposure (mapping the exhaustive reference's 99th-percentile luminance to 1), clamped to [0, 1]",
-        "vs_not_interleaved": "against the same technique and VPL count at 1x1",
+        "vs_not_interleaved": "against the same technique, VPL count and visibility at 1x1; null for a visibility row whose 1x1 the plan does not measure",
+        "visibility": "VPL-to-receiver visibility (vplab render --vpl-visibility): none (the thesis), rays or ism; the exhaustive reference has none, so a visibility row's error against it mixes sampling error with the bias removed, and the ground truth is the measure",
+        "visibility_rays": "rays: the shadow rays cast in the last measured frame, by the lighting stage and by the upsample's recomputation, and the lighting's rays per second of its median time (timings.json parameters.visibility.rays)",
         "vs_exhaustive": "against the exhaustive reference",
         "vs_groundtruth": "against the ground truth (one bounce with visibility, groundtruth/): the metrics, mse, noise_mse (what the ground truth's own noise adds to mse in expectation: the mean of its squared standard error), noise_bar (two standard deviations of mse − noise_mse) and rmse_corrected = √max(mse − noise_mse, 0)",
     })

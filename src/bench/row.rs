@@ -44,9 +44,12 @@ pub struct Row {
     pub thesis_ms: Summary,
     pub frame_ms: Summary,
     pub stages: Vec<StageRow>,
-    /// Against the same technique and VPL count not interleaved (the
-    /// thesis' SSD); all zero for the non-interleaved row itself.
-    pub vs_not_interleaved: Metrics,
+    /// Against the same technique, VPL count and visibility not
+    /// interleaved (the thesis' SSD); all zero for the non-interleaved row
+    /// itself; None for a visibility row whose 1x1 the plan does not
+    /// measure (`plan::PRESET_VISIBILITY_ROWS`).
+    #[serde(default)]
+    pub vs_not_interleaved: Option<Metrics>,
     /// Against the exhaustive reference.
     pub vs_exhaustive: Metrics,
     /// Against the ground truth (one bounce with visibility), when the
@@ -62,6 +65,10 @@ pub struct Row {
     /// device counts no fragments.
     #[serde(default)]
     pub evaluations_per_pixel: Option<f64>,
+    /// The shadow rays of `--vpl-visibility rays` (timings.json's
+    /// `parameters.visibility.rays`); None for other visibilities.
+    #[serde(default)]
+    pub visibility_rays: Option<VisibilityRays>,
     /// FNV-1a of the indirect image's float bits: equal images, equal hashes.
     pub indirect_hash: String,
     pub validation_errors: u32,
@@ -71,10 +78,43 @@ pub struct Row {
     pub trace: Vec<Slice>,
 }
 
+/// Shadow rays cast in a configuration's last measured frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VisibilityRays {
+    /// By the lighting stage (gather or splat).
+    pub lighting: u64,
+    /// By the upsample's recomputation.
+    pub upsample: u64,
+    /// The lighting's rays over the lighting stage's median time.
+    pub lighting_rays_per_second: f64,
+}
+
+impl VisibilityRays {
+    /// From timings.json's `parameters.visibility.rays` (None where absent).
+    pub fn from_parameters(parameters: &serde_json::Value) -> Option<VisibilityRays> {
+        let rays = &parameters["visibility"]["rays"];
+        Some(VisibilityRays {
+            lighting: rays["lighting"].as_u64()?,
+            upsample: rays["upsample"].as_u64()?,
+            lighting_rays_per_second: rays["lighting_rays_per_second"].as_f64()?,
+        })
+    }
+
+    pub fn total(&self) -> u64 {
+        self.lighting + self.upsample
+    }
+}
+
 impl Row {
-    /// "rsm 1024 VPLs 8x8", for reports and traces.
+    /// "rsm 1024 VPLs 8x8" (and "… rays" with a visibility), for reports and traces.
     pub fn label(&self) -> String {
-        format!("{} {} VPLs {}", self.config.technique.name(), self.config.vpls, self.config.pattern_name())
+        let c = &self.config;
+        let label = format!("{} {} VPLs {}", c.technique.name(), c.vpls, c.pattern_name());
+        if c.has_visibility() {
+            format!("{label} {}", c.visibility.name())
+        } else {
+            label
+        }
     }
 
     pub fn stage(&self, name: &str) -> Option<&StageRow> {
@@ -149,6 +189,7 @@ pub fn to_csv(rows: &[Row]) -> String {
         "technique",
         "vpls",
         "pattern",
+        "visibility",
         "device",
         "driver",
         "frames",
@@ -191,8 +232,18 @@ pub fn to_csv(rows: &[Row]) -> String {
         }
     }
     header.extend(
-        ["upsample_recomputed_pixels", "evaluations_per_pixel", "indirect_hash", "validation_errors", "render_s", "command"]
-            .map(String::from),
+        [
+            "upsample_recomputed_pixels",
+            "evaluations_per_pixel",
+            "visibility_lighting_rays",
+            "visibility_upsample_rays",
+            "visibility_lighting_rays_per_second",
+            "indirect_hash",
+            "validation_errors",
+            "render_s",
+            "command",
+        ]
+        .map(String::from),
     );
     let mut out = header.join(",") + "\n";
     for r in rows {
@@ -204,6 +255,7 @@ pub fn to_csv(rows: &[Row]) -> String {
             r.config.technique.name().into(),
             r.config.vpls.to_string(),
             r.config.pattern_name(),
+            r.config.visibility.name().into(),
             field(&r.device),
             field(&r.driver),
             r.frames.to_string(),
@@ -222,7 +274,10 @@ pub fn to_csv(rows: &[Row]) -> String {
             num(r.lighting_ms()),
             ratio(&|x| x.lighting_ms()),
         ];
-        cells.extend(m(&r.vs_not_interleaved));
+        match &r.vs_not_interleaved {
+            Some(x) => cells.extend(m(x)),
+            None => cells.extend(std::iter::repeat_n(String::new(), metric_names.len())),
+        }
         cells.extend(m(&r.vs_exhaustive));
         match &r.vs_groundtruth {
             Some(g) => {
@@ -246,6 +301,10 @@ pub fn to_csv(rows: &[Row]) -> String {
         }
         cells.push(r.upsample_recomputed_pixels.map(num).unwrap_or_default());
         cells.push(r.evaluations_per_pixel.map(num).unwrap_or_default());
+        let rays = r.visibility_rays;
+        cells.push(rays.map(|v| v.lighting.to_string()).unwrap_or_default());
+        cells.push(rays.map(|v| v.upsample.to_string()).unwrap_or_default());
+        cells.push(rays.map(|v| num(v.lighting_rays_per_second)).unwrap_or_default());
         cells.push(r.indirect_hash.clone());
         cells.push(r.validation_errors.to_string());
         cells.push(format!("{:.3}", r.render_s));

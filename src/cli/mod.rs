@@ -276,10 +276,10 @@ pub struct RenderArgs {
     #[arg(long, value_enum, default_value = "none")]
     pub vpl_visibility: VplVisibility,
     /// ISM: points spread uniformly over the scene's area once per scene, from which each VPL draws its own subset.
-    #[arg(long, default_value_t = 1 << 20, value_parser = clap::value_parser!(u32).range(1..=1 << 24))]
+    #[arg(long, default_value_t = 1 << 19, value_parser = clap::value_parser!(u32).range(1..=1 << 24))]
     pub ism_points: u32,
     /// ISM: points each VPL's map is rendered from (its own random subset of --ism-points).
-    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..=1 << 20))]
+    #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=1 << 20))]
     pub ism_points_per_vpl: u32,
     /// ISM: side of each VPL's paraboloid depth map in texels (a power of two, 4 to 64), one tile of the atlas.
     #[arg(long, default_value_t = 16, value_parser = parse_ism_size)]
@@ -478,6 +478,9 @@ pub struct BenchArgs {
     /// Patterns NxM, comma-separated (default: the preset's, 1x1,2x2,2x4,4x4,8x8).
     #[arg(long, value_delimiter = ',', value_parser = parse_pattern)]
     pub patterns: Option<Vec<(u32, u32)>>,
+    /// VPL visibilities of the grid, comma-separated (none, rays, ism; ism applies to sii only); default: none, plus the preset's few rows with visibility.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub visibilities: Option<Vec<VplVisibility>>,
     /// Output resolution (default: the preset's).
     #[arg(long, value_parser = parse_size)]
     pub size: Option<(u32, u32)>,
@@ -526,6 +529,7 @@ impl BenchArgs {
             techniques: self.techniques.clone(),
             vpls: self.vpls.clone(),
             patterns: self.patterns.clone(),
+            visibilities: self.visibilities.clone(),
             size: self.size,
             indirect_size: self.indirect_size,
             rsm_size: self.rsm_size,

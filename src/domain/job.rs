@@ -191,6 +191,8 @@ pub struct BenchJob {
     pub techniques: Option<Vec<Technique>>,
     pub vpls: Option<Vec<u32>>,
     pub patterns: Option<Vec<(u32, u32)>>,
+    /// The grid's VPL visibilities (None: none, plus the preset's rows with visibility).
+    pub visibilities: Option<Vec<VplVisibility>>,
     pub size: Option<(u32, u32)>,
     pub indirect_size: Option<(u32, u32)>,
     pub rsm_size: Option<(u32, u32)>,

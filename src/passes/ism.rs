@@ -1,8 +1,8 @@
 //! `ism`: imperfect shadow maps (Ritschel et al. 2008) for SII's VPLs
 //! (shaders/ism.comp). Points are spread uniformly over the scene's area
-//! once, on the CPU, in random order; each frame one workgroup per VPL
-//! renders the VPL's paraboloid map from its own subset of them into one
-//! tile of the atlas and fills its holes by pull-push.
+//! once, on the CPU, in random order; each frame one invocation per VPL
+//! renders the VPL's paraboloid map from its own subset of them into the
+//! buffer of maps, and fills its holes by pull-push.
 use super::compute::ComputePass;
 use super::rsm::RsmImages;
 use super::Samplers;
@@ -10,30 +10,20 @@ use crate::gpu_scene::device_buffer;
 use crate::gpu_types::IsmPush;
 use crate::sampling::SplitMix64;
 use crate::scene::{Scene, Wrap};
-use crate::vk::{Access, Buffer, Gpu, Image, ImageDesc, Resource, SetLayout};
+use crate::vk::{memory_barrier, Access, Buffer, Gpu, Image, Resource, SetLayout};
 use crate::{Error, Result};
 use ash::vk;
 use glam::Vec3;
+use gpu_allocator::MemoryLocation;
 use std::sync::Arc;
 
-/// The atlas's format: one distance per texel.
-pub const ATLAS_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
-/// Invocations per VPL's workgroup (GROUP of ism.comp).
-const GROUP: u32 = 256;
+/// Invocations per workgroup (ism.comp's local size), one per VPL.
+const GROUP: u32 = 64;
 
-/// Tiles per row of the atlas of `vpls` maps: the square's side, rounded up.
-pub fn atlas_columns(vpls: u32) -> u32 {
-    let mut c = (vpls as f64).sqrt().floor() as u32;
-    while c * c < vpls {
-        c += 1;
-    }
-    c.max(1)
-}
-
-/// The atlas's size in texels for `vpls` maps of `size`² each.
-pub fn atlas_size(vpls: u32, size: u32) -> (u32, u32) {
-    let columns = atlas_columns(vpls);
-    (columns * size, vpls.div_ceil(columns) * size)
+/// Floats of one VPL's map with its pull-push pyramid: size² + (size/2)²
+/// + … + 1 = (4 size² − 1)/3 (shaders/common/ism.glsl's ism_map_texels).
+pub fn map_texels(size: u32) -> u32 {
+    (4 * size * size - 1) / 3
 }
 
 /// `count` points uniform over the scene's surface area, in random order
@@ -122,7 +112,8 @@ fn is_surface(scene: &Scene, material: u32, idx: &[u32], u: f32, v: f32) -> bool
 
 pub struct IsmPass {
     pass: ComputePass,
-    pub atlas: Image,
+    /// Every VPL's map with its pyramid, `map_texels` floats each (named `ism.maps`).
+    pub maps: Buffer,
     _points: Buffer,
     points: u32,
     points_per_vpl: u32,
@@ -145,50 +136,54 @@ impl IsmPass {
         (points, points_per_vpl, size): (u32, u32, u32),
         seed: u64,
     ) -> Result<IsmPass> {
-        let (w, h) = atlas_size(vpls, size);
-        let max = gpu.limits.max_image_dimension2_d;
-        if w > max || h > max {
+        let bytes = 4 * map_texels(size) as u64 * vpls as u64;
+        let range = gpu.limits.max_storage_buffer_range as u64;
+        if bytes > range {
             return Err(Error::arg(
                 "--ism-size",
-                format!("{vpls} maps of {size}² texels need a {w}x{h} atlas, beyond the device's 2D image limit of {max}"),
+                format!("{vpls} maps of {size}² texels need {bytes} bytes, beyond the device's storage-buffer range of {range}"),
             ));
         }
         let cloud = scene_points(scene, points, seed)?;
-        let flat: Vec<f32> = cloud.iter().flatten().copied().collect();
-        let buffer = device_buffer(gpu, "ism.points", vk::BufferUsageFlags::STORAGE_BUFFER, &flat)?;
-        let usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC;
-        let atlas = Image::new(gpu, "ism.atlas", ImageDesc::new_2d(ATLAS_FORMAT, w, h, usage))?;
+        let flat: Vec<[f32; 4]> = cloud.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
+        let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let buffer = device_buffer(gpu, "ism.points", storage, &flat)?;
+        let maps = Buffer::new(gpu, "ism.maps", bytes, storage | vk::BufferUsageFlags::TRANSFER_SRC, MemoryLocation::GpuOnly)?;
         let mut resources = super::rsm::vpl_resources(samplers, [&rsm.position, &rsm.normal], rsm);
         // The G-buffer bindings are not read: only the RSM's (2-4).
         resources.drain(0..2);
         resources.push((5, Resource::Sampled(positions.view, samplers.nearest.raw)));
         resources.push((9, Resource::Storage(weights.handle)));
         resources.push((10, Resource::Storage(buffer.handle)));
-        resources.push((11, Resource::StorageImage(atlas.view)));
+        resources.push((11, Resource::Storage(maps.handle)));
         let push = std::mem::size_of::<IsmPush>() as u32;
         let pass = ComputePass::new(gpu, "ism", "ism.comp", frame_layout, &resources, push)?;
-        Ok(IsmPass { pass, atlas, _points: buffer, points, points_per_vpl, vpls })
+        Ok(IsmPass { pass, maps, _points: buffer, points, points_per_vpl, vpls })
     }
 
-    /// Records every VPL's map; the atlas must be `StorageCompute`, SII's
-    /// VPLs and the RSM `SampledCompute`.
+    /// Records every VPL's map, after the last frame's lighting and
+    /// upsample read them, and before this frame's; SII's VPLs and the RSM
+    /// must be `SampledCompute`.
     pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet) {
+        use vk::{AccessFlags as A, PipelineStageFlags as S};
+        let readers = S::FRAGMENT_SHADER | S::COMPUTE_SHADER;
+        memory_barrier(&gpu.device, cb, (readers, A::SHADER_READ), (S::COMPUTE_SHADER, A::SHADER_WRITE));
         self.pass.bind(gpu, cb, frame_set);
-        let group_step = ((self.vpls as u64 * GROUP as u64) % self.points as u64) as u32;
-        let push = IsmPush { points: self.points, points_per_vpl: self.points_per_vpl, group_step, _pad: 0 };
+        let vpl_step = (self.vpls % self.points).max(if self.points == 1 { 0 } else { 1 });
+        let push = IsmPush { points: self.points, points_per_vpl: self.points_per_vpl, vpl_step, _pad: 0 };
         self.pass.pipeline.push(gpu, cb, &push);
         // SAFETY: `cb` is recording outside a render pass; the pipeline and its sets are bound.
-        unsafe { gpu.device.cmd_dispatch(cb, self.vpls, 1, 1) };
+        unsafe { gpu.device.cmd_dispatch(cb, self.vpls.div_ceil(GROUP), 1, 1) };
+        memory_barrier(&gpu.device, cb, (S::COMPUTE_SHADER, A::SHADER_WRITE), (readers, A::SHADER_READ));
     }
 
-    /// What the stage reads and writes besides SII's VPLs.
+    /// What the stage reads besides its own buffers.
     pub fn accesses<'a>(&'a self, rsm: &'a RsmImages, positions: &'a Image) -> Vec<(&'a Image, Access)> {
         vec![
             (&rsm.position, Access::SampledCompute),
             (&rsm.normal, Access::SampledCompute),
             (&rsm.flux, Access::SampledCompute),
             (positions, Access::SampledCompute),
-            (&self.atlas, Access::StorageCompute),
         ]
     }
 }
@@ -198,12 +193,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_atlas_holds_every_map() {
-        for vpls in [1, 2, 3, 4, 5, 63, 64, 65, 1000, 1024, 16384] {
-            let c = atlas_columns(vpls);
-            assert!(c * c >= vpls && (c - 1) * (c - 1) < vpls, "{vpls}: {c}");
-            let (w, h) = atlas_size(vpls, 16);
-            assert!((w / 16) * (h / 16) >= vpls && h / 16 <= c, "{vpls}: {w}x{h}");
+    fn a_map_holds_its_pyramid() {
+        for (size, texels) in [(4, 16 + 4 + 1), (8, 64 + 16 + 4 + 1), (16, 341), (64, 5461)] {
+            assert_eq!(map_texels(size), texels, "{size}");
         }
     }
 

@@ -6,13 +6,12 @@
 //!   rays cast, counted on the GPU per stage (binding 6): zeroed at the
 //!   start of every frame, copied to the frame slot's host-visible buffer
 //!   after the upsample, read after the frame's fence.
-//! - `ism`: the imperfect shadow maps' atlas (binding 0, sampled), which the
-//!   `ism` stage (passes/ism.rs) renders.
-use super::Samplers;
+//! - `ism`: the imperfect shadow maps (binding 0, a storage buffer), which
+//!   the `ism` stage (passes/ism.rs) renders.
 use crate::domain::VplVisibility;
 use crate::scene::Scene;
 use crate::trace::TraceScene;
-use crate::vk::{memory_barrier, write_set, Buffer, DescriptorSets, Gpu, Image, Resource, SetLayout};
+use crate::vk::{memory_barrier, write_set, Buffer, DescriptorSets, Gpu, Resource, SetLayout};
 use crate::Result;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -73,9 +72,9 @@ impl Visibility {
         Ok(Visibility { mode: VplVisibility::Rays, layout, set, rays: Some(RayCounters { trace, counts, readback }), constants })
     }
 
-    /// Imperfect shadow maps: `atlas`, which the `ism` stage renders.
-    pub fn ism(gpu: &Arc<Gpu>, samplers: &Samplers, atlas: &Image) -> Result<Visibility> {
-        let (layout, set) = set_of(gpu, &[(0, Resource::Sampled(atlas.view, samplers.nearest.raw))])?;
+    /// Imperfect shadow maps: `maps`, which the `ism` stage renders.
+    pub fn ism(gpu: &Arc<Gpu>, maps: &Buffer) -> Result<Visibility> {
+        let (layout, set) = set_of(gpu, &[(0, Resource::Storage(maps.handle))])?;
         Ok(Visibility { mode: VplVisibility::Ism, layout, set, rays: None, constants: Vec::new() })
     }
 

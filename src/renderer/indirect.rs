@@ -249,7 +249,7 @@ impl Indirect {
                             (s.ism_points, s.ism_points_per_vpl, s.ism_size),
                             s.seed,
                         )?;
-                        visibility = Some(Visibility::ism(gpu, samplers, &ism.atlas)?);
+                        visibility = Some(Visibility::ism(gpu, &ism.maps)?);
                         Some(ism)
                     }
                     _ => None,

@@ -120,14 +120,12 @@ impl Renderer {
                         &[
                             &vpl_reads(receivers, SampledGraphics)[..],
                             &[(&select.positions, SampledGraphics)],
-                            &sii.ism.iter().map(|ism| (&ism.atlas, SampledGraphics)).collect::<Vec<_>>()[..],
                             &splat.accesses(lit)[..],
                         ]
                         .concat(),
                         |g, cb| splat.record(g, cb, set, &ind.draws),
                     );
                     estimator_reads.push(&select.positions);
-                    estimator_reads.extend(sii.ism.iter().map(|ism| &ism.atlas));
                 }
                 Estimator::Exhaustive(pass) => rec.compute_pass(
                     "exhaustive",

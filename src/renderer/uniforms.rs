@@ -74,7 +74,7 @@ pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Setting
         interleave_pattern: [s.pattern.0, s.pattern.1],
         edge_normal_cos: s.edge_normal_cos,
         ism_size: s.ism_size,
-        ism_columns: crate::passes::ism::atlas_columns(s.vpls),
+        ism_map_texels: crate::passes::ism::map_texels(s.ism_size),
         ism_bias: s.ism_bias * diagonal,
     }
 }

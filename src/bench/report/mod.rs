@@ -14,6 +14,7 @@ mod answer;
 pub mod goals;
 mod groundtruth;
 pub mod thesis;
+mod visibility;
 
 use groundtruth::groundtruth_section;
 pub use groundtruth::pareto_front_groundtruth;
@@ -58,8 +59,11 @@ pub fn pareto(points: &[(f64, f64)]) -> Vec<usize> {
     front
 }
 
+/// The row of technique `t` at `vpls` VPLs and `pattern`, without visibility.
 pub(super) fn find<'a>(rows: &'a [Row], t: Technique, vpls: u32, pattern: &str) -> Option<&'a Row> {
-    rows.iter().find(|r| r.config.technique == t && r.config.vpls == vpls && r.config.pattern_name() == pattern)
+    rows.iter().find(|r| {
+        r.config.technique == t && r.config.vpls == vpls && r.config.pattern_name() == pattern && !r.config.has_visibility()
+    })
 }
 
 pub(super) fn opt(v: Option<f64>, digits: usize) -> String {
@@ -83,10 +87,16 @@ pub(super) fn big(v: Option<f64>) -> String {
     out
 }
 
-pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Option<&str>) -> String {
+pub fn markdown(info: &BenchInfo, all: &[Row], charts: &[Chart], montage: Option<&str>) -> String {
     let plan = info.plan;
     let d = info.device;
     let mut s = String::new();
+    // The thesis' grid: every section but the visibility one (and the
+    // stage table) is about the rows without visibility, which the thesis
+    // measured; a visibility row against exhaustive (which has none) would
+    // count the bias it removes as error.
+    let plain: Vec<Row> = all.iter().filter(|r| !r.config.has_visibility()).cloned().collect();
+    let rows = &plain[..];
     let total = plan.configs().len();
     let _ = writeln!(s, "# vplab bench: {} preset on {}\n", plan.preset.name(), plan.scene);
     // The answer first (at most five lines), then the method, then the tables.
@@ -102,7 +112,7 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
         let _ = writeln!(
             s,
             "**Partial: {} of {total} configurations.** Run the same command again (same `--out`) to measure the rest; finished configurations are kept.\n",
-            rows.len()
+            all.len()
         );
     }
     let _ = writeln!(
@@ -154,7 +164,7 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
             w => format!("not interleaved: {w} VPLs"),
         }
     );
-    let render_s: f64 = rows.iter().map(|r| r.render_s).sum();
+    let render_s: f64 = all.iter().map(|r| r.render_s).sum();
     let _ = writeln!(
         s,
         "- Wall time: {:.0} s in all ({}): the reference {} s, the configurations' renders {:.0} s, their metrics and files the rest.",
@@ -216,7 +226,7 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
                 opt(r.map(|r| r.indirect_ms.median), 2),
                 opt(indirect_ratio, 3),
                 opt(r.map(|r| r.lighting_ms()), 2),
-                big(r.map(|r| r.vs_not_interleaved.ssd)),
+                big(r.and_then(|r| r.vs_not_interleaved).map(|m| m.ssd)),
                 big(thesis::at(thesis::ssd(t.name(), p), max_vpls)),
                 opt(r.map(|r| r.vs_exhaustive.rmse), 5),
                 opt(r.map(|r| r.vs_exhaustive.flip_mean), 4),
@@ -234,6 +244,7 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
     if let Some(gt) = info.groundtruth {
         groundtruth_section(&mut s, gt, rows, &techniques, &patterns, max_vpls);
     }
+    visibility::visibility_section(&mut s, all, info.groundtruth);
 
     let _ = writeln!(s, "## Fastest configuration under an error budget\n");
     let _ = writeln!(s, "| budget | fastest configuration | indirect_ms | mean FLIP | RMSE |");
@@ -294,7 +305,7 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
     }
 
     let _ = writeln!(s, "## Stages at {max_vpls} VPLs (median ms)\n");
-    let at_max: Vec<Row> = rows.iter().filter(|r| r.config.vpls == max_vpls).cloned().collect();
+    let at_max: Vec<Row> = all.iter().filter(|r| r.config.vpls == max_vpls).cloned().collect();
     let stages = stage_order(&at_max);
     let _ = writeln!(s, "| configuration | {} | thesis_ms | indirect_ms |", stages.join(" | "));
     let _ = writeln!(s, "|---|{}---|---|", "---|".repeat(stages.len()));
@@ -345,7 +356,7 @@ pub fn markdown(info: &BenchInfo, rows: &[Row], charts: &[Chart], montage: Optio
                     None => "–".into(),
                     Some(r) => format!(
                         "{} [{}]; {:.5} / {:.4}",
-                        big(Some(r.vs_not_interleaved.ssd)),
+                        big(r.vs_not_interleaved.map(|m| m.ssd)),
                         big(thesis::at(thesis::ssd(tn, p), v)),
                         r.vs_exhaustive.rmse,
                         r.vs_exhaustive.flip_mean
@@ -380,7 +391,7 @@ mod tests {
         let indirect = Summary { median: ms + UPSAMPLE_MS, min: ms + UPSAMPLE_MS, max: ms + UPSAMPLE_MS };
         Row {
             id: String::new(),
-            config: Config { technique, vpls, pattern },
+            config: Config { technique, vpls, pattern, visibility: crate::domain::VplVisibility::None },
             command: String::new(),
             device: String::new(),
             driver: String::new(),
@@ -390,11 +401,12 @@ mod tests {
             thesis_ms: t,
             frame_ms: indirect,
             stages: Vec::new(),
-            vs_not_interleaved: m(ssd),
+            vs_not_interleaved: Some(m(ssd)),
             vs_exhaustive: m(0.0),
             vs_groundtruth: None,
             upsample_recomputed_pixels: None,
             evaluations_per_pixel: None,
+            visibility_rays: None,
             indirect_hash: String::new(),
             validation_errors: 0,
             validation_warnings: 0,

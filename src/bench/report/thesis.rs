@@ -177,9 +177,9 @@ pub(super) fn comparisons(
     let trend = |a: f64, b: f64| if b < a { "falls" } else { "grows" };
     for &t in techniques {
         let Some(p) = largest else { break };
-        if let (Some(lo), Some(hi)) = (find(rows, t, min_vpls, p), find(rows, t, max_vpls, p)) {
+        let ssd_at = |vpls| find(rows, t, vpls, p).and_then(|r| r.vs_not_interleaved).map(|m| m.ssd);
+        if let (Some(a), Some(b)) = (ssd_at(min_vpls), ssd_at(max_vpls)) {
             if min_vpls != max_vpls {
-                let (a, b) = (lo.vs_not_interleaved.ssd, hi.vs_not_interleaved.ssd);
                 let ours = trend(a, b);
                 let table = ssd(t.name(), p);
                 let th = at(table, min_vpls).zip(at(table, max_vpls));
@@ -199,8 +199,10 @@ pub(super) fn comparisons(
                 ));
             }
         }
-        let ours: Vec<(&String, f64)> =
-            interleaved.iter().filter_map(|p| find(rows, t, max_vpls, p).map(|r| (*p, r.vs_not_interleaved.ssd))).collect();
+        let ours: Vec<(&String, f64)> = interleaved
+            .iter()
+            .filter_map(|p| find(rows, t, max_vpls, p).and_then(|r| Some((*p, r.vs_not_interleaved?.ssd))))
+            .collect();
         if ours.len() >= 2 {
             let grows = |v: &[f64]| v.windows(2).all(|w| w[1] >= w[0]);
             let theirs: Vec<f64> = ours.iter().filter_map(|(p, _)| at(ssd(t.name(), p), max_vpls)).collect();

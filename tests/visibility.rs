@@ -1,0 +1,127 @@
+//! VPL visibility (`--vpl-visibility`, SPEC §3): shadow rays through the
+//! ground truth's BVH and imperfect shadow maps, against what they must be.
+//!
+//! The scene is the corner with a blocker: a floor (y = 0, x and z in
+//! [0, 1]), a wall (x = 0) and, at x = 0.5, a quad (y in [0, 1.2], z in
+//! [−0.2, 1.2]) that hides the wall and the floor before it from every
+//! point of the floor beyond it (a segment from (x, 0, z), x > 0.5, to the
+//! wall crosses x = 0.5 below y = 0.5 and within the wall's z range). A
+//! point light at (0.25, 0.8, 0.5) lights only what lies before the
+//! blocker, so every VPL is hidden from the floor beyond it: there the
+//! indirect light is exactly 0 with visibility, and positive without.
+mod common;
+use common::gltf_files::Mesh;
+use common::{dvec, px3, render_checked_with, segment_hits, vpl_irradiance_f64};
+use glam::{DVec3, Vec3};
+use vplab::render::RenderRun;
+
+const LIGHT: &str = "0.25,0.8,0.5:1";
+const CAMERA: &str = "1.6,1.4,0.5:0.6,0,0.5:60";
+
+fn blocked_corner(dir: &std::path::Path) -> String {
+    let mut mesh = Mesh::default();
+    mesh.quad([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [1.0, 0.0, 0.0]], [0.0, 1.0, 0.0])
+        .quad([[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 1.0], [0.0, 0.0, 1.0]], [1.0, 0.0, 0.0])
+        .quad([[0.5, 0.0, -0.2], [0.5, 0.0, 1.2], [0.5, 1.2, 1.2], [0.5, 1.2, -0.2]], [-1.0, 0.0, 0.0]);
+    mesh.write(dir, "blocked_corner.gltf")
+}
+
+fn render(scene: &str, technique: &str, extra: &[&str]) -> RenderRun {
+    let mut args =
+        vec!["--scene", scene, "--technique", technique, "--point", LIGHT, "--camera", CAMERA, "--frames", "1", "--warmup", "0"];
+    args.extend(extra);
+    render_checked_with(&args, true)
+}
+
+/// The floor pixels beyond the blocker (x > 0.55: no pixel's footprint
+/// reaches the blocker's foot), by their G-buffer position and normal.
+fn hidden_floor(run: &RenderRun) -> Vec<usize> {
+    let o = &run.outputs;
+    (0..(o.width * o.height) as usize)
+        .filter(|&i| {
+            let (p, n) = (px3(&o.position, i), px3(&o.normal, i));
+            n[1] > 0.99 && p[1].abs() < 1e-4 && p[0] > 0.55 && (0.0..=1.0).contains(&p[2])
+        })
+        .collect()
+}
+
+#[test]
+fn rays_hide_every_vpl_behind_an_occluder() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = blocked_corner(dir.path());
+    let sizes = ["--size", "48x40", "--indirect-size", "24x20", "--rsm-size", "24x24"];
+    for (technique, extra) in [("exhaustive", &[][..]), ("rsm", &["--vpls", "256"][..]), ("sii", &["--vpls", "256"][..])] {
+        let args: Vec<&str> = sizes.iter().chain(extra).copied().collect();
+        let none = render(&scene, technique, &args);
+        let floor = hidden_floor(&none);
+        assert!(floor.len() > 150, "{technique}: {} floor pixels beyond the blocker", floor.len());
+        let mean = |run: &RenderRun| floor.iter().map(|&i| run.outputs.indirect[3 * i] as f64).sum::<f64>() / floor.len() as f64;
+        let lit = none.outputs.indirect.iter().fold(0.0f32, |a, &b| a.max(b)) as f64;
+        assert!(mean(&none) > 1e-3 * lit, "{technique} without visibility: {} there (largest {lit})", mean(&none));
+        let rays = render(&scene, technique, &[&args[..], &["--vpl-visibility", "rays"]].concat());
+        assert_eq!(hidden_floor(&rays), floor, "{technique}: the same pixels");
+        let leaks: Vec<_> = floor.iter().filter(|&&i| px3(&rays.outputs.indirect, i) != [0.0; 3]).collect();
+        assert!(leaks.is_empty(), "{technique} with rays: {} of {} hidden pixels lit", leaks.len(), floor.len());
+        // Elsewhere light still arrives, and the rays were counted.
+        assert!(rays.outputs.indirect.iter().any(|&v| v > 0.0), "{technique} with rays: no light at all");
+        let counted = &rays.parameters["visibility"]["rays"];
+        assert!(counted["lighting"].as_u64().unwrap() > 0, "{technique}: {counted}");
+    }
+}
+
+#[test]
+fn exhaustive_with_rays_is_the_f64_sum_with_visibility() {
+    // Every RSM texel a VPL, each with a shadow ray, against the double-
+    // precision sum over the RSM read back, visibility by segment tests
+    // against the scene's triangles here, between the two points each off
+    // its surface along its normal by 1e-4 (the shaders' offset is 4 float
+    // steps, about 1e-7 here). A pair whose segment grazes an edge may go
+    // either way: a pixel may differ by the VPLs it holds, so most pixels
+    // must agree to 1e-4 and every one to 2%.
+    let dir = tempfile::tempdir().unwrap();
+    let scene_path = blocked_corner(dir.path());
+    let sizes = ["--size", "32x24", "--indirect-size", "32x24", "--rsm-size", "12x12", "--vpl-visibility", "rays"];
+    let run = render(&scene_path, "exhaustive", &sizes);
+    let scene = vplab::scene::Scene::load(&scene_path).unwrap();
+    let rsm = run.rsm.as_ref().unwrap();
+    let o = &run.outputs;
+    let p = &run.parameters["indirect"];
+    let (k, d_min) = (p["vpl_disc_scale_k"].as_f64().unwrap(), p["vpl_min_distance_m"].as_f64().unwrap());
+    let triangles: Vec<[Vec3; 3]> =
+        scene.indices.chunks(3).map(|t| [0, 1, 2].map(|j| Vec3::from(scene.positions[t[j] as usize]))).collect();
+    let visible = |a: Vec3, b: Vec3| !triangles.iter().any(|t| segment_hits(a, b - a, t[0], t[1], t[2]));
+    let pixels: Vec<usize> = (0..(o.width * o.height) as usize).filter(|&i| dvec(px3(&o.normal, i)).length() > 0.5).collect();
+    let (mut sums, mut unshadowed) = (Vec::new(), Vec::new());
+    for &i in &pixels {
+        let (x, n) = (dvec(px3(&o.position, i)), dvec(px3(&o.normal, i)).normalize());
+        let (mut with, mut without) = (DVec3::ZERO, DVec3::ZERO);
+        for ((pos, np), flux) in rsm.position.iter().zip(&rsm.normal).zip(&rsm.flux) {
+            let e = vpl_irradiance_f64(x, n, (*pos, *np, *flux), k, d_min);
+            if e == DVec3::ZERO {
+                continue;
+            }
+            without += e;
+            let from = (x + n * 1e-4).as_vec3();
+            let to = (dvec([pos[0], pos[1], pos[2]]) + dvec(*np).normalize() * 1e-4).as_vec3();
+            if visible(from, to) {
+                with += e;
+            }
+        }
+        sums.push(with);
+        unshadowed.push(without);
+    }
+    let largest = sums.iter().map(|s| s.max_element()).fold(0.0, f64::max);
+    assert!(largest > 0.0);
+    let relative: Vec<f64> = pixels
+        .iter()
+        .zip(&sums)
+        .map(|(&i, e)| (dvec(px3(&o.indirect, i)) - *e).abs().max_element() / (e.max_element() + 1e-4 * largest))
+        .collect();
+    let agreeing = relative.iter().filter(|&&r| r < 1e-4).count();
+    let worst = relative.iter().fold(0.0f64, |a, &b| a.max(b));
+    assert!(agreeing as f64 > 0.97 * pixels.len() as f64, "{agreeing} of {} pixels agree to 1e-4", pixels.len());
+    assert!(worst < 0.02, "worst pixel off by {worst:e} (relative)");
+    // Visibility matters here: it removes a fifth of the light or more from many pixels.
+    let shadowed = sums.iter().zip(&unshadowed).filter(|(w, u)| w.max_element() < 0.8 * u.max_element()).count();
+    assert!(shadowed > pixels.len() / 5, "only {shadowed} of {} pixels lose light to visibility", pixels.len());
+}
