@@ -125,3 +125,83 @@ fn exhaustive_with_rays_is_the_f64_sum_with_visibility() {
     let shadowed = sums.iter().zip(&unshadowed).filter(|(w, u)| w.max_element() < 0.8 * u.max_element()).count();
     assert!(shadowed > pixels.len() / 5, "only {shadowed} of {} pixels lose light to visibility", pixels.len());
 }
+
+fn rmse(a: &[f32], b: &[f32]) -> f64 {
+    (a.iter().zip(b).map(|(x, y)| (*x as f64 - *y as f64).powi(2)).sum::<f64>() / a.len() as f64).sqrt()
+}
+
+#[test]
+fn imperfect_shadow_maps_converge_to_rays() {
+    // The same VPLs (one seed) with ISM of more points and larger maps at
+    // each step, against shadow rays: the error falls at every step, and
+    // the last step removes most of what ignoring visibility costs.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = blocked_corner(dir.path());
+    let base = ["--size", "48x40", "--indirect-size", "48x40", "--rsm-size", "32x32", "--vpls", "128"];
+    let rays = render(&scene, "sii", &[&base[..], &["--vpl-visibility", "rays"]].concat()).outputs.indirect;
+    let none = rmse(&render(&scene, "sii", &base).outputs.indirect, &rays);
+    let mut errors = Vec::new();
+    for (points, size) in [("32", "4"), ("256", "16"), ("4096", "64")] {
+        let ism = ["--vpl-visibility", "ism", "--ism-points-per-vpl", points, "--ism-size", size, "--ism-points", "524288"];
+        errors.push(rmse(&render(&scene, "sii", &[&base[..], &ism[..]].concat()).outputs.indirect, &rays));
+    }
+    assert!(errors.windows(2).all(|w| w[1] < w[0]), "ISM against rays: {errors:?} (none: {none})");
+    assert!(errors[2] < 0.5 * none, "ISM against rays: {errors:?}, none {none}");
+}
+
+/// The image's energy (every channel of every pixel; before the blur when
+/// interleaved, where each pixel holds its own sub-buffer's estimate).
+fn energy(run: &RenderRun) -> f64 {
+    match &run.interleave {
+        Some(il) => il.merged.chunks(4).map(|p| (p[0] + p[1] + p[2]) as f64).sum(),
+        None => run.outputs.indirect.iter().map(|&v| v as f64).sum(),
+    }
+}
+
+#[test]
+fn interleaving_with_rays_is_unbiased() {
+    // Over 16 seeds the mean energy of the RSM gather with rays, at 1x1 and
+    // interleaved 2x2, equals exhaustive with rays (its converged value)
+    // within 3 standard errors of the mean plus 1%, and the standard error
+    // is small enough (≤ 2.5%: measured 1.4% and 2.0%) for an 8.5% bias to
+    // show. (SII here, unbiased with unbounded splats and texel discs, had a
+    // standard error of 8-10% over 16 seeds at 256-512 VPLs: its VPLs next
+    // to the seams make the energy heavy-tailed, too noisy to test this way.)
+    let dir = tempfile::tempdir().unwrap();
+    let scene = blocked_corner(dir.path());
+    // The kernel's distance clamp at 5% of the diagonal bounds a VPL next to
+    // its receiver (at the seams), whose spikes would need many more seeds.
+    let base = [
+        "--size",
+        "24x18",
+        "--indirect-size",
+        "24x18",
+        "--rsm-size",
+        "24x24",
+        "--vpl-visibility",
+        "rays",
+        "--vpl-min-distance",
+        "0.05",
+    ];
+    let reference = energy(&render(&scene, "exhaustive", &base));
+    assert!(reference > 0.0);
+    for (technique, pattern, vpls) in [("rsm", "1x1", "2048"), ("rsm", "2x2", "2048")] {
+        let energies: Vec<f64> = (1..=16u64)
+            .map(|seed| {
+                let seed = seed.to_string();
+                let extra = ["--pattern", pattern, "--vpls", vpls, "--seed", &seed, "--interleave", "always"];
+                energy(&render(&scene, technique, &[&base[..], &extra[..]].concat()))
+            })
+            .collect();
+        let n = energies.len() as f64;
+        let mean = energies.iter().sum::<f64>() / n;
+        let se = (energies.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+        let (bias, se) = (mean / reference - 1.0, se / reference);
+        eprintln!("{technique} {pattern}: mean energy {bias:+.4} off exhaustive with rays, standard error {se:.4}");
+        assert!(se < 0.025, "{technique} {pattern}: standard error {se:.4}");
+        assert!(
+            bias.abs() < 0.01 + 3.0 * se,
+            "{technique} {pattern}: mean energy {bias:+.4} off exhaustive with rays (se {se:.4})"
+        );
+    }
+}

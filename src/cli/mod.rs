@@ -78,7 +78,7 @@ pub struct Cli {
 pub enum Command {
     /// Render one configuration: final.png, the irradiance and G-buffer EXRs, timings.json with every stage's GPU time.
     Render(RenderArgs),
-    /// Sweep techniques × VPL counts × patterns; report speed against error (report.md, results.csv, charts).
+    /// Sweep techniques × VPL counts × patterns × visibilities; report speed against error (report.md, results.csv, charts).
     Bench(BenchArgs),
     /// Compare two EXR images: SSD, RMSE, relMSE, PSNR and mean FLIP (SPEC §6).
     Compare(CompareArgs),
@@ -696,7 +696,7 @@ mod tests {
             ]
         );
         let thesis = plan_of(&["--preset", "thesis"]).unwrap();
-        assert_eq!(thesis.configs().len(), 2 * 6 * 5);
+        assert_eq!(thesis.configs().len(), 2 * 6 * 5 + crate::bench::plan::PRESET_VISIBILITY_ROWS.len());
         assert_eq!((thesis.size, thesis.indirect_size, thesis.rsm_size), ((1280, 768), (512, 512), (1280, 768)));
         // A pattern with more sub-buffers than VPLs is refused before any work.
         assert!(plan_of(&["--vpls", "32", "--patterns", "8x8"]).is_err());
