@@ -49,6 +49,12 @@ struct RayCounters {
 impl Visibility {
     /// Shadow rays through `scene`'s BVH (built here, as the ground truth's).
     pub fn rays(gpu: &Arc<Gpu>, scene: &Scene, slots: usize) -> Result<Visibility> {
+        if !gpu.info.fragment_stores {
+            return Err(crate::Error::Unsupported(
+                "--vpl-visibility rays counts its rays from fragment shaders, and this device has no fragmentStoresAndAtomics"
+                    .to_string(),
+            ));
+        }
         let trace = TraceScene::new(gpu, scene)?;
         let counts = Buffer::new(
             gpu,

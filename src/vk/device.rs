@@ -92,6 +92,10 @@ pub struct DeviceInfo {
     /// query spans a dispatch. Compute stages then report no statistics.
     pub compute_statistics: bool,
     pub validation: bool,
+    /// Whether fragment shaders may write storage buffers (the VPL
+    /// visibility rays' counters are written from the splats and the gather).
+    #[serde(skip)]
+    pub fragment_stores: bool,
 }
 
 type Deferred = Box<dyn FnOnce(&ash::Device, &mut Allocator) + Send>;
@@ -299,7 +303,8 @@ impl Gpu {
         let supported = unsafe { instance.get_physical_device_features(pd) };
         let features = vk::PhysicalDeviceFeatures::default()
             .pipeline_statistics_query(supported.pipeline_statistics_query == vk::TRUE)
-            .sampler_anisotropy(supported.sampler_anisotropy == vk::TRUE);
+            .sampler_anisotropy(supported.sampler_anisotropy == vk::TRUE)
+            .fragment_stores_and_atomics(supported.fragment_stores_and_atomics == vk::TRUE);
         let priorities = [1.0f32];
         let queue_info = [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
         let device_exts = if options.surface_extensions.is_empty() { vec![] } else { vec![ash::khr::swapchain::NAME.as_ptr()] };
@@ -327,6 +332,7 @@ impl Gpu {
             compute_statistics: supported.pipeline_statistics_query == vk::TRUE
                 && driver.driver_id != vk::DriverId::MESA_LLVMPIPE,
             validation,
+            fragment_stores: supported.fragment_stores_and_atomics == vk::TRUE,
         };
         let allocator = Allocator::new(&AllocatorCreateDesc {
             instance: instance.clone(),
