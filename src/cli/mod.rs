@@ -123,8 +123,8 @@ fn parse_positive_f32(s: &str) -> std::result::Result<f32, String> {
     }
 }
 
-/// An ISM tile's side: a power of two from 4 to 64 (its pull-push pyramid
-/// halves it to one texel, in one workgroup's shared memory).
+/// An ISM map's side: a power of two from 4 to 64 (its pull-push pyramid
+/// halves it down to one texel).
 fn parse_ism_size(s: &str) -> std::result::Result<u32, String> {
     match s.parse::<u32>() {
         Ok(n) if (4..=64).contains(&n) && n.is_power_of_two() => Ok(n),
@@ -281,7 +281,7 @@ pub struct RenderArgs {
     /// ISM: points each VPL's map is rendered from (its own random subset of --ism-points).
     #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=1 << 20))]
     pub ism_points_per_vpl: u32,
-    /// ISM: side of each VPL's paraboloid depth map in texels (a power of two, 4 to 64), one tile of the atlas.
+    /// ISM: side of each VPL's paraboloid depth map in texels (a power of two, 4 to 64), each kept with its pull-push pyramid in the buffer ism.maps.
     #[arg(long, default_value_t = 16, value_parser = parse_ism_size)]
     pub ism_size: u32,
     /// ISM: depth-test bias, as a fraction of the scene's bounding-box diagonal (larger: fewer false shadows from sparse points, more light leaking near contact).
