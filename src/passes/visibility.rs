@@ -157,3 +157,47 @@ fn set_of(gpu: &Arc<Gpu>, resources: &[(u32, Resource)]) -> Result<(SetLayout, D
     write_set(gpu, set.sets[0], resources);
     Ok((layout, set))
 }
+
+/// timings.json's `visibility`: how the VPLs' visibility was evaluated and,
+/// with rays, how many the last measured frame cast and how fast.
+pub fn parameters_json(s: &crate::domain::Settings, t: &crate::timings::Timings) -> serde_json::Value {
+    let mode = s.vpl_visibility;
+    let mut v = serde_json::json!({
+        "mode": mode,
+        "what": match mode {
+            VplVisibility::None => "none: every VPL lights every receiver it faces (the thesis)",
+            VplVisibility::Rays => "a shadow ray for every (receiver, VPL) pair whose kernel is positive, through the ground truth's BVH (any hit ends it; alpha masks honoured), between the two points each offset off its surface as the ground truth's rays",
+            VplVisibility::Ism => "imperfect shadow maps (Ritschel et al. 2008): per VPL a paraboloid map of its hemisphere rendered from its own subset of points spread over the scene, holes filled by pull-push; a receiver is lit where it is no farther than the map's distance plus the bias: bias_fraction_of_diagonal × the diagonal + its distance × 4/map_size × tan(its angle to the VPL), at most 8",
+        },
+    });
+    if mode == VplVisibility::Ism {
+        v["ism"] = serde_json::json!({
+            "points": s.ism_points,
+            "points_per_vpl": s.ism_points_per_vpl,
+            "points_disjoint": s.ism_points_per_vpl as u64 * s.vpls as u64 <= s.ism_points as u64,
+            "map_size": s.ism_size,
+            "maps_bytes": 4 * crate::passes::ism::map_texels(s.ism_size) as u64 * s.vpls as u64,
+            "maps_format": "one f32 distance per texel, each map followed by its pull-push pyramid",
+            "bias_fraction_of_diagonal": s.ism_bias,
+            "hole_filling": "pull-push: each coarser level the mean of its valid children, then each empty texel its parent's value",
+        });
+    }
+    if let Some([lighting, upsample]) = t.visibility_rays {
+        // The stages that cast the rays, by their median times.
+        let lighting_ms: f64 = t
+            .stages
+            .iter()
+            .filter(|st| matches!(st.name.as_str(), "gather" | "splat" | "exhaustive"))
+            .map(|st| st.ms.median)
+            .sum();
+        let pixels = (s.indirect_width as u64 * s.indirect_height as u64).max(1);
+        v["rays"] = serde_json::json!({
+            "lighting": lighting,
+            "upsample": upsample,
+            "per_indirect_pixel": lighting as f64 / pixels as f64,
+            "lighting_rays_per_second": lighting as f64 / (lighting_ms * 1e-3).max(1e-9),
+            "counted": "on the GPU, where each ray is cast (one atomic add per invocation), in the last measured frame",
+        });
+    }
+    v
+}
