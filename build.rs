@@ -52,6 +52,12 @@ const VARIANTS: &[(&str, &str, Macros)] = &[
     ("upsample.comp", "upsample.rays.comp", &[("VPL_VISIBILITY", "1")]),
     ("upsample_sii.comp", "upsample_sii.rays.comp", &[("VPL_VISIBILITY", "1")]),
     ("upsample_sii.comp", "upsample_sii.ism.comp", &[("VPL_VISIBILITY", "2")]),
+    // The blur's window per reach (blur.comp itself: 7, patterns of 5 to 8 along an axis).
+    ("blur.comp", "blur.reach1.comp", &[("REACH", "1")]),
+    ("blur.comp", "blur.reach3.comp", &[("REACH", "3")]),
+    ("blur.comp", "blur.reach15.comp", &[("REACH", "15")]),
+    ("blur.comp", "blur.reach31.comp", &[("REACH", "31")]),
+    ("blur.comp", "blur.reach63.comp", &[("REACH", "63")]),
 ];
 
 fn main() {

@@ -1,19 +1,39 @@
 #version 460
 // `blur`: one axis of the separable, geometry-aware reconstruction of the
-// lit sub-buffers (src/passes/blur.rs). From each pixel it finds how far
-// its surface runs each way along `step` (up to `radius` pixels, stopping
-// at the first discontinuity: a pixel on another surface contributes
-// nothing), then sums the pixels there. The weights: a Gaussian of σ
-// (--reconstruction gaussian, the thesis'), normalised by the weights
+// lit sub-buffers (src/passes/blur.rs). Each pixel's surface runs some way
+// each way along the axis (up to `radius` pixels, stopping at the first
+// discontinuity: a pixel on another surface contributes nothing); the
+// pixel is a weighted mean of the pixels there. The weights: a Gaussian of
+// σ (--reconstruction gaussian, the thesis'), normalised by the weights
 // kept; or (--reconstruction box) one per residue mod n, the pattern's size
 // along the axis: each residue present on the surface within n − 1 pixels
-// weighs 1 and the residues present are averaged (see main). The box's
-// horizontal pass reads the lit sub-buffers where each pixel lies in them
-// (the merge, folded in), stepping the split coordinate without division.
+// weighs 1 and the residues present are averaged (see `box_weight`). The
+// box's horizontal pass reads the lit sub-buffers where each pixel lies in
+// them (the merge, folded in).
+//
+// Each invocation walks RUN pixels of one line (a row of a horizontal
+// pass, a column of a vertical one), keeping the 2·REACH + 1 values around
+// the pixel in registers and the edges among them as bit masks: each
+// pixel loads one value and one edge (plus 2·REACH per walk), whatever the
+// pattern, and its weights are arithmetic on registers. (A pixel per
+// invocation loading its 2n − 1 values and 2n − 2 edges cost 7–12 times the
+// composite per pixel on lavapipe; running sums in shared memory cost as
+// much, lavapipe loading shared memory one lane at a time;
+// docs/measurements.md.) REACH is fixed per build (build.rs VARIANTS:
+// blur.reachR.comp), the least of 1, 3, 7, 15, 31, 63 that holds the
+// radius; taps beyond the radius weigh 0.
+#extension GL_EXT_control_flow_attributes : require
 #include "frame.glsl"
 #include "interleave.glsl"
 
-layout(local_size_x = 8, local_size_y = 8) in;
+#ifndef REACH
+#define REACH 7
+#endif
+#define WINDOW (2 * REACH + 1)
+// Pixels each invocation walks.
+#define RUN 32
+
+layout(local_size_x = 32) in;
 layout(set = 1, binding = 0) uniform sampler2D source;
 layout(set = 1, binding = 1) uniform usampler2D discontinuity;
 layout(set = 1, binding = 2, rgba32f) uniform writeonly image2D target;
@@ -30,100 +50,129 @@ layout(push_constant) uniform BlurPush {
     uint pad;
 } blur;
 
-// Pixel x of the row along the axis, and where it lies in the sub-buffers:
-// residue i, quotient a (x = a·n + i), split coordinate i·q + min(i, rem) + a.
-int n, q, rem;
-
-int split_of(int i, int a) {
-    return i * q + min(i, rem) + a;
+// 64-bit masks as (bits 0–31, bits 32–63).
+uvec2 mask_shift_up(uvec2 m, uint low_bit) {
+    return uvec2((m.x << 1) | low_bit, (m.y << 1) | (m.x >> 31));
+}
+uvec2 mask_shift_down(uvec2 m) {
+    return uvec2((m.x >> 1) | (m.y << 31), m.y >> 1);
+}
+uvec2 mask_bit(int i) {
+    return i < 32 ? uvec2(1u << i, 0u) : uvec2(0u, 1u << (i - 32));
+}
+// The lowest `count` bits (0 ≤ count ≤ 64).
+uvec2 mask_low(int count) {
+    uint low = count >= 32 ? 0xffffffffu : (1u << count) - 1u;
+    uint high = count >= 64 ? 0xffffffffu : (count > 32 ? (1u << (count - 32)) - 1u : 0u);
+    return uvec2(low, high);
+}
+// The lowest set bit, or `none` where none is.
+int mask_lowest(uvec2 m, int none) {
+    return m.x != 0u ? findLSB(m.x) : (m.y != 0u ? 32 + findLSB(m.y) : none);
 }
 
-vec3 fetch(ivec2 p, int i, int a, int row) {
-    if (blur.source_split != 0u) return texelFetch(source, ivec2(split_of(i, a), row), 0).rgb;
-    return texelFetch(source, p, 0).rgb;
-}
+// One pixel of the line: its value, and whether its surface ends after it
+// (an edge to the next pixel, the buffer's end, or outside the buffer).
+struct Texel {
+    vec3 value;
+    uint edge;
+};
 
-// The pixel `offset` pixels along the axis from p (residue i0, quotient a0
-// of p.x in the split row `row`). Only the box reads split sources, within
-// n − 1 pixels, so each loop below turns at most once.
-vec3 at(ivec2 p, int offset, int i0, int a0, int row) {
-    int i = i0 + offset, a = a0;
+bool horizontal;
+int along, line, split_row;
+
+Texel fetch(int u) {
+    // Every lane loads (from a clamped pixel), then those outside keep nothing.
+    bool inside = u >= 0 && u < along && line >= 0;
+    int v = clamp(u, 0, along - 1), l = max(line, 0);
+    ivec2 p = horizontal ? ivec2(v, l) : ivec2(l, v);
+    ivec2 src = p;
     if (blur.source_split != 0u) {
-        while (i < 0) {
-            i += n;
-            --a;
-        }
-        while (i >= n) {
-            i -= n;
-            ++a;
-        }
+        src = ivec2(interleave_split(uint(v), frame.indirect_size.x, frame.interleave_pattern.x), split_row);
     }
-    return fetch(p + offset * blur.step, i, a, row);
+    uint edge_bit = horizontal ? 1u : 2u;
+    vec3 value = texelFetch(source, src, 0).rgb;
+    bool edge = (texelFetch(discontinuity, p, 0).x & edge_bit) != 0u;
+    return Texel(inside ? value : vec3(0.0), inside && !edge ? 0u : 1u);
 }
 
 void main() {
-    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
-    if (any(greaterThanEqual(uvec2(p), frame.indirect_size))) return;
-    n = int(frame.interleave_pattern.x);
-    int size = int(frame.indirect_size.x);
-    q = int(udiv(uint(size), uint(n)));
-    rem = size - q * n;
-    int i0 = 0, a0 = 0, row = 0;
-    if (blur.source_split != 0u) {
-        a0 = int(udiv(uint(p.x), uint(n)));
-        i0 = p.x - a0 * n;
-        row = int(interleave_split(uint(p.y), frame.indirect_size.y, frame.interleave_pattern.y));
+    horizontal = blur.step.x != 0;
+    ivec2 size = ivec2(frame.indirect_size);
+    along = horizontal ? size.x : size.y;
+    int lines = horizontal ? size.y : size.x;
+    line = int(gl_GlobalInvocationID.x);
+    if (line >= lines) line = -1;
+    split_row = 0;
+    if (blur.source_split != 0u && line >= 0) {
+        split_row = int(interleave_split(uint(line), frame.indirect_size.y, frame.interleave_pattern.y));
     }
-    // Bit 0: an edge to the right; bit 1: below.
-    uint edge = blur.step.x != 0 ? 1u : 2u;
-    // How far the pixel's surface runs each way along the axis, up to the radius.
-    int forward = 0, backward = 0;
-    for (ivec2 s = p; forward < blur.radius && (texelFetch(discontinuity, s, 0).x & edge) == 0u; s += blur.step) ++forward;
-    for (ivec2 s = p - blur.step; backward < blur.radius && all(greaterThanEqual(s, ivec2(0)))
-         && (texelFetch(discontinuity, s, 0).x & edge) == 0u; s -= blur.step) ++backward;
-    vec3 sum = fetch(p, i0, a0, row);
-    float total = 1.0;
-    if (blur.box_weights != 0u) {
-        // The box: each residue mod n (box) is one subset's estimate. The
-        // pixel's own residue is its own value; each other residue present
-        // is interpolated linearly between its nearest pixels on the
-        // surface either side (at −d and n − d), or, where the surface ends
-        // on one side, is its nearest pixel on the other. The residues
-        // present are averaged: every one weighs 1 at every pixel, at an
-        // edge as in the open, where this is the tent n − |k| (the box over
-        // the n residues convolved with itself). Every weight is positive:
-        // the result lies within its inputs' range. (Extrapolating a residue
-        // from its two nearest pixels on one side instead was tried: it can
-        // go below zero, and it amplified rsm's noise; docs/measurements.md.)
-        int box = int(blur.box_size);
-        float inv_box = 1.0 / float(box);
-        for (int d = 1; d < box; ++d) {
-            int e = box - d;
-            float t = float(d) * inv_box, u = float(e) * inv_box;
-            if (d <= backward && e <= forward) {
-                sum += u * at(p, -d, i0, a0, row) + t * at(p, e, i0, a0, row);
-            } else if (d <= backward) {
-                sum += at(p, -d, i0, a0, row);
-            } else if (e <= forward) {
-                sum += at(p, e, i0, a0, row);
-            } else {
-                continue;
+    int first = int(gl_WorkGroupID.y) * RUN;
+
+    // The window: window[REACH + k] is the pixel c + k. `ahead` bit k: an
+    // edge after c + k (k ≤ REACH); `behind` bit k: after c − 1 − k (k <
+    // REACH). Before the walk, c = first − 1 and the pixels up to
+    // c + REACH are in; outside the buffer every pixel is its own surface.
+    vec3 window[WINDOW];
+    [[unroll]] for (int k = 0; k < WINDOW; ++k) window[k] = vec3(0.0);
+    uvec2 ahead = mask_low(REACH + 1), behind = mask_low(REACH);
+    for (int u = first - 1 - REACH; u < first + REACH; ++u) {
+        Texel t = fetch(u);
+        [[unroll]] for (int k = 0; k + 1 < WINDOW; ++k) window[k] = window[k + 1];
+        window[WINDOW - 1] = t.value;
+        behind = mask_shift_up(behind, ahead.x & 1u);
+        ahead = mask_shift_down(ahead);
+        if (t.edge != 0u) ahead |= mask_bit(REACH);
+    }
+    behind &= mask_low(REACH);
+
+    int n = int(blur.box_size), radius = blur.radius;
+    float inv_n = 1.0 / float(max(n, 1));
+    float falloff = blur.sigma > 0.0 ? -0.5 / (blur.sigma * blur.sigma) : 0.0;
+    bool box = blur.box_weights != 0u;
+    uvec2 behind_bits = mask_low(REACH);
+    for (int c = first; c < min(first + RUN, along); ++c) {
+        Texel t = fetch(c + REACH);
+        [[unroll]] for (int k = 0; k + 1 < WINDOW; ++k) window[k] = window[k + 1];
+        window[WINDOW - 1] = t.value;
+        behind = mask_shift_up(behind, ahead.x & 1u) & behind_bits;
+        ahead = mask_shift_down(ahead);
+        if (t.edge != 0u) ahead |= mask_bit(REACH);
+
+        // How far the pixel's surface runs each way, up to the radius.
+        int f = min(mask_lowest(ahead, REACH), radius);
+        int b = min(mask_lowest(behind, REACH), radius);
+        vec3 sum = window[REACH];
+        float total = 1.0;
+        if (box) {
+            // The box: each residue mod n is one subset's estimate. The
+            // pixel's own residue is its own value; the residue d behind
+            // (and n − d ahead) is interpolated linearly between its
+            // nearest pixels on the surface either side, weights (n − d)/n
+            // and d/n, or, where the surface ends on one side, is its nearest
+            // pixel on the other, weight 1. The residues present are
+            // averaged: every one weighs 1 at every pixel, at an edge as in
+            // the open, where this is the tent n − |k| (the box over the n
+            // residues convolved with itself). Every weight is positive: the
+            // result lies within its inputs' range. As weights per tap: the
+            // pixel m behind weighs (n − m)/n where the one n − m ahead is on
+            // the surface, else 1; alike ahead. (b, f ≤ n − 1: the radius.)
+            [[unroll]] for (int m = 1; m <= REACH; ++m) {
+                float ramp = float(n - m) * inv_n;
+                float behind_weight = m <= b ? (n - m <= f ? ramp : 1.0) : 0.0;
+                float ahead_weight = m <= f ? (n - m <= b ? ramp : 1.0) : 0.0;
+                sum += behind_weight * window[REACH - m] + ahead_weight * window[REACH + m];
             }
-            total += 1.0;
+            total += float(min(n - 1, b + f));
+        } else {
+            // The Gaussian (the thesis'): its weights, normalised by those kept.
+            [[unroll]] for (int m = 1; m <= REACH; ++m) {
+                float w = exp(float(m * m) * falloff);
+                float behind_weight = m <= b ? w : 0.0, ahead_weight = m <= f ? w : 0.0;
+                sum += behind_weight * window[REACH - m] + ahead_weight * window[REACH + m];
+                total += behind_weight + ahead_weight;
+            }
         }
-    } else {
-        // The Gaussian (the thesis'): its weights, normalised by those kept.
-        float falloff = blur.sigma > 0.0 ? -0.5 / (blur.sigma * blur.sigma) : 0.0;
-        for (int k = 1; k <= forward; ++k) {
-            float w = exp(float(k * k) * falloff);
-            sum += w * at(p, k, i0, a0, row);
-            total += w;
-        }
-        for (int k = 1; k <= backward; ++k) {
-            float w = exp(float(k * k) * falloff);
-            sum += w * at(p, -k, i0, a0, row);
-            total += w;
-        }
+        if (line >= 0) imageStore(target, horizontal ? ivec2(c, line) : ivec2(line, c), vec4(sum / total, 1.0));
     }
-    imageStore(target, p, vec4(sum / total, 1.0));
 }

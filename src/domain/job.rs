@@ -161,6 +161,24 @@ impl RenderJob {
                 format!("{}x{}: only rsm and sii are interleaved, not {}", s.pattern.0, s.pattern.1, s.technique.name()),
             ));
         }
+        if interleaved && s.reconstruction == super::Reconstruction::Gaussian {
+            let reach = crate::passes::blur::MAX_REACH;
+            let (n, (radius, _)) = [s.pattern.0, s.pattern.1]
+                .into_iter()
+                .map(|n| (n, crate::passes::blur::kernel(n, s.blur_sigma)))
+                .max_by_key(|(_, (r, _))| *r)
+                .unwrap();
+            if radius > reach {
+                return Err(Error::arg(
+                    "--blur-sigma",
+                    format!(
+                        "{} × a pattern of {n} is a Gaussian of radius {radius} pixels, beyond the blur's reach of {reach} (at most {})",
+                        s.blur_sigma,
+                        reach as f32 / (2.0 * n as f32)
+                    ),
+                ));
+            }
+        }
         let sub_buffers = s.pattern.0 * s.pattern.1;
         if interleaved && s.vpls < sub_buffers {
             return Err(Error::arg(

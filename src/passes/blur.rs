@@ -38,7 +38,7 @@ use super::Samplers;
 use crate::frame::{begin_label, end_label};
 use crate::gpu_types::BlurPush;
 use crate::vk::{Access, Gpu, Image, ImageDesc, Resource, SetLayout};
-use crate::Result;
+use crate::{Error, Result};
 use ash::vk;
 use std::sync::Arc;
 
@@ -79,6 +79,31 @@ pub fn box_reach(n: u32) -> u32 {
     n.saturating_sub(1)
 }
 
+/// Pixels each invocation of shaders/blur.comp walks along its line (RUN),
+/// and lines per workgroup (local_size_x).
+const RUN: u32 = 32;
+const LINES: u32 = 32;
+
+/// shaders/blur.comp's builds (build.rs VARIANTS): (shader, the window's
+/// reach each way), the least that holds a radius is used.
+const BUILDS: [(&str, u32); 6] = [
+    ("blur.reach1.comp", 1),
+    ("blur.reach3.comp", 3),
+    ("blur.comp", 7),
+    ("blur.reach15.comp", 15),
+    ("blur.reach31.comp", 31),
+    ("blur.reach63.comp", 63),
+];
+
+/// The largest radius of the blur, in pixels: a box for patterns up to 64
+/// along an axis, a Gaussian of radius up to 63.
+pub const MAX_REACH: u32 = BUILDS[BUILDS.len() - 1].1;
+
+/// The build for a radius (None beyond MAX_REACH).
+fn build_for(radius: u32) -> Option<&'static str> {
+    BUILDS.iter().find(|b| radius <= b.1).map(|&(shader, _)| shader)
+}
+
 /// The box's weight, in the open, at offset k < n: the tent n − k (the box
 /// over the pixels [0, n) convolved with the box over (−n, 0]), which is
 /// n × the mean over the residues of each one's linear interpolation
@@ -116,6 +141,8 @@ pub struct BlurPass {
     /// After the horizontal pass.
     pub between: Image,
     pushes: [BlurPush; 2],
+    /// Per axis, the workgroups to dispatch: tiles along it by groups of lines.
+    groups: [[u32; 3]; 2],
 }
 
 /// The images the blur reads: the lit buffer (merged in pixel order for the
@@ -152,16 +179,6 @@ impl BlurPass {
         let between = Image::new(gpu, "blur.between", ImageDesc::new_2d(output.desc.format, w, h, usage))?;
         let (input, edges) = inputs.images();
         let s = samplers.nearest.raw;
-        let pass = |name: &str, src: &Image, dst: &Image| {
-            let resources = [
-                (0, Resource::Sampled(src.view, s)),
-                (1, Resource::Sampled(edges.view, s)),
-                (2, Resource::StorageImage(dst.view)),
-            ];
-            ComputePass::new(gpu, name, "blur.comp", frame_layout, &resources, std::mem::size_of::<BlurPush>() as u32)
-        };
-        let horizontal = pass("blur.horizontal", input, &between)?;
-        let vertical = pass("blur.vertical", &between, output)?;
         let push = |step: [i32; 2], n: u32| match inputs {
             BlurInputs::Gaussian { .. } => {
                 let (radius, sigma) = kernel(n, sigma_scale);
@@ -178,7 +195,26 @@ impl BlurPass {
             },
         };
         let pushes = [push([1, 0], pattern.0), push([0, 1], pattern.1)];
-        Ok(BlurPass { horizontal, vertical, between, pushes })
+        let build = |p: &BlurPush| {
+            build_for(p.radius as u32).ok_or_else(|| {
+                let msg = format!("the blur's radius of {} pixels is beyond its reach of {MAX_REACH}", p.radius);
+                Error::arg("--blur-sigma", msg)
+            })
+        };
+        let (h_shader, v_shader) = (build(&pushes[0])?, build(&pushes[1])?);
+        let pass = |name: &str, shader: &str, src: &Image, dst: &Image| {
+            let resources = [
+                (0, Resource::Sampled(src.view, s)),
+                (1, Resource::Sampled(edges.view, s)),
+                (2, Resource::StorageImage(dst.view)),
+            ];
+            ComputePass::new(gpu, name, shader, frame_layout, &resources, std::mem::size_of::<BlurPush>() as u32)
+        };
+        let horizontal = pass("blur.horizontal", h_shader, input, &between)?;
+        let vertical = pass("blur.vertical", v_shader, &between, output)?;
+        // x: groups of lines; y: runs along them.
+        let groups = [[h.div_ceil(LINES), w.div_ceil(RUN), 1], [w.div_ceil(LINES), h.div_ceil(RUN), 1]];
+        Ok(BlurPass { horizontal, vertical, between, pushes, groups })
     }
 
     /// The reconstruction's two passes, for timings.json.
@@ -204,18 +240,17 @@ impl BlurPass {
     }
 
     pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, output: &Image) {
-        let (w, h) = (output.desc.width, output.desc.height);
         begin_label(gpu, cb, "blur.horizontal");
         self.horizontal.bind(gpu, cb, frame_set);
         self.horizontal.pipeline.push(gpu, cb, &self.pushes[0]);
-        self.horizontal.dispatch_2d(gpu, cb, w, h);
+        self.horizontal.dispatch(gpu, cb, self.groups[0]);
         end_label(gpu, cb);
         begin_label(gpu, cb, "blur.vertical");
         self.between.transition(cb, Access::SampledCompute);
         output.transition(cb, Access::StorageCompute);
         self.vertical.bind(gpu, cb, frame_set);
         self.vertical.pipeline.push(gpu, cb, &self.pushes[1]);
-        self.vertical.dispatch_2d(gpu, cb, w, h);
+        self.vertical.dispatch(gpu, cb, self.groups[1]);
         end_label(gpu, cb);
     }
 }

@@ -85,6 +85,12 @@ impl ComputePass {
         self.pipeline.bind(gpu, cb, &sets);
     }
 
+    /// Dispatches `groups` workgroups.
+    pub fn dispatch(&self, gpu: &Gpu, cb: vk::CommandBuffer, groups: [u32; 3]) {
+        // SAFETY: `cb` is recording, with this pass bound (`bind`).
+        unsafe { gpu.device.cmd_dispatch(cb, groups[0], groups[1], groups[2]) };
+    }
+
     /// Dispatches enough 8x8 groups to cover `width`×`height` invocations.
     pub fn dispatch_2d(&self, gpu: &Gpu, cb: vk::CommandBuffer, width: u32, height: u32) {
         unsafe { gpu.device.cmd_dispatch(cb, width.div_ceil(8), height.div_ceil(8), 1) };
