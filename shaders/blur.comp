@@ -31,21 +31,31 @@
 #endif
 #define WINDOW (2 * REACH + 1)
 // Pixels each invocation walks.
-#define RUN 32
+#define RUN 64
+
+// Fixed per pass (specialization constants, so that lavapipe, which runs
+// both sides of every branch, compiles only the one taken): the axis;
+// whether `source` holds the lit sub-buffers (horizontal passes of the
+// box); the box's weights (else the Gaussian's).
+layout(constant_id = 0) const uint HORIZONTAL = 1u;
+layout(constant_id = 1) const uint SOURCE_SPLIT = 0u;
+layout(constant_id = 2) const uint BOX = 1u;
 
 layout(local_size_x = 32) in;
 layout(set = 1, binding = 0) uniform sampler2D source;
+// The edges (horizontal passes; the vertical pass reads them from the
+// horizontal's output, which keeps them in its alpha).
 layout(set = 1, binding = 1) uniform usampler2D discontinuity;
 layout(set = 1, binding = 2, rgba32f) uniform writeonly image2D target;
 layout(push_constant) uniform BlurPush {
     ivec2 step;
     int radius;
     float sigma;
-    // 1: the box's per-residue weights (else the Gaussian's).
+    // 1: the box's per-residue weights (else the Gaussian's); BOX.
     uint box_weights;
     // The pattern's size along the axis (the box's).
     uint box_size;
-    // 1: `source` holds the lit sub-buffers (horizontal passes only).
+    // 1: `source` holds the lit sub-buffers (horizontal passes only); SOURCE_SPLIT.
     uint source_split;
     uint pad;
 } blur;
@@ -71,43 +81,65 @@ int mask_lowest(uvec2 m, int none) {
     return m.x != 0u ? findLSB(m.x) : (m.y != 0u ? 32 + findLSB(m.y) : none);
 }
 
-// One pixel of the line: its value, and whether its surface ends after it
-// (an edge to the next pixel, the buffer's end, or outside the buffer).
+// One pixel of the line: its value, whether its surface ends after it (an
+// edge to the next pixel, the buffer's end, or outside the buffer), and
+// its edges texel (which the horizontal pass passes on).
 struct Texel {
     vec3 value;
     uint edge;
+    uint edges;
 };
 
-bool horizontal;
+const bool horizontal = HORIZONTAL != 0u;
 int along, line, split_row;
+// Where the next pixel fetched lies in the split row (SOURCE_SPLIT): pixel
+// v = a·n + i is at i·q + min(i, rem) + a (common/interleave.glsl), stepped
+// along without division.
+int split_n, split_q, split_rem, split_i, split_a;
 
+// Pixel u of the line; called for u, u + 1, … in turn.
 Texel fetch(int u) {
     // Every lane loads (from a clamped pixel), then those outside keep nothing.
     bool inside = u >= 0 && u < along && line >= 0;
     int v = clamp(u, 0, along - 1), l = max(line, 0);
     ivec2 p = horizontal ? ivec2(v, l) : ivec2(l, v);
     ivec2 src = p;
-    if (blur.source_split != 0u) {
-        src = ivec2(interleave_split(uint(v), frame.indirect_size.x, frame.interleave_pattern.x), split_row);
+    if (SOURCE_SPLIT != 0u) {
+        src = ivec2(split_i * split_q + min(split_i, split_rem) + split_a, split_row);
+        // The next call's pixel, clamp(u + 1), is one further where u + 1 ∈ [1, along).
+        if (u >= 0 && u + 1 < along) {
+            ++split_i;
+            if (split_i == split_n) {
+                split_i = 0;
+                ++split_a;
+            }
+        }
     }
-    uint edge_bit = horizontal ? 1u : 2u;
-    vec3 value = texelFetch(source, src, 0).rgb;
-    bool edge = (texelFetch(discontinuity, p, 0).x & edge_bit) != 0u;
-    return Texel(inside ? value : vec3(0.0), inside && !edge ? 0u : 1u);
+    vec4 texel = texelFetch(source, src, 0);
+    uint edges = horizontal ? texelFetch(discontinuity, p, 0).x : uint(texel.a);
+    bool edge = (edges & (horizontal ? 1u : 2u)) != 0u;
+    return Texel(inside ? texel.rgb : vec3(0.0), inside && !edge ? 0u : 1u, edges);
 }
 
 void main() {
-    horizontal = blur.step.x != 0;
     ivec2 size = ivec2(frame.indirect_size);
     along = horizontal ? size.x : size.y;
     int lines = horizontal ? size.y : size.x;
     line = int(gl_GlobalInvocationID.x);
     if (line >= lines) line = -1;
     split_row = 0;
-    if (blur.source_split != 0u && line >= 0) {
+    if (SOURCE_SPLIT != 0u && line >= 0) {
         split_row = int(interleave_split(uint(line), frame.indirect_size.y, frame.interleave_pattern.y));
     }
     int first = int(gl_WorkGroupID.y) * RUN;
+    if (SOURCE_SPLIT != 0u) {
+        split_n = int(frame.interleave_pattern.x);
+        split_q = int(udiv(uint(along), uint(split_n)));
+        split_rem = along - split_q * split_n;
+        int v = clamp(first - 1 - REACH, 0, along - 1);
+        split_a = int(udiv(uint(v), uint(split_n)));
+        split_i = v - split_a * split_n;
+    }
 
     // The window: window[REACH + k] is the pixel c + k. `ahead` bit k: an
     // edge after c + k (k ≤ REACH); `behind` bit k: after c − 1 − k (k <
@@ -116,6 +148,9 @@ void main() {
     vec3 window[WINDOW];
     [[unroll]] for (int k = 0; k < WINDOW; ++k) window[k] = vec3(0.0);
     uvec2 ahead = mask_low(REACH + 1), behind = mask_low(REACH);
+    // Horizontal passes: bit k, an edge below c + k, passed on to the
+    // vertical pass in the alpha of the pixel's output.
+    uvec2 below = uvec2(0u);
     for (int u = first - 1 - REACH; u < first + REACH; ++u) {
         Texel t = fetch(u);
         [[unroll]] for (int k = 0; k + 1 < WINDOW; ++k) window[k] = window[k + 1];
@@ -123,13 +158,14 @@ void main() {
         behind = mask_shift_up(behind, ahead.x & 1u);
         ahead = mask_shift_down(ahead);
         if (t.edge != 0u) ahead |= mask_bit(REACH);
+        below = mask_shift_down(below);
+        if ((t.edges & 2u) != 0u) below |= mask_bit(REACH);
     }
     behind &= mask_low(REACH);
 
     int n = int(blur.box_size), radius = blur.radius;
     float inv_n = 1.0 / float(max(n, 1));
     float falloff = blur.sigma > 0.0 ? -0.5 / (blur.sigma * blur.sigma) : 0.0;
-    bool box = blur.box_weights != 0u;
     uvec2 behind_bits = mask_low(REACH);
     for (int c = first; c < min(first + RUN, along); ++c) {
         Texel t = fetch(c + REACH);
@@ -138,13 +174,15 @@ void main() {
         behind = mask_shift_up(behind, ahead.x & 1u) & behind_bits;
         ahead = mask_shift_down(ahead);
         if (t.edge != 0u) ahead |= mask_bit(REACH);
+        below = mask_shift_down(below);
+        if ((t.edges & 2u) != 0u) below |= mask_bit(REACH);
 
         // How far the pixel's surface runs each way, up to the radius.
         int f = min(mask_lowest(ahead, REACH), radius);
         int b = min(mask_lowest(behind, REACH), radius);
         vec3 sum = window[REACH];
         float total = 1.0;
-        if (box) {
+        if (BOX != 0u) {
             // The box: each residue mod n is one subset's estimate. The
             // pixel's own residue is its own value; the residue d behind
             // (and n − d ahead) is interpolated linearly between its
@@ -173,6 +211,7 @@ void main() {
                 total += behind_weight + ahead_weight;
             }
         }
-        if (line >= 0) imageStore(target, horizontal ? ivec2(c, line) : ivec2(line, c), vec4(sum / total, 1.0));
+        float alpha = horizontal ? float((below.x & 1u) << 1) : 1.0;
+        if (line >= 0) imageStore(target, horizontal ? ivec2(c, line) : ivec2(line, c), vec4(sum / total, alpha));
     }
 }

@@ -81,7 +81,7 @@ pub fn box_reach(n: u32) -> u32 {
 
 /// Pixels each invocation of shaders/blur.comp walks along its line (RUN),
 /// and lines per workgroup (local_size_x).
-const RUN: u32 = 32;
+const RUN: u32 = 64;
 const LINES: u32 = 32;
 
 /// shaders/blur.comp's builds (build.rs VARIANTS): (shader, the window's
@@ -208,7 +208,11 @@ impl BlurPass {
                 (1, Resource::Sampled(edges.view, s)),
                 (2, Resource::StorageImage(dst.view)),
             ];
-            ComputePass::new(gpu, name, shader, frame_layout, &resources, std::mem::size_of::<BlurPush>() as u32)
+            let push_bytes = std::mem::size_of::<BlurPush>() as u32;
+            let p = if name == "blur.horizontal" { &pushes[0] } else { &pushes[1] };
+            // shaders/blur.comp's HORIZONTAL, SOURCE_SPLIT, BOX.
+            let constants = [(p.step[0] != 0) as u32, p.source_split, p.box_weights];
+            ComputePass::specialized(gpu, name, shader, frame_layout, &resources, push_bytes, &constants)
         };
         let horizontal = pass("blur.horizontal", h_shader, input, &between)?;
         let vertical = pass("blur.vertical", v_shader, &between, output)?;
