@@ -2,14 +2,15 @@
 //! each surface it is exactly the separable tent (the pattern's box
 //! convolved with itself) of the merged image (its weights and its
 //! in-place reads of the lit sub-buffers checked against a direct sum on
-//! the CPU, at odd sizes and patterns, across depth edges), and on
+//! the CPU, at odd sizes and patterns, across depth edges, at every build
+//! of the shader's window; the thesis' Gaussian alike), and on
 //! a small object lit by nearby VPLs it leaves less pattern-periodic
 //! structure than the thesis' Gaussian (measured).
 mod common;
 use common::gltf_files::write_quads;
 use common::indirect_source_pixel;
 use common::render_checked_with;
-use vplab::passes::blur::tent_weight;
+use vplab::passes::blur::{kernel, tent_weight};
 use vplab::render::RenderRun;
 
 /// A 2 m floor (facing +y) and, along its far edge, a 2 m wall (facing +z):
@@ -80,6 +81,40 @@ fn box_axis(src: &[f32], surface: &[u8], w: usize, h: usize, n: u32, horizontal:
     out
 }
 
+/// One axis of the thesis' Gaussian on the CPU: σ and radius from
+/// `kernel`, its weights over the pixel's run within the radius,
+/// normalised by those kept.
+fn gaussian_axis(src: &[f32], surface: &[u8], w: usize, h: usize, n: u32, horizontal: bool) -> Vec<f32> {
+    let (radius, sigma) = kernel(n, 0.5);
+    let (along, lines) = if horizontal { (w, h) } else { (h, w) };
+    let mut out = vec![0.0f32; src.len()];
+    for line in 0..lines {
+        let index = |u: i64| if horizontal { line * w + u as usize } else { u as usize * w + line };
+        for t in 0..along as i64 {
+            let (mut start, mut end) = (t, t);
+            while start > 0 && surface[index(start - 1)] == surface[index(t)] {
+                start -= 1;
+            }
+            while end + 1 < along as i64 && surface[index(end + 1)] == surface[index(t)] {
+                end += 1;
+            }
+            let (mut sum, mut weight) = ([0.0f64; 3], 0.0f64);
+            for u in (t - radius as i64).max(start)..=(t + radius as i64).min(end) {
+                let k = (u - t) as f64;
+                let g = if sigma > 0.0 { (-k * k / (2.0 * sigma as f64 * sigma as f64)).exp() } else { 1.0 };
+                (0..3).for_each(|c| sum[c] += g * src[4 * index(u) + c] as f64);
+                weight += g;
+            }
+            let i = index(t);
+            for c in 0..3 {
+                out[4 * i + c] = (sum[c] / weight) as f32;
+            }
+            out[4 * i + 3] = 1.0;
+        }
+    }
+    out
+}
+
 #[test]
 fn the_box_is_the_separable_box_of_the_block_on_each_surface() {
     // A wall filling the view and, in front of its lower left part, a panel half
@@ -90,8 +125,10 @@ fn the_box_is_the_separable_box_of_the_block_on_each_surface() {
     let panel = [[-4.0, -1.0, -0.5], [-0.23, -1.0, -0.5], [-0.23, 1.5, -0.5], [-4.0, 1.5, -0.5]];
     let floor = [[-4.0, 0.0, 2.0], [4.0, 0.0, 2.0], [4.0, 0.0, -1.0], [-4.0, 0.0, -1.0]];
     let scene = write_quads(dir.path(), "wall.gltf", &[wall, panel, floor]);
-    for (pattern, size) in [("8x8", "97x61"), ("3x5", "64x64"), ("2x4", "51x40"), ("1x6", "40x33")] {
-        for technique in ["rsm", "sii"] {
+    // Reaches of every build of the shader (1, 3, 7, 15, 31, 63).
+    let patterns = [("8x8", "97x61"), ("3x5", "64x64"), ("2x4", "51x40"), ("1x6", "40x33"), ("12x2", "97x61"), ("40x1", "97x40")];
+    for (pattern, size) in patterns {
+        for (technique, reconstruction) in [("rsm", "box"), ("sii", "box"), ("sii", "gaussian")] {
             let args = [
                 "--scene",
                 &scene,
@@ -111,6 +148,8 @@ fn the_box_is_the_separable_box_of_the_block_on_each_surface() {
                 "480",
                 "--pattern",
                 pattern,
+                "--reconstruction",
+                reconstruction,
             ];
             let run = render(&args);
             let il = run.interleave.as_ref().unwrap();
@@ -131,8 +170,11 @@ fn the_box_is_the_separable_box_of_the_block_on_each_surface() {
             );
             let (n, m) = pattern.split_once('x').map(|(a, b)| (a.parse().unwrap(), b.parse().unwrap())).unwrap();
             let worst = |truncated: bool| {
-                let expected =
-                    box_axis(&box_axis(&il.merged, &surface, w, h, n, true, truncated), &surface, w, h, m, false, truncated);
+                let expected = if reconstruction == "gaussian" {
+                    gaussian_axis(&gaussian_axis(&il.merged, &surface, w, h, n, true), &surface, w, h, m, false)
+                } else {
+                    box_axis(&box_axis(&il.merged, &surface, w, h, n, true, truncated), &surface, w, h, m, false, truncated)
+                };
                 il.blurred
                     .chunks(4)
                     .zip(expected.chunks(4))
@@ -140,13 +182,21 @@ fn the_box_is_the_separable_box_of_the_block_on_each_surface() {
                     .fold(0.0, f64::max)
             };
             let (worst, truncated) = (worst(false), worst(true));
-            println!(
-                "{technique} {pattern} at {size}: largest relative difference from the CPU box {worst:.2e}, from the truncated tent {truncated:.2e}"
-            );
+            let against_tent =
+                if reconstruction == "box" { format!(", from the truncated tent {truncated:.2e}") } else { String::new() };
+            println!("{technique} {reconstruction} {pattern} at {size}: largest relative difference from the CPU's {worst:.2e}{against_tent}");
             // The test tells the weights apart: at edges the truncated tent
             // weighs some residues up to 2n − 1 times others.
-            assert!(n == 1 && m == 1 || truncated > 1e-3, "{technique} {pattern}: the truncated tent is within {truncated:.2e}");
-            assert!(worst < 1e-5, "{technique} {pattern} at {size}: the box differs from the CPU's by {worst:.2e}");
+            if reconstruction == "box" {
+                assert!(
+                    n == 1 && m == 1 || truncated > 1e-3,
+                    "{technique} {pattern}: the truncated tent is within {truncated:.2e}"
+                );
+            }
+            assert!(
+                worst < 1e-5,
+                "{technique} {reconstruction} {pattern} at {size}: the blur differs from the CPU's by {worst:.2e}"
+            );
         }
     }
 }
