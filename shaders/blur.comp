@@ -30,8 +30,6 @@
 #define REACH 7
 #endif
 #define WINDOW (2 * REACH + 1)
-// Pixels each invocation walks.
-#define RUN 64
 
 // Fixed per pass (specialization constants, so that lavapipe, which runs
 // both sides of every branch, compiles only the one taken): the axis;
@@ -40,6 +38,10 @@
 layout(constant_id = 0) const uint HORIZONTAL = 1u;
 layout(constant_id = 1) const uint SOURCE_SPLIT = 0u;
 layout(constant_id = 2) const uint BOX = 1u;
+// Pixels each invocation walks (src/passes/blur.rs `run_length`: long on a
+// CPU, where the 2·REACH + 1 loads that start a walk are its overhead;
+// short on a GPU, which needs the invocations).
+layout(constant_id = 3) const int RUN = 32;
 
 layout(local_size_x = 32) in;
 layout(set = 1, binding = 0) uniform sampler2D source;
@@ -60,26 +62,55 @@ layout(push_constant) uniform BlurPush {
     uint pad;
 } blur;
 
-// 64-bit masks as (bits 0–31, bits 32–63).
-uvec2 mask_shift_up(uvec2 m, uint low_bit) {
+// Bit masks of REACH + 1 bits: one word where that fits, else two (bits
+// 0–31, 32–63).
+#if REACH < 32
+#define Mask uint
+Mask mask_shift_up(Mask m, uint low_bit) {
+    return (m << 1) | low_bit;
+}
+Mask mask_shift_down(Mask m) {
+    return m >> 1;
+}
+Mask mask_bit(int i) {
+    return 1u << i;
+}
+// The lowest `count` bits (count ≤ 32).
+Mask mask_low(int count) {
+    return count >= 32 ? 0xffffffffu : (1u << count) - 1u;
+}
+uint mask_first_bit(Mask m) {
+    return m & 1u;
+}
+// The lowest set bit, or `none` where none is.
+int mask_lowest(Mask m, int none) {
+    return m != 0u ? findLSB(m) : none;
+}
+#else
+#define Mask uvec2
+Mask mask_shift_up(Mask m, uint low_bit) {
     return uvec2((m.x << 1) | low_bit, (m.y << 1) | (m.x >> 31));
 }
-uvec2 mask_shift_down(uvec2 m) {
+Mask mask_shift_down(Mask m) {
     return uvec2((m.x >> 1) | (m.y << 31), m.y >> 1);
 }
-uvec2 mask_bit(int i) {
+Mask mask_bit(int i) {
     return i < 32 ? uvec2(1u << i, 0u) : uvec2(0u, 1u << (i - 32));
 }
 // The lowest `count` bits (0 ≤ count ≤ 64).
-uvec2 mask_low(int count) {
+Mask mask_low(int count) {
     uint low = count >= 32 ? 0xffffffffu : (1u << count) - 1u;
     uint high = count >= 64 ? 0xffffffffu : (count > 32 ? (1u << (count - 32)) - 1u : 0u);
     return uvec2(low, high);
 }
+uint mask_first_bit(Mask m) {
+    return m.x & 1u;
+}
 // The lowest set bit, or `none` where none is.
-int mask_lowest(uvec2 m, int none) {
+int mask_lowest(Mask m, int none) {
     return m.x != 0u ? findLSB(m.x) : (m.y != 0u ? 32 + findLSB(m.y) : none);
 }
+#endif
 
 // One pixel of the line: its value, whether its surface ends after it (an
 // edge to the next pixel, the buffer's end, or outside the buffer), and
@@ -147,15 +178,15 @@ void main() {
     // c + REACH are in; outside the buffer every pixel is its own surface.
     vec3 window[WINDOW];
     [[unroll]] for (int k = 0; k < WINDOW; ++k) window[k] = vec3(0.0);
-    uvec2 ahead = mask_low(REACH + 1), behind = mask_low(REACH);
+    Mask ahead = mask_low(REACH + 1), behind = mask_low(REACH);
     // Horizontal passes: bit k, an edge below c + k, passed on to the
     // vertical pass in the alpha of the pixel's output.
-    uvec2 below = uvec2(0u);
+    Mask below = mask_low(0);
     for (int u = first - 1 - REACH; u < first + REACH; ++u) {
         Texel t = fetch(u);
         [[unroll]] for (int k = 0; k + 1 < WINDOW; ++k) window[k] = window[k + 1];
         window[WINDOW - 1] = t.value;
-        behind = mask_shift_up(behind, ahead.x & 1u);
+        behind = mask_shift_up(behind, mask_first_bit(ahead));
         ahead = mask_shift_down(ahead);
         if (t.edge != 0u) ahead |= mask_bit(REACH);
         below = mask_shift_down(below);
@@ -166,12 +197,12 @@ void main() {
     int n = int(blur.box_size), radius = blur.radius;
     float inv_n = 1.0 / float(max(n, 1));
     float falloff = blur.sigma > 0.0 ? -0.5 / (blur.sigma * blur.sigma) : 0.0;
-    uvec2 behind_bits = mask_low(REACH);
+    Mask behind_bits = mask_low(REACH);
     for (int c = first; c < min(first + RUN, along); ++c) {
         Texel t = fetch(c + REACH);
         [[unroll]] for (int k = 0; k + 1 < WINDOW; ++k) window[k] = window[k + 1];
         window[WINDOW - 1] = t.value;
-        behind = mask_shift_up(behind, ahead.x & 1u) & behind_bits;
+        behind = mask_shift_up(behind, mask_first_bit(ahead)) & behind_bits;
         ahead = mask_shift_down(ahead);
         if (t.edge != 0u) ahead |= mask_bit(REACH);
         below = mask_shift_down(below);
@@ -211,7 +242,7 @@ void main() {
                 total += behind_weight + ahead_weight;
             }
         }
-        float alpha = horizontal ? float((below.x & 1u) << 1) : 1.0;
+        float alpha = horizontal ? float(mask_first_bit(below) << 1) : 1.0;
         if (line >= 0) imageStore(target, horizontal ? ivec2(c, line) : ivec2(line, c), vec4(sum / total, alpha));
     }
 }

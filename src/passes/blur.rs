@@ -23,15 +23,18 @@
 //!   window holds all N columns of a block); an axis of one (1xM) is not
 //!   blurred.
 //!
-//! Boxes of running sums (O(1) per pixel whatever the pattern: each
-//! invocation walks a run of pixels, a pixel entering and leaving the
-//! window once) were built and measured first, at the thesis' sizes on
-//! lavapipe at 8x8: one box per axis about 35 ms, the tent as two boxes
-//! per axis 96 ms, against this walk's tent (2n + 1 taps) 42 ms plus the
-//! discontinuity pass' 7.5: invocations walking their own runs load
-//! scattered texels where neighbouring invocations here load neighbouring
-//! ones. A tent of running sums in one pass per axis (sums of sums) is
-//! what would make it O(1); not built.
+//! Both run as shaders/blur.comp: each invocation walks a run of pixels
+//! along one line with the 2R + 1 around the one it writes in registers
+//! and the edges among them as bit masks, so that each pixel loads one
+//! value and one edge (the vertical pass: one texel, the horizontal's
+//! output carrying the edges in its alpha) whatever the pattern; the
+//! weights are arithmetic on registers. On lavapipe, which runs every
+//! branch and loads shared memory one lane at a time, the walk costs 2.8×
+//! the composite per pixel at the thesis' sizes at 8x8; the per-pixel
+//! search it replaced (2n − 1 values and up to 2n − 2 edges loaded by each
+//! pixel) 26×, and running sums in shared memory (a workgroup's tile
+//! loaded once, summed by one invocation per line) 20×
+//! (docs/measurements.md).
 use super::compute::ComputePass;
 use super::fullscreen::FullscreenPass;
 use super::Samplers;
@@ -79,10 +82,21 @@ pub fn box_reach(n: u32) -> u32 {
     n.saturating_sub(1)
 }
 
-/// Pixels each invocation of shaders/blur.comp walks along its line (RUN),
-/// and lines per workgroup (local_size_x).
-const RUN: u32 = 64;
+/// Lines per workgroup of shaders/blur.comp (local_size_x).
 const LINES: u32 = 32;
+
+/// Pixels each invocation of shaders/blur.comp walks along its line (RUN).
+/// A walk starts by loading 2·reach + 1 pixels: on a CPU, which runs few
+/// invocations at a time, that is the overhead to amortise (lavapipe at
+/// the thesis' sizes, 8x8: 2.8× the composite per pixel at 128, 3.0× at
+/// 64, 3.2× at 32); a GPU needs the invocations (512² at 32: 8192).
+pub fn run_length(device_type: &str) -> u32 {
+    if device_type == "cpu" {
+        128
+    } else {
+        32
+    }
+}
 
 /// shaders/blur.comp's builds (build.rs VARIANTS): (shader, the window's
 /// reach each way), the least that holds a radius is used.
@@ -98,6 +112,11 @@ const BUILDS: [(&str, u32); 6] = [
 /// The largest radius of the blur, in pixels: a box for patterns up to 64
 /// along an axis, a Gaussian of radius up to 63.
 pub const MAX_REACH: u32 = BUILDS[BUILDS.len() - 1].1;
+
+/// A build's reach.
+fn build_reach(shader: &str) -> u32 {
+    BUILDS.iter().find(|b| b.0 == shader).map_or(0, |b| b.1)
+}
 
 /// The build for a radius (None beyond MAX_REACH).
 fn build_for(radius: u32) -> Option<&'static str> {
@@ -141,8 +160,10 @@ pub struct BlurPass {
     /// After the horizontal pass.
     pub between: Image,
     pushes: [BlurPush; 2],
-    /// Per axis, the workgroups to dispatch: tiles along it by groups of lines.
+    /// Per axis, the workgroups to dispatch: groups of lines by runs along them.
     groups: [[u32; 3]; 2],
+    /// Per axis, the shader's build (its window's reach) and the run each invocation walks.
+    builds: [(&'static str, u32); 2],
 }
 
 /// The images the blur reads: the lit buffer (merged in pixel order for the
@@ -202,6 +223,7 @@ impl BlurPass {
             })
         };
         let (h_shader, v_shader) = (build(&pushes[0])?, build(&pushes[1])?);
+        let run = run_length(&gpu.info.device_type);
         let pass = |name: &str, shader: &str, src: &Image, dst: &Image| {
             let resources = [
                 (0, Resource::Sampled(src.view, s)),
@@ -210,15 +232,15 @@ impl BlurPass {
             ];
             let push_bytes = std::mem::size_of::<BlurPush>() as u32;
             let p = if name == "blur.horizontal" { &pushes[0] } else { &pushes[1] };
-            // shaders/blur.comp's HORIZONTAL, SOURCE_SPLIT, BOX.
-            let constants = [(p.step[0] != 0) as u32, p.source_split, p.box_weights];
+            // shaders/blur.comp's HORIZONTAL, SOURCE_SPLIT, BOX, RUN.
+            let constants = [(p.step[0] != 0) as u32, p.source_split, p.box_weights, run];
             ComputePass::specialized(gpu, name, shader, frame_layout, &resources, push_bytes, &constants)
         };
         let horizontal = pass("blur.horizontal", h_shader, input, &between)?;
         let vertical = pass("blur.vertical", v_shader, &between, output)?;
         // x: groups of lines; y: runs along them.
-        let groups = [[h.div_ceil(LINES), w.div_ceil(RUN), 1], [w.div_ceil(LINES), h.div_ceil(RUN), 1]];
-        Ok(BlurPass { horizontal, vertical, between, pushes, groups })
+        let groups = [[h.div_ceil(LINES), w.div_ceil(run), 1], [w.div_ceil(LINES), h.div_ceil(run), 1]];
+        Ok(BlurPass { horizontal, vertical, between, pushes, groups, builds: [(h_shader, run), (v_shader, run)] })
     }
 
     /// The reconstruction's two passes, for timings.json.
@@ -227,11 +249,13 @@ impl BlurPass {
             .pushes
             .iter()
             .zip(["x", "y"])
-            .map(|(p, axis)| {
+            .zip(self.builds)
+            .map(|((p, axis), (shader, run))| {
+                let walk = serde_json::json!({"shader": shader, "window_reach": build_reach(shader), "run": run});
                 if p.box_weights != 0 {
-                    serde_json::json!({"axis": axis, "kernel": "box: each residue mod the pattern's size interpolated linearly on the surface, the residues present averaged", "pattern_size": p.box_size, "radius": p.radius, "reads_sub_buffers": p.source_split != 0})
+                    serde_json::json!({"axis": axis, "kernel": "box: each residue mod the pattern's size interpolated linearly on the surface, the residues present averaged", "pattern_size": p.box_size, "radius": p.radius, "reads_sub_buffers": p.source_split != 0, "walk": walk})
                 } else {
-                    serde_json::json!({"axis": axis, "kernel": "gaussian", "radius": p.radius, "sigma": p.sigma})
+                    serde_json::json!({"axis": axis, "kernel": "gaussian", "radius": p.radius, "sigma": p.sigma, "walk": walk})
                 }
             })
             .collect();
