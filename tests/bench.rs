@@ -36,11 +36,16 @@ fn quick_preset_at_tiny_sizes_runs_end_to_end() {
     assert!(o.status.success(), "stdout:\n{stdout}\nstderr:\n{stderr}");
 
     // One row per configuration, in plan order, every numeric cell finite:
-    // the grid, then the preset's rows with VPL visibility.
+    // the grid, then the preset's rows with VPL visibility and its coherent twin.
     let rows = rows_json(&out);
-    let extra = vplab::bench::plan::PRESET_VISIBILITY_ROWS.len();
+    let extra = vplab::bench::plan::PRESET_VISIBILITY_ROWS.len() + vplab::bench::plan::PRESET_COHERENT_ROWS.len();
     assert_eq!(rows.len(), 2 * 6 * 5 + extra);
-    assert!(rows[..60].iter().all(|r| r["visibility"] == "none") && rows[60..].iter().all(|r| r["visibility"] != "none"));
+    // Past the grid: the rows with visibility, and the coherent twin of the interleaved gather.
+    let coherent =
+        |r: &serde_json::Value| r["technique"] == "rsm" && r["vpls"] == 16 && r["pattern"] == serde_json::json!([1, 1]);
+    assert!(rows[..60].iter().all(|r| r["visibility"] == "none"));
+    assert!(rows[60..].iter().all(|r| r["visibility"] != "none" || coherent(r)));
+    assert_eq!(rows[60..].iter().filter(|r| coherent(r)).count(), 1);
     let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
     assert_eq!(text.lines().count(), 61 + extra);
     let header = fields(text.lines().next().unwrap());

@@ -114,8 +114,8 @@ pub struct Plan {
     #[serde(default = "only_none")]
     pub visibilities: Vec<VplVisibility>,
     /// Configurations besides the grid: the preset's visibility rows
-    /// (`PRESET_VISIBILITY_ROWS`), when the grid is the preset's and no
-    /// `--visibilities` was given.
+    /// (`PRESET_VISIBILITY_ROWS`) and coherent twin (`PRESET_COHERENT_ROWS`),
+    /// when the grid is the preset's and no `--visibilities` was given.
     #[serde(default)]
     pub extra: Vec<Config>,
     /// `vplab render` options given after `--`, added to every configuration.
@@ -158,6 +158,12 @@ pub const PRESET_VISIBILITY_ROWS: &[Config] = {
     ]
 };
 
+/// The presets' coherent twin of the interleaved gather: RSM at 1x1 with
+/// the samples per pixel of 1024 VPLs at 8x8 (1024 / 64), measured besides
+/// the grid under the same conditions as `PRESET_VISIBILITY_ROWS`, for the
+/// Goals' "interleaved gather ≤ 1.1× the same samples coherently".
+pub const PRESET_COHERENT_ROWS: &[Config] = &[config(Technique::Rsm, 16, (1, 1), VplVisibility::None)];
+
 /// Whether `v` applies to `t`: imperfect shadow maps are SII's only.
 pub fn visibility_applies(t: Technique, v: VplVisibility) -> bool {
     v != VplVisibility::Ism || t == Technique::Sii
@@ -190,7 +196,12 @@ impl Plan {
         }
         let preset_grid = asked_visibilities.is_none() && args.vpls.is_none() && args.patterns.is_none();
         let extra = if preset_grid {
-            PRESET_VISIBILITY_ROWS.iter().copied().filter(|c| techniques.contains(&c.technique)).collect()
+            PRESET_VISIBILITY_ROWS
+                .iter()
+                .chain(PRESET_COHERENT_ROWS)
+                .copied()
+                .filter(|c| techniques.contains(&c.technique))
+                .collect()
         } else {
             Vec::new()
         };

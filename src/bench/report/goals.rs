@@ -1,8 +1,11 @@
-//! report.md's "Goals" section: the targets of issue 18 ("Interleaving at
-//! near-ideal speed"), each with the figure this run measured and whether it
-//! is met. The goals were set for lavapipe at the thesis' sizes, 1024 VPLs,
-//! one run, as ratios between configurations of that run; the thresholds are
-//! the constants below, and nowhere else.
+//! report.md's "Goals" section: the targets of issue 28 ("Interleaving's
+//! own stages at the cost of a copy"), each with the figure this run
+//! measured and whether it is met. The goals are set for lavapipe at the
+//! thesis' sizes, 1024 VPLs, one run, as ratios between configurations and
+//! stages of that run; the thresholds are the constants below, and nowhere
+//! else. (Issue 18's RSM and SII 8x8 ≥ 25× over thesis_ms and lighting
+//! ≥ 50× were withdrawn: the same samples per pixel done coherently already
+//! take 1/30–1/35 of the 1x1 gather on lavapipe.)
 use super::{find, opt};
 use crate::bench::plan::Plan;
 use crate::bench::row::Row;
@@ -14,15 +17,21 @@ pub const GOAL_VPLS: u32 = 1024;
 /// The interleaving pattern the goals are set at, and the one it is measured against.
 pub const GOAL_PATTERN: &str = "8x8";
 pub const BASE_PATTERN: &str = "1x1";
+/// The goal pattern's sub-buffers: the coherent twin has GOAL_VPLS / this.
+pub const GOAL_SUB_BUFFERS: u32 = 64;
 /// RSM and SII at 8x8 at least this many times faster than at 1x1 (thesis_ms).
-pub const MIN_SPEEDUP: f64 = 25.0;
-/// split + merge + discontinuity + blur at most this share of the 8x8 thesis_ms.
-pub const MAX_INTERLEAVING_SHARE: f64 = 0.25;
-/// The lighting stage (gather; splat_depth + splat) at least this many times
-/// faster at 8x8 than at 1x1.
-pub const MIN_LIGHTING_SPEEDUP: f64 = 50.0;
+pub const MIN_SPEEDUP_RSM: f64 = 22.0;
+pub const MIN_SPEEDUP_SII: f64 = 26.0;
+/// The blur (both passes) per indirect pixel at most this many times the
+/// composite per screen pixel, at every pattern.
+pub const MAX_BLUR_OVER_COMPOSITE: f64 = 3.0;
 /// The upsample's median at most this many times the composite's, in every configuration.
 pub const MAX_UPSAMPLE_OVER_COMPOSITE: f64 = 1.5;
+/// The interleaved gather (8x8) at most this many times the gather of the
+/// same samples per pixel at 1x1 (GOAL_VPLS / GOAL_SUB_BUFFERS VPLs).
+pub const MAX_GATHER_OVER_COHERENT: f64 = 1.1;
+/// split + merge + discontinuity + blur at most this share of the 8x8 thesis_ms (issue 18).
+pub const MAX_INTERLEAVING_SHARE: f64 = 0.25;
 /// The previous errors against exhaustive at 8x8 (no worse than these):
 /// RMSE of RSM and SII, mean FLIP of RSM.
 pub const PREVIOUS_RMSE_RSM: f64 = 0.0266;
@@ -85,14 +94,28 @@ fn missing(goal: String, what: &[(Technique, &str)], vpls: u32) -> Goal {
     Goal { goal, figure: format!("no {} at {vpls} VPLs", names.join(" or ")), verdict: Verdict::NotInRun }
 }
 
+/// Pixels of the screen and of the indirect buffer (per-pixel costs).
+#[derive(Clone, Copy, Debug)]
+pub struct Pixels {
+    pub screen: f64,
+    pub indirect: f64,
+}
+
+impl Pixels {
+    pub fn of(plan: &Plan) -> Pixels {
+        let px = |s: (u32, u32)| s.0 as f64 * s.1 as f64;
+        Pixels { screen: px(plan.size), indirect: px(plan.indirect_size) }
+    }
+}
+
 /// Every goal, at `vpls` VPLs, from the rows measured.
-pub fn goals(rows: &[Row], vpls: u32) -> Vec<Goal> {
+pub fn goals(rows: &[Row], vpls: u32, pixels: Pixels) -> Vec<Goal> {
     let mut out = Vec::new();
     let (base, goal) = (BASE_PATTERN, GOAL_PATTERN);
     let pair = |t: Technique| find(rows, t, vpls, base).zip(find(rows, t, vpls, goal));
     let both = |t: Technique| [(t, base), (t, goal)];
-    for t in [Technique::Rsm, Technique::Sii] {
-        let g = format!("{} {goal} ≥ {MIN_SPEEDUP}× faster than {base} (thesis_ms)", t.name());
+    for (t, min) in [(Technique::Rsm, MIN_SPEEDUP_RSM), (Technique::Sii, MIN_SPEEDUP_SII)] {
+        let g = format!("{} {goal} ≥ {min}× faster than {base} (thesis_ms)", t.name());
         out.push(match pair(t) {
             None => missing(g, &both(t), vpls),
             Some((a, b)) => {
@@ -100,14 +123,38 @@ pub fn goals(rows: &[Row], vpls: u32) -> Vec<Goal> {
                 Goal {
                     goal: g,
                     figure: format!("{x:.1}× ({:.2} ms / {:.2} ms)", a.thesis_ms.median, b.thesis_ms.median),
-                    verdict: Verdict::of(x >= MIN_SPEEDUP),
+                    verdict: Verdict::of(x >= min),
                 }
             }
         });
     }
+    out.push(blur_goal(rows, vpls, pixels));
+    out.push(upsample_goal(rows, vpls));
+    let coherent_vpls = vpls / GOAL_SUB_BUFFERS;
+    let g = format!(
+        "rsm: the interleaved gather at {goal} ≤ {MAX_GATHER_OVER_COHERENT}× the same samples per pixel coherently ({base} at {coherent_vpls} VPLs)"
+    );
+    out.push(match find(rows, Technique::Rsm, vpls, goal).zip(find(rows, Technique::Rsm, coherent_vpls, base)) {
+        None => Goal {
+            goal: g,
+            figure: format!("no rsm {goal} at {vpls} VPLs or rsm {base} at {coherent_vpls} VPLs"),
+            verdict: Verdict::NotInRun,
+        },
+        Some((a, b)) => match a.stage("gather").zip(b.stage("gather")) {
+            None => Goal { goal: g, figure: "no gather stage".into(), verdict: Verdict::NotInRun },
+            Some((a, b)) => {
+                let x = a.ms.median / b.ms.median;
+                Goal {
+                    goal: g,
+                    figure: format!("{x:.2}× ({:.2} ms / {:.2} ms)", a.ms.median, b.ms.median),
+                    verdict: Verdict::of(x <= MAX_GATHER_OVER_COHERENT),
+                }
+            }
+        },
+    });
     for t in [Technique::Rsm, Technique::Sii] {
         let g = format!(
-            "{}: {} ≤ {:.0}% of the {goal} thesis_ms",
+            "{}: {} ≤ {:.0}% of the {goal} thesis_ms (issue 18)",
             t.name(),
             INTERLEAVING_STAGES.join(" + "),
             100.0 * MAX_INTERLEAVING_SHARE
@@ -125,21 +172,6 @@ pub fn goals(rows: &[Row], vpls: u32) -> Vec<Goal> {
             }
         });
     }
-    for (t, stage) in [(Technique::Rsm, "gather"), (Technique::Sii, "splat_depth + splat")] {
-        let g = format!("{}: the lighting stage ({stage}) ≥ {MIN_LIGHTING_SPEEDUP}× faster at {goal} than {base}", t.name());
-        out.push(match pair(t) {
-            None => missing(g, &both(t), vpls),
-            Some((a, b)) => {
-                let x = a.lighting_ms() / b.lighting_ms();
-                Goal {
-                    goal: g,
-                    figure: format!("{x:.1}× ({:.2} ms / {:.2} ms)", a.lighting_ms(), b.lighting_ms()),
-                    verdict: Verdict::of(x >= MIN_LIGHTING_SPEEDUP),
-                }
-            }
-        });
-    }
-    out.push(upsample_goal(rows, vpls));
     let error_goals: [(Technique, &str, f64, &str); 4] = [
         (Technique::Rsm, "RMSE", PREVIOUS_RMSE_RSM, "previous"),
         (Technique::Sii, "RMSE", PREVIOUS_RMSE_SII, "previous"),
@@ -157,6 +189,33 @@ pub fn goals(rows: &[Row], vpls: u32) -> Vec<Goal> {
         });
     }
     out
+}
+
+/// The blur's per-pixel cost over the composite's, at `vpls` VPLs without
+/// visibility, at every pattern: the worst, and each technique's at the
+/// goal's pattern.
+fn blur_goal(rows: &[Row], vpls: u32, pixels: Pixels) -> Goal {
+    let g = format!(
+        "blur ≤ {MAX_BLUR_OVER_COMPOSITE}× composite per pixel (both passes per indirect pixel over the composite per screen pixel, medians), every pattern"
+    );
+    let ratio = |r: &Row| {
+        let blur = r.stage("blur")?.ms.median / pixels.indirect;
+        Some(blur / (r.stage("composite")?.ms.median / pixels.screen))
+    };
+    let measured = rows.iter().filter(|r| r.config.vpls == vpls && !r.config.has_visibility());
+    let worst = measured.filter_map(|r| ratio(r).map(|x| (r, x))).max_by(|a, b| a.1.total_cmp(&b.1));
+    let Some((worst_row, worst)) = worst else {
+        return Goal { goal: g, figure: format!("no interleaved configuration at {vpls} VPLs"), verdict: Verdict::NotInRun };
+    };
+    let at_goal: Vec<String> = [Technique::Rsm, Technique::Sii]
+        .iter()
+        .filter_map(|&t| find(rows, t, vpls, GOAL_PATTERN).map(|r| format!("{} {}×", t.name(), opt(ratio(r), 2))))
+        .collect();
+    Goal {
+        goal: g,
+        figure: format!("worst {worst:.2}× ({}); at {GOAL_PATTERN}: {}", worst_row.label(), at_goal.join(", ")),
+        verdict: Verdict::of(worst <= MAX_BLUR_OVER_COMPOSITE),
+    }
 }
 
 /// upsample / composite (medians) in every configuration that has both: the
@@ -188,7 +247,7 @@ fn upsample_goal(rows: &[Row], vpls: u32) -> Goal {
 /// count, and the table; `runs` is how many runs measured the rows (a
 /// resumed bench's ratios mix runs).
 pub(super) fn goals_section(s: &mut String, plan: &Plan, rows: &[Row], runs: usize) {
-    let _ = writeln!(s, "## Goals (issue 18: interleaving at near-ideal speed)\n");
+    let _ = writeln!(s, "## Goals (issue 28: interleaving's own stages at the cost of a copy)\n");
     let Some(vpls) = goal_vpls(rows) else {
         let _ = writeln!(s, "No configuration measured yet.\n");
         return;
@@ -205,6 +264,11 @@ pub(super) fn goals_section(s: &mut String, plan: &Plan, rows: &[Row], runs: usi
         if vpls == GOAL_VPLS { String::new() } else { format!(", the largest count in the run ({GOAL_VPLS} is not in it)") },
         if runs > 1 { format!("; measured over {runs} runs (resumed), so its ratios mix runs") } else { String::new() }
     );
+    let _ = writeln!(
+        s,
+        "Issue 18's RSM and SII {GOAL_PATTERN} ≥ 25× over {BASE_PATTERN} (thesis_ms) and lighting ≥ 50× are withdrawn: the same samples per pixel done coherently already take 1/30–1/35 of the {BASE_PATTERN} gather on lavapipe. In their place, the costs of interleaving's own stages per pixel against the composite (which reads three images and writes one), the interleaved gather against its coherent twin (`rsm {BASE_PATTERN}` at {} VPLs, measured besides the grid), and the speed-ups they lead to.",
+        GOAL_VPLS / GOAL_SUB_BUFFERS
+    );
     let [ps, pi, pr] = PREVIOUS_SIZES;
     let _ = writeln!(
         s,
@@ -215,7 +279,7 @@ pub(super) fn goals_section(s: &mut String, plan: &Plan, rows: &[Row], runs: usi
     );
     let _ = writeln!(s, "| goal | measured | verdict |");
     let _ = writeln!(s, "|---|---|---|");
-    for g in goals(rows, vpls) {
+    for g in goals(rows, vpls, Pixels::of(plan)) {
         let _ = writeln!(s, "| {} | {} | {} |", g.goal, g.figure, g.verdict.text());
     }
     let _ = writeln!(s);
@@ -245,6 +309,8 @@ mod tests {
     fn grid() -> Vec<Row> {
         vec![
             with(row(Rsm, 1024, (1, 1), 1000.0, 0.0), &[("gather", 990.0), ("upsample", 3.0), ("composite", 2.0)], 0.03, 0.09),
+            // The coherent twin of rsm 1024 8x8.
+            with(row(Rsm, 16, (1, 1), 30.0, 0.0), &[("gather", 14.0), ("upsample", 1.0), ("composite", 2.0)], 0.05, 0.1),
             with(
                 row(Rsm, 1024, (8, 8), 20.0, 5.0),
                 &[("split", 1.0), ("gather", 15.0), ("merge", 1.0), ("blur", 2.0), ("upsample", 2.0), ("composite", 2.0)],
@@ -275,11 +341,13 @@ mod tests {
         ]
     }
 
+    const PIXELS: Pixels = Pixels { screen: 1.0, indirect: 1.0 };
+
     #[test]
     fn figures_and_verdicts_follow_the_rows() {
         let rows = grid();
         assert_eq!(goal_vpls(&rows), Some(1024));
-        let g = goals(&rows, 1024);
+        let g = goals(&rows, 1024, PIXELS);
         let got: Vec<(&str, Verdict)> = g.iter().map(|g| (g.figure.as_str(), g.verdict)).collect();
         use Verdict::*;
         assert_eq!(
@@ -287,26 +355,31 @@ mod tests {
             [
                 ("50.0× (1000.00 ms / 20.00 ms)", Met),
                 ("10.0× (400.00 ms / 40.00 ms)", NotMet),
+                // blur over composite per pixel (both one pixel here): 2 / 2, 8 / 2.
+                ("worst 4.00× (sii 1024 VPLs 8x8); at 8x8: rsm 1.00×, sii 4.00×", NotMet),
+                ("worst 2.00× (sii 1024 VPLs 1x1); at 8x8, 1024 VPLs: rsm 1.00×, sii 1.25×", NotMet),
+                // gather 15 at 8x8 over 14 at 1x1 with 1024 / 64 VPLs.
+                ("1.07× (15.00 ms / 14.00 ms)", Met),
                 // split 1 + merge 1 + blur 2 (no discontinuity) of 20.
                 ("20.0% (4.00 of 20.00 ms)", Met),
                 // split 2 + discontinuity 3 + blur 8 (no merge) of 40.
                 ("32.5% (13.00 of 40.00 ms)", NotMet),
-                ("66.0× (990.00 ms / 15.00 ms)", Met),
-                // (9 + 391) / (2 + 18).
-                ("20.0× (400.00 ms / 20.00 ms)", NotMet),
-                ("worst 2.00× (sii 1024 VPLs 1x1); at 8x8, 1024 VPLs: rsm 1.00×, sii 1.25×", NotMet),
                 ("0.0250", Met),
                 ("0.0190", NotMet),
                 ("0.0800", Met),
                 ("0.0310", NotMet),
             ]
         );
-        assert_eq!(g[0].goal, "rsm 8x8 ≥ 25× faster than 1x1 (thesis_ms)");
-        assert_eq!(g[3].goal, "sii: split + merge + discontinuity + blur ≤ 25% of the 8x8 thesis_ms");
+        assert_eq!(g[0].goal, "rsm 8x8 ≥ 22× faster than 1x1 (thesis_ms)");
+        assert_eq!(g[1].goal, "sii 8x8 ≥ 26× faster than 1x1 (thesis_ms)");
+        assert_eq!(g[6].goal, "sii: split + merge + discontinuity + blur ≤ 25% of the 8x8 thesis_ms (issue 18)");
+        // The per-pixel ratio scales with the buffers' pixels.
+        let quarter = Pixels { screen: 4.0, indirect: 1.0 };
+        assert!(goals(&rows, 1024, quarter)[2].figure.starts_with("worst 16.00× (sii 1024 VPLs 8x8)"));
         // Exactly at a threshold is met.
         let mut rows = grid();
-        rows[3].vs_exhaustive.flip_mean = MAX_FLIP_SII;
-        assert_eq!(goals(&rows, 1024)[10].verdict, Met);
+        rows[4].vs_exhaustive.flip_mean = MAX_FLIP_SII;
+        assert_eq!(goals(&rows, 1024, PIXELS)[10].verdict, Met);
     }
 
     #[test]
@@ -321,13 +394,14 @@ mod tests {
             })
             .collect();
         assert_eq!(goal_vpls(&rows), Some(256));
-        let g = goals(&rows, 256);
+        let g = goals(&rows, 256, PIXELS);
         let verdicts: Vec<Verdict> = g.iter().map(|g| g.verdict).collect();
         use Verdict::*;
-        assert_eq!(verdicts, [NotInRun, NotInRun, Met, NotInRun, NotInRun, NotInRun, Met, Met, NotInRun, Met, NotInRun]);
+        assert_eq!(verdicts, [NotInRun, NotInRun, Met, Met, NotInRun, Met, NotInRun, Met, NotInRun, Met, NotInRun]);
         assert_eq!(g[0].figure, "no rsm 1x1 or rsm 8x8 at 256 VPLs");
-        assert_eq!(g[3].figure, "no sii 8x8 at 256 VPLs");
-        assert_eq!(g[6].figure, "worst 1.00× (rsm 256 VPLs 8x8); at 8x8, 256 VPLs: rsm 1.00×");
+        assert_eq!(g[3].figure, "worst 1.00× (rsm 256 VPLs 8x8); at 8x8, 256 VPLs: rsm 1.00×");
+        assert_eq!(g[4].figure, "no rsm 8x8 at 256 VPLs or rsm 1x1 at 4 VPLs");
+        assert_eq!(g[6].figure, "no sii 8x8 at 256 VPLs");
         assert_eq!(goal_vpls(&[]), None);
     }
 }
