@@ -20,11 +20,11 @@ layout(set = 1, binding = 7, rgba32f) uniform writeonly image2D indirect;
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(uvec2(p), frame.output_size))) return;
+    // lavapipe runs every branch, and stores one lane at a time: the
+    // pixel's one store comes after every test, and the background's
+    // pixels take the same path (no sample is kept, nothing is listed).
     vec4 normal = texelFetch(gbuffer_normal, p, 0);
-    if (normal.w == 0.0) {
-        imageStore(indirect, p, vec4(0.0));
-        return;
-    }
+    bool background = normal.w == 0.0;
     vec3 n = normalize(normal.xyz);
     vec4 position = texelFetch(gbuffer_position, p, 0);
     ivec2 low = ivec2(frame.indirect_size);
@@ -37,20 +37,20 @@ void main() {
         for (int i = 0; i <= 1; ++i) {
             float w = (i == 0 ? 1.0 - f.x : f.x) * (j == 0 ? 1.0 - f.y : f.y);
             ivec2 q = clamp(base + ivec2(i, j), ivec2(0), low - 1);
-            if (w <= 0.0) continue;
             ivec2 src = indirect_source_pixel(q);
             vec4 nq = texelFetch(gbuffer_normal, src, 0);
-            if (nq.w == 0.0 || dot(normalize(nq.xyz), n) < frame.same_surface_normal_cos) continue;
             vec3 xq = texelFetch(gbuffer_position, src, 0).xyz;
-            if (abs(dot(n, xq - position.xyz)) > frame.same_surface_plane_tolerance * position.w) continue;
-            sum += w * texelFetch(indirect_lowres, q, 0).rgb;
-            total += w;
+            bool kept = w > 0.0 && nq.w != 0.0 && dot(normalize(nq.xyz), n) >= frame.same_surface_normal_cos
+                        && abs(dot(n, xq - position.xyz)) <= frame.same_surface_plane_tolerance * position.w;
+            if (kept) {
+                sum += w * texelFetch(indirect_lowres, q, 0).rgb;
+                total += w;
+            }
         }
     }
-    if (total > 0.0) {
-        imageStore(indirect, p, vec4(sum / total, 1.0));
-        return;
-    }
+    bool interpolated = total > 0.0 && !background;
+    imageStore(indirect, p, interpolated ? vec4(sum / total, 1.0) : vec4(0.0));
+    if (interpolated || background) return;
     uint list = recompute_list();
     uint i = atomicAdd(recompute[list], 1u);
     // One more group every 64 pixels, up to the 65535 a dispatch may have
