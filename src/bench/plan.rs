@@ -465,14 +465,15 @@ mod tests {
         assert!(e.contains("--visibilities"), "{e}");
 
         // The preset's grid: every configuration without visibility, then
-        // its visibility rows, each group's 1x1 first.
+        // its visibility rows and the coherent twin, each group's 1x1 first.
         let quick = plan_of(&[]).unwrap();
         let configs = quick.configs();
-        assert_eq!(configs.len(), 2 * 6 * 5 + PRESET_VISIBILITY_ROWS.len());
+        assert_eq!(configs.len(), 2 * 6 * 5 + PRESET_VISIBILITY_ROWS.len() + PRESET_COHERENT_ROWS.len());
         assert!(configs[..60].iter().all(|c| !c.has_visibility()));
         assert_eq!(
             ids(&quick)[60..],
             [
+                "rsm-16-1x1",
                 "rsm-256-8x8-rays",
                 "rsm-1024-8x8-rays",
                 "sii-256-1x1-rays",
@@ -487,5 +488,7 @@ mod tests {
         assert_eq!(plan_of(&["--visibilities", "none"]).unwrap().configs().len(), 60);
         let sii = plan_of(&["--techniques", "sii"]).unwrap();
         assert_eq!(sii.configs().iter().filter(|c| c.has_visibility()).count(), 4);
+        // The coherent twin is RSM's.
+        assert_eq!(sii.configs().len(), 6 * 5 + 4);
     }
 }

@@ -696,7 +696,8 @@ mod tests {
             ]
         );
         let thesis = plan_of(&["--preset", "thesis"]).unwrap();
-        assert_eq!(thesis.configs().len(), 2 * 6 * 5 + crate::bench::plan::PRESET_VISIBILITY_ROWS.len());
+        let extra = crate::bench::plan::PRESET_VISIBILITY_ROWS.len() + crate::bench::plan::PRESET_COHERENT_ROWS.len();
+        assert_eq!(thesis.configs().len(), 2 * 6 * 5 + extra);
         assert_eq!((thesis.size, thesis.indirect_size, thesis.rsm_size), ((1280, 768), (512, 512), (1280, 768)));
         // A pattern with more sub-buffers than VPLs is refused before any work.
         assert!(plan_of(&["--vpls", "32", "--patterns", "8x8"]).is_err());
