@@ -125,6 +125,25 @@ fn user_errors_are_one_sentence_and_a_non_zero_exit() {
         (["render", "--technique", "rsm", "--pattern", "2x0"].map(String::from).to_vec(), "--pattern"),
         (["render", "--technique", "rsm", "--split", "lookup"].map(String::from).to_vec(), "--split"),
         (["render", "--technique", "rsm", "--blur-sigma", "0"].map(String::from).to_vec(), "--blur-sigma"),
+        // A Gaussian wider than the blur's window: radius ⌈2 · 5 · 8⌉ = 80 > 63.
+        (
+            [
+                "render",
+                "--technique",
+                "rsm",
+                "--pattern",
+                "8x8",
+                "--vpls",
+                "64",
+                "--reconstruction",
+                "gaussian",
+                "--blur-sigma",
+                "5",
+            ]
+            .map(String::from)
+            .to_vec(),
+            "radius 80 pixels, beyond the blur's reach of 63 (at most 3.9375)",
+        ),
         (vec!["render".into(), "--rsm-radius".into(), "0".into()], "--rsm-radius"),
         (vec!["render".into(), "--upsample-normal-cos".into(), "2".into()], "cosine"),
         (vec!["render".into(), "--rsm-weights".into(), "fancy".into()], "--rsm-weights"),
