@@ -24,20 +24,22 @@ fn render(args: &[&str]) -> RenderRun {
     render_checked_with(&all, true)
 }
 
-/// One axis of the box on the CPU (RGBA rows of `w`; `surface`: each
-/// pixel's surface), as its definition reads: for each residue mod the
-/// pattern's size n, its value at the pixel linearly interpolated between
-/// its nearest pixels on the pixel's surface (its run along the line) at
-/// −d and n − d, or the one of them there is; the mean over the residues
-/// present. `truncated`: the tent n − |k| normalised by the weight it
-/// keeps instead (the reconstruction before the per-residue one), for the
-/// test to show that it tells the two apart.
-fn box_axis(src: &[f32], surface: &[u8], w: usize, h: usize, n: u32, horizontal: bool, truncated: bool) -> Vec<f32> {
-    let n = n as i64;
+/// One axis of a reconstruction on the CPU (RGBA rows of `w`; `surface`:
+/// each pixel's surface): for each pixel t, `weigh(t, start, end, value)`
+/// gives the weighted sum and the total weight from its run [start, end]
+/// along the line (`value(u)`: pixel u's RGB); the pixel is their ratio.
+fn axis(
+    src: &[f32],
+    surface: &[u8],
+    (w, h): (usize, usize),
+    horizontal: bool,
+    weigh: impl Fn(i64, i64, i64, &dyn Fn(i64) -> [f64; 3]) -> ([f64; 3], f64),
+) -> Vec<f32> {
     let (along, lines) = if horizontal { (w, h) } else { (h, w) };
     let mut out = vec![0.0f32; src.len()];
     for line in 0..lines {
         let index = |u: i64| if horizontal { line * w + u as usize } else { u as usize * w + line };
+        let value = |u: i64| -> [f64; 3] { [0, 1, 2].map(|c| src[4 * index(u) + c] as f64) };
         for t in 0..along as i64 {
             let (mut start, mut end) = (t, t);
             while start > 0 && surface[index(start - 1)] == surface[index(t)] {
@@ -46,31 +48,7 @@ fn box_axis(src: &[f32], surface: &[u8], w: usize, h: usize, n: u32, horizontal:
             while end + 1 < along as i64 && surface[index(end + 1)] == surface[index(t)] {
                 end += 1;
             }
-            let value = |u: i64| -> [f64; 3] { [0, 1, 2].map(|c| src[4 * index(u) + c] as f64) };
-            let (mut sum, mut weight) = ([0.0f64; 3], 0.0f64);
-            let mut add = |v: [f64; 3], k: f64| {
-                (0..3).for_each(|c| sum[c] += k * v[c]);
-                weight += k;
-            };
-            if truncated {
-                for u in (t - n + 1).max(start)..=(t + n - 1).min(end) {
-                    add(value(u), tent_weight(n as u32, (u - t).unsigned_abs() as u32));
-                }
-            } else {
-                add(value(t), 1.0);
-                for d in 1..n {
-                    let (left, right) = (t - d, t - d + n);
-                    match (left >= start, right <= end) {
-                        (true, true) => {
-                            let (l, r) = (value(left), value(right));
-                            add([0, 1, 2].map(|c| (1.0 - d as f64 / n as f64) * l[c] + d as f64 / n as f64 * r[c]), 1.0)
-                        }
-                        (true, false) => add(value(left), 1.0),
-                        (false, true) => add(value(right), 1.0),
-                        (false, false) => {}
-                    }
-                }
-            }
+            let (sum, weight) = weigh(t, start, end, &value);
             let i = index(t);
             for c in 0..3 {
                 out[4 * i + c] = (sum[c] / weight) as f32;
@@ -81,38 +59,58 @@ fn box_axis(src: &[f32], surface: &[u8], w: usize, h: usize, n: u32, horizontal:
     out
 }
 
-/// One axis of the thesis' Gaussian on the CPU: σ and radius from
-/// `kernel`, its weights over the pixel's run within the radius,
-/// normalised by those kept.
-fn gaussian_axis(src: &[f32], surface: &[u8], w: usize, h: usize, n: u32, horizontal: bool) -> Vec<f32> {
-    let (radius, sigma) = kernel(n, 0.5);
-    let (along, lines) = if horizontal { (w, h) } else { (h, w) };
-    let mut out = vec![0.0f32; src.len()];
-    for line in 0..lines {
-        let index = |u: i64| if horizontal { line * w + u as usize } else { u as usize * w + line };
-        for t in 0..along as i64 {
-            let (mut start, mut end) = (t, t);
-            while start > 0 && surface[index(start - 1)] == surface[index(t)] {
-                start -= 1;
+/// One axis of the box, as its definition reads: for each residue mod the
+/// pattern's size n, its value at the pixel linearly interpolated between
+/// its nearest pixels on the pixel's surface (its run along the line) at
+/// −d and n − d, or the one of them there is; the mean over the residues
+/// present. `truncated`: the tent n − |k| normalised by the weight it
+/// keeps instead (the reconstruction before the per-residue one), for the
+/// test to show that it tells the two apart.
+fn box_axis(src: &[f32], surface: &[u8], size: (usize, usize), n: u32, horizontal: bool, truncated: bool) -> Vec<f32> {
+    let n = n as i64;
+    axis(src, surface, size, horizontal, |t, start, end, value| {
+        let (mut sum, mut weight) = ([0.0f64; 3], 0.0f64);
+        let mut add = |v: [f64; 3], k: f64| {
+            (0..3).for_each(|c| sum[c] += k * v[c]);
+            weight += k;
+        };
+        if truncated {
+            for u in (t - n + 1).max(start)..=(t + n - 1).min(end) {
+                add(value(u), tent_weight(n as u32, (u - t).unsigned_abs() as u32));
             }
-            while end + 1 < along as i64 && surface[index(end + 1)] == surface[index(t)] {
-                end += 1;
+        } else {
+            add(value(t), 1.0);
+            for d in 1..n {
+                let (left, right) = (t - d, t - d + n);
+                match (left >= start, right <= end) {
+                    (true, true) => {
+                        let (l, r) = (value(left), value(right));
+                        add([0, 1, 2].map(|c| (1.0 - d as f64 / n as f64) * l[c] + d as f64 / n as f64 * r[c]), 1.0)
+                    }
+                    (true, false) => add(value(left), 1.0),
+                    (false, true) => add(value(right), 1.0),
+                    (false, false) => {}
+                }
             }
-            let (mut sum, mut weight) = ([0.0f64; 3], 0.0f64);
-            for u in (t - radius as i64).max(start)..=(t + radius as i64).min(end) {
-                let k = (u - t) as f64;
-                let g = if sigma > 0.0 { (-k * k / (2.0 * sigma as f64 * sigma as f64)).exp() } else { 1.0 };
-                (0..3).for_each(|c| sum[c] += g * src[4 * index(u) + c] as f64);
-                weight += g;
-            }
-            let i = index(t);
-            for c in 0..3 {
-                out[4 * i + c] = (sum[c] / weight) as f32;
-            }
-            out[4 * i + 3] = 1.0;
         }
-    }
-    out
+        (sum, weight)
+    })
+}
+
+/// One axis of the thesis' Gaussian: σ and radius from `kernel`, its
+/// weights over the pixel's run within the radius, normalised by those kept.
+fn gaussian_axis(src: &[f32], surface: &[u8], size: (usize, usize), n: u32, horizontal: bool) -> Vec<f32> {
+    let (radius, sigma) = kernel(n, 0.5);
+    axis(src, surface, size, horizontal, |t, start, end, value| {
+        let (mut sum, mut weight) = ([0.0f64; 3], 0.0f64);
+        for u in (t - radius as i64).max(start)..=(t + radius as i64).min(end) {
+            let k = (u - t) as f64;
+            let g = if sigma > 0.0 { (-k * k / (2.0 * sigma as f64 * sigma as f64)).exp() } else { 1.0 };
+            (0..3).for_each(|c| sum[c] += g * value(u)[c]);
+            weight += g;
+        }
+        (sum, weight)
+    })
 }
 
 #[test]
@@ -171,9 +169,9 @@ fn the_box_is_the_separable_box_of_the_block_on_each_surface() {
             let (n, m) = pattern.split_once('x').map(|(a, b)| (a.parse().unwrap(), b.parse().unwrap())).unwrap();
             let worst = |truncated: bool| {
                 let expected = if reconstruction == "gaussian" {
-                    gaussian_axis(&gaussian_axis(&il.merged, &surface, w, h, n, true), &surface, w, h, m, false)
+                    gaussian_axis(&gaussian_axis(&il.merged, &surface, (w, h), n, true), &surface, (w, h), m, false)
                 } else {
-                    box_axis(&box_axis(&il.merged, &surface, w, h, n, true, truncated), &surface, w, h, m, false, truncated)
+                    box_axis(&box_axis(&il.merged, &surface, (w, h), n, true, truncated), &surface, (w, h), m, false, truncated)
                 };
                 il.blurred
                     .chunks(4)
