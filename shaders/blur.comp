@@ -7,7 +7,7 @@
 // σ (--reconstruction gaussian, the thesis'), normalised by the weights
 // kept; or (--reconstruction box) one per residue mod n, the pattern's size
 // along the axis: each residue present on the surface within n − 1 pixels
-// weighs 1 and the residues present are averaged (see `box_weight`). The
+// weighs 1 and the residues present are averaged (see main). The
 // box's horizontal pass reads the lit sub-buffers where each pixel lies in
 // them (the merge, folded in).
 //
@@ -16,10 +16,10 @@
 // the pixel in registers and the edges among them as bit masks: each
 // pixel loads one value and one edge (plus 2·REACH per walk), whatever the
 // pattern, and its weights are arithmetic on registers. (A pixel per
-// invocation loading its 2n − 1 values and 2n − 2 edges cost 7–12 times the
-// composite per pixel on lavapipe; running sums in shared memory cost as
-// much, lavapipe loading shared memory one lane at a time;
-// docs/measurements.md.) REACH is fixed per build (build.rs VARIANTS:
+// invocation loading its 2n − 1 values and up to 2n − 2 edges cost 26 times
+// the composite per pixel on lavapipe at 8x8, running sums in shared memory
+// 20 times, lavapipe loading shared memory one lane at a time; this, 2.8
+// times; docs/measurements.md.) REACH is fixed per build (build.rs VARIANTS:
 // blur.reachR.comp), the least of 1, 3, 7, 15, 31, 63 that holds the
 // radius; taps beyond the radius weigh 0.
 #extension GL_EXT_control_flow_attributes : require
@@ -49,15 +49,18 @@ layout(set = 1, binding = 0) uniform sampler2D source;
 // horizontal's output, which keeps them in its alpha).
 layout(set = 1, binding = 1) uniform usampler2D discontinuity;
 layout(set = 1, binding = 2, rgba32f) uniform writeonly image2D target;
+// `step`, `box_weights` and `source_split` are what HORIZONTAL, BOX and
+// SOURCE_SPLIT are specialized from (src/passes/blur.rs); the shader reads
+// the constants.
 layout(push_constant) uniform BlurPush {
     ivec2 step;
     int radius;
     float sigma;
-    // 1: the box's per-residue weights (else the Gaussian's); BOX.
+    // 1: the box's per-residue weights (else the Gaussian's).
     uint box_weights;
     // The pattern's size along the axis (the box's).
     uint box_size;
-    // 1: `source` holds the lit sub-buffers (horizontal passes only); SOURCE_SPLIT.
+    // 1: `source` holds the lit sub-buffers (horizontal passes only).
     uint source_split;
     uint pad;
 } blur;
