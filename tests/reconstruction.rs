@@ -124,7 +124,15 @@ fn the_box_is_the_separable_box_of_the_block_on_each_surface() {
     let floor = [[-4.0, 0.0, 2.0], [4.0, 0.0, 2.0], [4.0, 0.0, -1.0], [-4.0, 0.0, -1.0]];
     let scene = write_quads(dir.path(), "wall.gltf", &[wall, panel, floor]);
     // Reaches of every build of the shader (1, 3, 7, 15, 31, 63).
-    let patterns = [("8x8", "97x61"), ("3x5", "64x64"), ("2x4", "51x40"), ("1x6", "40x33"), ("12x2", "97x61"), ("40x1", "97x40")];
+    let patterns = [
+        ("8x8", "97x61"),
+        ("3x5", "64x64"),
+        ("2x4", "51x40"),
+        ("1x6", "40x33"),
+        ("12x2", "97x61"),
+        ("3x24", "64x97"),
+        ("40x1", "97x40"),
+    ];
     for (pattern, size) in patterns {
         for (technique, reconstruction) in [("rsm", "box"), ("sii", "box"), ("sii", "gaussian")] {
             let args = [
