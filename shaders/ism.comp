@@ -42,7 +42,7 @@ void main() {
     if (max(v.flux.r, max(v.flux.g, v.flux.b)) > 0.0) {
         vec3 n = normalize(v.normal);
         vec3 t, b;
-        ism_basis(n, t, b);
+        tangent_basis(n, t, b);
         // The VPL's subset: points i + N·j (mod the set's size) for j <
         // points_per_vpl. The points are in random order, and the subsets
         // are disjoint while the set holds N × points_per_vpl of them.

@@ -9,6 +9,7 @@
 // a viewport that maps the whole view into the sub-buffer's tile.
 #include "sii.glsl"
 #include "subset.glsl"
+#include "basis.glsl"
 
 layout(location = 0) flat out vec4 out_position;
 layout(location = 1) flat out vec3 out_normal;
@@ -46,12 +47,8 @@ void main() {
         return;
     }
     vec3 n = normalize(v.normal);
-    // A tangent frame (Duff et al. 2017).
-    float sign_z = n.z >= 0.0 ? 1.0 : -1.0;
-    float a = -1.0 / (sign_z + n.z);
-    float b = n.x * n.y * a;
-    vec3 t1 = vec3(1.0 + sign_z * n.x * n.x * a, sign_z * b, -sign_z * n.x);
-    vec3 t2 = vec3(b, sign_z + n.y * n.y * a, -n.y);
+    vec3 t1, t2;
+    tangent_basis(n, t1, t2);
     vec2 lo = vec2(1e30), hi = vec2(-1e30);
     bool behind = false;
     float far_w = -1e30, far_z = 0.0;

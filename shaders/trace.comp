@@ -22,6 +22,7 @@
 #include "bvh.glsl"
 #include "ray_offset.glsl"
 #include "random.glsl"
+#include "basis.glsl"
 
 #define RAY_KINDS 5
 
@@ -68,20 +69,10 @@ const uint RAY_DIRECT = 4u;     // from x to the light, once (direct.exr)
 uint cast_rays[RAY_KINDS];
 shared uint group_rays[RAY_KINDS];
 
-// Two unit vectors completing the unit vector n to an orthonormal basis
-// (Duff et al. 2017).
-void basis(vec3 n, out vec3 t, out vec3 bt) {
-    float s = n.z >= 0.0 ? 1.0 : -1.0;
-    float a = -1.0 / (s + n.z);
-    float b = n.x * n.y * a;
-    t = vec3(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
-    bt = vec3(b, s + n.y * n.y * a, -n.y);
-}
-
 // A cosine-weighted direction about the unit normal n.
 vec3 cosine_direction(vec3 n, vec2 xi) {
     vec3 t, bt;
-    basis(n, t, bt);
+    tangent_basis(n, t, bt);
     float r = sqrt(xi.x);
     float phi = 2.0 * PI * xi.y;
     return normalize(r * cos(phi) * t + r * sin(phi) * bt + sqrt(max(0.0, 1.0 - xi.x)) * n);
@@ -205,7 +196,7 @@ void sample_light_ray(vec2 xi, out vec3 origin, out vec3 dir) {
     float phi = 2.0 * PI * xi.y;
     vec3 axis = light_type() == LIGHT_SPOT ? frame.light_direction : vec3(0.0, 0.0, 1.0);
     vec3 t, bt;
-    basis(axis, t, bt);
+    tangent_basis(axis, t, bt);
     dir = normalize(r * cos(phi) * t + r * sin(phi) * bt + z * axis);
 }
 

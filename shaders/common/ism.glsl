@@ -6,18 +6,10 @@
 #ifndef ISM_GLSL
 #define ISM_GLSL
 #include "frame.glsl"
-
-// The VPL's tangent frame (Duff et al. 2017), the map's axes.
-void ism_basis(vec3 n, out vec3 t, out vec3 b) {
-    float s = n.z >= 0.0 ? 1.0 : -1.0;
-    float a = -1.0 / (s + n.z);
-    float m = n.x * n.y * a;
-    t = vec3(1.0 + s * n.x * n.x * a, s * m, -s * n.x);
-    b = vec3(m, s + n.y * n.y * a, -n.y);
-}
+#include "basis.glsl"
 
 // Where q lies in the map of a VPL at p (unit normal n, tangents t, b of
-// ism_basis): the texel of its tile (in [0, ism_size)²) and its distance,
+// tangent_basis, the map's axes): the texel of its tile (in [0, ism_size)²) and its distance,
 // or false where q is not in front of the VPL (nothing it lights is there).
 bool ism_project_in(vec3 q, vec3 p, vec3 n, vec3 t, vec3 b, out ivec2 texel, out float distance) {
     vec3 v = q - p;
@@ -33,7 +25,7 @@ bool ism_project_in(vec3 q, vec3 p, vec3 n, vec3 t, vec3 b, out ivec2 texel, out
 
 bool ism_project(vec3 q, vec3 p, vec3 n, out ivec2 texel, out float distance) {
     vec3 t, b;
-    ism_basis(n, t, b);
+    tangent_basis(n, t, b);
     return ism_project_in(q, p, n, t, b, texel, distance);
 }
 

@@ -7,6 +7,7 @@
 #include "frame.glsl"
 #include "lighting.glsl"
 #include "visibility.glsl"
+#include "basis.glsl"
 
 layout(set = 1, binding = 0) uniform sampler2D gbuffer_position;
 layout(set = 1, binding = 1) uniform sampler2D gbuffer_normal;
@@ -76,16 +77,6 @@ vec3 rsm_sum_rows(vec3 x, vec3 n, uint layer, uint row_begin, uint row_end) {
 }
 
 #ifdef USE_RSM_OFFSETS
-// Orthonormal tangents of unit `a` (Duff et al. 2017: continuous, no
-// division by a small number).
-void rsm_cap_basis(vec3 a, out vec3 t, out vec3 b) {
-    float s = a.z >= 0.0 ? 1.0 : -1.0;
-    float k = -1.0 / (s + a.z);
-    float m = a.x * a.y * k;
-    t = vec3(1.0 + s * a.x * a.x * k, s * m, -s * a.x);
-    b = vec3(m, s + a.y * a.y * k, -a.y);
-}
-
 // RSM gather (Dachsbacher & Stamminger 2005): N samples drawn around x's
 // projection, each from a stored offset o = ξ1 (sin 2πξ2, cos 2πξ2) in the
 // unit disc. Every sample lands on a texel (N is the work done, SPEC §4):
@@ -123,7 +114,7 @@ vec3 rsm_gather_subset(vec3 x, vec3 n, uint first, uint count, float scale) {
         float dist = length(to_x);
         vec3 a = dist > 0.0 ? to_x / dist : vec3(0.0, -1.0, 0.0);
         vec3 t, b;
-        rsm_cap_basis(a, t, b);
+        tangent_basis(a, t, b);
         // Points at the receiver's distance keep the projection's precision
         // at any scene scale.
         float reach = max(dist, 1e-30);
