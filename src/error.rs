@@ -22,6 +22,10 @@ pub enum Error {
     Read { path: PathBuf, msg: String },
     #[error("{0}")]
     Unsupported(String),
+    /// Memory refused or exhausted (memory.rs): the sentence says how much
+    /// was needed and how much this process may use.
+    #[error("{0}")]
+    Memory(String),
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -59,6 +59,7 @@ pub(crate) fn device_buffer<T: bytemuck::Pod>(
             &[avk::BufferCopy { src_offset: 0, dst_offset: 0, size: staging.size }],
         );
     })?;
+    staging.free_now();
     Ok(buffer)
 }
 
@@ -190,6 +191,7 @@ fn upload_texture(gpu: &Arc<Gpu>, name: &str, width: u32, height: u32, rgba8: &[
             S::FRAGMENT_SHADER,
         );
     })?;
+    staging.free_now();
     image.assume_state(Access::SampledFragment);
     Ok(image)
 }
@@ -252,9 +254,14 @@ impl GpuScene {
     pub fn new(gpu: &Arc<Gpu>, scene: &Scene) -> Result<GpuScene> {
         let usage_v = avk::BufferUsageFlags::VERTEX_BUFFER;
         let positions = device_buffer(gpu, "scene.positions", usage_v, &scene.positions)?;
-        let attributes: Vec<[f32; 5]> =
-            scene.normals.iter().zip(&scene.uvs).map(|(n, uv)| [n[0], n[1], n[2], uv[0], uv[1]]).collect();
-        let attributes = device_buffer(gpu, "scene.attributes", usage_v, &attributes)?;
+        // Interleaved on the host, and freed before the next upload (the
+        // loader's memory estimate counts it once, with its staging).
+        let attributes = {
+            let interleaved = scene.normals.iter().zip(&scene.uvs).map(|(n, uv)| [n[0], n[1], n[2], uv[0], uv[1]]);
+            let attributes: Vec<[f32; 5]> =
+                crate::memory::try_collect(scene.normals.len(), interleaved, "the scene's vertex attributes")?;
+            device_buffer(gpu, "scene.attributes", usage_v, &attributes)?
+        };
         let per_vertex_colors = !scene.colors.is_empty();
         let colors: &[[u16; 4]] = if per_vertex_colors { &scene.colors } else { &[[u16::MAX; 4]] };
         let colors = device_buffer(gpu, "scene.colors", usage_v, colors)?;

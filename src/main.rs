@@ -10,6 +10,11 @@ use vplab::render;
 use vplab::viewer;
 use vplab::vk::Validation;
 
+/// A failed allocation is a sentence and exit status 1, not an abort
+/// (memory.rs); the estimates and fallible allocations before it say more.
+#[global_allocator]
+static ALLOCATOR: vplab::memory::Backstop = vplab::memory::Backstop;
+
 fn run_render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     let job = args.job()?;
     eprintln!("vplab render: {} on {} ...", job.settings.technique.name(), job.scene);
@@ -71,6 +76,7 @@ fn run_bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
 fn run_info(args: &InfoArgs) -> anyhow::Result<ExitCode> {
     let scene = vplab::scene::Scene::load(&args.scene)?;
     print!("{}", vplab::scene::info::describe(&args.scene, &scene));
+    println!("{}", vplab::memory::Limits::read().describe());
     if let Some(dir) = &args.export {
         vplab::scene::export::export(&scene, dir)?;
         println!("exported to {}: {} PLY files and scene.json", dir.display(), scene.draws.len());

@@ -317,6 +317,8 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         },
     });
     let mut renderer = Renderer::new(gpu, scene, light, camera, settings)?;
+    let (w, h) = (renderer.settings.width, renderer.settings.height);
+    crate::memory::check(&format!("reading back the {w}x{h} outputs"), renderer.output_bytes())?;
     renderer.set_serialize_stages(job.gpu.serialize_stages);
     if let Some(frame) = job.gpu.renderdoc_capture {
         let default = || job.out.join(format!("{}_frame{frame}", job.settings.technique.name()));

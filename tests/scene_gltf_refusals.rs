@@ -109,9 +109,10 @@ fn bad_files_give_clear_errors() {
     doc["accessors"][0]["byteOffset"] = json!(4);
     must_fail(&write_json(d, "offset.gltf", &doc), "reads past the end of buffer view 0");
 
-    // An accessor count near 2^63 must not overflow.
+    // An accessor count near 2^63 must not overflow (a multiple of 3: one
+    // that is not is refused first, as it needs no reading).
     let mut doc = b.doc(Some(&b.data_uri()), good.clone());
-    doc["accessors"][1]["count"] = json!(1u64 << 62);
+    doc["accessors"][1]["count"] = json!(3u64 << 61);
     must_fail(&write_json(d, "hugecount.gltf", &doc), "reads past the end of buffer view 1");
 
     // Buffer view 1 (the indices) lies outside the buffer.
@@ -329,7 +330,7 @@ fn special_files_and_out_of_range_fields_are_refused() {
     // nothing on disk) of positions.
     let huge = d.join("huge.bin");
     std::fs::File::create(&huge).unwrap().set_len(1 << 40).unwrap();
-    let n = (1u64 << 40) / 12;
+    let n = (1u64 << 40) / 36 * 3; // whole triangles
     let doc = json!({
         "asset": {"version": "2.0"},
         "buffers": [{"uri": "huge.bin", "byteLength": 1u64 << 40}],
@@ -338,8 +339,9 @@ fn special_files_and_out_of_range_fields_are_refused() {
         "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
         "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}], "scene": 0,
     });
-    let m = must_fail(&write_json(d, "huge.gltf", &doc), "GB of memory to flatten");
-    assert!(m.contains(&format!("({n} vertices and {n} indices in 1 mesh instances)")), "{m}");
+    let m = must_fail(&write_json(d, "huge.gltf", &doc), "to load and upload to the GPU needs about");
+    assert!(m.contains(&format!("flattened to {n} vertices and {n} indices in 1 mesh instances,")), "{m}");
+    assert!(m.contains("; this process may use "), "{m}");
 
     // Large but held: 1e12 m.
     let mut doc = b.doc(Some(&b.data_uri()), good.clone());

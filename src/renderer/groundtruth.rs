@@ -187,7 +187,7 @@ impl Renderer {
             if target_error > 0.0 || last {
                 let bytes = self.download(&[&self.indirect, &gt.stderr])?;
                 let rgb = |b: &[u8]| super::readback::decode_rgb(IRRADIANCE_FORMAT, b);
-                (run.relative_stderr, run.lit_pixels) = relative_stderr(&rgb(&bytes[0]), &rgb(&bytes[1]));
+                (run.relative_stderr, run.lit_pixels) = relative_stderr(&rgb(&bytes[0])?, &rgb(&bytes[1])?);
                 let settled = run.spp >= MIN_SAMPLES_TO_STOP;
                 if settled && target_error > 0.0 && run.lit_pixels > 0 && run.relative_stderr <= target_error as f64 {
                     run.reached_target = !last;
@@ -202,8 +202,8 @@ impl Renderer {
         // Pixels with geometry and no nonzero sample get the one-hit bound.
         let bytes = self.download(&[&gt.sum, &gt.sum_squares, &self.gbuffer.normal])?;
         let rgba = |i: usize| super::readback::decode_rgba(IRRADIANCE_FORMAT, &bytes[i]);
-        let (sum, squares) = (rgba(0), rgba(1));
-        let normal = super::readback::decode_rgba(self.gbuffer.normal.desc.format, &bytes[2]);
+        let (sum, squares) = (rgba(0)?, rgba(1)?);
+        let normal = super::readback::decode_rgba(self.gbuffer.normal.desc.format, &bytes[2])?;
         let peak = squares.chunks_exact(4).map(|c| c[3]).fold(0.0f32, f32::max);
         run.zero_pixels =
             sum.chunks_exact(4).zip(normal.chunks_exact(4)).filter(|(s, n)| n[3] != 0.0 && s[..3] == [0.0; 3]).count();

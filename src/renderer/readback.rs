@@ -3,6 +3,7 @@
 use super::indirect::{Estimator, Indirect};
 use super::Renderer;
 use crate::formats::texel_bytes;
+use crate::memory;
 use crate::passes::vpl_select;
 use crate::vk::{one_shot, Access, Buffer, Image};
 use crate::Result;
@@ -82,24 +83,33 @@ pub struct RsmReadback {
     pub flux: Vec<[f32; 3]>,
 }
 
-/// The RGBA channels of tightly packed texels of `format`, as f32.
-pub(super) fn decode_rgba(format: avk::Format, bytes: &[u8]) -> Vec<f32> {
+/// The first `channels` channels of tightly packed RGBA texels of
+/// `format`, as f32, in memory that is allocated fallibly.
+fn decode(format: avk::Format, bytes: &[u8], channels: usize) -> Result<Vec<f32>> {
     let texels = bytes.chunks_exact(texel_bytes(format) as usize);
+    let mut out = memory::try_vec(texels.len() * channels, "a read-back image")?;
     match format {
         avk::Format::R32G32B32A32_SFLOAT => {
-            texels.flat_map(|p| [0, 4, 8, 12].map(|o| f32::from_le_bytes([p[o], p[o + 1], p[o + 2], p[o + 3]]))).collect()
+            out.extend(texels.flat_map(|p| {
+                (0..channels).map(move |c| f32::from_le_bytes([p[4 * c], p[4 * c + 1], p[4 * c + 2], p[4 * c + 3]]))
+            }))
         }
-        avk::Format::R16G16B16A16_SFLOAT => {
-            texels.flat_map(|p| [0, 2, 4, 6].map(|o| half::f16::from_le_bytes([p[o], p[o + 1]]).to_f32())).collect()
-        }
-        avk::Format::R8G8B8A8_UNORM => texels.flat_map(|p| [p[0], p[1], p[2], p[3]].map(|c| c as f32 / 255.0)).collect(),
+        avk::Format::R16G16B16A16_SFLOAT => out
+            .extend(texels.flat_map(|p| (0..channels).map(move |c| half::f16::from_le_bytes([p[2 * c], p[2 * c + 1]]).to_f32()))),
+        avk::Format::R8G8B8A8_UNORM => out.extend(texels.flat_map(|p| (0..channels).map(move |c| p[c] as f32 / 255.0))),
         f => unreachable!("no float decoding for {f:?}"),
     }
+    Ok(out)
+}
+
+/// The RGBA channels of tightly packed texels of `format`, as f32.
+pub(super) fn decode_rgba(format: avk::Format, bytes: &[u8]) -> Result<Vec<f32>> {
+    decode(format, bytes, 4)
 }
 
 /// The RGB channels of tightly packed RGBA texels of `format`, as f32.
-pub(super) fn decode_rgb(format: avk::Format, bytes: &[u8]) -> Vec<f32> {
-    decode_rgba(format, bytes).chunks_exact(4).flat_map(|c| [c[0], c[1], c[2]]).collect()
+pub(super) fn decode_rgb(format: avk::Format, bytes: &[u8]) -> Result<Vec<f32>> {
+    decode(format, bytes, 3)
 }
 
 impl Renderer {
@@ -107,6 +117,11 @@ impl Renderer {
     /// layer after layer, row 0 first.
     pub fn download(&self, images: &[&Image]) -> Result<Vec<Vec<u8>>> {
         let gpu = &self.gpu;
+        let bytes = |d: &crate::vk::ImageDesc| d.width as u64 * d.height as u64 * d.layers as u64 * texel_bytes(d.format);
+        // Host memory twice: the mapped readback buffers, and the copies.
+        let total: u64 = images.iter().map(|img| 2 * bytes(&img.desc)).sum();
+        let names: Vec<&str> = images.iter().map(|img| img.name.as_str()).collect();
+        memory::check(&format!("reading back {}", names.join(", ")), total)?;
         let buffers = images
             .iter()
             .map(|img| {
@@ -159,12 +174,19 @@ impl Renderer {
             };
             crate::frame::end_label(gpu, cb);
         })?;
-        Ok(buffers.iter().map(|b| b.read_bytes().to_vec()).collect())
+        let mut copies = Vec::with_capacity(buffers.len());
+        for (b, img) in buffers.into_iter().zip(images) {
+            let mut copy = memory::try_vec(b.size as usize, &format!("the read-back {}", img.name))?;
+            copy.extend_from_slice(b.read_bytes());
+            copies.push(copy);
+            b.free_now();
+        }
+        Ok(copies)
     }
 
-    /// Copies the output images to the host and converts them to RGB.
-    pub fn read_back(&self) -> Result<Outputs> {
-        let (w, h) = (self.settings.width, self.settings.height);
+    /// The images `read_back` copies: the final image, then the float
+    /// outputs in Outputs' order (the ground truth's standard error last).
+    fn output_images(&self) -> Vec<&Image> {
         let mut images = vec![
             &self.composite.final_color,
             &self.direct.irradiance,
@@ -173,13 +195,32 @@ impl Renderer {
             &self.gbuffer.normal,
             &self.gbuffer.albedo,
         ];
-        // The ground truth's standard error, in the same copy.
         images.extend(self.groundtruth.as_ref().map(|gt| &gt.stderr));
+        images
+    }
+
+    /// Host memory `read_back` needs at its peak: the downloads (each held
+    /// twice, mapped and copied) and the RGB outputs decoded from them.
+    /// `render` checks it before the first frame, so that a size too large
+    /// to read back is refused before the rendering, not after it.
+    pub fn output_bytes(&self) -> u64 {
+        let images = self.output_images();
+        let pixels = self.settings.width as u64 * self.settings.height as u64;
+        let downloads: u64 =
+            images.iter().map(|i| 2 * i.desc.width as u64 * i.desc.height as u64 * texel_bytes(i.desc.format)).sum();
+        downloads + pixels * (3 + 12 * (images.len() as u64 - 1))
+    }
+
+    /// Copies the output images to the host and converts them to RGB.
+    pub fn read_back(&self) -> Result<Outputs> {
+        let (w, h) = (self.settings.width, self.settings.height);
+        let images = self.output_images();
         let bytes = self.download(&images)?;
         let rgb = |i: usize| decode_rgb(images[i].desc.format, &bytes[i]);
-        let final_rgb8 = bytes[0].chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
-        let (indirect, normal) = (rgb(2), rgb(4));
-        let mut indirect_stderr = (images.len() > 6).then(|| rgb(6));
+        let final_rgb8 =
+            memory::try_collect(3 * (w * h) as usize, bytes[0].chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]), "final.png")?;
+        let (indirect, normal) = (rgb(2)?, rgb(4)?);
+        let mut indirect_stderr = if images.len() > 6 { Some(rgb(6)?) } else { None };
         // The ground truth's pixels with geometry whose samples were all
         // zero: their stated bound, not the 0 their samples give.
         if let (Some(se), Some(bound)) = (&mut indirect_stderr, self.groundtruth.as_ref().and_then(|gt| gt.zero_pixel_stderr)) {
@@ -193,11 +234,11 @@ impl Renderer {
             width: w,
             height: h,
             final_rgb8,
-            direct: rgb(1),
+            direct: rgb(1)?,
             indirect,
-            position: rgb(3),
+            position: rgb(3)?,
             normal,
-            albedo: rgb(5),
+            albedo: rgb(5)?,
             indirect_stderr,
         })
     }
@@ -207,8 +248,14 @@ impl Renderer {
         let Some(ind) = &self.indirect_passes else { return Ok(None) };
         let r = &ind.rsm;
         let bytes = self.download(&[&r.position, &r.normal, &r.flux])?;
-        let rgba = |format: avk::Format, b: &[u8]| -> Vec<[f32; 4]> {
-            decode_rgba(format, b).chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect()
+        let rgba = |format: avk::Format, b: &[u8]| -> Result<Vec<[f32; 4]>> {
+            let flat = decode_rgba(format, b)?;
+            Ok(memory::try_collect(flat.len() / 4, flat.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]), "the read-back RSM")?)
+        };
+        let rgb = |format: avk::Format, b: &[u8], scale: f32| -> Result<Vec<[f32; 3]>> {
+            let flat = decode_rgb(format, b)?;
+            let texels = flat.chunks_exact(3).map(|c| [c[0] * scale, c[1] * scale, c[2] * scale]);
+            Ok(memory::try_collect(flat.len() / 3, texels, "the read-back RSM")?)
         };
         let unit = self.uniforms.rsm_flux_unit;
         let d = &r.position.desc;
@@ -216,9 +263,9 @@ impl Renderer {
             width: d.width,
             height: d.height,
             layers: d.layers,
-            position: rgba(r.position.desc.format, &bytes[0]),
-            normal: rgba(r.normal.desc.format, &bytes[1]).iter().map(|c| [c[0], c[1], c[2]]).collect(),
-            flux: rgba(r.flux.desc.format, &bytes[2]).iter().map(|c| [c[0] * unit, c[1] * unit, c[2] * unit]).collect(),
+            position: rgba(r.position.desc.format, &bytes[0])?,
+            normal: rgb(r.normal.desc.format, &bytes[1], 1.0)?,
+            flux: rgb(r.flux.desc.format, &bytes[2], unit)?,
         }))
     }
 
@@ -232,12 +279,12 @@ impl Renderer {
         images.extend(il.merge.iter().map(|m| &m.merged));
         let mut bytes = self.download(&images)?;
         let rgba = |i: usize| decode_rgba(images[i].desc.format, &bytes[i]);
-        let (lit, blurred) = (rgba(0), rgba(1));
-        let split = il.split.is_some().then(|| (rgba(2), rgba(3)));
+        let (lit, blurred) = (rgba(0)?, rgba(1)?);
+        let split = if il.split.is_some() { Some((rgba(2)?, rgba(3)?)) } else { None };
         let next = if split.is_some() { 4 } else { 2 };
         let merged = match &il.merge {
-            Some(_) => rgba(next + 1),
-            None => unsplit(&il.layout, &lit),
+            Some(_) => rgba(next + 1)?,
+            None => unsplit(&il.layout, &lit)?,
         };
         let edges = std::mem::take(&mut bytes[next]);
         let (split_position, split_normal) = split.unzip();
@@ -293,9 +340,9 @@ impl Renderer {
 
 /// `split` (RGBA, in sub-buffers) back in pixel order: pixel (x, y) is
 /// split pixel (layout.x.split(x), layout.y.split(y)).
-fn unsplit(layout: &crate::interleave::Layout, split: &[f32]) -> Vec<f32> {
+fn unsplit(layout: &crate::interleave::Layout, split: &[f32]) -> Result<Vec<f32>> {
     let (w, h) = (layout.x.size as usize, layout.y.size as usize);
-    let mut out = vec![0.0; w * h * 4];
+    let mut out = memory::try_filled(w * h * 4, 0.0, "the unsplit lit buffer")?;
     for y in 0..h {
         let sy = layout.y.split(y as u32) as usize;
         for x in 0..w {
@@ -303,5 +350,5 @@ fn unsplit(layout: &crate::interleave::Layout, split: &[f32]) -> Vec<f32> {
             out[(y * w + x) * 4..][..4].copy_from_slice(&split[s..s + 4]);
         }
     }
-    out
+    Ok(out)
 }

@@ -51,15 +51,17 @@ impl Bvh {
             let [x, y, z] = scene.positions[i as usize];
             obvhs_vec(x, y, z)
         };
-        let tris: Vec<obvhs::triangle::Triangle> =
-            scene.indices.chunks_exact(3).map(|t| obvhs::triangle::Triangle { v0: p(t[0]), v1: p(t[1]), v2: p(t[2]) }).collect();
+        let what = "the ground truth's BVH";
+        let corners = scene.indices.chunks_exact(3).map(|t| obvhs::triangle::Triangle { v0: p(t[0]), v1: p(t[1]), v2: p(t[2]) });
+        let tris: Vec<obvhs::triangle::Triangle> = crate::memory::try_collect(scene.triangle_count(), corners, what)?;
         if tris.is_empty() {
             return Ok(Bvh { nodes: Vec::new(), triangles: Vec::new(), build_ms: 0.0 });
         }
         let mut params = obvhs::BvhBuildParams::medium_build();
         params.max_prims_per_leaf = 4;
         let bvh2 = obvhs::bvh2::builder::build_bvh2_from_tris(&tris, params, &mut std::time::Duration::default());
-        let mut nodes = Vec::with_capacity(bvh2.nodes.len());
+        drop(tris);
+        let mut nodes = crate::memory::try_vec(bvh2.nodes.len(), what)?;
         for n in &bvh2.nodes {
             let (min, max) = (n.aabb.min, n.aabb.max);
             nodes.push(BvhNode {
@@ -69,7 +71,7 @@ impl Bvh {
                 first: n.first_index,
             });
         }
-        let bvh = Bvh { nodes, triangles: bvh2.primitive_indices.clone(), build_ms: started.elapsed().as_secs_f64() * 1e3 };
+        let bvh = Bvh { nodes, triangles: bvh2.primitive_indices, build_ms: started.elapsed().as_secs_f64() * 1e3 };
         let depth = bvh.depth();
         if depth > MAX_DEPTH {
             return Err(crate::Error::scene(

@@ -81,8 +81,18 @@ pub struct TraceStats {
 
 impl TraceScene {
     pub fn new(gpu: &Arc<Gpu>, scene: &Scene) -> Result<TraceScene> {
+        // What needs no memory first: every triangle's shading data (64
+        // bytes; a split triangle has more slots) must fit one storage
+        // buffer, and the build fit what this process may use.
+        let triangles = scene.triangle_count() as u64;
+        let range = gpu.limits.max_storage_buffer_range as u64;
+        fits(&scene.name, &[48 * triangles, 64 * triangles], range, gpu.device_local_bytes())?;
+        crate::memory::check(
+            &format!("building the ground truth's BVH over {triangles} triangles"),
+            BVH_BUILD_BYTES * triangles,
+        )?;
         let bvh = Bvh::build(scene)?;
-        let (mut positions, mut shading, colors) = triangle_data(scene, &bvh);
+        let (mut positions, mut shading, colors) = triangle_data(scene, &bvh)?;
         let (materials, texels) = material_data(scene);
         // A scene without triangles: one leaf of one all-zero triangle, which
         // no ray hits (its determinant is 0).
@@ -158,6 +168,12 @@ impl TraceScene {
 /// The total of the buffers' `sizes` (bytes), or the sentence that says why
 /// the scene `name` does not fit a device of storage-buffer `range` and
 /// device-local `heap` (half of it at most: the frame's images need the rest).
+/// Host memory the ground truth's scene takes per triangle at its peak: the
+/// BVH build (obvhs's PLOC: measured 260 bytes, 3.11 GB for 12.0M triangles
+/// on lavapipe), or after it the BVH (22), the triangle data (140) and its
+/// device copy (host memory on a CPU device) with one buffer's staging.
+const BVH_BUILD_BYTES: u64 = 400;
+
 pub fn fits(name: &str, sizes: &[u64], range: u64, heap: u64) -> Result<u64> {
     let bytes: u64 = sizes.iter().sum();
     if let Some(&largest) = sizes.iter().max().filter(|&&b| b > range) {
@@ -223,16 +239,18 @@ fn non_empty<T: bytemuck::Pod + bytemuck::Zeroable>(v: &[T]) -> std::borrow::Cow
 /// words each; none where the scene has none).
 type TriangleData = (Vec<[f32; 4]>, Vec<[f32; 4]>, Vec<[u32; 2]>);
 
-fn triangle_data(scene: &Scene, bvh: &Bvh) -> TriangleData {
-    let mut material_of = vec![0u32; scene.triangle_count()];
+fn triangle_data(scene: &Scene, bvh: &Bvh) -> Result<TriangleData> {
+    let what = "the ground truth's triangle data";
+    let mut material_of = crate::memory::try_filled(scene.triangle_count(), 0u32, what)?;
     for d in &scene.draws {
         for t in d.first_index / 3..(d.first_index + d.index_count) / 3 {
             material_of[t as usize] = d.material;
         }
     }
-    let mut positions = Vec::with_capacity(3 * bvh.triangles.len());
-    let mut shading = Vec::with_capacity(4 * bvh.triangles.len());
-    let mut colors = Vec::with_capacity(if scene.colors.is_empty() { 0 } else { 3 * bvh.triangles.len() });
+    let slots = bvh.triangles.len();
+    let mut positions = crate::memory::try_vec(3 * slots, what)?;
+    let mut shading = crate::memory::try_vec(4 * slots, what)?;
+    let mut colors = crate::memory::try_vec(if scene.colors.is_empty() { 0 } else { 3 * slots }, what)?;
     for &tri in &bvh.triangles {
         let idx = &scene.indices[3 * tri as usize..3 * tri as usize + 3];
         let material = material_of[tri as usize];
@@ -252,7 +270,7 @@ fn triangle_data(scene: &Scene, bvh: &Bvh) -> TriangleData {
         }
         shading.push([vs[0], vs[1], vs[2], f32::from_bits(material)]);
     }
-    (positions, shading, colors)
+    Ok((positions, shading, colors))
 }
 
 /// The materials, and every texture's RGBA8 texels one after another.

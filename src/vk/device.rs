@@ -75,6 +75,20 @@ pub struct MessageCounts {
     pub warnings: AtomicU32,
 }
 
+/// No driver loaded: missing packages, unless this process has too little
+/// memory to load one (under `ulimit -v 200000` the loader finds "no
+/// driver" when lavapipe cannot map itself).
+fn no_vulkan(detail: String) -> Error {
+    let limits = crate::memory::Limits::read();
+    match limits.allowance() {
+        Some(bytes) if bytes < 256_000_000 => Error::Memory(format!(
+            "no Vulkan driver could be loaded ({detail}), and {}: too little to load one",
+            limits.may_use()
+        )),
+        _ => Error::NoVulkan(detail),
+    }
+}
+
 /// What the device is, for reports and timings.json.
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct DeviceInfo {
@@ -209,7 +223,7 @@ impl Gpu {
         // RenderDoc hooks only instances created after it is loaded.
         let renderdoc = if options.renderdoc { Some(crate::renderdoc::RenderDoc::load()?) } else { None };
         // SAFETY: loading the system Vulkan loader; no other Vulkan state exists yet.
-        let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::NoVulkan(e.to_string()))?;
+        let entry = unsafe { ash::Entry::load() }.map_err(|e| no_vulkan(e.to_string()))?;
         let layers = unsafe { entry.enumerate_instance_layer_properties() }?;
         let has_validation = layers.iter().any(|l| l.layer_name_as_c_str() == Ok(VALIDATION_LAYER));
         let validation = validation_wanted(options.validation, has_validation, validation_expected())?;
@@ -251,7 +265,7 @@ impl Gpu {
         }
         let instance = unsafe { entry.create_instance(&instance_info, None) }.map_err(|e| match e {
             vk::Result::ERROR_INCOMPATIBLE_DRIVER | vk::Result::ERROR_INITIALIZATION_FAILED => {
-                Error::NoVulkan(format!("vkCreateInstance: {e}"))
+                no_vulkan(format!("vkCreateInstance: {e}"))
             }
             vk::Result::ERROR_EXTENSION_NOT_PRESENT if !options.surface_extensions.is_empty() => Error::Device(
                 "the Vulkan loader offers no window-surface extensions for this display (VK_KHR_surface and its platform's)"

@@ -19,7 +19,15 @@ fn allocate(
 ) -> Result<Allocation> {
     let desc =
         AllocationCreateDesc { name, requirements, location, linear, allocation_scheme: AllocationScheme::GpuAllocatorManaged };
-    Ok(gpu.allocator().allocate(&desc)?)
+    gpu.allocator().allocate(&desc).map_err(|e| match e {
+        // A CPU device's memory is this process's: say what it may use.
+        gpu_allocator::AllocationError::OutOfMemory if gpu.info.device_type == "cpu" => crate::Error::Memory(format!(
+            "GPU memory allocation failed: Out of memory ({name}, {}); this CPU device's memory is this process's, and {}",
+            crate::memory::size(requirements.size),
+            crate::memory::Limits::read().may_use()
+        )),
+        e => e.into(),
+    })
 }
 
 pub struct Buffer {
@@ -68,8 +76,27 @@ impl Buffer {
     }
 }
 
+impl Buffer {
+    /// Frees the buffer now rather than after the current frame, for a
+    /// buffer no submitted work uses any more (an upload's staging or a
+    /// readback after `one_shot`, which waits): a large scene's staging
+    /// buffers otherwise pile up until the first frame retires.
+    pub fn free_now(mut self) {
+        let allocation = self.allocation.take();
+        // SAFETY: the caller's promise above; the handle is not used again.
+        unsafe { self.gpu.device.destroy_buffer(self.handle, None) };
+        if let Some(a) = allocation {
+            let _ = self.gpu.allocator().free(a);
+        }
+        self.handle = vk::Buffer::null();
+    }
+}
+
 impl Drop for Buffer {
     fn drop(&mut self) {
+        if self.handle == vk::Buffer::null() {
+            return; // freed by free_now
+        }
         let (handle, allocation) = (self.handle, self.allocation.take());
         self.gpu.defer(move |device, allocator| unsafe {
             device.destroy_buffer(handle, None);

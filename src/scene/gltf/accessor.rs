@@ -88,10 +88,23 @@ fn read_component(b: &[u8], t: DataType, normalized: bool) -> f64 {
     }
 }
 
+/// Where an accessor's elements lie, checked without reading anything.
+pub(super) struct AccessorLayout {
+    ncomp: usize,
+    ty: DataType,
+    csize: usize,
+    elem: usize,
+    stride: usize,
+    /// Elements.
+    pub count: usize,
+}
+
 impl Loader<'_> {
-    /// Reads an accessor as f64 components (count × components), checking
-    /// every range first. `what` names its use, e.g. "POSITION of mesh 'box'".
-    fn read_accessor(&self, acc: &gltf::Accessor, what: &str, dims: &[Dimensions]) -> Result<(Vec<f64>, usize)> {
+    /// Checks an accessor's type against `dims` and its elements against
+    /// its buffer view's declared length (or, without a view, the bound on
+    /// zero-filled accessors): everything that needs no memory, so that
+    /// check_memory can do it for every primitive before anything is read.
+    pub(super) fn accessor_layout(&self, acc: &gltf::Accessor, what: &str, dims: &[Dimensions]) -> Result<AccessorLayout> {
         let label = format!("accessor {} ({what})", acc.index());
         let d = acc.dimensions();
         if !dims.contains(&d) {
@@ -103,11 +116,9 @@ impl Loader<'_> {
         let csize = component_size(ty);
         let elem = csize * ncomp;
         let count = acc.count();
-        let normalized = acc.normalized();
-        let mut out;
+        let mut stride = elem;
         if let Some(view) = acc.view() {
-            let bytes = self.view_bytes(&view)?;
-            let stride = match view.stride() {
+            stride = match view.stride() {
                 Some(s) if s != 0 => s,
                 _ => elem,
             };
@@ -120,15 +131,31 @@ impl Loader<'_> {
             let offset = acc.offset();
             if count > 0 {
                 let end = offset as u128 + stride as u128 * (count as u128 - 1) + elem as u128;
-                if end > bytes.len() as u128 {
+                if end > view.length() as u128 {
                     return Err(self.err(format!(
                         "{label} reads past the end of buffer view {} (it needs bytes {offset}..{end}, the view has {})",
                         view.index(),
-                        bytes.len()
+                        view.length()
                     )));
                 }
             }
-            out = Vec::with_capacity(count * ncomp);
+        } else if count > MAX_ZERO_FILLED_ELEMENTS {
+            return Err(self.err(format!("{label} has no buffer view and an implausible count of {count}")));
+        }
+        Ok(AccessorLayout { ncomp, ty, csize, elem, stride, count })
+    }
+
+    /// Reads an accessor as f64 components (count × components), checking
+    /// every range first. `what` names its use, e.g. "POSITION of mesh 'box'".
+    fn read_accessor(&self, acc: &gltf::Accessor, what: &str, dims: &[Dimensions]) -> Result<(Vec<f64>, usize)> {
+        let label = format!("accessor {} ({what})", acc.index());
+        let AccessorLayout { ncomp, ty, csize, elem, stride, count } = self.accessor_layout(acc, what, dims)?;
+        let normalized = acc.normalized();
+        let mut out;
+        if let Some(view) = acc.view() {
+            let bytes = self.view_bytes(&view)?;
+            let offset = acc.offset();
+            out = crate::memory::try_vec(count * ncomp, &label).map_err(|r| self.err(r.0))?;
             for i in 0..count {
                 let e = &bytes[offset + i * stride..offset + i * stride + elem];
                 for c in 0..ncomp {
@@ -136,10 +163,7 @@ impl Loader<'_> {
                 }
             }
         } else {
-            if count > MAX_ZERO_FILLED_ELEMENTS {
-                return Err(self.err(format!("{label} has no buffer view and an implausible count of {count}")));
-            }
-            out = vec![0.0; count * ncomp];
+            out = crate::memory::try_filled(count * ncomp, 0.0, &label).map_err(|r| self.err(r.0))?;
         }
         if let Some(sparse) = acc.sparse() {
             let n = sparse.count();
@@ -191,7 +215,7 @@ impl Loader<'_> {
     ) -> Result<Vec<[f32; N]>> {
         let (flat, ncomp) = self.read_accessor(acc, what, &[dims])?;
         debug_assert_eq!(ncomp, N);
-        let mut out = Vec::with_capacity(flat.len() / N);
+        let mut out = crate::memory::try_vec(flat.len() / N, what).map_err(|r| self.err(r.0))?;
         for (i, chunk) in flat.chunks_exact(N).enumerate() {
             let mut v = [0f32; N];
             for c in 0..N {
@@ -208,7 +232,8 @@ impl Loader<'_> {
         Ok(out)
     }
 
-    pub(super) fn read_indices(&self, acc: &gltf::Accessor, what: &str) -> Result<Vec<u32>> {
+    /// An index accessor's layout, after the checks only indices have.
+    pub(super) fn index_layout(&self, acc: &gltf::Accessor, what: &str) -> Result<AccessorLayout> {
         match acc.data_type() {
             DataType::U8 | DataType::U16 | DataType::U32 => {}
             t => {
@@ -222,7 +247,12 @@ impl Loader<'_> {
             // Normalised, every index would read as a fraction in [0, 1].
             return Err(self.err(format!("accessor {} ({what}) is normalized, which glTF forbids for indices", acc.index())));
         }
+        self.accessor_layout(acc, what, &[Dimensions::Scalar])
+    }
+
+    pub(super) fn read_indices(&self, acc: &gltf::Accessor, what: &str) -> Result<Vec<u32>> {
+        self.index_layout(acc, what)?;
         let (flat, _) = self.read_accessor(acc, what, &[Dimensions::Scalar])?;
-        Ok(flat.into_iter().map(|v| v as u32).collect())
+        crate::memory::try_collect(flat.len(), flat.iter().map(|&v| v as u32), what).map_err(|r| self.err(r.0))
     }
 }

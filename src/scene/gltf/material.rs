@@ -84,6 +84,17 @@ impl Loader<'_> {
                 (self.read_uri(uri, &what, crate::input::MAX_FILE_BYTES)?, short)
             }
         };
+        // The image's size from its header, before it is decoded: decoded
+        // (up to 8 bytes a pixel, 16-bit RGBA), as RGBA8, and on the GPU
+        // with its mip chain and staging (4 · 4/3 + 4).
+        let header = image::ImageReader::new(std::io::Cursor::new(&bytes))
+            .with_guessed_format()
+            .ok()
+            .and_then(|r| r.into_dimensions().ok());
+        if let Some((w, h)) = header {
+            let need = w as u64 * h as u64 * (8 + 4 + 6 + 4);
+            crate::memory::check(&format!("{what}, {w}x{h} pixels,"), need).map_err(|r| self.err(r.0))?;
+        }
         let decoded = match image::load_from_memory(&bytes) {
             Ok(d) => d,
             Err(e) => {

@@ -1,11 +1,22 @@
 //! Meshes and primitives: triangle lists (strips and fans unrolled, winding
 //! flipped under mirroring), world-space vertices and generated normals.
 use super::Loader;
+use crate::memory;
 use crate::Result;
 use glam::{Mat3, Mat4, Vec3};
 use gltf::accessor::Dimensions;
 use gltf::mesh::{Mode, Semantic};
 use std::collections::HashMap;
+
+/// A primitive's size as its accessors declare it.
+#[derive(Clone, Copy)]
+pub(super) struct PrimitiveShape {
+    /// Vertices it adds (none when it has no triangles).
+    pub vertices: usize,
+    /// Indices of its triangle list (strips and fans unrolled).
+    pub indices: usize,
+    pub colored: bool,
+}
 
 fn mode_name(mode: Mode) -> &'static str {
     match mode {
@@ -61,6 +72,53 @@ impl Loader<'_> {
         Ok(())
     }
 
+    /// What a primitive holds, from its accessors' declarations and
+    /// checked without reading anything (check_memory sums it over every
+    /// instance before any buffer is read, so these checks come first).
+    pub(super) fn primitive_shape(&self, prim: &gltf::Primitive, label: &str) -> Result<PrimitiveShape> {
+        let mode = prim.mode();
+        if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
+            return Err(
+                self.err(format!("unsupported primitive mode {} in {label} (only triangles are rendered)", mode_name(mode)))
+            );
+        }
+        let pos_acc = prim.get(&Semantic::Positions).ok_or_else(|| self.err(format!("{label} has no POSITION attribute")))?;
+        let n = pos_acc.count();
+        let listed = prim.indices().map_or(n, |a| a.count());
+        let indices = match mode {
+            Mode::Triangles => {
+                if !listed.is_multiple_of(3) {
+                    let what = if prim.indices().is_some() { "indices" } else { "vertices (no indices)" };
+                    return Err(self.err(format!("{label} has {listed} {what}, which is not a multiple of 3 for TRIANGLES")));
+                }
+                listed
+            }
+            _ => 3 * listed.saturating_sub(2),
+        };
+        if let Some(acc) = prim.indices() {
+            self.index_layout(&acc, &format!("indices of {label}"))?;
+        }
+        self.accessor_layout(&pos_acc, &format!("POSITION of {label}"), &[Dimensions::Vec3])?;
+        let (uv_set, _) = self.base_color_coordinates(&prim.material())?;
+        let color = prim.get(&Semantic::Colors(0));
+        let others = [
+            (prim.get(&Semantic::Normals), "NORMAL".to_string(), &[Dimensions::Vec3][..]),
+            (prim.get(&Semantic::TexCoords(uv_set)), format!("TEXCOORD_{uv_set}"), &[Dimensions::Vec2][..]),
+            (color.clone(), "COLOR_0".to_string(), &[Dimensions::Vec3, Dimensions::Vec4][..]),
+        ];
+        for (acc, name, dims) in others {
+            let Some(acc) = acc else { continue };
+            if name == "COLOR_0" {
+                self.check_color(&acc, &format!("COLOR_0 of {label}"))?;
+            }
+            let layout = self.accessor_layout(&acc, &format!("{name} of {label}"), dims)?;
+            if layout.count != n {
+                return Err(self.err(format!("{name} of {label} has {} elements but POSITION has {n}", layout.count)));
+            }
+        }
+        Ok(PrimitiveShape { vertices: if indices == 0 { 0 } else { n }, indices, colored: color.is_some() })
+    }
+
     fn add_primitive(
         &mut self,
         prim: &gltf::Primitive,
@@ -70,13 +128,12 @@ impl Loader<'_> {
         flip: bool,
         shared: &mut HashMap<VertexKey, (u32, usize)>,
     ) -> Result<()> {
-        let mode = prim.mode();
-        if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
-            return Err(
-                self.err(format!("unsupported primitive mode {} in {label} (only triangles are rendered)", mode_name(mode)))
-            );
+        let shape = self.primitive_shape(prim, label)?;
+        if shape.indices == 0 {
+            return Ok(());
         }
-        let pos_acc = prim.get(&Semantic::Positions).ok_or_else(|| self.err(format!("{label} has no POSITION attribute")))?;
+        let mode = prim.mode();
+        let pos_acc = prim.get(&Semantic::Positions).expect("primitive_shape checked POSITION");
         let material = prim.material();
         let (uv_set, uv_transform) = self.base_color_coordinates(&material)?;
         let normal_acc = prim.get(&Semantic::Normals);
@@ -87,27 +144,33 @@ impl Loader<'_> {
         }
 
         let n = pos_acc.count();
+        let what = format!("indices of {label}");
         let raw = match prim.indices() {
-            Some(acc) => self.read_indices(&acc, &format!("indices of {label}"))?,
-            None => (0..n as u32).collect(),
+            Some(acc) => self.read_indices(&acc, &what)?,
+            None => memory::try_collect(n, 0..n as u32, &what).map_err(|r| self.err(r.0))?,
         };
         if let Some(&bad) = raw.iter().find(|&&v| v as usize >= n) {
             return Err(self.err(format!("index {bad} is out of range for {n} vertices in {label}")));
         }
+        let triangles = 0..raw.len().saturating_sub(2);
         let mut tris: Vec<u32> = match mode {
-            Mode::Triangles => {
-                if !raw.len().is_multiple_of(3) {
-                    let what = if prim.indices().is_some() { "indices" } else { "vertices (no indices)" };
-                    return Err(self.err(format!("{label} has {} {what}, which is not a multiple of 3 for TRIANGLES", raw.len())));
-                }
-                raw
+            Mode::Triangles => Ok(raw),
+            Mode::TriangleStrip => {
+                let strip = |i: usize| {
+                    if i.is_multiple_of(2) {
+                        [raw[i], raw[i + 1], raw[i + 2]]
+                    } else {
+                        [raw[i], raw[i + 2], raw[i + 1]]
+                    }
+                };
+                memory::try_collect(shape.indices, triangles.flat_map(strip), &what)
             }
-            Mode::TriangleStrip => (0..raw.len().saturating_sub(2))
-                .flat_map(|i| if i % 2 == 0 { [raw[i], raw[i + 1], raw[i + 2]] } else { [raw[i], raw[i + 2], raw[i + 1]] })
-                .collect(),
-            Mode::TriangleFan => (0..raw.len().saturating_sub(2)).flat_map(|i| [raw[i + 1], raw[i + 2], raw[0]]).collect(),
-            _ => unreachable!("non-triangle modes are rejected above"),
-        };
+            Mode::TriangleFan => {
+                memory::try_collect(shape.indices, triangles.flat_map(|i| [raw[i + 1], raw[i + 2], raw[0]]), &what)
+            }
+            _ => unreachable!("primitive_shape rejects non-triangle modes"),
+        }
+        .map_err(|r| self.err(r.0))?;
         if tris.is_empty() {
             return Ok(());
         }
@@ -147,9 +210,14 @@ impl Loader<'_> {
                 base
             }
         };
-        let material = self.material_index(&material)?;
-        let out = &mut self.triangles[material as usize];
-        out.extend(tris.iter().map(|&i| i + base));
+        let m = self.material_index(&material)? as usize;
+        if self.triangles[m].capacity() == 0 {
+            // All of this material's indices, as check_memory counted them.
+            let expected = self.expected_indices.get(&material.index()).copied().unwrap_or(0).max(tris.len());
+            self.triangles[m] = memory::try_vec(expected, "the scene's triangles").map_err(|r| self.err(r.0))?;
+        }
+        memory::try_reserve(&mut self.triangles[m], tris.len(), "the scene's triangles").map_err(|r| self.err(r.0))?;
+        self.triangles[m].extend(tris.iter().map(|&i| i + base));
         Ok(())
     }
 
@@ -166,7 +234,10 @@ impl Loader<'_> {
     ) -> Result<u32> {
         let local = self.read_vec::<3>(sources.position, &format!("POSITION of {label}"), Dimensions::Vec3, false)?;
         let n = local.len();
-        let positions: Vec<Vec3> = local.iter().map(|p| world.transform_point3(Vec3::from(*p))).collect();
+        let path = self.path;
+        let refused = |r: memory::Refused| crate::Error::scene(path, r.0);
+        let positions = memory::try_collect(n, local.iter().map(|p| world.transform_point3(Vec3::from(*p))), label);
+        let positions: Vec<Vec3> = positions.map_err(refused)?;
         if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
             return Err(self.err(format!("vertex {i} of {label} is not finite once transformed to world space")));
         }
@@ -181,19 +252,17 @@ impl Loader<'_> {
         let mut normals: Vec<Vec3> = match sources.normal {
             Some(acc) => {
                 let file = self.read_vec::<3>(acc, &format!("NORMAL of {label}"), Dimensions::Vec3, true)?;
-                if file.len() != n {
-                    return Err(self.err(format!("NORMAL of {label} has {} elements but POSITION has {n}", file.len())));
-                }
                 let bad = file.iter().filter(|v| !v.iter().all(|c| c.is_finite())).count();
                 if bad > 0 {
                     self.repaired_normals.push((label.to_string(), bad));
                 }
-                file.iter().map(|v| (*normal_matrix * Vec3::from(*v)).normalize_or_zero()).collect()
+                memory::try_collect(n, file.iter().map(|v| (*normal_matrix * Vec3::from(*v)).normalize_or_zero()), label)
+                    .map_err(refused)?
             }
-            None => vec![Vec3::ZERO; n],
+            None => memory::try_filled(n, Vec3::ZERO, label).map_err(refused)?,
         };
         if normals.iter().any(|v| !v.is_finite() || *v == Vec3::ZERO) {
-            let generated = generate_normals(&positions, tris);
+            let generated = generate_normals(&positions, tris).map_err(refused)?;
             for (v, g) in normals.iter_mut().zip(generated) {
                 if !v.is_finite() || *v == Vec3::ZERO {
                     *v = g;
@@ -203,13 +272,9 @@ impl Loader<'_> {
         let mut uvs: Vec<[f32; 2]> = match sources.uv {
             Some((acc, set)) => {
                 let name = format!("TEXCOORD_{set} of {label}");
-                let uv = self.read_vec::<2>(acc, &name, Dimensions::Vec2, false)?;
-                if uv.len() != n {
-                    return Err(self.err(format!("{name} has {} elements but POSITION has {n}", uv.len())));
-                }
-                uv
+                self.read_vec::<2>(acc, &name, Dimensions::Vec2, false)?
             }
-            None => vec![[0.0; 2]; n],
+            None => memory::try_filled(n, [0.0; 2], label).map_err(refused)?,
         };
         if let Some([a, b, c, d, e, f]) = sources.uv_transform {
             for uv in &mut uvs {
@@ -223,7 +288,7 @@ impl Loader<'_> {
             }
         }
         let colors = match sources.color {
-            Some(acc) => Some(self.read_colors(acc, label, n)?),
+            Some(acc) => Some(self.read_colors(acc, label)?),
             None => None,
         };
         let base = self.positions.len();
@@ -231,17 +296,26 @@ impl Loader<'_> {
             return Err(self.err("the scene has more than 2^32 vertices"));
         }
         const WHITE: [u16; 4] = [u16::MAX; 4];
+        let vertices = "the scene's vertices";
         match colors {
             Some(colors) => {
                 // The first coloured primitive: the vertices before it are white.
                 if self.colors.is_empty() {
+                    self.colors = memory::try_vec(self.expected_vertices.max(base + n), vertices).map_err(refused)?;
                     self.colors.resize(base, WHITE);
                 }
+                memory::try_reserve(&mut self.colors, n, vertices).map_err(refused)?;
                 self.colors.extend(colors);
             }
-            None if !self.colors.is_empty() => self.colors.resize(base + n, WHITE),
+            None if !self.colors.is_empty() => {
+                memory::try_reserve(&mut self.colors, n, vertices).map_err(refused)?;
+                self.colors.resize(base + n, WHITE)
+            }
             None => {}
         }
+        memory::try_reserve(&mut self.positions, n, vertices).map_err(refused)?;
+        memory::try_reserve(&mut self.normals, n, vertices).map_err(refused)?;
+        memory::try_reserve(&mut self.uvs, n, vertices).map_err(refused)?;
         self.positions.extend(positions.iter().map(|p| p.to_array()));
         self.normals.extend(normals.iter().map(|v| v.to_array()));
         self.uvs.extend(uvs);
@@ -251,9 +325,28 @@ impl Loader<'_> {
     /// COLOR_0 as linear RGBA in 16-bit unorm (alpha 1 for VEC3). glTF
     /// allows floats and normalized unsigned bytes or shorts; floats
     /// outside [0, 1] are clamped, with a note.
-    fn read_colors(&mut self, acc: &gltf::Accessor, label: &str, n: usize) -> Result<Vec<[u16; 4]>> {
-        use gltf::accessor::DataType;
+    fn read_colors(&mut self, acc: &gltf::Accessor, label: &str) -> Result<Vec<[u16; 4]>> {
         let name = format!("COLOR_0 of {label}");
+        self.check_color(acc, &name)?;
+        let rgba: Vec<[f32; 4]> = match acc.dimensions() {
+            Dimensions::Vec3 => {
+                let rgb = self.read_vec::<3>(acc, &name, Dimensions::Vec3, false)?;
+                memory::try_collect(rgb.len(), rgb.into_iter().map(|[r, g, b]| [r, g, b, 1.0]), &name)
+                    .map_err(|r| self.err(r.0))?
+            }
+            _ => self.read_vec::<4>(acc, &name, Dimensions::Vec4, false)?,
+        };
+        let outside = rgba.iter().flatten().filter(|c| !(0.0..=1.0).contains(*c)).count();
+        if outside > 0 {
+            self.notes.push(format!("{outside} components of {name} lie outside [0, 1] and were clamped"));
+        }
+        let unorm = rgba.iter().map(|c| c.map(|v| (v.clamp(0.0, 1.0) * 65535.0).round() as u16));
+        memory::try_collect(rgba.len(), unorm, &name).map_err(|r| self.err(r.0))
+    }
+
+    /// COLOR_0's component type and type, as glTF allows them.
+    fn check_color(&self, acc: &gltf::Accessor, name: &str) -> Result<()> {
+        use gltf::accessor::DataType;
         let integer = matches!(acc.data_type(), DataType::U8 | DataType::U16);
         if !(acc.data_type() == DataType::F32 || integer && acc.normalized()) {
             return Err(self.err(format!(
@@ -263,28 +356,17 @@ impl Loader<'_> {
                 if acc.normalized() { " (normalized)" } else { "" }
             )));
         }
-        let rgba: Vec<[f32; 4]> = match acc.dimensions() {
-            Dimensions::Vec3 => {
-                self.read_vec::<3>(acc, &name, Dimensions::Vec3, false)?.into_iter().map(|[r, g, b]| [r, g, b, 1.0]).collect()
-            }
-            Dimensions::Vec4 => self.read_vec::<4>(acc, &name, Dimensions::Vec4, false)?,
+        match acc.dimensions() {
+            Dimensions::Vec3 | Dimensions::Vec4 => Ok(()),
             d => {
                 let d = super::accessor::dims_name(d);
-                return Err(self.err(format!("accessor {} ({name}) has type {d}; glTF allows VEC3 or VEC4", acc.index())));
+                Err(self.err(format!("accessor {} ({name}) has type {d}; glTF allows VEC3 or VEC4", acc.index())))
             }
-        };
-        if rgba.len() != n {
-            return Err(self.err(format!("{name} has {} elements but POSITION has {n}", rgba.len())));
         }
-        let outside = rgba.iter().flatten().filter(|c| !(0.0..=1.0).contains(*c)).count();
-        if outside > 0 {
-            self.notes.push(format!("{outside} components of {name} lie outside [0, 1] and were clamped"));
-        }
-        Ok(rgba.iter().map(|c| c.map(|v| (v.clamp(0.0, 1.0) * 65535.0).round() as u16)).collect())
     }
 }
 
-fn mesh_label(mesh: &gltf::Mesh, prim: usize, nprims: usize) -> String {
+pub(super) fn mesh_label(mesh: &gltf::Mesh, prim: usize, nprims: usize) -> String {
     let m = match mesh.name() {
         Some(n) => format!("mesh '{n}'"),
         None => format!("mesh {}", mesh.index()),
@@ -299,9 +381,10 @@ fn mesh_label(mesh: &gltf::Mesh, prim: usize, nprims: usize) -> String {
 /// Smooth per-vertex normals: the sum of the (area-weighted) face normals of
 /// the triangles sharing a vertex. A vertex whose sum is zero gets the face
 /// normal of the first triangle using it, else +Y.
-fn generate_normals(positions: &[Vec3], tris: &[u32]) -> Vec<Vec3> {
-    let mut sum = vec![Vec3::ZERO; positions.len()];
-    let mut first_face: Vec<Option<Vec3>> = vec![None; positions.len()];
+fn generate_normals(positions: &[Vec3], tris: &[u32]) -> Result<Vec<Vec3>, memory::Refused> {
+    let what = "generated normals";
+    let mut sum = memory::try_filled(positions.len(), Vec3::ZERO, what)?;
+    let mut first_face: Vec<Option<Vec3>> = memory::try_filled(positions.len(), None, what)?;
     for t in tris.chunks_exact(3) {
         let (a, b, c) = (t[0] as usize, t[1] as usize, t[2] as usize);
         let face = (positions[b] - positions[a]).cross(positions[c] - positions[a]);
@@ -312,19 +395,17 @@ fn generate_normals(positions: &[Vec3], tris: &[u32]) -> Vec<Vec3> {
             }
         }
     }
-    sum.iter()
-        .zip(first_face)
-        .map(|(s, f)| {
-            let n = s.normalize_or_zero();
-            if n != Vec3::ZERO && n.is_finite() {
-                return n;
-            }
-            let f = f.unwrap_or(Vec3::ZERO).normalize_or_zero();
-            if f != Vec3::ZERO && f.is_finite() {
-                f
-            } else {
-                Vec3::Y
-            }
-        })
-        .collect()
+    let normals = sum.iter().zip(first_face).map(|(s, f)| {
+        let n = s.normalize_or_zero();
+        if n != Vec3::ZERO && n.is_finite() {
+            return n;
+        }
+        let f = f.unwrap_or(Vec3::ZERO).normalize_or_zero();
+        if f != Vec3::ZERO && f.is_finite() {
+            f
+        } else {
+            Vec3::Y
+        }
+    });
+    memory::try_collect(positions.len(), normals, what)
 }

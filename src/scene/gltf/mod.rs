@@ -136,6 +136,11 @@ struct Loader<'a> {
     repaired_normals: Vec<(String, usize)>,
     /// What was approximated or ignored (Scene::notes).
     notes: Vec<String>,
+    /// Vertices and, per glTF material, indices that check_memory counted,
+    /// so that the lists are reserved once (a doubling vector would need
+    /// half as much again while it grows).
+    expected_vertices: usize,
+    expected_indices: HashMap<Option<usize>, usize>,
 }
 
 /// Extensions a file may use that change what vplab renders but which it
@@ -228,6 +233,8 @@ impl<'a> Loader<'a> {
             hidden_nodes: 0,
             repaired_normals: Vec::new(),
             notes,
+            expected_vertices: 0,
+            expected_indices: HashMap::new(),
         };
         loader.check_memory()?;
         loader.load_buffers(blob)?;
@@ -354,14 +361,15 @@ impl<'a> Loader<'a> {
         if total > u32::MAX as usize {
             return Err(self.err("the scene has more than 2^32 indices"));
         }
-        let mut indices = Vec::with_capacity(total);
+        let mut indices = crate::memory::try_vec(total, "the scene's indices").map_err(|r| self.err(r.0))?;
         let mut draws = Vec::new();
-        for (m, tris) in self.triangles.iter().enumerate() {
+        for (m, tris) in self.triangles.iter_mut().enumerate() {
             if tris.is_empty() {
                 continue;
             }
             draws.push(Draw { first_index: indices.len() as u32, index_count: tris.len() as u32, material: m as u32 });
             indices.extend_from_slice(tris);
+            *tris = Vec::new(); // freed as it is joined
         }
         let bounds = Aabb::from_points(&self.positions);
         let name = self.path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();

@@ -2,9 +2,12 @@
 //! and lights found on nodes (meshes are handed to mesh.rs). A node hidden
 //! by KHR_node_visibility hides its meshes and lights and those of every
 //! node below it; its cameras stay (as the extension says).
+use super::mesh::PrimitiveShape;
 use super::{Camera, Light, Loader};
+use crate::memory::try_vec;
 use crate::Result;
 use glam::{Mat4, Quat, Vec3};
+use std::collections::HashMap;
 
 impl<'a> Loader<'a> {
     fn roots(&self) -> Vec<gltf::Node<'a>> {
@@ -20,21 +23,22 @@ impl<'a> Loader<'a> {
         self.doc.nodes().filter(|n| !is_child[n.index()]).collect()
     }
 
-    /// Refuses, before any buffer is read, a scene whose flattened
-    /// world-space copy would not fit in this machine's available memory
-    /// (a heavily instanced scene of 118M triangles once aborted on a failed
-    /// allocation). Counts every mesh instance's vertices and indices from
-    /// the accessors (those that do not fit their buffer views are left to
-    /// the reader, which says so).
-    pub(super) fn check_memory(&self) -> Result<()> {
-        let fits = |a: &gltf::Accessor| {
-            let view = a.view().map_or(0, |v| v.length() as u128);
-            a.count() as u128 * a.size() as u128 <= view
-        };
-        let count = |a: Option<gltf::Accessor>| a.filter(|a| fits(a)).map_or(0u128, |a| a.count() as u128);
+    /// Checks every primitive of every mesh instance in what needs no
+    /// memory (primitive_shape), then refuses, before any buffer is read, a
+    /// scene whose flattened world-space copy would not fit in what this
+    /// process may use (a mesh instanced 2,000 times once aborted on a
+    /// failed allocation), and records how much the loader will hold so
+    /// that it can reserve it once.
+    pub(super) fn check_memory(&mut self) -> Result<()> {
+        let mut shapes: HashMap<usize, Vec<(Option<usize>, PrimitiveShape)>> = HashMap::new();
         let mut seen = vec![false; self.doc.nodes().len()];
-        let mut stack = self.roots();
-        let (mut vertices, mut colored, mut indices, mut instances) = (0u128, 0u128, 0u128, 0u64);
+        let mut stack: Vec<gltf::Node> = self.roots().into_iter().rev().collect();
+        let (mut vertices, mut indices, mut instances, mut colored) = (0u64, 0u64, 0u64, false);
+        let mut per_material: HashMap<Option<usize>, u64> = HashMap::new();
+        // The most one primitive holds while it is read: its accessors as
+        // f64, file and world positions, normals as read and generated (80
+        // bytes a vertex), and its indices as f64, u32 and unrolled (16).
+        let mut transient = 0u64;
         while let Some(node) = stack.pop() {
             if std::mem::replace(&mut seen[node.index()], true) {
                 continue; // walk refuses a node reached twice
@@ -44,33 +48,54 @@ impl<'a> Loader<'a> {
             }
             if let Some(mesh) = node.mesh() {
                 instances += 1;
-                for p in mesh.primitives() {
-                    let v = count(p.get(&gltf::Semantic::Positions));
-                    vertices += v;
-                    if p.get(&gltf::Semantic::Colors(0)).is_some() {
-                        colored += v;
+                if let std::collections::hash_map::Entry::Vacant(entry) = shapes.entry(mesh.index()) {
+                    let n = mesh.primitives().len();
+                    let mut list = Vec::with_capacity(n);
+                    for p in mesh.primitives() {
+                        let label = super::mesh::mesh_label(&mesh, p.index(), n);
+                        list.push((p.material().index(), self.primitive_shape(&p, &label)?));
                     }
-                    indices += if p.indices().is_some() { count(p.indices()) } else { v };
+                    entry.insert(list);
+                }
+                for (material, s) in &shapes[&mesh.index()] {
+                    vertices += s.vertices as u64;
+                    indices += s.indices as u64;
+                    colored |= s.colored;
+                    *per_material.entry(*material).or_default() += s.indices as u64;
+                    transient = transient.max(80 * s.vertices as u64 + 16 * s.indices as u64);
                 }
             }
-            stack.extend(node.children());
+            let children: Vec<_> = node.children().collect();
+            stack.extend(children.into_iter().rev());
         }
-        // Per vertex a position, normal and uv (32 bytes; a colour, 8 more)
-        // and per index 4, held twice at the most (the scene, and the GPU
-        // upload's staging). Colours are counted for colourless vertices
-        // too: once one primitive has them, every vertex does.
-        let colors = if colored > 0 { 8 * vertices } else { 0 };
-        let bytes = 2 * (32 * vertices + colors + 4 * indices);
-        let Some(available) = available_memory() else { return Ok(()) };
-        if bytes > available as u128 {
-            let gb = |b: f64| b / 1e9;
-            return Err(self.err(format!(
-                "the scene would need about {:.1} GB of memory to flatten ({vertices} vertices and {indices} indices in {instances} mesh instances), \
-                 more than the {:.1} GB this machine has available",
-                gb(bytes as f64),
-                gb(available as f64)
-            )));
-        }
+        // Held while loading: the buffers as read, per vertex a position,
+        // normal and uv (32 bytes; a colour, 8 more: once one primitive has
+        // colours, every vertex does), per index 4 in its material's list,
+        // and 4 more while finish joins the lists. Then GpuScene::new holds
+        // the scene and its device copy (host memory on a CPU device) and,
+        // at its peak, either the interleaved attributes (20 bytes a
+        // vertex) with their staging and device copy after the positions'
+        // device copy, or the indices' staging and device copy. Measured on
+        // lavapipe, 39.2M vertices and 203M indices: 3.18 GB at the
+        // loader's peak and 5.19 GB at the upload's, with about 0.25 GB of
+        // Vulkan's own; this gives 2.88 and 4.95 GB.
+        let colors = if colored { 8 } else { 0 };
+        let buffers: u64 = self.doc.buffers().map(|b| b.length() as u64).sum();
+        let scene = (32 + colors) * vertices + 4 * indices;
+        let load = buffers + scene + transient.max(4 * indices);
+        let upload = scene + (72 * vertices).max(32 * vertices + 8 * indices) + 2 * colors * vertices;
+        let what = format!(
+            "the scene, flattened to {vertices} vertices and {indices} indices in {instances} mesh instances, to load and upload to the GPU"
+        );
+        crate::memory::check(&what, load.max(upload)).map_err(|r| self.err(r.0))?;
+        self.expected_vertices = usize::try_from(vertices).unwrap_or(usize::MAX);
+        self.expected_indices = per_material.into_iter().map(|(m, n)| (m, usize::try_from(n).unwrap_or(usize::MAX))).collect();
+        let v = self.expected_vertices;
+        let what = "the scene's vertices";
+        let (positions, normals, uvs) = (try_vec(v, what), try_vec(v, what), try_vec(v, what));
+        let refused = |r: crate::memory::Refused| self.err(r.0);
+        (self.positions, self.normals, self.uvs) =
+            (positions.map_err(refused)?, normals.map_err(refused)?, uvs.map_err(refused)?);
         Ok(())
     }
 
@@ -212,12 +237,4 @@ fn node_label(node: &gltf::Node) -> String {
         Some(n) => format!("{} ('{n}')", node.index()),
         None => node.index().to_string(),
     }
-}
-
-/// MemAvailable of /proc/meminfo, in bytes (None where it cannot be read).
-fn available_memory() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
 }
