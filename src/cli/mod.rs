@@ -87,7 +87,7 @@ pub enum Command {
     Compare(CompareArgs),
     /// Open a window on any configuration: fly, switch technique, pattern and buffer, watch the stage times.
     View(ViewArgs),
-    /// Describe a scene: triangles, bounds, materials, textures, lights, cameras, and what is approximated or ignored.
+    /// Describe a scene: triangles, bounds, materials, textures, lights, cameras, and what is approximated or ignored; and the memory this process may use.
     Info(InfoArgs),
 }
 

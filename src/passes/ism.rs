@@ -34,7 +34,8 @@ pub fn map_texels(size: u32) -> u32 {
 pub fn scene_points(scene: &Scene, count: u32, seed: u64) -> Result<Vec<[f32; 3]>> {
     let p = |i: u32| Vec3::from(scene.positions[i as usize]);
     let triangles = scene.indices.len() / 3;
-    let mut cumulative = Vec::with_capacity(triangles);
+    let what = "the imperfect shadow maps' point sampling";
+    let mut cumulative = crate::memory::try_vec(triangles, what)?;
     let mut total = 0.0f64;
     for t in scene.indices.chunks_exact(3) {
         total += 0.5 * (p(t[1]) - p(t[0])).cross(p(t[2]) - p(t[0])).length() as f64;
@@ -43,14 +44,14 @@ pub fn scene_points(scene: &Scene, count: u32, seed: u64) -> Result<Vec<[f32; 3]
     if total <= 0.0 || !total.is_finite() {
         return Err(Error::scene(&scene.name, "it has no surface area to spread imperfect shadow maps' points over".to_string()));
     }
-    let mut material_of = vec![0u32; triangles];
+    let mut material_of = crate::memory::try_filled(triangles, 0u32, what)?;
     for d in &scene.draws {
         for t in d.first_index / 3..(d.first_index + d.index_count) / 3 {
             material_of[t as usize] = d.material;
         }
     }
     let mut rng = SplitMix64(seed ^ 0x15A7_0000_0000_0001);
-    let mut points = Vec::with_capacity(count as usize);
+    let mut points = crate::memory::try_vec(count as usize, what)?;
     // A scene cut away almost everywhere could reject forever: after this
     // many draws per point the mask is not honoured for the rest.
     let mut tries_left = 64 * count as u64;
