@@ -220,6 +220,7 @@ impl Pipeline {
         if target.has_depth {
             info = info.depth_stencil_state(&depth);
         }
+        compile_headroom(gpu, desc.name)?;
         let raw =
             unsafe { gpu.device.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }.map_err(|(_, e)| e)?[0];
         Ok(Pipeline {
@@ -255,6 +256,7 @@ impl Pipeline {
             stage = stage.specialization_info(&specialization);
         }
         let info = vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout.raw);
+        compile_headroom(gpu, name)?;
         let raw =
             unsafe { gpu.device.create_compute_pipelines(vk::PipelineCache::null(), &[info], None) }.map_err(|(_, e)| e)?[0];
         Ok(Pipeline { raw: Owned::new(gpu, raw, name, destroy_pipeline), layout, bind_point: vk::PipelineBindPoint::COMPUTE })
@@ -280,6 +282,22 @@ fn specialization_entries(constants: &[u32]) -> Vec<vk::SpecializationMapEntry> 
 }
 
 /// A sampler. `compare` makes a depth-comparison sampler (shadow maps).
+/// Memory a CPU device's shader compiler (lavapipe's LLVM) is given room
+/// for before each pipeline: out of memory inside it, lavapipe (Mesa 22.3)
+/// crashes with SIGSEGV instead of returning an error (seen under
+/// `ulimit -v 400000` in vkCreateComputePipelines, with 10 MB left).
+const CPU_COMPILE_BYTES: u64 = 64_000_000;
+
+/// On a CPU device, refuses a pipeline when this process has less than
+/// CPU_COMPILE_BYTES left, so that the driver's crash is a sentence.
+fn compile_headroom(gpu: &Gpu, name: &str) -> Result<()> {
+    if gpu.info.device_type != "cpu" {
+        return Ok(());
+    }
+    let what = format!("compiling the pipeline {name} on this CPU device (its shader compiler crashes when it runs out)");
+    Ok(crate::memory::check(&what, CPU_COMPILE_BYTES)?)
+}
+
 pub fn sampler(
     gpu: &Arc<Gpu>,
     name: &str,
