@@ -17,12 +17,21 @@ pub const FINAL_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
 /// Bytes per texel of the formats the renderer creates (readbacks, memory
 /// accounting).
 pub fn texel_bytes(format: vk::Format) -> u64 {
-    match format {
-        vk::Format::R32G32B32A32_SFLOAT => 16,
-        vk::Format::R16G16B16A16_SFLOAT => 8,
-        vk::Format::R8G8B8A8_UNORM | vk::Format::R8G8B8A8_SRGB | vk::Format::R16G16_SFLOAT | vk::Format::R16G16_UINT => 4,
-        vk::Format::R8_UINT => 1,
-        vk::Format::R32G32_SFLOAT => 8,
-        f => unreachable!("no texel size for {f:?}"),
-    }
+    texel_bytes_of(format).unwrap_or_else(|| unreachable!("no texel size for {format:?}"))
+}
+
+/// `texel_bytes` of any format vplab creates images in, depth and
+/// swapchain formats too (None for others).
+pub fn texel_bytes_of(format: vk::Format) -> Option<u64> {
+    use vk::Format as F;
+    Some(match format {
+        F::R32G32B32A32_SFLOAT => 16,
+        F::R16G16B16A16_SFLOAT | F::R16G16B16A16_UNORM | F::R32G32_SFLOAT | F::D32_SFLOAT_S8_UINT => 8,
+        F::R8G8B8A8_UNORM | F::R8G8B8A8_SRGB | F::B8G8R8A8_UNORM | F::B8G8R8A8_SRGB => 4,
+        F::R16G16_SFLOAT | F::R16G16_UINT | F::D32_SFLOAT | F::D24_UNORM_S8_UINT => 4,
+        F::R32G32B32_SFLOAT => 12,
+        F::D16_UNORM => 2,
+        F::R8_UINT | F::R8_UNORM => 1,
+        _ => return None,
+    })
 }

@@ -142,6 +142,84 @@ fn scenes_too_large_for_the_limit_are_one_sentence() {
     assert!(m.ends_with("mesh 0 has 2147483648 vertices (no indices), which is not a multiple of 3 for TRIANGLES"), "{m}");
 }
 
+/// CRC-32 (PNG's, ISO 3309) of `bytes`.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= b as u32;
+        for _ in 0..8 {
+            crc = if crc & 1 != 0 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
+        }
+    }
+    !crc
+}
+
+/// A texture whose PNG header says 30000x30000 (its pixels are a 16x16
+/// image's: it is refused from the header, before decoding), and a render
+/// size from the command line too large to read back, are refused in one
+/// sentence each under the limit.
+#[test]
+fn sizes_from_headers_and_the_command_line_are_checked_before_allocating() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut png = Vec::new();
+    image::RgbImage::new(16, 16).write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).unwrap();
+    // IHDR: 8 bytes of signature, length, "IHDR", width, height, ..., CRC.
+    assert_eq!(&png[12..16], b"IHDR");
+    png[16..20].copy_from_slice(&30000u32.to_be_bytes());
+    png[20..24].copy_from_slice(&30000u32.to_be_bytes());
+    let crc = crc32(&png[12..29]);
+    png[29..33].copy_from_slice(&crc.to_be_bytes());
+    std::fs::write(d.join("huge.png"), &png).unwrap();
+    let positions: [[f32; 3]; 4] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+    let uvs: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
+    let bin = common::gltf_files::vertex_bytes(&positions, &[[0.0, 0.0, 1.0]; 4], &uvs, &[0, 1, 2, 0, 2, 3]);
+    std::fs::write(d.join("quad.bin"), &bin).unwrap();
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0]}], "scene": 0,
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, "indices": 3, "material": 0}]}],
+        "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+        "textures": [{"source": 0}],
+        "images": [{"uri": "huge.png"}],
+        "buffers": [{"uri": "quad.bin", "byteLength": bin.len()}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 48},
+            {"buffer": 0, "byteOffset": 48, "byteLength": 48},
+            {"buffer": 0, "byteOffset": 96, "byteLength": 32},
+            {"buffer": 0, "byteOffset": 128, "byteLength": 12}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
+            {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
+            {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
+            {"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}
+        ]
+    });
+    std::fs::write(d.join("texture.gltf"), serde_json::to_vec(&doc).unwrap()).unwrap();
+    let m = refused(d, "texture.gltf");
+    assert!(m.contains("scene file texture.gltf: image 0, 30000x30000 pixels, needs about 19.8 GB; this process may use"), "{m}");
+
+    // 8192x8192 outputs: refused before the first frame, by a GPU
+    // allocation (on a CPU device, this process's memory) or the read-back,
+    // both of which say what this process may use.
+    let (code, _, stderr) = vplab(&["render", "--size", "8192x8192", "--out", "out"], d);
+    assert_eq!(code, 1, "{stderr}");
+    let last = stderr.lines().last().unwrap_or_default();
+    assert!(last.starts_with("vplab: ") && last.contains("this process may use "), "{stderr}");
+    assert!(!d.join("out/final.png").exists());
+
+    // 16384x16384: a 4 GiB RGBA32F G-buffer image, beyond lavapipe's
+    // largest image (maxResourceSize 2^32 - 1): refused before
+    // vkCreateImage, which the validation layer flags as invalid usage.
+    let (code, _, stderr) = vplab(&["render", "--size", "16384x16384", "--out", "out"], d);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(!stderr.contains("InvalidFormatLimitsViolation"), "{stderr}");
+    let last = stderr.lines().last().unwrap_or_default();
+    assert!(last.starts_with("vplab: "), "{stderr}");
+}
+
 /// Under the same limit a scene that fits renders, and `vplab info` states
 /// the limit it runs under.
 #[test]

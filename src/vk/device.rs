@@ -75,6 +75,21 @@ pub struct MessageCounts {
     pub warnings: AtomicU32,
 }
 
+/// gpu-allocator's block sizes. A CPU device's memory is this process's,
+/// and every block counts against its address-space limit at once: blocks
+/// start at 16 MB (device) and 8 MB (host) and double, up to the defaults
+/// of 256 and 64 MB, instead of starting there (a Cornell box render on
+/// lavapipe mapped about 800 MB of address space with the defaults).
+fn allocation_sizes(device_type: &str) -> gpu_allocator::AllocationSizes {
+    const MB: u64 = 1 << 20;
+    if device_type != "cpu" {
+        return Default::default();
+    }
+    gpu_allocator::AllocationSizes::new(16 * MB, 8 * MB)
+        .with_max_device_memblock_size(256 * MB)
+        .with_max_host_memblock_size(64 * MB)
+}
+
 /// No driver loaded: missing packages, unless this process has too little
 /// memory to load one (under `ulimit -v 200000` the loader finds "no
 /// driver" when lavapipe cannot map itself).
@@ -354,7 +369,7 @@ impl Gpu {
             physical_device: pd,
             debug_settings: Default::default(),
             buffer_device_address: false,
-            allocation_sizes: Default::default(),
+            allocation_sizes: allocation_sizes(&info.device_type),
         })?;
         let gpu = Gpu {
             renderdoc,

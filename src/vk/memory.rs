@@ -154,6 +154,43 @@ pub struct Image {
     state: Cell<ImageState>,
 }
 
+/// Refuses an image beyond what the device allows for its format, type,
+/// tiling and usage (vkCreateImage of one is invalid usage: a
+/// 16384x16384 RGBA32F image exceeds lavapipe's 4 GiB maxResourceSize).
+fn check_format_limits(gpu: &Gpu, name: &str, desc: &ImageDesc, image_type: vk::ImageType) -> Result<()> {
+    // SAFETY: a query on the device's own physical device; no handles are created.
+    let props = unsafe {
+        gpu.instance.get_physical_device_image_format_properties(
+            gpu.physical_device,
+            desc.format,
+            image_type,
+            vk::ImageTiling::OPTIMAL,
+            desc.usage,
+            vk::ImageCreateFlags::empty(),
+        )
+    }?;
+    let texel = crate::formats::texel_bytes_of(desc.format).unwrap_or(1);
+    let bytes = desc.width as u64 * desc.height as u64 * desc.layers as u64 * texel;
+    let extent = props.max_extent;
+    if desc.width > extent.width || desc.height > extent.height || desc.layers > props.max_array_layers {
+        return Err(crate::Error::Device(format!(
+            "image {name} would be {}x{} with {} layers, beyond the device's {}x{} with {} layers for {:?}",
+            desc.width, desc.height, desc.layers, extent.width, extent.height, props.max_array_layers, desc.format
+        )));
+    }
+    if bytes > props.max_resource_size {
+        return Err(crate::Error::Device(format!(
+            "image {name} ({}x{}, {:?}) would take {bytes} bytes ({}), more than the {} bytes the device allows for one image of its format",
+            desc.width,
+            desc.height,
+            desc.format,
+            crate::memory::size(bytes),
+            props.max_resource_size
+        )));
+    }
+    Ok(())
+}
+
 impl Image {
     pub fn new(gpu: &Arc<Gpu>, name: &str, desc: ImageDesc) -> Result<Image> {
         let info = vk::ImageCreateInfo::default()
@@ -167,6 +204,7 @@ impl Image {
             .usage(desc.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
+        check_format_limits(gpu, name, &desc, info.image_type)?;
         let handle = unsafe { gpu.device.create_image(&info, None) }?;
         let requirements = unsafe { gpu.device.get_image_memory_requirements(handle) };
         let allocation = allocate(gpu, name, requirements, MemoryLocation::GpuOnly, false).inspect_err(|_| unsafe {
