@@ -199,27 +199,29 @@ impl Renderer {
         images
     }
 
-    /// Host memory `read_back` needs at its peak: the downloads (each held
-    /// twice, mapped and copied) and the RGB outputs decoded from them.
+    /// Host memory `read_back` needs at its peak: the RGB outputs decoded
+    /// so far and the largest download (held twice, mapped and copied).
     /// `render` checks it before the first frame, so that a size too large
     /// to read back is refused before the rendering, not after it.
     pub fn output_bytes(&self) -> u64 {
         let images = self.output_images();
         let pixels = self.settings.width as u64 * self.settings.height as u64;
-        let downloads: u64 =
-            images.iter().map(|i| 2 * i.desc.width as u64 * i.desc.height as u64 * texel_bytes(i.desc.format)).sum();
-        downloads + pixels * (3 + 12 * (images.len() as u64 - 1))
+        let download = |i: &&Image| 2 * i.desc.width as u64 * i.desc.height as u64 * texel_bytes(i.desc.format);
+        images.iter().map(download).max().unwrap_or(0) + pixels * (3 + 12 * (images.len() as u64 - 1))
     }
 
     /// Copies the output images to the host and converts them to RGB.
     pub fn read_back(&self) -> Result<Outputs> {
         let (w, h) = (self.settings.width, self.settings.height);
         let images = self.output_images();
-        let bytes = self.download(&images)?;
-        let rgb = |i: usize| decode_rgb(images[i].desc.format, &bytes[i]);
+        // One image at a time, each decoded and its bytes freed before the
+        // next is copied: the peak holds one download, not all of them.
+        let rgb = |i: usize| -> Result<Vec<f32>> { decode_rgb(images[i].desc.format, &self.download(&[images[i]])?[0]) };
+        let final_bytes = self.download(&[images[0]])?.remove(0);
         let final_rgb8 =
-            memory::try_collect(3 * (w * h) as usize, bytes[0].chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]), "final.png")?;
-        let (indirect, normal) = (rgb(2)?, rgb(4)?);
+            memory::try_collect(3 * (w * h) as usize, final_bytes.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]), "final.png")?;
+        drop(final_bytes);
+        let (direct, indirect, position, normal, albedo) = (rgb(1)?, rgb(2)?, rgb(3)?, rgb(4)?, rgb(5)?);
         let mut indirect_stderr = if images.len() > 6 { Some(rgb(6)?) } else { None };
         // The ground truth's pixels with geometry whose samples were all
         // zero: their stated bound, not the 0 their samples give.
@@ -230,17 +232,7 @@ impl Renderer {
                 }
             }
         }
-        Ok(Outputs {
-            width: w,
-            height: h,
-            final_rgb8,
-            direct: rgb(1)?,
-            indirect,
-            position: rgb(3)?,
-            normal,
-            albedo: rgb(5)?,
-            indirect_stderr,
-        })
+        Ok(Outputs { width: w, height: h, final_rgb8, direct, indirect, position, normal, albedo, indirect_stderr })
     }
 
     /// Copies the RSM to the host (None for the direct technique), flux in W.
