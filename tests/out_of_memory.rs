@@ -171,35 +171,9 @@ fn sizes_from_headers_and_the_command_line_are_checked_before_allocating() {
     let crc = crc32(&png[12..29]);
     png[29..33].copy_from_slice(&crc.to_be_bytes());
     std::fs::write(d.join("huge.png"), &png).unwrap();
-    let positions: [[f32; 3]; 4] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
-    let uvs: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
-    let bin = common::gltf_files::vertex_bytes(&positions, &[[0.0, 0.0, 1.0]; 4], &uvs, &[0, 1, 2, 0, 2, 3]);
-    std::fs::write(d.join("quad.bin"), &bin).unwrap();
-    let doc = serde_json::json!({
-        "asset": {"version": "2.0"},
-        "scenes": [{"nodes": [0]}], "scene": 0,
-        "nodes": [{"mesh": 0}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, "indices": 3, "material": 0}]}],
-        "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
-        "textures": [{"source": 0}],
-        "images": [{"uri": "huge.png"}],
-        "buffers": [{"uri": "quad.bin", "byteLength": bin.len()}],
-        "bufferViews": [
-            {"buffer": 0, "byteOffset": 0, "byteLength": 48},
-            {"buffer": 0, "byteOffset": 48, "byteLength": 48},
-            {"buffer": 0, "byteOffset": 96, "byteLength": 32},
-            {"buffer": 0, "byteOffset": 128, "byteLength": 12}
-        ],
-        "accessors": [
-            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
-            {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
-            {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
-            {"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}
-        ]
-    });
-    std::fs::write(d.join("texture.gltf"), serde_json::to_vec(&doc).unwrap()).unwrap();
-    let m = refused(d, "texture.gltf");
-    assert!(m.contains("scene file texture.gltf: image 0, 30000x30000 pixels, needs about 19.8 GB; this process may use"), "{m}");
+    common::gltf_files::write_textured_quad(d, "huge.png", [1.0; 3]);
+    let m = refused(d, "quad.gltf");
+    assert!(m.contains("scene file quad.gltf: image 0, 30000x30000 pixels, needs about 19.8 GB; this process may use"), "{m}");
 
     // 8192x8192 outputs: refused before the first frame, by a GPU
     // allocation (on a CPU device, this process's memory) or the read-back,

@@ -17,38 +17,7 @@ fn write_scene(dir: &std::path::Path) -> std::path::PathBuf {
     // 16x16 texture, four 8x8 quadrants.
     let img = image::RgbImage::from_fn(16, 16, |x, y| image::Rgb(QUADRANTS[(x / 8 + 2 * (y / 8)) as usize]));
     img.save(dir.join("quadrants.png")).unwrap();
-    let positions: [[f32; 3]; 4] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
-    let normals = [[0.0f32, 0.0, 1.0]; 4];
-    // glTF's uv origin is the image's top-left corner.
-    let uvs: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
-    let indices: [u16; 6] = [0, 1, 2, 0, 2, 3];
-    let bin = common::gltf_files::vertex_bytes(&positions, &normals, &uvs, &indices);
-    std::fs::write(dir.join("quad.bin"), &bin).unwrap();
-    let gltf = serde_json::json!({
-        "asset": {"version": "2.0"},
-        "scenes": [{"nodes": [0]}], "scene": 0,
-        "nodes": [{"mesh": 0}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, "indices": 3, "material": 0}]}],
-        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [FACTOR[0], FACTOR[1], FACTOR[2], 1.0], "baseColorTexture": {"index": 0}}}],
-        "textures": [{"source": 0}],
-        "images": [{"uri": "quadrants.png"}],
-        "buffers": [{"uri": "quad.bin", "byteLength": bin.len()}],
-        "bufferViews": [
-            {"buffer": 0, "byteOffset": 0, "byteLength": 48},
-            {"buffer": 0, "byteOffset": 48, "byteLength": 48},
-            {"buffer": 0, "byteOffset": 96, "byteLength": 32},
-            {"buffer": 0, "byteOffset": 128, "byteLength": 12}
-        ],
-        "accessors": [
-            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
-            {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
-            {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
-            {"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}
-        ]
-    });
-    let path = dir.join("quad.gltf");
-    std::fs::write(&path, serde_json::to_vec_pretty(&gltf).unwrap()).unwrap();
-    path
+    common::gltf_files::write_textured_quad(dir, "quadrants.png", FACTOR)
 }
 
 #[test]

@@ -244,6 +244,42 @@ pub fn vertex_bytes(positions: &[[f32; 3]], normals: &[[f32; 3]], uvs: &[[f32; 2
     bin
 }
 
+/// Writes quad.bin and quad.gltf: the unit square in z = 0 facing +z, its
+/// uvs covering the image `image_uri` once (glTF's uv origin is the
+/// image's top-left corner), with baseColorFactor `factor`; returns the
+/// .gltf's path.
+pub fn write_textured_quad(dir: &Path, image_uri: &str, factor: [f32; 3]) -> PathBuf {
+    let positions: [[f32; 3]; 4] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+    let uvs: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
+    let bin = vertex_bytes(&positions, &[[0.0, 0.0, 1.0]; 4], &uvs, &[0, 1, 2, 0, 2, 3]);
+    std::fs::write(dir.join("quad.bin"), &bin).unwrap();
+    let gltf = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0]}], "scene": 0,
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, "indices": 3, "material": 0}]}],
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [factor[0], factor[1], factor[2], 1.0], "baseColorTexture": {"index": 0}}}],
+        "textures": [{"source": 0}],
+        "images": [{"uri": image_uri}],
+        "buffers": [{"uri": "quad.bin", "byteLength": bin.len()}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 48},
+            {"buffer": 0, "byteOffset": 48, "byteLength": 48},
+            {"buffer": 0, "byteOffset": 96, "byteLength": 32},
+            {"buffer": 0, "byteOffset": 128, "byteLength": 12}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
+            {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
+            {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
+            {"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}
+        ]
+    });
+    let path = dir.join("quad.gltf");
+    std::fs::write(&path, serde_json::to_vec_pretty(&gltf).unwrap()).unwrap();
+    path
+}
+
 /// Writes `name` (.gltf): one triangle list with vertex normals (u32
 /// indices), one grey material; returns its path.
 pub fn write_mesh(dir: &Path, name: &str, positions: &[[f32; 3]], normals: &[[f32; 3]], indices: &[u32]) -> String {
