@@ -165,15 +165,15 @@ impl TraceScene {
     }
 }
 
-/// The total of the buffers' `sizes` (bytes), or the sentence that says why
-/// the scene `name` does not fit a device of storage-buffer `range` and
-/// device-local `heap` (half of it at most: the frame's images need the rest).
 /// Host memory the ground truth's scene takes per triangle at its peak: the
 /// BVH build (obvhs's PLOC: measured 260 bytes, 3.11 GB for 12.0M triangles
 /// on lavapipe), or after it the BVH (22), the triangle data (140) and its
 /// device copy (host memory on a CPU device) with one buffer's staging.
 const BVH_BUILD_BYTES: u64 = 400;
 
+/// The total of the buffers' `sizes` (bytes), or the sentence that says why
+/// the scene `name` does not fit a device of storage-buffer `range` and
+/// device-local `heap` (half of it at most: the frame's images need the rest).
 pub fn fits(name: &str, sizes: &[u64], range: u64, heap: u64) -> Result<u64> {
     let bytes: u64 = sizes.iter().sum();
     if let Some(&largest) = sizes.iter().max().filter(|&&b| b > range) {
