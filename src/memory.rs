@@ -104,8 +104,8 @@ impl Limits {
         available.into_iter().chain(cgroup).chain(address)
     }
 
-    /// "this process may use 7.4 GB (its 8.0 GB address-space limit
-    /// (ulimit -v), less 0.6 GB mapped)", or that the limit is unknown.
+    /// "this process may use 7.52 GB (its 8.19 GB address-space limit
+    /// (ulimit -v), less 671 MB mapped)", or that the limit is unknown.
     pub fn may_use(&self) -> String {
         match self.bounds().min_by_key(|(bytes, _)| *bytes) {
             Some((bytes, why)) => format!("this process may use {} ({why})", size(bytes)),
@@ -135,6 +135,7 @@ pub fn check(what: &str, bytes: u64) -> Result<(), Refused> {
     check_against(&Limits::read(), what, bytes)
 }
 
+/// `check` against `limits` read before (tests read them from a fake tree).
 pub fn check_against(limits: &Limits, what: &str, bytes: u64) -> Result<(), Refused> {
     match limits.allowance() {
         Some(allowed) if bytes > allowed => Err(Refused(format!("{what} needs about {}; {}", size(bytes), limits.may_use()))),
