@@ -90,8 +90,8 @@ const LINES: u32 = 32;
 /// invocations at a time, that is the overhead to amortise (lavapipe at
 /// the thesis' sizes, 8x8: 2.8× the composite per pixel at 128, 3.0× at
 /// 64, 3.2× at 32); a GPU needs the invocations (512² at 32: 8192).
-pub fn run_length(device_type: &str) -> u32 {
-    if device_type == "cpu" {
+pub fn run_length(device: &crate::vk::device::DeviceInfo) -> u32 {
+    if device.is_cpu() {
         128
     } else {
         32
@@ -223,7 +223,7 @@ impl BlurPass {
             })
         };
         let (h_shader, v_shader) = (build(&pushes[0])?, build(&pushes[1])?);
-        let run = run_length(&gpu.info.device_type);
+        let run = run_length(&gpu.info);
         let pass = |name: &str, shader: &str, src: &Image, dst: &Image| {
             let resources = [
                 (0, Resource::Sampled(src.view, s)),

@@ -80,9 +80,9 @@ pub struct MessageCounts {
 /// start at 16 MB (device) and 8 MB (host) and double, up to the defaults
 /// of 256 and 64 MB, instead of starting there (a Cornell box render on
 /// lavapipe mapped about 800 MB of address space with the defaults).
-fn allocation_sizes(device_type: &str) -> gpu_allocator::AllocationSizes {
+fn allocation_sizes(device: &DeviceInfo) -> gpu_allocator::AllocationSizes {
     const MB: u64 = 1 << 20;
-    if device_type != "cpu" {
+    if !device.is_cpu() {
         return Default::default();
     }
     gpu_allocator::AllocationSizes::new(16 * MB, 8 * MB)
@@ -125,6 +125,14 @@ pub struct DeviceInfo {
     /// visibility rays' counters are written from the splats and the gather).
     #[serde(skip)]
     pub fragment_stores: bool,
+}
+
+impl DeviceInfo {
+    /// A CPU driver (lavapipe): its memory is this process's, and its
+    /// timestamps measure CPU execution.
+    pub fn is_cpu(&self) -> bool {
+        self.device_type == type_name(vk::PhysicalDeviceType::CPU)
+    }
 }
 
 type Deferred = Box<dyn FnOnce(&ash::Device, &mut Allocator) + Send>;
@@ -369,7 +377,7 @@ impl Gpu {
             physical_device: pd,
             debug_settings: Default::default(),
             buffer_device_address: false,
-            allocation_sizes: allocation_sizes(&info.device_type),
+            allocation_sizes: allocation_sizes(&info),
         })?;
         let gpu = Gpu {
             renderdoc,

@@ -21,7 +21,7 @@ fn allocate(
         AllocationCreateDesc { name, requirements, location, linear, allocation_scheme: AllocationScheme::GpuAllocatorManaged };
     gpu.allocator().allocate(&desc).map_err(|e| match e {
         // A CPU device's memory is this process's: say what it may use.
-        gpu_allocator::AllocationError::OutOfMemory if gpu.info.device_type == "cpu" => crate::Error::Memory(format!(
+        gpu_allocator::AllocationError::OutOfMemory if gpu.info.is_cpu() => crate::Error::Memory(format!(
             "GPU memory allocation failed: Out of memory ({name}, {}); this CPU device's memory is this process's, and {}",
             crate::memory::size(requirements.size),
             crate::memory::Limits::read().may_use()

@@ -291,7 +291,7 @@ const CPU_COMPILE_BYTES: u64 = 64_000_000;
 /// On a CPU device, refuses a pipeline when this process has less than
 /// CPU_COMPILE_BYTES left, so that the driver's crash is a sentence.
 fn compile_headroom(gpu: &Gpu, name: &str) -> Result<()> {
-    if gpu.info.device_type != "cpu" {
+    if !gpu.info.is_cpu() {
         return Ok(());
     }
     let what = format!("compiling the pipeline {name} on this CPU device (its shader compiler crashes when it runs out)");

@@ -100,7 +100,7 @@ pub fn answer(
     lines.push(format!(
         "Measured on {}{}; the method, then every table, follow.",
         device.name,
-        if device.device_type == "cpu" { " (a CPU driver: compare ratios, not absolute times)" } else { "" }
+        if device.is_cpu() { " (a CPU driver: compare ratios, not absolute times)" } else { "" }
     ));
     lines
 }

@@ -173,7 +173,7 @@ pub fn markdown(info: &BenchInfo, all: &[Row], charts: &[Chart], montage: Option
         opt(Some(info.reference.render_s), 0),
         render_s
     );
-    if d.device_type == "cpu" {
+    if d.is_cpu() {
         let _ = writeln!(
             s,
             "- **{} is a CPU driver**: its timestamps measure CPU execution. Compare ratios between configurations of this run, not absolute times with a GPU's.",
