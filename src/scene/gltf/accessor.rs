@@ -155,7 +155,7 @@ impl Loader<'_> {
         if let Some(view) = acc.view() {
             let bytes = self.view_bytes(&view)?;
             let offset = acc.offset();
-            out = crate::memory::try_vec(count * ncomp, &label).map_err(|r| self.err(r.0))?;
+            out = crate::memory::try_vec(count * ncomp, &label).map_err(self.refused())?;
             for i in 0..count {
                 let e = &bytes[offset + i * stride..offset + i * stride + elem];
                 for c in 0..ncomp {
@@ -163,7 +163,7 @@ impl Loader<'_> {
                 }
             }
         } else {
-            out = crate::memory::try_filled(count * ncomp, 0.0, &label).map_err(|r| self.err(r.0))?;
+            out = crate::memory::try_filled(count * ncomp, 0.0, &label).map_err(self.refused())?;
         }
         if let Some(sparse) = acc.sparse() {
             let n = sparse.count();
@@ -215,7 +215,7 @@ impl Loader<'_> {
     ) -> Result<Vec<[f32; N]>> {
         let (flat, ncomp) = self.read_accessor(acc, what, &[dims])?;
         debug_assert_eq!(ncomp, N);
-        let mut out = crate::memory::try_vec(flat.len() / N, what).map_err(|r| self.err(r.0))?;
+        let mut out = crate::memory::try_vec(flat.len() / N, what).map_err(self.refused())?;
         for (i, chunk) in flat.chunks_exact(N).enumerate() {
             let mut v = [0f32; N];
             for c in 0..N {
@@ -253,6 +253,6 @@ impl Loader<'_> {
     pub(super) fn read_indices(&self, acc: &gltf::Accessor, what: &str) -> Result<Vec<u32>> {
         self.index_layout(acc, what)?;
         let (flat, _) = self.read_accessor(acc, what, &[Dimensions::Scalar])?;
-        crate::memory::try_collect(flat.len(), flat.iter().map(|&v| v as u32), what).map_err(|r| self.err(r.0))
+        crate::memory::try_collect(flat.len(), flat.iter().map(|&v| v as u32), what).map_err(self.refused())
     }
 }

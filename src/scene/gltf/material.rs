@@ -93,7 +93,7 @@ impl Loader<'_> {
             .and_then(|r| r.into_dimensions().ok());
         if let Some((w, h)) = header {
             let need = w as u64 * h as u64 * (8 + 4 + 6 + 4);
-            crate::memory::check(&format!("{what}, {w}x{h} pixels,"), need).map_err(|r| self.err(r.0))?;
+            crate::memory::check(&format!("{what}, {w}x{h} pixels,"), need).map_err(self.refused())?;
         }
         let decoded = match image::load_from_memory(&bytes) {
             Ok(d) => d,

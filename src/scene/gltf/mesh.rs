@@ -147,7 +147,7 @@ impl Loader<'_> {
         let what = format!("indices of {label}");
         let raw = match prim.indices() {
             Some(acc) => self.read_indices(&acc, &what)?,
-            None => memory::try_collect(n, 0..n as u32, &what).map_err(|r| self.err(r.0))?,
+            None => memory::try_collect(n, 0..n as u32, &what).map_err(self.refused())?,
         };
         if let Some(&bad) = raw.iter().find(|&&v| v as usize >= n) {
             return Err(self.err(format!("index {bad} is out of range for {n} vertices in {label}")));
@@ -170,7 +170,7 @@ impl Loader<'_> {
             }
             _ => unreachable!("primitive_shape rejects non-triangle modes"),
         }
-        .map_err(|r| self.err(r.0))?;
+        .map_err(self.refused())?;
         if tris.is_empty() {
             return Ok(());
         }
@@ -214,9 +214,9 @@ impl Loader<'_> {
         if self.triangles[m].capacity() == 0 {
             // All of this material's indices, as check_memory counted them.
             let expected = self.expected_indices.get(&material.index()).copied().unwrap_or(0).max(tris.len());
-            self.triangles[m] = memory::try_vec(expected, "the scene's triangles").map_err(|r| self.err(r.0))?;
+            self.triangles[m] = memory::try_vec(expected, "the scene's triangles").map_err(self.refused())?;
         }
-        memory::try_reserve(&mut self.triangles[m], tris.len(), "the scene's triangles").map_err(|r| self.err(r.0))?;
+        memory::try_reserve(&mut self.triangles[m], tris.len(), "the scene's triangles").map_err(self.refused())?;
         self.triangles[m].extend(tris.iter().map(|&i| i + base));
         Ok(())
     }
@@ -234,8 +234,7 @@ impl Loader<'_> {
     ) -> Result<u32> {
         let local = self.read_vec::<3>(sources.position, &format!("POSITION of {label}"), Dimensions::Vec3, false)?;
         let n = local.len();
-        let path = self.path;
-        let refused = |r: memory::Refused| crate::Error::scene(path, r.0);
+        let refused = self.refused();
         let positions = memory::try_collect(n, local.iter().map(|p| world.transform_point3(Vec3::from(*p))), label);
         let positions: Vec<Vec3> = positions.map_err(refused)?;
         if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
@@ -331,8 +330,7 @@ impl Loader<'_> {
         let rgba: Vec<[f32; 4]> = match acc.dimensions() {
             Dimensions::Vec3 => {
                 let rgb = self.read_vec::<3>(acc, &name, Dimensions::Vec3, false)?;
-                memory::try_collect(rgb.len(), rgb.into_iter().map(|[r, g, b]| [r, g, b, 1.0]), &name)
-                    .map_err(|r| self.err(r.0))?
+                memory::try_collect(rgb.len(), rgb.into_iter().map(|[r, g, b]| [r, g, b, 1.0]), &name).map_err(self.refused())?
             }
             _ => self.read_vec::<4>(acc, &name, Dimensions::Vec4, false)?,
         };
@@ -341,7 +339,7 @@ impl Loader<'_> {
             self.notes.push(format!("{outside} components of {name} lie outside [0, 1] and were clamped"));
         }
         let unorm = rgba.iter().map(|c| c.map(|v| (v.clamp(0.0, 1.0) * 65535.0).round() as u16));
-        memory::try_collect(rgba.len(), unorm, &name).map_err(|r| self.err(r.0))
+        memory::try_collect(rgba.len(), unorm, &name).map_err(self.refused())
     }
 
     /// COLOR_0's component type and type, as glTF allows them.

@@ -153,6 +153,13 @@ impl<'a> Loader<'a> {
         Error::scene(self.path, msg)
     }
 
+    /// A refused allocation as this file's error; a function of the path
+    /// alone, so that it serves while `self` is borrowed mutably.
+    fn refused(&self) -> impl Fn(crate::memory::Refused) -> Error + Copy + 'a {
+        let path = self.path;
+        move |r| Error::scene(path, r.0)
+    }
+
     fn load(path: &Path) -> Result<Scene> {
         let bytes = crate::input::read_regular(path, crate::input::MAX_FILE_BYTES).map_err(|e| match e.kind() {
             std::io::ErrorKind::NotFound => Error::scene(path, "file not found"),
@@ -361,7 +368,7 @@ impl<'a> Loader<'a> {
         if total > u32::MAX as usize {
             return Err(self.err("the scene has more than 2^32 indices"));
         }
-        let mut indices = crate::memory::try_vec(total, "the scene's indices").map_err(|r| self.err(r.0))?;
+        let mut indices = crate::memory::try_vec(total, "the scene's indices").map_err(self.refused())?;
         let mut draws = Vec::new();
         for (m, tris) in self.triangles.iter_mut().enumerate() {
             if tris.is_empty() {

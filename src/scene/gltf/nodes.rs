@@ -87,13 +87,13 @@ impl<'a> Loader<'a> {
         let what = format!(
             "the scene, flattened to {vertices} vertices and {indices} indices in {instances} mesh instances, to load and upload to the GPU"
         );
-        crate::memory::check(&what, load.max(upload)).map_err(|r| self.err(r.0))?;
+        crate::memory::check(&what, load.max(upload)).map_err(self.refused())?;
         self.expected_vertices = usize::try_from(vertices).unwrap_or(usize::MAX);
         self.expected_indices = per_material.into_iter().map(|(m, n)| (m, usize::try_from(n).unwrap_or(usize::MAX))).collect();
         let v = self.expected_vertices;
         let what = "the scene's vertices";
         let (positions, normals, uvs) = (try_vec(v, what), try_vec(v, what), try_vec(v, what));
-        let refused = |r: crate::memory::Refused| self.err(r.0);
+        let refused = self.refused();
         (self.positions, self.normals, self.uvs) =
             (positions.map_err(refused)?, normals.map_err(refused)?, uvs.map_err(refused)?);
         Ok(())
