@@ -35,8 +35,9 @@ layout(set = 1, binding = 9, rgba32f) uniform image2D trace_sum_squares;
 layout(set = 1, binding = 10, rgba32f) uniform writeonly image2D direct_irradiance;
 layout(set = 1, binding = 11, rgba32f) uniform writeonly image2D indirect_irradiance;
 layout(set = 1, binding = 12, rgba32f) uniform writeonly image2D indirect_stderr;
-// The rays cast, by kind (RAY_*), as 64-bit counts: (low, high) words.
-layout(set = 1, binding = 13, std430) buffer RayCounts { uint ray_counts[2 * RAY_KINDS]; };
+// The rays cast, by kind (RAY_*), as 64-bit counts: (low, high) words;
+// then, at RAY_KINDS, the ray origins that were not finite (ray_offset.glsl).
+layout(set = 1, binding = 13, std430) buffer RayCounts { uint ray_counts[2 * (RAY_KINDS + 1)]; };
 layout(push_constant) uniform TracePush {
     // Samples already in the sums (0: the first dispatch, which starts them).
     uint sample_base;
@@ -307,6 +308,8 @@ void main() {
     for (uint k = 0u; k < RAY_KINDS; ++k) {
         if (cast_rays[k] != 0u) atomicAdd(group_rays[k], cast_rays[k]);
     }
+    // Rare (the tests fail on any): one add per invocation that had one.
+    if (ray_non_finite_origins != 0u) add_count(RAY_KINDS, ray_non_finite_origins);
     barrier();
     if (gl_LocalInvocationIndex < RAY_KINDS && group_rays[gl_LocalInvocationIndex] != 0u) {
         add_count(gl_LocalInvocationIndex, group_rays[gl_LocalInvocationIndex]);

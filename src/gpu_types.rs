@@ -120,8 +120,8 @@ pub struct IsmPush {
     pub points: u32,
     /// Points each VPL's map is rendered from.
     pub points_per_vpl: u32,
-    /// N modulo `points`: the step between one VPL's points.
-    pub vpl_step: u32,
+    /// The first VPL of the dispatch (a frame's maps are split into dispatches).
+    pub first_vpl: u32,
     pub _pad: u32,
 }
 

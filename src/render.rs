@@ -434,6 +434,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
             .map(|(k, n)| (k.to_string(), json!(n)))
             .collect::<serde_json::Map<_, _>>()
             .into();
+        gt["non_finite_ray_origins"] = json!(run.non_finite_ray_origins);
         gt["rays_counted"] = json!("on the GPU, where each ray is cast (a group's sum, one atomic add per kind)");
         gt["trace_ms"] = json!(run.trace_ms);
         gt["rays_per_second"] = json!(run.rays_per_second());
@@ -469,6 +470,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
     }
     let vpls = if keep_rsm { vpls } else { None };
     let interleave = if keep_rsm { renderer.read_interleave()? } else { None };
+    let ism_layout = renderer.ism_layout();
     let captures = std::mem::take(&mut renderer.captures);
     if let Some(c) = &renderer.capture {
         // RenderDoc's hooks make every call slower: the times are not representative.
@@ -479,7 +481,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
     let leaked = gpu.live_allocations();
     let timings = measured.timings(warmup);
     if job.settings.technique.uses_rsm() {
-        parameters["visibility"] = crate::passes::visibility::parameters_json(&job.settings, &timings);
+        parameters["visibility"] = crate::passes::visibility::parameters_json(&job.settings, &timings, ism_layout);
     }
     Ok(RenderRun {
         outputs,
@@ -667,7 +669,8 @@ pub fn print_timings(t: &Timings) {
     if let Some(r) = t.upsample_recomputed_pixels {
         println!("upsample recomputed {} pixels per frame (median; min {}, max {})", r.median, r.min, r.max);
     }
-    if let Some([lighting, upsample]) = t.visibility_rays {
+    if let Some(rays) = t.visibility_rays {
+        let [lighting, upsample] = rays.last;
         println!("visibility: {lighting} shadow rays in the lighting, {upsample} in the upsample (the last frame)");
     }
 }

@@ -141,6 +141,40 @@ pub const THESIS_STAGES: &[&str] =
 /// The stage `indirect_ms` adds to `thesis_ms`.
 pub const UPSAMPLE_STAGE: &str = "upsample";
 
+/// The stages that light the receivers from the VPLs, whose shadow rays
+/// `--vpl-visibility rays` counts as the lighting's.
+pub const LIGHTING_STAGES: &[&str] = &["gather", "splat", "exhaustive"];
+
+/// `--vpl-visibility rays`: one frame's shadow rays, counted on the GPU.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FrameRays {
+    /// Cast, by stage (`passes::visibility::RAY_STAGES`: lighting, upsample).
+    pub by_stage: [u64; 2],
+    /// Not cast: an end was not finite (shaders/common/ray_offset.glsl).
+    pub non_finite_origins: u64,
+}
+
+/// `--vpl-visibility rays` over a run's measured frames.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct VisibilityRays {
+    /// The last measured frame's rays, by stage.
+    pub last: [u64; 2],
+    /// Every measured frame's rays, by stage.
+    pub total: [u64; 2],
+    /// The lighting stages' (`LIGHTING_STAGES`) time over every measured frame, ms.
+    pub lighting_ms: f64,
+    /// Origins that were not finite, over every measured frame.
+    pub non_finite_origins: u64,
+}
+
+impl VisibilityRays {
+    /// The lighting's shadow rays per second: every measured frame's rays
+    /// over the same frames' lighting time.
+    pub fn lighting_rays_per_second(&self) -> f64 {
+        self.total[0] as f64 / (self.lighting_ms * 1e-3).max(1e-9)
+    }
+}
+
 /// Whether stage `name` is in `thesis_ms`.
 pub fn in_thesis_span(name: &str) -> bool {
     THESIS_STAGES.contains(&name)
@@ -199,9 +233,9 @@ pub struct Timings {
     /// Pixels the upsample recomputed at full resolution, per frame; null
     /// without an upsample.
     pub upsample_recomputed_pixels: Option<Summary>,
-    /// `--vpl-visibility rays`: the shadow rays the last measured frame
-    /// cast, by stage (`passes::visibility::RAY_STAGES`); None without.
-    pub visibility_rays: Option<[u64; 2]>,
+    /// `--vpl-visibility rays`: the shadow rays of the measured frames;
+    /// None without.
+    pub visibility_rays: Option<VisibilityRays>,
 }
 
 impl Timings {
@@ -266,7 +300,7 @@ pub struct TimingsAccumulator {
     indirect_ms: Accumulator,
     thesis_ms: Accumulator,
     recomputed_pixels: Accumulator,
-    visibility_rays: Option<[u64; 2]>,
+    visibility_rays: Option<VisibilityRays>,
     kept: usize,
     first: Vec<Vec<StageSample>>,
     last: VecDeque<Vec<StageSample>>,
@@ -292,8 +326,16 @@ impl TimingsAccumulator {
     /// Adds the next measured frame: its stages, the pixels the upsample
     /// recomputed (None without an upsample) and the shadow rays cast by
     /// stage (None without rays).
-    pub fn push(&mut self, samples: &[StageSample], recomputed: Option<u32>, rays: Option<[u64; 2]>) {
-        self.visibility_rays = rays;
+    pub fn push(&mut self, samples: &[StageSample], recomputed: Option<u32>, rays: Option<FrameRays>) {
+        if let Some(r) = rays {
+            let v = self.visibility_rays.get_or_insert_with(VisibilityRays::default);
+            v.last = r.by_stage;
+            for (total, n) in v.total.iter_mut().zip(r.by_stage) {
+                *total += n;
+            }
+            v.non_finite_origins += r.non_finite_origins;
+            v.lighting_ms += samples.iter().filter(|s| LIGHTING_STAGES.contains(&s.name.as_str())).map(|s| s.ms()).sum::<f64>();
+        }
         if self.frames == 0 {
             self.stages = samples
                 .iter()

@@ -117,7 +117,7 @@ fn push_constants_match() {
     let ism = [
         offset_of!(IsmPush, points),
         offset_of!(IsmPush, points_per_vpl),
-        offset_of!(IsmPush, vpl_step),
+        offset_of!(IsmPush, first_vpl),
         offset_of!(IsmPush, _pad),
     ];
     assert_eq!(offsets("ism.comp", "IsmPush"), ism.map(|o| o as u32).to_vec());

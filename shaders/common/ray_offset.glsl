@@ -5,23 +5,42 @@
 #define RAY_OFFSET_GLSL
 #include "frame.glsl"
 
-// Float steps each coordinate of a ray's origin moves off its surface:
-// above the rounding of a point (the G-buffer's interpolated position, a
-// hit rebuilt from its barycentrics: a step or two of its own coordinates).
-const int OFFSET_STEPS = 4;
+// Units in the last place of each coordinate the origin moves off its
+// surface, weighted by the normal's component: above the rounding of a
+// point (the G-buffer's interpolated position, a hit rebuilt from its
+// barycentrics: a step or two of each of its own coordinates).
+const float OFFSET_ULPS = 4.0;
 
-// A ray's origin off the surface at p along its unit normal n: OFFSET_STEPS
-// float steps of each coordinate, scaled by n's component (Wächter and
-// Binder, Ray Tracing Gems, ch. 6), so that the offset follows the
-// rounding of p wherever the scene sits, plus 1e-6 × the scene's diagonal
-// for a point near the origin, whose steps are tiny. (It was 1e-5 × the
-// diagonal + 6e-5 × max|p|, about 500 steps: 6 cm for a scene at 1 km.)
+// Origins this invocation computed that were not finite (a non-finite
+// point or normal): the including shader adds them to its counters
+// (timings.json), and every render's tests fail on any.
+uint ray_non_finite_origins = 0u;
+
+// The spacing of floats at |x| (its unit in the last place): 2^(e − 23)
+// for x's exponent e, at least the smallest normal float's (±0 and
+// subnormals included). Exact: built from x's exponent bits.
+float ulp_of(float x) {
+    uint exponent = max(floatBitsToUint(x) & 0x7f800000u, 24u << 23);
+    return uintBitsToFloat(exponent - (23u << 23));
+}
+
+// A ray's origin off the surface at p along its unit normal n. The point's
+// rounding moves it off its plane by at most a few ulps of each coordinate
+// weighted by n's component there, Σ |n_c|·ulp(p_c); the origin moves
+// OFFSET_ULPS times that along n, plus 1e-6 × the scene's diagonal for a
+// point near the origin, whose ulps are tiny. Computed in floats, with no
+// bit arithmetic on p: ±0 and every sign step the same way, and a normal
+// component too small to step its coordinate still counts through the
+// others (Wächter and Binder's per-coordinate integer steps, Ray Tracing
+// Gems ch. 6, truncate components under 1/256 to no step, and stepped
+// the bits of ±0 into NaN here). The sum's own rounding, at most half an
+// ulp of each coordinate, is within the margin.
 vec3 offset_point(vec3 p, vec3 n) {
-    ivec3 steps = ivec3(float(OFFSET_STEPS) * n);
-    // Away from zero for a positive coordinate, toward it for a negative one.
-    ivec3 signed_steps = mix(steps, -steps, lessThan(p, vec3(0.0)));
-    vec3 q = intBitsToFloat(floatBitsToInt(p) + signed_steps);
-    return q + n * (1e-6 * frame.scene_diagonal);
+    vec3 ulps = vec3(ulp_of(p.x), ulp_of(p.y), ulp_of(p.z));
+    float along = OFFSET_ULPS * dot(abs(n), ulps) + 1e-6 * frame.scene_diagonal;
+    vec3 q = p + n * along;
+    if (any(isnan(q)) || any(isinf(q))) ray_non_finite_origins += 1u;
+    return q;
 }
 
 #endif

@@ -31,9 +31,11 @@
 #include "bvh.glsl"
 #include "ray_offset.glsl"
 
-// Per stage and spread slot, a 64-bit count as (low, high) words; zeroed
-// before the frame's lighting, copied back after its upsample.
+// Per stage and spread slot, a 64-bit count as (low, high) words, then
+// one more: the rays not cast because an end was not finite; zeroed before
+// the frame's lighting, copied back after its upsample.
 layout(set = 2, binding = 6, std430) buffer VisibilityRays { uint visibility_rays[]; };
+#define VISIBILITY_NON_FINITE_SLOT (2u * 2u * VISIBILITY_SPREAD)
 
 // Rays this invocation cast (visibility_count adds them once).
 uint visibility_rays_cast = 0u;
@@ -46,7 +48,9 @@ float vpl_visibility_ray(vec3 x, vec3 n, vec3 xp, vec3 np) {
     vec3 target = offset_point(xp, np);
     vec3 d = target - origin;
     float len = length(d);
-    if (!(len > 0.0)) return 1.0;
+    // A non-finite end (counted by offset_point: the tests fail on any)
+    // or the two at one point: no ray, nothing between them.
+    if (!(len > 0.0) || isinf(len)) return 1.0;
     visibility_rays_cast += 1u;
     BvhHit hit;
     return bvh_intersect(origin, d / len, len, true, hit) ? 0.0 : 1.0;
@@ -54,6 +58,10 @@ float vpl_visibility_ray(vec3 x, vec3 n, vec3 xp, vec3 np) {
 
 // Adds this invocation's rays to `stage`'s counters (`key`: a pixel index).
 void visibility_count(uint stage, uint key) {
+    if (ray_non_finite_origins != 0u) {
+        uint before = atomicAdd(visibility_rays[VISIBILITY_NON_FINITE_SLOT], ray_non_finite_origins);
+        if (before > 0xFFFFFFFFu - ray_non_finite_origins) atomicAdd(visibility_rays[VISIBILITY_NON_FINITE_SLOT + 1u], 1u);
+    }
     if (visibility_rays_cast == 0u) return;
     uint slot = 2u * (stage * VISIBILITY_SPREAD + (key & (VISIBILITY_SPREAD - 1u)));
     uint before = atomicAdd(visibility_rays[slot], visibility_rays_cast);
@@ -71,17 +79,20 @@ layout(set = 2, binding = 0, std430) readonly buffer IsmMaps { float ism_maps[];
 // V(x, x_p) by VPL i's imperfect shadow map: 1 where x (unit normal n) is
 // no farther from the VPL than the nearest point the map holds in x's
 // direction plus a bias: frame.ism_bias (m) and the depth x's own surface
-// spans across one texel (its distance × the texel's angle, at most 4/size
-// rad on the paraboloid, × the tangent of x's angle to the VPL, capped at
-// 8), without which a receiver's own points shadow it.
+// spans across the texel's footprint (its distance × the footprint's
+// angle, at most 4/size rad on the paraboloid for a texel of its own
+// points and 2^k times that for one the push filled from level k, × the
+// tangent of x's angle to the VPL, capped at 8), without which a
+// receiver's own points shadow it.
 float vpl_visibility_ism(uint i, vec3 x, vec3 n, vec3 xp, vec3 np) {
     ivec2 texel;
     float distance;
     if (!ism_project(x, xp, np, texel, distance)) return 1.0;
     float nearest = ism_maps[ism_map_index(i, texel)];
+    float footprint = float(1u << ism_texel_level(nearest));
     float c = clamp(dot(n, xp - x) / max(distance, 1e-30), 1e-3, 1.0);
     float slope = min(sqrt(max(1.0 - c * c, 0.0)) / c, 8.0);
-    float bias = frame.ism_bias + distance * (4.0 / float(frame.ism_size)) * slope;
+    float bias = frame.ism_bias + distance * (4.0 * footprint / float(frame.ism_size)) * slope;
     return distance <= nearest + bias ? 1.0 : 0.0;
 }
 #endif

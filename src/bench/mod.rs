@@ -596,7 +596,7 @@ fn metrics_json() -> serde_json::Value {
         "displayed": "times display_exposure (mapping the exhaustive reference's 99th-percentile luminance to 1), clamped to [0, 1]",
         "vs_not_interleaved": "against the same technique, VPL count and visibility at 1x1; null for a visibility row whose 1x1 the plan does not measure",
         "visibility": "VPL-to-receiver visibility (vplab render --vpl-visibility): none (the thesis), rays or ism; the exhaustive reference has none, so a visibility row's error against it mixes sampling error with the bias removed, and the ground truth is the measure",
-        "visibility_rays": "rays: the shadow rays cast in the last measured frame, by the lighting stage and by the upsample's recomputation, and the lighting's rays per second of its median time (timings.json parameters.visibility.rays)",
+        "visibility_rays": "rays: the shadow rays cast in the last measured frame, by the lighting stage and by the upsample's recomputation, and the lighting's rays per second: every measured frame's lighting rays over the same frames' lighting time (timings.json parameters.visibility.rays)",
         "vs_exhaustive": "against the exhaustive reference",
         "vs_groundtruth": "against the ground truth (one bounce with visibility, groundtruth/): the metrics, mse, noise_mse (what the ground truth's own noise adds to mse in expectation: the mean of its squared standard error), noise_bar (two standard deviations of mse − noise_mse) and rmse_corrected = √max(mse − noise_mse, 0)",
     })

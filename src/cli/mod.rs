@@ -218,15 +218,18 @@ pub struct RenderArgs {
     /// VPL-to-receiver visibility (rsm, sii, exhaustive, and the upsample's recomputation): none (the thesis: no cost; light leaks through occluders, the bias the ground truth measures), rays (a shadow ray through the ground truth's BVH for every receiver-VPL pair evaluated: exact, one ray per gather sample or splat fragment, interleaving divides them by N·M like the lighting; leaves only the RSM's discretisation), or ism (sii only: imperfect shadow maps, one paraboloid map per VPL from --ism-points-per-vpl points, a stage `ism` costing VPLs × points; leaks near contact within --ism-bias and through thin or sparsely sampled geometry).
     #[arg(long, value_enum, default_value = "none")]
     pub vpl_visibility: VplVisibility,
-    /// ISM: points spread uniformly over the scene's area once per scene, from which each VPL draws its own subset.
-    #[arg(long, default_value_t = 1 << 19, value_parser = clap::value_parser!(u32).range(1..=1 << 24))]
-    pub ism_points: u32,
-    /// ISM: points each VPL's map is rendered from (its own random subset of --ism-points).
+    /// ISM: points spread uniformly over the scene's area once per scene, from which each VPL takes its own run (VPL i the points i·P + j, P = --ism-points-per-vpl, modulo the set's size: disjoint while the set holds N·P). auto: N·P, at most 2^24 and what the device's storage-buffer range holds.
+    #[arg(long, default_value = "auto", value_parser = parse_ism_points)]
+    pub ism_points: AutoCount,
+    /// ISM: points each VPL's map is rendered from (its own run of --ism-points).
     #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=1 << 20))]
     pub ism_points_per_vpl: u32,
     /// ISM: side of each VPL's paraboloid depth map in texels (a power of two, 4 to 64), each kept with its pull-push pyramid in the buffer ism.maps.
     #[arg(long, default_value_t = 16, value_parser = parse_ism_size)]
     pub ism_size: u32,
+    /// ISM: invocations that render one VPL's map: 1 (a workgroup renders 64 VPLs), 64 (a workgroup per VPL, atomics and barriers), or auto (1 on a CPU device, 64 on a GPU). The maps are the same bits either way.
+    #[arg(long, default_value = "auto", value_parser = parse_ism_threads)]
+    pub ism_threads_per_vpl: AutoCount,
     /// ISM: depth-test bias, as a fraction of the scene's bounding-box diagonal (larger: fewer false shadows from sparse points, more light leaking near contact).
     #[arg(long, default_value_t = 0.01, value_parser = parse_nonneg_f32, allow_negative_numbers = true)]
     pub ism_bias: f32,
@@ -370,7 +373,8 @@ impl RenderArgs {
             vpl_jitter: self.vpl_jitter,
             dispatch_evaluations: self.dispatch_evaluations,
             vpl_visibility: self.vpl_visibility,
-            ism_points: self.ism_points,
+            ism_points: self.ism_points.0,
+            ism_threads_per_vpl: self.ism_threads_per_vpl.0,
             ism_points_per_vpl: self.ism_points_per_vpl,
             ism_size: self.ism_size,
             ism_bias: self.ism_bias,

@@ -47,6 +47,32 @@ pub(super) fn parse_spp(s: &str) -> std::result::Result<u32, String> {
     }
 }
 
+/// A count that is chosen for the run unless given: `auto` (None) or a number.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AutoCount(pub Option<u32>);
+
+/// `--ism-points`: auto, or 1..=2^24.
+pub(super) fn parse_ism_points(s: &str) -> std::result::Result<AutoCount, String> {
+    let max = crate::passes::ism::MAX_POINTS;
+    match s {
+        "auto" => Ok(AutoCount(None)),
+        _ => match s.parse::<u32>() {
+            Ok(n) if (1..=max).contains(&n) => Ok(AutoCount(Some(n))),
+            _ => Err(format!("expected 'auto' or a number of points in 1..={max}, got '{s}'")),
+        },
+    }
+}
+
+/// `--ism-threads-per-vpl`: auto, 1 or 64.
+pub(super) fn parse_ism_threads(s: &str) -> std::result::Result<AutoCount, String> {
+    match s {
+        "auto" => Ok(AutoCount(None)),
+        "1" => Ok(AutoCount(Some(1))),
+        "64" => Ok(AutoCount(Some(64))),
+        _ => Err(format!("expected 'auto', 1 or 64, got '{s}'")),
+    }
+}
+
 pub(super) fn parse_exposure(s: &str) -> std::result::Result<Exposure, String> {
     if s == "auto" {
         Ok(Exposure::Auto)

@@ -122,12 +122,21 @@ impl RenderJob {
         match (s.vpl_visibility, s.technique) {
             (VplVisibility::None, _) | (VplVisibility::Rays, Technique::Rsm | Technique::Sii | Technique::Exhaustive) => {}
             (VplVisibility::Ism, Technique::Sii) => {
-                if s.ism_points_per_vpl > s.ism_points {
+                if let Some(points) = s.ism_points.filter(|&p| s.ism_points_per_vpl > p) {
+                    return Err(Error::arg(
+                        "--ism-points-per-vpl",
+                        format!("{} is more than the {points} points of --ism-points it is drawn from", s.ism_points_per_vpl),
+                    ));
+                }
+                // ism.comp finds VPL i's first point as i × points per VPL in 32 bits.
+                if s.vpls as u64 * s.ism_points_per_vpl as u64 > u32::MAX as u64 {
                     return Err(Error::arg(
                         "--ism-points-per-vpl",
                         format!(
-                            "{} is more than the {} points of --ism-points it is drawn from",
-                            s.ism_points_per_vpl, s.ism_points
+                            "{} VPLs × {} points per VPL is {} projections a frame, more than the 2^32 the ism stage indexes",
+                            s.vpls,
+                            s.ism_points_per_vpl,
+                            s.vpls as u64 * s.ism_points_per_vpl as u64
                         ),
                     ));
                 }

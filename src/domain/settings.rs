@@ -81,12 +81,16 @@ pub struct Settings {
     pub direct_min_distance: f32,
     /// VPL-to-receiver visibility of rsm, sii and exhaustive (none: the thesis).
     pub vpl_visibility: VplVisibility,
-    /// ISM: points spread uniformly over the scene's area, once per scene.
-    pub ism_points: u32,
+    /// ISM: points spread uniformly over the scene's area, once per scene
+    /// (None: N × ism_points_per_vpl, `passes::ism::point_count`).
+    pub ism_points: Option<u32>,
     /// ISM: points each VPL's map is rendered from (its own subset of them).
     pub ism_points_per_vpl: u32,
     /// ISM: side of each VPL's paraboloid map, in texels.
     pub ism_size: u32,
+    /// ISM: invocations per VPL's map, 1 or 64 (None: by the device,
+    /// `passes::ism::threads_per_vpl`).
+    pub ism_threads_per_vpl: Option<u32>,
     /// ISM: depth-test bias, as a fraction of the scene's bounding-box diagonal.
     pub ism_bias: f32,
     /// Ground truth: most samples per pixel (each a bounce ray and a ray from
@@ -139,7 +143,8 @@ impl Default for Settings {
             dispatch_evaluations: 1 << 30,
             direct_min_distance: 1e-4,
             vpl_visibility: VplVisibility::None,
-            ism_points: 1 << 19,
+            ism_points: None,
+            ism_threads_per_vpl: None,
             ism_points_per_vpl: 512,
             ism_size: 16,
             ism_bias: 0.01,

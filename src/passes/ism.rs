@@ -111,19 +111,92 @@ fn is_surface(scene: &Scene, material: u32, idx: &[u32], u: f32, v: f32) -> bool
     alpha >= cutoff
 }
 
+/// The most points the set holds: `--ism-points`' range, and the default's cap.
+pub const MAX_POINTS: u32 = 1 << 24;
+
+/// Point projections one dispatch of the stage does at most: a frame's maps
+/// are split into dispatches of whole workgroups under this, so that none
+/// runs long enough for a GPU's watchdog (2^24 projections: milliseconds
+/// on a GPU).
+const PROJECTIONS_PER_DISPATCH: u64 = 1 << 24;
+
+/// Invocations that render one VPL's map (ism.comp's ISM_THREADS): on a
+/// CPU device one, a workgroup's 64 invocations taking 64 VPLs (lavapipe
+/// runs atomics and barriers one lane at a time, and they cost more there
+/// than the projection); on a GPU a workgroup per VPL, so that 1024 VPLs
+/// are 1024 workgroups, not 16.
+pub fn threads_per_vpl(device: &crate::vk::device::DeviceInfo) -> u32 {
+    if device.is_cpu() {
+        1
+    } else {
+        GROUP
+    }
+}
+
+/// The points the set holds: `--ism-points` where given; else N ×
+/// points per VPL (every VPL a disjoint subset), at most `MAX_POINTS` and
+/// what one storage buffer of 16 bytes a point may hold on this device.
+pub fn point_count(explicit: Option<u32>, vpls: u32, points_per_vpl: u32, max_storage_range: u64) -> u32 {
+    explicit.unwrap_or_else(|| {
+        let wanted = vpls as u64 * points_per_vpl as u64;
+        wanted.min(MAX_POINTS as u64).min(max_storage_range / 16).max(points_per_vpl as u64) as u32
+    })
+}
+
+/// How the stage is laid out: the counts it renders from and how its work
+/// is spread (timings.json's `parameters.visibility.ism`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IsmLayout {
+    pub vpls: u32,
+    pub points: u32,
+    pub points_per_vpl: u32,
+    pub threads_per_vpl: u32,
+    /// VPLs per dispatch (a multiple of the VPLs a workgroup takes).
+    pub vpls_per_dispatch: u32,
+}
+
+impl IsmLayout {
+    pub fn new(vpls: u32, points: u32, points_per_vpl: u32, threads_per_vpl: u32) -> IsmLayout {
+        let per_group = GROUP / threads_per_vpl;
+        let groups = (PROJECTIONS_PER_DISPATCH / (points_per_vpl as u64 * per_group as u64)).max(1);
+        let vpls_per_dispatch = (groups * per_group as u64).min(vpls.next_multiple_of(per_group) as u64) as u32;
+        IsmLayout { vpls, points, points_per_vpl, threads_per_vpl, vpls_per_dispatch }
+    }
+
+    /// Whether every VPL's points are its own (no two subsets share one).
+    pub fn disjoint(&self) -> bool {
+        self.vpls as u64 * self.points_per_vpl as u64 <= self.points as u64
+    }
+
+    /// Distinct points each VPL's map is rendered from: its run of the set,
+    /// at most the set.
+    pub fn distinct_points_per_vpl(&self) -> u32 {
+        self.points_per_vpl.min(self.points)
+    }
+
+    /// The dispatches of a frame: (first VPL, workgroups).
+    pub fn dispatches(&self) -> Vec<(u32, u32)> {
+        let per_group = GROUP / self.threads_per_vpl;
+        (0..self.vpls)
+            .step_by(self.vpls_per_dispatch as usize)
+            .map(|first| (first, (self.vpls - first).min(self.vpls_per_dispatch).div_ceil(per_group)))
+            .collect()
+    }
+}
+
 pub struct IsmPass {
     pass: ComputePass,
     /// Every VPL's map with its pyramid, `map_texels` floats each (named `ism.maps`).
     pub maps: Buffer,
     _points: Buffer,
-    points: u32,
-    points_per_vpl: u32,
-    vpls: u32,
+    pub layout: IsmLayout,
 }
 
 impl IsmPass {
     /// The maps of `vpls` VPLs (SII's `positions` and `weights`) from
-    /// `points` points over `scene`, `points_per_vpl` each, `size`² texels each.
+    /// `points` points over `scene` (None: `point_count`'s default),
+    /// `points_per_vpl` each, `size`² texels each, `threads` invocations
+    /// per VPL (None: `threads_per_vpl`).
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         gpu: &Arc<Gpu>,
@@ -134,21 +207,37 @@ impl IsmPass {
         positions: &Image,
         weights: &Buffer,
         vpls: u32,
-        (points, points_per_vpl, size): (u32, u32, u32),
+        (points, points_per_vpl, size, threads): (Option<u32>, u32, u32, Option<u32>),
         seed: u64,
     ) -> Result<IsmPass> {
-        let bytes = 4 * map_texels(size) as u64 * vpls as u64;
         let range = gpu.limits.max_storage_buffer_range as u64;
+        let bytes = 4 * map_texels(size) as u64 * vpls as u64;
         if bytes > range {
             return Err(Error::arg(
                 "--ism-size",
                 format!("{vpls} maps of {size}² texels need {bytes} bytes, beyond the device's storage-buffer range of {range}"),
             ));
         }
+        let points = point_count(points, vpls, points_per_vpl, range);
+        let point_bytes = 16 * points as u64;
+        if point_bytes > range {
+            return Err(Error::arg(
+                "--ism-points",
+                format!(
+                    "{points} points need {point_bytes} bytes (16 each), beyond the device's storage-buffer range of {range}"
+                ),
+            ));
+        }
+        // The points on the CPU (12 B), their upload (16 B) and its staging (16 B).
+        crate::memory::check("the imperfect shadow maps' points", 44 * points as u64)?;
+        let layout = IsmLayout::new(vpls, points, points_per_vpl, threads.unwrap_or_else(|| threads_per_vpl(&gpu.info)));
         let cloud = scene_points(scene, points, seed)?;
-        let flat: Vec<[f32; 4]> = cloud.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
+        let mut flat = crate::memory::try_vec(cloud.len(), "the imperfect shadow maps' points")?;
+        flat.extend(cloud.iter().map(|p| [p[0], p[1], p[2], 0.0]));
+        drop(cloud);
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let buffer = device_buffer(gpu, "ism.points", storage, &flat)?;
+        drop(flat);
         let maps = Buffer::new(gpu, "ism.maps", bytes, storage | vk::BufferUsageFlags::TRANSFER_SRC, MemoryLocation::GpuOnly)?;
         let mut resources = super::rsm::vpl_resources(samplers, [&rsm.position, &rsm.normal], rsm);
         // The G-buffer bindings are not read: only the RSM's (2-4).
@@ -158,23 +247,26 @@ impl IsmPass {
         resources.push((10, Resource::Storage(buffer.handle)));
         resources.push((11, Resource::Storage(maps.handle)));
         let push = std::mem::size_of::<IsmPush>() as u32;
-        let pass = ComputePass::new(gpu, "ism", "ism.comp", frame_layout, &resources, push)?;
-        Ok(IsmPass { pass, maps, _points: buffer, points, points_per_vpl, vpls })
+        let pass = ComputePass::specialized(gpu, "ism", "ism.comp", frame_layout, &resources, push, &[layout.threads_per_vpl])?;
+        Ok(IsmPass { pass, maps, _points: buffer, layout })
     }
 
     /// Records every VPL's map, after the last frame's lighting and
     /// upsample read them, and before this frame's; SII's VPLs and the RSM
-    /// must be `SampledCompute`.
+    /// must be `SampledCompute`. One dispatch per `IsmLayout::dispatches`
+    /// (each VPL's map is its own: no barrier between them).
     pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet) {
         use vk::{AccessFlags as A, PipelineStageFlags as S};
         let readers = S::FRAGMENT_SHADER | S::COMPUTE_SHADER;
         memory_barrier(&gpu.device, cb, (readers, A::SHADER_READ), (S::COMPUTE_SHADER, A::SHADER_WRITE));
         self.pass.bind(gpu, cb, frame_set);
-        let vpl_step = (self.vpls % self.points).max(if self.points == 1 { 0 } else { 1 });
-        let push = IsmPush { points: self.points, points_per_vpl: self.points_per_vpl, vpl_step, _pad: 0 };
-        self.pass.pipeline.push(gpu, cb, &push);
-        // SAFETY: `cb` is recording outside a render pass; the pipeline and its sets are bound.
-        unsafe { gpu.device.cmd_dispatch(cb, self.vpls.div_ceil(GROUP), 1, 1) };
+        for (first_vpl, groups) in self.layout.dispatches() {
+            let l = &self.layout;
+            let push = IsmPush { points: l.points, points_per_vpl: l.points_per_vpl, first_vpl, _pad: 0 };
+            self.pass.pipeline.push(gpu, cb, &push);
+            // SAFETY: `cb` is recording outside a render pass; the pipeline and its sets are bound.
+            unsafe { gpu.device.cmd_dispatch(cb, groups, 1, 1) };
+        }
         memory_barrier(&gpu.device, cb, (S::COMPUTE_SHADER, A::SHADER_WRITE), (readers, A::SHADER_READ));
     }
 
@@ -192,6 +284,33 @@ impl IsmPass {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn subsets_are_disjoint_by_default_and_dispatches_cover_every_vpl() {
+        for (vpls, ppv, threads) in
+            [(1024, 512, 1), (4096, 512, 64), (16384, 512, 1), (16384, 4096, 64), (3, 7, 1), (100, 1 << 20, 64)]
+        {
+            let points = point_count(None, vpls, ppv, 1 << 32);
+            let l = IsmLayout::new(vpls, points, ppv, threads);
+            assert_eq!(l.disjoint(), vpls as u64 * ppv as u64 <= MAX_POINTS as u64, "{vpls} x {ppv}");
+            assert!(points >= ppv && points <= MAX_POINTS.max(ppv));
+            // Every VPL in exactly one dispatch, each under the bound of work
+            // unless one workgroup alone is over it.
+            let per_group = GROUP / threads;
+            let mut next = 0;
+            for (first, groups) in l.dispatches() {
+                assert_eq!(first, next);
+                let work = groups as u64 * per_group as u64 * ppv as u64;
+                assert!(work <= PROJECTIONS_PER_DISPATCH || groups == 1, "{vpls} x {ppv}: {groups} groups");
+                next = (first + groups * per_group).min(vpls);
+            }
+            assert_eq!(next, vpls, "{vpls} x {ppv} x {threads}");
+        }
+        // An explicit count is kept; the device's range caps the default.
+        assert_eq!(point_count(Some(1000), 4096, 512, 1 << 32), 1000);
+        assert_eq!(point_count(None, 16384, 512, 1 << 27), 1 << 23);
+        assert_eq!(point_count(None, 16384, 512, 1 << 20), 1 << 16);
+    }
 
     #[test]
     fn a_map_holds_its_pyramid() {

@@ -67,10 +67,11 @@ pub const RAYS_PER_SAMPLE: u64 = 4;
 pub const RAY_KINDS: [&str; 5] = ["bounce", "light", "shadow", "connection", "direct"];
 
 /// The buffer the trace counts its rays into: a 64-bit count per kind, as
-/// (low, high) 32-bit words, zero at creation; host-visible, read once the
-/// run's last frame has retired.
+/// (low, high) 32-bit words, then one of the ray origins that were not
+/// finite (shaders/common/ray_offset.glsl); zero at creation; host-visible,
+/// read once the run's last frame has retired.
 pub fn ray_count_buffer(gpu: &Arc<Gpu>) -> Result<Buffer> {
-    let words = [0u32; 2 * RAY_KINDS.len()];
+    let words = [0u32; 2 * (RAY_KINDS.len() + 1)];
     let buffer = Buffer::new(
         gpu,
         "trace.ray_counts",
@@ -82,10 +83,12 @@ pub fn ray_count_buffer(gpu: &Arc<Gpu>) -> Result<Buffer> {
     Ok(buffer)
 }
 
-/// The counts of `ray_count_buffer`, by kind.
-pub fn read_ray_counts(buffer: &Buffer) -> [u64; RAY_KINDS.len()] {
+/// The counts of `ray_count_buffer`: the rays by kind, and the origins
+/// that were not finite.
+pub fn read_ray_counts(buffer: &Buffer) -> ([u64; RAY_KINDS.len()], u64) {
     let words: Vec<u32> = buffer.read_bytes().chunks_exact(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
-    std::array::from_fn(|k| words[2 * k] as u64 | (words[2 * k + 1] as u64) << 32)
+    let count = |k: usize| words[2 * k] as u64 | (words[2 * k + 1] as u64) << 32;
+    (std::array::from_fn(count), count(RAY_KINDS.len()))
 }
 
 impl TracePass {

@@ -10,6 +10,7 @@
 //!   the `ism` stage (passes/ism.rs) renders.
 use crate::domain::VplVisibility;
 use crate::scene::Scene;
+use crate::timings::FrameRays;
 use crate::trace::TraceScene;
 use crate::vk::{memory_barrier, write_set, Buffer, DescriptorSets, Gpu, Resource, SetLayout};
 use crate::Result;
@@ -21,7 +22,10 @@ use std::sync::Arc;
 pub const RAY_STAGES: [&str; 2] = ["lighting", "upsample"];
 /// Counters per stage (VISIBILITY_SPREAD): each a 64-bit count in two words.
 const SPREAD: usize = 32;
-const COUNT_BYTES: u64 = (RAY_STAGES.len() * SPREAD * 2 * 4) as u64;
+/// The stages' counters, then one of the rays not cast because an end was
+/// not finite (VISIBILITY_NON_FINITE_SLOT).
+const COUNT_WORDS: usize = RAY_STAGES.len() * SPREAD * 2 + 2;
+const COUNT_BYTES: u64 = (COUNT_WORDS * 4) as u64;
 
 /// Shader stages that read set 2: the gather's and the splats' fragment
 /// shaders, the exhaustive sum and the upsample's recomputation.
@@ -47,11 +51,12 @@ struct RayCounters {
 }
 
 impl Visibility {
-    /// Shadow rays through `scene`'s BVH (built here, as the ground truth's).
-    pub fn rays(gpu: &Arc<Gpu>, scene: &Scene, slots: usize) -> Result<Visibility> {
-        if !gpu.info.fragment_stores {
+    /// Shadow rays through `scene`'s BVH (built here, as the ground truth's),
+    /// cast and counted from fragment shaders too where `from_fragments`.
+    pub fn rays(gpu: &Arc<Gpu>, scene: &Scene, slots: usize, from_fragments: bool) -> Result<Visibility> {
+        if from_fragments && !gpu.info.fragment_stores {
             return Err(crate::Error::Unsupported(
-                "--vpl-visibility rays counts its rays from fragment shaders, and this device has no fragmentStoresAndAtomics"
+                "--vpl-visibility rays counts the gather's and the splats' rays from fragment shaders, and this device has no fragmentStoresAndAtomics (exhaustive counts from compute)"
                     .to_string(),
             ));
         }
@@ -138,15 +143,19 @@ impl Visibility {
         memory_barrier(&gpu.device, cb, (S::TRANSFER, A::TRANSFER_WRITE), (S::HOST, A::HOST_READ));
     }
 
-    /// Rays cast per stage (RAY_STAGES) in the frame last recorded in
-    /// `slot`, read after its fence; None without rays.
-    pub fn rays_cast(&self, slot: usize) -> Option<[u64; RAY_STAGES.len()]> {
+    /// The rays of the frame last recorded in `slot`, read after its
+    /// fence: cast per stage (RAY_STAGES), and those whose ends were not
+    /// finite; None without rays.
+    pub fn rays_cast(&self, slot: usize) -> Option<FrameRays> {
         let r = self.rays.as_ref()?;
         let bytes = &r.readback.read_bytes()[(COUNT_BYTES as usize) * slot..(COUNT_BYTES as usize) * (slot + 1)];
         let words: Vec<u64> = bytes.chunks_exact(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as u64).collect();
-        Some(std::array::from_fn(|stage| {
-            words[2 * SPREAD * stage..2 * SPREAD * (stage + 1)].chunks_exact(2).map(|w| w[0] | w[1] << 32).sum()
-        }))
+        let count = |w: &[u64]| w.chunks_exact(2).map(|w| w[0] | w[1] << 32).sum();
+        let stages = RAY_STAGES.len() * SPREAD * 2;
+        Some(FrameRays {
+            by_stage: std::array::from_fn(|stage| count(&words[2 * SPREAD * stage..2 * SPREAD * (stage + 1)])),
+            non_finite_origins: count(&words[stages..stages + 2]),
+        })
     }
 }
 
@@ -160,43 +169,53 @@ fn set_of(gpu: &Arc<Gpu>, resources: &[(u32, Resource)]) -> Result<(SetLayout, D
 
 /// timings.json's `visibility`: how the VPLs' visibility was evaluated and,
 /// with rays, how many the last measured frame cast and how fast.
-pub fn parameters_json(s: &crate::domain::Settings, t: &crate::timings::Timings) -> serde_json::Value {
+pub fn parameters_json(
+    s: &crate::domain::Settings,
+    t: &crate::timings::Timings,
+    ism: Option<crate::passes::ism::IsmLayout>,
+) -> serde_json::Value {
     let mode = s.vpl_visibility;
     let mut v = serde_json::json!({
         "mode": mode,
         "what": match mode {
             VplVisibility::None => "none: every VPL lights every receiver it faces (the thesis)",
             VplVisibility::Rays => "a shadow ray for every (receiver, VPL) pair whose kernel is positive, through the ground truth's BVH (any hit ends it; alpha masks honoured), between the two points each offset off its surface as the ground truth's rays",
-            VplVisibility::Ism => "imperfect shadow maps (Ritschel et al. 2008): per VPL a paraboloid map of its hemisphere rendered from its own subset of points spread over the scene, holes filled by pull-push; a receiver is lit where it is no farther than the map's distance plus the bias: bias_fraction_of_diagonal × the diagonal + its distance × 4/map_size × tan(its angle to the VPL), at most 8",
+            VplVisibility::Ism => "imperfect shadow maps (Ritschel et al. 2008): per VPL a paraboloid map of its hemisphere rendered from its own subset of points spread over the scene, holes filled by pull-push; a receiver is lit where it is no farther than the map's distance plus the bias: bias_fraction_of_diagonal × the diagonal + its distance × 4 × 2^level/map_size × tan(its angle to the VPL, at most 8), level: the pyramid level the texel's value came from",
         },
     });
-    if mode == VplVisibility::Ism {
+    if let Some(l) = ism {
         v["ism"] = serde_json::json!({
-            "points": s.ism_points,
-            "points_per_vpl": s.ism_points_per_vpl,
-            "points_disjoint": s.ism_points_per_vpl as u64 * s.vpls as u64 <= s.ism_points as u64,
+            "points": l.points,
+            "points_auto": s.ism_points.is_none(),
+            "points_per_vpl": l.points_per_vpl,
+            "distinct_points_per_vpl": l.distinct_points_per_vpl(),
+            "points_disjoint": l.disjoint(),
+            "subsets": "VPL i renders the points (i × points_per_vpl + j) mod points, j < points_per_vpl: disjoint runs of the set, which is in random order, while it holds N × points_per_vpl (points auto: N × points_per_vpl, at most 2^24 and the device's storage-buffer range over 16 B)",
             "map_size": s.ism_size,
             "maps_bytes": 4 * crate::passes::ism::map_texels(s.ism_size) as u64 * s.vpls as u64,
-            "maps_format": "one f32 distance per texel, each map followed by its pull-push pyramid",
+            "maps_format": "one f32 distance per texel, its 3 lowest mantissa bits the pyramid level it came from; each map followed by its pull-push pyramid",
             "bias_fraction_of_diagonal": s.ism_bias,
-            "hole_filling": "pull-push: each coarser level the mean of its valid children, then each empty texel its parent's value",
+            "own_plane": "points within 1/512 of their distance (plus 4 ulps of both points) of the VPL's tangent plane are not rendered into its map",
+            "gaps": "a point whose three siblings in its 2x2 block are all points nearer by more than 25% and the bias is dropped (background through a hole in an occluder)",
+            "hole_filling": "pull-push: each coarser level the mean of its valid children, then each empty texel the bilinear interpolation (9, 3, 3, 1) of the valid texels of the level above; the lookup's footprint term grows with 2^level of the value it reads",
+            "threads_per_vpl": l.threads_per_vpl,
+            "threads_per_vpl_auto": s.ism_threads_per_vpl.is_none(),
+            "dispatches": l.dispatches().len(),
+            "vpls_per_dispatch": l.vpls_per_dispatch,
         });
     }
-    if let Some([lighting, upsample]) = t.visibility_rays {
-        // The stages that cast the rays, by their median times.
-        let lighting_ms: f64 = t
-            .stages
-            .iter()
-            .filter(|st| matches!(st.name.as_str(), "gather" | "splat" | "exhaustive"))
-            .map(|st| st.ms.median)
-            .sum();
+    if let Some(rays) = t.visibility_rays {
+        let [lighting, upsample] = rays.last;
         let pixels = (s.indirect_width as u64 * s.indirect_height as u64).max(1);
         v["rays"] = serde_json::json!({
             "lighting": lighting,
             "upsample": upsample,
             "per_indirect_pixel": lighting as f64 / pixels as f64,
-            "lighting_rays_per_second": lighting as f64 / (lighting_ms * 1e-3).max(1e-9),
-            "counted": "on the GPU, where each ray is cast (one atomic add per invocation), in the last measured frame",
+            "lighting_rays_per_second": rays.lighting_rays_per_second(),
+            "measured_frames_lighting": rays.total[0],
+            "measured_frames_upsample": rays.total[1],
+            "non_finite_origins": rays.non_finite_origins,
+            "counted": "on the GPU, where each ray is cast (one atomic add per invocation); lighting and upsample: the last measured frame's; lighting_rays_per_second: every measured frame's lighting rays over the same frames' lighting stages (gather, splat, exhaustive); non_finite_origins: over every measured frame, pairs whose ray was not cast because an end was not finite (0 unless a point or normal was)",
         });
     }
     v

@@ -75,8 +75,8 @@ pub struct Measured {
     pub stages: Vec<StageSample>,
     /// Pixels the upsample recomputed (None without an upsample).
     pub recomputed: Option<u32>,
-    /// Shadow rays cast, by stage (None without `--vpl-visibility rays`).
-    pub rays: Option<[u64; 2]>,
+    /// Shadow rays, counted on the GPU (None without `--vpl-visibility rays`).
+    pub rays: Option<crate::timings::FrameRays>,
 }
 
 impl Renderer {

@@ -77,6 +77,9 @@ pub struct GroundTruthRun {
     pub rays: u64,
     /// `rays` by kind, in the order of `passes::trace::RAY_KINDS`.
     pub rays_by_kind: [u64; RAY_KINDS.len()],
+    /// Ray origins that were not finite (shaders/common/ray_offset.glsl):
+    /// 0 unless a point or normal was; the tests fail on any.
+    pub non_finite_ray_origins: u64,
     /// Σ of the `trace` stage's GPU time over every frame, ms.
     pub trace_ms: f64,
     /// Over pixels whose indirect irradiance is above zero (lit): the
@@ -165,6 +168,7 @@ impl Renderer {
             frames: 0,
             rays: 0,
             rays_by_kind: [0; RAY_KINDS.len()],
+            non_finite_ray_origins: 0,
             trace_ms: 0.0,
             relative_stderr: f64::INFINITY,
             lit_pixels: 0,
@@ -197,7 +201,7 @@ impl Renderer {
         }
         // Every frame has retired (one in flight, each finished above).
         let gt = self.groundtruth.as_ref().expect("checked above");
-        run.rays_by_kind = read_ray_counts(&gt.ray_counts);
+        (run.rays_by_kind, run.non_finite_ray_origins) = read_ray_counts(&gt.ray_counts);
         run.rays = run.rays_by_kind.iter().sum();
         // Pixels with geometry and no nonzero sample get the one-hit bound.
         let bytes = self.download(&[&gt.sum, &gt.sum_squares, &self.gbuffer.normal])?;

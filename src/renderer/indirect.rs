@@ -199,7 +199,12 @@ impl Indirect {
             None => (gbuffer, &lowres),
         };
         let mut visibility = match s.vpl_visibility {
-            VplVisibility::Rays => Some(Visibility::rays(gpu, scene, FRAMES_IN_FLIGHT)?),
+            VplVisibility::Rays => {
+                // The gather and the splats count their rays from fragment
+                // shaders; exhaustive and the upsample from compute.
+                let from_fragments = s.technique != Technique::Exhaustive;
+                Some(Visibility::rays(gpu, scene, FRAMES_IN_FLIGHT, from_fragments)?)
+            }
             // Built with SII's VPLs, below.
             VplVisibility::Ism | VplVisibility::None => None,
         };
@@ -246,7 +251,7 @@ impl Indirect {
                             &select.positions,
                             &select.weights,
                             s.vpls,
-                            (s.ism_points, s.ism_points_per_vpl, s.ism_size),
+                            (s.ism_points, s.ism_points_per_vpl, s.ism_size, s.ism_threads_per_vpl),
                             s.seed,
                         )?;
                         visibility = Some(Visibility::ism(gpu, &ism.maps)?);

@@ -234,6 +234,14 @@ impl Renderer {
         matches!(&self.indirect_passes, Some(Indirect { estimator: Estimator::Splat(sii), .. }) if sii.select.half_positions())
     }
 
+    /// How the imperfect shadow maps are rendered (None without them).
+    pub fn ism_layout(&self) -> Option<crate::passes::ism::IsmLayout> {
+        match &self.indirect_passes {
+            Some(Indirect { estimator: Estimator::Splat(sii), .. }) => sii.ism.as_ref().map(|i| i.layout),
+            _ => None,
+        }
+    }
+
     /// Every buffer of the frame worth looking at, in stage order: the final
     /// image first, then the G-buffer, the RSM, the interleaving stages'
     /// images, the indirect buffer before and after the upsample.

@@ -163,12 +163,13 @@ impl Renderer {
                     // The recomputed-pixel counter's copy to the host is the
                     // upsample's cost too: timed inside its stage.
                     ind.upsample.record_readback(g, cb, slot);
-                    // And the rays' counters, after the last stage that casts them.
-                    if let Some(v) = &ind.visibility {
-                        v.record_readback(g, cb, slot);
-                    }
                 },
             );
+            if let Some(v) = &ind.visibility {
+                // Outside every stage, as their reset: the rays' counters,
+                // after the last stage that casts them (no stage's time).
+                v.record_readback(&self.gpu, cb, slot);
+            }
         }
         rec.pass(
             "composite",
