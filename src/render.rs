@@ -483,6 +483,13 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
     if job.settings.technique.uses_rsm() {
         parameters["visibility"] = crate::passes::visibility::parameters_json(&job.settings, &timings, ism_layout);
     }
+    // A non-finite point or normal under a pixel or a VPL: the rays from it
+    // were not cast (counted on the GPU; the tests fail on any).
+    let non_finite_origins = parameters["groundtruth"]["non_finite_ray_origins"].as_u64().unwrap_or(0)
+        + parameters["visibility"]["rays"]["non_finite_origins"].as_u64().unwrap_or(0);
+    if non_finite_origins > 0 && !quiet {
+        eprintln!("warning: {non_finite_origins} rays had an origin that was not finite (a non-finite position or normal in the G-buffer or the RSM) and were not cast");
+    }
     Ok(RenderRun {
         outputs,
         timings,

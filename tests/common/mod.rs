@@ -62,7 +62,22 @@ pub fn render_checked_with(args: &[&str], keep_rsm: bool) -> RenderRun {
     assert_eq!(run.validation_warnings, 0, "validation warnings were reported (see stderr)");
     assert!(run.leaked.is_empty(), "GPU allocations leaked: {:?}", run.leaked);
     assert!(non_finite(&run.outputs).is_empty(), "non-finite outputs: {:?}", non_finite(&run.outputs));
+    assert_finite_ray_origins(&run);
     run
+}
+
+/// Every ray the render cast (the ground truth's, the VPLs' shadow rays)
+/// started from a finite origin: the counts the GPU kept are zero.
+pub fn assert_finite_ray_origins(run: &RenderRun) {
+    let p = &run.parameters;
+    for (what, count) in [
+        ("the ground truth's", &p["groundtruth"]["non_finite_ray_origins"]),
+        ("the shadow rays'", &p["visibility"]["rays"]["non_finite_origins"]),
+    ] {
+        if let Some(n) = count.as_u64() {
+            assert_eq!(n, 0, "{n} of {what} ray origins were not finite");
+        }
+    }
 }
 
 /// The direct technique over the unit square y = 0 (x and z in [0, 1]),
@@ -102,6 +117,7 @@ pub fn render_on_checked(gpu: &std::sync::Arc<vplab::vk::Gpu>, args: &[&str], ke
     assert_eq!(run.validation_errors, 0, "validation errors were reported (see stderr)");
     assert_eq!(run.validation_warnings, 0, "validation warnings were reported (see stderr)");
     assert!(non_finite(&run.outputs).is_empty(), "non-finite outputs: {:?}", non_finite(&run.outputs));
+    assert_finite_ray_origins(&run);
     run
 }
 

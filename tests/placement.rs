@@ -1,0 +1,245 @@
+//! Rays that leave every surface wherever it lies: the analytic corner
+//! (floor y = 0, wall x = 0, unit quads, sun of 1 along (−1, −1, 0))
+//! mirrored in each axis, rotated by 3°, 7° and 11° and moved to 1e3, 1e4
+//! and 1e5, its camera and sun placed with it. The ground truth matches the
+//! exact one-bounce irradiance there as at the origin; `exhaustive` with
+//! shadow rays equals `none` (nothing occludes anything: a ray that meets
+//! its own surface takes light away); the blocked corner, mirrored, is
+//! shadowed by rays; and every ray started from a finite origin
+//! (`render_checked`). Before ray_offset.glsl's offset along the normal, a
+//! coordinate of ±0 stepped into NaN (the corner mirrored in z: the ground
+//! truth off by a median 19 %) and normal components under 0.25 did not
+//! step at all (rotated 7° at 1e3: rays lost 38 % of the light).
+mod common;
+use common::gltf_files::Mesh;
+use common::{corner_exact, dvec, px3, render_checked, render_checked_with};
+use glam::{DMat3, DVec3};
+use vplab::render::RenderRun;
+
+/// Where the corner is put: x ↦ linear·x + offset, `linear` orthogonal
+/// (a rotation, maybe with a mirror).
+struct Placement {
+    name: &'static str,
+    linear: DMat3,
+    offset: DVec3,
+}
+
+impl Placement {
+    fn point(&self, p: DVec3) -> DVec3 {
+        self.linear * p + self.offset
+    }
+
+    fn direction(&self, d: DVec3) -> DVec3 {
+        self.linear * d
+    }
+
+    /// A world position of the placed corner in the corner's own frame.
+    fn local_point(&self, p: DVec3) -> DVec3 {
+        self.linear.transpose() * (p - self.offset)
+    }
+
+    fn local_direction(&self, d: DVec3) -> DVec3 {
+        self.linear.transpose() * d
+    }
+
+    fn arg(&self, p: DVec3) -> String {
+        let w = self.point(p);
+        format!("{},{},{}", w.x, w.y, w.z)
+    }
+
+    /// The camera of the corner tests, placed.
+    fn camera(&self) -> String {
+        format!("{}:{}:60", self.arg(DVec3::new(1.3, 0.9, 1.5)), self.arg(DVec3::new(0.3, 0.3, 0.5)))
+    }
+
+    fn sun(&self) -> String {
+        let d = self.direction(DVec3::new(-1.0, -1.0, 0.0));
+        format!("{},{},{}:1", d.x, d.y, d.z)
+    }
+
+    /// Writes `quads` (corners in the corner's frame, counter-clockwise
+    /// seen from their normals) placed: each vertex computed in f64 and
+    /// rounded once, the winding reversed where the placement mirrors.
+    fn write(&self, dir: &std::path::Path, name: &str, quads: &[([DVec3; 4], DVec3)]) -> String {
+        let mut mesh = Mesh::default();
+        let mirrored = self.linear.determinant() < 0.0;
+        for (corners, normal) in quads {
+            let mut c = corners.map(|p| self.point(p).as_vec3().to_array());
+            if mirrored {
+                c.reverse();
+            }
+            mesh.quad(c, self.direction(*normal).as_vec3().to_array());
+        }
+        mesh.write(dir, name)
+    }
+}
+
+fn mirror(axis: usize) -> DMat3 {
+    let mut d = DVec3::ONE;
+    d[axis] = -1.0;
+    DMat3::from_diagonal(d)
+}
+
+/// The placements every test here runs: each axis mirrored, the three
+/// rotations (about z, about x, about an oblique axis: every normal
+/// component nonzero) at the three distances, and a mirror with all three.
+fn placements() -> Vec<Placement> {
+    let deg = |a: f64| a.to_radians();
+    let oblique = DVec3::new(1.0, 2.0, 3.0).normalize();
+    vec![
+        Placement { name: "mirrored in x", linear: mirror(0), offset: DVec3::ZERO },
+        Placement { name: "mirrored in y", linear: mirror(1), offset: DVec3::ZERO },
+        Placement { name: "mirrored in z", linear: mirror(2), offset: DVec3::ZERO },
+        Placement {
+            name: "rotated 3° about z at x = 1e3",
+            linear: DMat3::from_rotation_z(deg(3.0)),
+            offset: DVec3::new(1e3, 0.0, 0.0),
+        },
+        Placement {
+            name: "rotated 7° about x at (1e4, 3e3, -1e4)",
+            linear: DMat3::from_rotation_x(deg(7.0)),
+            offset: DVec3::new(1e4, 3e3, -1e4),
+        },
+        Placement {
+            name: "rotated 11° about (1, 2, 3) at (-1e5, 5e4, 1e5)",
+            linear: DMat3::from_axis_angle(oblique, deg(11.0)),
+            offset: DVec3::new(-1e5, 5e4, 1e5),
+        },
+        Placement {
+            name: "mirrored in z, rotated 7° about z at x = 1e3",
+            linear: DMat3::from_rotation_z(deg(7.0)) * mirror(2),
+            offset: DVec3::new(1e3, 0.0, 0.0),
+        },
+    ]
+}
+
+const FLOOR: ([DVec3; 4], DVec3) =
+    ([DVec3::new(0.0, 0.0, 0.0), DVec3::new(0.0, 0.0, 1.0), DVec3::new(1.0, 0.0, 1.0), DVec3::new(1.0, 0.0, 0.0)], DVec3::Y);
+const WALL: ([DVec3; 4], DVec3) =
+    ([DVec3::new(0.0, 0.0, 0.0), DVec3::new(0.0, 1.0, 0.0), DVec3::new(0.0, 1.0, 1.0), DVec3::new(0.0, 0.0, 1.0)], DVec3::X);
+/// The albedo `Mesh::write` gives every surface.
+const ALBEDO: f64 = 0.8;
+
+/// Per pixel of a placed corner's render: its position and normal in the
+/// corner's own frame.
+fn local_pixels<'a>(run: &'a RenderRun, p: &'a Placement) -> impl Iterator<Item = (usize, DVec3, DVec3)> + 'a {
+    let o = &run.outputs;
+    (0..(o.width * o.height) as usize).filter_map(move |i| {
+        let n = dvec(px3(&o.normal, i));
+        (n.length() > 0.5).then(|| (i, p.local_point(dvec(px3(&o.position, i))), p.local_direction(n).normalize()))
+    })
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+#[test]
+fn the_ground_truth_of_a_placed_corner_is_its_exact_irradiance() {
+    use vplab::scene::builtin::{CORNER_FLOOR_ALBEDO, CORNER_WALL_ALBEDO};
+    let dir = tempfile::tempdir().unwrap();
+    for p in placements() {
+        let scene = p.write(dir.path(), "corner.gltf", &[FLOOR, WALL]);
+        let (camera, sun) = (p.camera(), p.sun());
+        let args = ["--technique", "groundtruth", "--size", "48x36", "--spp", "256", "--target-error", "0"];
+        let run = render_checked(&[&args[..], &["--scene", &scene, "--camera", &camera, "--sun", &sun]].concat());
+        let o = &run.outputs;
+        let se = o.indirect_stderr.as_ref().unwrap();
+        let (mut z, mut relative) = (Vec::new(), Vec::new());
+        for (i, x, n) in local_pixels(&run, &p) {
+            let Some(exact) = corner_exact(x, n, 0.03) else { continue };
+            let source = if n.x > 0.5 { CORNER_FLOOR_ALBEDO } else { CORNER_WALL_ALBEDO };
+            let exact = exact * ALBEDO / source as f64;
+            let traced = px3(&o.indirect, i)[0] as f64;
+            z.push((traced - exact) / (px3(se, i)[0] as f64).max(1e-12));
+            relative.push(traced / exact - 1.0);
+        }
+        let n = z.len() as f64;
+        let mean = z.iter().sum::<f64>() / n;
+        let rms = (z.iter().map(|z| z * z).sum::<f64>() / n).sqrt();
+        let bias = relative.iter().sum::<f64>() / n;
+        let median_error = median(relative.iter().map(|e| e.abs()).collect());
+        eprintln!(
+            "{}: {} pixels, mean z {mean:.3}, rms z {rms:.3}, mean error {bias:+.4}, median |error| {median_error:.4} (noise at 256 spp)",
+            p.name,
+            z.len()
+        );
+        assert!(z.len() > 400, "{}: {} pixels", p.name, z.len());
+        // Unbiased with a right standard error (z about N(0, 1)): a bias
+        // of 1 % against standard errors of about 3 % moves the mean by 0.3
+        // (at 1e5, the scene's own −1.4 %: by 0.21).
+        assert!(mean.abs() < 4.0 / n.sqrt() + 0.1, "{}: mean z {mean}", p.name);
+        assert!((0.8..1.25).contains(&rms), "{}: rms z {rms}", p.name);
+        // And the mean relative error, whose noise is about 0.15 % here. At
+        // 1e5 a float's step is 7.8 mm, 0.8 % of the corner: its vertices
+        // round by up to 3.9 mm and rays leave 4 steps weighted by the
+        // normal (up to 5 cm) off their surfaces, so the scene itself is
+        // not quite the corner (measured there: −1.4 %; 1e4 −0.5 %).
+        let bound = if p.offset.abs().max_element() >= 1e5 { 0.02 } else { 0.01 };
+        assert!(bias.abs() < bound, "{}: mean relative error {bias}", p.name);
+    }
+}
+
+/// `exhaustive` on a placed scene, every RSM texel a VPL, with `visibility`.
+fn exhaustive(scene: &str, p: &Placement, visibility: &str, light: &[&str]) -> RenderRun {
+    let camera = p.camera();
+    let sizes = ["--size", "40x30", "--indirect-size", "40x30", "--rsm-size", "24x24", "--frames", "1", "--warmup", "0"];
+    let args = [&["--scene", scene, "--technique", "exhaustive", "--camera", &camera, "--vpl-visibility", visibility][..], light];
+    render_checked_with(&[&args.concat()[..], &sizes[..]].concat(), true)
+}
+
+#[test]
+fn rays_take_no_light_where_nothing_occludes_wherever_the_corner_lies() {
+    // Every (receiver, VPL) pair of the corner sees each other: with rays
+    // the image is `none`'s. A ray that meets the surface it leaves (or
+    // the one it aims at) darkens its pixel.
+    let dir = tempfile::tempdir().unwrap();
+    for p in placements() {
+        let scene = p.write(dir.path(), "corner.gltf", &[FLOOR, WALL]);
+        let sun = p.sun();
+        let light = ["--sun", &sun];
+        let none = exhaustive(&scene, &p, "none", &light);
+        let rays = exhaustive(&scene, &p, "rays", &light);
+        let energy = |r: &RenderRun| r.outputs.indirect.iter().map(|&v| v as f64).sum::<f64>();
+        let ratio = energy(&rays) / energy(&none);
+        let darker = (0..none.outputs.indirect.len() / 3)
+            .filter(|&i| (px3(&rays.outputs.indirect, i)[0] as f64) < 0.99 * px3(&none.outputs.indirect, i)[0] as f64)
+            .count();
+        let cast = rays.parameters["visibility"]["rays"]["lighting"].as_u64().unwrap();
+        eprintln!("{}: energy with rays {ratio:.5} of none's, {darker} pixels darker by over 1 %, {cast} rays", p.name);
+        assert!(energy(&none) > 0.0, "{}: no light", p.name);
+        assert!(cast > 10_000, "{}: {cast} rays", p.name);
+        assert!((ratio - 1.0).abs() < 0.005, "{}: energy with rays {ratio} of none's", p.name);
+        assert!(darker * 200 < none.outputs.indirect.len() / 3, "{}: {darker} pixels darker by over 1 %", p.name);
+    }
+}
+
+#[test]
+fn rays_shadow_the_blocked_corner_mirrored() {
+    // The corner with a blocker at x = 0.5 (tests/visibility.rs), lit by a
+    // point light before it, mirrored in each axis: beyond the blocker the
+    // floor sees no lit VPL, so rays leave it exactly dark, where `none`
+    // lights it.
+    let blocker: ([DVec3; 4], DVec3) = (
+        [DVec3::new(0.5, 0.0, -0.2), DVec3::new(0.5, 0.0, 1.2), DVec3::new(0.5, 1.2, 1.2), DVec3::new(0.5, 1.2, -0.2)],
+        DVec3::NEG_X,
+    );
+    let dir = tempfile::tempdir().unwrap();
+    for p in placements().into_iter().take(3) {
+        let scene = p.write(dir.path(), "blocked.gltf", &[FLOOR, WALL, blocker]);
+        let light = format!("{}:1", p.arg(DVec3::new(0.25, 0.8, 0.5)));
+        let light = ["--point", &light];
+        let none = exhaustive(&scene, &p, "none", &light);
+        let rays = exhaustive(&scene, &p, "rays", &light);
+        let hidden: Vec<usize> = local_pixels(&none, &p)
+            .filter(|(_, x, n)| n.y > 0.99 && x.y.abs() < 1e-4 && x.x > 0.55 && (0.0..=1.0).contains(&x.z))
+            .map(|(i, _, _)| i)
+            .collect();
+        assert!(hidden.len() > 100, "{}: {} floor pixels beyond the blocker", p.name, hidden.len());
+        let lit_without = hidden.iter().filter(|&&i| px3(&none.outputs.indirect, i)[0] > 0.0).count();
+        assert!(lit_without * 2 > hidden.len(), "{}: without visibility only {lit_without} of {} lit", p.name, hidden.len());
+        let leaks = hidden.iter().filter(|&&i| px3(&rays.outputs.indirect, i) != [0.0; 3]).count();
+        assert_eq!(leaks, 0, "{}: {leaks} of {} hidden pixels lit through the blocker", p.name, hidden.len());
+    }
+}
