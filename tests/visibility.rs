@@ -205,3 +205,115 @@ fn interleaving_with_rays_is_unbiased() {
         );
     }
 }
+
+#[test]
+fn exhaustive_casts_one_ray_for_every_pair_with_a_positive_kernel() {
+    // The blocked corner under a sun, every RSM texel a VPL, the indirect
+    // buffer at the output's size (no upsample recomputation): the rays the
+    // GPU counted are exactly the (pixel, texel) pairs whose flux, cos θ_p
+    // and cos θ_x are all positive, counted here from the images read back.
+    // The scene's surfaces are axis-aligned, so every sign is exact.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = blocked_corner(dir.path());
+    let args = [
+        "--scene",
+        &scene,
+        "--technique",
+        "exhaustive",
+        "--sun",
+        "-1,-1,-0.5:1",
+        "--camera",
+        CAMERA,
+        "--frames",
+        "1",
+        "--warmup",
+        "0",
+        "--size",
+        "32x24",
+        "--indirect-size",
+        "32x24",
+        "--rsm-size",
+        "16x16",
+        "--vpl-visibility",
+        "rays",
+    ];
+    let run = render_checked_with(&args, true);
+    let (o, rsm) = (&run.outputs, run.rsm.as_ref().unwrap());
+    let mut pairs = 0u64;
+    for i in 0..(o.width * o.height) as usize {
+        let n = dvec(px3(&o.normal, i));
+        if n.length() < 0.5 {
+            continue;
+        }
+        let (x, n) = (dvec(px3(&o.position, i)), n.normalize());
+        for ((p, np), flux) in rsm.position.iter().zip(&rsm.normal).zip(&rsm.flux) {
+            let v = x - DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+            if flux.iter().any(|&f| f > 0.0) && dvec(*np).dot(v) > 0.0 && -n.dot(v) > 0.0 {
+                pairs += 1;
+            }
+        }
+    }
+    let counted = &run.parameters["visibility"]["rays"];
+    assert!(pairs > 5_000, "{pairs} pairs");
+    assert_eq!(counted["lighting"].as_u64(), Some(pairs), "{counted}");
+    assert_eq!(counted["upsample"].as_u64(), Some(0), "{counted}");
+    assert_eq!(counted["measured_frames_lighting"].as_u64(), Some(pairs), "{counted}");
+}
+
+/// The median over pixels of |a − b| / b (channels summed), over the
+/// pixels where b is above 1 % of its 99th percentile.
+fn median_relative_error(a: &[f32], b: &[f32]) -> f64 {
+    let sums = |v: &[f32]| -> Vec<f64> { v.chunks(3).map(|c| c.iter().map(|&x| x as f64).sum()).collect() };
+    let (a, b) = (sums(a), sums(b));
+    let mut sorted = b.clone();
+    sorted.sort_by(f64::total_cmp);
+    let floor = 0.01 * sorted[sorted.len() * 99 / 100];
+    let mut e: Vec<f64> = a.iter().zip(&b).filter(|(_, &r)| r > floor).map(|(x, r)| (x - r).abs() / r).collect();
+    e.sort_by(f64::total_cmp);
+    e[e.len() / 2]
+}
+
+#[test]
+fn imperfect_shadow_maps_hold_as_vpls_grow() {
+    // The spot-lit Cornell box, SII with texel discs at 256, 1024 and 4096
+    // VPLs, ISM at its defaults (512 points per VPL from a set of N × 512:
+    // every VPL its own points), against shadow rays at the same VPLs (one
+    // seed: the same VPLs): ISM's own error never grows with N, and stays
+    // well under what ignoring visibility costs. (Subsets i + N·j of a
+    // fixed 2^19 points left each VPL 2^19/N distinct points once N × 512
+    // passed it: at 16384 VPLs, 32.)
+    let base = [
+        "--scene",
+        "cornell",
+        "--technique",
+        "sii",
+        "--frames",
+        "1",
+        "--warmup",
+        "0",
+        "--size",
+        "64x48",
+        "--indirect-size",
+        "64x48",
+        "--rsm-size",
+        "64x64",
+        "--vpl-disc-area",
+        "texel",
+    ];
+    let (mut errors, mut none_errors) = (Vec::new(), Vec::new());
+    for vpls in ["256", "1024", "4096"] {
+        let args = [&base[..], &["--vpls", vpls]].concat();
+        let rays = render_checked_with(&[&args[..], &["--vpl-visibility", "rays"]].concat(), false);
+        let ism = render_checked_with(&[&args[..], &["--vpl-visibility", "ism"]].concat(), false);
+        let none = render_checked_with(&args, false);
+        let p = &ism.parameters["visibility"]["ism"];
+        assert_eq!(p["points_disjoint"], true, "{p}");
+        assert_eq!(p["points"].as_u64(), Some(512 * vpls.parse::<u64>().unwrap()), "{p}");
+        assert_eq!(p["distinct_points_per_vpl"].as_u64(), Some(512), "{p}");
+        errors.push(median_relative_error(&ism.outputs.indirect, &rays.outputs.indirect));
+        none_errors.push(median_relative_error(&none.outputs.indirect, &rays.outputs.indirect));
+    }
+    eprintln!("median relative error against rays at 256, 1024, 4096 VPLs: ism {errors:?}, none {none_errors:?}");
+    assert!(errors.windows(2).all(|w| w[1] <= w[0] * 1.05), "ISM against rays: {errors:?}");
+    assert!(errors.iter().zip(&none_errors).all(|(e, n)| *e < 0.5 * n), "ISM {errors:?}, none {none_errors:?}");
+}
