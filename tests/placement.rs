@@ -243,3 +243,54 @@ fn rays_shadow_the_blocked_corner_mirrored() {
         assert_eq!(leaks, 0, "{}: {leaks} of {} hidden pixels lit through the blocker", p.name, hidden.len());
     }
 }
+
+#[test]
+fn rays_take_no_light_where_nothing_occludes_from_a_millimetre_to_ten_kilometres() {
+    // The scale tests' corner (tests/groundtruth.rs) with shadow rays: at a
+    // millimetre the ulps are tiny and the diagonal's 1e-6 carries the
+    // offset; at ten kilometres the ulps do.
+    let dir = tempfile::tempdir().unwrap();
+    for scale in [1e-3f32, 1e4] {
+        let path = common::write_corner(dir.path(), scale);
+        let at = |v: [f32; 3]| format!("{},{},{}", v[0] * scale, v[1] * scale, v[2] * scale);
+        let camera = format!("{}:{}:60", at([1.3, 0.9, 1.5]), at([0.3, 0.3, 0.5]));
+        let args = |visibility: &'static str| {
+            let scene = path.to_str().unwrap().to_string();
+            let v: Vec<String> = [
+                "--scene",
+                &scene,
+                "--technique",
+                "exhaustive",
+                "--camera",
+                &camera,
+                "--sun",
+                "-1,-1,0:1",
+                "--size",
+                "40x30",
+                "--indirect-size",
+                "40x30",
+                "--rsm-size",
+                "24x24",
+                "--frames",
+                "1",
+                "--warmup",
+                "0",
+                "--vpl-visibility",
+                visibility,
+            ]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+            v
+        };
+        let go = |visibility| {
+            let a = args(visibility);
+            render_checked(&a.iter().map(String::as_str).collect::<Vec<_>>())
+        };
+        let (none, rays) = (go("none"), go("rays"));
+        let energy = |r: &RenderRun| r.outputs.indirect.iter().map(|&v| v as f64).sum::<f64>();
+        let ratio = energy(&rays) / energy(&none);
+        eprintln!("scale {scale}: energy with rays {ratio:.5} of none's");
+        assert!(energy(&none) > 0.0 && (ratio - 1.0).abs() < 0.005, "scale {scale}: energy with rays {ratio} of none's");
+    }
+}

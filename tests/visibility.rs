@@ -162,11 +162,13 @@ fn energy(run: &RenderRun) -> f64 {
 fn interleaving_with_rays_is_unbiased() {
     // Over 16 seeds the mean energy of the RSM gather with rays, at 1x1 and
     // interleaved 2x2, equals exhaustive with rays (its converged value)
-    // within 3 standard errors of the mean plus 1%, and the standard error
-    // is small enough (≤ 2.5%: measured 1.4% and 2.0%) for an 8.5% bias to
-    // show. (SII here, unbiased with unbounded splats and texel discs, had a
-    // standard error of 8-10% over 16 seeds at 256-512 VPLs: its VPLs next
-    // to the seams make the energy heavy-tailed, too noisy to test this way.)
+    // within 3 standard errors of the mean plus 0.5%, and the standard
+    // error is small enough (≤ 0.8%) for a 3% bias to show: 16384 samples
+    // a pixel (every pixel draws the same offsets, so the image's energy is
+    // as noisy as one pixel's: 2048 samples had 1.4% and 2.0%). (SII here,
+    // unbiased with unbounded splats and texel discs, had a standard error
+    // of 8-10% over 16 seeds at 256-512 VPLs: its VPLs next to the seams
+    // make the energy heavy-tailed, too noisy to test this way.)
     let dir = tempfile::tempdir().unwrap();
     let scene = blocked_corner(dir.path());
     // The kernel's distance clamp at 5% of the diagonal bounds a VPL next to
@@ -185,7 +187,7 @@ fn interleaving_with_rays_is_unbiased() {
     ];
     let reference = energy(&render(&scene, "exhaustive", &base));
     assert!(reference > 0.0);
-    for (technique, pattern, vpls) in [("rsm", "1x1", "2048"), ("rsm", "2x2", "2048")] {
+    for (technique, pattern, vpls) in [("rsm", "1x1", "16384"), ("rsm", "2x2", "16384")] {
         let energies: Vec<f64> = (1..=16u64)
             .map(|seed| {
                 let seed = seed.to_string();
@@ -198,9 +200,9 @@ fn interleaving_with_rays_is_unbiased() {
         let se = (energies.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
         let (bias, se) = (mean / reference - 1.0, se / reference);
         eprintln!("{technique} {pattern}: mean energy {bias:+.4} off exhaustive with rays, standard error {se:.4}");
-        assert!(se < 0.025, "{technique} {pattern}: standard error {se:.4}");
+        assert!(se < 0.008, "{technique} {pattern}: standard error {se:.4}");
         assert!(
-            bias.abs() < 0.01 + 3.0 * se,
+            bias.abs() < 0.005 + 3.0 * se,
             "{technique} {pattern}: mean energy {bias:+.4} off exhaustive with rays (se {se:.4})"
         );
     }
