@@ -100,8 +100,9 @@ fn ten_kilometres() {
     check(1e4);
 }
 
-/// The indirect irradiance of the corner at `scale`, by `technique`.
-fn corner_indirect(scale: f32, technique: &str) -> Vec<f32> {
+/// The indirect irradiance of the corner at `scale`, by `technique` with
+/// `--vpl-visibility visibility`.
+fn corner_indirect(scale: f32, technique: &str, visibility: &str) -> Vec<f32> {
     let dir = tempfile::tempdir().unwrap();
     let path = common::write_corner(dir.path(), scale);
     let camera = format!("{},{},{}:{},{},{}:45", 1.9 * scale, 1.3 * scale, -1.1 * scale, 0.35 * scale, 0.3 * scale, 0.5 * scale);
@@ -126,6 +127,8 @@ fn corner_indirect(scale: f32, technique: &str) -> Vec<f32> {
         "-1,-1,0:1",
         "--camera",
         &camera,
+        "--vpl-visibility",
+        visibility,
     ]);
     run.outputs.indirect
 }
@@ -134,18 +137,23 @@ fn corner_indirect(scale: f32, technique: &str) -> Vec<f32> {
 fn indirect_light_is_the_same_from_one_millimetre_to_ten_kilometres() {
     // Irradiance under a unit sun does not depend on the scene's scale: the
     // light frustum, the VPL regularisation and the upsampling tolerances
-    // all scale with the scene, as do SII's splat bounds.
-    for technique in ["exhaustive", "rsm", "sii"] {
-        let reference = corner_indirect(1.0, technique);
+    // all scale with the scene, as do SII's splat bounds, the shadow rays'
+    // offsets (at 1 mm the diagonal's 1e-6 carries them, at 10 km the
+    // ulps) and the imperfect shadow maps' bias.
+    for (technique, visibility) in
+        [("exhaustive", "none"), ("rsm", "none"), ("sii", "none"), ("exhaustive", "rays"), ("sii", "ism")]
+    {
+        let what = format!("{technique} with visibility {visibility}");
+        let reference = corner_indirect(1.0, technique, visibility);
         let lit = reference.iter().filter(|&&e| e > 1e-3).count();
-        assert!(lit > 1000, "{technique}: only {lit} lit values");
+        assert!(lit > 1000, "{what}: only {lit} lit values");
         for scale in [1e-3, 1e4] {
-            let e = corner_indirect(scale, technique);
+            let e = corner_indirect(scale, technique, visibility);
             let mut rel: Vec<f32> =
                 reference.iter().zip(&e).filter(|(r, _)| **r > 1e-3).map(|(r, x)| ((x - r) / r).abs()).collect();
             rel.sort_by(f32::total_cmp);
             let median = rel[rel.len() / 2];
-            assert!(median < 1e-3, "{technique} at scale {scale}: median relative difference {median} from 1 m");
+            assert!(median < 1e-3, "{what} at scale {scale}: median relative difference {median} from 1 m");
         }
     }
 }

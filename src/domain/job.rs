@@ -125,7 +125,7 @@ impl RenderJob {
                 if let Some(points) = s.ism_points.filter(|&p| s.ism_points_per_vpl > p) {
                     return Err(Error::arg(
                         "--ism-points-per-vpl",
-                        format!("{} is more than the {points} points of --ism-points it is drawn from", s.ism_points_per_vpl),
+                        format!("{} is more than the {points} points of --ism-points it is taken from", s.ism_points_per_vpl),
                     ));
                 }
                 // ism.comp finds VPL i's first point as i × points per VPL in 32 bits.
