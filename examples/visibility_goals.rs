@@ -4,7 +4,7 @@
 //!
 //!     cargo run --release --example visibility_goals -- ism      # the ISM table
 //!     cargo run --release --example visibility_goals -- corner   # the placed corners
-//!     … ism --size 160x96 --rsm-size 128x128 --vpls 1024,4096,16384 [-- extra render flags]
+//!     … ism --size 160x96 --rsm-size 128x128 --vpls 1024,4096,16384 [--reference ref.bin] [-- extra render flags]
 //!
 //! ISM: the spot-lit Cornell box; the reference is `exhaustive
 //! --vpl-visibility rays` (every RSM texel a VPL, a shadow ray each), and
@@ -56,7 +56,19 @@ fn ism(argv: &[String]) {
             .chain(extra.iter().cloned())
             .collect();
     let go = |more: &[&str]| run(&[&common[..], &more.iter().map(|s| s.to_string()).collect::<Vec<_>>()].concat());
-    let reference = sums(&go(&["--technique", "exhaustive", "--vpl-visibility", "rays"]));
+    // `--reference FILE`: the reference's per-pixel sums, read if FILE
+    // exists (from a run with the same sizes), else rendered and written.
+    let cache = argv.iter().position(|a| a == "--reference").map(|i| std::path::PathBuf::from(&argv[i + 1]));
+    let reference = match cache.as_ref().and_then(|f| std::fs::read(f).ok()) {
+        Some(bytes) => bytes.chunks_exact(8).map(|b| f64::from_le_bytes(b.try_into().unwrap())).collect(),
+        None => {
+            let r = sums(&go(&["--technique", "exhaustive", "--vpl-visibility", "rays"]));
+            if let Some(f) = &cache {
+                std::fs::write(f, r.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>()).unwrap();
+            }
+            r
+        }
+    };
     println!("## ISM against the sum with visibility (cornell, spot, {size}, RSM {rsm}, SII texel discs {})\n", extra.join(" "));
     println!("Median relative error per pixel against `exhaustive --vpl-visibility rays`.\n");
     println!("| N | none | rays | ism | ism points | distinct per VPL | disjoint | ism ms |");

@@ -4,6 +4,7 @@
 #include "lighting.glsl"
 #include "material.glsl"
 
+// Relative to the camera (gbuffer.vert).
 layout(location = 0) in vec3 v_position;
 layout(location = 1) in vec3 v_normal;
 layout(location = 2) in vec2 v_uv;
@@ -25,7 +26,8 @@ layout(location = 1) out vec4 out_normal;
 layout(location = 2) out vec4 out_albedo;
 
 void main() {
-    vec3 to_eye = frame.camera_position - v_position;
+    vec3 position = v_position + frame.camera_position;
+    vec3 to_eye = -v_position;
     vec3 n = v_normal;
     float len = length(n);
     // Zero-length (degenerate) interpolated normals fall back to the
@@ -41,9 +43,9 @@ void main() {
     float side = 1.0;
     if (!any(isnan(geometric))) {
         vec3 g = dot(geometric, to_eye) < 0.0 ? -geometric : geometric;
-        if (dot(g, light_vector(v_position)) < 0.0) side = GBUFFER_LIGHT_BEHIND;
+        if (dot(g, light_vector(position)) < 0.0) side = GBUFFER_LIGHT_BEHIND;
     }
-    out_position = vec4(v_position, length(to_eye));
+    out_position = vec4(position, length(to_eye));
     out_normal = vec4(n, side);
     vec4 albedo = material.base_color * v_color * texture(base_color_texture, v_uv);
     if (alpha_cut(material.base_color.a * v_color.a, material.alpha_cutoff, base_color_texture, v_uv)) discard;

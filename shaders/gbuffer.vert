@@ -13,7 +13,12 @@ layout(location = 2) out vec2 v_uv;
 layout(location = 3) out vec4 v_color;
 
 void main() {
-    v_position = in_position;
+    // Interpolated relative to the camera, whose neighbourhood the pixels
+    // sample: the interpolation's rounding is that of the offsets (small
+    // near the camera), not of coordinates far from the origin (at 1e3 a
+    // few ulps of 1e3 off the surface, more than the rays' offset covered).
+    // The fragment shader adds the camera back, rounding once.
+    v_position = in_position - frame.camera_position;
     v_normal = in_normal;
     v_uv = in_uv;
     v_color = in_color;

@@ -6,6 +6,7 @@
 #include "lighting.glsl"
 #include "material.glsl"
 
+// Relative to the camera (rsm.vert).
 layout(location = 0) in vec3 v_position;
 layout(location = 1) in vec3 v_normal;
 layout(location = 2) in vec2 v_uv;
@@ -38,9 +39,9 @@ vec3 face_axis(uint layer) {
 }
 
 void main() {
-    vec3 p = v_position;
+    vec3 p = v_position + frame.camera_position;
     float len = length(v_normal);
-    vec3 geometric = normalize(cross(dFdx(p), dFdy(p)));
+    vec3 geometric = normalize(cross(dFdx(v_position), dFdy(v_position)));
     vec3 n = len > 1e-12 ? v_normal / len : geometric;
     vec3 to_light = light_vector(p);
     if (any(isnan(n))) n = normalize(to_light);

@@ -20,7 +20,9 @@ layout(location = 2) out vec2 v_uv;
 layout(location = 3) out vec4 v_color;
 
 void main() {
-    v_position = in_position;
+    // Interpolated relative to the camera, near the scene, as the
+    // G-buffer's (gbuffer.vert): the fragment shader adds it back.
+    v_position = in_position - frame.camera_position;
     v_normal = in_normal;
     v_uv = in_uv;
     v_color = in_color;

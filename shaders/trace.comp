@@ -113,7 +113,10 @@ Surface surface_at(vec3 origin, vec3 dir, BvhHit h) {
     float w = 1.0 - h.u - h.v;
     // The hit rebuilt from its barycentrics: its rounding is that of the
     // triangle's coordinates, not of origin + t·dir (the ray's length).
-    vec3 p = w * v0 + h.u * tri_positions[3u * s + 1u].xyz + h.v * tri_positions[3u * s + 2u].xyz;
+    // From its first vertex along the edges: the edges are short, so the
+    // sum rounds once at the coordinates' magnitude (w·v0 + u·v1 + v·v2
+    // rounds three products and two sums there).
+    vec3 p = v0 + h.u * (tri_positions[3u * s + 1u].xyz - v0) + h.v * (tri_positions[3u * s + 2u].xyz - v0);
     vec3 n = w * a.xyz + h.u * b.xyz + h.v * c.xyz;
     float len = length(n);
     n = len > 1e-12 ? n / len : geometric;

@@ -411,7 +411,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
             "zero_pixel_bound": "a pixel with geometry whose every sample was zero gets, in indirect_stderr.exr, the standard error one sample of the image's largest channel value would have given it (that value / spp), or, when every sample of the image was zero, one sample of the largest value a sample can take (2 × the light's largest irradiance, at the distance clamp): a bound, not an estimate",
             "samples_per_frame": crate::trace::SAMPLES_PER_FRAME,
             "rays_per_dispatch_max": crate::trace::RAYS_PER_DISPATCH,
-            "ray_offset": "along the normal (geometric at a hit, the G-buffer's at a pixel) by 4 × Σ|n_c|·ulp(p_c) (the point's rounding off its plane, 4 times over) + 1e-6 × the scene's diagonal; shadow rays run to the light itself",
+            "ray_offset": "along the normal (geometric at a hit, the G-buffer's at a pixel) by 2 × Σ|n_c|·ulp(p_c) (four times the point's rounding off its plane: G-buffer positions are interpolated relative to the camera, hits rebuilt along their triangle's edges) + 1e-6 × the scene's diagonal; shadow rays run to the light itself",
             "bvh": "obvhs PLOC BVH2, up to 4 triangles per leaf, traversed nearer child first (shaders/common/bvh.glsl)",
             "bvh_triangles": stats.triangles,
             "bvh_triangle_slots": stats.triangle_slots,
@@ -489,6 +489,10 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         + parameters["visibility"]["rays"]["non_finite_origins"].as_u64().unwrap_or(0);
     if non_finite_origins > 0 && !quiet {
         eprintln!("warning: {non_finite_origins} rays had an origin that was not finite (a non-finite position or normal in the G-buffer or the RSM) and were not cast");
+    }
+    let cut = parameters["visibility"]["rays"]["loops_cut"].as_u64().unwrap_or(0);
+    if cut > 0 && !quiet {
+        eprintln!("warning: the driver ended the VPL loops of {cut} invocations early (lavapipe ends an invocation's loops after 65535 iterations): those pixels miss VPLs; fewer VPLs per pixel (--vpls, --dispatch-evaluations) avoid it");
     }
     Ok(RenderRun {
         outputs,

@@ -152,6 +152,9 @@ pub struct FrameRays {
     pub by_stage: [u64; 2],
     /// Not cast: an end was not finite (shaders/common/ray_offset.glsl).
     pub non_finite_origins: u64,
+    /// Invocations whose loop over VPLs the driver ended early
+    /// (shaders/common/visibility.glsl's vpl_loops_cut).
+    pub loops_cut: u64,
 }
 
 /// `--vpl-visibility rays` over a run's measured frames.
@@ -165,6 +168,8 @@ pub struct VisibilityRays {
     pub lighting_ms: f64,
     /// Origins that were not finite, over every measured frame.
     pub non_finite_origins: u64,
+    /// Invocations whose loop over VPLs was cut, over every measured frame.
+    pub loops_cut: u64,
 }
 
 impl VisibilityRays {
@@ -334,6 +339,7 @@ impl TimingsAccumulator {
                 *total += n;
             }
             v.non_finite_origins += r.non_finite_origins;
+            v.loops_cut += r.loops_cut;
             v.lighting_ms += samples.iter().filter(|s| LIGHTING_STAGES.contains(&s.name.as_str())).map(|s| s.ms()).sum::<f64>();
         }
         if self.frames == 0 {

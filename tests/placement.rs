@@ -5,11 +5,14 @@
 //! exact one-bounce irradiance there as at the origin; `exhaustive` with
 //! shadow rays equals `none` (nothing occludes anything: a ray that meets
 //! its own surface takes light away); the blocked corner, mirrored, is
-//! shadowed by rays; and every ray started from a finite origin
-//! (`render_checked`). Before ray_offset.glsl's offset along the normal, a
-//! coordinate of ±0 stepped into NaN (the corner mirrored in z: the ground
-//! truth off by a median 19 %) and normal components under 0.25 did not
-//! step at all (rotated 7° at 1e3: rays lost 38 % of the light).
+//! shadowed by rays; and every ray started from a finite origin and no
+//! loop was cut short (`render_checked`). Before ray_offset.glsl's offset
+//! along the normal, a coordinate of ±0 stepped into NaN (the corner
+//! mirrored in z: the ground truth off by a median 19 %) and normal
+//! components under 0.25 did not step at all (rotated 7° at 1e3: rays lost
+//! 38 % of the light); with the offset and G-buffer positions interpolated
+//! at their coordinates' magnitude, whole pixels at 1e3 were shadowed by
+//! their own surface at 4 ulps.
 mod common;
 use common::gltf_files::Mesh;
 use common::{corner_exact, dvec, px3, render_checked, render_checked_with};
@@ -168,23 +171,26 @@ fn the_ground_truth_of_a_placed_corner_is_its_exact_irradiance() {
         assert!(z.len() > 400, "{}: {} pixels", p.name, z.len());
         // Unbiased with a right standard error (z about N(0, 1)): a bias
         // of 1 % against standard errors of about 3 % moves the mean by 0.3
-        // (at 1e5, the scene's own −1.4 %: by 0.21).
-        assert!(mean.abs() < 4.0 / n.sqrt() + 0.1, "{}: mean z {mean}", p.name);
+        // (at 1e5, the scene's own −0.8 %: by 0.14).
+        assert!(mean.abs() < 4.0 / n.sqrt() + 0.05, "{}: mean z {mean}", p.name);
         assert!((0.8..1.25).contains(&rms), "{}: rms z {rms}", p.name);
         // And the mean relative error, whose noise is about 0.15 % here. At
         // 1e5 a float's step is 7.8 mm, 0.8 % of the corner: its vertices
-        // round by up to 3.9 mm and rays leave 4 steps weighted by the
-        // normal (up to 5 cm) off their surfaces, so the scene itself is
-        // not quite the corner (measured there: −1.4 %; 1e4 −0.5 %).
-        let bound = if p.offset.abs().max_element() >= 1e5 { 0.02 } else { 0.01 };
-        assert!(bias.abs() < bound, "{}: mean relative error {bias}", p.name);
+        // round by up to 3.9 mm and rays leave 2 steps weighted by the
+        // normal (up to 2.7 cm) off their surfaces, so the scene itself is
+        // not quite the corner (measured there: −0.8 %; 1e4 −0.5 %; with
+        // 4 steps −1.4 %, with 8 −2.5 %).
+        assert!(bias.abs() < 0.01, "{}: mean relative error {bias}", p.name);
     }
 }
 
 /// `exhaustive` on a placed scene, every RSM texel a VPL, with `visibility`.
 fn exhaustive(scene: &str, p: &Placement, visibility: &str, light: &[&str]) -> RenderRun {
     let camera = p.camera();
-    let sizes = ["--size", "40x30", "--indirect-size", "40x30", "--rsm-size", "24x24", "--frames", "1", "--warmup", "0"];
+    // 64x64 texels, each a shadow ray, per pixel: in one band a pixel's
+    // loops would iterate past lavapipe's 65535 (every test fails on a cut
+    // loop, tests/common).
+    let sizes = ["--size", "40x30", "--indirect-size", "40x30", "--rsm-size", "64x64", "--frames", "1", "--warmup", "0"];
     let args = [&["--scene", scene, "--technique", "exhaustive", "--camera", &camera, "--vpl-visibility", visibility][..], light];
     render_checked_with(&[&args.concat()[..], &sizes[..]].concat(), true)
 }

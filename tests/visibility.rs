@@ -160,12 +160,15 @@ fn energy(run: &RenderRun) -> f64 {
 
 #[test]
 fn interleaving_with_rays_is_unbiased() {
-    // Over 16 seeds the mean energy of the RSM gather with rays, at 1x1 and
+    // Over 48 seeds the mean energy of the RSM gather with rays, at 1x1 and
     // interleaved 2x2, equals exhaustive with rays (its converged value)
     // within 3 standard errors of the mean plus 0.5%, and the standard
-    // error is small enough (≤ 0.8%) for a 3% bias to show: 16384 samples
-    // a pixel (every pixel draws the same offsets, so the image's energy is
-    // as noisy as one pixel's: 2048 samples had 1.4% and 2.0%). (SII here,
+    // error is small enough (≤ 0.8%) for a 3% bias to show: 4096 samples a
+    // pixel at 1x1, 8192 split over the 2x2 sub-buffers (every pixel draws
+    // the same offsets, so the image's energy is as noisy as one pixel's:
+    // 16 seeds of 2048 samples had 1.4% and 2.0%; 8192 samples in one
+    // pixel, each with its shadow ray's traversal, are more loop iterations
+    // than lavapipe runs in one invocation). (SII here,
     // unbiased with unbounded splats and texel discs, had a standard error
     // of 8-10% over 16 seeds at 256-512 VPLs: its VPLs next to the seams
     // make the energy heavy-tailed, too noisy to test this way.)
@@ -187,8 +190,8 @@ fn interleaving_with_rays_is_unbiased() {
     ];
     let reference = energy(&render(&scene, "exhaustive", &base));
     assert!(reference > 0.0);
-    for (technique, pattern, vpls) in [("rsm", "1x1", "16384"), ("rsm", "2x2", "16384")] {
-        let energies: Vec<f64> = (1..=16u64)
+    for (technique, pattern, vpls) in [("rsm", "1x1", "4096"), ("rsm", "2x2", "8192")] {
+        let energies: Vec<f64> = (1..=48u64)
             .map(|seed| {
                 let seed = seed.to_string();
                 let extra = ["--pattern", pattern, "--vpls", vpls, "--seed", &seed, "--interleave", "always"];
@@ -313,6 +316,16 @@ fn imperfect_shadow_maps_hold_as_vpls_grow() {
         assert_eq!(p["points"].as_u64(), Some(512 * vpls.parse::<u64>().unwrap()), "{p}");
         assert_eq!(p["distinct_points_per_vpl"].as_u64(), Some(512), "{p}");
         errors.push(median_relative_error(&ism.outputs.indirect, &rays.outputs.indirect));
+        let sum = |v: &[f32]| v.iter().map(|&x| x as f64).sum::<f64>();
+        let (darker, brighter) =
+            ism.outputs.indirect.chunks(3).zip(rays.outputs.indirect.chunks(3)).fold((0, 0), |(d, b), (i, r)| {
+                let (i, r) = (i.iter().sum::<f32>(), r.iter().sum::<f32>());
+                (d + (i < 0.95 * r) as usize, b + (i > 1.05 * r) as usize)
+            });
+        eprintln!(
+            "{vpls} VPLs: ISM's energy {:.4} of rays', {darker} pixels darker by over 5 %, {brighter} brighter",
+            sum(&ism.outputs.indirect) / sum(&rays.outputs.indirect)
+        );
         none_errors.push(median_relative_error(&none.outputs.indirect, &rays.outputs.indirect));
     }
     eprintln!("median relative error against rays at 256, 1024, 4096 VPLs: ism {errors:?}, none {none_errors:?}");

@@ -9,7 +9,7 @@
 // surface, weighted by the normal's component: above the rounding of a
 // point (the G-buffer's interpolated position, a hit rebuilt from its
 // barycentrics: a step or two of each of its own coordinates).
-const float OFFSET_ULPS = 4.0;
+const float OFFSET_ULPS = 2.0;
 
 // Origins this invocation computed that were not finite (a non-finite
 // point or normal): the including shader adds them to its counters
@@ -25,9 +25,9 @@ float ulp_of(float x) {
 }
 
 // A ray's origin off the surface at p along its unit normal n. The point's
-// rounding moves it off its plane by at most a few ulps of each coordinate
-// weighted by n's component there, Σ |n_c|·ulp(p_c); the origin moves
-// OFFSET_ULPS times that along n, plus 1e-6 × the scene's diagonal for a
+// rounding moves it off its plane by about half an ulp of each coordinate
+// weighted by n's component there, Σ |n_c|·ulp(p_c) / 2; the origin moves
+// OFFSET_ULPS × Σ |n_c|·ulp(p_c) along n, plus 1e-6 × the scene's diagonal for a
 // point near the origin, whose ulps are tiny. Computed in floats, with no
 // bit arithmetic on p: ±0 and every sign step the same way, and a normal
 // component too small to step its coordinate still counts through the

@@ -94,10 +94,13 @@ vec3 sii_irradiance(Vpl v, vec3 x, vec3 n) {
 // The SII estimate at x: every VPL, in order (the upsample's recomputation).
 vec3 sii_sum(vec3 x, vec3 n) {
     vec3 sum = vec3(0.0);
+    uint done = 0u;
     for (int i = 0; i < int(frame.vpl_count); ++i) {
         Vpl v = sii_vpl(i);
         if (max(v.flux.r, max(v.flux.g, v.flux.b)) > 0.0) sum += sii_irradiance(v, x, n);
+        done += 1u;
     }
+    vpl_loop_ran(done, frame.vpl_count);
     return sum;
 }
 

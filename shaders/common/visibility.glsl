@@ -25,6 +25,20 @@
 // so that a GPU's atomics do not all meet at one address.
 #define VISIBILITY_SPREAD 32u
 
+// llvmpipe (lavapipe) ends every loop of an invocation once all of its
+// loops together have iterated 65535 times (gallivm's shared loop limiter,
+// LP_MAX_TGSI_LOOP_ITERATIONS), and carries on after them: a sum over more
+// VPLs, or over VPLs whose shadow rays each traverse a BVH, silently misses
+// the rest. The estimators' loops count their iterations and add one here
+// where a loop ended early; with rays this is counted (visibility_count),
+// a render warns of any and every test fails on any.
+uint vpl_loops_cut = 0u;
+
+// Checks a loop that ran `done` of its `expected` iterations.
+void vpl_loop_ran(uint done, uint expected) {
+    if (done != expected) vpl_loops_cut += 1u;
+}
+
 #if VPL_VISIBILITY == VISIBILITY_RAYS
 #define BVH_SET 2
 #define BVH_BINDING 0
@@ -36,6 +50,8 @@
 // the frame's lighting, copied back after its upsample.
 layout(set = 2, binding = 6, std430) buffer VisibilityRays { uint visibility_rays[]; };
 #define VISIBILITY_NON_FINITE_SLOT (2u * 2u * VISIBILITY_SPREAD)
+// Then the invocations whose estimator loops lavapipe cut (vpl_loops_cut).
+#define VISIBILITY_CUT_SLOT (VISIBILITY_NON_FINITE_SLOT + 2u)
 
 // Rays this invocation cast (visibility_count adds them once).
 uint visibility_rays_cast = 0u;
@@ -62,6 +78,7 @@ void visibility_count(uint stage, uint key) {
         uint before = atomicAdd(visibility_rays[VISIBILITY_NON_FINITE_SLOT], ray_non_finite_origins);
         if (before > 0xFFFFFFFFu - ray_non_finite_origins) atomicAdd(visibility_rays[VISIBILITY_NON_FINITE_SLOT + 1u], 1u);
     }
+    if (vpl_loops_cut != 0u) atomicAdd(visibility_rays[VISIBILITY_CUT_SLOT], 1u);
     if (visibility_rays_cast == 0u) return;
     uint slot = 2u * (stage * VISIBILITY_SPREAD + (key & (VISIBILITY_SPREAD - 1u)));
     uint before = atomicAdd(visibility_rays[slot], visibility_rays_cast);

@@ -70,9 +70,13 @@ vec2 rsm_project(vec3 x, out uint layer) {
 vec3 rsm_sum_rows(vec3 x, vec3 n, uint layer, uint row_begin, uint row_end) {
     vec3 sum = vec3(0.0);
     int width = int(frame.light_map_size.x);
+    uint done = 0u;
     for (int t = int(row_begin); t < int(row_end); ++t)
-        for (int s = 0; s < width; ++s)
+        for (int s = 0; s < width; ++s) {
             sum += vpl_irradiance(x, n, ivec3(s, t, layer));
+            done += 1u;
+        }
+    vpl_loop_ran(done, (row_end - row_begin) * uint(width));
     return sum * frame.rsm_flux_unit;
 }
 
@@ -118,7 +122,9 @@ vec3 rsm_gather_subset(vec3 x, vec3 n, uint first, uint count, float scale) {
         // Points at the receiver's distance keep the projection's precision
         // at any scene scale.
         float reach = max(dist, 1e-30);
+        uint done = 0u;
         for (uint i = first; i < first + count; ++i) {
+            done += 1u;
             vec2 o = texelFetch(rsm_offsets, int(i), 0).xy;
             float xi1 = length(o);
             if (!(xi1 > 0.0)) continue;
@@ -134,13 +140,16 @@ vec3 rsm_gather_subset(vec3 x, vec3 n, uint first, uint count, float scale) {
             if (paper) weight *= 1.5 * xi1;
             sum += weight * vpl_irradiance(x, n, ivec3(texel, layer));
         }
+        vpl_loop_ran(done, count);
     } else {
         uint layer;
         vec2 c = rsm_project(x, layer);
         bvec2 low = lessThanEqual(c, vec2(0.0));
         bvec2 high = greaterThanEqual(c, map);
         float fold = (low.x || high.x ? 0.5 : 1.0) * (low.y || high.y ? 0.5 : 1.0);
+        uint done = 0u;
         for (uint i = first; i < first + count; ++i) {
+            done += 1u;
             vec2 o = texelFetch(rsm_offsets, int(i), 0).xy;
             float xi1 = length(o);
             if (!(xi1 > 0.0)) continue;
@@ -159,6 +168,7 @@ vec3 rsm_gather_subset(vec3 x, vec3 n, uint first, uint count, float scale) {
             if (paper) weight *= 1.5 * xi1;
             sum += weight * vpl_irradiance(x, n, ivec3(texel, layer));
         }
+        vpl_loop_ran(done, count);
     }
     return sum * (scale * frame.rsm_flux_unit / float(max(frame.vpl_count, 1u)));
 }

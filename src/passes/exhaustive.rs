@@ -14,18 +14,48 @@ use std::sync::Arc;
 /// The (layer, first row, end row) bands of the RSM that `receivers`
 /// pixels sum in dispatches of at most `evaluations` kernel evaluations
 /// each (`--dispatch-evaluations`; the default 2³⁰ is about 0.1 s on a
-/// laptop GPU, far below the usual 2 s watchdogs). Used by this pass and by
-/// the upsample's exhaustive recomputation, which sizes its bands for the
-/// worst case of every pixel recomputing.
-pub fn row_bands(receivers: u64, rsm: &RsmImages, evaluations: u64) -> Vec<(u32, u32, u32)> {
+/// laptop GPU, far below the usual 2 s watchdogs), and of at most
+/// `texels_per_invocation` texels per pixel (`texels_per_invocation`: the
+/// loop limit of a CPU driver). Used by this pass and by the upsample's
+/// exhaustive recomputation, which sizes its bands for the worst case of
+/// every pixel recomputing.
+pub fn row_bands(receivers: u64, rsm: &RsmImages, evaluations: u64, texels_per_invocation: u64) -> Vec<(u32, u32, u32)> {
     let d = &rsm.position.desc;
     let per_row = receivers * d.width as u64;
-    let rows_per_band = (evaluations / per_row.max(1)).clamp(1, d.height as u64) as u32;
+    let by_dispatch = evaluations / per_row.max(1);
+    let by_invocation = texels_per_invocation / d.width as u64;
+    let rows_per_band = by_dispatch.min(by_invocation).clamp(1, d.height as u64) as u32;
     (0..d.layers)
         .flat_map(|layer| {
             (0..d.height).step_by(rows_per_band as usize).map(move |r| (layer, r, (r + rows_per_band).min(d.height)))
         })
         .collect()
+}
+
+/// llvmpipe (lavapipe, Mesa 22.3) ends every loop of a shader invocation
+/// once all of its loops together have iterated this many times (gallivm's
+/// LP_MAX_TGSI_LOOP_ITERATIONS, one limiter shared by every loop), and
+/// carries on after them: a sum whose loops iterate more misses the rest of
+/// its VPLs, silently (shaders/common/visibility.glsl counts such
+/// invocations with rays: 50 of 3072 pixels lost up to 5 % of their light
+/// summing 4096 texels with rays in one band).
+pub const CPU_LOOP_ITERATIONS: u64 = 65535;
+
+/// RSM texels one invocation of the exhaustive sum (or the upsample's
+/// recomputation of it) may visit: unbounded on a GPU; on a CPU device,
+/// half of `CPU_LOOP_ITERATIONS` over a texel's iterations: one, and with
+/// rays its shadow ray's traversal too, bounded by four stack pops per
+/// level of the BVH and a leaf's four triangles (a SIMD loop runs as long
+/// as its slowest lane).
+pub fn texels_per_invocation(device: &crate::vk::device::DeviceInfo, visibility: Option<&Visibility>) -> u64 {
+    if !device.is_cpu() {
+        return u64::MAX;
+    }
+    let per_texel = match visibility.and_then(|v| v.trace_scene()) {
+        Some(t) => 1 + 4 * (t.stats.depth as u64 + 1) + 4,
+        None => 1,
+    };
+    (CPU_LOOP_ITERATIONS / 2 / per_texel).max(1)
 }
 
 /// About how many kernel evaluations a shadow ray costs on lavapipe (a
@@ -68,7 +98,12 @@ impl ExhaustivePass {
         let pass =
             ComputePass::with_visibility(gpu, "exhaustive", "exhaustive.comp", frame_layout, &resources, push, visibility)?;
         let (width, height) = (output.desc.width, output.desc.height);
-        let bands = row_bands(width as u64 * height as u64, rsm, evaluations_per_dispatch(evaluations, visibility));
+        let bands = row_bands(
+            width as u64 * height as u64,
+            rsm,
+            evaluations_per_dispatch(evaluations, visibility),
+            texels_per_invocation(&gpu.info, visibility),
+        );
         Ok(ExhaustivePass { pass, bands, width, height })
     }
 

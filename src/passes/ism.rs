@@ -125,8 +125,15 @@ const PROJECTIONS_PER_DISPATCH: u64 = 1 << 24;
 /// runs atomics and barriers one lane at a time, and they cost more there
 /// than the projection); on a GPU a workgroup per VPL, so that 1024 VPLs
 /// are 1024 workgroups, not 16.
-pub fn threads_per_vpl(device: &crate::vk::device::DeviceInfo) -> u32 {
-    if device.is_cpu() {
+///
+/// On a CPU device a VPL's loops (its points, then its map's texels four
+/// times: clear, gaps, pull, push) iterate in one invocation, and lavapipe
+/// ends all of an invocation's loops after 65535 iterations
+/// (`exhaustive::CPU_LOOP_ITERATIONS`): past half that, a workgroup per
+/// VPL there too.
+pub fn threads_per_vpl(device: &crate::vk::device::DeviceInfo, points_per_vpl: u32, size: u32) -> u32 {
+    let iterations = points_per_vpl as u64 + 4 * map_texels(size) as u64;
+    if device.is_cpu() && iterations <= super::exhaustive::CPU_LOOP_ITERATIONS / 2 {
         1
     } else {
         GROUP
@@ -230,7 +237,22 @@ impl IsmPass {
         }
         // The points on the CPU (12 B), their upload (16 B) and its staging (16 B).
         crate::memory::check("the imperfect shadow maps' points", 44 * points as u64)?;
-        let layout = IsmLayout::new(vpls, points, points_per_vpl, threads.unwrap_or_else(|| threads_per_vpl(&gpu.info)));
+        let iterations = points_per_vpl as u64 + 4 * map_texels(size) as u64;
+        if threads == Some(1) && gpu.info.is_cpu() && iterations > super::exhaustive::CPU_LOOP_ITERATIONS / 2 {
+            return Err(Error::arg(
+                "--ism-threads-per-vpl",
+                format!(
+                    "1 invocation per VPL would loop {iterations} times over {points_per_vpl} points and the map's texels, and this CPU driver ends an invocation's loops after {} iterations: use 64 or auto",
+                    super::exhaustive::CPU_LOOP_ITERATIONS
+                ),
+            ));
+        }
+        let layout = IsmLayout::new(
+            vpls,
+            points,
+            points_per_vpl,
+            threads.unwrap_or_else(|| threads_per_vpl(&gpu.info, points_per_vpl, size)),
+        );
         let cloud = scene_points(scene, points, seed)?;
         let mut flat = crate::memory::try_vec(cloud.len(), "the imperfect shadow maps' points")?;
         flat.extend(cloud.iter().map(|p| [p[0], p[1], p[2], 0.0]));

@@ -109,7 +109,8 @@ impl UpsamplePass {
                 // Every pixel might recompute the whole sum: the exhaustive
                 // pass's bands, so that no dispatch trips a GPU watchdog.
                 let evaluations = super::exhaustive::evaluations_per_dispatch(dispatch_evaluations, visibility);
-                bands = super::exhaustive::row_bands(pixels, rsm, evaluations);
+                let per_invocation = super::exhaustive::texels_per_invocation(&gpu.info, visibility);
+                bands = super::exhaustive::row_bands(pixels, rsm, evaluations, per_invocation);
                 "upsample.comp"
             }
             UpsampleInputs::Sii { positions, weights } => {

@@ -23,8 +23,9 @@ pub const RAY_STAGES: [&str; 2] = ["lighting", "upsample"];
 /// Counters per stage (VISIBILITY_SPREAD): each a 64-bit count in two words.
 const SPREAD: usize = 32;
 /// The stages' counters, then one of the rays not cast because an end was
-/// not finite (VISIBILITY_NON_FINITE_SLOT).
-const COUNT_WORDS: usize = RAY_STAGES.len() * SPREAD * 2 + 2;
+/// not finite (VISIBILITY_NON_FINITE_SLOT), then one word: the invocations
+/// whose estimator loops lavapipe cut short (VISIBILITY_CUT_SLOT).
+const COUNT_WORDS: usize = RAY_STAGES.len() * SPREAD * 2 + 3;
 const COUNT_BYTES: u64 = (COUNT_WORDS * 4) as u64;
 
 /// Shader stages that read set 2: the gather's and the splats' fragment
@@ -155,6 +156,7 @@ impl Visibility {
         Some(FrameRays {
             by_stage: std::array::from_fn(|stage| count(&words[2 * SPREAD * stage..2 * SPREAD * (stage + 1)])),
             non_finite_origins: count(&words[stages..stages + 2]),
+            loops_cut: words[stages + 2],
         })
     }
 }
@@ -215,7 +217,8 @@ pub fn parameters_json(
             "measured_frames_lighting": rays.total[0],
             "measured_frames_upsample": rays.total[1],
             "non_finite_origins": rays.non_finite_origins,
-            "counted": "on the GPU, where each ray is cast (one atomic add per invocation); lighting and upsample: the last measured frame's; lighting_rays_per_second: every measured frame's lighting rays over the same frames' lighting stages (gather, splat, exhaustive); non_finite_origins: over every measured frame, pairs whose ray was not cast because an end was not finite (0 unless a point or normal was)",
+            "loops_cut": rays.loops_cut,
+            "counted": "on the GPU, where each ray is cast (one atomic add per invocation); lighting and upsample: the last measured frame's; lighting_rays_per_second: every measured frame's lighting rays over the same frames' lighting stages (gather, splat, exhaustive); non_finite_origins: over every measured frame, pairs whose ray was not cast because an end was not finite (0 unless a point or normal was); loops_cut: over every measured frame, invocations whose loop over VPLs the driver ended early (lavapipe ends every loop of an invocation after 65535 iterations of all of them together: their sums miss VPLs)",
         });
     }
     v

@@ -78,6 +78,9 @@ pub fn assert_finite_ray_origins(run: &RenderRun) {
             assert_eq!(n, 0, "{n} of {what} ray origins were not finite");
         }
     }
+    if let Some(n) = p["visibility"]["rays"]["loops_cut"].as_u64() {
+        assert_eq!(n, 0, "the driver cut the VPL loops of {n} invocations short");
+    }
 }
 
 /// The direct technique over the unit square y = 0 (x and z in [0, 1]),
