@@ -106,17 +106,16 @@ fn corner(argv: &[String]) {
     };
     let deg = |a: f64| a.to_radians();
     let oblique = DVec3::new(1.0, 2.0, 3.0).normalize();
+    // tests/placement.rs's placements, and the origin.
     let placements = [
         ("at the origin", DMat3::IDENTITY, DVec3::ZERO),
         ("mirrored in x", mirror(0), DVec3::ZERO),
         ("mirrored in y", mirror(1), DVec3::ZERO),
         ("mirrored in z", mirror(2), DVec3::ZERO),
         ("rotated 3° about z at x = 1e3", DMat3::from_rotation_z(deg(3.0)), DVec3::new(1e3, 0.0, 0.0)),
-        ("rotated 7° about z at x = 1e3", DMat3::from_rotation_z(deg(7.0)), DVec3::new(1e3, 0.0, 0.0)),
-        ("rotated 3° about z at x = 1e4", DMat3::from_rotation_z(deg(3.0)), DVec3::new(1e4, 0.0, 0.0)),
         ("rotated 7° about x at (1e4, 3e3, -1e4)", DMat3::from_rotation_x(deg(7.0)), DVec3::new(1e4, 3e3, -1e4)),
         ("rotated 11° about (1,2,3) at (-1e5, 5e4, 1e5)", DMat3::from_axis_angle(oblique, deg(11.0)), DVec3::new(-1e5, 5e4, 1e5)),
-        ("rotated 11° about z at x = 1e5", DMat3::from_rotation_z(deg(11.0)), DVec3::new(1e5, 0.0, 0.0)),
+        ("mirrored in z, rotated 7° about z at x = 1e3", DMat3::from_rotation_z(deg(7.0)) * mirror(2), DVec3::new(1e3, 0.0, 0.0)),
     ];
     let dir = std::env::temp_dir().join(format!("vplab_corners_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -125,7 +124,7 @@ fn corner(argv: &[String]) {
     println!("|---|---|---|---|---|");
     for (name, linear, offset) in placements {
         let point = |p: DVec3| linear * p + offset;
-        let path = write_corner(&dir, |p| point(p), linear.determinant() < 0.0, linear * DVec3::Y, linear * DVec3::X);
+        let path = write_corner(&dir, point, linear.determinant() < 0.0, linear * DVec3::Y, linear * DVec3::X);
         let arg = |p: DVec3| {
             let w = point(p);
             format!("{},{},{}", w.x, w.y, w.z)
