@@ -281,12 +281,13 @@ fn median_relative_error(a: &[f32], b: &[f32]) -> f64 {
 #[test]
 fn imperfect_shadow_maps_hold_as_vpls_grow() {
     // The spot-lit Cornell box, SII with texel discs at 256, 1024 and 4096
-    // VPLs, ISM at its defaults (512 points per VPL from a set of N × 512:
-    // every VPL its own points), against shadow rays at the same VPLs (one
-    // seed: the same VPLs): ISM's own error never grows with N, and stays
-    // well under what ignoring visibility costs. (Subsets i + N·j of a
-    // fixed 2^19 points left each VPL 2^19/N distinct points once N × 512
-    // passed it: at 16384 VPLs, 32.)
+    // VPLs, ISM of 16² maps from 512 points per VPL out of a set of N × 512
+    // (every VPL its own points; the defaults, 32² from 4096, cost 8 times
+    // as much here), against shadow rays at the same VPLs (one seed: the
+    // same VPLs): ISM's own error never grows with N, and stays well under
+    // what ignoring visibility costs. (Subsets i + N·j of a fixed 2^19
+    // points left each VPL 2^19/N distinct points once N × 512 passed it:
+    // at 16384 VPLs, 32.)
     let base = [
         "--scene",
         "cornell",
@@ -304,6 +305,10 @@ fn imperfect_shadow_maps_hold_as_vpls_grow() {
         "64x64",
         "--vpl-disc-area",
         "texel",
+        "--ism-size",
+        "16",
+        "--ism-points-per-vpl",
+        "512",
     ];
     let (mut errors, mut none_errors) = (Vec::new(), Vec::new());
     for vpls in ["256", "1024", "4096"] {

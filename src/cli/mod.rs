@@ -222,10 +222,10 @@ pub struct RenderArgs {
     #[arg(long, default_value = "auto", value_parser = parse_ism_points)]
     pub ism_points: AutoCount,
     /// ISM: points each VPL's map is rendered from (its own run of --ism-points).
-    #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=1 << 20))]
+    #[arg(long, default_value_t = 4096, value_parser = clap::value_parser!(u32).range(1..=1 << 20))]
     pub ism_points_per_vpl: u32,
     /// ISM: side of each VPL's paraboloid depth map in texels (a power of two, 4 to 64), each kept with its pull-push pyramid in the buffer ism.maps.
-    #[arg(long, default_value_t = 16, value_parser = parse_ism_size)]
+    #[arg(long, default_value_t = 32, value_parser = parse_ism_size)]
     pub ism_size: u32,
     /// ISM: invocations that render one VPL's map: 1 (a workgroup renders 64 VPLs), 64 (a workgroup per VPL, atomics and barriers), or auto (1 on a CPU device, 64 on a GPU). The maps are the same bits either way.
     #[arg(long, default_value = "auto", value_parser = parse_ism_threads)]
