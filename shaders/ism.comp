@@ -85,10 +85,12 @@ void main() {
         // run of them is a random subset, disjoint from every other VPL's
         // while the set holds N × points_per_vpl points (the default).
         // i·points_per_vpl < 2^32: src/domain/job.rs refuses more.
+        // start < points and j < points_per_vpl ≤ points (src/passes/ism.rs):
+        // one subtraction wraps start + j.
         uint start = (i * push.points_per_vpl) % push.points;
-        uint k = start + lane;
-        if (k >= push.points) k -= push.points;
         for (uint j = lane; j < push.points_per_vpl; j += ISM_THREADS) {
+            uint k = start + j;
+            if (k >= push.points) k -= push.points;
             vec3 q = ism_points[k].xyz;
             ivec2 texel;
             float d;
@@ -101,8 +103,6 @@ void main() {
                     map_store(at, min(map_load(at), tagged));
                 }
             }
-            k += ISM_THREADS;
-            if (k >= push.points) k -= push.points;
         }
     }
     map_barrier();

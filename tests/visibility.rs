@@ -337,3 +337,25 @@ fn imperfect_shadow_maps_hold_as_vpls_grow() {
     assert!(errors.windows(2).all(|w| w[1] <= w[0] * 1.05), "ISM against rays: {errors:?}");
     assert!(errors.iter().zip(&none_errors).all(|(e, n)| *e < 0.5 * n), "ISM {errors:?}, none {none_errors:?}");
 }
+
+#[test]
+fn imperfect_shadow_maps_are_the_same_bits_from_one_or_64_invocations_per_vpl() {
+    // One invocation per VPL (a CPU device's default) and a workgroup of 64
+    // per VPL (a GPU's: atomicMin of the distances' bits, barriers between
+    // the pull-push levels) render the same maps, so the same image.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = blocked_corner(dir.path());
+    let base = ["--size", "48x40", "--indirect-size", "24x20", "--rsm-size", "32x32", "--vpls", "256", "--vpl-visibility", "ism"];
+    let one = render(&scene, "sii", &[&base[..], &["--ism-threads-per-vpl", "1"]].concat());
+    let many = render(&scene, "sii", &[&base[..], &["--ism-threads-per-vpl", "64"]].concat());
+    assert_eq!(one.parameters["visibility"]["ism"]["threads_per_vpl"], 1);
+    assert_eq!(many.parameters["visibility"]["ism"]["threads_per_vpl"], 64);
+    assert!(one.outputs.indirect.iter().any(|&v| v > 0.0));
+    let bits = |r: &RenderRun| r.outputs.indirect.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert!(bits(&one) == bits(&many), "the two images differ");
+    // And ISM shadows here: the hidden floor is darker than without it.
+    let none = render(&scene, "sii", &base[..base.len() - 2]);
+    let floor = hidden_floor(&none);
+    let mean = |r: &RenderRun| floor.iter().map(|&i| r.outputs.indirect[3 * i] as f64).sum::<f64>();
+    assert!(mean(&one) < 0.8 * mean(&none), "ISM {} against none {}", mean(&one), mean(&none));
+}

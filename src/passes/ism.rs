@@ -126,18 +126,23 @@ const PROJECTIONS_PER_DISPATCH: u64 = 1 << 24;
 /// than the projection); on a GPU a workgroup per VPL, so that 1024 VPLs
 /// are 1024 workgroups, not 16.
 ///
-/// On a CPU device a VPL's loops (its points, then its map's texels four
-/// times: clear, gaps, pull, push) iterate in one invocation, and lavapipe
+/// On a CPU device a VPL's loops (its points, then its map's texels:
+/// clear, gaps, pull, and the push with its four parents each, under 8
+/// iterations a texel of the pyramid) iterate in one invocation, and lavapipe
 /// ends all of an invocation's loops after 65535 iterations
 /// (`exhaustive::CPU_LOOP_ITERATIONS`): past half that, a workgroup per
 /// VPL there too.
 pub fn threads_per_vpl(device: &crate::vk::device::DeviceInfo, points_per_vpl: u32, size: u32) -> u32 {
-    let iterations = points_per_vpl as u64 + 4 * map_texels(size) as u64;
-    if device.is_cpu() && iterations <= super::exhaustive::CPU_LOOP_ITERATIONS / 2 {
+    if device.is_cpu() && loop_iterations(points_per_vpl, size) <= super::exhaustive::CPU_LOOP_ITERATIONS / 2 {
         1
     } else {
         GROUP
     }
+}
+
+/// At most how many times one invocation rendering a whole map loops.
+fn loop_iterations(points_per_vpl: u32, size: u32) -> u64 {
+    points_per_vpl as u64 + 8 * map_texels(size) as u64
 }
 
 /// The points the set holds: `--ism-points` where given; else N ×
@@ -237,7 +242,7 @@ impl IsmPass {
         }
         // The points on the CPU (12 B), their upload (16 B) and its staging (16 B).
         crate::memory::check("the imperfect shadow maps' points", 44 * points as u64)?;
-        let iterations = points_per_vpl as u64 + 4 * map_texels(size) as u64;
+        let iterations = loop_iterations(points_per_vpl, size);
         if threads == Some(1) && gpu.info.is_cpu() && iterations > super::exhaustive::CPU_LOOP_ITERATIONS / 2 {
             return Err(Error::arg(
                 "--ism-threads-per-vpl",
