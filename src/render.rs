@@ -492,7 +492,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
     }
     let cut = parameters["visibility"]["rays"]["loops_cut"].as_u64().unwrap_or(0);
     if cut > 0 && !quiet {
-        eprintln!("warning: the driver ended the VPL loops of {cut} invocations early (lavapipe ends an invocation's loops after 65535 iterations): those pixels miss VPLs; fewer VPLs per pixel (--vpls, --dispatch-evaluations) avoid it");
+        eprintln!("warning: the driver ended the VPL loops of {cut} invocations early (lavapipe ends an invocation's loops after 65535 iterations): those pixels miss VPLs; fewer VPLs per pixel (--vpls, or a --pattern, which gives each pixel N/(n·m) of them) avoid it");
     }
     Ok(RenderRun {
         outputs,
