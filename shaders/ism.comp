@@ -80,6 +80,7 @@ void main() {
         vec3 n = normalize(v.normal);
         vec3 t, b;
         tangent_basis(n, t, b);
+        vec3 p_ulps = ism_ulps(v.position);
         // The VPL's subset: points (i·points_per_vpl + j) mod the set's
         // size, j < points_per_vpl: the points are in random order, so a
         // run of them is a random subset, disjoint from every other VPL's
@@ -94,7 +95,7 @@ void main() {
             vec3 q = ism_points[k].xyz;
             ivec2 texel;
             float d;
-            if (ism_project_in(q, v.position, n, t, b, texel, d) && !ism_on_own_plane(q, v.position, n, d)) {
+            if (ism_project_in(q, v.position, n, t, b, texel, d) && !ism_on_own_plane(q, v.position, p_ulps, n, d)) {
                 uint at = map + (uint(texel.y) << size_shift) + uint(texel.x);
                 float tagged = ism_texel(d, 0u);
                 if (ISM_THREADS > 1u) {

@@ -470,7 +470,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
     }
     let vpls = if keep_rsm { vpls } else { None };
     let interleave = if keep_rsm { renderer.read_interleave()? } else { None };
-    let ism_layout = renderer.ism_layout();
+    let ism_parameters = renderer.ism_layout().map(|l| l.parameters_json(&job.settings));
     let captures = std::mem::take(&mut renderer.captures);
     if let Some(c) = &renderer.capture {
         // RenderDoc's hooks make every call slower: the times are not representative.
@@ -481,7 +481,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
     let leaked = gpu.live_allocations();
     let timings = measured.timings(warmup);
     if job.settings.technique.uses_rsm() {
-        parameters["visibility"] = crate::passes::visibility::parameters_json(&job.settings, &timings, ism_layout);
+        parameters["visibility"] = crate::passes::visibility::parameters_json(&job.settings, &timings, ism_parameters);
     }
     // A non-finite point or normal under a pixel or a VPL: the rays from it
     // were not cast (counted on the GPU; the tests fail on any).

@@ -27,6 +27,11 @@ uint ism_texel_level(float texel) {
 // angle under 8.5e-4 rad; twice that.
 const float ISM_PLANE_SINE = 1.0 / 512.0;
 
+// The ulps of each coordinate of p (ray_offset.glsl's ulp_of).
+vec3 ism_ulps(vec3 p) {
+    return vec3(ulp_of(p.x), ulp_of(p.y), ulp_of(p.z));
+}
+
 // Whether the point q (at distance d from the VPL at p, unit normal n)
 // lies on the VPL's own tangent plane within the rounding of both points
 // and the normal's quantisation. Such a point lands at the map's rim, in
@@ -34,8 +39,9 @@ const float ISM_PLANE_SINE = 1.0 / 512.0;
 // them falsely (the contact between the VPL's surface and another, the
 // light SII exists to show); whatever it could hide, it hides within
 // 0.11° of the horizon, where the VPL's cosine is below 2e-3.
-bool ism_on_own_plane(vec3 q, vec3 p, vec3 n, float d) {
-    vec3 rounding = vec3(ulp_of(p.x) + ulp_of(q.x), ulp_of(p.y) + ulp_of(q.y), ulp_of(p.z) + ulp_of(q.z));
+// `p_ulps`: ism_ulps(p), the same for every point of the VPL's map.
+bool ism_on_own_plane(vec3 q, vec3 p, vec3 p_ulps, vec3 n, float d) {
+    vec3 rounding = p_ulps + ism_ulps(q);
     return dot(q - p, n) <= d * ISM_PLANE_SINE + OFFSET_ULPS * dot(abs(n), rounding);
 }
 

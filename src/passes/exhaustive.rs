@@ -32,30 +32,20 @@ pub fn row_bands(receivers: u64, rsm: &RsmImages, evaluations: u64, texels_per_i
         .collect()
 }
 
-/// llvmpipe (lavapipe, Mesa 22.3) ends every loop of a shader invocation
-/// once all of its loops together have iterated this many times (gallivm's
-/// LP_MAX_TGSI_LOOP_ITERATIONS, one limiter shared by every loop), and
-/// carries on after them: a sum whose loops iterate more misses the rest of
-/// its VPLs, silently (shaders/common/visibility.glsl counts such
-/// invocations with rays: 50 of 3072 pixels lost up to 5 % of their light
-/// summing 4096 texels with rays in one band).
-pub const CPU_LOOP_ITERATIONS: u64 = 65535;
-
 /// RSM texels one invocation of the exhaustive sum (or the upsample's
 /// recomputation of it) may visit: unbounded on a GPU; on a CPU device,
-/// half of `CPU_LOOP_ITERATIONS` over a texel's iterations: one, and with
+/// half of its loop limit (`DeviceInfo::loop_iteration_limit`) over a
+/// texel's iterations: one, and with
 /// rays its shadow ray's traversal too, bounded by four stack pops per
 /// level of the BVH and a leaf's four triangles (a SIMD loop runs as long
 /// as its slowest lane).
 pub fn texels_per_invocation(device: &crate::vk::device::DeviceInfo, visibility: Option<&Visibility>) -> u64 {
-    if !device.is_cpu() {
-        return u64::MAX;
-    }
+    let Some(limit) = device.loop_iteration_limit() else { return u64::MAX };
     let per_texel = match visibility.and_then(|v| v.trace_scene()) {
         Some(t) => 1 + 4 * (t.stats.depth as u64 + 1) + 4,
         None => 1,
     };
-    (CPU_LOOP_ITERATIONS / 2 / per_texel).max(1)
+    (limit / 2 / per_texel).max(1)
 }
 
 /// About how many kernel evaluations a shadow ray costs on lavapipe (a

@@ -130,13 +130,12 @@ const PROJECTIONS_PER_DISPATCH: u64 = 1 << 24;
 /// clear, gaps, pull, and the push with its four parents each, under 8
 /// iterations a texel of the pyramid) iterate in one invocation, and lavapipe
 /// ends all of an invocation's loops after 65535 iterations
-/// (`exhaustive::CPU_LOOP_ITERATIONS`): past half that, a workgroup per
+/// (`DeviceInfo::loop_iteration_limit`): past half that, a workgroup per
 /// VPL there too.
 pub fn threads_per_vpl(device: &crate::vk::device::DeviceInfo, points_per_vpl: u32, size: u32) -> u32 {
-    if device.is_cpu() && loop_iterations(points_per_vpl, size) <= super::exhaustive::CPU_LOOP_ITERATIONS / 2 {
-        1
-    } else {
-        GROUP
+    match device.loop_iteration_limit() {
+        Some(limit) if loop_iterations(points_per_vpl, size) <= limit / 2 => 1,
+        _ => GROUP,
     }
 }
 
@@ -184,6 +183,30 @@ impl IsmLayout {
     /// at most the set.
     pub fn distinct_points_per_vpl(&self) -> u32 {
         self.points_per_vpl.min(self.points)
+    }
+
+    /// timings.json's `parameters.visibility.ism`: the counts the maps are
+    /// rendered from, how, and how the work is spread.
+    pub fn parameters_json(&self, s: &crate::domain::Settings) -> serde_json::Value {
+        serde_json::json!({
+            "points": self.points,
+            "points_auto": s.ism_points.is_none(),
+            "points_per_vpl": self.points_per_vpl,
+            "distinct_points_per_vpl": self.distinct_points_per_vpl(),
+            "points_disjoint": self.disjoint(),
+            "subsets": "VPL i renders the points (i × points_per_vpl + j) mod points, j < points_per_vpl: disjoint runs of the set, which is in random order, while it holds N × points_per_vpl (points auto: N × points_per_vpl, at most 2^24 and the device's storage-buffer range over 16 B)",
+            "map_size": s.ism_size,
+            "maps_bytes": 4 * map_texels(s.ism_size) as u64 * s.vpls as u64,
+            "maps_format": "one f32 distance per texel, its 3 lowest mantissa bits the pyramid level it came from; each map followed by its pull-push pyramid",
+            "bias_fraction_of_diagonal": s.ism_bias,
+            "own_plane": "points within 1/512 of their distance (plus 2 ulps of both points, weighted by the normal as the rays' offset) of the VPL's tangent plane are not rendered into its map",
+            "gaps": "a point whose three siblings in its 2x2 block are all points nearer by more than 25% and the bias is dropped (background through a hole in an occluder)",
+            "hole_filling": "pull-push: each coarser level the mean of its valid children, then each empty texel the bilinear interpolation (9, 3, 3, 1) of the valid texels of the level above; the lookup's footprint term grows with 2^level of the value it reads",
+            "threads_per_vpl": self.threads_per_vpl,
+            "threads_per_vpl_auto": s.ism_threads_per_vpl.is_none(),
+            "dispatches": self.dispatches().len(),
+            "vpls_per_dispatch": self.vpls_per_dispatch,
+        })
     }
 
     /// The dispatches of a frame: (first VPL, workgroups).
@@ -243,12 +266,11 @@ impl IsmPass {
         // The points on the CPU (12 B), their upload (16 B) and its staging (16 B).
         crate::memory::check("the imperfect shadow maps' points", 44 * points as u64)?;
         let iterations = loop_iterations(points_per_vpl, size);
-        if threads == Some(1) && gpu.info.is_cpu() && iterations > super::exhaustive::CPU_LOOP_ITERATIONS / 2 {
+        if let Some(limit) = gpu.info.loop_iteration_limit().filter(|&l| threads == Some(1) && iterations > l / 2) {
             return Err(Error::arg(
                 "--ism-threads-per-vpl",
                 format!(
-                    "1 invocation per VPL would loop {iterations} times over {points_per_vpl} points and the map's texels, and this CPU driver ends an invocation's loops after {} iterations: use 64 or auto",
-                    super::exhaustive::CPU_LOOP_ITERATIONS
+                    "1 invocation per VPL would loop {iterations} times over {points_per_vpl} points and the map's texels, and this CPU driver ends an invocation's loops after {limit} iterations: use 64 or auto"
                 ),
             ));
         }

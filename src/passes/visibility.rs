@@ -169,12 +169,13 @@ fn set_of(gpu: &Arc<Gpu>, resources: &[(u32, Resource)]) -> Result<(SetLayout, D
     Ok((layout, set))
 }
 
-/// timings.json's `visibility`: how the VPLs' visibility was evaluated and,
-/// with rays, how many the last measured frame cast and how fast.
+/// timings.json's `visibility`: how the VPLs' visibility was evaluated (with
+/// `ism`, the maps' parameters, `IsmLayout::parameters_json`) and, with
+/// rays, how many the measured frames cast and how fast.
 pub fn parameters_json(
     s: &crate::domain::Settings,
     t: &crate::timings::Timings,
-    ism: Option<crate::passes::ism::IsmLayout>,
+    ism: Option<serde_json::Value>,
 ) -> serde_json::Value {
     let mode = s.vpl_visibility;
     let mut v = serde_json::json!({
@@ -185,26 +186,8 @@ pub fn parameters_json(
             VplVisibility::Ism => "imperfect shadow maps (Ritschel et al. 2008): per VPL a paraboloid map of its hemisphere rendered from its own subset of points spread over the scene, holes filled by pull-push; a receiver is lit where it is no farther than the map's distance plus the bias: bias_fraction_of_diagonal × the diagonal + its distance × 4 × 2^level/map_size × tan(its angle to the VPL, at most 8), level: the pyramid level the texel's value came from",
         },
     });
-    if let Some(l) = ism {
-        v["ism"] = serde_json::json!({
-            "points": l.points,
-            "points_auto": s.ism_points.is_none(),
-            "points_per_vpl": l.points_per_vpl,
-            "distinct_points_per_vpl": l.distinct_points_per_vpl(),
-            "points_disjoint": l.disjoint(),
-            "subsets": "VPL i renders the points (i × points_per_vpl + j) mod points, j < points_per_vpl: disjoint runs of the set, which is in random order, while it holds N × points_per_vpl (points auto: N × points_per_vpl, at most 2^24 and the device's storage-buffer range over 16 B)",
-            "map_size": s.ism_size,
-            "maps_bytes": 4 * crate::passes::ism::map_texels(s.ism_size) as u64 * s.vpls as u64,
-            "maps_format": "one f32 distance per texel, its 3 lowest mantissa bits the pyramid level it came from; each map followed by its pull-push pyramid",
-            "bias_fraction_of_diagonal": s.ism_bias,
-            "own_plane": "points within 1/512 of their distance (plus 4 ulps of both points) of the VPL's tangent plane are not rendered into its map",
-            "gaps": "a point whose three siblings in its 2x2 block are all points nearer by more than 25% and the bias is dropped (background through a hole in an occluder)",
-            "hole_filling": "pull-push: each coarser level the mean of its valid children, then each empty texel the bilinear interpolation (9, 3, 3, 1) of the valid texels of the level above; the lookup's footprint term grows with 2^level of the value it reads",
-            "threads_per_vpl": l.threads_per_vpl,
-            "threads_per_vpl_auto": s.ism_threads_per_vpl.is_none(),
-            "dispatches": l.dispatches().len(),
-            "vpls_per_dispatch": l.vpls_per_dispatch,
-        });
+    if let Some(ism) = ism {
+        v["ism"] = ism;
     }
     if let Some(rays) = t.visibility_rays {
         let [lighting, upsample] = rays.last;

@@ -127,11 +127,27 @@ pub struct DeviceInfo {
     pub fragment_stores: bool,
 }
 
+/// llvmpipe (lavapipe, Mesa 22.3) ends every loop of a shader invocation
+/// once all of its loops together have iterated this many times (gallivm's
+/// LP_MAX_TGSI_LOOP_ITERATIONS, one limiter shared by every loop), and
+/// carries on after them: a sum whose loops iterate more misses the rest of
+/// its VPLs, silently (shaders/common/visibility.glsl counts such
+/// invocations with rays: 50 of 3072 pixels lost up to 5 % of their light
+/// summing 4096 texels with rays in one band).
+pub const CPU_LOOP_ITERATIONS: u64 = 65535;
+
 impl DeviceInfo {
     /// A CPU driver (lavapipe): its memory is this process's, and its
     /// timestamps measure CPU execution.
     pub fn is_cpu(&self) -> bool {
         self.device_type == type_name(vk::PhysicalDeviceType::CPU)
+    }
+
+    /// The most iterations all loops of one shader invocation may run
+    /// together before the driver ends them (`CPU_LOOP_ITERATIONS` on a CPU
+    /// driver); None where no limit is known.
+    pub fn loop_iteration_limit(&self) -> Option<u64> {
+        self.is_cpu().then_some(CPU_LOOP_ITERATIONS)
     }
 }
 
