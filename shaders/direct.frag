@@ -1,5 +1,6 @@
 #version 460
-// Deferred direct irradiance E_L · max(0, n·l) · V (SPEC §3), per G-buffer pixel.
+// Deferred direct irradiance Σ_lights E_L · max(0, n·l) · V (SPEC §3), per
+// G-buffer pixel: each light's shadow lookup in its own layers of the map.
 #include "frame.glsl"
 #include "lighting.glsl"
 
@@ -18,8 +19,12 @@ void main() {
     }
     vec3 p = texelFetch(gbuffer_position, px, 0).xyz;
     vec3 n = normalize(normal.xyz);
-    vec3 l;
-    vec3 e = normal.w == GBUFFER_LIGHT_BEHIND ? vec3(0.0) : light_irradiance(p, n, l);
-    float v = max(e.r, max(e.g, e.b)) > 0.0 ? shadow_visibility(shadow_map, p, n) : 0.0;
-    out_direct = vec4(e * v, 1.0);
+    vec3 sum = vec3(0.0);
+    for (uint li = 0u; li < frame.light_count; ++li) {
+        vec3 l;
+        vec3 e = light_behind(normal.w, li) ? vec3(0.0) : light_irradiance(li, p, n, l);
+        float v = max(e.r, max(e.g, e.b)) > 0.0 ? shadow_visibility(li, shadow_map, p, n) : 0.0;
+        sum += e * v;
+    }
+    out_direct = vec4(sum, 1.0);
 }

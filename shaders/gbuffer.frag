@@ -20,8 +20,8 @@ layout(push_constant) uniform MaterialPush {
 
 // xyz: world position; w: distance to the camera.
 layout(location = 0) out vec4 out_position;
-// xyz: unit normal; w: 1 where there is geometry (cleared to 0),
-// GBUFFER_LIGHT_BEHIND where the light is behind the side seen.
+// xyz: unit normal; w: 0 on background (cleared), on geometry
+// gbuffer_side(the lights behind the side seen) (lighting.glsl).
 layout(location = 1) out vec4 out_normal;
 layout(location = 2) out vec4 out_albedo;
 
@@ -40,13 +40,15 @@ void main() {
     if (dot(n, to_eye) < 0.0) n = -n;
     // The side seen is the geometric normal's towards the camera; a light
     // behind it lights the other side alone.
-    float side = 1.0;
+    uint behind = 0u;
     if (!any(isnan(geometric))) {
         vec3 g = dot(geometric, to_eye) < 0.0 ? -geometric : geometric;
-        if (dot(g, light_vector(position)) < 0.0) side = GBUFFER_LIGHT_BEHIND;
+        uint marked = min(frame.light_count, GBUFFER_BEHIND_LIGHTS);
+        for (uint li = 0u; li < marked; ++li)
+            if (dot(g, light_vector(li, position)) < 0.0) behind |= 1u << li;
     }
     out_position = vec4(position, length(to_eye));
-    out_normal = vec4(n, side);
+    out_normal = vec4(n, gbuffer_side(behind));
     vec4 albedo = material.base_color * v_color * texture(base_color_texture, v_uv);
     if (alpha_cut(material.base_color.a * v_color.a, material.alpha_cutoff, base_color_texture, v_uv)) discard;
     out_albedo = vec4(clamp(albedo.rgb, 0.0, 1.0), 1.0);

@@ -33,45 +33,44 @@ layout(location = 2) out vec4 out_flux;
 // A⊥/cos (grazing texels would otherwise get unbounded discs).
 const float MIN_PATCH_COS = 0.01;
 
-vec3 face_axis(uint layer) {
-    vec3 axes[6] = vec3[6](vec3(1, 0, 0), vec3(-1, 0, 0), vec3(0, 1, 0), vec3(0, -1, 0), vec3(0, 0, 1), vec3(0, 0, -1));
-    return frame.light_layers > 1u ? axes[layer] : frame.light_direction;
-}
-
 void main() {
     vec3 p = v_position + frame.camera_position;
     float len = length(v_normal);
     vec3 geometric = normalize(cross(dFdx(v_position), dFdy(v_position)));
     vec3 n = len > 1e-12 ? v_normal / len : geometric;
-    vec3 to_light = light_vector(p);
+    uint li = map_layers.layer[push.layer].light;
+    vec3 to_light = light_vector(li, p);
     if (any(isnan(n))) n = normalize(to_light);
     if (dot(n, to_light) < 0.0) n = -n;
     vec4 base = push.base_color * v_color * texture(base_color_texture, v_uv);
     if (alpha_cut(push.base_color.a * v_color.a, push.alpha_cutoff, base_color_texture, v_uv)) discard;
     vec3 albedo = clamp(base.rgb, 0.0, 1.0);
-    vec3 light = frame.light_color;
+    vec3 light = lights.light[li].color;
     float strength = max(light.r, max(light.g, light.b));
+    float texel_measure = lights.light[li].texel_measure;
     vec3 flux;
     float perpendicular_area;
     float cos_surface;
-    if (light_type() == LIGHT_DIRECTIONAL) {
+    if (light_type(li) == LIGHT_DIRECTIONAL) {
         // Φ = ρ E_L A⊥ with A⊥ the texel's constant footprint.
         flux = albedo * light / max(strength, 1e-30);
-        perpendicular_area = frame.rsm_texel_measure;
-        cos_surface = dot(n, -frame.light_direction);
+        perpendicular_area = texel_measure;
+        cos_surface = dot(n, -lights.light[li].direction);
     } else {
         // Φ = ρ I(ω) Ω with Ω = area·cos³θ at this texel's ray.
         float dist = length(to_light);
         vec3 l = to_light / max(dist, 1e-30);
-        float cos_axis = max(0.0, dot(-l, face_axis(push.layer)));
+        float cos_axis = max(0.0, dot(-l, map_layers.layer[push.layer].axis));
         float omega_rel = cos_axis * cos_axis * cos_axis;
-        float attenuation = spot_falloff(l);
+        float attenuation = spot_falloff(li, l);
         // A texel beyond its cube face's 90° belongs to the neighbouring face.
-        if (frame.light_layers > 1u && shadow_layer(-to_light) != push.layer) attenuation = 0.0;
+        if (lights.light[li].layers > 1u && shadow_layer(li, -to_light) != push.layer) attenuation = 0.0;
         flux = albedo * light / max(strength, 1e-30) * attenuation * omega_rel;
-        perpendicular_area = frame.rsm_texel_measure * omega_rel * dist * dist;
+        perpendicular_area = texel_measure * omega_rel * dist * dist;
         cos_surface = dot(n, l);
     }
+    // In the frame's unit (1 for its strongest light: the image's bits).
+    flux *= lights.light[li].flux_scale;
     out_position = vec4(p, perpendicular_area / max(cos_surface, MIN_PATCH_COS));
     out_normal = vec4(n, 1.0);
     out_flux = vec4(flux, 1.0);

@@ -1,5 +1,5 @@
 #version 460
-// The scene from the light, into one RSM layer.
+// The scene from a light, into one layer of the RSM (of any light's).
 #include "frame.glsl"
 
 layout(location = 0) in vec3 in_position;
@@ -26,5 +26,5 @@ void main() {
     v_normal = in_normal;
     v_uv = in_uv;
     v_color = in_color;
-    gl_Position = frame.light_view_proj[push.layer] * vec4(in_position, 1.0);
+    gl_Position = map_layers.layer[push.layer].view_proj * vec4(in_position, 1.0);
 }

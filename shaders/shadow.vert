@@ -1,5 +1,5 @@
 #version 460
-// Depth-only rendering from the light, into one shadow-map layer.
+// Depth-only rendering from a light, into one shadow-map layer (of any light's).
 #include "frame.glsl"
 
 layout(location = 0) in vec3 in_position;
@@ -8,5 +8,5 @@ layout(push_constant) uniform ShadowPush {
 } shadow_push;
 
 void main() {
-    gl_Position = frame.light_view_proj[shadow_push.layer] * vec4(in_position, 1.0);
+    gl_Position = map_layers.layer[shadow_push.layer].view_proj * vec4(in_position, 1.0);
 }

@@ -2,19 +2,23 @@
 // `trace`: the ground truth. Per G-buffer pixel x (normal n), one-bounce
 // diffuse indirect irradiance with visibility,
 //   E(x) = ∫ L(y→x) cosθ_x dω,  L(y→x) = (ρ(y)/π) E_d(y),
-// with E_d(y) the light's irradiance at the surface y seen along ω, by SPEC
-// §3 (lighting.glsl: the same spot falloff and distance clamp as the
-// rasterised direct light), times a shadow ray's visibility. Each sample
-// takes two directions, combined by multiple importance sampling (balance
-// heuristic), which is unbiased whatever the scene:
+// with E_d(y) = Σ_i E_i(y) the lights' irradiance at the surface y seen
+// along ω, by SPEC §3 (lighting.glsl: the same spot falloff and distance
+// clamp as the rasterised direct light), each times a shadow ray's
+// visibility. Each sample takes two directions, combined per light by
+// multiple importance sampling (balance heuristic), which is unbiased
+// whatever the scene:
 //   a) cosine-weighted about n (pdf cosθ_x/π): good where the lit surfaces
-//      are large or far;
-//   b) from the light: a ray leaving the light by its emission (a uniform
-//      direction of a point light, a spot's in proportion to its falloff, a uniform point
-//      of the rectangle a sun's light crosses) hits y, connected to x by a
-//      visibility ray: good where the lit surfaces are small (a spot's patch).
-// Each sample adds g(ω_a)/(p_a + p_b) + g(ω_b)/(p_a + p_b), pdfs in solid
-// angle at x. Each dispatch adds `samples` per pixel for a band of rows to
+//      are large or far; at the surface y it meets, a shadow ray to every
+//      light (frame.trace_every_light), or to one light chosen by power;
+//   b) from a light chosen by power (probability P_i): a ray leaving it by
+//      its emission (a uniform direction of a point light, a spot's in
+//      proportion to its falloff, a uniform point of the rectangle a sun's
+//      light crosses) hits y, connected to x by a visibility ray: good
+//      where the lit surfaces are small (a spot's patch).
+// Light i's term of a sample is g_i(ω)/(p_a + P_i p_b,i) by either
+// strategy, pdfs in solid angle at x (p_b,i: light i's own); where
+// strategy a chooses one light too, both divide by P_i once more. Each dispatch adds `samples` per pixel for a band of rows to
 // running sums and writes the mean and its standard error; the first of a
 // run also writes the direct light at x with a shadow ray.
 #include "frame.glsl"
@@ -48,11 +52,6 @@ layout(push_constant) uniform TracePush {
     uint _pad0;
     uint _pad1;
     uint _pad2;
-    // A sun's light: the corner of the rectangle (perpendicular to it,
-    // upstream of the scene) it crosses, and the rectangle's two edges.
-    vec4 sun_origin;
-    vec4 sun_edge_u;
-    vec4 sun_edge_v;
 } push;
 
 // Two uniform numbers in [0, 1) for sample k of pixel p, stream `stream`.
@@ -64,9 +63,9 @@ vec2 random2(uvec2 p, uint k, uint stream) {
 // over the group in shared memory and added to ray_counts once per group.
 const uint RAY_BOUNCE = 0u;     // strategy a: a cosine-weighted ray from x
 const uint RAY_LIGHT = 1u;      // strategy b: a ray leaving the light
-const uint RAY_SHADOW = 2u;     // from a surface y a bounce ray found, to the light
+const uint RAY_SHADOW = 2u;     // from a surface y a bounce ray found, to a light
 const uint RAY_CONNECTION = 3u; // from a surface y a light ray found, to x
-const uint RAY_DIRECT = 4u;     // from x to the light, once (direct.exr)
+const uint RAY_DIRECT = 4u;     // from x to each light, once (direct.exr)
 uint cast_rays[RAY_KINDS];
 shared uint group_rays[RAY_KINDS];
 
@@ -79,18 +78,30 @@ vec3 cosine_direction(vec3 n, vec2 xi) {
     return normalize(r * cos(phi) * t + r * sin(phi) * bt + sqrt(max(0.0, 1.0 - xi.x)) * n);
 }
 
-// The light's irradiance at p (unit normal n, the side the light must be
+// The light chosen by power for a uniform u (the first whose cumulative
+// probability exceeds it), by bisection of the lights' select_cdf.
+uint choose_light(float u) {
+    uint lo = 0u, hi = frame.light_count - 1u;
+    while (lo < hi) {
+        uint mid = (lo + hi) >> 1;
+        if (u < lights.light[mid].select_cdf) hi = mid;
+        else lo = mid + 1u;
+    }
+    return lo;
+}
+
+// Light li's irradiance at p (unit normal n, the side the light must be
 // on), with a shadow ray from p offset along n, counted as `kind`.
-vec3 traced_direct(vec3 p, vec3 n, uint kind) {
+vec3 traced_direct(uint li, vec3 p, vec3 n, uint kind) {
     vec3 l;
-    vec3 e = light_irradiance(p, n, l);
+    vec3 e = light_irradiance(li, p, n, l);
     if (all(equal(e, vec3(0.0)))) return e;
     cast_rays[kind] += 1u;
     vec3 origin = offset_point(p, n);
     // To the light itself, as rays from the light start at it: geometry at
     // any distance short of the light blocks both.
     float t_max = 3.4e38;
-    if (light_type() != LIGHT_DIRECTIONAL) t_max = length(frame.light_position - origin);
+    if (light_type(li) != LIGHT_DIRECTIONAL) t_max = length(lights.light[li].position - origin);
     BvhHit h;
     return bvh_intersect(origin, l, t_max, true, h) ? vec3(0.0) : e;
 }
@@ -124,73 +135,78 @@ Surface surface_at(vec3 origin, vec3 dir, BvhHit h) {
     return Surface(p, geometric, n, trace_albedo(s, h.u, h.v));
 }
 
-// The light's irradiance at y on its side facing `toward` (its shading
+// Light li's irradiance at y on its side facing `toward` (its shading
 // normal), when the light is on that side and sees y; 0 otherwise. `lit`:
 // whether the light sees that side at all (for the pdf of strategy b).
-vec3 lit_irradiance(Surface y, out bool lit) {
+vec3 lit_irradiance(uint li, Surface y, out bool lit) {
     lit = false;
-    vec3 e = traced_direct(y.p, y.geometric, RAY_SHADOW);
+    vec3 e = traced_direct(li, y.p, y.geometric, RAY_SHADOW);
     if (all(equal(e, vec3(0.0)))) return e;
     lit = true;
     vec3 l;
-    return light_irradiance(y.p, y.n, l);
+    return light_irradiance(li, y.p, y.n, l);
 }
 
 // A spot's falloff (lighting.glsl's spot_falloff: 1 inside the inner
 // cone, ((cosθ − cos_outer) / D)² in the ring, D = max(0.001, cos_inner −
 // cos_outer)) integrated over directions, ∫ falloff dω = 2π (cap + ring):
 // the cap where it is 1 and the ring's (1/3 of its cosine range).
-float spot_cap_measure() {
-    float d = max(0.001, frame.light_cos_inner - frame.light_cos_outer);
-    return max(0.0, 1.0 - (frame.light_cos_outer + d));
+// src/lights.rs's `power` integrates the same.
+float spot_cap_measure(uint li) {
+    float cos_outer = lights.light[li].cos_outer;
+    float d = max(0.001, lights.light[li].cos_inner - cos_outer);
+    return max(0.0, 1.0 - (cos_outer + d));
 }
-float spot_ring_measure() {
-    float d = max(0.001, frame.light_cos_inner - frame.light_cos_outer);
+float spot_ring_measure(uint li) {
+    float cos_outer = lights.light[li].cos_outer;
+    float d = max(0.001, lights.light[li].cos_inner - cos_outer);
     // The ring runs from cos_outer to min(1, cos_outer + d).
-    float top = min(1.0, frame.light_cos_outer + d) - frame.light_cos_outer;
+    float top = min(1.0, cos_outer + d) - cos_outer;
     return top * top * top / (3.0 * d * d);
 }
 
-// Strategy b's density of a lit surface point y, per unit area: the
-// light's pdf of the direction (or sun point) that reaches it, times the
-// cosine at y over the squared distance (1 for a sun).
-float light_area_pdf(Surface y) {
-    if (light_type() == LIGHT_DIRECTIONAL) {
-        float area = length(cross(push.sun_edge_u.xyz, push.sun_edge_v.xyz));
-        return abs(dot(y.geometric, frame.light_direction)) / area;
+// Strategy b's density of a lit surface point y, per unit area, given
+// light li: its pdf of the direction (or sun point) that reaches y, times
+// the cosine at y over the squared distance (1 for a sun).
+float light_area_pdf(uint li, Surface y) {
+    if (light_type(li) == LIGHT_DIRECTIONAL) {
+        float area = length(cross(lights.light[li].sun_edge_u.xyz, lights.light[li].sun_edge_v.xyz));
+        return abs(dot(y.geometric, lights.light[li].direction)) / area;
     }
-    vec3 d = y.p - frame.light_position;
+    vec3 d = y.p - lights.light[li].position;
     float d2 = dot(d, d);
     vec3 w = d * inversesqrt(d2);
     float direction_pdf = 1.0 / (4.0 * PI);
-    if (light_type() == LIGHT_SPOT) {
+    if (light_type(li) == LIGHT_SPOT) {
         // Directions in proportion to the spot's falloff.
-        float falloff = spot_falloff(-w);
+        float falloff = spot_falloff(li, -w);
         if (falloff <= 0.0) return 0.0;
-        direction_pdf = falloff / (2.0 * PI * (spot_cap_measure() + spot_ring_measure()));
+        direction_pdf = falloff / (2.0 * PI * (spot_cap_measure(li) + spot_ring_measure(li)));
     }
     return direction_pdf * abs(dot(y.geometric, w)) / d2;
 }
 
-// A ray leaving the light by strategy b: origin and unit direction.
-void sample_light_ray(vec2 xi, out vec3 origin, out vec3 dir) {
-    if (light_type() == LIGHT_DIRECTIONAL) {
-        origin = push.sun_origin.xyz + xi.x * push.sun_edge_u.xyz + xi.y * push.sun_edge_v.xyz;
-        dir = frame.light_direction;
+// A ray leaving light li by strategy b: origin and unit direction.
+void sample_light_ray(uint li, vec2 xi, out vec3 origin, out vec3 dir) {
+    vec3 direction = lights.light[li].direction;
+    if (light_type(li) == LIGHT_DIRECTIONAL) {
+        origin = lights.light[li].sun_origin.xyz + xi.x * lights.light[li].sun_edge_u.xyz + xi.y * lights.light[li].sun_edge_v.xyz;
+        dir = direction;
         return;
     }
-    origin = frame.light_position;
+    origin = lights.light[li].position;
     // Uniform over the sphere (point); a spot's in proportion to its
     // falloff: the cap (uniform in cosθ) or the ring, whose density in cosθ
     // grows as (cosθ − cos_outer)², chosen by their measures.
     float z = 1.0 - 2.0 * xi.x;
-    if (light_type() == LIGHT_SPOT) {
-        float cap = spot_cap_measure(), ring = spot_ring_measure();
-        float d = max(0.001, frame.light_cos_inner - frame.light_cos_outer);
+    if (light_type(li) == LIGHT_SPOT) {
+        float cos_outer = lights.light[li].cos_outer;
+        float cap = spot_cap_measure(li), ring = spot_ring_measure(li);
+        float d = max(0.001, lights.light[li].cos_inner - cos_outer);
         float u = xi.x * (cap + ring);
         if (u < ring) {
-            float top = min(1.0, frame.light_cos_outer + d) - frame.light_cos_outer;
-            z = frame.light_cos_outer + top * pow(u / ring, 1.0 / 3.0);
+            float top = min(1.0, cos_outer + d) - cos_outer;
+            z = cos_outer + top * pow(u / ring, 1.0 / 3.0);
         } else {
             z = 1.0 - (u - ring);
         }
@@ -198,38 +214,56 @@ void sample_light_ray(vec2 xi, out vec3 origin, out vec3 dir) {
     }
     float r = sqrt(max(0.0, 1.0 - z * z));
     float phi = 2.0 * PI * xi.y;
-    vec3 axis = light_type() == LIGHT_SPOT ? frame.light_direction : vec3(0.0, 0.0, 1.0);
+    vec3 axis = light_type(li) == LIGHT_SPOT ? direction : vec3(0.0, 0.0, 1.0);
     vec3 t, bt;
     tangent_basis(axis, t, bt);
     dir = normalize(r * cos(phi) * t + r * sin(phi) * bt + z * axis);
 }
 
 // Solid-angle densities at x (normal n) of the two strategies for the
-// direction w to the lit surface y at distance dist.
-float pdf_sum(vec3 n, vec3 w, float dist, Surface y, bool lit) {
+// direction w to the surface y at distance dist that light li lights:
+// p_a + P_i p_b,i (P_i: the probability strategy b chose li).
+float pdf_sum(uint li, vec3 n, vec3 w, float dist, Surface y, bool lit) {
     float pa = max(dot(n, w), 0.0) / PI;
     float cos_y = abs(dot(y.geometric, w));
-    float pb = lit && cos_y > 0.0 ? light_area_pdf(y) * dist * dist / cos_y : 0.0;
-    return pa + pb;
+    float pb = lit && cos_y > 0.0 ? light_area_pdf(li, y) * dist * dist / cos_y : 0.0;
+    return pa + lights.light[li].select_probability * pb;
+}
+
+// Strategy a's term of light li at the surface y a bounce ray met.
+vec3 bounce_term(uint li, vec3 x, vec3 n, vec3 w, Surface y) {
+    bool lit;
+    vec3 e = lit_irradiance(li, y, lit);
+    // Distances from x, as strategy b measures them.
+    return lit ? y.albedo / PI * e * max(dot(n, w), 0.0) / pdf_sum(li, n, w, distance(x, y.p), y, lit) : vec3(0.0);
 }
 
 // One MIS sample of E(x) at x (normal n, `origin` offset off it).
 vec3 sample_indirect(vec3 x, vec3 n, vec3 origin, uvec2 pixel, uint k) {
     vec3 value = vec3(0.0);
+    // Which light strategy b leaves (and, beyond trace_every_light's
+    // count, the one strategy a's surface is lit by): by power.
+    bool several = frame.light_count > 1u;
+    vec2 choice = several ? random2(pixel, k, 2u) : vec2(0.0);
     // a) A cosine-weighted direction.
     vec3 w = cosine_direction(n, random2(pixel, k, 0u));
     BvhHit h;
     cast_rays[RAY_BOUNCE] += 1u;
     if (bvh_intersect(origin, w, 3.4e38, false, h)) {
         Surface y = surface_at(origin, w, h);
-        bool lit;
-        vec3 e = lit_irradiance(y, lit);
-        // Distances from x, as strategy b measures them.
-        if (lit) value += y.albedo / PI * e * max(dot(n, w), 0.0) / pdf_sum(n, w, distance(x, y.p), y, lit);
+        if (frame.trace_every_light != 0u) {
+            for (uint li = 0u; li < frame.light_count; ++li) value += bounce_term(li, x, n, w, y);
+        } else {
+            uint li = choose_light(choice.y);
+            value += bounce_term(li, x, n, w, y) / lights.light[li].select_probability;
+        }
     }
-    // b) A ray from the light, connected to x.
+    // b) A ray from a light, connected to x.
+    uint li = several ? choose_light(choice.x) : 0u;
+    // Where strategy a chose one light too, both divide by its probability.
+    float chosen = frame.trace_every_light != 0u ? 1.0 : lights.light[li].select_probability;
     vec3 lo, ld;
-    sample_light_ray(random2(pixel, k, 1u), lo, ld);
+    sample_light_ray(li, random2(pixel, k, 1u), lo, ld);
     cast_rays[RAY_LIGHT] += 1u;
     if (bvh_intersect(lo, ld, 3.4e38, false, h)) {
         Surface y = surface_at(lo, ld, h);
@@ -239,14 +273,14 @@ vec3 sample_indirect(vec3 x, vec3 n, vec3 origin, uvec2 pixel, uint k) {
         // y's side facing x must be the lit one, and x must face y.
         if (dot(y.geometric, to_x) > 0.0 && dot(n, w_x) > 0.0) {
             vec3 l;
-            vec3 e = light_irradiance(y.p, y.n, l);
+            vec3 e = light_irradiance(li, y.p, y.n, l);
             vec3 from = offset_point(y.p, y.geometric);
             float reach = length(origin - from);
             BvhHit blocker;
             if (any(greaterThan(e, vec3(0.0)))) {
                 cast_rays[RAY_CONNECTION] += 1u;
                 if (!bvh_intersect(from, (origin - from) / reach, reach, true, blocker)) {
-                    value += y.albedo / PI * e * dot(n, w_x) / pdf_sum(n, w_x, dist, y, true);
+                    value += y.albedo / PI * e * dot(n, w_x) / (chosen * pdf_sum(li, n, w_x, dist, y, true));
                 }
             }
         }
@@ -278,9 +312,13 @@ void trace_pixel(ivec2 p) {
             sum_squares += value * value;
             peak = max(peak, max(value.r, max(value.g, value.b)));
         }
-        // A light behind the side seen: the shadow ray would meet the
-        // surface itself (or slip past its edge within the ray offset).
-        if (push.sample_base == 0u && normal.w != GBUFFER_LIGHT_BEHIND) direct = traced_direct(x, n, RAY_DIRECT);
+        // Every light, once; not one behind the side seen: the shadow ray
+        // would meet the surface itself (or slip past its edge within the
+        // ray offset).
+        if (push.sample_base == 0u) {
+            for (uint li = 0u; li < frame.light_count; ++li)
+                if (!light_behind(normal.w, li)) direct += traced_direct(li, x, n, RAY_DIRECT);
+        }
     }
     vec4 total = vec4(sum, float(push.samples));
     vec3 total_squares = sum_squares;

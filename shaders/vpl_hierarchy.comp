@@ -1,6 +1,9 @@
 #version 460
 // `vpl_select`, first part: one level of the flux hierarchy per dispatch
-// (common/vpl_hierarchy.glsl), level 0 from the RSM's flux.
+// (common/vpl_hierarchy.glsl), level 0 from the RSM's flux: every light's
+// layers, each texel's largest channel times its light's importance_scale
+// (1 under the flux budget: the VPLs follow the flux of every light).
+#include "frame.glsl"
 #include "vpl_hierarchy.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
@@ -20,8 +23,9 @@ void main() {
     uint offset = level_offset(push.atlas, push.level);
     float value;
     if (push.level == 0u) {
-        vec3 flux = texelFetch(rsm_flux, ivec3(at.x, at.y % push.layer_height, at.y / push.layer_height), 0).rgb;
-        value = max(0.0, max(flux.r, max(flux.g, flux.b)));
+        uint layer = at.y / push.layer_height;
+        vec3 flux = texelFetch(rsm_flux, ivec3(at.x, at.y % push.layer_height, layer), 0).rgb;
+        value = max(0.0, max(flux.r, max(flux.g, flux.b))) * lights.light[map_layers.layer[layer].light].importance_scale;
     } else {
         uint below = level_offset(push.atlas, push.level - 1u);
         uvec2 below_size = level_size(push.atlas, push.level - 1u);

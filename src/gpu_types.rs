@@ -11,40 +11,25 @@
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct FrameUniforms {
     pub view_proj: [[f32; 4]; 4],
-    /// Per shadow-map layer (one, or six cube faces).
-    pub light_view_proj: [[[f32; 4]; 4]; 6],
     pub camera_position: [f32; 3],
     /// Multiplier on outgoing radiance before the tone map.
     pub exposure: f32,
-    pub light_position: [f32; 3],
-    /// `LIGHT_*`.
-    pub light_type: u32,
-    /// The unit direction the light travels (spot, directional).
-    pub light_direction: [f32; 3],
-    /// cos of a spot's outer cone (-1 for other lights).
-    pub light_cos_outer: f32,
-    /// Irradiance E_L (directional) or intensity I (spot, point), W/m² or W/sr.
-    pub light_color: [f32; 3],
-    /// cos of a spot's inner cone (1 for other lights).
-    pub light_cos_inner: f32,
     pub output_size: [u32; 2],
     pub indirect_size: [u32; 2],
     /// The shadow map's (direct) or the RSM's size.
     pub light_map_size: [u32; 2],
-    /// Its layers: 1, or 6 cube faces for point lights and wide spots.
+    /// The layers of every light's maps together (`GpuLightLayer`s): each
+    /// light's one, or six cube faces for point lights and wide spots.
     pub light_layers: u32,
-    /// World size of a light-map texel (directional), or per unit distance (spot, point).
-    pub light_texel_size: f32,
+    /// The lights (`GpuLight`s).
+    pub light_count: u32,
     /// Shadow lookup offset along the normal, in light-map texels.
     pub shadow_normal_offset: f32,
     /// Nearest light distance the direct term's 1/d² sees (m).
     pub direct_min_distance: f32,
     pub scene_diagonal: f32,
-    /// Area of an RSM texel: m² perpendicular to a directional light; on the
-    /// plane at unit distance along the layer's axis for a spot or point
-    /// light (a texel θ off the axis subtends measure·cos³θ sr).
-    pub rsm_texel_measure: f32,
-    /// Φ_unit in W: the RSM's flux image holds Φ/Φ_unit.
+    /// Φ_unit in W: the RSM's flux image holds Φ/Φ_unit, one unit for every
+    /// light's layers (`lights::flux_unit`).
     pub rsm_flux_unit: f32,
     /// k of the regularised VPL kernel (shaders/common/vpl.glsl).
     pub vpl_disc_scale: f32,
@@ -52,8 +37,10 @@ pub struct FrameUniforms {
     pub vpl_min_distance2: f32,
     /// N: the gather's samples per pixel, or SII's VPLs.
     pub vpl_count: u32,
-    /// The gather's radius: RSM texels (one layer) or radians of the cap (cube).
-    pub gather_radius: f32,
+    /// The ground truth: 1 to cast a shadow ray to every light from each
+    /// surface a bounce ray meets, 0 to one light chosen by power
+    /// (`lights::TRACE_EVERY_LIGHT_MAX`).
+    pub trace_every_light: u32,
     /// 1: the paper's ξ1² weights; 0: consistent.
     pub gather_paper_weights: u32,
     /// `ESTIMATOR_*`: what the upsample recomputes a pixel with.
@@ -74,14 +61,75 @@ pub struct FrameUniforms {
     pub splat_whole_buffer: u32,
     /// Where the lighting reads its receivers: `RECEIVERS_*`.
     pub lighting_receivers: u32,
-    pub interleave_pattern: [u32; 2],
     /// The discontinuity pass's least cosine between neighbours' normals.
     pub edge_normal_cos: f32,
+    pub interleave_pattern: [u32; 2],
     /// ISM: each VPL's map side (texels), the floats of one map with its
     /// pull-push pyramid ((4 size² − 1)/3), and the depth test's bias (m).
     pub ism_size: u32,
     pub ism_map_texels: u32,
     pub ism_bias: f32,
+    pub _pad: u32,
+}
+
+/// `Light` of shaders/common/frame.glsl (std430, in the frame's `lights`
+/// buffer): one punctual light, with the radiometric meaning of SPEC §3,
+/// where its layers lie in the shadow map or RSM, and its shares of the
+/// frame's work.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuLight {
+    pub position: [f32; 3],
+    /// `LIGHT_*`.
+    pub kind: u32,
+    /// The unit direction the light travels (spot, directional).
+    pub direction: [f32; 3],
+    /// cos of a spot's outer cone (-1 for other lights).
+    pub cos_outer: f32,
+    /// Irradiance E_L (directional) or intensity I (spot, point), W/m² or W/sr.
+    pub color: [f32; 3],
+    /// cos of a spot's inner cone (1 for other lights).
+    pub cos_inner: f32,
+    /// Its first layer among `FrameUniforms::light_layers`, and how many.
+    pub first_layer: u32,
+    pub layers: u32,
+    /// World size of a light-map texel (directional), or per unit distance (spot, point).
+    pub texel_size: f32,
+    /// Area of an RSM texel: m² perpendicular to a directional light; on the
+    /// plane at unit distance along the layer's axis for a spot or point
+    /// light (a texel θ off the axis subtends measure·cos³θ sr).
+    pub texel_measure: f32,
+    /// Its RSM flux's unit over the frame's: max(colour)·texel_measure / Φ_unit.
+    pub flux_scale: f32,
+    /// SII's importance multiplier on its texels' flux (1 under the flux
+    /// budget, where the VPLs follow the flux of every RSM together).
+    pub importance_scale: f32,
+    /// The gather's weight multiplier N / n_i (n_i its samples of the N).
+    pub gather_scale: f32,
+    /// The ground truth: the probability of choosing it (its share of the
+    /// lights' power) and the sum of those of the lights up to it.
+    pub select_probability: f32,
+    pub select_cdf: f32,
+    /// The gather's radius: RSM texels (one layer) or radians of the cap (cube).
+    pub gather_radius: f32,
+    pub _pad: [u32; 2],
+    /// A sun's rectangle, upstream of the scene and perpendicular to its
+    /// light: a corner and its two edges (xyz; w unused).
+    pub sun_origin: [f32; 4],
+    pub sun_edge_u: [f32; 4],
+    pub sun_edge_v: [f32; 4],
+}
+
+/// `LightLayer` of shaders/common/frame.glsl (std430, in the frame's
+/// `light_layers` buffer): one layer of the shadow map or RSM.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuLightLayer {
+    pub view_proj: [[f32; 4]; 4],
+    /// The unit view axis (a cube face's, or the light's direction).
+    pub axis: [f32; 3],
+    /// The light it belongs to.
+    pub light: u32,
 }
 
 /// `MaterialPush` of shaders/gbuffer.frag.
@@ -161,10 +209,6 @@ pub struct TracePush {
     pub row_end: u32,
     pub seed: u32,
     pub _pad: [u32; 3],
-    /// A sun's rectangle: a corner and its two edges (xyz; w unused).
-    pub sun_origin: [f32; 4],
-    pub sun_edge_u: [f32; 4],
-    pub sun_edge_v: [f32; 4],
 }
 
 /// `HierarchyPush` of shaders/vpl_hierarchy.comp: the RSM atlas (width,

@@ -10,6 +10,7 @@ pub mod gpu_scene;
 pub mod gpu_types;
 pub mod input;
 pub mod interleave;
+pub mod lights;
 pub mod memory;
 pub mod metrics;
 pub mod output;

@@ -21,7 +21,8 @@ pub struct RenderRun {
     pub validation_warnings: u32,
     /// Allocations still alive after the renderer was dropped (a leak).
     pub leaked: Vec<String>,
-    pub light: Light,
+    /// Every light of the frame.
+    pub lights: Vec<Light>,
     pub camera: Camera,
     /// The RSM, read back when asked for (tests).
     pub rsm: Option<RsmReadback>,
@@ -48,33 +49,68 @@ impl RenderRun {
     }
 }
 
-/// The scene with its light and camera: the command line's, else the
-/// file's first, else a stated default sun and an automatic framing.
-pub fn prepare_scene(job: &RenderJob, quiet: bool) -> Result<(Scene, Light, Camera)> {
+/// A scene with the lights and camera a render uses.
+pub struct Staged {
+    pub scene: Scene,
+    /// Every light of the frame, with its name: the scene's (its name) or
+    /// the command line's ("--sun 0", "--spot 1", …), or the default sun.
+    pub lights: Vec<Light>,
+    pub light_names: Vec<String>,
+    /// "command line", "scene" or "default sun".
+    pub light_source: &'static str,
+    pub camera: Camera,
+}
+
+/// The scene with its lights and camera: the command line's lights, else
+/// the file's (all, or those `--light` lists), else a stated default sun;
+/// the command line's camera, else the file's first, else an automatic
+/// framing.
+pub fn prepare_scene(job: &RenderJob, quiet: bool) -> Result<Staged> {
     let scene = Scene::load(&job.scene)?;
     let names: Vec<&str> = scene.light_names.iter().map(String::as_str).collect();
-    let mut light_index = 0;
-    let light = if let Some(l) = job.light {
-        l
-    } else if let Some(pick) = &job.scene_light {
-        light_index = choose("--light", "light", pick, &names, &job.scene)?;
-        scene.lights[light_index]
-    } else if let Some(l) = scene.lights.first() {
-        if !quiet && scene.lights.len() > 1 {
-            eprintln!(
-                "note: scene {} has {} lights: using light 0 '{}'; not used: {} (--light INDEX|NAME chooses)",
-                job.scene,
-                scene.lights.len(),
-                names[0],
-                names[1..].iter().enumerate().map(|(i, n)| format!("{} '{n}'", i + 1)).collect::<Vec<_>>().join(", ")
-            );
-        }
-        *l
-    } else {
+    let (lights, light_names, light_source, sources) = if !job.lights.is_empty() {
+        // Numbered per flag, in the order the lights are made (suns, spots, points).
+        let mut seen = [0usize; 3];
+        let (names, sources): (Vec<String>, Vec<LightSource>) = job
+            .lights
+            .iter()
+            .map(|l| {
+                let (k, flag) = match l {
+                    Light::Directional { .. } => (0, "--sun"),
+                    Light::Spot { .. } => (1, "--spot"),
+                    Light::Point { .. } => (2, "--point"),
+                };
+                seen[k] += 1;
+                (format!("{flag} {}", seen[k] - 1), LightSource::Option(flag))
+            })
+            .unzip();
+        (job.lights.clone(), names, "command line", sources)
+    } else if scene.lights.is_empty() {
         if !quiet {
             eprintln!("note: scene {} has no light: using the default sun (--sun 0.3,-1,-0.4:3)", job.scene);
         }
-        Scene::default_light()
+        (vec![Scene::default_light()], vec!["default sun".to_string()], "default sun", vec![LightSource::Option("the default sun")])
+    } else {
+        let chosen: Vec<usize> = match &job.scene_lights {
+            None => (0..scene.lights.len()).collect(),
+            Some(list) => {
+                let mut chosen = Vec::new();
+                for pick in list.split(',').map(str::trim) {
+                    let i = choose("--light", "light", pick, &names, &job.scene)?;
+                    if chosen.contains(&i) {
+                        return Err(Error::arg("--light", format!("light {i} '{}' is listed twice", names[i])));
+                    }
+                    chosen.push(i);
+                }
+                chosen
+            }
+        };
+        (
+            chosen.iter().map(|&i| scene.lights[i]).collect(),
+            chosen.iter().map(|&i| names[i].to_string()).collect(),
+            "scene",
+            chosen.iter().map(|&i| LightSource::Scene(i)).collect(),
+        )
     };
     let camera_names: Vec<&str> = scene.cameras.iter().map(|c| c.0.as_str()).collect();
     let chosen_camera = match &job.scene_camera {
@@ -82,14 +118,61 @@ pub fn prepare_scene(job: &RenderJob, quiet: bool) -> Result<(Scene, Light, Came
         None => scene.camera(),
     };
     let camera = job.camera.or(chosen_camera).unwrap_or_else(|| scene.auto_camera());
-    let source = match job.light {
-        Some(Light::Directional { .. }) => LightSource::Option("--sun"),
-        Some(Light::Spot { .. }) => LightSource::Option("--spot"),
-        Some(Light::Point { .. }) => LightSource::Option("--point"),
-        None => LightSource::Scene(light_index),
-    };
-    check_light_range(&light, &scene, &job.settings, source, &job.scene)?;
-    Ok((scene, light, camera))
+    check_light_range(&lights, &sources, &scene, &job.settings, &job.scene)?;
+    Ok(Staged { scene, lights, light_names, light_source, camera })
+}
+
+/// timings.json's `lights`: each light as `Light::to_json` records it, with
+/// its name, where its maps' layers are, what a texel of them measures, and
+/// its shares of the frame's work: of the reflected flux and of the VPLs
+/// (techniques with an RSM), of the ground truth's light choices.
+fn lights_json(renderer: &Renderer, names: &[String]) -> serde_json::Value {
+    let s = &renderer.settings;
+    let shares = renderer.budget.as_ref().map(|b| b.flux_shares());
+    let entries: Vec<serde_json::Value> = renderer
+        .lights
+        .iter()
+        .zip(&renderer.frame_lights.lights)
+        .enumerate()
+        .map(|(i, (light, g))| {
+            let mut entry = light.to_json();
+            entry["index"] = json!(i);
+            entry["name"] = json!(names[i]);
+            entry["layers"] = json!([g.first_layer, g.layers]);
+            if s.technique.uses_rsm() {
+                entry["rsm_texel_measure"] = json!(g.texel_measure);
+                entry["rsm_texel_measure_unit"] = json!(if g.kind == crate::gpu_types::LIGHT_DIRECTIONAL {
+                    "m² perpendicular to the light"
+                } else {
+                    "m² on the plane at 1 m along the layer's axis (Ω = measure·cos³θ sr)"
+                });
+                entry["rsm_flux_scale"] = json!(g.flux_scale);
+            }
+            if let (Some(b), Some(shares)) = (&renderer.budget, &shares) {
+                let n: u32 = b.counts.iter().sum();
+                entry["reflected_flux_w"] = json!(b.flux[i]);
+                entry["flux_share"] = json!(shares[i]);
+                entry["vpls"] = json!(b.counts[i]);
+                entry["vpl_share"] = json!(b.counts[i] as f64 / n.max(1) as f64);
+                entry["sii_importance_scale"] = json!(g.importance_scale);
+                entry["gather_weight_scale"] = json!(g.gather_scale);
+            }
+            if s.technique == Technique::Rsm {
+                entry["gather_radius"] = json!(g.gather_radius);
+                entry["gather_radius_unit"] = json!(if g.layers > 1 {
+                    "radians of the cap around the receiver's direction from the light (cube RSM; rsm_radius × π)"
+                } else {
+                    "RSM texels (rsm_radius × the RSM's diagonal)"
+                });
+            }
+            if s.technique == Technique::Groundtruth {
+                entry["power_w"] = json!(crate::lights::power(light, &renderer.scene.bounds));
+                entry["select_probability"] = json!(g.select_probability);
+            }
+            entry
+        })
+        .collect();
+    json!(entries)
 }
 
 /// The index of the scene's `what` named or numbered `pick` among `names`
@@ -121,16 +204,16 @@ enum LightSource {
 /// f32 holds 3.4e38, and the sums over VPLs and pixels keep a margin.
 pub const MAX_IRRADIANCE: f64 = 1e30;
 
-/// Refuses a light so strong that some output could overflow f32 (a point
+/// Refuses lights so strong that some output could overflow f32 (a point
 /// light of 1e35 W/sr once ended in "internal error: non-finite values").
 /// The bound is the worst case, whatever the geometry: the direct light at
 /// its smallest distance, and every VPL's flux (at most the light's whole
 /// power into the map) at the VPL kernel's smallest distance.
-fn check_light_range(light: &Light, scene: &Scene, s: &crate::domain::Settings, source: LightSource, spec: &str) -> Result<()> {
+fn check_light_range(lights: &[Light], sources: &[LightSource], scene: &Scene, s: &crate::domain::Settings, spec: &str) -> Result<()> {
     let diagonal = scene.bounds.diagonal().max(1e-30) as f64;
     let d_direct = s.direct_min_distance as f64 * diagonal;
     let d_vpl = s.vpl_min_distance as f64 * diagonal;
-    let (strength, what, worst) = match *light {
+    let worst_of = |light: &Light| match *light {
         Light::Directional { irradiance, .. } => {
             let e = irradiance.max_element() as f64;
             // The flux the map can hold is E_L times the scene's footprint (< diagonal²).
@@ -142,17 +225,37 @@ fn check_light_range(light: &Light, scene: &Scene, s: &crate::domain::Settings, 
             (i, "intensity (W/sr)", (i / (d_direct * d_direct)).max(4.0 * i / (d_vpl * d_vpl)))
         }
     };
-    if worst.is_finite() && worst <= MAX_IRRADIANCE {
-        return Ok(());
-    }
-    let msg = format!(
-        "a light of {what} {strength:.3e} could make the irradiance reach {worst:.1e} W/m² at the smallest distances the estimators use \
-         (in this scene of diagonal {diagonal:.3e} m), beyond the {MAX_IRRADIANCE:e} vplab's f32 outputs hold; give a weaker light"
-    );
-    Err(match source {
+    let refuse = |source: &LightSource, msg: String| match *source {
         LightSource::Option(flag) => Error::arg(flag, msg),
         LightSource::Scene(i) => Error::scene(spec, format!("its light {i}: {msg}")),
-    })
+    };
+    let mut total = 0.0;
+    for (light, source) in lights.iter().zip(sources) {
+        let (strength, what, worst) = worst_of(light);
+        if !(worst.is_finite() && worst <= MAX_IRRADIANCE) {
+            return Err(refuse(
+                source,
+                format!(
+                    "a light of {what} {strength:.3e} could make the irradiance reach {worst:.1e} W/m² at the smallest distances the estimators use \
+                     (in this scene of diagonal {diagonal:.3e} m), beyond the {MAX_IRRADIANCE:e} vplab's f32 outputs hold; give a weaker light"
+                ),
+            ));
+        }
+        total += worst;
+    }
+    if total <= MAX_IRRADIANCE {
+        return Ok(());
+    }
+    // Each alone fits, together they do not: name the strongest.
+    let strongest = (0..lights.len()).max_by(|&a, &b| worst_of(&lights[a]).2.total_cmp(&worst_of(&lights[b]).2)).expect("a light");
+    Err(refuse(
+        &sources[strongest],
+        format!(
+            "the {} lights together could make the irradiance reach {total:.1e} W/m² at the smallest distances the estimators use, \
+             beyond the {MAX_IRRADIANCE:e} vplab's f32 outputs hold; give weaker lights",
+            lights.len()
+        ),
+    ))
 }
 
 /// Renders as `job` says, with the given validation mode; prints progress
@@ -206,7 +309,7 @@ pub fn describe_device(device: &DeviceInfo) -> String {
 pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_rsm: bool) -> Result<RenderRun> {
     job.check()?;
     let (frames, warmup) = job.frames_and_warmup();
-    let (scene, light, camera) = prepare_scene(job, quiet)?;
+    let Staged { scene, lights, light_names, light_source, camera } = prepare_scene(job, quiet)?;
     let settings = job.settings();
     let device = gpu.info.clone();
     let (errors_before, warnings_before) = (gpu.validation_errors(), gpu.validation_warnings());
@@ -231,9 +334,11 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
             format!(", {frames} frames after {warmup} warm-up")
         };
         summary.push(format!(
-            "render: scene {} ({} triangles), technique {}, size {}x{}, {maps}{frames}",
+            "render: scene {} ({} triangles, {} light{}), technique {}, size {}x{}, {maps}{frames}",
             job.scene,
             scene.triangle_count(),
+            lights.len(),
+            if lights.len() == 1 { "" } else { "s" },
             settings.technique.name(),
             settings.width,
             settings.height,
@@ -292,8 +397,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         "warmup": warmup,
         "serialize_stages": job.gpu.serialize_stages,
         "stage_timing": stage_timing(job.gpu.serialize_stages),
-        "light": light.to_json(),
-        "light_source": if job.light.is_some() { "command line" } else if scene.lights.is_empty() { "default sun" } else { "scene" },
+        "light_source": light_source,
         "camera": camera.to_json(),
         "builtin_cornell_light": if job.scene == "cornell" { builtin::cornell_light().to_json() } else { serde_json::Value::Null },
         "tone_map": "ACES (Narkowicz fit), sRGB",
@@ -316,7 +420,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
             "rsm_flux": format!("{:?}", settings.flux_precision.rgba()), "rsm_offsets": settings.offsets_format,
         },
     });
-    let mut renderer = Renderer::new(gpu, scene, light, camera, settings)?;
+    let mut renderer = Renderer::new(gpu, scene, lights.clone(), camera, settings)?;
     let (w, h) = (renderer.settings.width, renderer.settings.height);
     crate::memory::check(&format!("reading back the {w}x{h} outputs"), renderer.output_bytes())?;
     renderer.set_serialize_stages(job.gpu.serialize_stages);
@@ -326,13 +430,23 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         renderer.capture = Some(crate::renderdoc::CaptureRequest { frame, template });
     }
     let mut parameters = parameters;
+    parameters["lights"] = lights_json(&renderer, &light_names);
+    if let Some(b) = &renderer.budget {
+        parameters["light_budget"] = json!({
+            "mode": b.mode,
+            "measured": "each light's reflected flux summed over its own RSM's texels, rendered once before the first frame",
+            "share_by": "each texel's largest flux channel (the importance SII's VPLs follow)",
+            "at_least_one": "every light whose RSM holds any flux gets one VPL or gather sample at least",
+            "sii_importance": "one grid warped through the flux hierarchy of every light's layers together (each light's texels scaled by its importance_scale: 1 under the flux budget)",
+            "sii_grid": "a grid of n_i cells over each light's own layers",
+            "gather": "light i's n_i samples, each weighted N / n_i, dealt across the N slots so that every run of slots holds every light's share to within one",
+        });
+    }
     // What the renderer derived (texel measure, flux unit, layers), from its uniforms.
     let (settings, u) = (&renderer.settings, &renderer.uniforms);
     if settings.technique.uses_rsm() {
         parameters["indirect"] = json!({
             "rsm_layers": u.light_layers,
-            "rsm_texel_measure": u.rsm_texel_measure,
-            "rsm_texel_measure_unit": if matches!(light, Light::Directional { .. }) { "m² perpendicular to the light" } else { "m² on the plane at 1 m along the layer's axis (Ω = measure·cos³θ sr)" },
             "rsm_flux_unit_w": u.rsm_flux_unit,
             "vpl_kernel": if settings.technique == Technique::Sii && settings.vpl_disc_area == VplDiscArea::Represented { "w·Φ·max(0,cosθp)·max(0,cosθx) / (π·max(d², d_min²) + k·w·A_patch), w the VPL's weight" } else if settings.technique == Technique::Sii { "w·Φ·max(0,cosθp)·max(0,cosθx) / (π·max(d², d_min²) + k·A_patch), w the VPL's weight" } else { "Φ·max(0,cosθp)·max(0,cosθx) / (π·max(d², d_min²) + k·A_patch)" },
             "vpl_disc_scale_k": settings.vpl_disc_scale,
@@ -347,19 +461,21 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
             "upsample_dispatches": renderer.upsample_dispatches(),
         });
         let technique_keys = if settings.technique == Technique::Rsm {
-            let layers = crate::view::shadow_layers(&light);
-            let radius = settings.gather_radius(layers);
+            let f16_error = renderer
+                .frame_lights
+                .lights
+                .iter()
+                .map(|l| crate::passes::gather::half_offset_error_texels(l.gather_radius, l.layers, (settings.rsm_width, settings.rsm_height)))
+                .fold(0.0f32, f32::max);
             json!({
                 "gather_samples": settings.vpls,
                 "gather_radius_fraction_of_rsm_diagonal": settings.rsm_radius,
-                "gather_radius": radius,
-                "gather_radius_unit": if layers > 1 { "radians of the cap around the receiver's direction from the light (cube RSM; rsm_radius × π)" } else { "RSM texels (rsm_radius × the RSM's diagonal)" },
                 "gather_samples_evaluated_per_pixel": settings.vpls,
                 "gather_sampling": "every sample lands on a texel: the disc is truncated to the map along each direction (folded back in where the centre lies on an edge), or, for a cube RSM, a cap of directions over all six faces; pdf renormalised (shaders/common/vpl.glsl)",
                 "gather_weights": settings.gather_weights,
                 "gather_offsets": settings.offsets_format,
                 "gather_offsets_format": renderer.offsets_format().map(|f| format!("{f:?}")),
-                "gather_offsets_f16_error_texels": crate::passes::gather::half_offset_error_texels(radius, layers, (settings.rsm_width, settings.rsm_height)),
+                "gather_offsets_f16_error_texels": f16_error,
                 "gather_seed": settings.seed,
                 "gather_disc_centre": "one layer: the receiver's projection into the RSM, clamped to the map (the map's centre behind a spot); cube RSM: the receiver's direction from the light",
             })
@@ -502,7 +618,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         validation_errors: gpu.validation_errors() - errors_before,
         validation_warnings: gpu.validation_warnings() - warnings_before,
         leaked,
-        light,
+        lights,
         camera,
         rsm,
         vpls,

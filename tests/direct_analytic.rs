@@ -157,7 +157,7 @@ fn corner_under_a_point_light_is_unshadowed_on_every_cube_face() {
     let gpu = common::validated_gpu();
     let camera = scene.camera().unwrap();
     let settings = vplab::renderer::Settings { width: 256, height: 160, shadow_size: 512, ..Default::default() };
-    let mut r = vplab::renderer::Renderer::new(&gpu, scene, light, camera, settings).unwrap();
+    let mut r = vplab::renderer::Renderer::new(&gpu, scene, vec![light], camera, settings).unwrap();
     r.render(1, 0).unwrap();
     let o = r.read_back().unwrap();
     drop(r);

@@ -2,7 +2,7 @@
 //! compiler gave its block: member offsets read from the SPIR-V.
 use std::mem::{offset_of, size_of};
 use vplab::gpu_types::{
-    BlurPush, DisplayPush, ExhaustivePush, FrameUniforms, HierarchyPush, IsmPush, MaterialPush, RsmPush, SelectPush, ShadowPush,
+    BlurPush, DisplayPush, ExhaustivePush, FrameUniforms, GpuLight, GpuLightLayer, HierarchyPush, IsmPush, MaterialPush, RsmPush, SelectPush, ShadowPush,
     SubsetPush, UpsamplePush,
 };
 use vplab::vk::pipeline::spirv;
@@ -16,29 +16,21 @@ fn offsets(shader: &str, block: &str) -> Vec<u32> {
 fn frame_uniforms_match_every_shader_that_reads_them() {
     let rust = vec![
         offset_of!(FrameUniforms, view_proj),
-        offset_of!(FrameUniforms, light_view_proj),
         offset_of!(FrameUniforms, camera_position),
         offset_of!(FrameUniforms, exposure),
-        offset_of!(FrameUniforms, light_position),
-        offset_of!(FrameUniforms, light_type),
-        offset_of!(FrameUniforms, light_direction),
-        offset_of!(FrameUniforms, light_cos_outer),
-        offset_of!(FrameUniforms, light_color),
-        offset_of!(FrameUniforms, light_cos_inner),
         offset_of!(FrameUniforms, output_size),
         offset_of!(FrameUniforms, indirect_size),
         offset_of!(FrameUniforms, light_map_size),
         offset_of!(FrameUniforms, light_layers),
-        offset_of!(FrameUniforms, light_texel_size),
+        offset_of!(FrameUniforms, light_count),
         offset_of!(FrameUniforms, shadow_normal_offset),
         offset_of!(FrameUniforms, direct_min_distance),
         offset_of!(FrameUniforms, scene_diagonal),
-        offset_of!(FrameUniforms, rsm_texel_measure),
         offset_of!(FrameUniforms, rsm_flux_unit),
         offset_of!(FrameUniforms, vpl_disc_scale),
         offset_of!(FrameUniforms, vpl_min_distance2),
         offset_of!(FrameUniforms, vpl_count),
-        offset_of!(FrameUniforms, gather_radius),
+        offset_of!(FrameUniforms, trace_every_light),
         offset_of!(FrameUniforms, gather_paper_weights),
         offset_of!(FrameUniforms, upsample_estimator),
         offset_of!(FrameUniforms, same_surface_normal_cos),
@@ -48,11 +40,12 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
         offset_of!(FrameUniforms, vpl_texel_disc),
         offset_of!(FrameUniforms, splat_whole_buffer),
         offset_of!(FrameUniforms, lighting_receivers),
-        offset_of!(FrameUniforms, interleave_pattern),
         offset_of!(FrameUniforms, edge_normal_cos),
+        offset_of!(FrameUniforms, interleave_pattern),
         offset_of!(FrameUniforms, ism_size),
         offset_of!(FrameUniforms, ism_map_texels),
         offset_of!(FrameUniforms, ism_bias),
+        offset_of!(FrameUniforms, _pad),
     ]
     .into_iter()
     .map(|o| o as u32)
@@ -88,9 +81,50 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
     ] {
         assert_eq!(offsets(shader, "FrameUniforms"), rust, "{shader}");
     }
-    // The last member is a float, the last of the block's 16-byte row.
+    // The last member is a scalar, the last of the block's 16-byte row.
     assert_eq!(size_of::<FrameUniforms>(), *rust.last().unwrap() as usize + 4);
     assert_eq!(size_of::<FrameUniforms>() % 16, 0);
+}
+
+#[test]
+fn the_lights_buffers_match_every_shader_that_reads_them() {
+    let light = [
+        offset_of!(GpuLight, position),
+        offset_of!(GpuLight, kind),
+        offset_of!(GpuLight, direction),
+        offset_of!(GpuLight, cos_outer),
+        offset_of!(GpuLight, color),
+        offset_of!(GpuLight, cos_inner),
+        offset_of!(GpuLight, first_layer),
+        offset_of!(GpuLight, layers),
+        offset_of!(GpuLight, texel_size),
+        offset_of!(GpuLight, texel_measure),
+        offset_of!(GpuLight, flux_scale),
+        offset_of!(GpuLight, importance_scale),
+        offset_of!(GpuLight, gather_scale),
+        offset_of!(GpuLight, select_probability),
+        offset_of!(GpuLight, select_cdf),
+        offset_of!(GpuLight, gather_radius),
+        offset_of!(GpuLight, _pad),
+        offset_of!(GpuLight, _pad) + 4,
+        offset_of!(GpuLight, sun_origin),
+        offset_of!(GpuLight, sun_edge_u),
+        offset_of!(GpuLight, sun_edge_v),
+    ]
+    .map(|o| o as u32)
+    .to_vec();
+    let layer = [offset_of!(GpuLightLayer, view_proj), offset_of!(GpuLightLayer, axis), offset_of!(GpuLightLayer, light)]
+        .map(|o| o as u32)
+        .to_vec();
+    for shader in ["direct.frag", "rsm.frag", "gather.frag", "exhaustive.comp", "trace.comp", "vpl_hierarchy.comp", "upsample.comp"] {
+        assert_eq!(offsets(shader, "Light"), light, "{shader}");
+    }
+    for shader in ["direct.frag", "rsm.vert", "rsm.frag", "shadow.vert", "gather.frag", "vpl_hierarchy.comp"] {
+        assert_eq!(offsets(shader, "LightLayer"), layer, "{shader}");
+    }
+    // std430 arrays of them: each a whole number of 16-byte rows.
+    assert_eq!(size_of::<GpuLight>(), 144);
+    assert_eq!(size_of::<GpuLightLayer>(), 80);
 }
 
 #[test]

@@ -191,7 +191,7 @@ fn against_the_cpu(scene: &str, light: &[&str], step: usize) -> vplab::render::R
             continue;
         }
         let (x, n) = (dvec(px3(&o.position, i)), dvec(normal).normalize());
-        let (mean, se) = cpu_estimate(&cpu, &gt.light, x, n, 4096, i as u64);
+        let (mean, se) = cpu_estimate(&cpu, &gt.lights[0], x, n, 4096, i as u64);
         let (g, g_se) = (px3(&o.indirect, i)[0] as f64, px3(stderr, i)[0] as f64);
         let both = (se * se + g_se * g_se).sqrt();
         if both > 0.0 {

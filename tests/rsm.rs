@@ -73,7 +73,7 @@ fn rsm_flux_is_the_reflected_power_of_a_spot() {
     );
     let rsm = run.rsm.as_ref().unwrap();
     // The parser's inner cone; the falloff is KHR_lights_punctual's.
-    let (inner, outer) = match run.light {
+    let (inner, outer) = match run.lights[0] {
         vplab::scene::Light::Spot { inner_cone, outer_cone, .. } => (inner_cone as f64, outer_cone as f64),
         _ => unreachable!(),
     };

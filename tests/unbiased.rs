@@ -258,8 +258,8 @@ fn paper_expectation(gpu: &Arc<Gpu>, scene: &[&str]) -> f64 {
     let (k, d_min) = (p["indirect"]["vpl_disc_scale_k"].as_f64().unwrap(), p["indirect"]["vpl_min_distance_m"].as_f64().unwrap());
     let corner = |key: &str| Vec3::from_slice(&serde_json::from_value::<Vec<f32>>(p["scene_bounds"][key].clone()).unwrap());
     let bounds = Aabb { min: corner("min"), max: corner("max") };
-    let frustum = vplab::view::light_frustum(&run.light, &bounds, rsm.width, rsm.height);
-    let light_position = match run.light {
+    let frustum = vplab::view::light_frustum(&run.lights[0], &bounds, rsm.width, rsm.height);
+    let light_position = match run.lights[0] {
         Light::Spot { position, .. } | Light::Point { position, .. } => Some(dvec(position.to_array())),
         Light::Directional { .. } => None,
     };

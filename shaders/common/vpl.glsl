@@ -54,12 +54,13 @@ vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel) {
     return flux * kernel;
 }
 
-// The RSM layer and the continuous texel coordinates x projects to,
-// clamped to the map: a receiver outside the light's frustum gathers around
-// the nearest edge (so that a disc of the map's diagonal still covers it all).
-vec2 rsm_project(vec3 x, out uint layer) {
-    layer = light_type() == LIGHT_DIRECTIONAL ? 0u : shadow_layer(x - frame.light_position);
-    vec4 clip = frame.light_view_proj[layer] * vec4(x, 1.0);
+// The layer of light `li`'s RSM and the continuous texel coordinates x
+// projects to, clamped to the map: a receiver outside the light's frustum
+// gathers around the nearest edge (so that a disc of the map's diagonal
+// still covers it all).
+vec2 rsm_project(uint li, vec3 x, out uint layer) {
+    layer = light_type(li) == LIGHT_DIRECTIONAL ? lights.light[li].first_layer : shadow_layer(li, x - lights.light[li].position);
+    vec4 clip = map_layers.layer[layer].view_proj * vec4(x, 1.0);
     vec2 size = vec2(frame.light_map_size);
     // Behind a spot light there is no projection: the disc is centred.
     if (clip.w <= 0.0) return 0.5 * size;
@@ -81,9 +82,16 @@ vec3 rsm_sum_rows(vec3 x, vec3 n, uint layer, uint row_begin, uint row_end) {
 }
 
 #ifdef USE_RSM_OFFSETS
+// The light each gather sample draws from (R16_UINT, in the offsets'
+// order): light i holds n_i of the N samples, n_i by the light budget
+// (src/lights.rs), dealt so that every run of samples (an interleaved
+// sub-buffer's subset) holds each light's share to within one.
+layout(set = 1, binding = 6) uniform usampler1D rsm_sample_lights;
+
 // RSM gather (Dachsbacher & Stamminger 2005): N samples drawn around x's
 // projection, each from a stored offset o = ξ1 (sin 2πξ2, cos 2πξ2) in the
-// unit disc. Every sample lands on a texel (N is the work done, SPEC §4):
+// unit disc, each in the RSM of its light. Every sample lands on a texel
+// (N is the work done, SPEC §4):
 //
 // - One layer (sun, narrow spot): the sample is c + ξ1 R(φ) (sin, cos)(φ),
 //   c the projection clamped to the map and R(φ) = min(r_max, the distance
@@ -95,81 +103,112 @@ vec3 rsm_sum_rows(vec3 x, vec3 n, uint layer, uint row_begin, uint row_end) {
 //   estimates, without bias, every texel of the disc ∩ map.
 // - Cube RSM (point lights, spots wider than 60°): the sample is the
 //   direction α = ξ1 α_max off a = (x − light)/|x − light|, around it by φ,
-//   α_max = frame.gather_radius (π: the whole sphere); its face is the major
+//   α_max = the light's gather_radius (π: the whole sphere); its face is the major
 //   axis, its texel the face's projection. The density per steradian is
-//   1/(2π α_max sin α) and a texel of face area A (frame.rsm_texel_measure, on the
+//   1/(2π α_max sin α) and a texel of face area A (the light's texel_measure, on the
 //   plane at unit distance) subtends dω = A cos³θ (θ off the face's axis),
 //   so the weight 2π α_max sin α / (A cos³θ N) counts each texel exactly
 //   once in expectation, on whichever faces the cap reaches.
+//
+// With several lights, light i's n_i samples estimate its RSM's sum: each
+// weight above times N / n_i (its gather_scale).
 //
 // The paper's ξ1² weights are the consistent ones times 1.5 ξ1 (the same
 // total over a uniform integrand): they over-weight the rim, a bias that
 // more samples do not remove (kept as a mode). Interleaved, a sub-buffer
 // gathers only the samples [first, first + count) (its subset), each
 // `scale` times its weight in the full gather (SubsetPush).
-vec3 rsm_gather_subset(vec3 x, vec3 n, uint first, uint count, float scale) {
-    float radius = frame.gather_radius;
-    bool paper = frame.gather_paper_weights != 0u;
-    ivec2 size = ivec2(frame.light_map_size);
-    vec2 map = vec2(size);
-    vec3 sum = vec3(0.0);
-    if (frame.light_layers > 1u) {
-        vec3 to_x = x - frame.light_position;
+
+// What one light's samples share at a receiver x.
+struct GatherFrame {
+    // Cube: the unit direction from the light to x, a basis about it, and
+    // the distance the sample points are placed at.
+    vec3 a, t, b;
+    float reach;
+    // One layer: x's projection, the map edges it lies on, their fold, its layer.
+    vec2 c;
+    bvec2 low, high;
+    float fold;
+    uint layer;
+};
+
+GatherFrame gather_frame(uint li, vec3 x) {
+    GatherFrame g;
+    if (lights.light[li].layers > 1u) {
+        vec3 to_x = x - lights.light[li].position;
         float dist = length(to_x);
-        vec3 a = dist > 0.0 ? to_x / dist : vec3(0.0, -1.0, 0.0);
-        vec3 t, b;
-        tangent_basis(a, t, b);
+        g.a = dist > 0.0 ? to_x / dist : vec3(0.0, -1.0, 0.0);
+        tangent_basis(g.a, g.t, g.b);
         // Points at the receiver's distance keep the projection's precision
         // at any scene scale.
-        float reach = max(dist, 1e-30);
-        uint done = 0u;
-        for (uint i = first; i < first + count; ++i) {
-            done += 1u;
-            vec2 o = texelFetch(rsm_offsets, int(i), 0).xy;
-            float xi1 = length(o);
-            if (!(xi1 > 0.0)) continue;
-            float alpha = min(xi1, 1.0) * radius;
-            vec2 d = o / xi1;
-            vec3 w = cos(alpha) * a + sin(alpha) * (d.x * t + d.y * b);
-            uint layer = shadow_layer(w);
-            vec3 aw = abs(w);
-            float cos_axis = max(aw.x, max(aw.y, aw.z)) / max(length(w), 1e-30);
-            vec4 clip = frame.light_view_proj[layer] * vec4(frame.light_position + w * reach, 1.0);
-            ivec2 texel = clamp(ivec2(floor((clip.xy / clip.w * 0.5 + 0.5) * map)), ivec2(0), size - 1);
-            float weight = 2.0 * PI * radius * sin(alpha) / (frame.rsm_texel_measure * cos_axis * cos_axis * cos_axis);
-            if (paper) weight *= 1.5 * xi1;
-            sum += weight * vpl_irradiance(x, n, ivec3(texel, layer));
-        }
-        vpl_loop_ran(done, count);
+        g.reach = max(dist, 1e-30);
     } else {
-        uint layer;
-        vec2 c = rsm_project(x, layer);
-        bvec2 low = lessThanEqual(c, vec2(0.0));
-        bvec2 high = greaterThanEqual(c, map);
-        float fold = (low.x || high.x ? 0.5 : 1.0) * (low.y || high.y ? 0.5 : 1.0);
-        uint done = 0u;
+        vec2 map = vec2(frame.light_map_size);
+        g.c = rsm_project(li, x, g.layer);
+        g.low = lessThanEqual(g.c, vec2(0.0));
+        g.high = greaterThanEqual(g.c, map);
+        g.fold = (g.low.x || g.high.x ? 0.5 : 1.0) * (g.low.y || g.high.y ? 0.5 : 1.0);
+    }
+    return g;
+}
+
+// One sample of light `li` from offset o, its consistent (or paper) weight
+// times E_p(x), before the 1/N.
+vec3 gather_sample(uint li, GatherFrame g, vec3 x, vec3 n, vec2 o, bool paper) {
+    float xi1 = length(o);
+    if (!(xi1 > 0.0)) return vec3(0.0);
+    float radius = lights.light[li].gather_radius;
+    ivec2 size = ivec2(frame.light_map_size);
+    vec2 map = vec2(size);
+    if (lights.light[li].layers > 1u) {
+        float alpha = min(xi1, 1.0) * radius;
+        vec2 d = o / xi1;
+        vec3 w = cos(alpha) * g.a + sin(alpha) * (d.x * g.t + d.y * g.b);
+        uint layer = shadow_layer(li, w);
+        vec3 aw = abs(w);
+        float cos_axis = max(aw.x, max(aw.y, aw.z)) / max(length(w), 1e-30);
+        vec4 clip = map_layers.layer[layer].view_proj * vec4(lights.light[li].position + w * g.reach, 1.0);
+        ivec2 texel = clamp(ivec2(floor((clip.xy / clip.w * 0.5 + 0.5) * map)), ivec2(0), size - 1);
+        float weight = 2.0 * PI * radius * sin(alpha) / (lights.light[li].texel_measure * cos_axis * cos_axis * cos_axis);
+        if (paper) weight *= 1.5 * xi1;
+        return weight * vpl_irradiance(x, n, ivec3(texel, layer));
+    }
+    vec2 d = o / xi1;
+    if (g.low.x) d.x = abs(d.x);
+    if (g.high.x) d.x = -abs(d.x);
+    if (g.low.y) d.y = abs(d.y);
+    if (g.high.y) d.y = -abs(d.y);
+    // Distance from c to the map's edge along d.
+    vec2 c = g.c;
+    vec2 edge = vec2(d.x > 0.0 ? (map.x - c.x) / d.x : d.x < 0.0 ? -c.x / d.x : 1e30,
+                     d.y > 0.0 ? (map.y - c.y) / d.y : d.y < 0.0 ? -c.y / d.y : 1e30);
+    float r = min(radius, min(edge.x, edge.y));
+    xi1 = min(xi1, 1.0);
+    ivec2 texel = clamp(ivec2(floor(c + d * (xi1 * r))), ivec2(0), size - 1);
+    float weight = 2.0 * PI * r * r * xi1 * g.fold;
+    if (paper) weight *= 1.5 * xi1;
+    return weight * vpl_irradiance(x, n, ivec3(texel, g.layer));
+}
+
+vec3 rsm_gather_subset(vec3 x, vec3 n, uint first, uint count, float scale) {
+    bool paper = frame.gather_paper_weights != 0u;
+    vec3 sum = vec3(0.0);
+    uint done = 0u;
+    if (frame.light_count == 1u) {
+        GatherFrame g = gather_frame(0u, x);
         for (uint i = first; i < first + count; ++i) {
             done += 1u;
-            vec2 o = texelFetch(rsm_offsets, int(i), 0).xy;
-            float xi1 = length(o);
-            if (!(xi1 > 0.0)) continue;
-            vec2 d = o / xi1;
-            if (low.x) d.x = abs(d.x);
-            if (high.x) d.x = -abs(d.x);
-            if (low.y) d.y = abs(d.y);
-            if (high.y) d.y = -abs(d.y);
-            // Distance from c to the map's edge along d.
-            vec2 edge = vec2(d.x > 0.0 ? (map.x - c.x) / d.x : d.x < 0.0 ? -c.x / d.x : 1e30,
-                             d.y > 0.0 ? (map.y - c.y) / d.y : d.y < 0.0 ? -c.y / d.y : 1e30);
-            float r = min(radius, min(edge.x, edge.y));
-            xi1 = min(xi1, 1.0);
-            ivec2 texel = clamp(ivec2(floor(c + d * (xi1 * r))), ivec2(0), size - 1);
-            float weight = 2.0 * PI * r * r * xi1 * fold;
-            if (paper) weight *= 1.5 * xi1;
-            sum += weight * vpl_irradiance(x, n, ivec3(texel, layer));
+            sum += gather_sample(0u, g, x, n, texelFetch(rsm_offsets, int(i), 0).xy, paper);
         }
-        vpl_loop_ran(done, count);
+    } else {
+        for (uint i = first; i < first + count; ++i) {
+            done += 1u;
+            uint li = texelFetch(rsm_sample_lights, int(i), 0).r;
+            GatherFrame g = gather_frame(li, x);
+            sum += lights.light[li].gather_scale * gather_sample(li, g, x, n, texelFetch(rsm_offsets, int(i), 0).xy, paper);
+        }
     }
+    vpl_loop_ran(done, count);
     return sum * (scale * frame.rsm_flux_unit / float(max(frame.vpl_count, 1u)));
 }
 

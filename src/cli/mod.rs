@@ -2,7 +2,7 @@
 //! the domain's jobs (`crate::domain`), which is all the rest of vplab sees.
 //! Every flag lists its default in --help.
 use crate::domain::{
-    BenchJob, Choice, Exposure, GatherWeights, GpuRequest, InterleaveStages, OffsetFormat, PositionFormat, Precision, Preset,
+    BenchJob, Choice, Exposure, GatherWeights, GpuRequest, InterleaveStages, LightBudget, OffsetFormat, PositionFormat, Precision, Preset,
     Reconstruction, RenderJob, Settings, SplatCoverage, SplatDraws, SplitMethod, SubsetWeights, Technique, ViewJob, VplAssign,
     VplDiscArea, VplSampling, VplVisibility,
 };
@@ -44,6 +44,7 @@ value_enums!(
     GatherWeights,
     OffsetFormat,
     VplSampling,
+    LightBudget,
     VplDiscArea,
     PositionFormat,
     SplatDraws,
@@ -257,24 +258,27 @@ pub struct RenderArgs {
     /// Random seed (sampling patterns).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Directional light DIR[:E] replacing the scene's: x,y,z is the direction the light travels, E the irradiance (scalar or r,g,b; default 3).
-    #[arg(long, conflicts_with = "spot", allow_hyphen_values = true)]
-    pub sun: Option<String>,
-    /// Spot light POS:DIR:ANGLE[:I] replacing the scene's: outer half-angle in degrees, I the intensity (scalar or r,g,b; default 1).
-    #[arg(long, allow_hyphen_values = true)]
-    pub spot: Option<String>,
-    /// With --spot: the inner cone's half-angle in degrees, where the falloff begins (default 0.8 × the outer; equal to it: a hard edge).
-    #[arg(long, requires = "spot", value_parser = parse_nonneg_f32)]
-    pub spot_inner: Option<f32>,
-    /// Point light POS[:I] replacing the scene's: I the radiant intensity (scalar or r,g,b; default 1).
-    #[arg(long, conflicts_with_all = ["sun", "spot"], allow_hyphen_values = true)]
-    pub point: Option<String>,
+    /// Directional light DIR[:E]: x,y,z is the direction the light travels, E the irradiance (scalar or r,g,b; default 3). May be repeated; the --sun, --spot and --point lights together replace the scene's (suns first, then spots, then points).
+    #[arg(long, allow_hyphen_values = true, action = clap::ArgAction::Append)]
+    pub sun: Vec<String>,
+    /// Spot light POS:DIR:ANGLE[:I]: outer half-angle in degrees, I the intensity (scalar or r,g,b; default 1). May be repeated, as --sun.
+    #[arg(long, allow_hyphen_values = true, action = clap::ArgAction::Append)]
+    pub spot: Vec<String>,
+    /// With --spot: the inner cone's half-angle in degrees, where the falloff begins (default 0.8 × the outer; equal to it: a hard edge); once for every spot, or once per --spot in order.
+    #[arg(long, requires = "spot", value_parser = parse_nonneg_f32, action = clap::ArgAction::Append)]
+    pub spot_inner: Vec<f32>,
+    /// Point light POS[:I]: I the radiant intensity (scalar or r,g,b; default 1). May be repeated, as --sun.
+    #[arg(long, allow_hyphen_values = true, action = clap::ArgAction::Append)]
+    pub point: Vec<String>,
     /// Camera EYE:TARGET[:FOV] replacing the scene's: vertical field of view in degrees (default 45).
     #[arg(long, allow_hyphen_values = true)]
     pub camera: Option<String>,
-    /// The scene's light to use, by index (from 0, in node order) or name (default: its first; `vplab info SCENE` lists them).
-    #[arg(long, value_name = "INDEX|NAME", conflicts_with_all = ["sun", "spot", "point"])]
-    pub light: Option<String>,
+    /// The scene's lights to use: all, or a comma-separated list of indices (from 0, in node order) and names (`vplab info SCENE` lists them). A scene without lights is lit by a default sun.
+    #[arg(long, value_name = "all|LIST", default_value = "all", conflicts_with_all = ["sun", "spot", "point"])]
+    pub light: String,
+    /// How the lights share the VPLs (sii) or gather samples (rsm): flux (in proportion to each one's reflected flux, measured in its own RSM; one each at least) or equal.
+    #[arg(long, default_value = "flux")]
+    pub light_budget: LightBudget,
     /// The scene's perspective camera to use, by index (from 0, in node order) or name (default: its first; `vplab info SCENE` lists them).
     #[arg(long, value_name = "INDEX|NAME", conflicts_with = "camera")]
     pub gltf_camera: Option<String>,
@@ -307,22 +311,29 @@ impl RenderArgs {
         }
     }
 
-    /// The job these arguments ask for (the light and camera parsed).
+    /// The job these arguments ask for (the lights and camera parsed).
     pub fn job(&self) -> Result<RenderJob> {
-        let light = if let Some(s) = &self.sun {
-            Some(scene::parse_sun(s)?)
-        } else if let Some(s) = &self.spot {
-            Some(scene::parse_spot(s, self.spot_inner)?)
-        } else if let Some(s) = &self.point {
-            Some(scene::parse_point(s)?)
-        } else {
-            None
+        let inner = |i: usize| match self.spot_inner.len() {
+            0 => Ok(None),
+            1 => Ok(Some(self.spot_inner[0])),
+            n if n == self.spot.len() => Ok(Some(self.spot_inner[i])),
+            n => Err(Error::arg("--spot-inner", format!("{n} values for {} spots: give one, or one per --spot", self.spot.len()))),
         };
+        let mut lights = Vec::new();
+        for s in &self.sun {
+            lights.push(scene::parse_sun(s)?);
+        }
+        for (i, s) in self.spot.iter().enumerate() {
+            lights.push(scene::parse_spot(s, inner(i)?)?);
+        }
+        for s in &self.point {
+            lights.push(scene::parse_point(s)?);
+        }
         Ok(RenderJob {
             scene: self.scene.clone(),
-            light,
+            lights,
             camera: self.camera.as_deref().map(scene::parse_camera).transpose()?,
-            scene_light: self.light.clone(),
+            scene_lights: (self.light != "all").then(|| self.light.clone()),
             scene_camera: self.gltf_camera.clone(),
             frames: self.frames,
             warmup: self.warmup,
@@ -356,6 +367,7 @@ impl RenderArgs {
             upsample_plane_tolerance: self.upsample_plane_tolerance,
             edge_normal_cos: self.edge_normal_cos,
             vpl_sampling: self.vpl_sampling,
+            light_budget: self.light_budget,
             vpl_positions: self.vpl_positions,
             vpl_disc_area: self.vpl_disc_area,
             splat_draws: self.splat_draws,
@@ -564,7 +576,7 @@ mod tests {
         // a render without options must get exactly the domain's.
         let job = render_job(&[]).unwrap();
         assert_eq!(job.settings, Settings::default());
-        assert_eq!((job.light, job.camera, job.exposure), (None, None, Exposure::Auto));
+        assert_eq!((job.lights.is_empty(), job.camera, job.exposure), (true, None, Exposure::Auto));
         assert_eq!(job.frames_and_warmup(), (10, 3));
     }
 

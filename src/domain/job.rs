@@ -61,14 +61,14 @@ impl GpuRequest {
 pub struct RenderJob {
     /// `cornell`, `corner`, or a .gltf/.glb path.
     pub scene: String,
-    /// A light replacing the scene's (None: the scene's first, else the
-    /// default sun).
-    pub light: Option<Light>,
+    /// Lights replacing the scene's (empty: the scene's, `scene_lights`
+    /// of them; a scene without any is lit by the default sun).
+    pub lights: Vec<Light>,
     /// A camera replacing the scene's (None: its first, else a framing of its bounds).
     pub camera: Option<Camera>,
-    /// Which of the scene's lights to use (`--light`: an index or a name;
-    /// None: the first).
-    pub scene_light: Option<String>,
+    /// Which of the scene's lights to use (`--light`: a comma-separated
+    /// list of indices and names; None: all).
+    pub scene_lights: Option<String>,
     /// Which of the scene's cameras to use (`--gltf-camera`; None: the first).
     pub scene_camera: Option<String>,
     /// Measured frames K (None: 10, 1 for exhaustive).

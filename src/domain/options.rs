@@ -99,6 +99,16 @@ choice! {
 }
 
 choice! {
+    /// How a frame's lights share its N VPLs or gather samples (`--light-budget`).
+    pub enum LightBudget {
+        /// In proportion to each light's reflected flux, measured in its own RSM (one each at least)
+        Flux = "flux",
+        /// Equally among the lights whose RSM holds any flux
+        Equal = "equal",
+    }
+}
+
+choice! {
     /// The disc a selected VPL's kernel spreads it over (`--vpl-disc-area`):
     /// k × this area in the denominator of Φ cos cos / (π d² + k·area).
     pub enum VplDiscArea {
@@ -278,6 +288,7 @@ mod tests {
         check::<GatherWeights>();
         check::<OffsetFormat>();
         check::<VplSampling>();
+        check::<LightBudget>();
         check::<VplDiscArea>();
         check::<PositionFormat>();
         check::<SplatDraws>();

@@ -38,6 +38,8 @@ pub struct Settings {
     pub edge_normal_cos: f32,
     /// How SII chooses its VPLs.
     pub vpl_sampling: VplSampling,
+    /// How the lights share the N VPLs or gather samples.
+    pub light_budget: LightBudget,
     /// Format of SII's VPL positions texture.
     pub vpl_positions: PositionFormat,
     /// The disc SII's kernel spreads a selected VPL over.
@@ -124,6 +126,7 @@ impl Default for Settings {
             upsample_plane_tolerance: 0.02,
             edge_normal_cos: 0.5,
             vpl_sampling: VplSampling::Importance,
+            light_budget: LightBudget::Flux,
             vpl_positions: PositionFormat::Auto,
             vpl_disc_area: VplDiscArea::Represented,
             splat_draws: SplatDraws::Instanced,

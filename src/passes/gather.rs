@@ -67,6 +67,41 @@ pub fn upload_offsets(gpu: &Arc<Gpu>, offsets: &[[f32; 2]], precision: Precision
     Ok(image)
 }
 
+/// The format of `rsm.sample_lights`: each gather sample's light.
+pub const SAMPLE_LIGHT_FORMAT: vk::Format = vk::Format::R16_UINT;
+
+/// Uploads each gather sample's light (in the offsets' order) into a 1D
+/// texture named `rsm.sample_lights` (shaders/common/vpl.glsl's
+/// `rsm_sample_lights`).
+pub fn upload_sample_lights(gpu: &Arc<Gpu>, lights: &[u32]) -> Result<Image> {
+    let width = lights.len().max(1) as u32;
+    let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
+    let image = Image::new(gpu, "rsm.sample_lights", ImageDesc::new_1d(SAMPLE_LIGHT_FORMAT, width, usage))?;
+    let mut words: Vec<u16> = lights.iter().map(|&l| u16::try_from(l).expect("at most 65536 lights (Renderer::new)")).collect();
+    words.resize(width as usize, 0);
+    let staging = Buffer::with_data(gpu, "rsm.sample_lights.staging", vk::BufferUsageFlags::TRANSFER_SRC, &words)?;
+    one_shot(gpu, "rsm.sample_lights.upload", |cb| {
+        image.transition(cb, Access::TransferDst);
+        image.copy_from(cb, &staging);
+        image.transition(cb, Access::SampledFragment);
+    })?;
+    Ok(image)
+}
+
+/// The gather's samples: each one's disc offset and light, in slot order.
+pub struct GatherSamples {
+    pub offsets: Image,
+    pub lights: Image,
+}
+
+impl GatherSamples {
+    /// As descriptor inputs at bindings 5 and 6.
+    pub fn resources(&self, samplers: &Samplers) -> [(u32, crate::vk::Resource); 2] {
+        let s = samplers.nearest.raw;
+        [(5, crate::vk::Resource::Sampled(self.offsets.view, s)), (6, crate::vk::Resource::Sampled(self.lights.view, s))]
+    }
+}
+
 /// `output`: the indirect buffer at indirect resolution, or the split one;
 /// `receivers`: the G-buffer, or the split G-buffer; `visibility`: the
 /// VPLs' (none: the thesis' gather).
@@ -78,11 +113,12 @@ pub fn new(
     output: &Image,
     receivers: [&Image; 2],
     rsm: &RsmImages,
-    offsets: &Image,
+    samples: &GatherSamples,
     visibility: Option<&Visibility>,
 ) -> Result<FullscreenPass> {
     let mut inputs = super::rsm::vpl_inputs(samplers, receivers, rsm).to_vec();
-    inputs.push((offsets.view, samplers.nearest.raw));
+    inputs.push((samples.offsets.view, samplers.nearest.raw));
+    inputs.push((samples.lights.view, samplers.nearest.raw));
     let push = std::mem::size_of::<crate::gpu_types::SubsetPush>() as u32;
     FullscreenPass::with_visibility(gpu, "gather", "gather.frag", &[output], frame_layout, &inputs, push, visibility)
 }

@@ -3,7 +3,8 @@
 //! patch area the VPL kernel is regularised with), normal (half floats),
 //! flux in units of `FrameUniforms::rsm[1]` (half floats by default, float32
 //! as an option) and depth, which is also the direct light's shadow map.
-//! One layer, or six cube faces for point lights and wide spots.
+//! Per light one layer, or six cube faces for point lights and wide
+//! spots, every light's in one array image (src/lights.rs).
 use super::Samplers;
 use crate::domain::Precision;
 use crate::frame::{begin_label, end_label};
@@ -79,24 +80,35 @@ impl RsmPass {
         Ok(RsmPass { targets, pipeline })
     }
 
-    pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, scene: &Scene, gpu_scene: &GpuScene) {
-        for (layer, target) in self.targets.iter().enumerate() {
-            if self.targets.len() > 1 {
-                begin_label(gpu, cb, &format!("rsm.face{}", crate::view::CUBE_FACE_NAMES[layer]));
+    /// Records the layers `layers` (one light's: one, or six cube faces).
+    pub fn record(
+        &self,
+        gpu: &Gpu,
+        cb: vk::CommandBuffer,
+        frame_set: vk::DescriptorSet,
+        scene: &Scene,
+        gpu_scene: &GpuScene,
+        layers: std::ops::Range<u32>,
+    ) {
+        let cube = layers.len() > 1;
+        for layer in layers.clone() {
+            let target = &self.targets[layer as usize];
+            if cube {
+                begin_label(gpu, cb, &format!("rsm.face{}", crate::view::CUBE_FACE_NAMES[(layer - layers.start) as usize]));
             }
             target.begin(gpu, cb);
             self.pipeline.bind(gpu, cb, &[frame_set]);
             gpu_scene.draw_by_material(gpu, cb, scene, &self.pipeline, |material| {
                 let push = RsmPush {
                     base_color: material.base_color_factor,
-                    layer: layer as u32,
+                    layer,
                     alpha_cutoff: material.shader_alpha_cutoff(),
                     _pad: [0; 2],
                 };
                 self.pipeline.push(gpu, cb, &push)
             });
             target.end(gpu, cb);
-            if self.targets.len() > 1 {
+            if cube {
                 end_label(gpu, cb);
             }
         }

@@ -1,5 +1,5 @@
-//! `shadow`: depth-only rendering of the scene from the light into the shadow
-//! map (one layer, or six cube faces for a point light), with slope-scaled
+//! `shadow`: depth-only rendering of the scene from each light into its
+//! layers of the shadow map (one, or six cube faces for a point light), with slope-scaled
 //! depth bias. Alpha-masked materials (glTF MASK) are drawn by a second
 //! pipeline whose fragment shader cuts them (shadow_masked.frag).
 use crate::frame::{begin_label, end_label};
@@ -76,14 +76,25 @@ impl ShadowPass {
         Ok(ShadowPass { targets, pipeline, masked })
     }
 
-    pub fn record(&self, gpu: &Gpu, cb: vk::CommandBuffer, frame_set: vk::DescriptorSet, scene: &Scene, gpu_scene: &GpuScene) {
-        for (layer, target) in self.targets.iter().enumerate() {
-            if self.targets.len() > 1 {
-                begin_label(gpu, cb, &format!("shadow.face{}", crate::view::CUBE_FACE_NAMES[layer]));
+    /// Records the layers `layers` (one light's: one, or six cube faces).
+    pub fn record(
+        &self,
+        gpu: &Gpu,
+        cb: vk::CommandBuffer,
+        frame_set: vk::DescriptorSet,
+        scene: &Scene,
+        gpu_scene: &GpuScene,
+        layers: std::ops::Range<u32>,
+    ) {
+        let cube = layers.len() > 1;
+        for layer in layers.clone() {
+            let target = &self.targets[layer as usize];
+            if cube {
+                begin_label(gpu, cb, &format!("shadow.face{}", crate::view::CUBE_FACE_NAMES[(layer - layers.start) as usize]));
             }
             target.begin(gpu, cb);
             self.pipeline.bind(gpu, cb, &[frame_set]);
-            self.pipeline.push(gpu, cb, &ShadowPush { layer: layer as u32 });
+            self.pipeline.push(gpu, cb, &ShadowPush { layer });
             unsafe {
                 gpu.device.cmd_bind_vertex_buffers(cb, 0, &[gpu_scene.positions.handle], &[0]);
                 gpu.device.cmd_bind_index_buffer(cb, gpu_scene.indices.handle, 0, vk::IndexType::UINT32);
@@ -101,7 +112,7 @@ impl ShadowPass {
                     gpu_scene.draw_materials(gpu, cb, scene, masked, is_masked, |m| {
                         let push = RsmPush {
                             base_color: m.base_color_factor,
-                            layer: layer as u32,
+                            layer,
                             alpha_cutoff: m.shader_alpha_cutoff(),
                             _pad: [0; 2],
                         };
@@ -110,7 +121,7 @@ impl ShadowPass {
                 }
             }
             target.end(gpu, cb);
-            if self.targets.len() > 1 {
+            if cube {
                 end_label(gpu, cb);
             }
         }

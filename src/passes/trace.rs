@@ -31,30 +31,6 @@ pub struct TracePass {
     width: u32,
     spp: u32,
     seed: u32,
-    /// A sun's rectangle (origin, edges), for sampling rays from the light.
-    sun: [[f32; 4]; 3],
-}
-
-/// The rectangle perpendicular to a sun's `direction` that every ray of it
-/// reaching the scene crosses, upstream of `bounds`: a corner and its two
-/// edges. Its area is what shaders/trace.comp's light sampling divides by.
-pub fn sun_rectangle(direction: glam::Vec3, bounds: &crate::scene::Aabb) -> [[f32; 4]; 3] {
-    let d = direction.normalize();
-    let helper = if d.x.abs() < 0.9 { glam::Vec3::X } else { glam::Vec3::Y };
-    let u = d.cross(helper).normalize();
-    let v = d.cross(u);
-    let (mut lo, mut hi) = (glam::Vec3::splat(f32::INFINITY), glam::Vec3::splat(f32::NEG_INFINITY));
-    for c in bounds.corners() {
-        let q = glam::Vec3::new(c.dot(u), c.dot(v), c.dot(d));
-        lo = lo.min(q);
-        hi = hi.max(q);
-    }
-    // A margin of 1% of the scene on each side, and the plane before it.
-    let margin = 0.01 * bounds.diagonal().max(1e-30);
-    let origin = u * (lo.x - margin) + v * (lo.y - margin) + d * (lo.z - margin);
-    let edge_u = u * (hi.x - lo.x + 2.0 * margin);
-    let edge_v = v * (hi.y - lo.y + 2.0 * margin);
-    [origin.extend(0.0).to_array(), edge_u.extend(0.0).to_array(), edge_v.extend(0.0).to_array()]
 }
 
 /// Rays per sample and pixel, at most: a bounce ray and its hit's shadow
@@ -103,7 +79,6 @@ impl TracePass {
         ray_counts: &Buffer,
         spp: u32,
         seed: u64,
-        sun: [[f32; 4]; 3],
     ) -> Result<TracePass> {
         let s = samplers.nearest.raw;
         let mut resources = vec![(0, Resource::Sampled(gbuffer[0].view, s)), (1, Resource::Sampled(gbuffer[1].view, s))];
@@ -122,7 +97,7 @@ impl TracePass {
         let bands = (0..height).step_by(rows as usize).map(|r| (r, (r + rows).min(height))).collect();
         // The seed's two halves folded: the shader hashes 32 bits.
         let seed = (seed ^ (seed >> 32)) as u32;
-        Ok(TracePass { pass, bands, width, spp, seed, sun })
+        Ok(TracePass { pass, bands, width, spp, seed })
     }
 
     /// Samples frame `index` (counted from 0) adds: SAMPLES_PER_FRAME, fewer
@@ -163,18 +138,7 @@ impl TracePass {
                     image.transition(cb, Access::StorageCompute);
                 }
             }
-            let [sun_origin, sun_edge_u, sun_edge_v] = self.sun;
-            let push = TracePush {
-                sample_base,
-                samples,
-                row_begin,
-                row_end,
-                seed: self.seed,
-                _pad: [0; 3],
-                sun_origin,
-                sun_edge_u,
-                sun_edge_v,
-            };
+            let push = TracePush { sample_base, samples, row_begin, row_end, seed: self.seed, _pad: [0; 3] };
             self.pass.pipeline.push(gpu, cb, &push);
             self.pass.dispatch_2d(gpu, cb, self.width, row_end - row_begin);
         }

@@ -17,6 +17,7 @@ use super::Samplers;
 use crate::frame::{begin_label, end_label};
 use crate::gpu_types::UpsamplePush;
 use crate::vk::{memory_barrier, Buffer, Gpu, Image, Resource, SetLayout};
+use super::gather::GatherSamples;
 use crate::Result;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -24,11 +25,11 @@ use std::sync::Arc;
 
 /// What the recomputation of an estimator reads besides the G-buffer and RSM.
 pub enum UpsampleInputs<'a> {
-    /// The gather's disc offsets (the RSM gather).
-    Rsm { offsets: &'a Image },
+    /// The gather's disc offsets and their lights (the RSM gather).
+    Rsm { samples: &'a GatherSamples },
     /// The exhaustive sum: the same shader (the offsets bound, unused),
     /// recomputing in bands of RSM rows.
-    Exhaustive { offsets: &'a Image, dispatch_evaluations: u64 },
+    Exhaustive { samples: &'a GatherSamples, dispatch_evaluations: u64 },
     /// SII's VPL positions and weights.
     Sii { positions: &'a Image, weights: &'a Buffer },
 }
@@ -100,12 +101,12 @@ impl UpsamplePass {
         let mut resources: Vec<(u32, Resource)> = super::rsm::vpl_resources(samplers, gbuffer, rsm);
         let mut bands = vec![(0, 0, 0)];
         let shader = match estimator {
-            UpsampleInputs::Rsm { offsets } => {
-                resources.push((5, Resource::Sampled(offsets.view, samplers.nearest.raw)));
+            UpsampleInputs::Rsm { samples } => {
+                resources.extend(samples.resources(samplers));
                 "upsample.comp"
             }
-            UpsampleInputs::Exhaustive { offsets, dispatch_evaluations } => {
-                resources.push((5, Resource::Sampled(offsets.view, samplers.nearest.raw)));
+            UpsampleInputs::Exhaustive { samples, dispatch_evaluations } => {
+                resources.extend(samples.resources(samplers));
                 // Every pixel might recompute the whole sum: the exhaustive
                 // pass's bands, so that no dispatch trips a GPU watchdog.
                 let evaluations = super::exhaustive::evaluations_per_dispatch(dispatch_evaluations, visibility);

@@ -52,6 +52,48 @@ pub fn grid_points(count: u32, atlas: (u32, u32), jitter: Option<u64>) -> Vec<[f
     points
 }
 
+/// SII's N grid cells (as `grid_points`) for lights sharing the VPLs by
+/// `counts` (`labels`: each slot's light, `lights::deal`) whose layers
+/// are `layers` (first, count) of an RSM of `rsm` = (width, height, every
+/// layer). Importance sampling (or one light) warps one grid over the
+/// whole atlas; grid sampling lays light i's n_i cells over its own
+/// layers (its band of the atlas), each cell's measure its area in the
+/// whole atlas, so that each VPL's weight (measure × texels) is its own
+/// light's texels over n_i.
+pub fn grid_cells(
+    sampling: VplSampling,
+    counts: &[u32],
+    labels: &[u32],
+    layers: &[(u32, u32)],
+    rsm: (u32, u32, u32),
+    jitter: Option<u64>,
+) -> Vec<[f32; 4]> {
+    let (w, h, total) = rsm;
+    let n: u32 = counts.iter().sum();
+    if counts.len() == 1 || sampling == VplSampling::Importance {
+        return grid_points(n, (w, h * total), jitter);
+    }
+    let mut grids: Vec<std::vec::IntoIter<[f32; 4]>> = counts
+        .iter()
+        .zip(layers)
+        .enumerate()
+        .map(|(i, (&c, &(first, count)))| {
+            let own = grid_points(c, (w, h * count), jitter.map(|s| s ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)));
+            let band = count as f64 / total as f64;
+            let cells: Vec<[f32; 4]> = own
+                .iter()
+                .take(c as usize)
+                .map(|p| {
+                    let v = ((first as f64 + p[1] as f64 * count as f64) / total as f64).min(1.0 - f32::EPSILON as f64 / 2.0);
+                    [p[0], v as f32, (p[2] as f64 * band) as f32, 0.0]
+                })
+                .collect();
+            cells.into_iter()
+        })
+        .collect();
+    labels.iter().map(|&l| grids[l as usize].next().expect("a cell per slot of its light")).collect()
+}
+
 /// The RSM texels (s, t, layer) of VPL positions read back from the
 /// positions texture (`format`: R16G16_SFLOAT or R32G32_SFLOAT atlas
 /// coordinates) for an RSM of `rsm` = (width, height, layers): the CPU twin
@@ -111,12 +153,11 @@ impl VplSelectPass {
         frame_layout: &SetLayout,
         samplers: &Samplers,
         rsm: &RsmImages,
-        order: &[u32],
+        grid: &[[f32; 4]],
         sampling: VplSampling,
         format: PositionFormat,
-        jitter: Option<u64>,
     ) -> Result<Self> {
-        let count = order.len() as u32;
+        let count = grid.len() as u32;
         let d = &rsm.flux.desc;
         let atlas = (d.width, d.height * d.layers);
         let half = format.half_for(atlas)?;
@@ -124,10 +165,7 @@ impl VplSelectPass {
         let nodes: u64 = levels.iter().map(|&(w, h)| w as u64 * h as u64).sum();
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let hierarchy = Buffer::new(gpu, "vpl.flux_hierarchy", 4 * nodes, storage, MemoryLocation::GpuOnly)?;
-        // Slot s holds cell order[s] (interleaving's subsets are runs of slots).
-        let cells = grid_points(count, atlas, jitter);
-        let grid: Vec<[f32; 4]> = order.iter().map(|&c| cells[c as usize]).collect();
-        let grid = Buffer::with_data(gpu, "vpl.grid", storage, &grid)?;
+        let grid = Buffer::with_data(gpu, "vpl.grid", storage, grid)?;
         let weights = Buffer::new(
             gpu,
             "vpl.weights",

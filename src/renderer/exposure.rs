@@ -10,7 +10,7 @@ impl Renderer {
     pub fn set_exposure(&mut self, exposure: f32) {
         self.settings.exposure = exposure;
         self.uniforms.exposure = exposure;
-        self.frames.write_all(&self.uniforms);
+        self.frames.write_all(&self.uniforms, &self.frame_lights);
     }
 
     /// After `render`: sets the exposure that maps the 95th percentile of

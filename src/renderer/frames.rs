@@ -4,6 +4,7 @@
 use super::{Renderer, FRAMES_IN_FLIGHT};
 use crate::frame::Recorder;
 use crate::gpu_types::FrameUniforms;
+use crate::lights::FrameLights;
 use crate::timings::{TimingsAccumulator, KEPT_FRAMES};
 use crate::vk::{write_set, Access, Buffer, DescriptorSets, FrameRing, Gpu, Image, Profiler, Resource, SetLayout, StageSample};
 use crate::{Error, Result};
@@ -11,15 +12,18 @@ use ash::vk as avk;
 use std::cell::RefCell;
 use std::sync::Arc;
 
-/// What each frame in flight has of its own: a uniform buffer and set (so
-/// that the viewer can move the camera while the previous frame still
-/// reads its own), command buffers and a fence (the ring), the profiler's
-/// queries, and the index of the frame it holds.
+/// What each frame in flight has of its own: a uniform buffer, its lights'
+/// buffers and a set (so that the viewer can move the camera and a light
+/// while the previous frame still reads its own), command buffers and a
+/// fence (the ring), the profiler's queries, and the index of the frame it
+/// holds.
 pub(super) struct FrameSlots {
-    /// Set 0 of every pass: the frame's uniforms.
+    /// Set 0 of every pass: the frame's uniforms (binding 0), its lights
+    /// (1: `GpuLight`s) and their maps' layers (2: `GpuLightLayer`s).
     pub(super) layout: SetLayout,
     sets: DescriptorSets,
     ubos: Vec<Buffer>,
+    lights: Vec<(Buffer, Buffer)>,
     ring: FrameRing,
     in_slot: Vec<Option<u64>>,
     /// In a cell so that stages can be recorded (`record_stage`) while
@@ -28,22 +32,47 @@ pub(super) struct FrameSlots {
 }
 
 impl FrameSlots {
-    pub(super) fn new(gpu: &Arc<Gpu>, uniforms: &FrameUniforms) -> Result<FrameSlots> {
+    pub(super) fn new(gpu: &Arc<Gpu>, uniforms: &FrameUniforms, lights: &FrameLights) -> Result<FrameSlots> {
+        let stages = avk::ShaderStageFlags::ALL_GRAPHICS | avk::ShaderStageFlags::COMPUTE;
         let layout = SetLayout::new(
             gpu,
             "frame.set_layout",
-            &[(0, avk::DescriptorType::UNIFORM_BUFFER, avk::ShaderStageFlags::ALL_GRAPHICS | avk::ShaderStageFlags::COMPUTE)],
+            &[
+                (0, avk::DescriptorType::UNIFORM_BUFFER, stages),
+                (1, avk::DescriptorType::STORAGE_BUFFER, stages),
+                (2, avk::DescriptorType::STORAGE_BUFFER, stages),
+            ],
         )?;
         let ubos = (0..FRAMES_IN_FLIGHT)
             .map(|i| Buffer::with_data(gpu, &format!("frame.uniforms[{i}]"), avk::BufferUsageFlags::UNIFORM_BUFFER, &[*uniforms]))
             .collect::<Result<Vec<_>>>()?;
+        let storage = avk::BufferUsageFlags::STORAGE_BUFFER;
+        let light_buffers = (0..FRAMES_IN_FLIGHT)
+            .map(|i| {
+                Ok((
+                    Buffer::with_data(gpu, &format!("frame.lights[{i}]"), storage, &lights.lights)?,
+                    Buffer::with_data(gpu, &format!("frame.light_layers[{i}]"), storage, &lights.layers)?,
+                ))
+            })
+            .collect::<Result<Vec<_>>>()?;
         let sets = DescriptorSets::new(gpu, "frame.set", &layout, FRAMES_IN_FLIGHT as u32)?;
-        for (set, ubo) in sets.sets.iter().zip(&ubos) {
-            write_set(gpu, *set, &[(0, Resource::Uniform(ubo.handle))]);
+        for ((set, ubo), (l, layers)) in sets.sets.iter().zip(&ubos).zip(&light_buffers) {
+            write_set(
+                gpu,
+                *set,
+                &[(0, Resource::Uniform(ubo.handle)), (1, Resource::Storage(l.handle)), (2, Resource::Storage(layers.handle))],
+            );
         }
         let profiler = RefCell::new(Profiler::new(gpu, FRAMES_IN_FLIGHT)?);
         let ring = FrameRing::new(gpu, "frame", FRAMES_IN_FLIGHT)?;
-        Ok(FrameSlots { layout, sets, ubos, ring, in_slot: vec![None; FRAMES_IN_FLIGHT], profiler })
+        Ok(FrameSlots { layout, sets, ubos, lights: light_buffers, ring, in_slot: vec![None; FRAMES_IN_FLIGHT], profiler })
+    }
+
+    /// Writes slot `slot`'s uniforms and lights.
+    pub(super) fn write(&self, slot: usize, uniforms: &FrameUniforms, lights: &FrameLights) {
+        self.ubos[slot].write(0, &[*uniforms]);
+        self.lights[slot].0.write(0, &lights.lights);
+        self.lights[slot].1.write(0, &lights.layers);
     }
 
     /// Slot `slot`'s uniform set.
@@ -51,10 +80,10 @@ impl FrameSlots {
         self.sets.sets[slot]
     }
 
-    /// Writes every slot's uniforms (no frame may be in flight).
-    pub(super) fn write_all(&self, uniforms: &FrameUniforms) {
-        for ubo in &self.ubos {
-            ubo.write(0, &[*uniforms]);
+    /// Writes every slot's uniforms and lights (no frame may be in flight).
+    pub(super) fn write_all(&self, uniforms: &FrameUniforms, lights: &FrameLights) {
+        for slot in 0..self.ubos.len() {
+            self.write(slot, uniforms, lights);
         }
     }
 }
@@ -128,7 +157,7 @@ impl Renderer {
     pub fn begin_frame(&mut self, index: u64) -> Result<(FrameInFlight, Option<Measured>)> {
         let slot = index as usize % self.frames.ring.slots();
         let retired = self.retire(slot)?;
-        self.frames.ubos[slot].write(0, &[self.uniforms]);
+        self.frames.write(slot, &self.uniforms, &self.frame_lights);
         let capturing = self.capture.as_ref().is_some_and(|c| c.frame as u64 == index);
         if capturing {
             let (Some(rd), Some(c)) = (&self.gpu.renderdoc, &self.capture) else {

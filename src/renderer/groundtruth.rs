@@ -6,7 +6,7 @@
 use super::{target, Renderer};
 use crate::domain::Settings;
 use crate::formats::IRRADIANCE_FORMAT;
-use crate::passes::trace::{ray_count_buffer, read_ray_counts, sun_rectangle, TraceImages, TracePass, RAY_KINDS};
+use crate::passes::trace::{ray_count_buffer, read_ray_counts, TraceImages, TracePass, RAY_KINDS};
 use crate::passes::Samplers;
 use crate::timings::{TimingsAccumulator, KEPT_FRAMES};
 use crate::trace::TraceScene;
@@ -36,7 +36,7 @@ impl GroundTruth {
         gpu: &Arc<Gpu>,
         s: &Settings,
         scene: &crate::scene::Scene,
-        light: &crate::scene::Light,
+        lights: &crate::lights::FrameLights,
         frame_layout: &SetLayout,
         samplers: &Samplers,
         gbuffer: [&Image; 2],
@@ -50,13 +50,9 @@ impl GroundTruth {
         let sum_squares = target(gpu, "trace.sum_squares", IRRADIANCE_FORMAT, w, h, storage)?;
         let stderr = target(gpu, "trace.stderr", IRRADIANCE_FORMAT, w, h, storage)?;
         let images = TraceImages { sum: &sum, sum_squares: &sum_squares, direct, indirect, stderr: &stderr };
-        let sun = match *light {
-            crate::scene::Light::Directional { direction, .. } => sun_rectangle(direction, &traced.root_bounds),
-            _ => [[0.0; 4]; 3],
-        };
         let ray_counts = ray_count_buffer(gpu)?;
-        let pass = TracePass::new(gpu, frame_layout, samplers, gbuffer, &traced, &images, &ray_counts, s.spp, s.seed, sun)?;
-        let largest_sample = largest_sample(light, s.direct_min_distance * scene.bounds.diagonal());
+        let pass = TracePass::new(gpu, frame_layout, samplers, gbuffer, &traced, &images, &ray_counts, s.spp, s.seed)?;
+        let largest_sample = largest_sample(&lights.lights, s.direct_min_distance * scene.bounds.diagonal());
         Ok(GroundTruth { scene: traced, sum, sum_squares, stderr, ray_counts, zero_pixel_stderr: None, largest_sample, pass })
     }
 }
@@ -142,16 +138,24 @@ pub fn one_hit_bound(peak: f32, samples: u32) -> f32 {
 
 /// The largest value one sample of shaders/trace.comp can take: each of its
 /// two strategies adds f/(p_a + p_b) ≤ f/p_a = ρ(y)·E(y) (balance
-/// heuristic, p_a = cosθ/π), with ρ ≤ 1 and E(y) at most the light's
-/// irradiance at the distance clamp `min_distance` (a sun's irradiance).
-pub fn largest_sample(light: &crate::scene::Light, min_distance: f32) -> f32 {
-    let e = match *light {
-        crate::scene::Light::Directional { irradiance, .. } => irradiance.max_element(),
-        crate::scene::Light::Spot { intensity, .. } | crate::scene::Light::Point { intensity, .. } => {
-            intensity.max_element() / (min_distance * min_distance).max(f32::MIN_POSITIVE)
+/// heuristic, p_a = cosθ/π), with ρ ≤ 1 and E(y) at most the sum of the
+/// lights' irradiance at the distance clamp `min_distance` (a sun's
+/// irradiance); a light chosen by power (beyond
+/// `lights::TRACE_EVERY_LIGHT_MAX`) divides its term by its probability.
+pub fn largest_sample(lights: &[crate::gpu_types::GpuLight], min_distance: f32) -> f32 {
+    let e = |l: &crate::gpu_types::GpuLight| {
+        let strength = l.color.iter().copied().fold(0.0f32, f32::max);
+        if l.kind == crate::gpu_types::LIGHT_DIRECTIONAL {
+            strength
+        } else {
+            strength / (min_distance * min_distance).max(f32::MIN_POSITIVE)
         }
     };
-    2.0 * e
+    if lights.len() <= crate::lights::TRACE_EVERY_LIGHT_MAX {
+        return 2.0 * lights.iter().map(e).sum::<f32>();
+    }
+    let chosen = lights.iter().map(|l| e(l) as f64 / (l.select_probability as f64).max(1e-300)).fold(0.0, f64::max);
+    2.0 * chosen.min(f32::MAX as f64) as f32
 }
 
 impl Renderer {

@@ -4,12 +4,12 @@
 use super::{target, FRAMES_IN_FLIGHT};
 use crate::domain::{Reconstruction, Settings, SplitMethod, Technique, VplVisibility};
 use crate::formats::{IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT};
-use crate::gpu_scene::GpuScene;
 use crate::interleave::{self, Assignment, Layout, LightingDraw};
 use crate::passes::blur::{self, BlurInputs, BlurPass};
 use crate::passes::exhaustive::ExhaustivePass;
 use crate::passes::fullscreen::FullscreenPass;
-use crate::passes::gather;
+use crate::lights::{Budget, FrameLights};
+use crate::passes::gather::{self, GatherSamples};
 use crate::passes::ism::IsmPass;
 use crate::passes::rsm::{RsmImages, RsmPass};
 use crate::passes::splat::SplatPass;
@@ -28,9 +28,9 @@ use std::sync::Arc;
 pub(super) struct Indirect {
     pub(super) rsm: RsmImages,
     pub(super) rsm_pass: RsmPass,
-    /// The gather's disc offsets (the RSM gather and the exhaustive sum,
-    /// whose upsample recomputes with the gather's code).
-    pub(super) offsets: Option<Image>,
+    /// The gather's disc offsets and their lights (the RSM gather and the
+    /// exhaustive sum, whose upsample recomputes with the gather's code).
+    pub(super) samples: Option<GatherSamples>,
     /// The indirect buffer at indirect resolution.
     pub(super) lowres: Image,
     pub(super) estimator: Estimator,
@@ -123,39 +123,53 @@ impl Indirect {
     pub(super) fn new(
         gpu: &Arc<Gpu>,
         s: &Settings,
-        layers: u32,
+        (rsm, rsm_pass): (RsmImages, RsmPass),
+        budget: &Budget,
+        lights: &FrameLights,
         frame_layout: &SetLayout,
         samplers: &Samplers,
         scene: &Scene,
-        gpu_scene: &GpuScene,
         gbuffer: [&Image; 2],
         indirect: &Image,
     ) -> Result<Indirect> {
-        let rsm = RsmImages::new(gpu, s.rsm_width, s.rsm_height, layers, s.flux_precision)?;
-        let rsm_pass = RsmPass::new(gpu, &rsm, frame_layout, gpu_scene)?;
         let (w, h) = (s.indirect_width, s.indirect_height);
         let layout = Layout::new(s.pattern, w, h);
+        // Each VPL's or sample's light, dealt so that every run of them
+        // holds every light's share (the interleaving's subsets take runs
+        // or strides of them).
+        let labels = crate::lights::deal(&budget.counts);
+        // SII's grid cells: one grid over every layer (importance: the
+        // warping shares them by flux), or a grid over each light's layers.
+        let light_layers: Vec<(u32, u32)> = lights.lights.iter().map(|l| (l.first_layer, l.layers)).collect();
+        let rsm_size = (s.rsm_width, s.rsm_height, lights.layer_count());
+        let cells = |jitter| vpl_select::grid_cells(s.vpl_sampling, &budget.counts, &labels, &light_layers, rsm_size, jitter);
         // The points the VPLs stand at, in [0,1]² (for the coherent
         // assignment), and their measures (for the subsets' scales): the
         // gather's disc offsets, equally weighted, or SII's grid cells.
         let disc = matches!(s.technique, Technique::Rsm | Technique::Exhaustive).then(|| gather::disc_offsets(s.vpls, s.seed));
         let (points, measures): (Vec<[f32; 2]>, Vec<f32>) = match &disc {
             Some(d) => d.iter().map(|o| ([0.5 * (o[0] + 1.0), 0.5 * (o[1] + 1.0)], 1.0)).unzip(),
-            None => vpl_select::grid_points(s.vpls, (s.rsm_width, s.rsm_height * layers), None)
-                .iter()
-                .map(|p| ([p[0], p[1]], p[2]))
-                .unzip(),
+            None => cells(None).iter().map(|p| ([p[0], p[1]], p[2])).unzip(),
         };
         let assignment = if s.interleaved() {
             interleave::assign(s.pattern, s.vpl_assign, s.seed, &points, &measures)?
         } else {
             Assignment::whole(s.vpls)
         };
-        let offsets = match &disc {
+        let samples = match &disc {
             Some(d) => {
                 let ordered: Vec<[f32; 2]> = assignment.order.iter().map(|&v| d[v as usize]).collect();
-                let half_error = gather::half_offset_error_texels(s.gather_radius(layers), layers, (s.rsm_width, s.rsm_height));
-                Some(gather::upload_offsets(gpu, &ordered, s.offsets_format.precision_for(half_error)?)?)
+                let ordered_lights: Vec<u32> = assignment.order.iter().map(|&v| labels[v as usize]).collect();
+                // The worst light's: f16 offsets must hold every light's samples on their texels.
+                let half_error = lights
+                    .lights
+                    .iter()
+                    .map(|l| gather::half_offset_error_texels(l.gather_radius, l.layers, (s.rsm_width, s.rsm_height)))
+                    .fold(0.0f32, f32::max);
+                Some(GatherSamples {
+                    offsets: gather::upload_offsets(gpu, &ordered, s.offsets_format.precision_for(half_error)?)?,
+                    lights: gather::upload_sample_lights(gpu, &ordered_lights)?,
+                })
             }
             None => None,
         };
@@ -208,15 +222,15 @@ impl Indirect {
             // Built with SII's VPLs, below.
             VplVisibility::Ism | VplVisibility::None => None,
         };
-        let estimator = match (s.technique, &offsets) {
-            (Technique::Rsm, Some(offsets)) => Estimator::Gather(gather::new(
+        let estimator = match (s.technique, &samples) {
+            (Technique::Rsm, Some(samples)) => Estimator::Gather(gather::new(
                 gpu,
                 frame_layout,
                 samplers,
                 output,
                 receivers,
                 &rsm,
-                offsets,
+                samples,
                 visibility.as_ref(),
             )?),
             (Technique::Exhaustive, _) => Estimator::Exhaustive(ExhaustivePass::new(
@@ -230,16 +244,10 @@ impl Indirect {
                 visibility.as_ref(),
             )?),
             (Technique::Sii, _) => {
-                let select = VplSelectPass::new(
-                    gpu,
-                    frame_layout,
-                    samplers,
-                    &rsm,
-                    &assignment.order,
-                    s.vpl_sampling,
-                    s.vpl_positions,
-                    s.vpl_jitter.then_some(s.seed),
-                )?;
+                // Slot k holds cell order[k] (interleaving's subsets are runs of slots).
+                let cells = cells(s.vpl_jitter.then_some(s.seed));
+                let ordered: Vec<[f32; 4]> = assignment.order.iter().map(|&c| cells[c as usize]).collect();
+                let select = VplSelectPass::new(gpu, frame_layout, samplers, &rsm, &ordered, s.vpl_sampling, s.vpl_positions)?;
                 let ism = match s.vpl_visibility {
                     VplVisibility::Ism => {
                         let ism = IsmPass::new(
@@ -276,12 +284,12 @@ impl Indirect {
             }
             (t, _) => return Err(Error::Unsupported(format!("--technique {} is not implemented yet", t.name()))),
         };
-        let inputs = match (&estimator, &offsets) {
+        let inputs = match (&estimator, &samples) {
             (Estimator::Splat(sii), _) => UpsampleInputs::Sii { positions: &sii.select.positions, weights: &sii.select.weights },
-            (Estimator::Exhaustive(_), Some(offsets)) => {
-                UpsampleInputs::Exhaustive { offsets, dispatch_evaluations: s.dispatch_evaluations }
+            (Estimator::Exhaustive(_), Some(samples)) => {
+                UpsampleInputs::Exhaustive { samples, dispatch_evaluations: s.dispatch_evaluations }
             }
-            (_, Some(offsets)) => UpsampleInputs::Rsm { offsets },
+            (_, Some(samples)) => UpsampleInputs::Rsm { samples },
             _ => unreachable!("the gather and the exhaustive sum have offsets"),
         };
         let upsample = UpsamplePass::new(
@@ -296,6 +304,6 @@ impl Indirect {
             FRAMES_IN_FLIGHT,
             visibility.as_ref(),
         )?;
-        Ok(Indirect { rsm, rsm_pass, offsets, lowres, estimator, draws, interleave, upsample, visibility })
+        Ok(Indirect { rsm, rsm_pass, samples, lowres, estimator, draws, interleave, upsample, visibility })
     }
 }

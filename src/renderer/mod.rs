@@ -31,9 +31,10 @@ use crate::domain::Technique;
 use crate::formats::IRRADIANCE_FORMAT;
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::FrameUniforms;
+use crate::lights::{Budget, FrameLights};
+use crate::passes::rsm::{RsmImages, RsmPass};
 use crate::passes::Samplers;
 use crate::scene::{Camera, Light, Scene};
-use crate::view;
 use crate::vk::{one_shot, Access, Gpu, Image, ImageDesc};
 use crate::{Error, Result};
 use ash::vk as avk;
@@ -49,10 +50,15 @@ pub const FRAMES_IN_FLIGHT: usize = 2;
 pub struct Renderer {
     pub gpu: Arc<Gpu>,
     pub scene: Scene,
-    pub light: Light,
+    /// Every light of the frame (one at least).
+    pub lights: Vec<Light>,
     pub camera: Camera,
     pub settings: Settings,
     pub uniforms: FrameUniforms,
+    /// The lights as the frame's buffers hold them (set 0, bindings 1–2).
+    pub frame_lights: FrameLights,
+    /// How the lights share the VPLs, from their RSMs' flux (None without an RSM).
+    pub budget: Option<Budget>,
     gpu_scene: GpuScene,
     frames: FrameSlots,
     _samplers: Samplers,
@@ -108,7 +114,10 @@ pub(crate) fn target(
 }
 
 impl Renderer {
-    pub fn new(gpu: &Arc<Gpu>, scene: Scene, light: Light, camera: Camera, settings: Settings) -> Result<Renderer> {
+    pub fn new(gpu: &Arc<Gpu>, scene: Scene, lights: Vec<Light>, camera: Camera, settings: Settings) -> Result<Renderer> {
+        if lights.is_empty() {
+            return Err(Error::arg("--light", "a frame needs one light at least"));
+        }
         let (w, h) = (settings.width, settings.height);
         let max = gpu.limits.max_image_dimension2_d;
         let s = &settings;
@@ -127,8 +136,9 @@ impl Renderer {
             return Err(Error::arg("--vpls", format!("{} exceeds the device's 1D image limit of {limit}", s.vpls)));
         }
         let gpu_scene = GpuScene::new(gpu, &scene)?;
-        let uniforms = frame_uniforms(&scene, &light, &camera, &settings);
-        let frames = FrameSlots::new(gpu, &uniforms)?;
+        let mut frame_lights = FrameLights::new(&lights, &scene.bounds, &settings);
+        let uniforms = frame_uniforms(&scene, &frame_lights, &camera, &settings);
+        let frames = FrameSlots::new(gpu, &uniforms, &frame_lights)?;
         let frame_layout = &frames.layout;
         let gbuffer = GBuffer::new(gpu, s, frame_layout, &gpu_scene)?;
         let indirect = target(
@@ -140,10 +150,19 @@ impl Renderer {
             avk::ImageUsageFlags::TRANSFER_DST | avk::ImageUsageFlags::STORAGE,
         )?;
         let samplers = Samplers::new(gpu)?;
-        let layers = view::shadow_layers(&light);
+        let layers = frame_lights.layer_count();
+        let mut budget = None;
         let (shadow, indirect_passes) = if s.technique.uses_rsm() {
             let receivers = [&gbuffer.position, &gbuffer.normal];
-            (None, Some(Indirect::new(gpu, s, layers, frame_layout, &samplers, &scene, &gpu_scene, receivers, &indirect)?))
+            let rsm = RsmImages::new(gpu, s.rsm_width, s.rsm_height, layers, s.flux_precision)?;
+            let rsm_pass = RsmPass::new(gpu, &rsm, frame_layout, &gpu_scene)?;
+            let measured = measure_budget(gpu, &frames, (&rsm, &rsm_pass), (&scene, &gpu_scene), &frame_lights, s)?;
+            frame_lights.apply(&measured);
+            frames.write_all(&uniforms, &frame_lights);
+            let rsm = (rsm, rsm_pass);
+            let ind = Indirect::new(gpu, s, rsm, &measured, &frame_lights, frame_layout, &samplers, &scene, receivers, &indirect)?;
+            budget = Some(measured);
+            (None, Some(ind))
         } else if s.technique == Technique::Groundtruth {
             (None, None)
         } else {
@@ -165,18 +184,25 @@ impl Renderer {
         let groundtruth = (s.technique == Technique::Groundtruth)
             .then(|| {
                 let receivers = [&gbuffer.position, &gbuffer.normal];
-                GroundTruth::new(gpu, s, &scene, &light, frame_layout, &samplers, receivers, &direct.irradiance, &indirect)
+                GroundTruth::new(gpu, s, &scene, &frame_lights, frame_layout, &samplers, receivers, &direct.irradiance, &indirect)
             })
             .transpose()?;
+        if let Some(gt) = &groundtruth {
+            // The suns' rectangles around the traced scene (its BVH's root).
+            frame_lights.fit_suns(&gt.scene.root_bounds);
+            frames.write_all(&uniforms, &frame_lights);
+        }
         let composite =
             Composite::new(gpu, s, frame_layout, &samplers, [&direct.irradiance, &indirect, &gbuffer.albedo, &gbuffer.normal])?;
         Ok(Renderer {
             gpu: gpu.clone(),
             scene,
-            light,
+            lights,
             camera,
             settings,
             uniforms,
+            frame_lights,
+            budget,
             gpu_scene,
             frames,
             _samplers: samplers,
@@ -192,13 +218,23 @@ impl Renderer {
         })
     }
 
-    /// Replaces the camera and light (same kind of light: the RSM's layers
-    /// depend on it); frames begun from now on use them.
-    pub fn set_view(&mut self, camera: Camera, light: Light) {
+    /// Replaces the camera and the lights (as many, each of the same kind:
+    /// the RSM's layers depend on them; the VPL budget stays the one
+    /// measured when the renderer was made); frames begun from now on use them.
+    pub fn set_view(&mut self, camera: Camera, lights: Vec<Light>) {
+        assert_eq!(lights.len(), self.lights.len(), "set_view keeps the number of lights");
         let exposure = self.settings.exposure;
         self.camera = camera;
-        self.light = light;
-        self.uniforms = frame_uniforms(&self.scene, &self.light, &self.camera, &self.settings);
+        self.lights = lights;
+        let mut frame_lights = FrameLights::new(&self.lights, &self.scene.bounds, &self.settings);
+        if let Some(b) = &self.budget {
+            frame_lights.apply(b);
+        }
+        if let Some(gt) = &self.groundtruth {
+            frame_lights.fit_suns(&gt.scene.root_bounds);
+        }
+        self.frame_lights = frame_lights;
+        self.uniforms = frame_uniforms(&self.scene, &self.frame_lights, &self.camera, &self.settings);
         self.uniforms.exposure = exposure;
     }
 
@@ -226,7 +262,7 @@ impl Renderer {
 
     /// The format of the gather's offsets (None without them).
     pub fn offsets_format(&self) -> Option<avk::Format> {
-        self.indirect_passes.as_ref().and_then(|i| i.offsets.as_ref()).map(|o| o.desc.format)
+        self.indirect_passes.as_ref().and_then(|i| i.samples.as_ref()).map(|o| o.offsets.desc.format)
     }
 
     /// Whether SII's VPL positions are half floats (false for other techniques).
@@ -280,4 +316,43 @@ impl Renderer {
         }
         out
     }
+}
+
+/// Renders every light's RSM once and measures, per light, the flux its
+/// layers reflect (W, RGB) and the importance SII samples by (Σ of each
+/// texel's largest channel, W): the budget `--light-budget` shares the N
+/// VPLs or gather samples by. Before the first frame, outside every stage.
+fn measure_budget(
+    gpu: &Arc<Gpu>,
+    frames: &FrameSlots,
+    (rsm, pass): (&RsmImages, &RsmPass),
+    (scene, gpu_scene): (&Scene, &GpuScene),
+    lights: &FrameLights,
+    s: &Settings,
+) -> Result<Budget> {
+    let set = frames.set(0);
+    one_shot(gpu, "light_budget.rsm", |cb| {
+        crate::frame::begin_label(gpu, cb, "light_budget.rsm");
+        for image in [&rsm.position, &rsm.normal, &rsm.flux] {
+            image.transition(cb, Access::ColorAttachment);
+        }
+        rsm.depth.transition(cb, Access::DepthAttachment);
+        pass.record(gpu, cb, set, scene, gpu_scene, 0..lights.layer_count());
+        crate::frame::end_label(gpu, cb);
+    })?;
+    let bytes = readback::download(gpu, &[&rsm.flux])?;
+    let flux = readback::decode_rgb(rsm.flux.desc.format, &bytes[0])?;
+    let texels = rsm.flux.desc.width as usize * rsm.flux.desc.height as usize;
+    let unit = lights.flux_unit as f64;
+    let (mut rgb, mut importance) = (vec![[0.0f64; 3]; lights.lights.len()], vec![0.0f64; lights.lights.len()]);
+    for (layer, texel) in flux.chunks_exact(3 * texels).enumerate() {
+        let light = lights.layers[layer].light as usize;
+        for c in texel.chunks_exact(3) {
+            for k in 0..3 {
+                rgb[light][k] += c[k].max(0.0) as f64 * unit;
+            }
+            importance[light] += c[0].max(c[1]).max(c[2]).max(0.0) as f64 * unit;
+        }
+    }
+    Budget::new(s.light_budget, rgb, importance, s.vpls)
 }

@@ -5,10 +5,11 @@ use super::Renderer;
 use crate::formats::texel_bytes;
 use crate::memory;
 use crate::passes::vpl_select;
-use crate::vk::{one_shot, Access, Buffer, Image};
+use crate::vk::{one_shot, Access, Buffer, Gpu, Image};
 use crate::Result;
 use ash::vk as avk;
 use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
 
 /// Everything `render` writes, read back from the GPU; RGB, row 0 at the top.
 pub struct Outputs {
@@ -116,74 +117,75 @@ impl Renderer {
     /// Copies every layer of `images` to the host: tightly packed texels,
     /// layer after layer, row 0 first.
     pub fn download(&self, images: &[&Image]) -> Result<Vec<Vec<u8>>> {
-        let gpu = &self.gpu;
-        let bytes = |d: &crate::vk::ImageDesc| d.width as u64 * d.height as u64 * d.layers as u64 * texel_bytes(d.format);
-        // Host memory twice: the mapped readback buffers, and the copies.
-        let total: u64 = images.iter().map(|img| 2 * bytes(&img.desc)).sum();
-        let names: Vec<&str> = images.iter().map(|img| img.name.as_str()).collect();
-        memory::check(&format!("reading back {}", names.join(", ")), total)?;
-        let buffers = images
-            .iter()
-            .map(|img| {
-                let d = &img.desc;
-                Buffer::new(
-                    gpu,
-                    &format!("readback.{}", img.name),
-                    d.width as u64 * d.height as u64 * d.layers as u64 * texel_bytes(d.format),
-                    avk::BufferUsageFlags::TRANSFER_DST,
-                    MemoryLocation::GpuToCpu,
-                )
-            })
-            .collect::<Result<Vec<_>>>()?;
-        one_shot(gpu, "readback", |cb| {
-            crate::frame::begin_label(gpu, cb, "readback");
-            for (img, buf) in images.iter().zip(&buffers) {
-                img.transition(cb, Access::TransferSrc);
-                let copy = avk::BufferImageCopy::default()
-                    .image_subresource(avk::ImageSubresourceLayers {
-                        aspect_mask: avk::ImageAspectFlags::COLOR,
-                        mip_level: 0,
-                        base_array_layer: 0,
-                        layer_count: img.desc.layers,
-                    })
-                    .image_extent(avk::Extent3D { width: img.desc.width, height: img.desc.height, depth: 1 });
-                unsafe {
-                    gpu.device.cmd_copy_image_to_buffer(
-                        cb,
-                        img.handle,
-                        avk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                        buf.handle,
-                        &[copy],
-                    )
-                };
-            }
-            // Make the copies visible to the host (a fence alone does not).
-            let to_host = avk::MemoryBarrier::default()
-                .src_access_mask(avk::AccessFlags::TRANSFER_WRITE)
-                .dst_access_mask(avk::AccessFlags::HOST_READ);
-            unsafe {
-                gpu.device.cmd_pipeline_barrier(
-                    cb,
-                    avk::PipelineStageFlags::TRANSFER,
-                    avk::PipelineStageFlags::HOST,
-                    avk::DependencyFlags::empty(),
-                    &[to_host],
-                    &[],
-                    &[],
-                )
-            };
-            crate::frame::end_label(gpu, cb);
-        })?;
-        let mut copies = Vec::with_capacity(buffers.len());
-        for (b, img) in buffers.into_iter().zip(images) {
-            let mut copy = memory::try_vec(b.size as usize, &format!("the read-back {}", img.name))?;
-            copy.extend_from_slice(b.read_bytes());
-            copies.push(copy);
-            b.free_now();
-        }
-        Ok(copies)
+        download(&self.gpu, images)
     }
+}
 
+/// Copies every layer of `images` to the host: tightly packed texels,
+/// layer after layer, row 0 first.
+pub(super) fn download(gpu: &Arc<Gpu>, images: &[&Image]) -> Result<Vec<Vec<u8>>> {
+    let bytes = |d: &crate::vk::ImageDesc| d.width as u64 * d.height as u64 * d.layers as u64 * texel_bytes(d.format);
+    // Host memory twice: the mapped readback buffers, and the copies.
+    let total: u64 = images.iter().map(|img| 2 * bytes(&img.desc)).sum();
+    let names: Vec<&str> = images.iter().map(|img| img.name.as_str()).collect();
+    memory::check(&format!("reading back {}", names.join(", ")), total)?;
+    let buffers = images
+        .iter()
+        .map(|img| {
+            let d = &img.desc;
+            Buffer::new(
+                gpu,
+                &format!("readback.{}", img.name),
+                d.width as u64 * d.height as u64 * d.layers as u64 * texel_bytes(d.format),
+                avk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+            )
+        })
+        .collect::<Result<Vec<_>>>()?;
+    one_shot(gpu, "readback", |cb| {
+        crate::frame::begin_label(gpu, cb, "readback");
+        for (img, buf) in images.iter().zip(&buffers) {
+            img.transition(cb, Access::TransferSrc);
+            let copy = avk::BufferImageCopy::default()
+                .image_subresource(avk::ImageSubresourceLayers {
+                    aspect_mask: avk::ImageAspectFlags::COLOR,
+                    mip_level: 0,
+                    base_array_layer: 0,
+                    layer_count: img.desc.layers,
+                })
+                .image_extent(avk::Extent3D { width: img.desc.width, height: img.desc.height, depth: 1 });
+            unsafe {
+                gpu.device.cmd_copy_image_to_buffer(cb, img.handle, avk::ImageLayout::TRANSFER_SRC_OPTIMAL, buf.handle, &[copy])
+            };
+        }
+        // Make the copies visible to the host (a fence alone does not).
+        let to_host = avk::MemoryBarrier::default()
+            .src_access_mask(avk::AccessFlags::TRANSFER_WRITE)
+            .dst_access_mask(avk::AccessFlags::HOST_READ);
+        unsafe {
+            gpu.device.cmd_pipeline_barrier(
+                cb,
+                avk::PipelineStageFlags::TRANSFER,
+                avk::PipelineStageFlags::HOST,
+                avk::DependencyFlags::empty(),
+                &[to_host],
+                &[],
+                &[],
+            )
+        };
+        crate::frame::end_label(gpu, cb);
+    })?;
+    let mut copies = Vec::with_capacity(buffers.len());
+    for (b, img) in buffers.into_iter().zip(images) {
+        let mut copy = memory::try_vec(b.size as usize, &format!("the read-back {}", img.name))?;
+        copy.extend_from_slice(b.read_bytes());
+        copies.push(copy);
+        b.free_now();
+    }
+    Ok(copies)
+}
+
+impl Renderer {
     /// The images `read_back` copies: the final image, then the float
     /// outputs in Outputs' order (the ground truth's standard error last).
     fn output_images(&self) -> Vec<&Image> {

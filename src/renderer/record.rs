@@ -25,21 +25,30 @@ impl Renderer {
             // Outside every stage: the rays' counters, zeroed for this frame.
             v.record_reset(&self.gpu, cb);
         }
+        // Per light, its layers of the shadow map or the RSM: a stage each.
+        let lights = &self.frame_lights.lights;
+        let layers = |l: &crate::gpu_types::GpuLight| l.first_layer..l.first_layer + l.layers;
         if let Some(shadow) = &self.shadow {
-            rec.pass("shadow", &[(&shadow.map, DepthAttachment)], |g, cb| shadow.pass.record(g, cb, set, scene, gs));
+            for (i, l) in lights.iter().enumerate() {
+                rec.pass(&light_stage("shadow", i, lights.len()), &[(&shadow.map, DepthAttachment)], |g, cb| {
+                    shadow.pass.record(g, cb, set, scene, gs, layers(l))
+                });
+            }
         }
         if let Some(ind) = &self.indirect_passes {
             let r = &ind.rsm;
-            rec.pass(
-                "rsm",
-                &[
-                    (&r.position, ColorAttachment),
-                    (&r.normal, ColorAttachment),
-                    (&r.flux, ColorAttachment),
-                    (&r.depth, DepthAttachment),
-                ],
-                |g, cb| ind.rsm_pass.record(g, cb, set, scene, gs),
-            );
+            for (i, l) in lights.iter().enumerate() {
+                rec.pass(
+                    &light_stage("rsm", i, lights.len()),
+                    &[
+                        (&r.position, ColorAttachment),
+                        (&r.normal, ColorAttachment),
+                        (&r.flux, ColorAttachment),
+                        (&r.depth, DepthAttachment),
+                    ],
+                    |g, cb| ind.rsm_pass.record(g, cb, set, scene, gs, layers(l)),
+                );
+            }
         }
         rec.pass(
             "gbuffer",
@@ -98,11 +107,14 @@ impl Renderer {
             let mut estimator_reads = Vec::new();
             match &ind.estimator {
                 Estimator::Gather(pass) => {
-                    let offsets = ind.offsets.as_ref().expect("the gather has offsets");
+                    let samples = ind.samples.as_ref().expect("the gather has samples");
                     rec.pass(
                         "gather",
-                        &[&vpl_reads(receivers, SampledFragment)[..], &[(offsets, SampledFragment), (lit, ColorAttachment)]]
-                            .concat(),
+                        &[
+                            &vpl_reads(receivers, SampledFragment)[..],
+                            &[(&samples.offsets, SampledFragment), (&samples.lights, SampledFragment), (lit, ColorAttachment)],
+                        ]
+                        .concat(),
                         |g, cb| pass.record_draws(g, cb, set, &ind.draws),
                     );
                 }
@@ -148,7 +160,7 @@ impl Renderer {
                 let inputs = il.blur_inputs();
                 rec.compute_pass("blur", &il.blur.accesses(&inputs), |g, cb| il.blur.record(g, cb, set, &ind.lowres));
             }
-            estimator_reads.extend(&ind.offsets);
+            estimator_reads.extend(ind.samples.iter().flat_map(|s| [&s.offsets, &s.lights]));
             let estimator_reads: Vec<_> = estimator_reads.into_iter().map(|i| (i, SampledCompute)).collect();
             rec.compute_pass(
                 "upsample",
@@ -182,5 +194,15 @@ impl Renderer {
             ],
             |g, cb| self.composite.pass.record(g, cb, set),
         );
+    }
+}
+
+/// The stage of light `i` of `count` for a pass drawn per light: its own
+/// name for a frame of one light (SPEC §5's), `NAME.lightI` otherwise.
+pub fn light_stage(name: &str, i: usize, count: usize) -> String {
+    if count == 1 {
+        name.to_string()
+    } else {
+        format!("{name}.light{i}")
     }
 }

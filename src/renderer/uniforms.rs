@@ -1,63 +1,40 @@
 //! The frame's uniform block (`FrameUniforms`, shaders/common/frame.glsl)
-//! from the scene, light, camera and settings.
+//! from the scene, its lights, the camera and the settings.
 use crate::domain::{GatherWeights, Settings, SplatCoverage, SplitMethod, Technique, VplDiscArea};
 use crate::gpu_types::{
-    FrameUniforms, ESTIMATOR_EXHAUSTIVE, ESTIMATOR_GATHER, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, RECEIVERS_GBUFFER,
-    RECEIVERS_IN_PLACE, RECEIVERS_SPLIT,
+    FrameUniforms, ESTIMATOR_EXHAUSTIVE, ESTIMATOR_GATHER, RECEIVERS_GBUFFER, RECEIVERS_IN_PLACE, RECEIVERS_SPLIT,
 };
-use crate::scene::{Camera, Light, Scene};
+use crate::lights::{FrameLights, TRACE_EVERY_LIGHT_MAX};
+use crate::scene::{Camera, Scene};
 use crate::view;
 
 fn mat(m: glam::Mat4) -> [[f32; 4]; 4] {
     m.to_cols_array_2d()
 }
 
-/// The uniforms of a frame: camera, light and its frustum, parameters.
-pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Settings) -> FrameUniforms {
+/// The uniforms of a frame: camera, the lights' layers and flux unit, parameters.
+pub fn frame_uniforms(scene: &Scene, lights: &FrameLights, camera: &Camera, s: &Settings) -> FrameUniforms {
     let bounds = &scene.bounds;
     let (map_w, map_h) = s.light_map_size();
-    let frustum = view::light_frustum(light, bounds, map_w, map_h);
-    let mut light_view_proj = [[[0.0; 4]; 4]; 6];
-    for (dst, m) in light_view_proj.iter_mut().zip(&frustum.view_proj) {
-        *dst = mat(*m);
-    }
-    // Position, type, direction, cos(outer cone), colour, cos(inner cone).
-    let (light_position, light_type, light_direction, light_cos_outer, light_color, light_cos_inner) = match *light {
-        Light::Directional { direction, irradiance } => (glam::Vec3::ZERO, LIGHT_DIRECTIONAL, direction, -1.0, irradiance, 1.0),
-        Light::Spot { position, direction, intensity, inner_cone, outer_cone } => {
-            (position, LIGHT_SPOT, direction.normalize(), outer_cone.cos(), intensity, inner_cone.min(outer_cone).cos())
-        }
-        Light::Point { position, intensity } => (position, LIGHT_POINT, glam::Vec3::NEG_Y, -1.0, intensity, 1.0),
-    };
     let diagonal = bounds.diagonal();
-    let strength = light_color.max_element();
-    let layers = frustum.view_proj.len() as u32;
     let min_distance = s.vpl_min_distance * diagonal;
     FrameUniforms {
         view_proj: mat(view::camera_view_proj(camera, s.width as f32 / s.height as f32, bounds)),
-        light_view_proj,
         camera_position: camera.eye.to_array(),
         exposure: s.exposure,
-        light_position: light_position.to_array(),
-        light_type,
-        light_direction: light_direction.to_array(),
-        light_cos_outer,
-        light_color: light_color.to_array(),
-        light_cos_inner,
         output_size: [s.width, s.height],
         indirect_size: [s.indirect_width, s.indirect_height],
         light_map_size: [map_w, map_h],
-        light_layers: layers,
-        light_texel_size: frustum.texel_size,
+        light_layers: lights.layer_count(),
+        light_count: lights.lights.len() as u32,
         shadow_normal_offset: s.shadow_normal_offset,
         direct_min_distance: s.direct_min_distance * diagonal,
         scene_diagonal: diagonal,
-        rsm_texel_measure: frustum.texel_measure,
-        rsm_flux_unit: strength * frustum.texel_measure,
+        rsm_flux_unit: lights.flux_unit,
         vpl_disc_scale: s.vpl_disc_scale,
         vpl_min_distance2: min_distance * min_distance,
         vpl_count: s.vpls,
-        gather_radius: s.gather_radius(layers),
+        trace_every_light: (lights.lights.len() <= TRACE_EVERY_LIGHT_MAX) as u32,
         gather_paper_weights: (s.gather_weights == GatherWeights::Paper) as u32,
         upsample_estimator: if s.technique == Technique::Exhaustive { ESTIMATOR_EXHAUSTIVE } else { ESTIMATOR_GATHER },
         same_surface_normal_cos: s.upsample_normal_cos,
@@ -71,10 +48,11 @@ pub fn frame_uniforms(scene: &Scene, light: &Light, camera: &Camera, s: &Setting
             (true, SplitMethod::InPlace) => RECEIVERS_IN_PLACE,
             (true, _) => RECEIVERS_SPLIT,
         },
-        interleave_pattern: [s.pattern.0, s.pattern.1],
         edge_normal_cos: s.edge_normal_cos,
+        interleave_pattern: [s.pattern.0, s.pattern.1],
         ism_size: s.ism_size,
         ism_map_texels: crate::passes::ism::map_texels(s.ism_size),
         ism_bias: s.ism_bias * diagonal,
+        _pad: 0,
     }
 }

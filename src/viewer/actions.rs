@@ -27,7 +27,7 @@ impl Viewer {
         self.scenery = None;
         let mut settings = self.args.settings();
         settings.exposure = self.exposure.unwrap_or(1.0);
-        let mut renderer = Renderer::new(&self.gpu, self.scene.clone(), self.light, self.fly.camera(), settings)?;
+        let mut renderer = Renderer::new(&self.gpu, self.scene.clone(), self.lights.clone(), self.fly.camera(), settings)?;
         renderer.set_serialize_stages(self.args.gpu.serialize_stages);
         let (w, h) = (self.args.settings.width, self.args.settings.height);
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
@@ -112,8 +112,8 @@ impl Viewer {
                     Action::LightUp => (0.0, STEP),
                     _ => (0.0, -STEP),
                 };
-                self.light = controls::turn_light(&self.light, &self.scene.bounds, yaw, pitch);
-                println!("light {}", controls::describe_light(&self.light));
+                self.lights[0] = controls::turn_light(&self.lights[0], &self.scene.bounds, yaw, pitch);
+                println!("light 0: {}", controls::describe_light(&self.lights[0]));
                 return Ok(());
             }
             Action::ToggleOverlay => {

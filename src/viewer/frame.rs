@@ -101,7 +101,7 @@ impl Viewer {
         let index = self.next_index;
         let slot = index as usize % FRAMES_IN_FLIGHT;
         let s = self.scenery.as_mut().expect("built above");
-        s.renderer.set_view(self.fly.camera(), self.light);
+        s.renderer.set_view(self.fly.camera(), self.lights.clone());
         // The slot's previous frame waited on its acquire semaphore: retire it first.
         if let Some(m) = s.renderer.retire_slot_of(index)? {
             self.keep(m.stages);

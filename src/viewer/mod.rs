@@ -80,7 +80,8 @@ pub fn run(args: &ViewJob, validation: Validation) -> Result<ViewSummary> {
                 .ok_or_else(|| Error::arg("--press", format!("no key named '{k}' (vplab view --help-keys lists them)")))
         })
         .collect::<Result<Vec<_>>>()?;
-    let (scene, light, camera) = prepare_scene(&args.render, false)?;
+    let staged = prepare_scene(&args.render, false)?;
+    let (scene, lights, camera) = (staged.scene, staged.lights, staged.camera);
     let event_loop = EventLoop::new().map_err(|e| {
         Error::Unsupported(format!(
             "vplab view needs a display, and none could be opened ({e}); set DISPLAY or WAYLAND_DISPLAY, or run it under xvfb-run"
@@ -93,7 +94,7 @@ pub fn run(args: &ViewJob, validation: Validation) -> Result<ViewSummary> {
         capture_prefix,
         validation,
         script,
-        start: Some((scene, light, camera)),
+        start: Some((scene, lights, camera)),
         viewer: None,
         error: None,
     };
@@ -111,7 +112,7 @@ struct App {
     capture_prefix: PathBuf,
     validation: Validation,
     script: Vec<(u32, Action)>,
-    start: Option<(Scene, Light, crate::scene::Camera)>,
+    start: Option<(Scene, Vec<Light>, crate::scene::Camera)>,
     viewer: Option<Viewer>,
     error: Option<Error>,
 }
@@ -231,7 +232,8 @@ struct Viewer {
     out: PathBuf,
     vsync: bool,
     scene: Scene,
-    light: Light,
+    /// The frame's lights; the light keys turn the first.
+    lights: Vec<Light>,
     fly: FlyCamera,
     exposure: Option<f32>,
     auto_expose: bool,
@@ -281,7 +283,7 @@ impl Viewer {
         args: &ViewJob,
         validation: Validation,
         script: Vec<(u32, Action)>,
-        (scene, light, camera): (Scene, Light, crate::scene::Camera),
+        (scene, lights, camera): (Scene, Vec<Light>, crate::scene::Camera),
         (capture_at, capture_prefix): (Option<u32>, PathBuf),
     ) -> Result<Viewer> {
         let r = &args.render;
@@ -323,7 +325,7 @@ impl Viewer {
             out: r.out.clone(),
             vsync: args.vsync,
             scene,
-            light,
+            lights,
             fly,
             exposure: if let Exposure::Fixed(e) = r.exposure { Some(e) } else { None },
             auto_expose: r.exposure == Exposure::Auto,
