@@ -337,7 +337,9 @@ fn measure_budget(
             image.transition(cb, Access::ColorAttachment);
         }
         rsm.depth.transition(cb, Access::DepthAttachment);
-        pass.record(gpu, cb, set, scene, gpu_scene, 0..lights.layer_count());
+        for l in &lights.lights {
+            pass.record(gpu, cb, set, scene, gpu_scene, l.first_layer..l.first_layer + l.layers);
+        }
         crate::frame::end_label(gpu, cb);
     })?;
     let bytes = readback::download(gpu, &[&rsm.flux])?;

@@ -149,6 +149,42 @@ pub fn cornell_box() -> Scene {
     b.finish("cornell", vec![cornell_light()], camera)
 }
 
+/// The lights of `cornell-lights`, with their names: the box's ceiling
+/// spot; a weak point light high in the front-left; and a narrow spot from
+/// the front-right of the ceiling onto the tall block's front face. Their
+/// RSMs reflect about 20 : 5 : 1 of flux (measured at 256², `tests/lights.rs`).
+pub fn cornell_lights() -> Vec<(&'static str, Light)> {
+    vec![
+        ("ceiling spot", cornell_light()),
+        ("weak point", Light::Point { position: Vec3::new(0.12, 0.45, 0.12), intensity: Vec3::splat(CORNELL_POINT_INTENSITY) }),
+        (
+            "block spot",
+            Light::Spot {
+                position: Vec3::new(0.45, 0.52, 0.03),
+                direction: (Vec3::new(0.37, 0.17, 0.38) - Vec3::new(0.45, 0.52, 0.03)).normalize(),
+                intensity: Vec3::splat(CORNELL_BLOCK_SPOT_INTENSITY),
+                inner_cone: 8f32.to_radians(),
+                outer_cone: 10f32.to_radians(),
+            },
+        ),
+    ]
+}
+
+/// The intensities (W/sr) of `cornell-lights`' point light and second spot.
+pub const CORNELL_POINT_INTENSITY: f32 = 0.012;
+pub const CORNELL_BLOCK_SPOT_INTENSITY: f32 = 0.25;
+
+/// The Cornell box lit by three lights (`cornell_lights`): every light of
+/// a scene in one frame, sharing one VPL budget.
+pub fn cornell_box_lights() -> Scene {
+    let mut scene = cornell_box();
+    let lights = cornell_lights();
+    scene.name = "cornell-lights".into();
+    scene.light_names = lights.iter().map(|l| l.0.to_string()).collect();
+    scene.lights = lights.iter().map(|l| l.1).collect();
+    scene
+}
+
 /// Albedos and light of the `corner` scene, public so analytic tests use the
 /// same numbers as the renderer.
 pub const CORNER_FLOOR_ALBEDO: f32 = 0.8;

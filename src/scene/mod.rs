@@ -302,12 +302,13 @@ impl Scene {
     }
 
     /// The names of the built-in scenes (any other `--scene` is a path).
-    pub const BUILTIN: [&str; 2] = ["cornell", "corner"];
+    pub const BUILTIN: [&str; 3] = ["cornell", "corner", "cornell-lights"];
 
-    /// Loads `cornell`, `corner` or a .gltf/.glb path.
+    /// Loads `cornell`, `corner`, `cornell-lights` or a .gltf/.glb path.
     pub fn load(spec: &str) -> crate::Result<Scene> {
         match spec {
             "cornell" => Ok(builtin::cornell_box()),
+            "cornell-lights" => Ok(builtin::cornell_box_lights()),
             "corner" => Ok(builtin::corner()),
             path => gltf::load(Path::new(path)),
         }
