@@ -222,12 +222,14 @@ void sample_light_ray(uint li, vec2 xi, out vec3 origin, out vec3 dir) {
 
 // Solid-angle densities at x (normal n) of the two strategies for the
 // direction w to the surface y at distance dist that light li lights:
-// p_a + P_i p_b,i (P_i: the probability strategy b chose li).
+// p_a + P_i p_b,i where strategy a traces every light (P_i: the
+// probability strategy b chose li), p_a + p_b,i where both chose li (the
+// caller divides by P_i).
 float pdf_sum(uint li, vec3 n, vec3 w, float dist, Surface y, bool lit) {
     float pa = max(dot(n, w), 0.0) / PI;
     float cos_y = abs(dot(y.geometric, w));
     float pb = lit && cos_y > 0.0 ? light_area_pdf(li, y) * dist * dist / cos_y : 0.0;
-    return pa + lights.light[li].select_probability * pb;
+    return pa + (frame.trace_every_light != 0u ? lights.light[li].select_probability : 1.0) * pb;
 }
 
 // Strategy a's term of light li at the surface y a bounce ray met.

@@ -139,6 +139,39 @@ pub fn deal(counts: &[u32]) -> Vec<u32> {
     out
 }
 
+/// Refuses maps that do not fit: `layers[i]` layers of `bytes_per_layer`
+/// for light i, against `limit_bytes` and `max_layers` (the device's array
+/// layers); the sentence names how many of the lights fit at these sizes.
+pub fn check_maps(
+    what: &str,
+    layers: &[u32],
+    bytes_per_layer: u64,
+    limit_bytes: u64,
+    max_layers: u32,
+) -> std::result::Result<(), String> {
+    let total_layers: u64 = layers.iter().map(|&l| l as u64).sum();
+    let total = total_layers * bytes_per_layer;
+    if total <= limit_bytes && total_layers <= max_layers as u64 {
+        return Ok(());
+    }
+    let (mut fit, mut used_layers) = (0usize, 0u64);
+    for &l in layers {
+        if (used_layers + l as u64) * bytes_per_layer > limit_bytes || used_layers + l as u64 > max_layers as u64 {
+            break;
+        }
+        used_layers += l as u64;
+        fit += 1;
+    }
+    Err(format!(
+        "the {} lights' {what} need {total_layers} layers of {} ({} in all), beyond the device's {} and {max_layers} layers: \
+         {fit} of these lights fit at these sizes (fewer lights with --light, or smaller maps)",
+        layers.len(),
+        crate::memory::size(bytes_per_layer),
+        crate::memory::size(total),
+        crate::memory::size(limit_bytes),
+    ))
+}
+
 /// How a frame's lights share its VPLs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Budget {
@@ -355,6 +388,15 @@ mod tests {
             assert!((got - e.counts[i] as f64 / 1024.0).abs() < 1e-6, "{i}: {got}");
         }
         assert_eq!(Budget::single(64).gather_scales(), vec![1.0]);
+    }
+
+    #[test]
+    fn maps_that_do_not_fit_name_how_many_lights_do() {
+        assert!(check_maps("RSM", &[1, 6, 1], 10, 80, 2048).is_ok());
+        let e = check_maps("RSM", &[1, 6, 1, 6], 10, 80, 2048).unwrap_err();
+        assert!(e.contains("the 4 lights' RSM need 14 layers") && e.contains("3 of these lights fit"), "{e}");
+        let e = check_maps("shadow maps", &[6, 6, 6], 1, 1 << 40, 12).unwrap_err();
+        assert!(e.contains("2 of these lights fit"), "{e}");
     }
 
     #[test]

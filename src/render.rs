@@ -89,7 +89,12 @@ pub fn prepare_scene(job: &RenderJob, quiet: bool) -> Result<Staged> {
         if !quiet {
             eprintln!("note: scene {} has no light: using the default sun (--sun 0.3,-1,-0.4:3)", job.scene);
         }
-        (vec![Scene::default_light()], vec!["default sun".to_string()], "default sun", vec![LightSource::Option("the default sun")])
+        (
+            vec![Scene::default_light()],
+            vec!["default sun".to_string()],
+            "default sun",
+            vec![LightSource::Option("the default sun")],
+        )
     } else {
         let chosen: Vec<usize> = match &job.scene_lights {
             None => (0..scene.lights.len()).collect(),
@@ -209,7 +214,13 @@ pub const MAX_IRRADIANCE: f64 = 1e30;
 /// The bound is the worst case, whatever the geometry: the direct light at
 /// its smallest distance, and every VPL's flux (at most the light's whole
 /// power into the map) at the VPL kernel's smallest distance.
-fn check_light_range(lights: &[Light], sources: &[LightSource], scene: &Scene, s: &crate::domain::Settings, spec: &str) -> Result<()> {
+fn check_light_range(
+    lights: &[Light],
+    sources: &[LightSource],
+    scene: &Scene,
+    s: &crate::domain::Settings,
+    spec: &str,
+) -> Result<()> {
     let diagonal = scene.bounds.diagonal().max(1e-30) as f64;
     let d_direct = s.direct_min_distance as f64 * diagonal;
     let d_vpl = s.vpl_min_distance as f64 * diagonal;
@@ -247,7 +258,8 @@ fn check_light_range(lights: &[Light], sources: &[LightSource], scene: &Scene, s
         return Ok(());
     }
     // Each alone fits, together they do not: name the strongest.
-    let strongest = (0..lights.len()).max_by(|&a, &b| worst_of(&lights[a]).2.total_cmp(&worst_of(&lights[b]).2)).expect("a light");
+    let strongest =
+        (0..lights.len()).max_by(|&a, &b| worst_of(&lights[a]).2.total_cmp(&worst_of(&lights[b]).2)).expect("a light");
     Err(refuse(
         &sources[strongest],
         format!(
@@ -465,7 +477,13 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
                 .frame_lights
                 .lights
                 .iter()
-                .map(|l| crate::passes::gather::half_offset_error_texels(l.gather_radius, l.layers, (settings.rsm_width, settings.rsm_height)))
+                .map(|l| {
+                    crate::passes::gather::half_offset_error_texels(
+                        l.gather_radius,
+                        l.layers,
+                        (settings.rsm_width, settings.rsm_height),
+                    )
+                })
                 .fold(0.0f32, f32::max);
             json!({
                 "gather_samples": settings.vpls,

@@ -2,8 +2,8 @@
 //! compiler gave its block: member offsets read from the SPIR-V.
 use std::mem::{offset_of, size_of};
 use vplab::gpu_types::{
-    BlurPush, DisplayPush, ExhaustivePush, FrameUniforms, GpuLight, GpuLightLayer, HierarchyPush, IsmPush, MaterialPush, RsmPush, SelectPush, ShadowPush,
-    SubsetPush, UpsamplePush,
+    BlurPush, DisplayPush, ExhaustivePush, FrameUniforms, GpuLight, GpuLightLayer, HierarchyPush, IsmPush, MaterialPush, RsmPush,
+    SelectPush, ShadowPush, SubsetPush, UpsamplePush,
 };
 use vplab::vk::pipeline::spirv;
 use vplab::vk::reflect::member_offsets;
@@ -116,7 +116,9 @@ fn the_lights_buffers_match_every_shader_that_reads_them() {
     let layer = [offset_of!(GpuLightLayer, view_proj), offset_of!(GpuLightLayer, axis), offset_of!(GpuLightLayer, light)]
         .map(|o| o as u32)
         .to_vec();
-    for shader in ["direct.frag", "rsm.frag", "gather.frag", "exhaustive.comp", "trace.comp", "vpl_hierarchy.comp", "upsample.comp"] {
+    for shader in
+        ["direct.frag", "rsm.frag", "gather.frag", "exhaustive.comp", "trace.comp", "vpl_hierarchy.comp", "upsample.comp"]
+    {
         assert_eq!(offsets(shader, "Light"), light, "{shader}");
     }
     for shader in ["direct.frag", "rsm.vert", "rsm.frag", "shadow.vert", "gather.frag", "vpl_hierarchy.comp"] {

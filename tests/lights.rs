@@ -43,7 +43,8 @@ fn compare(got: &[f32], want: &[f64]) -> (f64, f64) {
 fn direct_and_exhaustive_with_every_light_equal_the_sum_of_each_alone() {
     let gpu = validated_gpu();
     let all = lights_scene(&gpu, &["--technique", "exhaustive"]);
-    let alone: Vec<RenderRun> = (0..3).map(|i| lights_scene(&gpu, &["--technique", "exhaustive", "--light", &i.to_string()])).collect();
+    let alone: Vec<RenderRun> =
+        (0..3).map(|i| lights_scene(&gpu, &["--technique", "exhaustive", "--light", &i.to_string()])).collect();
     let direct = sum(&alone.iter().map(|r| &r.outputs.direct[..]).collect::<Vec<_>>());
     let indirect = sum(&alone.iter().map(|r| &r.outputs.indirect[..]).collect::<Vec<_>>());
     let (de, dr) = compare(&all.outputs.direct, &direct);
@@ -103,6 +104,9 @@ fn rmse(got: &[f32], want: &[f32]) -> f64 {
     (got.iter().zip(want).map(|(&a, &b)| (a as f64 - b as f64).powi(2)).sum::<f64>() / got.len() as f64).sqrt()
 }
 
+/// The gather uses one set of offsets for every pixel, so one image's
+/// error is one draw of a correlated error (seed to seed its RMSE varies by
+/// ±25 % here): each budget's error is the RMS over six seeds.
 #[test]
 fn the_flux_budget_beats_the_equal_split_at_1024_vpls() {
     let gpu = validated_gpu();
@@ -110,11 +114,76 @@ fn the_flux_budget_beats_the_equal_split_at_1024_vpls() {
     let reference = lights_scene(&gpu, &[&["--technique", "exhaustive"][..], &rsm].concat());
     for technique in ["sii", "rsm"] {
         let error = |budget: &str| {
-            let run = lights_scene(&gpu, &[&["--technique", technique, "--vpls", "1024", "--light-budget", budget][..], &rsm].concat());
-            rmse(&run.outputs.indirect, &reference.outputs.indirect)
+            let squares: f64 = (1..=6)
+                .map(|seed| {
+                    let seed = seed.to_string();
+                    let args = ["--technique", technique, "--vpls", "1024", "--light-budget", budget, "--seed", &seed];
+                    let run = lights_scene(&gpu, &[&args[..], &rsm].concat());
+                    rmse(&run.outputs.indirect, &reference.outputs.indirect).powi(2)
+                })
+                .sum();
+            (squares / 6.0).sqrt()
         };
         let (flux, equal) = (error("flux"), error("equal"));
         eprintln!("{technique}: RMSE flux {flux:.4e}, equal {equal:.4e} ({:.3}×)", flux / equal);
         assert!(flux <= 0.9 * equal, "{technique}: the flux budget's RMSE {flux:.4e} against the equal split's {equal:.4e}");
     }
+}
+
+/// Σ of every channel of `image`, and its standard error from the ground
+/// truth's per-pixel standard errors (pixels are independent).
+fn energy_and_error(run: &RenderRun) -> (f64, f64) {
+    let se = run.outputs.indirect_stderr.as_ref().expect("the ground truth's standard error");
+    (run.outputs.indirect.iter().map(|&v| v as f64).sum(), se.iter().map(|&s| (s as f64).powi(2)).sum::<f64>().sqrt())
+}
+
+fn ground_truth(gpu: &std::sync::Arc<vplab::vk::Gpu>, extra: &[&str]) -> RenderRun {
+    let args =
+        [&["--technique", "groundtruth", "--size", "96x64", "--spp", "256", "--target-error", "0", "--exposure", "1"][..], extra];
+    render_on_checked(gpu, &args.concat(), false)
+}
+
+#[test]
+fn the_ground_truth_with_every_light_is_the_sum_of_each_alone_within_its_noise() {
+    let gpu = validated_gpu();
+    let scene = ["--scene", "cornell-lights"];
+    let all = ground_truth(&gpu, &scene);
+    let alone: Vec<RenderRun> =
+        (0..3).map(|i| ground_truth(&gpu, &[&scene[..], &["--light", &i.to_string()]].concat())).collect();
+    // Direct light: one shadow ray per light and pixel, the same rays.
+    let direct = sum(&alone.iter().map(|r| &r.outputs.direct[..]).collect::<Vec<_>>());
+    let (de, dr) = compare(&all.outputs.direct, &direct);
+    assert!(de.abs() < 1e-5 && dr < 1e-5, "direct: energy {de:+.3e}, RMS {dr:.3e}");
+    let (e, se) = energy_and_error(&all);
+    let parts: Vec<(f64, f64)> = alone.iter().map(energy_and_error).collect();
+    let (sum_e, sum_var) = parts.iter().fold((0.0, 0.0), |(a, v), &(e, s)| (a + e, v + s * s));
+    let z = (e - sum_e) / (se * se + sum_var).sqrt();
+    eprintln!("ground truth: all {e:.4} ± {se:.4}, sum of each alone {sum_e:.4} ± {:.4} (z = {z:+.2})", sum_var.sqrt());
+    assert!(z.abs() < 4.0, "z = {z}");
+    assert!(se < 0.02 * e, "the test has the precision it claims: {se} of {e}");
+    // Every light was traced: a shadow ray to each per bounce.
+    assert_eq!(all.parameters["lights"][2]["name"], "block spot");
+}
+
+/// Beyond `lights::TRACE_EVERY_LIGHT_MAX` lights the ground truth chooses
+/// one per surface by power: 33 point lights at one place, of intensities
+/// k·I/561 (k = 1…33: unequal choices), light the box as one light of I
+/// does. (Before each strategy's density was that of choosing, a light's
+/// term was counted 3.2 times.)
+#[test]
+fn lights_chosen_by_power_light_as_the_one_light_they_add_up_to() {
+    let gpu = validated_gpu();
+    let (position, intensity) = ("0.278,0.45,0.28", 0.4f32);
+    let one = ground_truth(&gpu, &["--point", &format!("{position}:{intensity}")]);
+    let parts: Vec<String> = (1..=33).map(|k| format!("{position}:{}", intensity * k as f32 / 561.0)).collect();
+    let many: Vec<&str> = parts.iter().flat_map(|p| ["--point", p.as_str()]).collect();
+    let chosen = ground_truth(&gpu, &many);
+    let (de, dr) = compare(&chosen.outputs.direct, &one.outputs.direct.iter().map(|&v| v as f64).collect::<Vec<_>>());
+    assert!(de.abs() < 1e-4 && dr < 1e-4, "direct: energy {de:+.3e}, RMS {dr:.3e}");
+    let ((a, sa), (b, sb)) = (energy_and_error(&one), energy_and_error(&chosen));
+    let z = (b - a) / (sa * sa + sb * sb).sqrt();
+    eprintln!("one light {a:.4} ± {sa:.4}, 33 chosen by power {b:.4} ± {sb:.4} (z = {z:+.2})");
+    assert!(z.abs() < 4.0, "z = {z}");
+    let p = chosen.parameters["lights"][32]["select_probability"].as_f64().unwrap();
+    assert!((p - 33.0 / 561.0).abs() < 1e-6, "{p}");
 }

@@ -2,9 +2,9 @@
 //! the domain's jobs (`crate::domain`), which is all the rest of vplab sees.
 //! Every flag lists its default in --help.
 use crate::domain::{
-    BenchJob, Choice, Exposure, GatherWeights, GpuRequest, InterleaveStages, LightBudget, OffsetFormat, PositionFormat, Precision, Preset,
-    Reconstruction, RenderJob, Settings, SplatCoverage, SplatDraws, SplitMethod, SubsetWeights, Technique, ViewJob, VplAssign,
-    VplDiscArea, VplSampling, VplVisibility,
+    BenchJob, Choice, Exposure, GatherWeights, GpuRequest, InterleaveStages, LightBudget, OffsetFormat, PositionFormat,
+    Precision, Preset, Reconstruction, RenderJob, Settings, SplatCoverage, SplatDraws, SplitMethod, SubsetWeights, Technique,
+    ViewJob, VplAssign, VplDiscArea, VplSampling, VplVisibility,
 };
 use crate::scene;
 use crate::{Error, Result};
@@ -317,7 +317,9 @@ impl RenderArgs {
             0 => Ok(None),
             1 => Ok(Some(self.spot_inner[0])),
             n if n == self.spot.len() => Ok(Some(self.spot_inner[i])),
-            n => Err(Error::arg("--spot-inner", format!("{n} values for {} spots: give one, or one per --spot", self.spot.len()))),
+            n => {
+                Err(Error::arg("--spot-inner", format!("{n} values for {} spots: give one, or one per --spot", self.spot.len())))
+            }
         };
         let mut lights = Vec::new();
         for s in &self.sun {

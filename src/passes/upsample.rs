@@ -11,13 +11,13 @@
 //! shaders/upsample_sii.comp (binding 5: the VPL positions; 9: their
 //! weights).
 use super::compute::ComputePass;
+use super::gather::GatherSamples;
 use super::rsm::RsmImages;
 use super::visibility::Visibility;
 use super::Samplers;
 use crate::frame::{begin_label, end_label};
 use crate::gpu_types::UpsamplePush;
 use crate::vk::{memory_barrier, Buffer, Gpu, Image, Resource, SetLayout};
-use super::gather::GatherSamples;
 use crate::Result;
 use ash::vk;
 use gpu_allocator::MemoryLocation;

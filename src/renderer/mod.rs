@@ -151,6 +151,7 @@ impl Renderer {
         )?;
         let samplers = Samplers::new(gpu)?;
         let layers = frame_lights.layer_count();
+        check_light_maps(gpu, s, &frame_lights)?;
         let mut budget = None;
         let (shadow, indirect_passes) = if s.technique.uses_rsm() {
             let receivers = [&gbuffer.position, &gbuffer.normal];
@@ -160,7 +161,8 @@ impl Renderer {
             frame_lights.apply(&measured);
             frames.write_all(&uniforms, &frame_lights);
             let rsm = (rsm, rsm_pass);
-            let ind = Indirect::new(gpu, s, rsm, &measured, &frame_lights, frame_layout, &samplers, &scene, receivers, &indirect)?;
+            let ind =
+                Indirect::new(gpu, s, rsm, &measured, &frame_lights, frame_layout, &samplers, &scene, receivers, &indirect)?;
             budget = Some(measured);
             (None, Some(ind))
         } else if s.technique == Technique::Groundtruth {
@@ -357,4 +359,28 @@ fn measure_budget(
         }
     }
     Budget::new(s.light_budget, rgb, importance, s.vpls)
+}
+
+/// Refuses, before allocating them, RSMs or shadow maps of every light
+/// that the device cannot hold: their bytes against its largest
+/// device-local heap (and, on a CPU device, what this process may use),
+/// their layers against its array layers.
+fn check_light_maps(gpu: &Gpu, s: &Settings, lights: &FrameLights) -> Result<()> {
+    let (what, texels, bytes_per_texel) = if s.technique.uses_rsm() {
+        let flux = crate::formats::texel_bytes(s.flux_precision.rgba());
+        let position = crate::formats::texel_bytes(crate::passes::rsm::RSM_POSITION_FORMAT);
+        let normal = crate::formats::texel_bytes(crate::passes::rsm::RSM_NORMAL_FORMAT);
+        ("RSMs", s.rsm_width as u64 * s.rsm_height as u64, position + normal + flux + 4)
+    } else if s.technique == Technique::Direct {
+        ("shadow maps", s.shadow_size as u64 * s.shadow_size as u64, 4)
+    } else {
+        return Ok(());
+    };
+    let mut limit = gpu.device_local_bytes();
+    if gpu.info.is_cpu() {
+        limit = limit.min(crate::memory::Limits::read().allowance().unwrap_or(u64::MAX));
+    }
+    let layers: Vec<u32> = lights.lights.iter().map(|l| l.layers).collect();
+    crate::lights::check_maps(what, &layers, texels * bytes_per_texel, limit, gpu.limits.max_image_array_layers)
+        .map_err(|e| Error::arg("--light", e))
 }
