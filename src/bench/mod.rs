@@ -68,6 +68,36 @@ pub struct Reference {
     pub render_s: f64,
     /// Rendered by this run (not read back from an earlier one's).
     pub rendered: bool,
+    /// The scene's lights and their shares of the reflected flux, as the
+    /// reference's RSMs measured them (its timings.json's `lights`).
+    pub lights: Vec<LightShare>,
+}
+
+/// One light of the bench's scene and its share of the reflected flux.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightShare {
+    pub name: String,
+    pub kind: String,
+    /// W, RGB.
+    pub reflected_flux_w: [f64; 3],
+    pub share: f64,
+}
+
+/// The lights of a render's timings.json.
+fn light_shares(timings: &serde_json::Value) -> Vec<LightShare> {
+    let lights = timings["parameters"]["lights"].as_array().cloned().unwrap_or_default();
+    lights
+        .iter()
+        .map(|l| {
+            let flux = |k: usize| l["reflected_flux_w"][k].as_f64().unwrap_or(0.0);
+            LightShare {
+                name: l["name"].as_str().unwrap_or("").to_string(),
+                kind: l["type"].as_str().unwrap_or("").to_string(),
+                reflected_flux_w: [flux(0), flux(1), flux(2)],
+                share: l["flux_share"].as_f64().unwrap_or(0.0),
+            }
+        })
+        .collect()
 }
 
 /// Runs (or resumes) the bench `args` describes. `stop` is polled between
@@ -434,9 +464,10 @@ fn reference(gpu: &Arc<Gpu>, plan: &Plan, parse: RenderParser, dir: &Path, stop:
                 msg: format!("{width}x{height}, not the bench's {}x{}; remove it to recompute", plan.size.0, plan.size.1),
             });
         }
-        let render_s = read_timings(&timings_path)["render_s"].as_f64().unwrap_or(f64::NAN);
+        let timings = read_timings(&timings_path);
+        let render_s = timings["render_s"].as_f64().unwrap_or(f64::NAN);
         let exposure = metrics::display_exposure(&indirect);
-        return Ok(Reference { width, height, indirect, exposure, render_s, rendered: false });
+        return Ok(Reference { width, height, indirect, exposure, render_s, rendered: false, lights: light_shares(&timings) });
     }
     if stop.load(Ordering::SeqCst) {
         return Err(Error::Unsupported("interrupted before the exhaustive reference was computed".into()));
@@ -447,13 +478,14 @@ fn reference(gpu: &Arc<Gpu>, plan: &Plan, parse: RenderParser, dir: &Path, stop:
         plan.rsm_size.0 * plan.rsm_size.1,
         argv.join(" ")
     );
-    let (o, _, render_s) =
+    let (o, timings, render_s) =
         render_once(gpu, &plan.reference_job(parse)?, &Plan::REFERENCE, "the exhaustive reference", &argv, &timings_path)?;
     println!("bench: the exhaustive reference took {render_s:.1} s");
     write_exr(&path, o.width, o.height, &o.indirect)?;
     let exposure = metrics::display_exposure(&o.indirect);
     write_png(&image_path(dir, "exhaustive"), o.width, o.height, &metrics::display_srgb8(&o.indirect, exposure))?;
-    Ok(Reference { width: o.width, height: o.height, indirect: o.indirect, exposure, render_s, rendered: true })
+    let lights = light_shares(&timings);
+    Ok(Reference { width: o.width, height: o.height, indirect: o.indirect, exposure, render_s, rendered: true, lights })
 }
 
 /// The ground truth at the plan's size: read from `dir` when an earlier run
