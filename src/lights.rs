@@ -162,9 +162,18 @@ pub fn check_maps(
         used_layers += l as u64;
         fit += 1;
     }
+    if layers.len() == 1 {
+        return Err(format!(
+            "the light's {what} need {total_layers} layer{} of {} ({} in all), beyond the device's {} and {max_layers} layers: give smaller maps",
+            if total_layers == 1 { "" } else { "s" },
+            crate::memory::size(bytes_per_layer),
+            crate::memory::size(total),
+            crate::memory::size(limit_bytes),
+        ));
+    }
     Err(format!(
         "the {} lights' {what} need {total_layers} layers of {} ({} in all), beyond the device's {} and {max_layers} layers: \
-         {fit} of these lights fit at these sizes (fewer lights with --light, or smaller maps)",
+         {fit} of these lights fit at these sizes (fewer lights, or smaller maps)",
         layers.len(),
         crate::memory::size(bytes_per_layer),
         crate::memory::size(total),

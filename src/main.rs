@@ -76,6 +76,16 @@ fn run_bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
 fn run_info(args: &InfoArgs) -> anyhow::Result<ExitCode> {
     let scene = vplab::scene::Scene::load(&args.scene)?;
     print!("{}", vplab::scene::info::describe(&args.scene, &scene));
+    if scene.lights.len() > 1 {
+        // Each light's share of the reflected flux, as a render measures it.
+        let measure =
+            ["--technique", "sii", "--vpls", "1024", "--size", "64x64", "--indirect-size", "32x32", "--rsm-size", "256x256"];
+        let job = RenderArgs::parse_args(&[&["--scene", args.scene.as_str()][..], &measure].concat())?.job()?;
+        match vplab::render::light_shares(&job) {
+            Ok(lines) => lines.iter().for_each(|l| println!("{l}")),
+            Err(e) => println!("light shares: not measured ({e})"),
+        }
+    }
     println!("{}", vplab::memory::Limits::read().describe());
     if let Some(dir) = &args.export {
         vplab::scene::export::export(&scene, dir)?;

@@ -127,6 +127,35 @@ pub fn prepare_scene(job: &RenderJob, quiet: bool) -> Result<Staged> {
     Ok(Staged { scene, lights, light_names, light_source, camera })
 }
 
+/// The lines `vplab info` prints for a scene of several lights: each one's
+/// share of the reflected flux, measured as `job` (a technique with an RSM)
+/// measures it, and its VPLs of the job's N under its budget.
+pub fn light_shares(job: &RenderJob) -> Result<Vec<String>> {
+    let staged = prepare_scene(job, true)?;
+    let gpu = open_gpu(&job.gpu, Validation::Off)?;
+    let renderer = Renderer::new(&gpu, staged.scene, staged.lights, staged.camera, job.settings())?;
+    let budget = renderer.budget.as_ref().expect("sii measures the budget");
+    let s = &renderer.settings;
+    let mut lines = vec![format!(
+        "reflected flux, measured in each light's RSM ({}x{}, each texel's largest channel) on {}:",
+        s.rsm_width, s.rsm_height, gpu.info.name
+    )];
+    for (i, ((name, flux), (share, n))) in
+        staged.light_names.iter().zip(&budget.flux).zip(budget.flux_shares().iter().zip(&budget.counts)).enumerate()
+    {
+        lines.push(format!(
+            "  {i} '{name}': {:.4e}, {:.4e}, {:.4e} W (RGB), share {:.2} %: {n} of {} VPLs (--light-budget {})",
+            flux[0],
+            flux[1],
+            flux[2],
+            100.0 * share,
+            s.vpls,
+            s.light_budget.name()
+        ));
+    }
+    Ok(lines)
+}
+
 /// timings.json's `lights`: each light as `Light::to_json` records it, with
 /// its name, where its maps' layers are, what a texel of them measures, and
 /// its shares of the frame's work: of the reflected flux and of the VPLs

@@ -82,8 +82,6 @@ fn rsm_timings_name_every_stage_and_parameter() {
     let p = &t["parameters"]["indirect"];
     for key in [
         "rsm_flux_unit_w",
-        "rsm_texel_measure",
-        "gather_radius",
         "gather_samples_evaluated_per_pixel",
         "vpl_disc_scale_k",
         "vpl_min_distance_m",
@@ -93,6 +91,11 @@ fn rsm_timings_name_every_stage_and_parameter() {
         assert!(p[key].as_f64().is_some_and(f64::is_finite), "parameters.indirect.{key}: {}", p[key]);
     }
     assert_eq!(p["gather_samples"], 32);
+    // … and each light's own: its texel's measure and the gather's radius in its map.
+    for key in ["rsm_texel_measure", "gather_radius", "gather_weight_scale", "flux_share"] {
+        let v = &t["parameters"]["lights"][0][key];
+        assert!(v.as_f64().is_some_and(f64::is_finite), "parameters.lights[0].{key}: {v}");
+    }
     // The gather shades each indirect pixel once.
     let gather = t["stages"].as_array().unwrap().iter().find(|s| s["name"] == "gather").unwrap();
     if let Some(f) = common::statistics_or_skip(gather["statistics"]["fragment_shader_invocations"].as_u64(), "gather") {
@@ -345,19 +348,19 @@ fn scene_lights_and_cameras_are_listed_and_chosen() {
     let render = ["render", "--scene", scene, "--technique", "direct", "--size", "32x24", "--frames", "1", "--warmup", "0"];
     let (code, _, stderr) = vplab(&[&render[..], &["--out", "first"]].concat(), dir.path());
     assert_eq!(code, 0, "{stderr}");
-    assert!(
-        stderr.contains("note: scene") && stderr.contains("has 2 lights: using light 0 'key'; not used: 1 'fill'"),
-        "{stderr}"
-    );
+    // Every light of the scene, by default.
     let t = timings("first");
-    assert_eq!(t["parameters"]["light"]["type"], "directional");
+    assert_eq!(t["parameters"]["lights"][0]["type"], "directional");
+    assert_eq!(t["parameters"]["lights"][1]["type"], "point");
+    assert_eq!(t["parameters"]["lights"][1]["name"], "fill");
     assert_eq!(t["parameters"]["camera"]["eye"], serde_json::json!([0.3, 0.3, 3.0].map(|v: f32| v as f64)));
     for pick in ["fill", "1"] {
         let (code, _, stderr) =
             vplab(&[&render[..], &["--light", pick, "--gltf-camera", "front", "--out", pick]].concat(), dir.path());
         assert_eq!(code, 0, "{stderr}");
         let t = timings(pick);
-        assert_eq!(t["parameters"]["light"]["type"], "point", "--light {pick}");
+        assert_eq!(t["parameters"]["lights"][0]["type"], "point", "--light {pick}");
+        assert_eq!(t["parameters"]["lights"].as_array().unwrap().len(), 1, "--light {pick}");
         assert_eq!(t["parameters"]["camera"]["eye"], serde_json::json!([0.1, 0.4, 2.0].map(|v: f32| v as f64)));
     }
     let (code, _, stderr) = vplab(&[&render[..], &["--light", "5"]].concat(), dir.path());

@@ -52,7 +52,6 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
     .collect::<Vec<_>>();
     for shader in [
         "gbuffer.vert",
-        "shadow.vert",
         "direct.frag",
         "composite.frag",
         "rsm.vert",
@@ -116,8 +115,7 @@ fn the_lights_buffers_match_every_shader_that_reads_them() {
     let layer = [offset_of!(GpuLightLayer, view_proj), offset_of!(GpuLightLayer, axis), offset_of!(GpuLightLayer, light)]
         .map(|o| o as u32)
         .to_vec();
-    for shader in
-        ["direct.frag", "rsm.frag", "gather.frag", "exhaustive.comp", "trace.comp", "vpl_hierarchy.comp", "upsample.comp"]
+    for shader in ["direct.frag", "rsm.frag", "gather.frag", "gbuffer.frag", "trace.comp", "vpl_hierarchy.comp", "upsample.comp"]
     {
         assert_eq!(offsets(shader, "Light"), light, "{shader}");
     }

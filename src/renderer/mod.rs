@@ -366,13 +366,13 @@ fn measure_budget(
 /// device-local heap (and, on a CPU device, what this process may use),
 /// their layers against its array layers.
 fn check_light_maps(gpu: &Gpu, s: &Settings, lights: &FrameLights) -> Result<()> {
-    let (what, texels, bytes_per_texel) = if s.technique.uses_rsm() {
+    let (what, flag, texels, bytes_per_texel) = if s.technique.uses_rsm() {
         let flux = crate::formats::texel_bytes(s.flux_precision.rgba());
         let position = crate::formats::texel_bytes(crate::passes::rsm::RSM_POSITION_FORMAT);
         let normal = crate::formats::texel_bytes(crate::passes::rsm::RSM_NORMAL_FORMAT);
-        ("RSMs", s.rsm_width as u64 * s.rsm_height as u64, position + normal + flux + 4)
+        ("RSMs", "--rsm-size", s.rsm_width as u64 * s.rsm_height as u64, position + normal + flux + 4)
     } else if s.technique == Technique::Direct {
-        ("shadow maps", s.shadow_size as u64 * s.shadow_size as u64, 4)
+        ("shadow maps", "--shadow-size", s.shadow_size as u64 * s.shadow_size as u64, 4)
     } else {
         return Ok(());
     };
@@ -382,5 +382,5 @@ fn check_light_maps(gpu: &Gpu, s: &Settings, lights: &FrameLights) -> Result<()>
     }
     let layers: Vec<u32> = lights.lights.iter().map(|l| l.layers).collect();
     crate::lights::check_maps(what, &layers, texels * bytes_per_texel, limit, gpu.limits.max_image_array_layers)
-        .map_err(|e| Error::arg("--light", e))
+        .map_err(|e| Error::arg(if lights.lights.len() == 1 { flag } else { "--light" }, e))
 }

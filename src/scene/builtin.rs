@@ -171,8 +171,8 @@ pub fn cornell_lights() -> Vec<(&'static str, Light)> {
 }
 
 /// The intensities (W/sr) of `cornell-lights`' point light and second spot.
-pub const CORNELL_POINT_INTENSITY: f32 = 0.012;
-pub const CORNELL_BLOCK_SPOT_INTENSITY: f32 = 0.25;
+pub const CORNELL_POINT_INTENSITY: f32 = 0.0141;
+pub const CORNELL_BLOCK_SPOT_INTENSITY: f32 = 0.32;
 
 /// The Cornell box lit by three lights (`cornell_lights`): every light of
 /// a scene in one frame, sharing one VPL budget.

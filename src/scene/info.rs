@@ -82,8 +82,11 @@ pub fn describe(spec: &str, scene: &Scene) -> String {
             ),
             Light::Point { position, intensity } => format!("point at {}, intensity {} W/sr", v3(position), v3(intensity)),
         };
-        let used = if i == 0 { " (used by default; --light chooses)" } else { "" };
-        let _ = writeln!(s, "  {i} '{name}': {what}{used}");
+        let power = crate::lights::power(l, &scene.bounds);
+        let _ = writeln!(s, "  {i} '{name}': {what}, emitting {power:.4e} W towards the scene");
+    }
+    if scene.lights.len() > 1 {
+        let _ = writeln!(s, "  every light lights a render by default; --light LIST chooses some");
     }
     let _ = writeln!(s, "cameras ({}):", scene.cameras.len());
     if scene.cameras.is_empty() {

@@ -113,7 +113,7 @@ impl Viewer {
                     _ => (0.0, -STEP),
                 };
                 self.lights[0] = controls::turn_light(&self.lights[0], &self.scene.bounds, yaw, pitch);
-                println!("light 0: {}", controls::describe_light(&self.lights[0]));
+                println!("light {}", controls::describe_light(&self.lights[0]));
                 return Ok(());
             }
             Action::ToggleOverlay => {

@@ -495,8 +495,11 @@ fn lights_section(s: &mut String, plan: &Plan, lights: &[super::LightShare]) {
     if lights.is_empty() {
         return;
     }
-    let _ = writeln!(s, "## Lights
-");
+    let _ = writeln!(
+        s,
+        "## Lights
+"
+    );
     let _ = writeln!(
         s,
         "{} light{} in every frame. The N VPLs (sii) or gather samples per receiver (rsm) are shared in proportion to each light's reflected flux, measured in its own RSM (each texel's largest channel; `--light-budget flux`), one at least for every light with flux; `exhaustive` sums every texel of every light's RSM.\n",
