@@ -119,8 +119,17 @@ layout(set = 1, binding = 6) uniform usampler1D rsm_sample_lights;
 // gathers only the samples [first, first + count) (its subset), each
 // `scale` times its weight in the full gather (SubsetPush).
 
-// What one light's samples share at a receiver x.
+// What one light's samples share at a receiver x: the light's constants
+// (read once per run of its samples, not per sample: a dynamically indexed
+// buffer load costs a gather per lane on a CPU driver) and x's frame.
 struct GatherFrame {
+    bool cube;
+    float radius;
+    float texel_measure;
+    // N / n_i (1 for a frame of one light).
+    float scale;
+    uint first_layer;
+    vec3 position;
     // Cube: the unit direction from the light to x, a basis about it, and
     // the distance the sample points are placed at.
     vec3 a, t, b;
@@ -134,8 +143,14 @@ struct GatherFrame {
 
 GatherFrame gather_frame(uint li, vec3 x) {
     GatherFrame g;
-    if (lights.light[li].layers > 1u) {
-        vec3 to_x = x - lights.light[li].position;
+    g.cube = lights.light[li].layers > 1u;
+    g.radius = lights.light[li].gather_radius;
+    g.texel_measure = lights.light[li].texel_measure;
+    g.scale = lights.light[li].gather_scale;
+    g.first_layer = lights.light[li].first_layer;
+    g.position = lights.light[li].position;
+    if (g.cube) {
+        vec3 to_x = x - g.position;
         float dist = length(to_x);
         g.a = dist > 0.0 ? to_x / dist : vec3(0.0, -1.0, 0.0);
         tangent_basis(g.a, g.t, g.b);
@@ -152,24 +167,24 @@ GatherFrame gather_frame(uint li, vec3 x) {
     return g;
 }
 
-// One sample of light `li` from offset o, its consistent (or paper) weight
-// times E_p(x), before the 1/N.
-vec3 gather_sample(uint li, GatherFrame g, vec3 x, vec3 n, vec2 o, bool paper) {
+// One sample from offset o of the light `g` was made for: its consistent
+// (or paper) weight times E_p(x), before the 1/N.
+vec3 gather_sample(GatherFrame g, vec3 x, vec3 n, vec2 o, bool paper) {
     float xi1 = length(o);
     if (!(xi1 > 0.0)) return vec3(0.0);
-    float radius = lights.light[li].gather_radius;
+    float radius = g.radius;
     ivec2 size = ivec2(frame.light_map_size);
     vec2 map = vec2(size);
-    if (lights.light[li].layers > 1u) {
+    if (g.cube) {
         float alpha = min(xi1, 1.0) * radius;
         vec2 d = o / xi1;
         vec3 w = cos(alpha) * g.a + sin(alpha) * (d.x * g.t + d.y * g.b);
-        uint layer = shadow_layer(li, w);
+        uint layer = g.first_layer + cube_face(w);
         vec3 aw = abs(w);
         float cos_axis = max(aw.x, max(aw.y, aw.z)) / max(length(w), 1e-30);
-        vec4 clip = map_layers.layer[layer].view_proj * vec4(lights.light[li].position + w * g.reach, 1.0);
+        vec4 clip = map_layers.layer[layer].view_proj * vec4(g.position + w * g.reach, 1.0);
         ivec2 texel = clamp(ivec2(floor((clip.xy / clip.w * 0.5 + 0.5) * map)), ivec2(0), size - 1);
-        float weight = 2.0 * PI * radius * sin(alpha) / (lights.light[li].texel_measure * cos_axis * cos_axis * cos_axis);
+        float weight = 2.0 * PI * radius * sin(alpha) / (g.texel_measure * cos_axis * cos_axis * cos_axis);
         if (paper) weight *= 1.5 * xi1;
         return weight * vpl_irradiance(x, n, ivec3(texel, layer));
     }
@@ -198,14 +213,21 @@ vec3 rsm_gather_subset(vec3 x, vec3 n, uint first, uint count, float scale) {
         GatherFrame g = gather_frame(0u, x);
         for (uint i = first; i < first + count; ++i) {
             done += 1u;
-            sum += gather_sample(0u, g, x, n, texelFetch(rsm_offsets, int(i), 0).xy, paper);
+            sum += gather_sample(g, x, n, texelFetch(rsm_offsets, int(i), 0).xy, paper);
         }
     } else {
+        // Each sub-buffer's samples are sorted by light (renderer/indirect.rs):
+        // a light's frame is made once per run of its samples.
+        uint current = 0xffffffffu;
+        GatherFrame g;
         for (uint i = first; i < first + count; ++i) {
             done += 1u;
             uint li = texelFetch(rsm_sample_lights, int(i), 0).r;
-            GatherFrame g = gather_frame(li, x);
-            sum += lights.light[li].gather_scale * gather_sample(li, g, x, n, texelFetch(rsm_offsets, int(i), 0).xy, paper);
+            if (li != current) {
+                g = gather_frame(li, x);
+                current = li;
+            }
+            sum += g.scale * gather_sample(g, x, n, texelFetch(rsm_offsets, int(i), 0).xy, paper);
         }
     }
     vpl_loop_ran(done, count);

@@ -94,7 +94,7 @@ pub enum Command {
 
 #[derive(Args, Debug)]
 pub struct InfoArgs {
-    /// `cornell`, `corner`, or a .gltf/.glb path.
+    /// `cornell`, `corner`, `cornell-lights`, or a .gltf/.glb path.
     pub scene: String,
     /// Also write the scene as loaded into DIR, for another renderer: one PLY per draw (world-space positions and normals) and scene.json (each file's base colour, the lights, the cameras; textures are not written).
     #[arg(long, value_name = "DIR")]
@@ -135,7 +135,7 @@ impl GpuArgs {
 
 #[derive(Args, Debug, Clone)]
 pub struct RenderArgs {
-    /// cornell, corner, or a .gltf/.glb path.
+    /// cornell, corner, cornell-lights (the box lit by three lights), or a .gltf/.glb path.
     #[arg(long, default_value = "cornell")]
     pub scene: String,
     /// What lights the scene: direct light only, or one of the indirect techniques (docs/techniques.md).
@@ -424,7 +424,7 @@ pub struct BenchArgs {
     /// Sizes, grid and frame counts (SPEC §7); the options below override parts of it.
     #[arg(long, value_enum, default_value = "quick")]
     pub preset: Preset,
-    /// cornell, corner, or a .gltf/.glb path (its first light and camera, else the defaults of `render`).
+    /// cornell, corner, cornell-lights, or a .gltf/.glb path (its lights and first camera, else the defaults of `render`).
     #[arg(long, default_value = "cornell")]
     pub scene: String,
     /// Report folder; a bench already there with the same settings is resumed (finished configurations are kept).

@@ -151,11 +151,18 @@ impl Indirect {
             Some(d) => d.iter().map(|o| ([0.5 * (o[0] + 1.0), 0.5 * (o[1] + 1.0)], 1.0)).unzip(),
             None => cells(None).iter().map(|p| ([p[0], p[1]], p[2])).unzip(),
         };
-        let assignment = if s.interleaved() {
+        let mut assignment = if s.interleaved() {
             interleave::assign(s.pattern, s.vpl_assign, s.seed, &points, &measures)?
         } else {
             Assignment::whole(s.vpls)
         };
+        if disc.is_some() && budget.counts.len() > 1 {
+            // The gather's samples of each subset by light, so that a light's
+            // constants are read once per run of its samples (vpl.glsl).
+            for range in &assignment.subsets {
+                assignment.order[range.start as usize..range.end as usize].sort_by_key(|&v| labels[v as usize]);
+            }
+        }
         let samples = match &disc {
             Some(d) => {
                 let ordered: Vec<[f32; 2]> = assignment.order.iter().map(|&v| d[v as usize]).collect();

@@ -376,6 +376,48 @@ pub fn markdown(info: &BenchInfo, all: &[Row], charts: &[Chart], montage: Option
     s
 }
 
+/// The scene's lights: each one's reflected flux and share, as the
+/// reference's RSMs measured them, and the VPLs (or gather samples) the
+/// flux budget gives it at each N of the plan.
+fn lights_section(s: &mut String, plan: &Plan, lights: &[super::LightShare]) {
+    if lights.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "## Lights
+"
+    );
+    let _ = writeln!(
+        s,
+        "{} light{} in every frame. The N VPLs (sii) or gather samples per receiver (rsm) are shared in proportion to each light's reflected flux, measured in its own RSM (each texel's largest channel; `--light-budget flux`), one at least for every light with flux; `exhaustive` sums every texel of every light's RSM.\n",
+        lights.len(),
+        if lights.len() == 1 { "" } else { "s" }
+    );
+    let ns: Vec<u32> = plan.vpls.clone();
+    let head: Vec<String> = ns.iter().map(|n| format!("N = {n}")).collect();
+    let _ = writeln!(s, "| light | type | reflected flux (W, RGB) | share | {} |", head.join(" | "));
+    let _ = writeln!(s, "|---|---|---|---|{}", "---|".repeat(ns.len()));
+    let shares: Vec<f64> = lights.iter().map(|l| l.share).collect();
+    let counts: Vec<Vec<u32>> = ns.iter().map(|&n| crate::lights::allot(&shares, n).unwrap_or_default()).collect();
+    for (i, l) in lights.iter().enumerate() {
+        let f = l.reflected_flux_w;
+        let per_n: Vec<String> = counts.iter().map(|c| c.get(i).map_or("–".to_string(), |v| v.to_string())).collect();
+        let _ = writeln!(
+            s,
+            "| {i} {} | {} | {:.4}, {:.4}, {:.4} | {:.1} % | {} |",
+            l.name,
+            l.kind,
+            f[0],
+            f[1],
+            f[2],
+            100.0 * l.share,
+            per_n.join(" | ")
+        );
+    }
+    let _ = writeln!(s);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -486,46 +528,4 @@ mod tests {
         assert_eq!(thesis::at(thesis::time_s("rsm", "2x2"), 1024), None);
         assert_eq!(thesis::at(thesis::time_s("rsm", "1x1"), 100), None);
     }
-}
-
-/// The scene's lights: each one's reflected flux and share, as the
-/// reference's RSMs measured them, and the VPLs (or gather samples) the
-/// flux budget gives it at each N of the plan.
-fn lights_section(s: &mut String, plan: &Plan, lights: &[super::LightShare]) {
-    if lights.is_empty() {
-        return;
-    }
-    let _ = writeln!(
-        s,
-        "## Lights
-"
-    );
-    let _ = writeln!(
-        s,
-        "{} light{} in every frame. The N VPLs (sii) or gather samples per receiver (rsm) are shared in proportion to each light's reflected flux, measured in its own RSM (each texel's largest channel; `--light-budget flux`), one at least for every light with flux; `exhaustive` sums every texel of every light's RSM.\n",
-        lights.len(),
-        if lights.len() == 1 { "" } else { "s" }
-    );
-    let ns: Vec<u32> = plan.vpls.clone();
-    let head: Vec<String> = ns.iter().map(|n| format!("N = {n}")).collect();
-    let _ = writeln!(s, "| light | type | reflected flux (W, RGB) | share | {} |", head.join(" | "));
-    let _ = writeln!(s, "|---|---|---|---|{}", "---|".repeat(ns.len()));
-    let shares: Vec<f64> = lights.iter().map(|l| l.share).collect();
-    let counts: Vec<Vec<u32>> = ns.iter().map(|&n| crate::lights::allot(&shares, n).unwrap_or_default()).collect();
-    for (i, l) in lights.iter().enumerate() {
-        let f = l.reflected_flux_w;
-        let per_n: Vec<String> = counts.iter().map(|c| c.get(i).map_or("–".to_string(), |v| v.to_string())).collect();
-        let _ = writeln!(
-            s,
-            "| {i} {} | {} | {:.4}, {:.4}, {:.4} | {:.1} % | {} |",
-            l.name,
-            l.kind,
-            f[0],
-            f[1],
-            f[2],
-            100.0 * l.share,
-            per_n.join(" | ")
-        );
-    }
-    let _ = writeln!(s);
 }
