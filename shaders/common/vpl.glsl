@@ -82,10 +82,11 @@ vec3 rsm_sum_rows(vec3 x, vec3 n, uint layer, uint row_begin, uint row_end) {
 }
 
 #ifdef USE_RSM_OFFSETS
-// The light each gather sample draws from (R16_UINT, in the offsets'
-// order): light i holds n_i of the N samples, n_i by the light budget
-// (src/lights.rs), dealt so that every run of samples (an interleaved
-// sub-buffer's subset) holds each light's share to within one.
+// The light each gather sample draws from, and the end of the run of
+// samples of that light it lies in (R32G32_UINT, in the offsets' order):
+// light i holds n_i of the N samples, n_i by the light budget
+// (src/lights.rs), dealt so that every sub-buffer's subset holds each
+// light's share to within one, and sorted by light within each subset.
 layout(set = 1, binding = 6) uniform usampler1D rsm_sample_lights;
 
 // RSM gather (Dachsbacher & Stamminger 2005): N samples drawn around x's
@@ -217,17 +218,17 @@ vec3 rsm_gather_subset(vec3 x, vec3 n, uint first, uint count, float scale) {
         }
     } else {
         // Each sub-buffer's samples are sorted by light (renderer/indirect.rs):
-        // a light's frame is made once per run of its samples.
-        uint current = 0xffffffffu;
-        GatherFrame g;
-        for (uint i = first; i < first + count; ++i) {
-            done += 1u;
-            uint li = texelFetch(rsm_sample_lights, int(i), 0).r;
-            if (li != current) {
-                g = gather_frame(li, x);
-                current = li;
+        // a light's frame is made once per run of its samples, outside the
+        // loop over them (a CPU driver runs both sides of a branch inside it).
+        uint end = first + count;
+        for (uint i = first; i < end;) {
+            uvec2 run = texelFetch(rsm_sample_lights, int(i), 0).rg;
+            GatherFrame g = gather_frame(run.x, x);
+            uint stop = clamp(run.y, i + 1u, end);
+            for (; i < stop; ++i) {
+                done += 1u;
+                sum += g.scale * gather_sample(g, x, n, texelFetch(rsm_offsets, int(i), 0).xy, paper);
             }
-            sum += g.scale * gather_sample(g, x, n, texelFetch(rsm_offsets, int(i), 0).xy, paper);
         }
     }
     vpl_loop_ran(done, count);

@@ -67,18 +67,35 @@ pub fn upload_offsets(gpu: &Arc<Gpu>, offsets: &[[f32; 2]], precision: Precision
     Ok(image)
 }
 
-/// The format of `rsm.sample_lights`: each gather sample's light.
-pub const SAMPLE_LIGHT_FORMAT: vk::Format = vk::Format::R16_UINT;
+/// The format of `rsm.sample_lights`: each gather sample's light and the
+/// end of the run of that light's samples it lies in.
+pub const SAMPLE_LIGHT_FORMAT: vk::Format = vk::Format::R32G32_UINT;
 
-/// Uploads each gather sample's light (in the offsets' order) into a 1D
-/// texture named `rsm.sample_lights` (shaders/common/vpl.glsl's
-/// `rsm_sample_lights`).
-pub fn upload_sample_lights(gpu: &Arc<Gpu>, lights: &[u32]) -> Result<Image> {
-    let width = lights.len().max(1) as u32;
+/// Each slot's (light, end of its run): a run is a maximal range of
+/// consecutive slots of one light inside one of `subsets`.
+pub fn sample_light_runs(lights: &[u32], subsets: &[std::ops::Range<u32>]) -> Vec<[u32; 2]> {
+    let mut out = vec![[0u32; 2]; lights.len()];
+    for range in subsets {
+        let mut end = range.end;
+        for s in (range.start..range.end).rev() {
+            if s + 1 < range.end && lights[s as usize] != lights[s as usize + 1] {
+                end = s + 1;
+            }
+            out[s as usize] = [lights[s as usize], end];
+        }
+    }
+    out
+}
+
+/// Uploads each gather sample's light and run (in the offsets' order,
+/// `sample_light_runs`) into a 1D texture named `rsm.sample_lights`
+/// (shaders/common/vpl.glsl's `rsm_sample_lights`).
+pub fn upload_sample_lights(gpu: &Arc<Gpu>, runs: &[[u32; 2]]) -> Result<Image> {
+    let width = runs.len().max(1) as u32;
     let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
     let image = Image::new(gpu, "rsm.sample_lights", ImageDesc::new_1d(SAMPLE_LIGHT_FORMAT, width, usage))?;
-    let mut words: Vec<u16> = lights.iter().map(|&l| u16::try_from(l).expect("at most 65536 lights (Renderer::new)")).collect();
-    words.resize(width as usize, 0);
+    let mut words: Vec<[u32; 2]> = runs.to_vec();
+    words.resize(width as usize, [0, 0]);
     let staging = Buffer::with_data(gpu, "rsm.sample_lights.staging", vk::BufferUsageFlags::TRANSFER_SRC, &words)?;
     one_shot(gpu, "rsm.sample_lights.upload", |cb| {
         image.transition(cb, Access::TransferDst);
@@ -127,6 +144,12 @@ pub fn new(
 mod tests {
     use super::*;
     use crate::domain::OffsetFormat;
+
+    #[test]
+    fn runs_end_where_the_light_or_the_subset_changes() {
+        let runs = sample_light_runs(&[0, 0, 1, 1, 0, 2], &[0..3, 3..6]);
+        assert_eq!(runs, vec![[0, 2], [0, 2], [1, 3], [1, 4], [0, 5], [2, 6]]);
+    }
 
     #[test]
     fn half_offsets_move_samples_as_measured() {

@@ -175,7 +175,7 @@ impl Indirect {
                     .fold(0.0f32, f32::max);
                 Some(GatherSamples {
                     offsets: gather::upload_offsets(gpu, &ordered, s.offsets_format.precision_for(half_error)?)?,
-                    lights: gather::upload_sample_lights(gpu, &ordered_lights)?,
+                    lights: gather::upload_sample_lights(gpu, &gather::sample_light_runs(&ordered_lights, &assignment.subsets))?,
                 })
             }
             None => None,
