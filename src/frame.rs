@@ -23,6 +23,21 @@ pub fn end_label(gpu: &Gpu, cb: vk::CommandBuffer) {
     unsafe { gpu.debug.cmd_end_debug_utils_label(cb) };
 }
 
+/// Records `body` for each of one light's `layers` of a map: one layer,
+/// or six cube faces, each under a label `PASS.face+x` … `PASS.face-z`.
+pub fn for_each_layer(gpu: &Gpu, cb: vk::CommandBuffer, pass: &str, layers: std::ops::Range<u32>, mut body: impl FnMut(u32)) {
+    let cube = layers.len() > 1;
+    for layer in layers.clone() {
+        if cube {
+            begin_label(gpu, cb, &format!("{pass}.face{}", crate::view::CUBE_FACE_NAMES[(layer - layers.start) as usize]));
+        }
+        body(layer);
+        if cube {
+            end_label(gpu, cb);
+        }
+    }
+}
+
 impl<'a> Recorder<'a> {
     pub fn new(gpu: &'a Gpu, cb: vk::CommandBuffer, profiler: &'a mut Profiler) -> Self {
         Recorder { gpu, cb, profiler }

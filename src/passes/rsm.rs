@@ -7,7 +7,7 @@
 //! spots, every light's in one array image (src/lights.rs).
 use super::Samplers;
 use crate::domain::Precision;
-use crate::frame::{begin_label, end_label};
+use crate::frame::for_each_layer;
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::RsmPush;
 use crate::scene::Scene;
@@ -90,12 +90,8 @@ impl RsmPass {
         gpu_scene: &GpuScene,
         layers: std::ops::Range<u32>,
     ) {
-        let cube = layers.len() > 1;
-        for layer in layers.clone() {
+        for_each_layer(gpu, cb, "rsm", layers, |layer| {
             let target = &self.targets[layer as usize];
-            if cube {
-                begin_label(gpu, cb, &format!("rsm.face{}", crate::view::CUBE_FACE_NAMES[(layer - layers.start) as usize]));
-            }
             target.begin(gpu, cb);
             self.pipeline.bind(gpu, cb, &[frame_set]);
             gpu_scene.draw_by_material(gpu, cb, scene, &self.pipeline, |material| {
@@ -108,10 +104,7 @@ impl RsmPass {
                 self.pipeline.push(gpu, cb, &push)
             });
             target.end(gpu, cb);
-            if cube {
-                end_label(gpu, cb);
-            }
-        }
+        });
     }
 }
 

@@ -2,7 +2,7 @@
 //! layers of the shadow map (one, or six cube faces for a point light), with slope-scaled
 //! depth bias. Alpha-masked materials (glTF MASK) are drawn by a second
 //! pipeline whose fragment shader cuts them (shadow_masked.frag).
-use crate::frame::{begin_label, end_label};
+use crate::frame::for_each_layer;
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::{RsmPush, ShadowPush};
 use crate::scene::Scene;
@@ -86,12 +86,8 @@ impl ShadowPass {
         gpu_scene: &GpuScene,
         layers: std::ops::Range<u32>,
     ) {
-        let cube = layers.len() > 1;
-        for layer in layers.clone() {
+        for_each_layer(gpu, cb, "shadow", layers, |layer| {
             let target = &self.targets[layer as usize];
-            if cube {
-                begin_label(gpu, cb, &format!("shadow.face{}", crate::view::CUBE_FACE_NAMES[(layer - layers.start) as usize]));
-            }
             target.begin(gpu, cb);
             self.pipeline.bind(gpu, cb, &[frame_set]);
             self.pipeline.push(gpu, cb, &ShadowPush { layer });
@@ -121,9 +117,6 @@ impl ShadowPass {
                 }
             }
             target.end(gpu, cb);
-            if cube {
-                end_label(gpu, cb);
-            }
-        }
+        });
     }
 }
