@@ -168,27 +168,33 @@ GatherFrame gather_frame(uint li, vec3 x) {
     return g;
 }
 
-// One sample from offset o of the light `g` was made for: its consistent
-// (or paper) weight times E_p(x), before the 1/N.
-vec3 gather_sample(GatherFrame g, vec3 x, vec3 n, vec2 o, bool paper) {
+// One sample from offset o of the cube RSM of the light `g` was made for:
+// its consistent (or paper) weight times E_p(x), before the 1/N.
+vec3 gather_cube_sample(GatherFrame g, vec3 x, vec3 n, vec2 o, bool paper) {
     float xi1 = length(o);
     if (!(xi1 > 0.0)) return vec3(0.0);
     float radius = g.radius;
     ivec2 size = ivec2(frame.light_map_size);
     vec2 map = vec2(size);
-    if (g.cube) {
-        float alpha = min(xi1, 1.0) * radius;
-        vec2 d = o / xi1;
-        vec3 w = cos(alpha) * g.a + sin(alpha) * (d.x * g.t + d.y * g.b);
-        uint layer = g.first_layer + cube_face(w);
-        vec3 aw = abs(w);
-        float cos_axis = max(aw.x, max(aw.y, aw.z)) / max(length(w), 1e-30);
-        vec4 clip = map_layers.layer[layer].view_proj * vec4(g.position + w * g.reach, 1.0);
-        ivec2 texel = clamp(ivec2(floor((clip.xy / clip.w * 0.5 + 0.5) * map)), ivec2(0), size - 1);
-        float weight = 2.0 * PI * radius * sin(alpha) / (g.texel_measure * cos_axis * cos_axis * cos_axis);
-        if (paper) weight *= 1.5 * xi1;
-        return weight * vpl_irradiance(x, n, ivec3(texel, layer));
-    }
+    float alpha = min(xi1, 1.0) * radius;
+    vec2 d = o / xi1;
+    vec3 w = cos(alpha) * g.a + sin(alpha) * (d.x * g.t + d.y * g.b);
+    uint layer = g.first_layer + cube_face(w);
+    vec3 aw = abs(w);
+    float cos_axis = max(aw.x, max(aw.y, aw.z)) / max(length(w), 1e-30);
+    vec4 clip = map_layers.layer[layer].view_proj * vec4(g.position + w * g.reach, 1.0);
+    ivec2 texel = clamp(ivec2(floor((clip.xy / clip.w * 0.5 + 0.5) * map)), ivec2(0), size - 1);
+    float weight = 2.0 * PI * radius * sin(alpha) / (g.texel_measure * cos_axis * cos_axis * cos_axis);
+    if (paper) weight *= 1.5 * xi1;
+    return weight * vpl_irradiance(x, n, ivec3(texel, layer));
+}
+
+// The same in the light's one layer.
+vec3 gather_layer_sample(GatherFrame g, vec3 x, vec3 n, vec2 o, bool paper) {
+    float xi1 = length(o);
+    if (!(xi1 > 0.0)) return vec3(0.0);
+    ivec2 size = ivec2(frame.light_map_size);
+    vec2 map = vec2(size);
     vec2 d = o / xi1;
     if (g.low.x) d.x = abs(d.x);
     if (g.high.x) d.x = -abs(d.x);
@@ -198,7 +204,7 @@ vec3 gather_sample(GatherFrame g, vec3 x, vec3 n, vec2 o, bool paper) {
     vec2 c = g.c;
     vec2 edge = vec2(d.x > 0.0 ? (map.x - c.x) / d.x : d.x < 0.0 ? -c.x / d.x : 1e30,
                      d.y > 0.0 ? (map.y - c.y) / d.y : d.y < 0.0 ? -c.y / d.y : 1e30);
-    float r = min(radius, min(edge.x, edge.y));
+    float r = min(g.radius, min(edge.x, edge.y));
     xi1 = min(xi1, 1.0);
     ivec2 texel = clamp(ivec2(floor(c + d * (xi1 * r))), ivec2(0), size - 1);
     float weight = 2.0 * PI * r * r * xi1 * g.fold;
@@ -210,24 +216,26 @@ vec3 rsm_gather_subset(vec3 x, vec3 n, uint first, uint count, float scale) {
     bool paper = frame.gather_paper_weights != 0u;
     vec3 sum = vec3(0.0);
     uint done = 0u;
-    if (frame.light_count == 1u) {
-        GatherFrame g = gather_frame(0u, x);
-        for (uint i = first; i < first + count; ++i) {
-            done += 1u;
-            sum += gather_sample(g, x, n, texelFetch(rsm_offsets, int(i), 0).xy, paper);
-        }
-    } else {
-        // Each sub-buffer's samples are sorted by light (renderer/indirect.rs):
-        // a light's frame is made once per run of its samples, outside the
-        // loop over them (a CPU driver runs both sides of a branch inside it).
-        uint end = first + count;
-        for (uint i = first; i < end;) {
-            uvec2 run = texelFetch(rsm_sample_lights, int(i), 0).rg;
-            GatherFrame g = gather_frame(run.x, x);
-            uint stop = clamp(run.y, i + 1u, end);
+    // Each sub-buffer's samples are sorted by light (renderer/indirect.rs):
+    // a light's frame is made once per run of its samples, and the choice
+    // of its map's kind is made outside the loop over them: a CPU driver
+    // runs both sides of a branch inside a loop, but leaves a loop at once
+    // when no lane is in it. One light: one run, its scale 1 (the bits of a
+    // gather of one light).
+    uint end = first + count;
+    for (uint i = first; i < end;) {
+        uvec2 run = texelFetch(rsm_sample_lights, int(i), 0).rg;
+        GatherFrame g = gather_frame(run.x, x);
+        uint stop = clamp(run.y, i + 1u, end);
+        if (g.cube) {
             for (; i < stop; ++i) {
                 done += 1u;
-                sum += g.scale * gather_sample(g, x, n, texelFetch(rsm_offsets, int(i), 0).xy, paper);
+                sum += g.scale * gather_cube_sample(g, x, n, texelFetch(rsm_offsets, int(i), 0).xy, paper);
+            }
+        } else {
+            for (; i < stop; ++i) {
+                done += 1u;
+                sum += g.scale * gather_layer_sample(g, x, n, texelFetch(rsm_offsets, int(i), 0).xy, paper);
             }
         }
     }
