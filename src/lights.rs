@@ -195,11 +195,6 @@ pub struct Budget {
 }
 
 impl Budget {
-    /// One light: every VPL is its own.
-    pub fn single(n: u32) -> Budget {
-        Budget { mode: LightBudget::Flux, flux: vec![[0.0; 3]], importance: vec![0.0], counts: vec![n] }
-    }
-
     /// Shares `n` by `mode` among lights whose RSMs hold `flux` and `importance`.
     pub fn new(mode: LightBudget, flux: Vec<[f64; 3]>, importance: Vec<f64>, n: u32) -> Result<Budget> {
         let weights: Vec<f64> = match mode {
@@ -396,7 +391,10 @@ mod tests {
             let got = s[i] as f64 * shares[i];
             assert!((got - e.counts[i] as f64 / 1024.0).abs() < 1e-6, "{i}: {got}");
         }
-        assert_eq!(Budget::single(64).gather_scales(), vec![1.0]);
+        // One light's scales are exactly 1: its frame has the bits of a
+        // frame before lights were shared.
+        let one = Budget::new(LightBudget::Flux, vec![[0.3, 0.2, 0.1]], vec![0.3], 64).unwrap();
+        assert_eq!((one.counts.clone(), one.gather_scales(), one.importance_scales()), (vec![64], vec![1.0], vec![1.0]));
     }
 
     #[test]
