@@ -5,8 +5,10 @@
 //! exact one-bounce irradiance there as at the origin; `exhaustive` with
 //! shadow rays equals `none` (nothing occludes anything: a ray that meets
 //! its own surface takes light away); the blocked corner, mirrored, is
-//! shadowed by rays; and every ray started from a finite origin and no
-//! loop was cut short (`render_checked`). Before ray_offset.glsl's offset
+//! shadowed by rays; lit by three lights at once, each light's RSM
+//! measures its exact reflected flux there as at the origin; and every
+//! ray started from a finite origin and no loop was cut short
+//! (`render_checked`). Before ray_offset.glsl's offset
 //! along the normal, a coordinate of ±0 stepped into NaN (the corner
 //! mirrored in z: the ground truth off by a median 19 %) and normal
 //! components under 0.25 did not step at all (rotated 7° at 1e3: rays lost
@@ -247,5 +249,82 @@ fn rays_shadow_the_blocked_corner_mirrored() {
         assert!(lit_without * 2 > hidden.len(), "{}: without visibility only {lit_without} of {} lit", p.name, hidden.len());
         let leaks = hidden.iter().filter(|&&i| px3(&rays.outputs.indirect, i) != [0.0; 3]).count();
         assert_eq!(leaks, 0, "{}: {leaks} of {} hidden pixels lit through the blocker", p.name, hidden.len());
+    }
+}
+
+/// The flux the floor and wall reflect (W) under a point light of
+/// intensity `i` at `p` (the corner's frame; both quads in its view):
+/// albedo × I × ∫ cos θ / r² dA, by the midpoint rule on 600² points.
+fn point_reflected_flux(p: DVec3, i: f64) -> f64 {
+    let n = 600;
+    let mut sum = 0.0;
+    for a in 0..n {
+        for b in 0..n {
+            let (u, v) = ((a as f64 + 0.5) / n as f64, (b as f64 + 0.5) / n as f64);
+            for (x, normal) in [(DVec3::new(u, 0.0, v), DVec3::Y), (DVec3::new(0.0, u, v), DVec3::X)] {
+                let d = p - x;
+                sum += d.dot(normal) / (d.length_squared() * d.length());
+            }
+        }
+    }
+    ALBEDO * i * sum / (n * n) as f64
+}
+
+#[test]
+fn every_light_measures_and_lights_alike_wherever_the_corner_lies() {
+    // The corner lit by a sun, a spot and a point light at once, placed
+    // with it. Each light's reflected flux, measured in its own RSM (what
+    // shares the VPLs out), is the exact one where that is known (the sun:
+    // albedo × cos 45° × 2 m²; the point light: point_reflected_flux) and
+    // the unplaced corner's for the spot; the frame's indirect energy is
+    // the unplaced corner's; with shadow rays nothing is lost (nothing
+    // occludes), whichever light's RSM a VPL came from. The tolerances are
+    // the 32² RSM's texels: the sun's map, fitted to the corner's bounds,
+    // spans ~30 texels of it, and an edge texel counts whole or not at all
+    // (measured: 3.2 % under at the origin, at most 1.6 % placed); the
+    // point light's cube faces err by at most 0.9 %, the spot's placed
+    // by 0.3 %, the energy by 0.9 %.
+    let dir = tempfile::tempdir().unwrap();
+    let origin = Placement { name: "at the origin", linear: DMat3::IDENTITY, offset: DVec3::ZERO };
+    let point_at = DVec3::new(0.4, 0.3, 0.8);
+    let run = |p: &Placement, visibility: &str| {
+        let scene = p.write(dir.path(), "corner.gltf", &[FLOOR, WALL]);
+        let sun = p.sun();
+        let spot_dir = p.direction(DVec3::new(-0.4, -1.0, 0.0));
+        let spot = format!("{}:{},{},{}:50:0.5", p.arg(DVec3::new(0.7, 0.9, 0.5)), spot_dir.x, spot_dir.y, spot_dir.z);
+        let point = format!("{}:0.2", p.arg(point_at));
+        let camera = p.camera();
+        let mut args: Vec<&str> = Vec::new();
+        args.extend(["--scene", &scene, "--technique", "exhaustive", "--camera", &camera, "--vpl-visibility", visibility]);
+        args.extend(["--sun", &sun, "--spot", &spot, "--point", &point, "--rsm-size", "32x32"]);
+        args.extend(["--size", "40x30", "--indirect-size", "40x30", "--frames", "1", "--warmup", "0"]);
+        render_checked_with(&args, false)
+    };
+    let flux = |r: &RenderRun| -> Vec<f64> {
+        let lights = r.parameters["lights"].as_array().expect("timings' lights");
+        lights.iter().map(|l| l["reflected_flux_w"][0].as_f64().expect("each light's flux")).collect()
+    };
+    let energy = |r: &RenderRun| r.outputs.indirect.iter().map(|&v| v as f64).sum::<f64>();
+    let sun_exact = ALBEDO * std::f64::consts::FRAC_1_SQRT_2 * 2.0;
+    let point_exact = point_reflected_flux(point_at, 0.2);
+    let base = run(&origin, "none");
+    let (base_flux, base_energy) = (flux(&base), energy(&base));
+    for p in std::iter::once(origin).chain(placements()) {
+        let none = run(&p, "none");
+        let rays = run(&p, "rays");
+        let f = flux(&none);
+        let errors = [f[0] / sun_exact - 1.0, f[1] / base_flux[1] - 1.0, f[2] / point_exact - 1.0];
+        let energy_err = energy(&none) / base_energy - 1.0;
+        let rays_ratio = energy(&rays) / energy(&none);
+        eprintln!(
+            "{}: flux off by {:+.2e} (sun, of the exact {sun_exact:.4} W), {:+.2e} (spot, of the origin's {:.4} W), \
+             {:+.2e} (point, of the exact {point_exact:.4} W); energy by {energy_err:+.2e}; rays/none {rays_ratio:.5}",
+            p.name, errors[0], errors[1], base_flux[1], errors[2]
+        );
+        for (light, err, bound) in [("sun", errors[0], 0.045), ("spot", errors[1], 0.015), ("point", errors[2], 0.02)] {
+            assert!(err.abs() < bound, "{}: the {light}'s reflected flux off by {err:+.3e}", p.name);
+        }
+        assert!(energy_err.abs() < 0.02, "{}: indirect energy off the origin's by {energy_err:+.3e}", p.name);
+        assert!((rays_ratio - 1.0).abs() < 0.005, "{}: energy with rays {rays_ratio} of none's", p.name);
     }
 }
