@@ -140,13 +140,15 @@ pub fn deal(counts: &[u32]) -> Vec<u32> {
 }
 
 /// Refuses maps that do not fit: `layers[i]` layers of `bytes_per_layer`
-/// for light i, against `limit_bytes` and `max_layers` (the device's array
-/// layers); the sentence names how many of the lights fit at these sizes.
+/// for light i, against `limit_bytes` (whose limit `limit_is` says: "the
+/// device's memory", "what this process may use") and `max_layers` (the
+/// device's array layers); the sentence names how many of the lights fit at
+/// these sizes.
 pub fn check_maps(
     what: &str,
     layers: &[u32],
     bytes_per_layer: u64,
-    limit_bytes: u64,
+    (limit_bytes, limit_is): (u64, &str),
     max_layers: u32,
 ) -> std::result::Result<(), String> {
     let total_layers: u64 = layers.iter().map(|&l| l as u64).sum();
@@ -164,7 +166,8 @@ pub fn check_maps(
     }
     if layers.len() == 1 {
         return Err(format!(
-            "the light's {what} need {total_layers} layer{} of {} ({} in all), beyond the device's {} and {max_layers} layers: give smaller maps",
+            "the light's {what} need {total_layers} layer{} of {} ({} in all), beyond {limit_is} ({}) or the device's \
+             {max_layers} layers: give smaller maps",
             if total_layers == 1 { "" } else { "s" },
             crate::memory::size(bytes_per_layer),
             crate::memory::size(total),
@@ -172,12 +175,14 @@ pub fn check_maps(
         ));
     }
     Err(format!(
-        "the {} lights' {what} need {total_layers} layers of {} ({} in all), beyond the device's {} and {max_layers} layers: \
-         {fit} of these lights fit at these sizes (fewer lights, or smaller maps)",
+        "the {} lights' {what} need {total_layers} layers of {} ({} in all), beyond {limit_is} ({}) or the device's \
+         {max_layers} layers: \
+         {fit} of these lights {} at these sizes (fewer lights, or smaller maps)",
         layers.len(),
         crate::memory::size(bytes_per_layer),
         crate::memory::size(total),
         crate::memory::size(limit_bytes),
+        if fit == 1 { "fits" } else { "fit" },
     ))
 }
 
@@ -399,11 +404,13 @@ mod tests {
 
     #[test]
     fn maps_that_do_not_fit_name_how_many_lights_do() {
-        assert!(check_maps("RSM", &[1, 6, 1], 10, 80, 2048).is_ok());
-        let e = check_maps("RSM", &[1, 6, 1, 6], 10, 80, 2048).unwrap_err();
+        assert!(check_maps("RSM", &[1, 6, 1], 10, (80, "memory"), 2048).is_ok());
+        let e = check_maps("RSM", &[1, 6, 1, 6], 10, (80, "memory"), 2048).unwrap_err();
         assert!(e.contains("the 4 lights' RSM need 14 layers") && e.contains("3 of these lights fit"), "{e}");
-        let e = check_maps("shadow maps", &[6, 6, 6], 1, 1 << 40, 12).unwrap_err();
+        let e = check_maps("shadow maps", &[6, 6, 6], 1, (1 << 40, "memory"), 12).unwrap_err();
         assert!(e.contains("2 of these lights fit"), "{e}");
+        let e = check_maps("RSM", &[6, 6], 10, (80, "what this process may use"), 2048).unwrap_err();
+        assert!(e.contains("beyond what this process may use") && e.contains("1 of these lights fits"), "{e}");
     }
 
     #[test]

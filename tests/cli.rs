@@ -148,6 +148,32 @@ fn user_errors_are_one_sentence_and_a_non_zero_exit() {
             "radius 80 pixels, beyond the blur's reach of 63 (at most 3.9375)",
         ),
         (vec!["render".into(), "--rsm-radius".into(), "0".into()], "--rsm-radius"),
+        // f16 offsets that leave their texel are refused before any map's memory is checked …
+        (
+            ["render", "--technique", "rsm", "--rsm-offsets", "f16", "--rsm-size", "8192x8192", "--size", "16x16"]
+                .map(String::from)
+                .to_vec(),
+            "--rsm-offsets: f16 offsets would move a gather sample by up to 2.83 texels",
+        ),
+        // … and maps no device holds are refused before allocation, saying how many lights fit.
+        (
+            [
+                "render",
+                "--technique",
+                "rsm",
+                "--rsm-size",
+                "16384x16384",
+                "--size",
+                "16x16",
+                "--point",
+                "0.2,0.3,0.2",
+                "--point",
+                "0.3,0.3,0.3",
+            ]
+            .map(String::from)
+            .to_vec(),
+            "the 2 lights' RSMs need 12 layers of 9.66 GB (116 GB in all), beyond ",
+        ),
         (vec!["render".into(), "--upsample-normal-cos".into(), "2".into()], "cosine"),
         (vec!["render".into(), "--rsm-weights".into(), "fancy".into()], "--rsm-weights"),
         (vec!["render".into(), "--device".into(), "no-such-gpu".into()], "no-such-gpu"),

@@ -2,7 +2,7 @@
 //! renderer: the RSM, the estimator (gather, exhaustive sum or SII's VPL
 //! selection and splats), interleaving's stages, and the upsample.
 use super::{target, FRAMES_IN_FLIGHT};
-use crate::domain::{Reconstruction, Settings, SplitMethod, Technique, VplVisibility};
+use crate::domain::{Precision, Reconstruction, Settings, SplitMethod, Technique, VplVisibility};
 use crate::formats::{IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT};
 use crate::interleave::{self, Assignment, Layout, LightingDraw};
 use crate::lights::{Budget, FrameLights};
@@ -167,14 +167,8 @@ impl Indirect {
             Some(d) => {
                 let ordered: Vec<[f32; 2]> = assignment.order.iter().map(|&v| d[v as usize]).collect();
                 let ordered_lights: Vec<u32> = assignment.order.iter().map(|&v| labels[v as usize]).collect();
-                // The worst light's: f16 offsets must hold every light's samples on their texels.
-                let half_error = lights
-                    .lights
-                    .iter()
-                    .map(|l| gather::half_offset_error_texels(l.gather_radius, l.layers, (s.rsm_width, s.rsm_height)))
-                    .fold(0.0f32, f32::max);
                 Some(GatherSamples {
-                    offsets: gather::upload_offsets(gpu, &ordered, s.offsets_format.precision_for(half_error)?)?,
+                    offsets: gather::upload_offsets(gpu, &ordered, offsets_precision(s, lights)?)?,
                     lights: gather::upload_sample_lights(gpu, &gather::sample_light_runs(&ordered_lights, &assignment.subsets))?,
                 })
             }
@@ -313,4 +307,18 @@ impl Indirect {
         )?;
         Ok(Indirect { rsm, rsm_pass, samples, lowres, estimator, draws, interleave, upsample, visibility })
     }
+}
+
+/// The precision the gather's offsets are stored in (`--rsm-offsets`), or
+/// the refusal of f16 where it would move a sample off its texel. The worst
+/// light's error decides: f16 offsets must hold every light's samples. Also
+/// checked before any map is allocated, so the refusal does not wait for
+/// (or hide behind) the maps' memory check.
+pub(super) fn offsets_precision(s: &Settings, lights: &FrameLights) -> Result<Precision> {
+    let half_error = lights
+        .lights
+        .iter()
+        .map(|l| gather::half_offset_error_texels(l.gather_radius, l.layers, (s.rsm_width, s.rsm_height)))
+        .fold(0.0f32, f32::max);
+    s.offsets_format.precision_for(half_error)
 }

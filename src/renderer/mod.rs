@@ -151,6 +151,9 @@ impl Renderer {
         )?;
         let samplers = Samplers::new(gpu)?;
         let layers = frame_lights.layer_count();
+        if matches!(s.technique, Technique::Rsm | Technique::Exhaustive) {
+            indirect::offsets_precision(s, &frame_lights)?;
+        }
         check_light_maps(gpu, s, &frame_lights)?;
         let mut budget = None;
         let (shadow, indirect_passes) = if s.technique.uses_rsm() {
@@ -376,10 +379,13 @@ fn check_light_maps(gpu: &Gpu, s: &Settings, lights: &FrameLights) -> Result<()>
     } else {
         return Ok(());
     };
-    let mut limit = gpu.device_local_bytes();
-    if gpu.info.is_cpu() {
-        limit = limit.min(crate::memory::Limits::read().allowance().unwrap_or(u64::MAX));
-    }
+    // A CPU device's memory is the process's: the tighter of the two names the refusal.
+    let device = gpu.device_local_bytes();
+    let process = if gpu.info.is_cpu() { crate::memory::Limits::read().allowance() } else { None };
+    let limit = match process {
+        Some(bytes) if bytes < device => (bytes, "what this process may use"),
+        _ => (device, "the device's memory"),
+    };
     let layers: Vec<u32> = lights.lights.iter().map(|l| l.layers).collect();
     crate::lights::check_maps(what, &layers, texels * bytes_per_texel, limit, gpu.limits.max_image_array_layers)
         .map_err(|e| Error::arg(if lights.lights.len() == 1 { flag } else { "--light" }, e))
