@@ -7,7 +7,7 @@ use super::visibility::Visibility;
 use super::Samplers;
 use crate::domain::Precision;
 use crate::sampling::SplitMix64;
-use crate::vk::{one_shot, Access, Buffer, Gpu, Image, ImageDesc, SetLayout};
+use crate::vk::{Gpu, Image, ImageDesc, SetLayout};
 use crate::Result;
 use ash::vk;
 use std::sync::Arc;
@@ -54,17 +54,10 @@ pub fn offset_texels(offsets: &[[f32; 2]], precision: Precision) -> Vec<u8> {
 /// Uploads the offsets into a 1D texture named `rsm.offsets`.
 pub fn upload_offsets(gpu: &Arc<Gpu>, offsets: &[[f32; 2]], precision: Precision) -> Result<Image> {
     let width = offsets.len().max(1) as u32;
-    let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
-    let image = Image::new(gpu, "rsm.offsets", ImageDesc::new_1d(precision.rg(), width, usage))?;
     let mut bytes = offset_texels(offsets, precision);
     bytes.resize(width as usize * if precision == Precision::F16 { 4 } else { 8 }, 0);
-    let staging = Buffer::with_data(gpu, "rsm.offsets.staging", vk::BufferUsageFlags::TRANSFER_SRC, &bytes)?;
-    one_shot(gpu, "rsm.offsets.upload", |cb| {
-        image.transition(cb, Access::TransferDst);
-        image.copy_from(cb, &staging);
-        image.transition(cb, Access::SampledFragment);
-    })?;
-    Ok(image)
+    let desc = ImageDesc::new_1d(precision.rg(), width, vk::ImageUsageFlags::empty());
+    Image::sampled_from(gpu, "rsm.offsets", desc, &bytes)
 }
 
 /// The format of `rsm.sample_lights`: each gather sample's light and the
@@ -92,17 +85,10 @@ pub fn sample_light_runs(lights: &[u32], subsets: &[std::ops::Range<u32>]) -> Ve
 /// (shaders/common/vpl.glsl's `rsm_sample_lights`).
 pub fn upload_sample_lights(gpu: &Arc<Gpu>, runs: &[[u32; 2]]) -> Result<Image> {
     let width = runs.len().max(1) as u32;
-    let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
-    let image = Image::new(gpu, "rsm.sample_lights", ImageDesc::new_1d(SAMPLE_LIGHT_FORMAT, width, usage))?;
     let mut words: Vec<[u32; 2]> = runs.to_vec();
     words.resize(width as usize, [0, 0]);
-    let staging = Buffer::with_data(gpu, "rsm.sample_lights.staging", vk::BufferUsageFlags::TRANSFER_SRC, &words)?;
-    one_shot(gpu, "rsm.sample_lights.upload", |cb| {
-        image.transition(cb, Access::TransferDst);
-        image.copy_from(cb, &staging);
-        image.transition(cb, Access::SampledFragment);
-    })?;
-    Ok(image)
+    let desc = ImageDesc::new_1d(SAMPLE_LIGHT_FORMAT, width, vk::ImageUsageFlags::empty());
+    Image::sampled_from(gpu, "rsm.sample_lights", desc, &words)
 }
 
 /// The gather's samples: each one's disc offset and light, in slot order.

@@ -17,7 +17,7 @@ use super::Samplers;
 use crate::domain::SplitMethod;
 use crate::frame::{begin_label, end_label};
 use crate::interleave::Layout;
-use crate::vk::{one_shot, Access, Buffer, Gpu, Image, ImageDesc, Resource, SetLayout, StageKind};
+use crate::vk::{Access, Gpu, Image, ImageDesc, Resource, SetLayout, StageKind};
 use crate::Result;
 use ash::vk;
 use std::sync::Arc;
@@ -25,15 +25,8 @@ use std::sync::Arc;
 /// Uploads a lookup table (per pixel, row 0 first, the texel to copy) as
 /// an R16G16_UINT texture.
 pub fn upload_lookup(gpu: &Arc<Gpu>, name: &str, width: u32, height: u32, table: &[[u16; 2]]) -> Result<Image> {
-    let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
-    let image = Image::new(gpu, name, ImageDesc::new_2d(vk::Format::R16G16_UINT, width, height, usage))?;
-    let staging = Buffer::with_data(gpu, &format!("{name}.staging"), vk::BufferUsageFlags::TRANSFER_SRC, table)?;
-    one_shot(gpu, &format!("{name}.upload"), |cb| {
-        image.transition(cb, Access::TransferDst);
-        image.copy_from(cb, &staging);
-        image.transition(cb, Access::SampledFragment);
-    })?;
-    Ok(image)
+    let desc = ImageDesc::new_2d(vk::Format::R16G16_UINT, width, height, vk::ImageUsageFlags::empty());
+    Image::sampled_from(gpu, name, desc, table)
 }
 
 /// Bytes of the images a pass owns (lookup tables and intermediates).

@@ -235,6 +235,21 @@ impl Image {
         Ok(image)
     }
 
+    /// A table the fragment stage samples: an image of `desc` (SAMPLED and
+    /// TRANSFER_DST added to its usage) filled with `texels`, tightly packed
+    /// texels of its format, through `{name}.staging` in `{name}.upload`.
+    pub fn sampled_from<T: bytemuck::Pod>(gpu: &Arc<Gpu>, name: &str, mut desc: ImageDesc, texels: &[T]) -> Result<Image> {
+        desc.usage |= vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
+        let image = Image::new(gpu, name, desc)?;
+        let staging = Buffer::with_data(gpu, &format!("{name}.staging"), vk::BufferUsageFlags::TRANSFER_SRC, texels)?;
+        super::one_shot(gpu, &format!("{name}.upload"), |cb| {
+            image.transition(cb, Access::TransferDst);
+            image.copy_from(cb, &staging);
+            image.transition(cb, Access::SampledFragment);
+        })?;
+        Ok(image)
+    }
+
     fn make_view(&self, base_layer: u32, layers: u32, label: &str) -> Result<vk::ImageView> {
         let desc = &self.desc;
         let view_type = if desc.one_d {
