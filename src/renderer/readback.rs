@@ -132,14 +132,8 @@ pub(super) fn download(gpu: &Arc<Gpu>, images: &[&Image]) -> Result<Vec<Vec<u8>>
     let buffers = images
         .iter()
         .map(|img| {
-            let d = &img.desc;
-            Buffer::new(
-                gpu,
-                &format!("readback.{}", img.name),
-                d.width as u64 * d.height as u64 * d.layers as u64 * texel_bytes(d.format),
-                avk::BufferUsageFlags::TRANSFER_DST,
-                MemoryLocation::GpuToCpu,
-            )
+            let name = format!("readback.{}", img.name);
+            Buffer::new(gpu, &name, bytes(&img.desc), avk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)
         })
         .collect::<Result<Vec<_>>>()?;
     one_shot(gpu, "readback", |cb| {
