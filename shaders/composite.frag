@@ -1,5 +1,5 @@
 #version 460
-// Outgoing radiance ρ(E_direct + E_indirect)/π, exposure, ACES tone map; the
+// Outgoing radiance ρ(E_direct + E_indirect)/π plus what the surface emits, exposure, ACES tone map; the
 // sRGB attachment encodes.
 #include "frame.glsl"
 
@@ -7,6 +7,8 @@ layout(set = 1, binding = 0) uniform sampler2D direct_irradiance;
 layout(set = 1, binding = 1) uniform sampler2D indirect_irradiance;
 layout(set = 1, binding = 2) uniform sampler2D gbuffer_albedo;
 layout(set = 1, binding = 3) uniform sampler2D gbuffer_normal;
+// The radiance emitted towards the camera, over frame.emission_unit.
+layout(set = 1, binding = 4) uniform sampler2D gbuffer_emission;
 
 layout(location = 0) out vec4 out_color;
 
@@ -22,6 +24,7 @@ void main() {
         return;
     }
     vec3 e = texelFetch(direct_irradiance, px, 0).rgb + texelFetch(indirect_irradiance, px, 0).rgb;
-    vec3 radiance = texelFetch(gbuffer_albedo, px, 0).rgb * e / PI;
+    vec3 radiance = texelFetch(gbuffer_albedo, px, 0).rgb * e / PI
+        + texelFetch(gbuffer_emission, px, 0).rgb * frame.emission_unit;
     out_color = vec4(aces(radiance * frame.exposure), 1.0);
 }

@@ -12,8 +12,13 @@ layout(location = 2) in vec2 v_uv;
 layout(location = 3) in vec4 v_color;
 
 layout(set = 1, binding = 0) uniform sampler2D base_color_texture;
+// × the emission (white where the material has no emissive texture).
+layout(set = 1, binding = 1) uniform sampler2D emissive_texture;
 layout(push_constant) uniform MaterialPush {
     vec4 base_color;
+    // rgb: emitted radiance over frame.emission_unit; w: the sides that
+    // emit (0, 1 the front, 2 both).
+    vec4 emissive;
     // Alpha below it is not surface (glTF MASK; -1: opaque).
     float alpha_cutoff;
 } material;
@@ -24,6 +29,9 @@ layout(location = 0) out vec4 out_position;
 // gbuffer_side(the lights behind the side seen) (lighting.glsl).
 layout(location = 1) out vec4 out_normal;
 layout(location = 2) out vec4 out_albedo;
+// rgb: the radiance the surface emits towards the camera, over
+// frame.emission_unit (composite.frag adds it to the image).
+layout(location = 3) out vec4 out_emission;
 
 void main() {
     vec3 position = v_position + frame.camera_position;
@@ -52,4 +60,8 @@ void main() {
     vec4 albedo = material.base_color * v_color * texture(base_color_texture, v_uv);
     if (alpha_cut(material.base_color.a * v_color.a, material.alpha_cutoff, base_color_texture, v_uv)) discard;
     out_albedo = vec4(clamp(albedo.rgb, 0.0, 1.0), 1.0);
+    // A one-sided emitter is seen emitting from its front (the winding's
+    // counter-clockwise side, the pipeline's front face) alone.
+    bool emits = material.emissive.w > 1.5 || (material.emissive.w > 0.5 && gl_FrontFacing);
+    out_emission = vec4(emits ? material.emissive.rgb * texture(emissive_texture, v_uv).rgb : vec3(0.0), 1.0);
 }

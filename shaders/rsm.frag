@@ -62,7 +62,7 @@ void main() {
         vec3 l = to_light / max(dist, 1e-30);
         float cos_axis = max(0.0, dot(-l, map_layers.layer[push.layer].axis));
         float omega_rel = cos_axis * cos_axis * cos_axis;
-        float attenuation = spot_falloff(li, l);
+        float attenuation = light_falloff(li, l);
         // A texel beyond its cube face's 90° belongs to the neighbouring face.
         if (lights.light[li].layers > 1u && shadow_layer(li, -to_light) != push.layer) attenuation = 0.0;
         flux = albedo * light / max(strength, 1e-30) * attenuation * omega_rel;

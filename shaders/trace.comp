@@ -18,9 +18,17 @@
 //      where the lit surfaces are small (a spot's patch).
 // Light i's term of a sample is g_i(ω)/(p_a + P_i p_b,i) by either
 // strategy, pdfs in solid angle at x (p_b,i: light i's own); where
-// strategy a chooses one light too, both divide by P_i once more. Each dispatch adds `samples` per pixel for a band of rows to
-// running sums and writes the mean and its standard error; the first of a
-// run also writes the direct light at x with a shadow ray.
+// strategy a chooses one light too, both divide by P_i once more.
+// Emissive surfaces (push.emitters triangles; their patch lights, which
+// stand for them in the other techniques, are skipped here): at y, the
+// irradiance they give is estimated by next-event estimation (a point of a
+// triangle chosen by flux, alias table) and a cosine-weighted ray from y
+// that meets an emitter, combined by the balance heuristic; the direct
+// light at x alike, its cosine ray strategy a's. Each dispatch adds
+// `samples` per pixel for a band of rows to running sums and writes the
+// mean and its standard error; the first of a run also writes the direct
+// light at x with a shadow ray (with emitters, every dispatch: their part
+// is a running mean too, in trace_direct_sum).
 #include "frame.glsl"
 #include "lighting.glsl"
 #include "bvh.glsl"
@@ -42,6 +50,17 @@ layout(set = 1, binding = 12, rgba32f) uniform writeonly image2D indirect_stderr
 // The rays cast, by kind (RAY_*), as 64-bit counts: (low, high) words;
 // then, at RAY_KINDS, the ray origins that were not finite (ray_offset.glsl).
 layout(set = 1, binding = 13, std430) buffer RayCounts { uint ray_counts[2 * (RAY_KINDS + 1)]; };
+// rgb: Σ the emitters' direct light over samples, w: samples (with emitters).
+layout(set = 1, binding = 14, rgba32f) uniform image2D trace_direct_sum;
+// An emissive triangle: its alias-table entry (kept below `threshold`,
+// else `alias`), BVH slot and the density per m² of the points it gives.
+struct TraceEmitter {
+    float threshold;
+    uint alias;
+    uint slot;
+    float area_pdf;
+};
+layout(set = 1, binding = 15, std430) readonly buffer Emitters { TraceEmitter trace_emitters[]; };
 layout(push_constant) uniform TracePush {
     // Samples already in the sums (0: the first dispatch, which starts them).
     uint sample_base;
@@ -49,7 +68,8 @@ layout(push_constant) uniform TracePush {
     uint row_begin;
     uint row_end;
     uint seed;
-    uint _pad0;
+    // Emissive triangles in trace_emitters (0: none).
+    uint emitters;
     uint _pad1;
     uint _pad2;
 } push;
@@ -135,6 +155,99 @@ Surface surface_at(vec3 origin, vec3 dir, BvhHit h) {
     return Surface(p, geometric, n, trace_albedo(s, h.u, h.v));
 }
 
+// Whether the trace lights by light li: every light but an emitter's
+// patches (the emitter's triangles light instead).
+bool traced_light(uint li) {
+    return light_type(li) != LIGHT_PATCH;
+}
+
+// Irradiance at p (unit shading normal n, geometric normal g on the same
+// side) from the emitters, one sample of each half of their balance-
+// heuristic pair, each E = L·cosθ_p / (p_light + p_bsdf) in solid angle at
+// p: a point z of a triangle chosen by flux (xi), connected by a shadow ray
+// counted as `shadow_kind`; and, where `bsdf` (a cosine ray from p) met an
+// emitter at `hit`, its radiance. Squared distances are clamped at the
+// direct light's (frame.direct_min_distance), as the punctual lights'.
+vec3 emitted_irradiance(vec3 p, vec3 n, vec3 g, vec3 xi, uint shadow_kind, vec3 bsdf, bool bsdf_hit, BvhHit hit) {
+    vec3 e = vec3(0.0);
+    float min_d2 = frame.direct_min_distance * frame.direct_min_distance;
+    // The triangle: slot ⌊xi.x·n⌋ of the alias table, or its alias.
+    float x = xi.x * float(push.emitters);
+    uint i = min(uint(x), push.emitters - 1u);
+    TraceEmitter em = trace_emitters[i];
+    if (x - float(i) >= em.threshold) em = trace_emitters[em.alias];
+    uint s = em.slot;
+    // A uniform point of it (u = √a(1 − b), v = √a·b).
+    float r = sqrt(xi.y);
+    float u = r * (1.0 - xi.z), v = r * xi.z;
+    vec3 v0 = tri_positions[3u * s].xyz;
+    vec3 e1 = tri_positions[3u * s + 1u].xyz - v0, e2 = tri_positions[3u * s + 2u].xyz - v0;
+    vec3 z = v0 + u * e1 + v * e2;
+    vec3 zn = normalize(cross(e1, e2));
+    vec3 to_z = z - p;
+    float d2 = dot(to_z, to_z);
+    vec3 w = to_z * inversesqrt(max(d2, 1e-30));
+    float cos_p = dot(n, w), cos_z = abs(dot(zn, w));
+    if (cos_p > 0.0 && dot(g, w) > 0.0 && cos_z > 0.0) {
+        vec3 radiance = trace_emission(s, u, v, -w);
+        if (any(greaterThan(radiance, vec3(0.0)))) {
+            float p_light = em.area_pdf * max(d2, min_d2) / cos_z;
+            vec3 origin = offset_point(p, g);
+            // To just short of z, off its surface on p's side.
+            vec3 target = offset_point(z, dot(zn, w) < 0.0 ? zn : -zn);
+            vec3 span = target - origin;
+            float reach = length(span);
+            cast_rays[shadow_kind] += 1u;
+            BvhHit blocker;
+            if (reach > 0.0 && !bvh_intersect(origin, span / reach, reach, true, blocker))
+                e += radiance * cos_p / (p_light + cos_p / PI);
+        }
+    }
+    if (bsdf_hit) {
+        float pdf = trace_emission_pdf(hit.slot);
+        if (pdf > 0.0) {
+            vec3 radiance = trace_emission(hit.slot, hit.u, hit.v, -bsdf);
+            vec3 h0 = tri_positions[3u * hit.slot].xyz;
+            vec3 hn = normalize(cross(tri_positions[3u * hit.slot + 1u].xyz - h0, tri_positions[3u * hit.slot + 2u].xyz - h0));
+            float cos_h = abs(dot(hn, bsdf));
+            float cos_b = max(dot(n, bsdf), 0.0);
+            if (cos_h > 0.0 && cos_b > 0.0)
+                e += radiance * cos_b / (pdf * max(hit.t * hit.t, min_d2) / cos_h + cos_b / PI);
+        }
+    }
+    return e;
+}
+
+// The radical inverse of k in `base` (Halton's sequence).
+float radical_inverse(uint k, uint base) {
+    float inv = 1.0 / float(base), f = inv, r = 0.0;
+    while (k > 0u) {
+        uint q = k / base;
+        r += f * float(k - q * base);
+        k = q;
+        f *= inv;
+    }
+    return r;
+}
+
+// Sample k of pixel p from Halton's sequence in bases (b0, b1), rotated by
+// one uniform shift per pixel (stream `stream` of its first sample's key,
+// Cranley-Patterson): each sample is still uniform, so the mean stays
+// unbiased, while k samples fill the square far more evenly than random
+// ones. The sample variance then overstates the mean's error (the
+// standard error written is an upper bound). Scenes with emitters use it
+// for the cosine direction at x and the emitter point its direct light
+// chooses: there the noise of which surface x's ray meets dominates.
+vec2 halton2(uvec2 p, uint k, uint stream, uint b0, uint b1) {
+    vec2 shift = key_random2(sample_key(p, frame.output_size.x, 0u, push.seed), stream);
+    return fract(vec2(radical_inverse(k, b0), radical_inverse(k, b1)) + shift);
+}
+
+// Three uniform numbers in [0, 1) for sample k of pixel p, streams `a` and `a + 1`.
+vec3 random3(uvec2 p, uint k, uint a) {
+    return vec3(random2(p, k, a), random2(p, k, a + 1u).x);
+}
+
 // Light li's irradiance at y on its side facing `toward` (its shading
 // normal), when the light is on that side and sees y; 0 otherwise. `lit`:
 // whether the light sees that side at all (for the pdf of strategy b).
@@ -147,7 +260,7 @@ vec3 lit_irradiance(uint li, Surface y, out bool lit) {
     return light_irradiance(li, y.p, y.n, l);
 }
 
-// A spot's falloff (lighting.glsl's spot_falloff: 1 inside the inner
+// A spot's falloff (lighting.glsl's light_falloff: 1 inside the inner
 // cone, ((cosθ − cos_outer) / D)² in the ring, D = max(0.001, cos_inner −
 // cos_outer)) integrated over directions, ∫ falloff dω = 2π (cap + ring):
 // the cap where it is 1 and the ring's (1/3 of its cosine range).
@@ -179,7 +292,7 @@ float light_area_pdf(uint li, Surface y) {
     float direction_pdf = 1.0 / (4.0 * PI);
     if (light_type(li) == LIGHT_SPOT) {
         // Directions in proportion to the spot's falloff.
-        float falloff = spot_falloff(li, -w);
+        float falloff = light_falloff(li, -w);
         if (falloff <= 0.0) return 0.0;
         direction_pdf = falloff / (2.0 * PI * (spot_cap_measure(li) + spot_ring_measure(li)));
     }
@@ -240,28 +353,51 @@ vec3 bounce_term(uint li, vec3 x, vec3 n, vec3 w, Surface y) {
     return lit ? y.albedo / PI * e * max(dot(n, w), 0.0) / pdf_sum(li, n, w, distance(x, y.p), y, lit) : vec3(0.0);
 }
 
-// One MIS sample of E(x) at x (normal n, `origin` offset off it).
-vec3 sample_indirect(vec3 x, vec3 n, vec3 origin, uvec2 pixel, uint k) {
+// One MIS sample of E(x) at x (normal n, `origin` offset off it); adds
+// one sample of the emitters' direct light at x to `emitted`.
+vec3 sample_indirect(vec3 x, vec3 n, vec3 origin, uvec2 pixel, uint k, inout vec3 emitted) {
     vec3 value = vec3(0.0);
     // Which light strategy b leaves (and, beyond trace_every_light's
     // count, the one strategy a's surface is lit by): by power.
     bool several = frame.light_count > 1u;
     vec2 choice = several ? random2(pixel, k, 2u) : vec2(0.0);
     // a) A cosine-weighted direction.
-    vec3 w = cosine_direction(n, random2(pixel, k, 0u));
+    vec3 w = cosine_direction(n, push.emitters > 0u ? halton2(pixel, k, 8u, 2u, 3u) : random2(pixel, k, 0u));
     BvhHit h;
     cast_rays[RAY_BOUNCE] += 1u;
-    if (bvh_intersect(origin, w, 3.4e38, false, h)) {
+    bool hit = bvh_intersect(origin, w, 3.4e38, false, h);
+    if (push.emitters > 0u) {
+        // The emitters' direct light at x: its cosine ray is this one.
+        vec3 xi = vec3(random2(pixel, k, 3u).x, halton2(pixel, k, 9u, 5u, 7u));
+        emitted += emitted_irradiance(x, n, n, xi, RAY_DIRECT, w, hit, h);
+    }
+    if (hit) {
         Surface y = surface_at(origin, w, h);
         if (frame.trace_every_light != 0u) {
-            for (uint li = 0u; li < frame.light_count; ++li) value += bounce_term(li, x, n, w, y);
+            for (uint li = 0u; li < frame.light_count; ++li)
+                if (traced_light(li)) value += bounce_term(li, x, n, w, y);
         } else {
             uint li = choose_light(choice.y);
-            value += bounce_term(li, x, n, w, y) / lights.light[li].select_probability;
+            float chosen = lights.light[li].select_probability;
+            if (chosen > 0.0) value += bounce_term(li, x, n, w, y) / chosen;
+        }
+        if (push.emitters > 0u) {
+            // The light y reflects from the emitters: ρ(y)/π · E_e(y) · cosθ_x
+            // over strategy a's pdf cosθ_x/π (strategy b leaves punctual
+            // lights only).
+            vec3 yd = cosine_direction(y.n, random2(pixel, k, 5u));
+            BvhHit yh;
+            bool y_hit = false;
+            if (dot(yd, y.geometric) > 0.0) {
+                cast_rays[RAY_BOUNCE] += 1u;
+                y_hit = bvh_intersect(offset_point(y.p, y.geometric), yd, 3.4e38, false, yh);
+            }
+            value += y.albedo * emitted_irradiance(y.p, y.n, y.geometric, random3(pixel, k, 6u), RAY_SHADOW, yd, y_hit, yh);
         }
     }
-    // b) A ray from a light, connected to x.
+    // b) A ray from a light, connected to x: none where no punctual light emits.
     uint li = several ? choose_light(choice.x) : 0u;
+    if (lights.light[li].select_probability <= 0.0) return value;
     // Where strategy a chose one light too, both divide by its probability.
     float chosen = frame.trace_every_light != 0u ? 1.0 : lights.light[li].select_probability;
     vec3 lo, ld;
@@ -300,7 +436,7 @@ void add_count(uint kind, uint n) {
 void trace_pixel(ivec2 p) {
     vec4 normal = texelFetch(gbuffer_normal, p, 0);
     vec3 sum = vec3(0.0), sum_squares = vec3(0.0);
-    vec3 direct = vec3(0.0);
+    vec3 direct = vec3(0.0), emitted = vec3(0.0);
     // The largest channel of any one sample: a pixel whose samples are all
     // zero is given the standard error one such sample would have made.
     float peak = 0.0;
@@ -309,18 +445,25 @@ void trace_pixel(ivec2 p) {
         vec3 n = normalize(normal.xyz);
         vec3 origin = offset_point(x, n);
         for (uint i = 0u; i < push.samples; ++i) {
-            vec3 value = sample_indirect(x, n, origin, uvec2(p), push.sample_base + i);
+            vec3 value = sample_indirect(x, n, origin, uvec2(p), push.sample_base + i, emitted);
             sum += value;
             sum_squares += value * value;
             peak = max(peak, max(value.r, max(value.g, value.b)));
         }
-        // Every light, once; not one behind the side seen: the shadow ray
+        // Every light, once (with emitters, once a dispatch: the same
+        // bits each time); not one behind the side seen: the shadow ray
         // would meet the surface itself (or slip past its edge within the
         // ray offset).
-        if (push.sample_base == 0u) {
+        if (push.sample_base == 0u || push.emitters > 0u) {
             for (uint li = 0u; li < frame.light_count; ++li)
-                if (!light_behind(normal.w, li)) direct += traced_direct(li, x, n, RAY_DIRECT);
+                if (traced_light(li) && !light_behind(normal.w, li)) direct += traced_direct(li, x, n, RAY_DIRECT);
         }
+    }
+    if (push.emitters > 0u) {
+        vec4 emitted_total = vec4(emitted, float(push.samples));
+        if (push.sample_base != 0u) emitted_total += imageLoad(trace_direct_sum, p);
+        imageStore(trace_direct_sum, p, emitted_total);
+        imageStore(direct_irradiance, p, vec4(direct + emitted_total.rgb / max(emitted_total.w, 1.0), 1.0));
     }
     vec4 total = vec4(sum, float(push.samples));
     vec3 total_squares = sum_squares;
@@ -329,7 +472,7 @@ void trace_pixel(ivec2 p) {
         vec4 before = imageLoad(trace_sum_squares, p);
         total_squares += before.rgb;
         peak = max(peak, before.w);
-    } else {
+    } else if (push.emitters == 0u) {
         imageStore(direct_irradiance, p, vec4(direct, 1.0));
     }
     imageStore(trace_sum, p, total);

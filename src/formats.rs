@@ -10,6 +10,9 @@ use ash::vk;
 pub const POSITION_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 pub const NORMAL_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 pub const ALBEDO_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
+/// gbuffer.emission: radiance over the frame's emission unit (≤ 1 but for
+/// a texture's texels: a half float's 11 bits are far below the tone map's).
+pub const EMISSION_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 pub const IRRADIANCE_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 pub const FINAL_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;

@@ -305,13 +305,22 @@ impl GpuScene {
         let material_layout = SetLayout::new(
             gpu,
             "material.set_layout",
-            &[(0, avk::DescriptorType::COMBINED_IMAGE_SAMPLER, avk::ShaderStageFlags::FRAGMENT)],
+            &[
+                (0, avk::DescriptorType::COMBINED_IMAGE_SAMPLER, avk::ShaderStageFlags::FRAGMENT),
+                (1, avk::DescriptorType::COMBINED_IMAGE_SAMPLER, avk::ShaderStageFlags::FRAGMENT),
+            ],
         )?;
         let material_sets = DescriptorSets::new(gpu, "material.sets", &material_layout, scene.materials.len() as u32)?;
         for (m, &set) in scene.materials.iter().zip(&material_sets.sets) {
             let t = m.base_color_texture.map(|t| t as usize).unwrap_or(white_index);
             let sampler = &samplers[kinds.iter().position(|k| *k == m.sampler).expect("every material's sampler was made")];
-            write_set(gpu, set, &[(0, Resource::Sampled(textures[t].view, sampler.raw))]);
+            // Binding 1: the emissive texture (the G-buffer's emission).
+            let e = m.emissive_texture.map(|t| t as usize).unwrap_or(white_index);
+            write_set(
+                gpu,
+                set,
+                &[(0, Resource::Sampled(textures[t].view, sampler.raw)), (1, Resource::Sampled(textures[e].view, sampler.raw))],
+            );
         }
         Ok(GpuScene {
             positions,

@@ -69,7 +69,9 @@ pub struct FrameUniforms {
     pub ism_size: u32,
     pub ism_map_texels: u32,
     pub ism_bias: f32,
-    pub _pad: u32,
+    /// gbuffer.emission's unit, W/(m²·sr): the largest channel of any
+    /// material's emission (1 where none emits).
+    pub emission_unit: f32,
 }
 
 /// `Light` of shaders/common/frame.glsl (std430, in the frame's `lights`
@@ -137,6 +139,9 @@ pub struct GpuLightLayer {
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct MaterialPush {
     pub base_color: [f32; 4],
+    /// rgb: the emission over `FrameUniforms::emission_unit`; w: the sides
+    /// that emit (0, 1 the front, 2).
+    pub emissive: [f32; 4],
     /// `Material::shader_alpha_cutoff`.
     pub alpha_cutoff: f32,
     pub _pad: [u32; 3],
@@ -208,7 +213,9 @@ pub struct TracePush {
     pub row_begin: u32,
     pub row_end: u32,
     pub seed: u32,
-    pub _pad: [u32; 3],
+    /// Emissive triangles in `trace.emitters` (0: none).
+    pub emitters: u32,
+    pub _pad: [u32; 2],
 }
 
 /// `HierarchyPush` of shaders/vpl_hierarchy.comp: the RSM atlas (width,
@@ -281,6 +288,8 @@ pub const RECEIVERS_IN_PLACE: u32 = 2;
 pub const LIGHT_DIRECTIONAL: u32 = 0;
 pub const LIGHT_SPOT: u32 = 1;
 pub const LIGHT_POINT: u32 = 2;
+/// A point of an emissive surface (`scene::Light::Patch`): a cosine lobe.
+pub const LIGHT_PATCH: u32 = 3;
 
 /// `DisplayPush` of shaders/display.frag: how the viewer shows one buffer.
 #[repr(C)]

@@ -18,7 +18,7 @@
 //! texels' flux times `importance_scale` (1 under the flux budget unless a
 //! light would get less than one VPL).
 use crate::domain::{LightBudget, Settings};
-use crate::gpu_types::{GpuLight, GpuLightLayer, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
+use crate::gpu_types::{GpuLight, GpuLightLayer, LIGHT_DIRECTIONAL, LIGHT_PATCH, LIGHT_POINT, LIGHT_SPOT};
 use crate::scene::{Aabb, Light};
 use crate::view;
 use crate::{Error, Result};
@@ -53,6 +53,8 @@ pub fn power(light: &Light, bounds: &Aabb) -> f64 {
             let ring = top * top * top / (3.0 * d * d);
             mean(intensity) * 2.0 * std::f64::consts::PI * (cap + ring)
         }
+        // ∫ I·cosθ dω over the hemisphere: π I (one side).
+        Light::Patch { intensity, two_sided, .. } => mean(intensity) * std::f64::consts::PI * if two_sided { 2.0 } else { 1.0 },
     }
 }
 
@@ -256,13 +258,19 @@ impl FrameLights {
         let frusta: Vec<_> = lights.iter().map(|l| view::light_frustum(l, bounds, map_w, map_h)).collect();
         let strength = |l: &Light| match *l {
             Light::Directional { irradiance, .. } => irradiance.max_element(),
-            Light::Spot { intensity, .. } | Light::Point { intensity, .. } => intensity.max_element(),
+            Light::Spot { intensity, .. } | Light::Point { intensity, .. } | Light::Patch { intensity, .. } => {
+                intensity.max_element()
+            }
         };
         let units: Vec<f32> = lights.iter().zip(&frusta).map(|(l, f)| strength(l) * f.texel_measure).collect();
         let flux_unit = units.iter().copied().fold(0.0f32, f32::max);
-        let powers: Vec<f64> = lights.iter().map(|l| power(l, bounds)).collect();
+        // The ground truth chooses among the punctual lights only: it
+        // samples emissive surfaces themselves, never their patches.
+        let powers: Vec<f64> =
+            lights.iter().map(|l| if matches!(l, Light::Patch { .. }) { 0.0 } else { power(l, bounds) }).collect();
         let total_power: f64 = powers.iter().sum();
         let mut cdf = 0.0f64;
+        let last_chosen = powers.iter().rposition(|&p| p > 0.0).unwrap_or(0);
         let mut out = Vec::with_capacity(lights.len());
         let mut layers = Vec::new();
         for (i, (light, f)) in lights.iter().zip(&frusta).enumerate() {
@@ -273,6 +281,10 @@ impl FrameLights {
                     (position, LIGHT_SPOT, direction.normalize(), outer_cone.cos(), intensity, inner_cone.min(outer_cone).cos())
                 }
                 Light::Point { position, intensity } => (position, LIGHT_POINT, Vec3::NEG_Y, -1.0, intensity, 1.0),
+                // cos_outer says the sides: 0 one (cosθ > 0), -1 both (|cosθ|).
+                Light::Patch { position, normal, intensity, two_sided } => {
+                    (position, LIGHT_PATCH, normal.normalize(), if two_sided { -1.0 } else { 0.0 }, intensity, 1.0)
+                }
             };
             let count = f.view_proj.len() as u32;
             let first_layer = layers.len() as u32;
@@ -283,7 +295,9 @@ impl FrameLights {
             }
             // Exactly 1 for a frame of one light (or its strongest): its bits as before.
             let flux_scale = if units[i] == flux_unit { 1.0 } else { (units[i] as f64 / flux_unit as f64) as f32 };
-            let probability = if total_power > 0.0 { powers[i] / total_power } else { 1.0 / lights.len() as f64 };
+            // None chosen where no punctual light emits (the trace then skips
+            // its light-side strategy).
+            let probability = if total_power > 0.0 { powers[i] / total_power } else { 0.0 };
             cdf += probability;
             let sun = match *light {
                 Light::Directional { direction, .. } => sun_rectangle(direction, bounds),
@@ -304,7 +318,9 @@ impl FrameLights {
                 importance_scale: 1.0,
                 gather_scale: 1.0,
                 select_probability: probability as f32,
-                select_cdf: if i + 1 == lights.len() { 1.0 } else { cdf as f32 },
+                // 1 from the last light that may be chosen on: rounding
+                // never chooses one of probability 0 after it.
+                select_cdf: if i >= last_chosen { 1.0 } else { cdf as f32 },
                 gather_radius: s.gather_radius(count),
                 _pad: [0; 2],
                 sun_origin: sun[0],

@@ -95,7 +95,9 @@ pub fn light_frustum(light: &Light, bounds: &Aabb, width: u32, height: u32) -> L
             let (near, far) = depth_range(&view, bounds, 1e-3);
             perspective_frustum(half.tan(), w, h, near, far, &[(direction, view)])
         }
-        Light::Spot { position, .. } | Light::Point { position, .. } => cube_frustum(position, bounds, w, h),
+        Light::Spot { position, .. } | Light::Point { position, .. } | Light::Patch { position, .. } => {
+            cube_frustum(position, bounds, w, h)
+        }
     }
 }
 

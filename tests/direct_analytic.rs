@@ -16,7 +16,7 @@ fn point_or_spot_irradiance(p: Vec3, n: Vec3, light: &Light) -> f32 {
             (position, intensity.x, Some((direction, inner_cone, outer_cone)))
         }
         Light::Point { position, intensity } => (position, intensity.x, None),
-        Light::Directional { .. } => unreachable!(),
+        Light::Directional { .. } | Light::Patch { .. } => unreachable!(),
     };
     let to_light = position - p;
     let d2 = to_light.length_squared();
@@ -34,7 +34,7 @@ fn point_or_spot_irradiance(p: Vec3, n: Vec3, light: &Light) -> f32 {
 fn light_position(light: &Light) -> Vec3 {
     match *light {
         Light::Spot { position, .. } | Light::Point { position, .. } => position,
-        Light::Directional { .. } => unreachable!(),
+        Light::Directional { .. } | Light::Patch { .. } => unreachable!(),
     }
 }
 

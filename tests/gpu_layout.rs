@@ -45,7 +45,7 @@ fn frame_uniforms_match_every_shader_that_reads_them() {
         offset_of!(FrameUniforms, ism_size),
         offset_of!(FrameUniforms, ism_map_texels),
         offset_of!(FrameUniforms, ism_bias),
-        offset_of!(FrameUniforms, _pad),
+        offset_of!(FrameUniforms, emission_unit),
     ]
     .into_iter()
     .map(|o| o as u32)
@@ -129,9 +129,13 @@ fn the_lights_buffers_match_every_shader_that_reads_them() {
 
 #[test]
 fn push_constants_match() {
-    let material = vec![offset_of!(MaterialPush, base_color) as u32, offset_of!(MaterialPush, alpha_cutoff) as u32];
+    let material = vec![
+        offset_of!(MaterialPush, base_color) as u32,
+        offset_of!(MaterialPush, emissive) as u32,
+        offset_of!(MaterialPush, alpha_cutoff) as u32,
+    ];
     assert_eq!(offsets("gbuffer.frag", "MaterialPush"), material);
-    assert_eq!(size_of::<MaterialPush>(), 32);
+    assert_eq!(size_of::<MaterialPush>(), 48);
     assert_eq!(offsets("shadow.vert", "ShadowPush"), vec![offset_of!(ShadowPush, layer) as u32]);
     assert_eq!(size_of::<ShadowPush>(), 4);
     let rsm =
@@ -224,9 +228,11 @@ fn trace_materials_match_the_ground_truth_shaders() {
         offset_of!(TraceMaterial, height),
         offset_of!(TraceMaterial, sampler_bits),
         offset_of!(TraceMaterial, alpha_cutoff),
-        offset_of!(TraceMaterial, _pad),
-        offset_of!(TraceMaterial, _pad) + 4,
-        offset_of!(TraceMaterial, _pad) + 8,
+        offset_of!(TraceMaterial, emissive_texel_offset),
+        offset_of!(TraceMaterial, emissive_width),
+        offset_of!(TraceMaterial, emissive_height),
+        offset_of!(TraceMaterial, emissive),
+        offset_of!(TraceMaterial, emissive_sides),
     ]
     .map(|o| o as u32)
     .to_vec();
@@ -234,7 +240,7 @@ fn trace_materials_match_the_ground_truth_shaders() {
         assert_eq!(offsets(shader, "TraceMaterial"), rust, "{shader}");
     }
     // std430 rounds the array stride up to the vec4's 16 bytes.
-    assert_eq!(size_of::<TraceMaterial>(), 48);
+    assert_eq!(size_of::<TraceMaterial>(), 64);
 }
 
 #[test]

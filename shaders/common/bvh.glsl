@@ -23,7 +23,9 @@ struct BvhNode {
 };
 layout(set = BVH_SET, binding = BVH_BINDING + 0, std430) readonly buffer BvhNodes { BvhNode bvh_nodes[]; };
 // Per triangle slot: its three vertices; the first one's w is 1 where the
-// triangle's material is alpha-masked (its alpha is tested at every hit).
+// triangle's material is alpha-masked (its alpha is tested at every hit);
+// the second one's w the density per m² at which the trace's emitter
+// sampling chooses a point of it (0: it emits nothing; src/trace/mod.rs).
 layout(set = BVH_SET, binding = BVH_BINDING + 1, std430) readonly buffer TriPositions { vec4 tri_positions[]; };
 // Per triangle slot: normals with u (xyz, w) at its three vertices, then
 // (v0, v1, v2, material index as bits).
@@ -39,9 +41,14 @@ struct TraceMaterial {
     uint sampler_bits;
     // Alpha below it is not surface (glTF MASK; -1: opaque).
     float alpha_cutoff;
-    uint _pad0;
-    uint _pad1;
-    uint _pad2;
+    // The emissive texture's first texel and size (width 0: none).
+    uint emissive_texel_offset;
+    uint emissive_width;
+    uint emissive_height;
+    // Emitted radiance, W/(m²·sr), × the emissive texture; the sides that
+    // emit: 0 none, 1 the front (counter-clockwise winding), 2 both.
+    vec3 emissive;
+    uint emissive_sides;
 };
 #define TRACE_WRAP_REPEAT 0u
 #define TRACE_WRAP_MIRROR 1u
@@ -168,6 +175,33 @@ bool trace_is_surface(uint slot, float u, float v) {
     float alpha = m.base_color_factor.a * trace_vertex_color(slot, u, v).a;
     if (m.width > 0u) alpha *= trace_texture(m, trace_uv(slot, u, v), true).a;
     return alpha >= m.alpha_cutoff;
+}
+
+// The radiance slot emits at barycentrics (u, v) towards the unit
+// direction `out_dir` (from the surface): 0 from a side that does not emit.
+vec3 trace_emission(uint slot, float u, float v, vec3 out_dir) {
+    TraceMaterial m = trace_materials[floatBitsToUint(tri_shading[4u * slot + 3u].w)];
+    if (m.emissive_sides == 0u) return vec3(0.0);
+    if (m.emissive_sides == 1u) {
+        vec3 v0 = tri_positions[3u * slot].xyz;
+        vec3 front = cross(tri_positions[3u * slot + 1u].xyz - v0, tri_positions[3u * slot + 2u].xyz - v0);
+        if (dot(front, out_dir) <= 0.0) return vec3(0.0);
+    }
+    vec3 radiance = m.emissive;
+    if (m.emissive_width > 0u) {
+        TraceMaterial e = m;
+        e.texel_offset = m.emissive_texel_offset;
+        e.width = m.emissive_width;
+        e.height = m.emissive_height;
+        radiance *= trace_texture(e, trace_uv(slot, u, v), false).rgb;
+    }
+    return radiance;
+}
+
+// The density per m² at which the trace's emitter sampling chooses a point
+// of slot (0 where it emits nothing).
+float trace_emission_pdf(uint slot) {
+    return tri_positions[3u * slot + 1u].w;
 }
 
 // The albedo at a hit, clamped to [0, 1] as the rasterised passes do.

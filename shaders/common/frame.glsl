@@ -7,6 +7,9 @@
 #define LIGHT_DIRECTIONAL 0u
 #define LIGHT_SPOT 1u
 #define LIGHT_POINT 2u
+// A point of an emissive surface: intensity·cosθ about `direction` (its
+// normal), on one side (cos_outer 0) or both, |cosθ| (cos_outer -1).
+#define LIGHT_PATCH 3u
 #define PI 3.14159265358979
 #define ESTIMATOR_GATHER 0u
 #define ESTIMATOR_EXHAUSTIVE 1u
@@ -70,7 +73,9 @@ layout(set = 0, binding = 0, std140) uniform FrameUniforms {
     uint ism_size;
     uint ism_map_texels;
     float ism_bias;
-    uint pad0;
+    // The unit of gbuffer.emission (W/(m²·sr)): the brightest material's
+    // emission, so that half floats hold any (1 where none emits).
+    float emission_unit;
 } frame;
 
 // One punctual light (SPEC §3; `GpuLight` in src/gpu_types.rs).

@@ -7,10 +7,15 @@ uint light_type(uint li) {
     return lights.light[li].type;
 }
 
-// A spot's KHR_lights_punctual cone falloff towards a point whose unit
-// direction to light `li` is l (1 for every other light). The direct light
-// and the RSM's flux both use it, so the two see the same light.
-float spot_falloff(uint li, vec3 l) {
+// The light's intensity towards a point whose unit direction to light
+// `li` is l, over its colour: a spot's KHR_lights_punctual cone falloff, a
+// patch's cosine lobe, 1 for every other light. The direct light and the
+// RSM's flux both use it, so the two see the same light.
+float light_falloff(uint li, vec3 l) {
+    if (light_type(li) == LIGHT_PATCH) {
+        float c = dot(lights.light[li].direction, -l);
+        return lights.light[li].cos_outer < -0.5 ? abs(c) : max(c, 0.0);
+    }
     if (light_type(li) != LIGHT_SPOT) return 1.0;
     float cos_outer = lights.light[li].cos_outer, cos_inner = lights.light[li].cos_inner;
     float cd = dot(lights.light[li].direction, -l);
@@ -35,7 +40,7 @@ vec3 light_irradiance(uint li, vec3 p, vec3 n, out vec3 l) {
     vec3 to_light = lights.light[li].position - p;
     float dist2 = dot(to_light, to_light);
     l = to_light * inversesqrt(max(dist2, 1e-30));
-    float attenuation = spot_falloff(li, l);
+    float attenuation = light_falloff(li, l);
     float min_dist = frame.direct_min_distance;
     return color * attenuation * max(0.0, dot(n, l)) / max(dist2, min_dist * min_dist);
 }

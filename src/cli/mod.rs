@@ -279,6 +279,9 @@ pub struct RenderArgs {
     /// How the lights share the VPLs (sii) or gather samples (rsm): flux (in proportion to each one's reflected flux, measured in its own RSM; one each at least) or equal.
     #[arg(long, default_value = "flux")]
     pub light_budget: LightBudget,
+    /// Lights each emissive surface of the scene becomes for rsm, sii, exhaustive and their direct light: points stratified by flux over its triangles, each a cosine lobe on the surface with its own cube of maps, sharing the VPL budget by flux with the other lights (the ground truth samples the surfaces themselves).
+    #[arg(long, value_name = "K", default_value_t = crate::domain::settings::DEFAULT_EMITTER_SAMPLES, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub emitter_samples: u32,
     /// The scene's perspective camera to use, by index (from 0, in node order) or name (default: its first; `vplab info SCENE` lists them).
     #[arg(long, value_name = "INDEX|NAME", conflicts_with = "camera")]
     pub gltf_camera: Option<String>,
@@ -370,6 +373,7 @@ impl RenderArgs {
             edge_normal_cos: self.edge_normal_cos,
             vpl_sampling: self.vpl_sampling,
             light_budget: self.light_budget,
+            emitter_samples: self.emitter_samples,
             vpl_positions: self.vpl_positions,
             vpl_disc_area: self.vpl_disc_area,
             splat_draws: self.splat_draws,

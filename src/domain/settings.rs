@@ -2,6 +2,10 @@
 //! (sizes, estimator options, interleaving), with what follows from them.
 use super::options::*;
 
+/// `--emitter-samples`' default: the lights an emitter becomes (chosen
+/// from the measured convergence of docs/techniques.md's "Emitters").
+pub const DEFAULT_EMITTER_SAMPLES: u32 = 16;
+
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Settings {
     pub technique: Technique,
@@ -40,6 +44,10 @@ pub struct Settings {
     pub vpl_sampling: VplSampling,
     /// How the lights share the N VPLs or gather samples.
     pub light_budget: LightBudget,
+    /// Lights each emissive surface becomes for the VPL techniques and the
+    /// rasterised direct light (`scene::emitters::patch_lights`); the
+    /// ground truth samples the surfaces themselves.
+    pub emitter_samples: u32,
     /// Format of SII's VPL positions texture.
     pub vpl_positions: PositionFormat,
     /// The disc SII's kernel spreads a selected VPL over.
@@ -127,6 +135,7 @@ impl Default for Settings {
             edge_normal_cos: 0.5,
             vpl_sampling: VplSampling::Importance,
             light_budget: LightBudget::Flux,
+            emitter_samples: DEFAULT_EMITTER_SAMPLES,
             vpl_positions: PositionFormat::Auto,
             vpl_disc_area: VplDiscArea::Represented,
             splat_draws: SplatDraws::Instanced,

@@ -22,6 +22,8 @@ pub struct TraceImages<'a> {
     pub direct: &'a Image,
     pub indirect: &'a Image,
     pub stderr: &'a Image,
+    /// rgb: Σ the emitters' direct light, w: its samples.
+    pub direct_sum: &'a Image,
 }
 
 pub struct TracePass {
@@ -31,6 +33,8 @@ pub struct TracePass {
     width: u32,
     spp: u32,
     seed: u32,
+    /// Emissive triangles (`TracePush::emitters`).
+    emitters: u32,
 }
 
 /// Rays per sample and pixel, at most: a bounce ray and its hit's shadow
@@ -38,6 +42,10 @@ pub struct TracePass {
 /// own shadow ray is cast once, in the first frame). What was cast is
 /// counted on the GPU (`RAY_KINDS`).
 pub const RAYS_PER_SAMPLE: u64 = 4;
+
+/// Rays per sample a scene with emitters adds: a shadow ray to an emitter
+/// from the pixel and from the bounce's hit, and the hit's cosine ray.
+pub const EMITTER_RAYS_PER_SAMPLE: u64 = 3;
 
 /// The kinds of ray shaders/trace.comp counts (`RAY_*` there, in order).
 pub const RAY_KINDS: [&str; 5] = ["bounce", "light", "shadow", "connection", "direct"];
@@ -85,19 +93,23 @@ impl TracePass {
         resources.extend(scene.resources());
         for (b, image) in
             [(8, images.sum), (9, images.sum_squares), (10, images.direct), (11, images.indirect), (12, images.stderr)]
+                .into_iter()
+                .chain([(14, images.direct_sum)])
         {
             resources.push((b, Resource::StorageImage(image.view)));
         }
         resources.push((13, Resource::Storage(ray_counts.handle)));
+        resources.push((15, Resource::Storage(scene.emitters.handle)));
         let push = std::mem::size_of::<TracePush>() as u32;
         let pass = ComputePass::specialized(gpu, "trace", "trace.comp", frame_layout, &resources, push, &scene.specialization())?;
         let (width, height) = (images.indirect.desc.width, images.indirect.desc.height);
-        let per_row = width as u64 * SAMPLES_PER_FRAME as u64 * RAYS_PER_SAMPLE;
+        let rays = RAYS_PER_SAMPLE + if scene.emitter_count > 0 { EMITTER_RAYS_PER_SAMPLE } else { 0 };
+        let per_row = width as u64 * SAMPLES_PER_FRAME as u64 * rays;
         let rows = (RAYS_PER_DISPATCH / per_row.max(1)).clamp(1, height as u64) as u32;
         let bands = (0..height).step_by(rows as usize).map(|r| (r, (r + rows).min(height))).collect();
         // The seed's two halves folded: the shader hashes 32 bits.
         let seed = (seed ^ (seed >> 32)) as u32;
-        Ok(TracePass { pass, bands, width, spp, seed })
+        Ok(TracePass { pass, bands, width, spp, seed, emitters: scene.emitter_count })
     }
 
     /// Samples frame `index` (counted from 0) adds: SAMPLES_PER_FRAME, fewer
@@ -138,7 +150,8 @@ impl TracePass {
                     image.transition(cb, Access::StorageCompute);
                 }
             }
-            let push = TracePush { sample_base, samples, row_begin, row_end, seed: self.seed, _pad: [0; 3] };
+            let push =
+                TracePush { sample_base, samples, row_begin, row_end, seed: self.seed, emitters: self.emitters, _pad: [0; 2] };
             self.pass.pipeline.push(gpu, cb, &push);
             self.pass.dispatch_2d(gpu, cb, self.width, row_end - row_begin);
         }

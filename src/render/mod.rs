@@ -185,7 +185,7 @@ pub fn describe_device(device: &DeviceInfo) -> String {
 pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_rsm: bool) -> Result<RenderRun> {
     job.check()?;
     let (frames, warmup) = job.frames_and_warmup();
-    let Staged { scene, lights, light_names, light_source, camera } = prepare_scene(job, quiet)?;
+    let Staged { scene, lights, light_names, light_source, camera, .. } = prepare_scene(job, quiet)?;
     let settings = job.settings();
     let device = gpu.info.clone();
     let (errors_before, warnings_before) = (gpu.validation_errors(), gpu.validation_warnings());

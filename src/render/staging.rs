@@ -2,6 +2,7 @@
 //! file's, else a default sun), checked against what f32 outputs hold, and
 //! its camera.
 use crate::domain::RenderJob;
+use crate::scene::emitters::{self, Emitter};
 use crate::scene::{Camera, Light, Scene};
 use crate::{Error, Result};
 
@@ -14,6 +15,9 @@ pub struct Staged {
     pub light_names: Vec<String>,
     /// "command line", "scene" or "default sun".
     pub light_source: &'static str,
+    /// The scene's emissive surfaces; each stands as
+    /// `settings.emitter_samples` patch lights at the end of `lights`.
+    pub emitters: Vec<Emitter>,
     pub camera: Camera,
 }
 
@@ -23,6 +27,7 @@ pub struct Staged {
 /// framing.
 pub fn prepare_scene(job: &RenderJob, quiet: bool) -> Result<Staged> {
     let scene = Scene::load(&job.scene)?;
+    let emitters = emitters::emitters(&scene);
     let names: Vec<&str> = scene.light_names.iter().map(String::as_str).collect();
     let (lights, light_names, light_source, sources) = if !job.lights.is_empty() {
         // Numbered per flag, in the order the lights are made (suns, spots, points).
@@ -35,13 +40,14 @@ pub fn prepare_scene(job: &RenderJob, quiet: bool) -> Result<Staged> {
                     Light::Directional { .. } => (0, "--sun"),
                     Light::Spot { .. } => (1, "--spot"),
                     Light::Point { .. } => (2, "--point"),
+                    Light::Patch { .. } => unreachable!("the command line makes no patch lights"),
                 };
                 seen[k] += 1;
                 (format!("{flag} {}", seen[k] - 1), LightSource::Option(flag))
             })
             .unzip();
         (job.lights.clone(), names, "command line", sources)
-    } else if scene.lights.is_empty() {
+    } else if scene.lights.is_empty() && emitters.is_empty() {
         if !quiet {
             eprintln!("note: scene {} has no light: using the default sun (--sun 0.3,-1,-0.4:3)", job.scene);
         }
@@ -79,8 +85,23 @@ pub fn prepare_scene(job: &RenderJob, quiet: bool) -> Result<Staged> {
         None => scene.camera(),
     };
     let camera = job.camera.or(chosen_camera).unwrap_or_else(|| scene.auto_camera());
+    // Each emitter as its patch lights, after the punctual ones.
+    let (mut lights, mut light_names, mut sources) = (lights, light_names, sources);
+    let k = job.settings.emitter_samples;
+    for e in &emitters {
+        for (i, patch) in emitters::patch_lights(&scene, e, k).into_iter().enumerate() {
+            lights.push(patch);
+            light_names.push(format!("emitter '{}' {i}", e.name));
+            sources.push(LightSource::Emitter(e.name.clone()));
+        }
+    }
+    let light_source = match (light_source, emitters.is_empty()) {
+        (source, true) => source,
+        ("command line", false) => "command line and the scene's emitters",
+        (_, false) => "scene",
+    };
     check_light_range(&lights, &sources, &scene, &job.settings, &job.scene)?;
-    Ok(Staged { scene, lights, light_names, light_source, camera })
+    Ok(Staged { scene, lights, light_names, light_source, emitters, camera })
 }
 
 /// The index of the scene's `what` named or numbered `pick` among `names`
@@ -106,6 +127,8 @@ enum LightSource {
     Option(&'static str),
     /// The scene's light of this index.
     Scene(usize),
+    /// A patch of the scene's emitter of this name.
+    Emitter(String),
 }
 
 /// The most irradiance (W/m²) any output may reach in the worst case:
@@ -133,7 +156,7 @@ fn check_light_range(
             // The flux the map can hold is E_L times the scene's footprint (< diagonal²).
             (e, "irradiance (W/m²)", e.max(e * diagonal * diagonal / (std::f64::consts::PI * d_vpl * d_vpl)))
         }
-        Light::Spot { intensity, .. } | Light::Point { intensity, .. } => {
+        Light::Spot { intensity, .. } | Light::Point { intensity, .. } | Light::Patch { intensity, .. } => {
             let i = intensity.max_element() as f64;
             // Direct: I/d²; the VPLs carry at most 4π·I in all, each spread over π·d².
             (i, "intensity (W/sr)", (i / (d_direct * d_direct)).max(4.0 * i / (d_vpl * d_vpl)))
@@ -142,6 +165,7 @@ fn check_light_range(
     let refuse = |source: &LightSource, msg: String| match *source {
         LightSource::Option(flag) => Error::arg(flag, msg),
         LightSource::Scene(i) => Error::scene(spec, format!("its light {i}: {msg}")),
+        LightSource::Emitter(ref name) => Error::scene(spec, format!("its emitter '{name}': {msg}")),
     };
     let mut total = 0.0;
     for (light, source) in lights.iter().zip(sources) {

@@ -41,7 +41,9 @@ impl Renderer {
         let gpu = &self.gpu;
         one_shot(gpu, "recomposite", |cb| {
             crate::frame::begin_label(gpu, cb, "composite");
-            for image in [&self.direct.irradiance, &self.indirect, &self.gbuffer.albedo, &self.gbuffer.normal] {
+            for image in
+                [&self.direct.irradiance, &self.indirect, &self.gbuffer.albedo, &self.gbuffer.normal, &self.gbuffer.emission]
+            {
                 image.transition(cb, Access::SampledFragment);
             }
             self.composite.final_color.transition(cb, Access::ColorAttachment);

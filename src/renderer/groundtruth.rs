@@ -20,6 +20,9 @@ pub(super) struct GroundTruth {
     pub(super) sum: Image,
     pub(super) sum_squares: Image,
     pub(super) stderr: Image,
+    /// The emitters' direct light summed over samples (rgb; w: samples):
+    /// at output size where the scene has emitters, else 1x1 and unread.
+    pub(super) direct_sum: Image,
     /// The rays cast, by kind, counted on the GPU (passes::trace::RAY_KINDS).
     pub(super) ray_counts: Buffer,
     /// The standard error written for a pixel with geometry whose samples
@@ -49,11 +52,25 @@ impl GroundTruth {
         let sum = target(gpu, "trace.sum", IRRADIANCE_FORMAT, w, h, storage)?;
         let sum_squares = target(gpu, "trace.sum_squares", IRRADIANCE_FORMAT, w, h, storage)?;
         let stderr = target(gpu, "trace.stderr", IRRADIANCE_FORMAT, w, h, storage)?;
-        let images = TraceImages { sum: &sum, sum_squares: &sum_squares, direct, indirect, stderr: &stderr };
+        let (dw, dh) = if traced.emitter_count > 0 { (w, h) } else { (1, 1) };
+        let direct_sum = target(gpu, "trace.direct_sum", IRRADIANCE_FORMAT, dw, dh, storage)?;
+        let images =
+            TraceImages { sum: &sum, sum_squares: &sum_squares, direct, indirect, stderr: &stderr, direct_sum: &direct_sum };
         let ray_counts = ray_count_buffer(gpu)?;
         let pass = TracePass::new(gpu, frame_layout, samplers, gbuffer, &traced, &images, &ray_counts, s.spp, s.seed)?;
-        let largest_sample = largest_sample(&lights.lights, s.direct_min_distance * scene.bounds.diagonal());
-        Ok(GroundTruth { scene: traced, sum, sum_squares, stderr, ray_counts, zero_pixel_stderr: None, largest_sample, pass })
+        let min_distance = s.direct_min_distance * scene.bounds.diagonal();
+        let largest_sample = largest_sample(&lights.lights, min_distance, emitted_bound(scene, min_distance));
+        Ok(GroundTruth {
+            scene: traced,
+            sum,
+            sum_squares,
+            stderr,
+            direct_sum,
+            ray_counts,
+            zero_pixel_stderr: None,
+            largest_sample,
+            pass,
+        })
     }
 }
 
@@ -142,8 +159,10 @@ pub fn one_hit_bound(peak: f32, samples: u32) -> f32 {
 /// lights' irradiance at the distance clamp `min_distance` (a sun's
 /// irradiance); a light chosen by power (beyond
 /// `lights::TRACE_EVERY_LIGHT_MAX`) divides its term by its probability.
-pub fn largest_sample(lights: &[crate::gpu_types::GpuLight], min_distance: f32) -> f32 {
-    let e = |l: &crate::gpu_types::GpuLight| {
+/// Emitters add `emitted` (`emitted_bound`); their patch lights are not traced.
+pub fn largest_sample(lights: &[crate::gpu_types::GpuLight], min_distance: f32, emitted: f32) -> f32 {
+    let lights: Vec<_> = lights.iter().filter(|l| l.kind != crate::gpu_types::LIGHT_PATCH).collect();
+    let e = |l: &&crate::gpu_types::GpuLight| {
         let strength = l.color.iter().copied().fold(0.0f32, f32::max);
         if l.kind == crate::gpu_types::LIGHT_DIRECTIONAL {
             strength
@@ -152,10 +171,31 @@ pub fn largest_sample(lights: &[crate::gpu_types::GpuLight], min_distance: f32) 
         }
     };
     if lights.len() <= crate::lights::TRACE_EVERY_LIGHT_MAX {
-        return 2.0 * lights.iter().map(e).sum::<f32>();
+        return 2.0 * lights.iter().map(e).sum::<f32>() + emitted;
     }
     let chosen = lights.iter().map(|l| e(l) as f64 / (l.select_probability as f64).max(1e-300)).fold(0.0, f64::max);
-    2.0 * chosen.min(f32::MAX as f64) as f32
+    (2.0 * chosen + emitted as f64).min(f32::MAX as f64) as f32
+}
+
+/// The largest irradiance one sample of the emitters' can give a surface
+/// (shaders/trace.comp's `emitted_irradiance`): each half adds at most
+/// L·cosθ/p_light, p_light = (P_t/A_t)·d²/cosθ_z with d at least
+/// `min_distance`, L at most the brightest triangle's radiance (its
+/// texture's texels at most 1).
+pub fn emitted_bound(scene: &crate::scene::Scene, min_distance: f32) -> f32 {
+    let triangles: Vec<_> = crate::scene::emitters::emitters(scene).into_iter().flat_map(|e| e.triangles).collect();
+    let total: f64 = triangles.iter().map(|t| t.weight()).sum();
+    let d2 = (min_distance as f64 * min_distance as f64).max(f64::MIN_POSITIVE);
+    let bound = triangles
+        .iter()
+        .map(|t| {
+            let m = &scene.materials[t.material as usize];
+            let l = m.emissive.iter().copied().fold(0.0f32, f32::max) as f64;
+            let area_pdf = t.weight() / total / t.area;
+            2.0 * l / (area_pdf * d2)
+        })
+        .fold(0.0, f64::max);
+    bound.min(f32::MAX as f64) as f32
 }
 
 impl Renderer {

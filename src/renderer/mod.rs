@@ -197,8 +197,13 @@ impl Renderer {
             frame_lights.fit_suns(&gt.scene.root_bounds);
             frames.write_all(&uniforms, &frame_lights);
         }
-        let composite =
-            Composite::new(gpu, s, frame_layout, &samplers, [&direct.irradiance, &indirect, &gbuffer.albedo, &gbuffer.normal])?;
+        let composite = Composite::new(
+            gpu,
+            s,
+            frame_layout,
+            &samplers,
+            [&direct.irradiance, &indirect, &gbuffer.albedo, &gbuffer.normal, &gbuffer.emission],
+        )?;
         Ok(Renderer {
             gpu: gpu.clone(),
             scene,

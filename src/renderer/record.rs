@@ -56,6 +56,7 @@ impl Renderer {
                 (&self.gbuffer.position, ColorAttachment),
                 (&self.gbuffer.normal, ColorAttachment),
                 (&self.gbuffer.albedo, ColorAttachment),
+                (&self.gbuffer.emission, ColorAttachment),
                 (&self.gbuffer.depth, DepthAttachment),
             ],
             |g, cb| self.gbuffer.pass.record(g, cb, set, scene, gs),
@@ -74,7 +75,7 @@ impl Renderer {
         }
         if let Some(gt) = &self.groundtruth {
             // The ground truth: its own direct light (shadow rays) and indirect light.
-            let written = [&gt.sum, &gt.sum_squares, &self.direct.irradiance, &self.indirect, &gt.stderr];
+            let written = [&gt.sum, &gt.sum_squares, &self.direct.irradiance, &self.indirect, &gt.stderr, &gt.direct_sum];
             let uses: Vec<_> = [(&self.gbuffer.position, SampledCompute), (&self.gbuffer.normal, SampledCompute)]
                 .into_iter()
                 .chain(written.iter().map(|&i| (i, StorageCompute)))
@@ -190,6 +191,7 @@ impl Renderer {
                 (&self.indirect, SampledFragment),
                 (&self.gbuffer.albedo, SampledFragment),
                 (&self.gbuffer.normal, SampledFragment),
+                (&self.gbuffer.emission, SampledFragment),
                 (&self.composite.final_color, ColorAttachment),
             ],
             |g, cb| self.composite.pass.record(g, cb, set),

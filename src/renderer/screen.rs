@@ -3,7 +3,9 @@
 //! shadow with the RSM's depth), and the composite into the final image.
 use super::target;
 use crate::domain::Settings;
-use crate::formats::{ALBEDO_FORMAT, DEPTH_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT};
+use crate::formats::{
+    ALBEDO_FORMAT, DEPTH_FORMAT, EMISSION_FORMAT, FINAL_FORMAT, IRRADIANCE_FORMAT, NORMAL_FORMAT, POSITION_FORMAT,
+};
 use crate::gpu_scene::GpuScene;
 use crate::passes::{self, fullscreen::FullscreenPass, gbuffer::GBufferPass, shadow::ShadowPass, Samplers};
 use crate::vk::{Gpu, Image, ImageDesc, SetLayout};
@@ -17,6 +19,9 @@ pub(super) struct GBuffer {
     pub(super) position: Image,
     pub(super) normal: Image,
     pub(super) albedo: Image,
+    /// The radiance each pixel's surface emits towards the camera, over
+    /// `FrameUniforms::emission_unit`.
+    pub(super) emission: Image,
     pub(super) depth: Image,
     pub(super) pass: GBufferPass,
 }
@@ -28,13 +33,14 @@ impl GBuffer {
         let position = target(gpu, "gbuffer.position", POSITION_FORMAT, w, h, none)?;
         let normal = target(gpu, "gbuffer.normal", NORMAL_FORMAT, w, h, none)?;
         let albedo = target(gpu, "gbuffer.albedo", ALBEDO_FORMAT, w, h, none)?;
+        let emission = target(gpu, "gbuffer.emission", EMISSION_FORMAT, w, h, none)?;
         let depth = Image::new(
             gpu,
             "gbuffer.depth",
             ImageDesc::new_2d(DEPTH_FORMAT, w, h, avk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT),
         )?;
-        let pass = GBufferPass::new(gpu, [&position, &normal, &albedo], &depth, frame_layout, gpu_scene)?;
-        Ok(GBuffer { position, normal, albedo, depth, pass })
+        let pass = GBufferPass::new(gpu, [&position, &normal, &albedo, &emission], &depth, frame_layout, gpu_scene)?;
+        Ok(GBuffer { position, normal, albedo, emission, depth, pass })
     }
 }
 
@@ -108,11 +114,11 @@ impl Composite {
         s: &Settings,
         frame_layout: &SetLayout,
         samplers: &Samplers,
-        [direct, indirect, albedo, normal]: [&Image; 4],
+        inputs: [&Image; 5],
     ) -> Result<Composite> {
         let none = avk::ImageUsageFlags::empty();
         let final_color = target(gpu, "composite.final", FINAL_FORMAT, s.width, s.height, none)?;
-        let pass = passes::composite::new(gpu, frame_layout, samplers, &final_color, [direct, indirect, albedo, normal])?;
+        let pass = passes::composite::new(gpu, frame_layout, samplers, &final_color, inputs)?;
         Ok(Composite { final_color, pass })
     }
 }

@@ -34,7 +34,9 @@ pub fn frame_uniforms(scene: &Scene, lights: &FrameLights, camera: &Camera, s: &
         vpl_disc_scale: s.vpl_disc_scale,
         vpl_min_distance2: min_distance * min_distance,
         vpl_count: s.vpls,
-        trace_every_light: (lights.lights.len() <= TRACE_EVERY_LIGHT_MAX) as u32,
+        // Counting the lights the trace lights by: not the emitters' patches.
+        trace_every_light: (lights.lights.iter().filter(|l| l.kind != crate::gpu_types::LIGHT_PATCH).count()
+            <= TRACE_EVERY_LIGHT_MAX) as u32,
         gather_paper_weights: (s.gather_weights == GatherWeights::Paper) as u32,
         upsample_estimator: if s.technique == Technique::Exhaustive { ESTIMATOR_EXHAUSTIVE } else { ESTIMATOR_GATHER },
         same_surface_normal_cos: s.upsample_normal_cos,
@@ -53,6 +55,6 @@ pub fn frame_uniforms(scene: &Scene, lights: &FrameLights, camera: &Camera, s: &
         ism_size: s.ism_size,
         ism_map_texels: crate::passes::ism::map_texels(s.ism_size),
         ism_bias: s.ism_bias * diagonal,
-        _pad: 0,
+        emission_unit: scene.emission_unit(),
     }
 }

@@ -70,13 +70,7 @@ impl Builder {
 }
 
 fn material(name: &str, rgb: [f32; 3]) -> Material {
-    Material {
-        name: name.into(),
-        base_color_factor: [rgb[0], rgb[1], rgb[2], 1.0],
-        base_color_texture: None,
-        sampler: Default::default(),
-        alpha_cutoff: None,
-    }
+    Material::diffuse(name, rgb)
 }
 
 fn mm(x: f32, y: f32, z: f32) -> Vec3 {

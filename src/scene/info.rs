@@ -61,11 +61,47 @@ pub fn describe(spec: &str, scene: &Scene) -> String {
             Some(c) => format!("alpha masked below {c}"),
             None => "opaque".to_string(),
         };
-        let _ = writeln!(s, "  {i} '{}': baseColorFactor {:?}, {texture}, {alpha}", m.name, m.base_color_factor);
+        let emission = if m.is_emissive() {
+            let texture = m.emissive_texture.map(|t| format!(" × texture {t}")).unwrap_or_default();
+            let sides = if m.double_sided { "both sides" } else { "one side" };
+            format!(", emits {} W/(m²·sr){texture} from {sides}", v3(glam::Vec3::from(m.emissive)))
+        } else {
+            String::new()
+        };
+        let _ = writeln!(s, "  {i} '{}': baseColorFactor {:?}, {texture}, {alpha}{emission}", m.name, m.base_color_factor);
+    }
+    let emitters = crate::scene::emitters::emitters(scene);
+    let _ = writeln!(s, "emitters ({}):", emitters.len());
+    if emitters.is_empty() {
+        let _ = writeln!(s, "  none");
+    }
+    for e in &emitters {
+        let flux = e.flux();
+        let _ = writeln!(
+            s,
+            "  material {} '{}': {} triangles, {:.4e} m², {}, flux ({:.4e}, {:.4e}, {:.4e}) W (π·A·L{})",
+            e.material,
+            e.name,
+            e.triangles.len(),
+            e.area(),
+            if e.double_sided() { "both sides" } else { "one side" },
+            flux[0],
+            flux[1],
+            flux[2],
+            if e.double_sided() { " per side, both" } else { "" }
+        );
+    }
+    if !emitters.is_empty() {
+        let _ = writeln!(
+            s,
+            "  the ground truth samples their triangles; rsm, sii and exhaustive light by --emitter-samples points of each"
+        );
     }
     let _ = writeln!(s, "lights ({}):", scene.lights.len());
-    if scene.lights.is_empty() {
+    if scene.lights.is_empty() && emitters.is_empty() {
         let _ = writeln!(s, "  none: renders use the default sun (--sun 0.3,-1,-0.4:3) unless given one");
+    } else if scene.lights.is_empty() {
+        let _ = writeln!(s, "  none: the emitters light the scene");
     }
     for (i, (l, name)) in scene.lights.iter().zip(&scene.light_names).enumerate() {
         let what = match *l {
@@ -81,6 +117,13 @@ pub fn describe(spec: &str, scene: &Scene) -> String {
                 outer_cone.to_degrees()
             ),
             Light::Point { position, intensity } => format!("point at {}, intensity {} W/sr", v3(position), v3(intensity)),
+            Light::Patch { position, normal, intensity, two_sided } => format!(
+                "emitter patch at {}, normal {}, intensity {} W/sr × cosθ{}",
+                v3(position),
+                v3(normal),
+                v3(intensity),
+                if two_sided { " (both sides)" } else { "" }
+            ),
         };
         let power = crate::lights::power(l, &scene.bounds);
         let _ = writeln!(s, "  {i} '{name}': {what}, emitting {power:.4e} W towards the scene");

@@ -6,6 +6,7 @@ use glam::Vec3;
 use std::path::Path;
 
 pub mod builtin;
+pub mod emitters;
 pub mod export;
 pub mod gltf;
 pub mod info;
@@ -68,9 +69,42 @@ pub struct Material {
     /// below this are not surface, in the G-buffer, the shadow map and the
     /// RSM. None: opaque.
     pub alpha_cutoff: Option<f32>,
+    /// Emitted radiance, W/(m²·sr) (SPEC §3; a glTF file's cd/m², the
+    /// photometric scale of its punctual lights): emissiveFactor ×
+    /// KHR_materials_emissive_strength. Zero: the material emits nothing.
+    pub emissive: [f32; 3],
+    /// × this texture (sRGB-decoded), read at the base colour's coordinates.
+    pub emissive_texture: Option<u32>,
+    /// glTF doubleSided: it emits from both sides; otherwise from the side
+    /// its triangles' winding faces (counter-clockwise seen from the front).
+    pub double_sided: bool,
 }
 
 impl Material {
+    /// A Lambertian material of linear RGB `albedo` that emits nothing.
+    pub fn diffuse(name: &str, albedo: [f32; 3]) -> Material {
+        Material {
+            name: name.into(),
+            base_color_factor: [albedo[0], albedo[1], albedo[2], 1.0],
+            base_color_texture: None,
+            sampler: Sampler::default(),
+            alpha_cutoff: None,
+            emissive: [0.0; 3],
+            emissive_texture: None,
+            double_sided: false,
+        }
+    }
+
+    /// Whether it emits light.
+    pub fn is_emissive(&self) -> bool {
+        self.emissive.iter().any(|&c| c > 0.0)
+    }
+
+    /// How many sides emit: 1, or 2 where it is double-sided.
+    pub fn emitting_sides(&self) -> u32 {
+        1 + self.double_sided as u32
+    }
+
     /// The cutoff the passes' push constants carry: alpha below it is cut
     /// (-1 for opaque materials: no alpha is below it).
     pub fn shader_alpha_cutoff(&self) -> f32 {
@@ -99,6 +133,11 @@ pub enum Light {
     Spot { position: Vec3, direction: Vec3, intensity: Vec3, inner_cone: f32, outer_cone: f32 },
     /// Isotropic radiant intensity.
     Point { position: Vec3, intensity: Vec3 },
+    /// A point of an emissive surface standing for a patch of it
+    /// (`emitters::patch_lights`): radiant intensity `intensity`·cosθ about
+    /// its unit `normal` (the emitting side), or `intensity`·|cosθ| on both
+    /// sides where `two_sided`.
+    Patch { position: Vec3, normal: Vec3, intensity: Vec3, two_sided: bool },
 }
 
 /// A perspective camera. `yfov` is the vertical field of view in radians.
@@ -126,6 +165,10 @@ impl Light {
             Light::Point { position, intensity } => {
                 json!({"type": "point", "position": position.to_array(), "intensity": intensity.to_array()})
             }
+            Light::Patch { position, normal, intensity, two_sided } => json!({
+                "type": "patch", "position": position.to_array(), "normal": normal.to_array(),
+                "intensity": intensity.to_array(), "two_sided": two_sided,
+            }),
         }
     }
 }
@@ -228,6 +271,17 @@ impl Scene {
         self.indices.len() / 3
     }
 
+    /// The unit the G-buffer holds emitted radiance in: the largest channel
+    /// of any material's emission (W/(m²·sr)), 1 where none emits.
+    pub fn emission_unit(&self) -> f32 {
+        let max = self.materials.iter().flat_map(|m| m.emissive).fold(0.0f32, f32::max);
+        if max > 0.0 {
+            max
+        } else {
+            1.0
+        }
+    }
+
     /// The total area of the scene's triangles, m² (one side each).
     pub fn surface_area(&self) -> f64 {
         let p = |i: u32| glam::DVec3::from(self.positions[i as usize].map(|c| c as f64));
@@ -271,6 +325,12 @@ impl Scene {
         for (m, material) in self.materials.iter().enumerate() {
             if material.base_color_factor.iter().any(|v| !v.is_finite()) {
                 return Err(format!("material {m} has a non-finite base colour factor"));
+            }
+            if material.emissive.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+                return Err(format!("material {m}'s emission {:?} is not finite and ≥ 0", material.emissive));
+            }
+            if let Some(t) = material.emissive_texture.filter(|&t| t as usize >= self.textures.len()) {
+                return Err(format!("material {m} emits through texture {t}, but there are {}", self.textures.len()));
             }
             if let Some(t) = material.base_color_texture {
                 if t as usize >= self.textures.len() {

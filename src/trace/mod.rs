@@ -33,7 +33,14 @@ pub struct TraceMaterial {
     pub sampler_bits: u32,
     /// `Material::shader_alpha_cutoff`.
     pub alpha_cutoff: f32,
-    pub _pad: [u32; 3],
+    /// The emissive texture's first texel and size (width 0: none).
+    pub emissive_texel_offset: u32,
+    pub emissive_width: u32,
+    pub emissive_height: u32,
+    /// Emitted radiance (W/(m²·sr)), × the emissive texture.
+    pub emissive: [f32; 3],
+    /// The sides that emit: 0 (none), 1 (the winding's front) or 2.
+    pub emissive_sides: u32,
 }
 
 impl TraceMaterial {
@@ -49,6 +56,52 @@ impl TraceMaterial {
     }
 }
 
+/// `TraceEmitter` of shaders/trace.comp: one emissive triangle, an entry
+/// of the alias table that chooses them by flux (`scene::emitters`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct TraceEmitter {
+    /// The alias table's entry: below `threshold` this triangle, else `alias`'s.
+    pub threshold: f32,
+    pub alias: u32,
+    /// The triangle's BVH slot (its vertices, shading and material).
+    pub slot: u32,
+    /// The density of a point it chooses, per m²: P(triangle) / area.
+    pub area_pdf: f32,
+}
+
+/// The emissive triangles of `scene` for the trace: the alias table over
+/// their fluxes, and per BVH slot the density of its points (0 for a
+/// triangle that emits nothing), which a ray meeting it by the BSDF's
+/// direction weighs by (multiple importance).
+fn emitter_data(scene: &Scene, bvh: &Bvh) -> (Vec<TraceEmitter>, Vec<f32>) {
+    let triangles: Vec<_> = crate::scene::emitters::emitters(scene).into_iter().flat_map(|e| e.triangles).collect();
+    let mut slot_of = vec![u32::MAX; scene.triangle_count()];
+    for (slot, &t) in bvh.triangles.iter().enumerate() {
+        // A triangle split over several slots: its first (each holds all of it).
+        if slot_of[t as usize] == u32::MAX {
+            slot_of[t as usize] = slot as u32;
+        }
+    }
+    let weights: Vec<f64> = triangles.iter().map(|t| t.weight()).collect();
+    let table = crate::scene::emitters::AliasTable::new(&weights);
+    let mut emitter_of = vec![u32::MAX; scene.triangle_count()];
+    for (i, t) in triangles.iter().enumerate() {
+        emitter_of[t.triangle as usize] = i as u32;
+    }
+    let emitters = triangles
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let area_pdf = (table.probability[i] / t.area) as f32;
+            TraceEmitter { threshold: table.threshold[i], alias: table.alias[i], slot: slot_of[t.triangle as usize], area_pdf }
+        })
+        .collect::<Vec<_>>();
+    let slot_pdf =
+        bvh.triangles.iter().map(|&t| emitters.get(emitter_of[t as usize] as usize).map_or(0.0, |e| e.area_pdf)).collect();
+    (emitters, slot_pdf)
+}
+
 /// What a traced scene holds on the GPU, and how it was built.
 pub struct TraceScene {
     pub bvh_nodes: Buffer,
@@ -57,6 +110,10 @@ pub struct TraceScene {
     pub materials: Buffer,
     pub texels: Buffer,
     pub colors: Buffer,
+    /// The emissive triangles (`TraceEmitter`; one unread element where
+    /// there are none) and how many there are.
+    pub emitters: Buffer,
+    pub emitter_count: u32,
     /// Whether a material is alpha-masked, and whether the scene has
     /// vertex colours (`specialization`).
     pub alpha_masks: bool,
@@ -94,6 +151,11 @@ impl TraceScene {
         let bvh = Bvh::build(scene)?;
         let (mut positions, mut shading, colors) = triangle_data(scene, &bvh)?;
         let (materials, texels) = material_data(scene);
+        let (emitters, slot_pdf) = emitter_data(scene, &bvh);
+        // The second vertex's w: the slot's emission density (bvh.glsl).
+        for (slot, pdf) in slot_pdf.iter().enumerate() {
+            positions[3 * slot + 1][3] = *pdf;
+        }
         // A scene without triangles: one leaf of one all-zero triangle, which
         // no ray hits (its determinant is 0).
         let empty = [BvhNode { min: [0.0; 3], count: 1, max: [0.0; 3], first: 0 }];
@@ -109,6 +171,7 @@ impl TraceScene {
             std::mem::size_of_val(materials.as_slice()),
             std::mem::size_of_val(texels.as_slice()),
             std::mem::size_of_val(colors.as_slice()),
+            std::mem::size_of_val(emitters.as_slice()),
         ];
         let sizes = sizes.map(|b| b as u64);
         let bytes = fits(&scene.name, &sizes, gpu.limits.max_storage_buffer_range as u64, gpu.device_local_bytes())?;
@@ -135,6 +198,8 @@ impl TraceScene {
                 usage,
                 if colors.is_empty() { &[[u32::MAX; 2]] } else { &colors },
             )?,
+            emitter_count: emitters.len() as u32,
+            emitters: device_buffer(gpu, "trace.emitters", usage, &non_empty(&emitters))?,
             alpha_masks: scene.materials.iter().any(|m| m.alpha_cutoff.is_some()),
             vertex_colors: !scene.colors.is_empty(),
             stats,
@@ -286,6 +351,7 @@ fn material_data(scene: &Scene) -> (Vec<TraceMaterial>, Vec<u32>) {
         .iter()
         .map(|m| {
             let texture = m.base_color_texture.map(|i| (offsets[i as usize], &scene.textures[i as usize]));
+            let emissive = m.emissive_texture.map(|i| (offsets[i as usize], &scene.textures[i as usize]));
             TraceMaterial {
                 base_color_factor: m.base_color_factor,
                 texel_offset: texture.map_or(0, |(o, _)| o),
@@ -293,7 +359,11 @@ fn material_data(scene: &Scene) -> (Vec<TraceMaterial>, Vec<u32>) {
                 height: texture.map_or(0, |(_, t)| t.height),
                 sampler_bits: TraceMaterial::sampler_bits(&m.sampler),
                 alpha_cutoff: m.shader_alpha_cutoff(),
-                _pad: [0; 3],
+                emissive_texel_offset: emissive.map_or(0, |(o, _)| o),
+                emissive_width: emissive.map_or(0, |(_, t)| t.width),
+                emissive_height: emissive.map_or(0, |(_, t)| t.height),
+                emissive: m.emissive,
+                emissive_sides: if m.is_emissive() { m.emitting_sides() } else { 0 },
             }
         })
         .collect();

@@ -147,7 +147,7 @@ pub fn describe_light(light: &Light) -> String {
     match *light {
         Light::Directional { direction, .. } => format!("direction {}", v(direction.normalize())),
         Light::Spot { direction, .. } => format!("direction {}", v(direction.normalize())),
-        Light::Point { position, .. } => format!("position {}", v(position)),
+        Light::Point { position, .. } | Light::Patch { position, .. } => format!("position {}", v(position)),
     }
 }
 
@@ -178,6 +178,8 @@ pub fn turn_light(light: &Light, bounds: &Aabb, yaw: f32, pitch: f32) -> Light {
             let centre = 0.5 * (bounds.min + bounds.max);
             Light::Point { position: centre + turn(position - centre), intensity }
         }
+        // A point of a surface stays on it.
+        Light::Patch { .. } => *light,
     }
 }
 

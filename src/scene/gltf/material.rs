@@ -10,13 +10,7 @@ impl Loader<'_> {
             return Ok(m);
         }
         let m = match material.index() {
-            None => Material {
-                name: "default".to_string(),
-                base_color_factor: [1.0; 4],
-                base_color_texture: None,
-                sampler: Sampler::default(),
-                alpha_cutoff: None,
-            },
+            None => Material::diffuse("default", [1.0; 3]),
             Some(i) => {
                 let pbr = material.pbr_metallic_roughness();
                 let factor = pbr.base_color_factor();
@@ -55,7 +49,17 @@ impl Loader<'_> {
                         Some(0.5)
                     }
                 };
-                Material { name, base_color_factor: factor, base_color_texture: texture, sampler, alpha_cutoff }
+                let (emissive, emissive_texture) = self.emission(material, i, &name, texture)?;
+                Material {
+                    name,
+                    base_color_factor: factor,
+                    base_color_texture: texture,
+                    sampler,
+                    alpha_cutoff,
+                    emissive,
+                    emissive_texture,
+                    double_sided: material.double_sided(),
+                }
             }
         };
         let index = self.materials.len() as u32;
@@ -63,6 +67,62 @@ impl Loader<'_> {
         self.triangles.push(Vec::new());
         self.material_map.insert(material.index(), index);
         Ok(index)
+    }
+
+    /// Material `i`'s emitted radiance (W/(m²·sr), the file's cd/m²):
+    /// emissiveFactor × KHR_materials_emissive_strength, and its
+    /// emissiveTexture where it can be read at the coordinates the base
+    /// colour's texture uses (`base_texture`; its set and transform).
+    /// Elsewhere the texture's mean colour multiplies the factor, which a
+    /// note says: the scene keeps one set of texture coordinates.
+    fn emission(
+        &mut self,
+        material: &gltf::Material,
+        i: usize,
+        name: &str,
+        base_texture: Option<u32>,
+    ) -> Result<([f32; 3], Option<u32>)> {
+        let factor = material.emissive_factor();
+        let strength = material.emissive_strength().unwrap_or(1.0);
+        if !factor.iter().all(|v| v.is_finite() && *v >= 0.0) {
+            return Err(self.err(format!("material {i}'s emissiveFactor {factor:?} is not finite and ≥ 0")));
+        }
+        if !(strength.is_finite() && strength >= 0.0) {
+            return Err(self.err(format!(
+                "material {i}'s KHR_materials_emissive_strength {} is not a finite number ≥ 0",
+                super::number(strength)
+            )));
+        }
+        let mut radiance = factor.map(|c| c * strength);
+        if !radiance.iter().all(|v| v.is_finite()) {
+            return Err(self.err(format!("material {i}'s emission (emissiveFactor × strength {strength}) overflows f32")));
+        }
+        let Some(info) = material.emissive_texture() else { return Ok((radiance, None)) };
+        if radiance.iter().all(|&c| c == 0.0) {
+            return Ok((radiance, None));
+        }
+        let Some(texture) = self.texture_index(&info.texture().source())? else { return Ok((radiance, None)) };
+        // Which coordinates the base colour's texture reads (or, without
+        // one, the emissive texture: base_color_coordinates falls back to it).
+        let same_coordinates = match material.pbr_metallic_roughness().base_color_texture() {
+            None => true,
+            Some(base) => {
+                let transform =
+                    |t: Option<gltf::texture::TextureTransform>| t.map(|t| (t.offset(), t.rotation(), t.scale(), t.tex_coord()));
+                base.tex_coord() == info.tex_coord() && transform(base.texture_transform()) == transform(info.texture_transform())
+            }
+        };
+        if same_coordinates && (base_texture.is_some() || material.pbr_metallic_roughness().base_color_texture().is_none()) {
+            return Ok((radiance, Some(texture)));
+        }
+        let mean = mean_linear_color(&self.textures[texture as usize]);
+        for (c, m) in radiance.iter_mut().zip(mean) {
+            *c *= m;
+        }
+        self.notes.push(format!(
+            "material {i} ('{name}') reads its emissiveTexture at other coordinates than its base colour's: its emission is the texture's mean colour times emissiveFactor"
+        ));
+        Ok((radiance, None))
     }
 
     /// The scene texture of `image`, or None where it cannot be decoded
@@ -122,8 +182,16 @@ impl Loader<'_> {
     /// (0 without one) and its KHR_texture_transform, if any, as the affine
     /// map (a, b, c, d, e, f) of mesh.rs's `VertexSources::uv_transform`:
     /// the extension's translation × rotation × scale.
+    /// Without a base colour texture, the emissive texture's (`emission`
+    /// reads it there).
     pub(super) fn base_color_coordinates(&self, material: &gltf::Material) -> Result<(u32, Option<[f32; 6]>)> {
-        let Some(info) = material.pbr_metallic_roughness().base_color_texture() else { return Ok((0, None)) };
+        let info = match material.pbr_metallic_roughness().base_color_texture() {
+            Some(base) => base,
+            None => match material.emissive_texture() {
+                Some(emissive) => emissive,
+                None => return Ok((0, None)),
+            },
+        };
         let Some(transform) = info.texture_transform() else { return Ok((info.tex_coord(), None)) };
         let ([ox, oy], rotation, [sx, sy]) = (transform.offset(), transform.rotation(), transform.scale());
         if ![ox, oy, rotation, sx, sy].iter().all(|v| v.is_finite()) {
@@ -141,6 +209,26 @@ impl Loader<'_> {
             self.notes.push(note);
         }
     }
+}
+
+/// A texture's mean linear colour (its texels sRGB-decoded).
+pub fn mean_linear_color(t: &Texture) -> [f32; 3] {
+    let decode = |c: u8| {
+        let c = c as f64 / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let mut sum = [0.0f64; 3];
+    for px in t.rgba8.chunks_exact(4) {
+        for k in 0..3 {
+            sum[k] += decode(px[k]);
+        }
+    }
+    let n = (t.rgba8.len() / 4).max(1) as f64;
+    sum.map(|s| (s / n) as f32)
 }
 
 /// The glTF sampler of `texture`, as the passes sample it.

@@ -145,8 +145,7 @@ struct Loader<'a> {
 
 /// Extensions a file may use that change what vplab renders but which it
 /// does not implement: each is said as a note when a file uses it.
-const IGNORED_EXTENSIONS: [&str; 4] =
-    ["KHR_materials_emissive_strength", "KHR_materials_transmission", "KHR_materials_volume", "KHR_materials_variants"];
+const IGNORED_EXTENSIONS: [&str; 3] = ["KHR_materials_transmission", "KHR_materials_volume", "KHR_materials_variants"];
 
 impl<'a> Loader<'a> {
     fn err(&self, msg: impl Into<String>) -> Error {
@@ -325,23 +324,6 @@ impl<'a> Loader<'a> {
             self.notes.push(format!(
                 "{skins} skin{} ignored: meshes are rendered in their bind pose",
                 if skins == 1 { "" } else { "s" }
-            ));
-        }
-        // Emission changes the light a scene was made with (an emissive
-        // quad lights bevy's Cornell box), and vplab's lights are points.
-        let mut emissive: Vec<usize> = self
-            .material_map
-            .keys()
-            .flatten()
-            .copied()
-            .filter(|&i| self.doc.materials().nth(i).is_some_and(|m| m.emissive_factor().iter().any(|&c| c > 0.0)))
-            .collect();
-        emissive.sort_unstable();
-        if let Some(&first) = emissive.first() {
-            let name = self.doc.materials().nth(first).and_then(|m| m.name()).map(|n| format!(" ('{n}')")).unwrap_or_default();
-            self.notes.push(format!(
-                "{} emissive (first: material {first}{name}): emission is not rendered; the light is a KHR_lights_punctual light, the command line's or the default sun",
-                if emissive.len() == 1 { "1 material is".to_string() } else { format!("{} materials are", emissive.len()) }
             ));
         }
         if let Some((first, _)) = self.repaired_normals.first() {
