@@ -1,4 +1,4 @@
-//! Emissive surfaces as lights (SPEC §3.5): an open corner (floor y = 0 of
+//! Emissive surfaces as lights (SPEC §3): an open corner (floor y = 0 of
 //! albedo 0.8, wall x = 0 of albedo 0.6, unit quads) lit only by a black
 //! rectangle that emits L = 1 W/(m²·sr) downwards, x and z in [0.3, 0.7] at
 //! y = 0.9. Nothing occludes anything below it, so the reference is
@@ -354,5 +354,40 @@ fn an_emitter_and_a_sun_add() {
         let (b, p, s) = (pick(&both), pick(&panel), pick(&sun_alone));
         assert!(p > 0.0 && s > 0.0, "{name}: {p} {s}");
         assert!((b / (p + s) - 1.0).abs() < 2e-3, "{name}: together {b}, apart {p} + {s}");
+    }
+}
+
+/// SII and the RSM gather at 1024 VPLs, the panel as its default patches
+/// sharing them: their indirect light within 10 % (median) of the closed form.
+#[test]
+fn sii_and_the_gather_light_the_corner_as_the_closed_form() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_corner(dir.path(), "corner_panel", &PLAIN);
+    let mut refs = None;
+    for technique in ["sii", "rsm"] {
+        let run = render_checked(&[
+            "--scene",
+            &scene,
+            "--technique",
+            technique,
+            "--size",
+            "96x64",
+            "--indirect-size",
+            "96x64",
+            "--rsm-size",
+            "64x64",
+            "--vpls",
+            "1024",
+            "--camera",
+            CAMERA,
+            "--frames",
+            "1",
+            "--warmup",
+            "0",
+        ]);
+        let refs = refs.get_or_insert_with(|| references(&run, 0.05));
+        let (direct, indirect) = median_errors(&run, refs);
+        eprintln!("{technique}: median |error| direct {:.2} %, indirect {:.2} %", 100.0 * direct, 100.0 * indirect);
+        assert!(indirect < 0.10, "{technique}: indirect off by a median {:.2} %", 100.0 * indirect);
     }
 }

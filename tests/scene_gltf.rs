@@ -60,13 +60,18 @@ fn load_shared(rel: &str, triangles: usize) -> Scene {
 fn bevy_cornell_box() {
     let s = load_shared("bevy_cornell_box/CornellBox.glb", 36);
     assert!(s.lights.is_empty());
-    // Its light is an emissive quad, which vplab does not render as a light:
-    // said, and COLOR_0 (white, on the emitter) is read.
-    assert!(
-        s.notes.iter().any(|n| n.starts_with("1 material is emissive (first: material") && n.contains("'Emitter_Light_temp'")),
-        "{:?}",
-        s.notes
-    );
+    // Its light is an emissive quad: emissiveFactor (1, 1, 1) × strength
+    // 100, one emitter of two triangles, 130 × 105 units double-sided;
+    // COLOR_0 (white, on the emitter) is read.
+    let emitters = vplab::scene::emitters::emitters(&s);
+    assert_eq!(emitters.len(), 1, "{emitters:?}");
+    let e = &emitters[0];
+    assert_eq!((e.name.as_str(), e.triangles.len()), ("Emitter_Light_temp", 2));
+    assert_eq!(s.materials[e.material as usize].emissive, [100.0; 3]);
+    eprintln!("emitter: area {} m², double-sided {}, flux {:?} W", e.area(), e.double_sided(), e.flux());
+    let sides = if e.double_sided() { 2.0 } else { 1.0 };
+    assert!((e.flux()[0] - sides * std::f64::consts::PI * e.area() * 100.0).abs() < 1e-6 * e.flux()[0]);
+    assert!(!s.notes.iter().any(|n| n.contains("emissi")), "{:?}", s.notes);
     assert_eq!(s.colors.len(), s.positions.len());
 }
 

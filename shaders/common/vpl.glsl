@@ -110,6 +110,12 @@ layout(set = 1, binding = 6) uniform usampler1D rsm_sample_lights;
 //   plane at unit distance) subtends dω = A cos³θ (θ off the face's axis),
 //   so the weight 2π α_max sin α / (A cos³θ N) counts each texel exactly
 //   once in expectation, on whichever faces the cap reaches.
+// - A patch of an emissive surface (cube RSM, LIGHT_PATCH): its flux lies
+//   in the hemisphere about its normal (both, two-sided), whatever the
+//   receiver, and a receiver beside the emitter is lit by texels far from
+//   its own direction: directions are uniform over the emitting
+//   hemisphere, cos α = 1 − ξ1 about the normal (1 − 2ξ1: the sphere),
+//   weight 2π / (A cos³θ N) (4π). The paper's weights do not apply.
 //
 // With several lights, light i's n_i samples estimate its RSM's sum: each
 // weight above times N / n_i (its gather_scale).
@@ -125,6 +131,9 @@ layout(set = 1, binding = 6) uniform usampler1D rsm_sample_lights;
 // buffer load costs a gather per lane on a CPU driver) and x's frame.
 struct GatherFrame {
     bool cube;
+    // A patch: directions uniform over its emitting hemisphere (sphere) about `a`.
+    bool emitter_patch;
+    bool two_sided;
     float radius;
     float texel_measure;
     // N / n_i (1 for a frame of one light).
@@ -145,6 +154,8 @@ struct GatherFrame {
 GatherFrame gather_frame(uint li, vec3 x) {
     GatherFrame g;
     g.cube = lights.light[li].layers > 1u;
+    g.emitter_patch = light_type(li) == LIGHT_PATCH;
+    g.two_sided = lights.light[li].cos_outer < -0.5;
     g.radius = lights.light[li].gather_radius;
     g.texel_measure = lights.light[li].texel_measure;
     g.scale = lights.light[li].gather_scale;
@@ -154,6 +165,7 @@ GatherFrame gather_frame(uint li, vec3 x) {
         vec3 to_x = x - g.position;
         float dist = length(to_x);
         g.a = dist > 0.0 ? to_x / dist : vec3(0.0, -1.0, 0.0);
+        if (g.emitter_patch) g.a = lights.light[li].direction;
         tangent_basis(g.a, g.t, g.b);
         // Points at the receiver's distance keep the projection's precision
         // at any scene scale.
@@ -178,14 +190,21 @@ vec3 gather_cube_sample(GatherFrame g, vec3 x, vec3 n, vec2 o, bool paper) {
     vec2 map = vec2(size);
     float alpha = min(xi1, 1.0) * radius;
     vec2 d = o / xi1;
-    vec3 w = cos(alpha) * g.a + sin(alpha) * (d.x * g.t + d.y * g.b);
+    float cos_alpha = cos(alpha), sin_alpha = sin(alpha);
+    if (g.emitter_patch) {
+        cos_alpha = g.two_sided ? 1.0 - 2.0 * min(xi1, 1.0) : 1.0 - min(xi1, 1.0);
+        sin_alpha = sqrt(max(0.0, 1.0 - cos_alpha * cos_alpha));
+    }
+    vec3 w = cos_alpha * g.a + sin_alpha * (d.x * g.t + d.y * g.b);
     uint layer = g.first_layer + cube_face(w);
     vec3 aw = abs(w);
     float cos_axis = max(aw.x, max(aw.y, aw.z)) / max(length(w), 1e-30);
     vec4 clip = map_layers.layer[layer].view_proj * vec4(g.position + w * g.reach, 1.0);
     ivec2 texel = clamp(ivec2(floor((clip.xy / clip.w * 0.5 + 0.5) * map)), ivec2(0), size - 1);
-    float weight = 2.0 * PI * radius * sin(alpha) / (g.texel_measure * cos_axis * cos_axis * cos_axis);
+    float cube_solid_angle = g.texel_measure * cos_axis * cos_axis * cos_axis;
+    float weight = 2.0 * PI * radius * sin_alpha / cube_solid_angle;
     if (paper) weight *= 1.5 * xi1;
+    if (g.emitter_patch) weight = (g.two_sided ? 4.0 : 2.0) * PI / cube_solid_angle;
     return weight * vpl_irradiance(x, n, ivec3(texel, layer));
 }
 

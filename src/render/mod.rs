@@ -134,6 +134,43 @@ fn lights_json(renderer: &Renderer, names: &[String]) -> serde_json::Value {
     json!(entries)
 }
 
+/// How the frame models the scene's emitters, in a sentence's words.
+pub fn emitter_model(emitters: &[crate::scene::emitters::Emitter], s: &crate::domain::Settings) -> String {
+    let names: Vec<String> = emitters.iter().map(|e| format!("'{}' ({} triangles)", e.name, e.triangles.len())).collect();
+    let how = if s.technique == Technique::Groundtruth {
+        "their triangles sampled by flux (next-event estimation and cosine rays, balance heuristic)".to_string()
+    } else {
+        format!(
+            "{} patch lights each (cosine lobes on the surface stratified by flux, each with its own cube of maps)",
+            s.emitter_samples
+        )
+    };
+    format!("{} lit by {how}", names.join(", "))
+}
+
+/// timings.json's `parameters.emitters`: each emitter and how it is modelled.
+fn emitters_json(emitters: &[crate::scene::emitters::Emitter], s: &crate::domain::Settings) -> serde_json::Value {
+    let entries: Vec<serde_json::Value> = emitters
+        .iter()
+        .map(|e| {
+            json!({
+                "name": e.name,
+                "material": e.material,
+                "triangles": e.triangles.len(),
+                "area_m2": e.area(),
+                "double_sided": e.double_sided(),
+                "flux_w": e.flux(),
+                "modelled_as": if s.technique == Technique::Groundtruth {
+                    "its triangles, sampled by flux (alias table) with next-event estimation and cosine rays, balance heuristic".to_string()
+                } else {
+                    format!("{} patch lights (parameters.lights[] of type patch)", s.emitter_samples)
+                },
+            })
+        })
+        .collect();
+    json!(entries)
+}
+
 /// Renders as `job` says, with the given validation mode; prints progress
 /// unless `quiet`.
 pub fn render(job: &RenderJob, validation: Validation, quiet: bool) -> Result<RenderRun> {
@@ -185,7 +222,7 @@ pub fn describe_device(device: &DeviceInfo) -> String {
 pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_rsm: bool) -> Result<RenderRun> {
     job.check()?;
     let (frames, warmup) = job.frames_and_warmup();
-    let Staged { scene, lights, light_names, light_source, camera, .. } = prepare_scene(job, quiet)?;
+    let Staged { scene, lights, light_names, light_source, camera, emitters } = prepare_scene(job, quiet)?;
     let settings = job.settings();
     let device = gpu.info.clone();
     let (errors_before, warnings_before) = (gpu.validation_errors(), gpu.validation_warnings());
@@ -257,6 +294,10 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
             }
         ));
     }
+    let emitters_json = emitters_json(&emitters, &settings);
+    if !emitters.is_empty() {
+        summary.push(format!("emitters: {}", emitter_model(&emitters, &settings)));
+    }
     let diagonal = scene.bounds.diagonal();
     let parameters = json!({
         "scene": job.scene,
@@ -274,6 +315,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         "serialize_stages": job.gpu.serialize_stages,
         "stage_timing": stage_timing(job.gpu.serialize_stages),
         "light_source": light_source,
+        "emitter_samples": settings.emitter_samples,
         "camera": camera.to_json(),
         "builtin_cornell_light": if job.scene == "cornell" { builtin::cornell_light().to_json() } else { serde_json::Value::Null },
         "tone_map": "ACES (Narkowicz fit), sRGB",
@@ -307,6 +349,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
     }
     let mut parameters = parameters;
     parameters["lights"] = lights_json(&renderer, &light_names);
+    parameters["emitters"] = emitters_json;
     if let Some(b) = &renderer.budget {
         parameters["light_budget"] = json!({
             "mode": b.mode,

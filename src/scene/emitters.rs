@@ -1,4 +1,4 @@
-//! Emissive surfaces (SPEC §3.5): each material that emits is one emitter,
+//! Emissive surfaces (SPEC §3): each material that emits is one emitter,
 //! its triangles with their areas and fluxes; how the ground truth chooses
 //! among them (an alias table by flux) and how the VPL techniques stand
 //! for an emitter by K points (`patch_lights`).
@@ -257,7 +257,7 @@ impl AliasTable {
     }
 }
 
-/// `emitter` as `k` lights for the VPL techniques (SPEC §3.5): points
+/// `emitter` as `k` lights for the VPL techniques (SPEC §3): points
 /// stratified by flux over its triangles (sample i at the cumulative flux
 /// (i + ½)/k, its place within the triangle by the radical inverse of i),
 /// each a cosine-lobed point light on the surface (one-sided, or |cos| on
