@@ -18,12 +18,8 @@ use std::path::Path;
 const FLOOR_ALBEDO: f64 = 0.8;
 const WALL_ALBEDO: f64 = 0.6;
 const PANEL_Y: f64 = 0.9;
-const PANEL: [DVec3; 4] = [
-    DVec3::new(0.3, PANEL_Y, 0.3),
-    DVec3::new(0.7, PANEL_Y, 0.3),
-    DVec3::new(0.7, PANEL_Y, 0.7),
-    DVec3::new(0.3, PANEL_Y, 0.7),
-];
+const PANEL: [DVec3; 4] =
+    [DVec3::new(0.3, PANEL_Y, 0.3), DVec3::new(0.7, PANEL_Y, 0.3), DVec3::new(0.7, PANEL_Y, 0.7), DVec3::new(0.3, PANEL_Y, 0.7)];
 const CAMERA: &str = "1.3,0.9,1.5:0.3,0.3,0.5:60";
 
 /// How the panel is written.
@@ -52,8 +48,9 @@ fn write_corner(dir: &Path, name: &str, panel: &Panel) -> String {
         let normal = b.vec3(&[*normal; 4]);
         let uv = b.vec2(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
         let index = b.indices(&[0, 1, 2, 0, 2, 3], 5125);
-        primitives
-            .push(json!({"attributes": {"POSITION": position, "NORMAL": normal, "TEXCOORD_0": uv}, "indices": index, "material": m}));
+        primitives.push(
+            json!({"attributes": {"POSITION": position, "NORMAL": normal, "TEXCOORD_0": uv}, "indices": index, "material": m}),
+        );
     }
     let diffuse = |a: f64| json!({"pbrMetallicRoughness": {"baseColorFactor": [a, a, a, 1.0], "metallicFactor": 0.0}});
     let mut emitter = json!({
@@ -144,15 +141,16 @@ fn references(run: &vplab::render::RenderRun, margin: f64) -> Vec<(usize, f64, f
 /// Median |relative error| of the red channel against the references
 /// (direct, indirect), over pixels whose reference is above 1 % of its largest.
 fn median_errors(run: &vplab::render::RenderRun, refs: &[(usize, f64, f64)]) -> (f64, f64) {
+    median_errors_of(run, refs, 100)
+}
+
+/// `median_errors` over at least `least` pixels.
+fn median_errors_of(run: &vplab::render::RenderRun, refs: &[(usize, f64, f64)], least: usize) -> (f64, f64) {
     let median = |pick: &dyn Fn(&(usize, f64, f64)) -> (f64, f64)| {
         let top = refs.iter().map(|r| pick(r).1).fold(0.0, f64::max);
-        let mut e: Vec<f64> = refs
-            .iter()
-            .map(pick)
-            .filter(|&(_, want)| want > 0.01 * top)
-            .map(|(got, want)| (got / want - 1.0).abs())
-            .collect();
-        assert!(e.len() > 100, "{} pixels compared", e.len());
+        let mut e: Vec<f64> =
+            refs.iter().map(pick).filter(|&(_, want)| want > 0.01 * top).map(|(got, want)| (got / want - 1.0).abs()).collect();
+        assert!(e.len() > least, "{} pixels compared", e.len());
         e.sort_by(f64::total_cmp);
         e[e.len() / 2]
     };
@@ -185,14 +183,27 @@ fn exhaustive_converges_to_the_closed_form_as_the_samples_grow() {
     let scene = write_corner(dir.path(), "corner_panel", &PLAIN);
     let mut errors = Vec::new();
     let mut refs = None;
-    for k in ["1", "4", "16"] {
+    // 1, 4 and the default (EMITTER_SAMPLES_CURVE lists others: the curve of docs/techniques.md).
+    let default = vplab::domain::settings::DEFAULT_EMITTER_SAMPLES.to_string();
+    let ks = std::env::var("EMITTER_SAMPLES_CURVE").unwrap_or(format!("1,4,{default}"));
+    for k in ks.split(',') {
         let args = ["--scene", &scene, "--technique", "exhaustive", "--size", "96x64", "--camera", CAMERA];
-        let run = render_checked(
-            &[&args[..], &["--rsm-size", "32x32", "--indirect-size", "96x64", "--emitter-samples", k]].concat(),
-        );
+        let run =
+            render_checked(&[&args[..], &["--rsm-size", "32x32", "--indirect-size", "96x64", "--emitter-samples", k]].concat());
         let refs = refs.get_or_insert_with(|| references(&run, 0.05));
         let e = median_errors(&run, refs);
-        eprintln!("exhaustive, {k} samples: median |error| direct {:.2} %, indirect {:.2} %", 100.0 * e.0, 100.0 * e.1);
+        // Near the emitter (the wall from 0.15 below the panel to it), where a point is not a surface.
+        let near: Vec<_> = refs.iter().filter(|r| px3(&run.outputs.position, r.0)[1] > 0.75).copied().collect();
+        let (near_direct, near_indirect) = median_errors_of(&run, &near, 10);
+        eprintln!(
+            "exhaustive, {k} samples: median |error| direct {:.2} %, indirect {:.2} %; near the panel {:.2} %, {:.2} % ({} pixels), {} ms",
+            100.0 * e.0,
+            100.0 * e.1,
+            100.0 * near_direct,
+            100.0 * near_indirect,
+            near.len(),
+            run.timings.frame_ms.as_ref().map_or(f64::NAN, |f| f.median)
+        );
         errors.push(e);
     }
     assert!(errors[2].0 < errors[0].0 && errors[2].1 < errors[0].1, "{errors:?}");
@@ -233,7 +244,8 @@ fn a_one_sided_emitter_lights_one_side_and_a_double_sided_both() {
     // The energy: only the floor under the panel receives direct light from
     // a one-sided panel; the wall above it does not.
     let scene = write_corner(dir.path(), "one_sided_again", &PLAIN);
-    let run = render_checked(&["--scene", &scene, "--technique", "groundtruth", "--size", "64x48", "--spp", "64", "--camera", CAMERA]);
+    let run =
+        render_checked(&["--scene", &scene, "--technique", "groundtruth", "--size", "64x48", "--spp", "64", "--camera", CAMERA]);
     let o = &run.outputs;
     for i in 0..(o.width * o.height) as usize {
         let x = DVec3::from(px3(&o.position, i).map(|c| c as f64));
@@ -260,7 +272,8 @@ fn a_textured_emitter_emits_its_texels() {
     };
     let (a, b) = (render(&textured), render(&plain));
     let energy = |v: &[f32]| v.iter().map(|&c| c as f64).sum::<f64>();
-    for (name, x, y) in [("direct", &a.outputs.direct, &b.outputs.direct), ("indirect", &a.outputs.indirect, &b.outputs.indirect)] {
+    for (name, x, y) in [("direct", &a.outputs.direct, &b.outputs.direct), ("indirect", &a.outputs.indirect, &b.outputs.indirect)]
+    {
         let (ex, ey) = (energy(x), energy(y));
         assert!(ey > 0.0 && (ex / ey - 1.0).abs() < 1e-4, "{name}: textured {ex} vs plain {ey}");
     }

@@ -260,7 +260,9 @@ fn paper_expectation(gpu: &Arc<Gpu>, scene: &[&str]) -> f64 {
     let bounds = Aabb { min: corner("min"), max: corner("max") };
     let frustum = vplab::view::light_frustum(&run.lights[0], &bounds, rsm.width, rsm.height);
     let light_position = match run.lights[0] {
-        Light::Spot { position, .. } | Light::Point { position, .. } | Light::Patch { position, .. } => Some(dvec(position.to_array())),
+        Light::Spot { position, .. } | Light::Point { position, .. } | Light::Patch { position, .. } => {
+            Some(dvec(position.to_array()))
+        }
         Light::Directional { .. } => None,
     };
     let (w, h) = (rsm.width as usize, rsm.height as usize);

@@ -4,7 +4,7 @@ use super::options::*;
 
 /// `--emitter-samples`' default: the lights an emitter becomes (chosen
 /// from the measured convergence of docs/techniques.md's "Emitters").
-pub const DEFAULT_EMITTER_SAMPLES: u32 = 16;
+pub const DEFAULT_EMITTER_SAMPLES: u32 = 8;
 
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Settings {

@@ -63,7 +63,9 @@ impl FrameSlots {
                 &[(0, Resource::Uniform(ubo.handle)), (1, Resource::Storage(l.handle)), (2, Resource::Storage(layers.handle))],
             );
         }
-        let profiler = RefCell::new(Profiler::new(gpu, FRAMES_IN_FLIGHT)?);
+        // Every stage, and per light its shadow and RSM stages.
+        let max_stages = crate::vk::query::MAX_STAGES + 2 * lights.lights.len() as u32;
+        let profiler = RefCell::new(Profiler::new(gpu, FRAMES_IN_FLIGHT, max_stages)?);
         let ring = FrameRing::new(gpu, "frame", FRAMES_IN_FLIGHT)?;
         Ok(FrameSlots { layout, sets, ubos, lights: light_buffers, ring, in_slot: vec![None; FRAMES_IN_FLIGHT], profiler })
     }

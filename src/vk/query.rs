@@ -7,7 +7,8 @@ use crate::Result;
 use ash::vk;
 use std::sync::Arc;
 
-/// Most stages one frame may record.
+/// Most stages one frame records besides those per light: a profiler is
+/// made for this many plus its frame's per-light stages (`Profiler::new`).
 pub const MAX_STAGES: u32 = 64;
 
 /// Pipeline statistics of one stage, in the order Vulkan returns them.
@@ -67,10 +68,13 @@ pub struct Profiler {
     valid_mask: u64,
     /// A full barrier before each stage (`set_serialize`).
     serialize: bool,
+    /// Stages one frame may record: its pools' size.
+    max_stages: u32,
 }
 
 impl Profiler {
-    pub fn new(gpu: &Arc<Gpu>, frames_in_flight: usize) -> Result<Profiler> {
+    /// Pools for `max_stages` stages a frame.
+    pub fn new(gpu: &Arc<Gpu>, frames_in_flight: usize, max_stages: u32) -> Result<Profiler> {
         if gpu.info.timestamp_valid_bits == 0 {
             return Err(crate::Error::Device(format!(
                 "device {} has no timestamp support on its graphics queue; vplab cannot time stages",
@@ -79,7 +83,7 @@ impl Profiler {
         }
         let mut slots = Vec::new();
         for i in 0..frames_in_flight {
-            let info = vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(2 * MAX_STAGES);
+            let info = vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(2 * max_stages);
             let timestamps = Owned::new(
                 gpu,
                 unsafe { gpu.device.create_query_pool(&info, None) }?,
@@ -89,7 +93,7 @@ impl Profiler {
             let stats_pool = |flags, label: &str| -> Result<Owned<vk::QueryPool>> {
                 let info = vk::QueryPoolCreateInfo::default()
                     .query_type(vk::QueryType::PIPELINE_STATISTICS)
-                    .query_count(MAX_STAGES)
+                    .query_count(max_stages)
                     .pipeline_statistics(flags);
                 Ok(Owned::new(
                     gpu,
@@ -113,6 +117,7 @@ impl Profiler {
             period_ns: gpu.info.timestamp_period_ns as f64,
             valid_mask: if bits >= 64 { u64::MAX } else { (1u64 << bits) - 1 },
             serialize: false,
+            max_stages,
         })
     }
 
@@ -135,9 +140,9 @@ impl Profiler {
         let s = &mut self.slots[slot];
         s.stages.clear();
         unsafe {
-            self.gpu.device.cmd_reset_query_pool(cb, s.timestamps.raw, 0, 2 * MAX_STAGES);
+            self.gpu.device.cmd_reset_query_pool(cb, s.timestamps.raw, 0, 2 * self.max_stages);
             for p in s.stats.iter().flatten() {
-                self.gpu.device.cmd_reset_query_pool(cb, p.raw, 0, MAX_STAGES);
+                self.gpu.device.cmd_reset_query_pool(cb, p.raw, 0, self.max_stages);
             }
         }
     }
@@ -152,7 +157,7 @@ impl Profiler {
         let counted = self.counts(kind);
         let s = &mut self.slots[self.current];
         let i = s.stages.len() as u32;
-        assert!(i < MAX_STAGES, "more than {MAX_STAGES} stages in one frame");
+        assert!(i < self.max_stages, "more than the {} stages the profiler was made for in one frame", self.max_stages);
         s.stages.push((name.to_string(), kind));
         if self.serialize {
             // Outside the span: the wait for earlier work is not this stage's cost.
