@@ -144,9 +144,12 @@ fn median_errors(run: &vplab::render::RenderRun, refs: &[(usize, f64, f64)]) -> 
     median_errors_of(run, refs, 100)
 }
 
+/// From a reference (pixel, direct, indirect): (vplab's value, the reference's).
+type Pick<'a> = dyn Fn(&(usize, f64, f64)) -> (f64, f64) + 'a;
+
 /// `median_errors` over at least `least` pixels.
 fn median_errors_of(run: &vplab::render::RenderRun, refs: &[(usize, f64, f64)], least: usize) -> (f64, f64) {
-    let median = |pick: &dyn Fn(&(usize, f64, f64)) -> (f64, f64)| {
+    let median = |pick: &Pick| {
         let top = refs.iter().map(|r| pick(r).1).fold(0.0, f64::max);
         let mut e: Vec<f64> =
             refs.iter().map(pick).filter(|&(_, want)| want > 0.01 * top).map(|(got, want)| (got / want - 1.0).abs()).collect();
