@@ -171,7 +171,15 @@ fn the_ground_truth_matches_the_closed_form_under_a_rectangle() {
     let run = render_checked(&[&args[..], &["--spp", "2048", "--target-error", "0"]].concat());
     let refs = references(&run, 0.05);
     let (direct, indirect) = median_errors(&run, &refs);
-    eprintln!("ground truth: median |error| direct {:.2} %, indirect {:.2} %", 100.0 * direct, 100.0 * indirect);
+    let near: Vec<_> = refs.iter().filter(|r| px3(&run.outputs.position, r.0)[1] > 0.75).copied().collect();
+    let (near_direct, near_indirect) = median_errors_of(&run, &near, 10);
+    eprintln!(
+        "ground truth: median |error| direct {:.2} %, indirect {:.2} %; near the panel {:.2} %, {:.2} %",
+        100.0 * direct,
+        100.0 * indirect,
+        100.0 * near_direct,
+        100.0 * near_indirect
+    );
     assert!(direct < 0.02, "direct off by a median {:.2} %", 100.0 * direct);
     assert!(indirect < 0.03, "indirect off by a median {:.2} %", 100.0 * indirect);
     // Bounce, shadow and direct rays; none leaves a light (the scene has

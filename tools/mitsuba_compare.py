@@ -7,7 +7,8 @@ emissive surfaces: issue 38, item 5).
         [--vplab-spp 256] [--mitsuba-spp 64] [--variant scalar_rgb] [--out DIR] [--vplab BIN]
         [--spot POS:DIR:ANGLE[:I] | --point POS[:I] | --scene-emitters] [--camera EYE:TARGET:FOV]
 
-e.g. bevy's Cornell box lit by its own quad (it has no camera: bevy's):
+e.g. bevy's Cornell box lit by its own quad (it has no camera: bevy's; a
+value that starts with '-' takes '='):
     /tmp/mi/bin/python tools/mitsuba_compare.py --scene ../shared/scenes/bevy_cornell_box/CornellBox.glb \
         --scene-emitters --camera=-278,273,800:-278,273,0:45 --size 64x48
 
@@ -22,7 +23,10 @@ What is matched, and how:
 - The camera: the scene's first (or --camera), as a Mitsuba `perspective`
   sensor with fov_axis y, look_at(eye, target, up); the same size. Mitsuba
   box-filters each pixel; vplab shades the pixel's centre (its G-buffer), so
-  pixels on edges differ while the image's energy does not.
+  pixels on edges differ, and so does the image's energy where an edge runs
+  along a pixel row or column (a box seen square-on: bevy's Cornell box's
+  direct light, 1.0085 at 128x96; 0.9998 from vplab at 512x384 averaged over
+  4×4 pixels).
 - The light: a spot with a hard edge (vplab --spot-inner = the outer angle;
   Mitsuba cutoff_angle = the angle, beam_width 0.01° less), since Mitsuba's
   spot falls off linearly in angle where vplab's falls as glTF's (squared in
@@ -39,7 +43,9 @@ What is matched, and how:
   double-sided emitter is a second shape: the PLY with its winding and
   normals reversed (written here, DIR/export/draw_K_back.ply), moved back
   along its emitting normal by 1e-5 of the scene's diagonal, since of two
-  coincident shapes a ray hits either, and one hit from behind emits nothing.
+  coincident shapes a ray hits either, and one hit from behind emits nothing
+  (coincident, bevy's Cornell box lost its quad's upper side: 3 % of the
+  bounce).
 - The quantity: one bounce of diffuse indirect light. Mitsuba: path tracing
   with max_depth 3 (one indirect bounce) minus max_depth 2 (direct), hidden
   emitters; radiance. vplab: indirect.exr is irradiance E; its radiance is
@@ -66,9 +72,9 @@ What is matched, and how:
 - Efficiency: 1 / (relative error² × time), so time to a given noise is
   inversely proportional to it. The script prints both, their ratio, and the
   energy ratios (vplab over Mitsuba: the indirect over lit pixels, the
-  direct over all; neither over an emitter's), and writes comparison.json and, for a look at where they
-  differ, both radiances of each (mitsuba_radiance.exr, vplab_radiance.exr:
-  the indirect; *_direct.exr).
+  direct over all; neither over an emitter's), and writes comparison.json
+  and, for a look at where they differ, both radiances of each
+  (mitsuba_radiance.exr, vplab_radiance.exr: the indirect; *_direct.exr).
 """
 import argparse
 import copy

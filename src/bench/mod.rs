@@ -71,6 +71,10 @@ pub struct Reference {
     /// The scene's lights and their shares of the reflected flux, as the
     /// reference's RSMs measured them (its timings.json's `lights`).
     pub lights: Vec<LightShare>,
+    /// The scene's emitters, each as a line for the report: its name,
+    /// triangles, flux and the patch lights it became (timings.json's
+    /// `emitters`).
+    pub emitters: Vec<String>,
 }
 
 /// One light of the bench's scene and its share of the reflected flux.
@@ -81,6 +85,28 @@ pub struct LightShare {
     /// W, RGB.
     pub reflected_flux_w: [f64; 3],
     pub share: f64,
+}
+
+/// The emitters of a render's timings.json, a line each.
+fn emitter_lines(timings: &serde_json::Value) -> Vec<String> {
+    let emitters = timings["parameters"]["emitters"].as_array().cloned().unwrap_or_default();
+    emitters
+        .iter()
+        .map(|e| {
+            let flux = |k: usize| e["flux_w"][k].as_f64().unwrap_or(0.0);
+            format!(
+                "'{}': {} triangles, {:.4e} m², {}, flux ({:.4e}, {:.4e}, {:.4e}) W; modelled as {}",
+                e["name"].as_str().unwrap_or(""),
+                e["triangles"].as_u64().unwrap_or(0),
+                e["area_m2"].as_f64().unwrap_or(0.0),
+                if e["double_sided"].as_bool().unwrap_or(false) { "both sides" } else { "one side" },
+                flux(0),
+                flux(1),
+                flux(2),
+                e["modelled_as"].as_str().unwrap_or("")
+            )
+        })
+        .collect()
 }
 
 /// The lights of a render's timings.json.
@@ -467,7 +493,8 @@ fn reference(gpu: &Arc<Gpu>, plan: &Plan, parse: RenderParser, dir: &Path, stop:
         let timings = read_timings(&timings_path);
         let render_s = timings["render_s"].as_f64().unwrap_or(f64::NAN);
         let exposure = metrics::display_exposure(&indirect);
-        return Ok(Reference { width, height, indirect, exposure, render_s, rendered: false, lights: light_shares(&timings) });
+        let (lights, emitters) = (light_shares(&timings), emitter_lines(&timings));
+        return Ok(Reference { width, height, indirect, exposure, render_s, rendered: false, lights, emitters });
     }
     if stop.load(Ordering::SeqCst) {
         return Err(Error::Unsupported("interrupted before the exhaustive reference was computed".into()));
@@ -484,8 +511,8 @@ fn reference(gpu: &Arc<Gpu>, plan: &Plan, parse: RenderParser, dir: &Path, stop:
     write_exr(&path, o.width, o.height, &o.indirect)?;
     let exposure = metrics::display_exposure(&o.indirect);
     write_png(&image_path(dir, "exhaustive"), o.width, o.height, &metrics::display_srgb8(&o.indirect, exposure))?;
-    let lights = light_shares(&timings);
-    Ok(Reference { width: o.width, height: o.height, indirect: o.indirect, exposure, render_s, rendered: true, lights })
+    let (lights, emitters) = (light_shares(&timings), emitter_lines(&timings));
+    Ok(Reference { width: o.width, height: o.height, indirect: o.indirect, exposure, render_s, rendered: true, lights, emitters })
 }
 
 /// The ground truth at the plan's size: read from `dir` when an earlier run

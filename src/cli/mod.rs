@@ -96,7 +96,7 @@ pub enum Command {
 pub struct InfoArgs {
     /// `cornell`, `corner`, `cornell-lights`, or a .gltf/.glb path.
     pub scene: String,
-    /// Also write the scene as loaded into DIR, for another renderer: one PLY per draw (world-space positions and normals) and scene.json (each file's base colour, the lights, the cameras; textures are not written).
+    /// Also write the scene as loaded into DIR, for another renderer: one PLY per draw (world-space positions and normals; an emitter's normals its triangles' winding, the side that emits) and scene.json (each file's base colour and emission, the lights, the cameras; textures are not written).
     #[arg(long, value_name = "DIR")]
     pub export: Option<std::path::PathBuf>,
 }

@@ -181,7 +181,7 @@ pub fn markdown(info: &BenchInfo, all: &[Row], charts: &[Chart], montage: Option
         );
     }
     let _ = writeln!(s);
-    lights_section(&mut s, plan, &info.reference.lights);
+    lights_section(&mut s, plan, &info.reference.lights, &info.reference.emitters);
 
     goals::goals_section(&mut s, plan, rows, info.runs);
 
@@ -379,7 +379,7 @@ pub fn markdown(info: &BenchInfo, all: &[Row], charts: &[Chart], montage: Option
 /// The scene's lights: each one's reflected flux and share, as the
 /// reference's RSMs measured them, and the VPLs (or gather samples) the
 /// flux budget gives it at each N of the plan.
-fn lights_section(s: &mut String, plan: &Plan, lights: &[super::LightShare]) {
+fn lights_section(s: &mut String, plan: &Plan, lights: &[super::LightShare], emitters: &[String]) {
     if lights.is_empty() {
         return;
     }
@@ -416,6 +416,16 @@ fn lights_section(s: &mut String, plan: &Plan, lights: &[super::LightShare]) {
         );
     }
     let _ = writeln!(s);
+    if !emitters.is_empty() {
+        let _ = writeln!(
+            s,
+            "The scene's emissive surfaces light it. The ground truth samples their triangles by flux (next-event estimation and cosine rays, balance heuristic); rsm, sii and exhaustive light by each one's patch lights (the `patch` rows above: points stratified by flux over its triangles, each a cosine lobe on the surface with its own cube of maps), which share the budget with the other lights by flux:\n"
+        );
+        for e in emitters {
+            let _ = writeln!(s, "- {e}");
+        }
+        let _ = writeln!(s);
+    }
 }
 
 #[cfg(test)]
