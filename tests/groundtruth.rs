@@ -1,7 +1,8 @@
 //! The ground truth (`--technique groundtruth`, src/trace/, shaders/trace.comp)
 //! against values computed here: the corner's exact one-bounce irradiance
 //! (no occluder: it must agree within its own stated standard error), and,
-//! with occluders, an independent CPU estimate by brute-force ray casting.
+//! with occluders, an independent CPU estimate by brute-force ray casting
+//! (under a spot, a point light, and bevy's Cornell box lit by its own quad).
 mod common;
 use common::{corner_exact, dvec, px3, render_checked};
 use glam::DVec3;
@@ -639,4 +640,120 @@ fn the_cornell_box_s_ground_truth_is_the_same_wherever_it_sits() {
         assert!((0.8..rms_bound).contains(&rms), "offset {offset:?}: rms z {rms}");
         assert!((sum / base_sum - 1.0).abs() < 0.015, "offset {offset:?}: energy {:.4} of the origin's", sum / base_sum);
     }
+}
+
+/// An independent estimate of E(x) under a scene's emitters: a cosine
+/// direction from x, brute-force intersection, then at the surface y next-
+/// event estimation alone (a triangle of the emitters by flux, a uniform
+/// point of it, a shadow ray), in f64; its mean and standard error (first
+/// channel). No MIS and no Halton: nothing shared with shaders/trace.comp
+/// but the scene.
+fn cpu_emitter_estimate(s: &CpuScene, scene: &vplab::scene::Scene, x: DVec3, n: DVec3, samples: u32, seed: u64) -> (f64, f64) {
+    use vplab::scene::emitters;
+    let triangles: Vec<_> = emitters::emitters(scene).into_iter().flat_map(|e| e.triangles).collect();
+    let total: f64 = triangles.iter().map(|t| t.weight()).sum();
+    let mut rng = vplab::sampling::SplitMix64(seed);
+    let eps = 1e-6 * scene.bounds.diagonal() as f64;
+    let basis = |n: DVec3| {
+        let t_axis = if n.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+        let u = n.cross(t_axis).normalize();
+        (u, n.cross(u))
+    };
+    let (u, v) = basis(n);
+    let (mut sum, mut sum2) = (0.0, 0.0);
+    for _ in 0..samples {
+        let (r1, r2) = (rng.next_f64(), rng.next_f64());
+        let (r, phi) = (r1.sqrt(), std::f64::consts::TAU * r2);
+        let d = (u * (r * phi.cos()) + v * (r * phi.sin()) + n * (1.0 - r1).max(0.0).sqrt()).normalize();
+        let mut value = 0.0;
+        if let Some((t, tri, bu, bv)) = s.nearest(x + n * eps, d, 0.0, f64::INFINITY) {
+            let [a, b, c] = s.tris[tri];
+            let mut ng = (b - a).cross(c - a).normalize();
+            if ng.dot(d) > 0.0 {
+                ng = -ng;
+            }
+            let [n0, n1, n2] = s.normals[tri];
+            let mut ns = (n0 * (1.0 - bu - bv) + n1 * bu + n2 * bv).normalize();
+            if ns.dot(ng) < 0.0 {
+                ns = -ns;
+            }
+            let y = x + n * eps + d * t;
+            // One emitter point by flux.
+            let pick = rng.next_f64() * total;
+            let mut acc = 0.0;
+            let e = triangles.iter().find(|t| {
+                acc += t.weight();
+                acc >= pick
+            });
+            let e = e.unwrap_or(triangles.last().unwrap());
+            let (pa, pb) = emitters::square_to_triangle(rng.next_f64(), rng.next_f64());
+            let [ea, eb, ec] = s.tris[e.triangle as usize];
+            let z = ea + pa * (eb - ea) + pb * (ec - ea);
+            let front = (eb - ea).cross(ec - ea).normalize();
+            let to_z = z - y;
+            let dist = to_z.length();
+            let w = to_z / dist;
+            let (cos_y, cos_z) = (ns.dot(w), -front.dot(w));
+            let emits = e.sides == 2 || cos_z > 0.0;
+            // The shadow ray stops 10 offsets short of z: not on z's own triangle.
+            let origin = y + ng * eps;
+            let reach = (z - origin).length() - 10.0 * eps;
+            if ng.dot(w) > 0.0 && cos_y > 0.0 && emits && s.nearest(origin, (z - origin).normalize(), 0.0, reach).is_none() {
+                let area_pdf = e.weight() / total / e.area;
+                let radiance = scene.materials[e.material as usize].emissive[0] as f64;
+                value = s.albedo[tri].x * radiance * cos_y * cos_z.abs() / (dist * dist * area_pdf);
+            }
+        }
+        sum += value;
+        sum2 += value * value;
+    }
+    let n_s = samples as f64;
+    let mean = sum / n_s;
+    let var = ((sum2 - n_s * mean * mean) / (n_s - 1.0)).max(0.0);
+    (mean, (var / n_s).sqrt())
+}
+
+/// bevy's Cornell box lit by its own double-sided quad (its blocks occlude):
+/// the ground truth against the brute-force CPU estimate, unbiased (mean z
+/// near 0). Its stated standard error is an upper bound there (Halton
+/// directions where a scene emits), so the RMS z is at most about 1.
+#[test]
+fn an_emitter_s_ground_truth_matches_a_brute_force_cpu_estimate() {
+    let path = common::shared_scene("bevy_cornell_box/CornellBox.glb");
+    let args = ["--scene", &path, "--technique", "groundtruth", "--size", "40x30", "--spp", "512", "--target-error", "0"];
+    let gt = render_checked(&args);
+    let scene = vplab::scene::Scene::load(&path).unwrap();
+    let cpu = CpuScene::new(&scene);
+    let o = &gt.outputs;
+    let stderr = o.indirect_stderr.as_ref().unwrap();
+    let (mut z, mut energy, mut energy_variance) = (Vec::new(), (0.0, 0.0), 0.0);
+    for i in 0..(o.width * o.height) as usize {
+        let normal = px3(&o.normal, i);
+        if normal == [0.0; 3] {
+            continue;
+        }
+        let (x, n) = (dvec(px3(&o.position, i)), dvec(normal).normalize());
+        let (mean, se) = cpu_emitter_estimate(&cpu, &scene, x, n, 4096, i as u64);
+        let (g, g_se) = (px3(&o.indirect, i)[0] as f64, px3(stderr, i)[0] as f64);
+        energy = (energy.0 + g, energy.1 + mean);
+        energy_variance += se * se + g_se * g_se;
+        let both = (se * se + g_se * g_se).sqrt();
+        if both > 0.0 {
+            z.push((g - mean) / both);
+        }
+    }
+    assert!(z.len() > 250, "{} pixels", z.len());
+    let mean_z = z.iter().sum::<f64>() / z.len() as f64;
+    let rms_z = (z.iter().map(|z| z * z).sum::<f64>() / z.len() as f64).sqrt();
+    // The image's energy: the difference over its standard error (a sum
+    // of the pixels' independent estimates).
+    let energy_z = (energy.0 - energy.1) / energy_variance.sqrt();
+    eprintln!(
+        "emitter: {} pixels: mean z {mean_z}, rms z {rms_z}, energy gpu/cpu {} (z {energy_z})",
+        z.len(),
+        energy.0 / energy.1
+    );
+    assert!(mean_z.abs() < 4.0 / (z.len() as f64).sqrt() + 0.05, "mean z {mean_z}");
+    assert!(rms_z < 1.3, "rms z {rms_z}");
+    assert!(energy_z.abs() < 4.0, "energy gpu/cpu {} is {energy_z} standard errors off", energy.0 / energy.1);
 }

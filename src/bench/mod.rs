@@ -501,8 +501,9 @@ fn reference(gpu: &Arc<Gpu>, plan: &Plan, parse: RenderParser, dir: &Path, stop:
     }
     let argv = plan.reference_argv();
     println!(
-        "bench: the exhaustive reference (every one of the RSM's {} texels a VPL, once per scene): vplab render {}",
-        plan.rsm_size.0 * plan.rsm_size.1,
+        "bench: the exhaustive reference (every texel of every light's {}x{} RSM a VPL, once per scene): vplab render {}",
+        plan.rsm_size.0,
+        plan.rsm_size.1,
         argv.join(" ")
     );
     let (o, timings, render_s) =
