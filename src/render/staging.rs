@@ -13,7 +13,8 @@ pub struct Staged {
     /// the command line's ("--sun 0", "--spot 1", …), or the default sun.
     pub lights: Vec<Light>,
     pub light_names: Vec<String>,
-    /// "command line", "scene" or "default sun".
+    /// "command line", "scene", "default sun", or "command line and the
+    /// scene's emitters".
     pub light_source: &'static str,
     /// The scene's emissive surfaces; each stands as
     /// `settings.emitter_samples` patch lights at the end of `lights`.
