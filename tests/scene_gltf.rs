@@ -72,6 +72,13 @@ fn bevy_cornell_box() {
     let sides = if e.double_sided() { 2.0 } else { 1.0 };
     assert!((e.flux()[0] - sides * std::f64::consts::PI * e.area() * 100.0).abs() < 1e-6 * e.flux()[0]);
     assert!(!s.notes.iter().any(|n| n.contains("emissi")), "{:?}", s.notes);
+    // `vplab info` lists it beside the (no) punctual lights.
+    let info = vplab::scene::info::describe("CornellBox.glb", &s);
+    assert!(
+        info.contains("emitters (1):") && info.contains("'Emitter_Light_temp': 2 triangles, 1.3650e4 m², both sides"),
+        "{info}"
+    );
+    assert!(info.contains("none: the emitters light the scene"), "{info}");
     assert_eq!(s.colors.len(), s.positions.len());
 }
 

@@ -316,6 +316,21 @@ fn special_files_and_out_of_range_fields_are_refused() {
     doc["meshes"][0]["primitives"][0]["material"] = json!(0);
     must_fail(&write_json(d, "factor.gltf", &doc), "material 0's baseColorFactor [1.5, 0.5, 0.5, 1.0] lies outside [0, 1]");
 
+    // Emission: a negative strength, and a strength whose product overflows f32.
+    for (name, strength, keyword) in [
+        ("negative", json!(-1.0), "KHR_materials_emissive_strength -1 is not a finite number ≥ 0"),
+        ("overflow", json!(1e38), "overflows f32"),
+    ] {
+        let mut doc = b.doc(Some(&b.data_uri()), good.clone());
+        doc["extensionsUsed"] = json!(["KHR_materials_emissive_strength"]);
+        doc["materials"] = json!([{"emissiveFactor": [1.0, 1.0, 0.5], "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": strength}}}]);
+        if name == "overflow" {
+            doc["materials"][0]["emissiveFactor"] = json!([100.0, 1.0, 1.0]);
+        }
+        doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+        must_fail(&write_json(d, &format!("emissive_{name}.gltf"), &doc), keyword);
+    }
+
     for (name, node) in [
         ("scale", json!({"mesh": 0, "scale": [1e19, 1e19, 1e19]})),
         ("translation", json!({"mesh": 0, "translation": [3e38, 0.0, 0.0]})),
