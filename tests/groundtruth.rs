@@ -126,33 +126,47 @@ fn spot_irradiance(light: &vplab::scene::Light, p: DVec3, n: DVec3) -> (DVec3, D
     (dvec(intensity.to_array()) * falloff * n.dot(l).max(0.0) / (dist * dist), l, dist)
 }
 
+/// One cosine-weighted direction from x (unit normal n) by two uniforms
+/// of `rng`, and what it meets, brute force: (the hit y, its geometric
+/// normal facing the ray's origin, its shading normal on that side, its
+/// triangle). The origin is off x along n by `eps`.
+fn cosine_hit(
+    s: &CpuScene,
+    rng: &mut vplab::sampling::SplitMix64,
+    x: DVec3,
+    n: DVec3,
+    eps: f64,
+) -> Option<(DVec3, DVec3, DVec3, usize)> {
+    let t_axis = if n.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+    let (u, v) = (n.cross(t_axis).normalize(), n.cross(n.cross(t_axis).normalize()));
+    let (r1, r2) = (rng.next_f64(), rng.next_f64());
+    let (r, phi) = (r1.sqrt(), std::f64::consts::TAU * r2);
+    let d = (u * (r * phi.cos()) + v * (r * phi.sin()) + n * (1.0 - r1).max(0.0).sqrt()).normalize();
+    let (t, tri, bu, bv) = s.nearest(x + n * eps, d, 0.0, f64::INFINITY)?;
+    let [a, b, c] = s.tris[tri];
+    let mut ng = (b - a).cross(c - a).normalize();
+    if ng.dot(d) > 0.0 {
+        ng = -ng;
+    }
+    // The shading normal, on the geometric normal's side.
+    let [n0, n1, n2] = s.normals[tri];
+    let mut ns = (n0 * (1.0 - bu - bv) + n1 * bu + n2 * bv).normalize();
+    if ns.dot(ng) < 0.0 {
+        ns = -ns;
+    }
+    Some((x + n * eps + d * t, ng, ns, tri))
+}
+
 /// An independent estimate of E(x): cosine-weighted directions only, brute
 /// force intersection, in f64; its mean and standard error (first channel).
 fn cpu_estimate(s: &CpuScene, light: &vplab::scene::Light, x: DVec3, n: DVec3, samples: u32, seed: u64) -> (f64, f64) {
     let mut rng = vplab::sampling::SplitMix64(seed);
     // Off the surface by more than the G-buffer position's f32 rounding.
     let eps = 1e-5;
-    let t_axis = if n.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
-    let (u, v) = (n.cross(t_axis).normalize(), n.cross(n.cross(t_axis).normalize()));
     let (mut sum, mut sum2) = (0.0, 0.0);
     for _ in 0..samples {
-        let (r1, r2) = (rng.next_f64(), rng.next_f64());
-        let (r, phi) = (r1.sqrt(), std::f64::consts::TAU * r2);
-        let d = (u * (r * phi.cos()) + v * (r * phi.sin()) + n * (1.0 - r1).max(0.0).sqrt()).normalize();
         let mut value = 0.0;
-        if let Some((t, tri, bu, bv)) = s.nearest(x + n * eps, d, 0.0, f64::INFINITY) {
-            let [a, b, c] = s.tris[tri];
-            let mut ng = (b - a).cross(c - a).normalize();
-            if ng.dot(d) > 0.0 {
-                ng = -ng;
-            }
-            // The shading normal, on the geometric normal's side.
-            let [n0, n1, n2] = s.normals[tri];
-            let mut ns = (n0 * (1.0 - bu - bv) + n1 * bu + n2 * bv).normalize();
-            if ns.dot(ng) < 0.0 {
-                ns = -ns;
-            }
-            let y = x + n * eps + d * t;
+        if let Some((y, ng, ns, tri)) = cosine_hit(s, &mut rng, x, n, eps) {
             // Lit where the light reaches the side seen (geometric normal);
             // its irradiance there by the shading normal.
             let (e, l, dist) = spot_irradiance(light, y, ng);
@@ -654,30 +668,10 @@ fn cpu_emitter_estimate(s: &CpuScene, scene: &vplab::scene::Scene, x: DVec3, n: 
     let total: f64 = triangles.iter().map(|t| t.weight()).sum();
     let mut rng = vplab::sampling::SplitMix64(seed);
     let eps = 1e-6 * scene.bounds.diagonal() as f64;
-    let basis = |n: DVec3| {
-        let t_axis = if n.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
-        let u = n.cross(t_axis).normalize();
-        (u, n.cross(u))
-    };
-    let (u, v) = basis(n);
     let (mut sum, mut sum2) = (0.0, 0.0);
     for _ in 0..samples {
-        let (r1, r2) = (rng.next_f64(), rng.next_f64());
-        let (r, phi) = (r1.sqrt(), std::f64::consts::TAU * r2);
-        let d = (u * (r * phi.cos()) + v * (r * phi.sin()) + n * (1.0 - r1).max(0.0).sqrt()).normalize();
         let mut value = 0.0;
-        if let Some((t, tri, bu, bv)) = s.nearest(x + n * eps, d, 0.0, f64::INFINITY) {
-            let [a, b, c] = s.tris[tri];
-            let mut ng = (b - a).cross(c - a).normalize();
-            if ng.dot(d) > 0.0 {
-                ng = -ng;
-            }
-            let [n0, n1, n2] = s.normals[tri];
-            let mut ns = (n0 * (1.0 - bu - bv) + n1 * bu + n2 * bv).normalize();
-            if ns.dot(ng) < 0.0 {
-                ns = -ns;
-            }
-            let y = x + n * eps + d * t;
+        if let Some((y, ng, ns, tri)) = cosine_hit(s, &mut rng, x, n, eps) {
             // One emitter point by flux.
             let pick = rng.next_f64() * total;
             let mut acc = 0.0;

@@ -167,14 +167,7 @@ fn texel(texture: &Texture, s: f64, t: f64, wrap_s: Wrap, wrap_t: Wrap) -> [f64;
     };
     let (x, y) = (wrap(s, texture.width, wrap_s), wrap(t, texture.height, wrap_t));
     let i = 4 * (y * texture.width as usize + x);
-    let decode = |c: u8| {
-        let c = c as f64 / 255.0;
-        if c <= 0.04045 {
-            c / 12.92
-        } else {
-            ((c + 0.055) / 1.055).powf(2.4)
-        }
-    };
+    let decode = Texture::srgb_to_linear;
     [decode(texture.rgba8[i]), decode(texture.rgba8[i + 1]), decode(texture.rgba8[i + 2])]
 }
 

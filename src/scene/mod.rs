@@ -122,6 +122,18 @@ pub struct Texture {
     pub rgba8: Vec<u8>,
 }
 
+impl Texture {
+    /// An sRGB-encoded 8-bit channel as a linear value in [0, 1].
+    pub fn srgb_to_linear(c: u8) -> f64 {
+        let c = c as f64 / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    }
+}
+
 /// Light sources, with the radiometric meaning of SPEC §3.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Light {

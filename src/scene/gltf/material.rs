@@ -213,14 +213,7 @@ impl Loader<'_> {
 
 /// A texture's mean linear colour (its texels sRGB-decoded).
 pub fn mean_linear_color(t: &Texture) -> [f32; 3] {
-    let decode = |c: u8| {
-        let c = c as f64 / 255.0;
-        if c <= 0.04045 {
-            c / 12.92
-        } else {
-            ((c + 0.055) / 1.055).powf(2.4)
-        }
-    };
+    let decode = Texture::srgb_to_linear;
     let mut sum = [0.0f64; 3];
     for px in t.rgba8.chunks_exact(4) {
         for k in 0..3 {
