@@ -246,8 +246,16 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
         } else {
             format!(", {frames} frames after {warmup} warm-up")
         };
+        let patches = lights.iter().filter(|l| matches!(l, crate::scene::Light::Patch { .. })).count();
+        let of_them = match patches {
+            0 => String::new(),
+            n if settings.technique == Technique::Groundtruth => {
+                format!(", {n} of them emitter patches, which it does not trace")
+            }
+            n => format!(", {n} of them emitter patches"),
+        };
         summary.push(format!(
-            "render: scene {} ({} triangles, {} light{}), technique {}, size {}x{}, {maps}{frames}",
+            "render: scene {} ({} triangles, {} light{}{of_them}), technique {}, size {}x{}, {maps}{frames}",
             job.scene,
             scene.triangle_count(),
             lights.len(),
