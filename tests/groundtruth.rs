@@ -126,6 +126,15 @@ fn spot_irradiance(light: &vplab::scene::Light, p: DVec3, n: DVec3) -> (DVec3, D
     (dvec(intensity.to_array()) * falloff * n.dot(l).max(0.0) / (dist * dist), l, dist)
 }
 
+/// The mean of n samples from their sum and sum of squares, and its
+/// standard error (the sample variance, n − 1).
+fn mean_and_stderr(sum: f64, sum2: f64, n: u32) -> (f64, f64) {
+    let n = n as f64;
+    let mean = sum / n;
+    let var = ((sum2 - n * mean * mean) / (n - 1.0)).max(0.0);
+    (mean, (var / n).sqrt())
+}
+
 /// One cosine-weighted direction from x (unit normal n) by two uniforms
 /// of `rng`, and what it meets, brute force: (the hit y, its geometric
 /// normal facing the ray's origin, its shading normal on that side, its
@@ -177,10 +186,7 @@ fn cpu_estimate(s: &CpuScene, light: &vplab::scene::Light, x: DVec3, n: DVec3, s
         sum += value;
         sum2 += value * value;
     }
-    let n_s = samples as f64;
-    let mean = sum / n_s;
-    let var = ((sum2 - n_s * mean * mean) / (n_s - 1.0)).max(0.0);
-    (mean, (var / n_s).sqrt())
+    mean_and_stderr(sum, sum2, samples)
 }
 
 /// The ground truth of the Cornell box under `light` (extra arguments)
@@ -701,10 +707,7 @@ fn cpu_emitter_estimate(s: &CpuScene, scene: &vplab::scene::Scene, x: DVec3, n: 
         sum += value;
         sum2 += value * value;
     }
-    let n_s = samples as f64;
-    let mean = sum / n_s;
-    let var = ((sum2 - n_s * mean * mean) / (n_s - 1.0)).max(0.0);
-    (mean, (var / n_s).sqrt())
+    mean_and_stderr(sum, sum2, samples)
 }
 
 /// bevy's Cornell box lit by its own double-sided quad (its blocks occlude):
