@@ -59,7 +59,8 @@ impl GroundTruth {
         let ray_counts = ray_count_buffer(gpu)?;
         let pass = TracePass::new(gpu, frame_layout, samplers, gbuffer, &traced, &images, &ray_counts, s.spp, s.seed)?;
         let min_distance = s.direct_min_distance * scene.bounds.diagonal();
-        let largest_sample = largest_sample(&lights.lights, min_distance, emitted_bound(scene, min_distance));
+        let emitted = emitted_bound(&traced.emissive_triangles, &scene.materials, min_distance);
+        let largest_sample = largest_sample(&lights.lights, min_distance, emitted);
         Ok(GroundTruth {
             scene: traced,
             sum,
@@ -182,14 +183,17 @@ pub fn largest_sample(lights: &[crate::gpu_types::GpuLight], min_distance: f32, 
 /// L·cosθ/p_light, p_light = (P_t/A_t)·d²/cosθ_z with d at least
 /// `min_distance`, L at most the brightest triangle's radiance (its
 /// texture's texels at most 1).
-pub fn emitted_bound(scene: &crate::scene::Scene, min_distance: f32) -> f32 {
-    let triangles: Vec<_> = crate::scene::emitters::emitters(scene).into_iter().flat_map(|e| e.triangles).collect();
+pub fn emitted_bound(
+    triangles: &[crate::scene::emitters::EmissiveTriangle],
+    materials: &[crate::scene::Material],
+    min_distance: f32,
+) -> f32 {
     let total: f64 = triangles.iter().map(|t| t.weight()).sum();
     let d2 = (min_distance as f64 * min_distance as f64).max(f64::MIN_POSITIVE);
     let bound = triangles
         .iter()
         .map(|t| {
-            let m = &scene.materials[t.material as usize];
+            let m = &materials[t.material as usize];
             let l = m.emissive.iter().copied().fold(0.0f32, f32::max) as f64;
             let area_pdf = t.weight() / total / t.area;
             2.0 * l / (area_pdf * d2)

@@ -5,6 +5,7 @@
 pub mod bvh;
 
 use crate::gpu_scene::device_buffer;
+use crate::scene::emitters::EmissiveTriangle;
 use crate::scene::Scene;
 use crate::vk::{Buffer, Gpu, Resource};
 use crate::{Error, Result};
@@ -74,7 +75,7 @@ pub struct TraceEmitter {
 /// their fluxes, and per BVH slot the density of its points (0 for a
 /// triangle that emits nothing), which a ray meeting it by the BSDF's
 /// direction weighs by (multiple importance).
-fn emitter_data(scene: &Scene, bvh: &Bvh) -> (Vec<TraceEmitter>, Vec<f32>) {
+fn emitter_data(scene: &Scene, bvh: &Bvh) -> (Vec<TraceEmitter>, Vec<f32>, Vec<EmissiveTriangle>) {
     let triangles: Vec<_> = crate::scene::emitters::emitters(scene).into_iter().flat_map(|e| e.triangles).collect();
     let mut slot_of = vec![u32::MAX; scene.triangle_count()];
     for (slot, &t) in bvh.triangles.iter().enumerate() {
@@ -99,7 +100,7 @@ fn emitter_data(scene: &Scene, bvh: &Bvh) -> (Vec<TraceEmitter>, Vec<f32>) {
         .collect::<Vec<_>>();
     let slot_pdf =
         bvh.triangles.iter().map(|&t| emitters.get(emitter_of[t as usize] as usize).map_or(0.0, |e| e.area_pdf)).collect();
-    (emitters, slot_pdf)
+    (emitters, slot_pdf, triangles)
 }
 
 /// What a traced scene holds on the GPU, and how it was built.
@@ -114,6 +115,8 @@ pub struct TraceScene {
     /// there are none) and how many there are.
     pub emitters: Buffer,
     pub emitter_count: u32,
+    /// The emissive triangles the table chooses among, in its order.
+    pub emissive_triangles: Vec<EmissiveTriangle>,
     /// Whether a material is alpha-masked, and whether the scene has
     /// vertex colours (`specialization`).
     pub alpha_masks: bool,
@@ -151,7 +154,7 @@ impl TraceScene {
         let bvh = Bvh::build(scene)?;
         let (mut positions, mut shading, colors) = triangle_data(scene, &bvh)?;
         let (materials, texels) = material_data(scene);
-        let (emitters, slot_pdf) = emitter_data(scene, &bvh);
+        let (emitters, slot_pdf, emissive_triangles) = emitter_data(scene, &bvh);
         // The second vertex's w: the slot's emission density (bvh.glsl).
         for (slot, pdf) in slot_pdf.iter().enumerate() {
             positions[3 * slot + 1][3] = *pdf;
@@ -199,6 +202,7 @@ impl TraceScene {
                 if colors.is_empty() { &[[u32::MAX; 2]] } else { &colors },
             )?,
             emitter_count: emitters.len() as u32,
+            emissive_triangles,
             emitters: device_buffer(gpu, "trace.emitters", usage, &non_empty(&emitters))?,
             alpha_masks: scene.materials.iter().any(|m| m.alpha_cutoff.is_some()),
             vertex_colors: !scene.colors.is_empty(),
