@@ -137,8 +137,8 @@ struct Surface {
 
 Surface surface_at(vec3 origin, vec3 dir, BvhHit h) {
     uint s = h.slot;
-    vec3 v0 = tri_positions[3u * s].xyz;
-    vec3 geometric = normalize(cross(tri_positions[3u * s + 1u].xyz - v0, tri_positions[3u * s + 2u].xyz - v0));
+    vec3 v0 = tri_position(3u * s).xyz;
+    vec3 geometric = normalize(cross(tri_position(3u * s + 1u).xyz - v0, tri_position(3u * s + 2u).xyz - v0));
     if (dot(geometric, dir) > 0.0) geometric = -geometric;
     vec4 a = tri_shading[4u * s], b = tri_shading[4u * s + 1u], c = tri_shading[4u * s + 2u];
     float w = 1.0 - h.u - h.v;
@@ -147,7 +147,7 @@ Surface surface_at(vec3 origin, vec3 dir, BvhHit h) {
     // From its first vertex along the edges: the edges are short, so the
     // sum rounds once at the coordinates' magnitude (w·v0 + u·v1 + v·v2
     // rounds three products and two sums there).
-    vec3 p = v0 + h.u * (tri_positions[3u * s + 1u].xyz - v0) + h.v * (tri_positions[3u * s + 2u].xyz - v0);
+    vec3 p = v0 + h.u * (tri_position(3u * s + 1u).xyz - v0) + h.v * (tri_position(3u * s + 2u).xyz - v0);
     vec3 n = w * a.xyz + h.u * b.xyz + h.v * c.xyz;
     float len = length(n);
     n = len > 1e-12 ? n / len : geometric;
@@ -180,8 +180,8 @@ vec3 emitted_irradiance(vec3 p, vec3 n, vec3 g, vec3 xi, uint shadow_kind, vec3 
     // A uniform point of it (u = √a(1 − b), v = √a·b).
     float r = sqrt(xi.y);
     float u = r * (1.0 - xi.z), v = r * xi.z;
-    vec3 v0 = tri_positions[3u * s].xyz;
-    vec3 e1 = tri_positions[3u * s + 1u].xyz - v0, e2 = tri_positions[3u * s + 2u].xyz - v0;
+    vec3 v0 = tri_position(3u * s).xyz;
+    vec3 e1 = tri_position(3u * s + 1u).xyz - v0, e2 = tri_position(3u * s + 2u).xyz - v0;
     vec3 z = v0 + u * e1 + v * e2;
     vec3 zn = normalize(cross(e1, e2));
     vec3 to_z = z - p;
@@ -207,8 +207,8 @@ vec3 emitted_irradiance(vec3 p, vec3 n, vec3 g, vec3 xi, uint shadow_kind, vec3 
         float pdf = trace_emission_pdf(hit.slot);
         if (pdf > 0.0) {
             vec3 radiance = trace_emission(hit.slot, hit.u, hit.v, -bsdf);
-            vec3 h0 = tri_positions[3u * hit.slot].xyz;
-            vec3 hn = normalize(cross(tri_positions[3u * hit.slot + 1u].xyz - h0, tri_positions[3u * hit.slot + 2u].xyz - h0));
+            vec3 h0 = tri_position(3u * hit.slot).xyz;
+            vec3 hn = normalize(cross(tri_position(3u * hit.slot + 1u).xyz - h0, tri_position(3u * hit.slot + 2u).xyz - h0));
             float cos_h = abs(dot(hn, bsdf));
             float cos_b = max(dot(n, bsdf), 0.0);
             if (cos_h > 0.0 && cos_b > 0.0)

@@ -12,21 +12,30 @@
 #define BVH_BINDING 2
 #endif
 
-// Inner node (count 0): children at first and first + 1; leaf: triangles
-// first .. first + count - 1. A scene without triangles has one leaf holding
-// one degenerate (all-zero) triangle, which no ray hits.
-struct BvhNode {
-    vec3 min_corner;
-    uint count;
-    vec3 max_corner;
-    uint first;
-};
-layout(set = BVH_SET, binding = BVH_BINDING + 0, std430) readonly buffer BvhNodes { BvhNode bvh_nodes[]; };
-// Per triangle slot: its three vertices; the first one's w is 1 where the
-// triangle's material is alpha-masked (its alpha is tested at every hit);
-// the second one's w the density per m² at which the trace's emitter
-// sampling chooses a point of it (0: it emits nothing; src/trace/mod.rs).
-layout(set = BVH_SET, binding = BVH_BINDING + 1, std430) readonly buffer TriPositions { vec4 tri_positions[]; };
+// The nodes and the triangles' vertices, the data every step of a
+// traversal reads, are uniform texel buffers rather than storage buffers:
+// lavapipe loads a storage buffer at addresses that differ across a SIMD
+// row one lane and one component at a time, each behind a branch, while a
+// texel fetch gathers a whole texel per lane (the quick Cornell box's
+// ground truth: 0.78 Mrays/s from storage buffers, 0.97 with the vertices
+// fetched, 2.1 with the nodes too; a GPU reads either through its caches).
+// Per node (src/trace/bvh.rs's BvhNode), two RGBA32UI texels (bits,
+// exactly: a float fetch may flush small integers' denormal bit patterns):
+// (min corner as float bits, count), (max corner as float bits, first).
+// Inner node (count 0): children at first and first + 1; leaf: triangle
+// slots first .. first + count - 1. A scene without triangles has one leaf
+// holding one degenerate (all-zero) triangle, which no ray hits.
+layout(set = BVH_SET, binding = BVH_BINDING + 0) uniform usamplerBuffer bvh_node_texels;
+// Per triangle slot, three texels: its vertices; the first one's w is 1
+// where the triangle's material is alpha-masked (its alpha is tested at
+// every hit); the second one's w the density per m² at which the trace's
+// emitter sampling chooses a point of it (0: it emits nothing).
+layout(set = BVH_SET, binding = BVH_BINDING + 1) uniform samplerBuffer tri_position_texels;
+
+// Vertex k of slot s is tri_position(3s + k).
+vec4 tri_position(uint i) {
+    return texelFetch(tri_position_texels, int(i));
+}
 // Per triangle slot: normals with u (xyz, w) at its three vertices, then
 // (v0, v1, v2, material index as bits).
 layout(set = BVH_SET, binding = BVH_BINDING + 2, std430) readonly buffer TriShading { vec4 tri_shading[]; };
@@ -170,7 +179,7 @@ vec4 trace_base_color(uint slot, float u, float v) {
 // below its cutoff (as the G-buffer, RSM and shadow map cut it, reading the
 // texture at level 0 too).
 bool trace_is_surface(uint slot, float u, float v) {
-    if (!TRACE_ALPHA_MASKS || tri_positions[3u * slot].w == 0.0) return true;
+    if (!TRACE_ALPHA_MASKS || tri_position(3u * slot).w == 0.0) return true;
     TraceMaterial m = trace_materials[floatBitsToUint(tri_shading[4u * slot + 3u].w)];
     float alpha = m.base_color_factor.a * trace_vertex_color(slot, u, v).a;
     if (m.width > 0u) alpha *= trace_texture(m, trace_uv(slot, u, v), true).a;
@@ -183,8 +192,8 @@ vec3 trace_emission(uint slot, float u, float v, vec3 out_dir) {
     TraceMaterial m = trace_materials[floatBitsToUint(tri_shading[4u * slot + 3u].w)];
     if (m.emissive_sides == 0u) return vec3(0.0);
     if (m.emissive_sides == 1u) {
-        vec3 v0 = tri_positions[3u * slot].xyz;
-        vec3 front = cross(tri_positions[3u * slot + 1u].xyz - v0, tri_positions[3u * slot + 2u].xyz - v0);
+        vec3 v0 = tri_position(3u * slot).xyz;
+        vec3 front = cross(tri_position(3u * slot + 1u).xyz - v0, tri_position(3u * slot + 2u).xyz - v0);
         if (dot(front, out_dir) <= 0.0) return vec3(0.0);
     }
     vec3 radiance = m.emissive;
@@ -201,7 +210,7 @@ vec3 trace_emission(uint slot, float u, float v, vec3 out_dir) {
 // The density per m² at which the trace's emitter sampling chooses a point
 // of slot (0 where it emits nothing).
 float trace_emission_pdf(uint slot) {
-    return tri_positions[3u * slot + 1u].w;
+    return tri_position(3u * slot + 1u).w;
 }
 
 // The albedo at a hit, clamped to [0, 1] as the rasterised passes do.
@@ -216,22 +225,28 @@ vec3 bvh_safe_direction(vec3 d) {
     return vec3(abs(d.x) < 1e-30 ? 1e-30 : d.x, abs(d.y) < 1e-30 ? 1e-30 : d.y, abs(d.z) < 1e-30 ? 1e-30 : d.z);
 }
 
-// Where the ray enters the box (t >= 0), or -1 when it misses it or only
-// meets it beyond t_max.
-float bvh_slab(uint node, vec3 origin, vec3 inv_dir, float t_max) {
-    vec3 t0 = (bvh_nodes[node].min_corner - origin) * inv_dir;
-    vec3 t1 = (bvh_nodes[node].max_corner - origin) * inv_dir;
-    vec3 lo = min(t0, t1), hi = max(t0, t1);
-    float near = max(max(max(lo.x, lo.y), lo.z), 0.0);
-    float far = min(min(min(hi.x, hi.y), hi.z), t_max);
+// Where the ray enters the box [lo, hi] (t >= 0), or -1 when it misses it
+// or only meets it beyond t_max.
+float bvh_box(vec3 lo, vec3 hi, vec3 origin, vec3 inv_dir, float t_max) {
+    vec3 t0 = (lo - origin) * inv_dir;
+    vec3 t1 = (hi - origin) * inv_dir;
+    vec3 near3 = min(t0, t1), far3 = max(t0, t1);
+    float near = max(max(max(near3.x, near3.y), near3.z), 0.0);
+    float far = min(min(min(far3.x, far3.y), far3.z), t_max);
     return near <= far ? near : -1.0;
+}
+// The same for node's box.
+float bvh_slab(uint node, vec3 origin, vec3 inv_dir, float t_max) {
+    vec3 lo = uintBitsToFloat(texelFetch(bvh_node_texels, int(2u * node)).xyz);
+    vec3 hi = uintBitsToFloat(texelFetch(bvh_node_texels, int(2u * node + 1u)).xyz);
+    return bvh_box(lo, hi, origin, inv_dir, t_max);
 }
 
 // Möller-Trumbore: the hit's (t, u, v) with t > 0, or t = -1.
 vec3 bvh_triangle(uint slot, vec3 origin, vec3 dir) {
-    vec3 v0 = tri_positions[3u * slot].xyz;
-    vec3 e1 = tri_positions[3u * slot + 1u].xyz - v0;
-    vec3 e2 = tri_positions[3u * slot + 2u].xyz - v0;
+    vec3 v0 = tri_position(3u * slot).xyz;
+    vec3 e1 = tri_position(3u * slot + 1u).xyz - v0;
+    vec3 e2 = tri_position(3u * slot + 2u).xyz - v0;
     vec3 pv = cross(dir, e2);
     float det = dot(e1, pv);
     if (det == 0.0 || isinf(det) || isnan(det)) return vec3(-1.0);
@@ -257,9 +272,11 @@ bool bvh_intersect(vec3 origin, vec3 dir, float t_max, bool any_hit, out BvhHit 
     bool found = false;
     while (top > 0u) {
         uint node = stack[--top];
-        if (bvh_slab(node, origin, inv_dir, hit.t) < 0.0) continue;
-        uint first = bvh_nodes[node].first;
-        uint count = bvh_nodes[node].count;
+        uvec4 lo = texelFetch(bvh_node_texels, int(2u * node));
+        uvec4 hi = texelFetch(bvh_node_texels, int(2u * node + 1u));
+        if (bvh_box(uintBitsToFloat(lo.xyz), uintBitsToFloat(hi.xyz), origin, inv_dir, hit.t) < 0.0) continue;
+        uint count = lo.w;
+        uint first = hi.w;
         if (count > 0u) {
             for (uint slot = first; slot < first + count; ++slot) {
                 vec3 tuv = bvh_triangle(slot, origin, dir);

@@ -1,13 +1,15 @@
 //! The ground truth's scene on the GPU: the BVH (bvh.rs), the triangles in
 //! BVH order with what a hit needs (shading normals, texture coordinates,
-//! material, vertex colours), the materials and the base-colour texels, in
-//! storage buffers (set 1, bindings 2-7 of shaders/common/bvh.glsl).
+//! material, vertex colours), the materials and the base-colour texels:
+//! set 1, bindings 2-7 of shaders/common/bvh.glsl, the nodes and vertices as
+//! uniform texel buffers (what a traversal reads at every step), the rest
+//! storage buffers.
 pub mod bvh;
 
 use crate::gpu_scene::device_buffer;
 use crate::scene::emitters::EmissiveTriangle;
 use crate::scene::Scene;
-use crate::vk::{Buffer, Gpu, Resource};
+use crate::vk::{Buffer, Gpu, Owned, Resource};
 use crate::{Error, Result};
 use ash::vk;
 use bvh::{Bvh, BvhNode};
@@ -107,6 +109,10 @@ fn emitter_data(scene: &Scene, bvh: &Bvh) -> (Vec<TraceEmitter>, Vec<f32>, Vec<E
 pub struct TraceScene {
     pub bvh_nodes: Buffer,
     pub positions: Buffer,
+    /// The nodes (two RGBA32UI texels each) and the vertices (one RGBA32F
+    /// texel each) as uniform texel buffers: what bvh.glsl's traversal reads.
+    pub bvh_node_texels: Owned<vk::BufferView>,
+    pub position_texels: Owned<vk::BufferView>,
     pub shading: Buffer,
     pub materials: Buffer,
     pub texels: Buffer,
@@ -147,6 +153,7 @@ impl TraceScene {
         let triangles = scene.triangle_count() as u64;
         let range = gpu.limits.max_storage_buffer_range as u64;
         fits(&scene.name, &[48 * triangles, 64 * triangles], range, gpu.device_local_bytes())?;
+        texels_fit(&scene.name, 3 * triangles, gpu.limits.max_texel_buffer_elements as u64)?;
         crate::memory::check(
             &format!("building the ground truth's BVH over {triangles} triangles"),
             BVH_BUILD_BYTES * triangles,
@@ -178,6 +185,8 @@ impl TraceScene {
         ];
         let sizes = sizes.map(|b| b as u64);
         let bytes = fits(&scene.name, &sizes, gpu.limits.max_storage_buffer_range as u64, gpu.device_local_bytes())?;
+        let texel_limit = gpu.limits.max_texel_buffer_elements as u64;
+        texels_fit(&scene.name, (positions.len() as u64).max(2 * nodes.len() as u64), texel_limit)?;
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let stats = TraceStats {
             triangles: scene.triangle_count(),
@@ -187,9 +196,14 @@ impl TraceScene {
             build_ms: bvh.build_ms,
             bytes,
         };
+        let texel_usage = usage | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER;
+        let bvh_nodes = device_buffer(gpu, "trace.bvh_nodes", texel_usage, nodes)?;
+        let positions = device_buffer(gpu, "trace.triangle_positions", texel_usage, &non_empty(&positions))?;
         Ok(TraceScene {
-            bvh_nodes: device_buffer(gpu, "trace.bvh_nodes", usage, nodes)?,
-            positions: device_buffer(gpu, "trace.triangle_positions", usage, &non_empty(&positions))?,
+            bvh_node_texels: texel_view(gpu, &bvh_nodes, vk::Format::R32G32B32A32_UINT, "trace.bvh_nodes.texels")?,
+            position_texels: texel_view(gpu, &positions, vk::Format::R32G32B32A32_SFLOAT, "trace.triangle_positions.texels")?,
+            bvh_nodes,
+            positions,
             shading: device_buffer(gpu, "trace.triangle_shading", usage, &non_empty(&shading))?,
             materials: device_buffer(gpu, "trace.materials", usage, &non_empty(&materials))?,
             texels: device_buffer(gpu, "trace.texels", usage, &non_empty(&texels))?,
@@ -224,8 +238,8 @@ impl TraceScene {
     /// Bindings 2-7 of shaders/common/bvh.glsl.
     pub fn resources(&self) -> [(u32, Resource); 6] {
         [
-            (2, Resource::Storage(self.bvh_nodes.handle)),
-            (3, Resource::Storage(self.positions.handle)),
+            (2, Resource::TexelBuffer(self.bvh_node_texels.raw)),
+            (3, Resource::TexelBuffer(self.position_texels.raw)),
             (4, Resource::Storage(self.shading.handle)),
             (5, Resource::Storage(self.materials.handle)),
             (6, Resource::Storage(self.texels.handle)),
@@ -260,6 +274,19 @@ pub fn fits(name: &str, sizes: &[u64], range: u64, heap: u64) -> Result<u64> {
     Ok(bytes)
 }
 
+/// Whether `texels` (the vertices, three per triangle slot, or the nodes,
+/// two each) fit one texel buffer of the device's `limit`, or the sentence
+/// that says why the scene `name` does not.
+pub fn texels_fit(name: &str, texels: u64, limit: u64) -> Result<()> {
+    if texels > limit {
+        return Err(Error::scene(
+            name,
+            format!("its ground-truth BVH needs {texels} texels in one texel buffer, more than the device's limit of {limit}"),
+        ));
+    }
+    Ok(())
+}
+
 /// What `probe` found along one ray.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ProbeHit {
@@ -291,6 +318,15 @@ pub fn probe(gpu: &Arc<Gpu>, scene: &TraceScene, rays: &[(glam::Vec3, glam::Vec3
             })
         })
         .collect())
+}
+
+/// A view of the whole of `buffer` as texels of `format` (16 bytes each).
+fn texel_view(gpu: &Arc<Gpu>, buffer: &Buffer, format: vk::Format, name: &str) -> Result<Owned<vk::BufferView>> {
+    let info = vk::BufferViewCreateInfo::default().buffer(buffer.handle).format(format).offset(0).range(vk::WHOLE_SIZE);
+    // SAFETY: the buffer was created with UNIFORM_TEXEL_BUFFER usage, its size a
+    // multiple of the texel (`fits` checked the texel count against the limit).
+    let view = unsafe { gpu.device.create_buffer_view(&info, None) }?;
+    Ok(Owned::new(gpu, view, name, crate::vk::owned::destroy_buffer_view))
 }
 
 /// A buffer may not be empty: one zeroed element stands in.
@@ -383,6 +419,9 @@ mod tests {
         assert_eq!(fits("s.gltf", &[10, 20], 100, 1000).unwrap(), 30);
         let range = fits("big.gltf", &[200, 20], 100, 10_000).unwrap_err().to_string();
         assert!(range.contains("big.gltf") && range.contains("200 bytes") && range.contains("range of 100"), "{range}");
+        let texels = texels_fit("big.gltf", 301, 300).unwrap_err().to_string();
+        assert!(texels.contains("big.gltf") && texels.contains("301 texels") && texels.contains("limit of 300"), "{texels}");
+        assert!(texels_fit("s.gltf", 300, 300).is_ok());
         let heap = fits("big.gltf", &[90, 90, 90], 100, 500).unwrap_err().to_string();
         assert!(heap.contains("big.gltf") && heap.contains("270 bytes") && !heap.contains('\n'), "{heap}");
     }

@@ -67,6 +67,9 @@ pub enum Resource {
     Storage(vk::Buffer),
     Sampled(vk::ImageView, vk::Sampler),
     StorageImage(vk::ImageView),
+    /// A uniform texel buffer (`samplerBuffer`/`usamplerBuffer`): read-only
+    /// data a shader fetches at addresses that differ per invocation.
+    TexelBuffer(vk::BufferView),
 }
 
 impl Resource {
@@ -76,6 +79,7 @@ impl Resource {
             Resource::Storage(_) => vk::DescriptorType::STORAGE_BUFFER,
             Resource::Sampled(..) => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
             Resource::StorageImage(_) => vk::DescriptorType::STORAGE_IMAGE,
+            Resource::TexelBuffer(_) => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
         }
     }
 }
@@ -84,6 +88,7 @@ impl Resource {
 pub fn write_set(gpu: &Gpu, set: vk::DescriptorSet, resources: &[(u32, Resource)]) {
     let mut buffer_infos = Vec::with_capacity(resources.len());
     let mut image_infos = Vec::with_capacity(resources.len());
+    let mut texel_views = Vec::with_capacity(resources.len());
     for (_, r) in resources {
         match *r {
             Resource::Uniform(b) | Resource::Storage(b) => {
@@ -99,9 +104,10 @@ pub fn write_set(gpu: &Gpu, set: vk::DescriptorSet, resources: &[(u32, Resource)
                 image_view: view,
                 image_layout: vk::ImageLayout::GENERAL,
             }]),
+            Resource::TexelBuffer(view) => texel_views.push([view]),
         }
     }
-    let (mut bi, mut ii) = (0, 0);
+    let (mut bi, mut ii, mut ti) = (0, 0, 0);
     let writes: Vec<_> = resources
         .iter()
         .map(|(binding, r)| {
@@ -115,6 +121,10 @@ pub fn write_set(gpu: &Gpu, set: vk::DescriptorSet, resources: &[(u32, Resource)
                 Resource::Sampled(..) | Resource::StorageImage(_) => {
                     ii += 1;
                     w.image_info(&image_infos[ii - 1])
+                }
+                Resource::TexelBuffer(_) => {
+                    ti += 1;
+                    w.texel_buffer_view(&texel_views[ti - 1])
                 }
             }
         })

@@ -40,6 +40,9 @@ pub fn destroy_render_pass(d: &ash::Device, h: vk::RenderPass) {
 pub fn destroy_framebuffer(d: &ash::Device, h: vk::Framebuffer) {
     unsafe { d.destroy_framebuffer(h, None) }
 }
+pub fn destroy_buffer_view(d: &ash::Device, h: vk::BufferView) {
+    unsafe { d.destroy_buffer_view(h, None) }
+}
 pub fn destroy_sampler(d: &ash::Device, h: vk::Sampler) {
     unsafe { d.destroy_sampler(h, None) }
 }
