@@ -4,7 +4,8 @@
 # validation layer, the static glslang/shaderc libraries build.rs links, and
 # the font the bench's charts embed. With --test, also what the tests use:
 # Xvfb (the viewer's window) with the X libraries winit loads, and
-# RenderDoc's library and command-line tool (captures, and their XML).
+# RenderDoc's library and command-line tool (captures, and their XML), and
+# python3 (tools/gpu-check writes its report with it; a test runs it).
 # Does nothing (and prints nothing) when all of them are installed.
 set -euo pipefail
 
@@ -15,7 +16,7 @@ packages=(
 if [ "${1:-}" = "--test" ]; then
   packages+=(
     xvfb xauth libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon-x11-0
-    renderdoccmd librenderdoc librenderdoc-dev
+    renderdoccmd librenderdoc librenderdoc-dev python3
   )
 fi
 

@@ -91,15 +91,43 @@ vec3 sii_irradiance(Vpl v, vec3 x, vec3 n) {
     return v.flux * kernel;
 }
 
+#if VPL_VISIBILITY == VISIBILITY_RAYS
+// With rays, the batched form of sii_irradiance: v is listed for the next
+// visibility_flush where its kernel is positive.
+void sii_defer(Vpl v, vec3 x, vec3 n) {
+    if (sii_bounded()) {
+        vec3 d = x - v.position;
+        float d2 = dot(d, d);
+        if (d2 * sqrt(d2) > v.radius2 * dot(v.normal, d)) return;
+    }
+    float kernel = vpl_kernel(x, n, v.position, v.area, v.normal);
+    if (kernel > 0.0) visibility_defer(v.flux * kernel, v.position, normalize(v.normal));
+}
+#endif
+
 // The SII estimate at x: every VPL, in order (the upsample's recomputation).
 vec3 sii_sum(vec3 x, vec3 n) {
     vec3 sum = vec3(0.0);
     uint done = 0u;
+#if VPL_VISIBILITY == VISIBILITY_RAYS
+    uint listed = 0u;
+    for (int i = 0; i < int(frame.vpl_count); ++i) {
+        Vpl v = sii_vpl(i);
+        if (max(v.flux.r, max(v.flux.g, v.flux.b)) > 0.0) sii_defer(v, x, n);
+        done += 1u;
+        if (++listed == VISIBILITY_BATCH) {
+            sum += visibility_flush(x, n);
+            listed = 0u;
+        }
+    }
+    sum += visibility_flush(x, n);
+#else
     for (int i = 0; i < int(frame.vpl_count); ++i) {
         Vpl v = sii_vpl(i);
         if (max(v.flux.r, max(v.flux.g, v.flux.b)) > 0.0) sum += sii_irradiance(v, x, n);
         done += 1u;
     }
+#endif
     vpl_loop_ran(done, frame.vpl_count);
     return sum;
 }

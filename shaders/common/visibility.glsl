@@ -83,6 +83,39 @@ bool loop_limit_spent() {
     return ran != 2u;
 }
 
+// Shadow rays batched per invocation. An estimator that loops over VPLs
+// lists the pairs whose kernel is positive (visibility_defer) and traces a
+// batch of them at once (visibility_flush), one entry per lane per step:
+// traced where each kernel was evaluated, a ray ran with only the lanes of
+// a SIMD row whose kernel was positive there (most of a gather's samples
+// have none), and lavapipe runs a loop as long as any lane is in it. The
+// estimators flush every VISIBILITY_BATCH pairs (a count the same for
+// every lane: the sample or texel index), so that the list never overflows.
+#define VISIBILITY_BATCH 16u
+vec3 batch_contribution[VISIBILITY_BATCH];
+vec3 batch_point[VISIBILITY_BATCH];
+vec3 batch_normal[VISIBILITY_BATCH];
+uint batch_size = 0u;
+
+// Lists the pair (x, the VPL at xp with unit normal np) that adds
+// `contribution` where the VPL is visible.
+void visibility_defer(vec3 contribution, vec3 xp, vec3 np) {
+    batch_contribution[batch_size] = contribution;
+    batch_point[batch_size] = xp;
+    batch_normal[batch_size] = np;
+    batch_size += 1u;
+}
+
+// The listed contributions whose VPL x (unit normal n) sees, by a shadow
+// ray each; empties the list.
+vec3 visibility_flush(vec3 x, vec3 n) {
+    vec3 sum = vec3(0.0);
+    for (uint j = 0u; j < batch_size; ++j)
+        sum += batch_contribution[j] * vpl_visibility_ray(x, n, batch_point[j], batch_normal[j]);
+    batch_size = 0u;
+    return sum;
+}
+
 // Adds this invocation's rays to `stage`'s counters (`key`: a pixel index).
 void visibility_count(uint stage, uint key) {
     if (loop_limit_spent()) vpl_loops_cut += 1u;

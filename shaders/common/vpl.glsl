@@ -54,6 +54,20 @@ vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel) {
     return flux * kernel;
 }
 
+#if VPL_VISIBILITY == VISIBILITY_RAYS
+// With rays, the batched form of `weight` × vpl_irradiance: the VPL of RSM
+// texel `texel` is listed for the next visibility_flush where its kernel is
+// positive.
+void vpl_defer(vec3 x, vec3 n, ivec3 texel, float weight) {
+    vec3 flux = texelFetch(rsm_flux, texel, 0).rgb;
+    if (max(flux.r, max(flux.g, flux.b)) <= 0.0) return;
+    vec4 position = texelFetch(rsm_position, texel, 0);
+    vec3 np = texelFetch(rsm_normal, texel, 0).xyz;
+    float kernel = vpl_kernel(x, n, position.xyz, position.w, np);
+    if (kernel > 0.0) visibility_defer(weight * flux * kernel, position.xyz, normalize(np));
+}
+#endif
+
 // The layer of light `li`'s RSM and the continuous texel coordinates x
 // projects to, clamped to the map: a receiver outside the light's frustum
 // gathers around the nearest edge (so that a disc of the map's diagonal
@@ -72,11 +86,25 @@ vec3 rsm_sum_rows(vec3 x, vec3 n, uint layer, uint row_begin, uint row_end) {
     vec3 sum = vec3(0.0);
     int width = int(frame.light_map_size.x);
     uint done = 0u;
+#if VPL_VISIBILITY == VISIBILITY_RAYS
+    uint listed = 0u;
+    for (int t = int(row_begin); t < int(row_end); ++t)
+        for (int s = 0; s < width; ++s) {
+            vpl_defer(x, n, ivec3(s, t, layer), 1.0);
+            done += 1u;
+            if (++listed == VISIBILITY_BATCH) {
+                sum += visibility_flush(x, n);
+                listed = 0u;
+            }
+        }
+    sum += visibility_flush(x, n);
+#else
     for (int t = int(row_begin); t < int(row_end); ++t)
         for (int s = 0; s < width; ++s) {
             sum += vpl_irradiance(x, n, ivec3(s, t, layer));
             done += 1u;
         }
+#endif
     vpl_loop_ran(done, (row_end - row_begin) * uint(width));
     return sum * frame.rsm_flux_unit;
 }
@@ -182,9 +210,10 @@ GatherFrame gather_frame(uint li, vec3 x) {
 
 // One sample from offset o of the cube RSM of the light `g` was made for:
 // its consistent (or paper) weight times E_p(x), before the 1/N.
-vec3 gather_cube_sample(GatherFrame g, vec3 x, vec3 n, vec2 o, bool paper) {
+float gather_cube_weight(GatherFrame g, vec2 o, bool paper, out ivec3 sample_texel) {
+    sample_texel = ivec3(0);
     float xi1 = length(o);
-    if (!(xi1 > 0.0)) return vec3(0.0);
+    if (!(xi1 > 0.0)) return 0.0;
     float radius = g.radius;
     ivec2 size = ivec2(frame.light_map_size);
     vec2 map = vec2(size);
@@ -205,13 +234,20 @@ vec3 gather_cube_sample(GatherFrame g, vec3 x, vec3 n, vec2 o, bool paper) {
     float weight = 2.0 * PI * radius * sin_alpha / cube_solid_angle;
     if (paper) weight *= 1.5 * xi1;
     if (g.emitter_patch) weight = (g.two_sided ? 4.0 : 2.0) * PI / cube_solid_angle;
-    return weight * vpl_irradiance(x, n, ivec3(texel, layer));
+    sample_texel = ivec3(texel, layer);
+    return weight;
+}
+vec3 gather_cube_sample(GatherFrame g, vec3 x, vec3 n, vec2 o, bool paper) {
+    ivec3 texel;
+    float weight = gather_cube_weight(g, o, paper, texel);
+    return weight > 0.0 ? weight * vpl_irradiance(x, n, texel) : vec3(0.0);
 }
 
 // The same in the light's one layer.
-vec3 gather_layer_sample(GatherFrame g, vec3 x, vec3 n, vec2 o, bool paper) {
+float gather_layer_weight(GatherFrame g, vec2 o, bool paper, out ivec3 sample_texel) {
+    sample_texel = ivec3(0);
     float xi1 = length(o);
-    if (!(xi1 > 0.0)) return vec3(0.0);
+    if (!(xi1 > 0.0)) return 0.0;
     ivec2 size = ivec2(frame.light_map_size);
     vec2 map = vec2(size);
     vec2 d = o / xi1;
@@ -228,7 +264,13 @@ vec3 gather_layer_sample(GatherFrame g, vec3 x, vec3 n, vec2 o, bool paper) {
     ivec2 texel = clamp(ivec2(floor(c + d * (xi1 * r))), ivec2(0), size - 1);
     float weight = 2.0 * PI * r * r * xi1 * g.fold;
     if (paper) weight *= 1.5 * xi1;
-    return weight * vpl_irradiance(x, n, ivec3(texel, g.layer));
+    sample_texel = ivec3(texel, g.layer);
+    return weight;
+}
+vec3 gather_layer_sample(GatherFrame g, vec3 x, vec3 n, vec2 o, bool paper) {
+    ivec3 texel;
+    float weight = gather_layer_weight(g, o, paper, texel);
+    return weight > 0.0 ? weight * vpl_irradiance(x, n, texel) : vec3(0.0);
 }
 
 vec3 rsm_gather_subset(vec3 x, vec3 n, uint first, uint count, float scale) {
@@ -242,6 +284,33 @@ vec3 rsm_gather_subset(vec3 x, vec3 n, uint first, uint count, float scale) {
     // when no lane is in it. One light: one run, its scale 1 (the bits of a
     // gather of one light).
     uint end = first + count;
+#if VPL_VISIBILITY == VISIBILITY_RAYS
+    // With rays, in batches of VISIBILITY_BATCH samples: a run of one
+    // light's samples is cut at a batch's end (its frame made again).
+    for (uint i = first; i < end;) {
+        uint batch_end = min(end, i + VISIBILITY_BATCH);
+        while (i < batch_end) {
+            uvec2 run = texelFetch(rsm_sample_lights, int(i), 0).rg;
+            GatherFrame g = gather_frame(run.x, x);
+            uint stop = clamp(run.y, i + 1u, batch_end);
+            ivec3 texel;
+            if (g.cube) {
+                for (; i < stop; ++i) {
+                    done += 1u;
+                    float weight = gather_cube_weight(g, texelFetch(rsm_offsets, int(i), 0).xy, paper, texel);
+                    if (weight > 0.0) vpl_defer(x, n, texel, g.scale * weight);
+                }
+            } else {
+                for (; i < stop; ++i) {
+                    done += 1u;
+                    float weight = gather_layer_weight(g, texelFetch(rsm_offsets, int(i), 0).xy, paper, texel);
+                    if (weight > 0.0) vpl_defer(x, n, texel, g.scale * weight);
+                }
+            }
+        }
+        sum += visibility_flush(x, n);
+    }
+#else
     for (uint i = first; i < end;) {
         uvec2 run = texelFetch(rsm_sample_lights, int(i), 0).rg;
         GatherFrame g = gather_frame(run.x, x);
@@ -258,6 +327,7 @@ vec3 rsm_gather_subset(vec3 x, vec3 n, uint first, uint count, float scale) {
             }
         }
     }
+#endif
     vpl_loop_ran(done, count);
     return sum * (scale * frame.rsm_flux_unit / float(max(frame.vpl_count, 1u)));
 }
