@@ -92,7 +92,7 @@ fn quick_preset_at_tiny_sizes_runs_end_to_end() {
         let cells = fields(line);
         assert_eq!(cells.len(), header.len(), "{line}");
         // Rows with visibility whose 1x1 the preset leaves out have no SSD or speed-up.
-        let no_baseline = ["rsm-256-8x8-rays", "rsm-1024-8x8-rays", "sii-1024-8x8-rays"].iter().any(|id| line.starts_with(id));
+        let no_baseline = line.starts_with("rsm-256-8x8-rays");
         for name in [
             "indirect_ms_median",
             "speedup",

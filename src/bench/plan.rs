@@ -66,14 +66,15 @@ impl Config {
     /// How long it takes relative to others, for the progress bar's ETA: a
     /// fixed part plus the lighting, which interleaving divides by N·M (fit
     /// to the thesis-size run of issue 5: 1x1 ≈ 1.6 s, 8x8 ≈ 0.15 s at 1024
-    /// VPLs, in milliseconds); shadow rays make the lighting about ten
-    /// times dearer, imperfect shadow maps add a stage of VPLs × points.
+    /// VPLs, in milliseconds); shadow rays make the lighting about twice
+    /// as dear (at 1024 VPLs 1x1 on lavapipe since issue 39: 1.8× RSM's,
+    /// 2.1× SII's), imperfect shadow maps add a stage of VPLs × points.
     pub fn cost(&self) -> u64 {
         let sub_buffers = (self.pattern.0 * self.pattern.1) as u64;
         let lighting = self.vpls as u64 * 3 / 2 / sub_buffers;
         match self.visibility {
             VplVisibility::None => 100 + lighting,
-            VplVisibility::Rays => 100 + 10 * lighting,
+            VplVisibility::Rays => 100 + 2 * lighting,
             VplVisibility::Ism => 100 + lighting + self.vpls as u64 / 2,
         }
     }
@@ -142,9 +143,9 @@ pub const THESIS_PATTERNS: [(u32, u32); 5] = [(1, 1), (2, 2), (2, 4), (4, 4), (8
 /// given, so that the report shows the bias visibility removes and what it
 /// costs. Each is compared with the same configuration without visibility
 /// (in the grid) and with its own 1x1 where that is listed here too (a 1x1
-/// with shadow rays at 1024 VPLs takes about 25 s a frame on lavapipe at the
-/// quick preset's sizes, so it is not). Rows of a technique the plan leaves
-/// out (`--techniques`) are left out.
+/// with shadow rays at 1024 VPLs takes 2.3 s a frame (SII) and 1.2 s (RSM)
+/// on lavapipe at the quick preset's sizes since issue 39, 24 s before).
+/// Rows of a technique the plan leaves out (`--techniques`) are left out.
 pub const PRESET_VISIBILITY_ROWS: &[Config] = {
     use Technique::{Rsm, Sii};
     use VplVisibility::{Ism, Rays};
@@ -155,6 +156,8 @@ pub const PRESET_VISIBILITY_ROWS: &[Config] = {
         config(Sii, 1024, (1, 1), Ism),
         config(Sii, 256, (1, 1), Rays),
         config(Rsm, 256, (8, 8), Rays),
+        config(Sii, 1024, (1, 1), Rays),
+        config(Rsm, 1024, (1, 1), Rays),
     ]
 };
 
@@ -401,7 +404,7 @@ mod tests {
         assert!(c(1024, (1, 1)) > 8 * c(1024, (8, 8)));
         assert!(c(64, (1, 1)) < c(1024, (1, 1)));
         // Shadow rays make the lighting dearer.
-        assert!(config(Technique::Rsm, 1024, (1, 1), Rays).cost() > 5 * c(1024, (1, 1)));
+        assert!(config(Technique::Rsm, 1024, (1, 1), Rays).cost() > 3 * c(1024, (1, 1)) / 2);
     }
 
     fn plan_of(args: &[&str]) -> Result<Plan> {
@@ -475,8 +478,10 @@ mod tests {
             [
                 "rsm-16-1x1",
                 "rsm-256-8x8-rays",
+                "rsm-1024-1x1-rays",
                 "rsm-1024-8x8-rays",
                 "sii-256-1x1-rays",
+                "sii-1024-1x1-rays",
                 "sii-1024-8x8-rays",
                 "sii-1024-1x1-ism",
                 "sii-1024-8x8-ism"
@@ -487,8 +492,8 @@ mod tests {
         assert!(plan_of(&["--vpls", "1024"]).unwrap().configs().iter().all(|c| !c.has_visibility()));
         assert_eq!(plan_of(&["--visibilities", "none"]).unwrap().configs().len(), 60);
         let sii = plan_of(&["--techniques", "sii"]).unwrap();
-        assert_eq!(sii.configs().iter().filter(|c| c.has_visibility()).count(), 4);
+        assert_eq!(sii.configs().iter().filter(|c| c.has_visibility()).count(), 5);
         // The coherent twin is RSM's.
-        assert_eq!(sii.configs().len(), 6 * 5 + 4);
+        assert_eq!(sii.configs().len(), 6 * 5 + 5);
     }
 }
