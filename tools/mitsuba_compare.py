@@ -70,7 +70,12 @@ What is matched, and how:
   Mitsuba's mi.render wall time of both depths (after one unmeasured render
   that loads the scene and compiles kernels).
 - Efficiency: 1 / (relative error² × time), so time to a given noise is
-  inversely proportional to it. The script prints both, their ratio, and the
+  inversely proportional to it; also against Mitsuba's depth-3 render alone
+  (the bounce plus a direct part nearly free of noise for a punctual light:
+  its own noise between seeds, its time alone), over every lit pixel and
+  over the interior ones (whose 8 neighbours are lit too). And the rays per
+  second: vplab's trace against Mitsuba's `depth` integrator (one camera
+  ray a sample). The script prints both, their ratio, and the
   energy ratios (vplab over Mitsuba: the indirect over lit pixels, the
   direct over all; neither over an emitter's), and writes comparison.json
   and, for a look at where they differ, both radiances of each
@@ -259,7 +264,7 @@ def main():
                 back = os.path.join(export, m["file"].replace(".ply", "_back.ply"))
                 back_side(shape["filename"], back, 1e-5 * diagonal)
                 scene_dict[f"mesh_{k}_back"] = dict(copy.deepcopy(shape), filename=back)
-    images, seconds = {}, 0.0
+    images, seconds, seconds_by_depth = {}, 0.0, {}
     for depth in (3, 2):
         scene_dict["integrator"] = {"type": "path", "max_depth": depth, "hide_emitters": True}
         scene = mi.load_dict(scene_dict)
@@ -269,11 +274,20 @@ def main():
             image = mi.render(scene, spp=args.mitsuba_spp, seed=seed)
             images[depth, seed] = np.array(image, dtype=np.float64)[..., :3]
             if seed == 1:
-                seconds += time.perf_counter() - start
+                seconds_by_depth[depth] = time.perf_counter() - start
+                seconds += seconds_by_depth[depth]
     runs = [images[3, s] - images[2, s] for s in (1, 2)]
     mitsuba_l = 0.5 * (runs[0] + runs[1])
     mitsuba_se = np.abs(runs[0] - runs[1]) / math.sqrt(2.0)
     mitsuba_direct = 0.5 * (images[2, 1] + images[2, 2])
+    # Mitsuba's ray speed on these cores: its `depth` integrator (one camera
+    # ray a sample, nothing else), timed after a warm-up render.
+    scene_dict["integrator"] = {"type": "depth"}
+    depth_scene = mi.load_dict(scene_dict)
+    mi.render(depth_scene, spp=4, seed=99)
+    start = time.perf_counter()
+    mi.render(depth_scene, spp=args.mitsuba_spp, seed=1)
+    camera_rays_per_second = width * height * args.mitsuba_spp / (time.perf_counter() - start)
     # The pixels where the camera sees an emitter, and their neighbours: left out.
     seen = np.zeros((height, width), dtype=bool)
     if emissive:
@@ -294,6 +308,21 @@ def main():
 
     vplab_rel = relative_error(vplab_l, vplab_se)
     mitsuba_rel = relative_error(runs[0], mitsuba_se)
+    # Mitsuba by its depth-3 render alone (it holds the bounce, and a direct
+    # part nearly free of noise for a punctual light): its own noise between
+    # the seeds against the bounce's mean, its time alone; and both measures
+    # over the interior pixels (lit, and so are their 8 neighbours): a box
+    # filter's edges add noise there that pixel centres do not have.
+    depth3_se = np.abs(images[3, 1] - images[3, 2]) / math.sqrt(2.0)
+    mitsuba_rel_depth3 = relative_error(runs[0], depth3_se)
+    padded = np.pad(lit, 1)
+    interior = lit.copy()
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            interior &= padded[1 + dy:1 + dy + height, 1 + dx:1 + dx + width]
+
+    def interior_error(value, se):
+        return math.sqrt(np.mean(luminance(se)[interior] ** 2)) / np.mean(luminance(value)[interior])
     vplab_s = gt["trace_ms"] / 1000.0
     efficiency = lambda rel, s: 1.0 / (rel * rel * s)
     energy = luminance(vplab_l)[lit].sum() / luminance(mitsuba_l)[lit].sum()
@@ -306,9 +335,15 @@ def main():
         "direct_energy_vplab_over_mitsuba": direct_energy,
         "vplab": {"spp": args.vplab_spp, "seconds": vplab_s, "relative_stderr": vplab_rel, "rays": gt["rays"],
                   "rays_per_second": gt["rays_per_second"], "device": timings["device"]["name"]},
-        "mitsuba": {"spp": args.mitsuba_spp, "seconds": seconds, "relative_stderr": mitsuba_rel},
+        "mitsuba": {"spp": args.mitsuba_spp, "seconds": seconds, "relative_stderr": mitsuba_rel,
+                    "depth_integrator_rays_per_second": camera_rays_per_second},
         "seconds_to_1_percent": {"vplab": vplab_s * (vplab_rel / 0.01) ** 2, "mitsuba": seconds * (mitsuba_rel / 0.01) ** 2},
         "efficiency_vplab_over_mitsuba": ratio,
+        "mitsuba_depth3": {"seconds": seconds_by_depth[3], "relative_stderr": mitsuba_rel_depth3},
+        "efficiency_vplab_over_mitsuba_depth3": efficiency(vplab_rel, vplab_s) / efficiency(mitsuba_rel_depth3, seconds_by_depth[3]),
+        "interior_pixels": int(interior.sum()),
+        "efficiency_vplab_over_mitsuba_depth3_interior": efficiency(interior_error(vplab_l, vplab_se), vplab_s)
+        / efficiency(interior_error(runs[0], depth3_se), seconds_by_depth[3]),
     }
     with open(os.path.join(args.out, "comparison.json"), "w") as f:
         json.dump(result, f, indent=2)
@@ -316,6 +351,11 @@ def main():
           f"Mitsuba {args.variant} {mitsuba_rel:.4f} in {seconds:.2f} s ({args.mitsuba_spp} spp, both depths)")
     print(f"energy vplab / Mitsuba {energy:.4f} (direct {direct_energy:.4f}); efficiency vplab / Mitsuba {ratio:.3f} "
           f"(seconds to 1 %: vplab {result['seconds_to_1_percent']['vplab']:.1f}, Mitsuba {result['seconds_to_1_percent']['mitsuba']:.1f})")
+    print(f"rays per second: vplab's trace {gt['rays_per_second'] / 1e6:.2f} M, Mitsuba's depth integrator "
+          f"{camera_rays_per_second / 1e6:.2f} M (ratio {gt['rays_per_second'] / camera_rays_per_second:.3f})")
+    print(f"against Mitsuba's depth-3 render alone ({seconds_by_depth[3]:.2f} s, relative error {mitsuba_rel_depth3:.4f}): "
+          f"efficiency {result['efficiency_vplab_over_mitsuba_depth3']:.3f}; over the {int(interior.sum())} interior pixels "
+          f"{result['efficiency_vplab_over_mitsuba_depth3_interior']:.3f}")
 
 
 if __name__ == "__main__":
