@@ -35,6 +35,7 @@
 #include "ray_offset.glsl"
 #include "random.glsl"
 #include "basis.glsl"
+#include "loop_limit.glsl"
 
 #define RAY_KINDS 5
 
@@ -48,8 +49,10 @@ layout(set = 1, binding = 10, rgba32f) uniform writeonly image2D direct_irradian
 layout(set = 1, binding = 11, rgba32f) uniform writeonly image2D indirect_irradiance;
 layout(set = 1, binding = 12, rgba32f) uniform writeonly image2D indirect_stderr;
 // The rays cast, by kind (RAY_*), as 64-bit counts: (low, high) words;
-// then, at RAY_KINDS, the ray origins that were not finite (ray_offset.glsl).
-layout(set = 1, binding = 13, std430) buffer RayCounts { uint ray_counts[2 * (RAY_KINDS + 1)]; };
+// then, at RAY_KINDS, the ray origins that were not finite (ray_offset.glsl),
+// and at RAY_KINDS + 1 the invocations whose loops lavapipe cut short
+// (loop_limit.glsl).
+layout(set = 1, binding = 13, std430) buffer RayCounts { uint ray_counts[2 * (RAY_KINDS + 2)]; };
 // rgb: Σ the emitters' direct light over samples, w: samples (with emitters).
 layout(set = 1, binding = 14, rgba32f) uniform image2D trace_direct_sum;
 // An emissive triangle: its alias-table entry (kept below `threshold`,
@@ -496,6 +499,7 @@ void main() {
     }
     // Rare (the tests fail on any): one add per invocation that had one.
     if (ray_non_finite_origins != 0u) add_count(RAY_KINDS, ray_non_finite_origins);
+    if (loop_limit_spent(push.samples >> 31)) add_count(RAY_KINDS + 1u, 1u);
     barrier();
     if (gl_LocalInvocationIndex < RAY_KINDS && group_rays[gl_LocalInvocationIndex] != 0u) {
         add_count(gl_LocalInvocationIndex, group_rays[gl_LocalInvocationIndex]);

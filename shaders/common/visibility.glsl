@@ -40,6 +40,7 @@ void vpl_loop_ran(uint done, uint expected) {
 }
 
 #if VPL_VISIBILITY == VISIBILITY_RAYS
+#include "loop_limit.glsl"
 #define BVH_SET 2
 #define BVH_BINDING 0
 #include "bvh.glsl"
@@ -70,17 +71,6 @@ float vpl_visibility_ray(vec3 x, vec3 n, vec3 xp, vec3 np) {
     visibility_rays_cast += 1u;
     BvhHit hit;
     return bvh_intersect(origin, d / len, len, true, hit) ? 0.0 : 1.0;
-}
-
-// Whether the driver's loop limiter is spent: once it is, every loop ends
-// after one iteration, so a loop of two (its bound not a constant, which
-// the compiler would unroll) runs one. An estimator's own count can miss it
-// when the limit falls inside a traversal (a ray cut short reads as
-// occluded or not, and its loop over VPLs still counts them all).
-bool loop_limit_spent() {
-    uint ran = 0u;
-    for (uint j = 0u; j < 2u + (visibility_rays_cast >> 31); ++j) ran += 1u;
-    return ran != 2u;
 }
 
 // Shadow rays batched per invocation. An estimator that loops over VPLs
@@ -118,7 +108,7 @@ vec3 visibility_flush(vec3 x, vec3 n) {
 
 // Adds this invocation's rays to `stage`'s counters (`key`: a pixel index).
 void visibility_count(uint stage, uint key) {
-    if (loop_limit_spent()) vpl_loops_cut += 1u;
+    if (loop_limit_spent(visibility_rays_cast >> 31)) vpl_loops_cut += 1u;
     if (ray_non_finite_origins != 0u) {
         uint before = atomicAdd(visibility_rays[VISIBILITY_NON_FINITE_SLOT], ray_non_finite_origins);
         if (before > 0xFFFFFFFFu - ray_non_finite_origins) atomicAdd(visibility_rays[VISIBILITY_NON_FINITE_SLOT + 1u], 1u);

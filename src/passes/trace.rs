@@ -52,10 +52,11 @@ pub const RAY_KINDS: [&str; 5] = ["bounce", "light", "shadow", "connection", "di
 
 /// The buffer the trace counts its rays into: a 64-bit count per kind, as
 /// (low, high) 32-bit words, then one of the ray origins that were not
-/// finite (shaders/common/ray_offset.glsl); zero at creation; host-visible,
-/// read once the run's last frame has retired.
+/// finite (shaders/common/ray_offset.glsl) and one of the invocations whose
+/// loops lavapipe cut short (shaders/common/loop_limit.glsl); zero at
+/// creation; host-visible, read once the run's last frame has retired.
 pub fn ray_count_buffer(gpu: &Arc<Gpu>) -> Result<Buffer> {
-    let words = [0u32; 2 * (RAY_KINDS.len() + 1)];
+    let words = [0u32; 2 * (RAY_KINDS.len() + 2)];
     let buffer = Buffer::new(
         gpu,
         "trace.ray_counts",
@@ -67,12 +68,22 @@ pub fn ray_count_buffer(gpu: &Arc<Gpu>) -> Result<Buffer> {
     Ok(buffer)
 }
 
-/// The counts of `ray_count_buffer`: the rays by kind, and the origins
-/// that were not finite.
-pub fn read_ray_counts(buffer: &Buffer) -> ([u64; RAY_KINDS.len()], u64) {
+/// The counts of `ray_count_buffer`.
+pub struct RayCounts {
+    pub by_kind: [u64; RAY_KINDS.len()],
+    pub non_finite_origins: u64,
+    pub loops_cut: u64,
+}
+
+/// The counts of `ray_count_buffer`.
+pub fn read_ray_counts(buffer: &Buffer) -> RayCounts {
     let words: Vec<u32> = buffer.read_bytes().chunks_exact(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
     let count = |k: usize| words[2 * k] as u64 | (words[2 * k + 1] as u64) << 32;
-    (std::array::from_fn(count), count(RAY_KINDS.len()))
+    RayCounts {
+        by_kind: std::array::from_fn(count),
+        non_finite_origins: count(RAY_KINDS.len()),
+        loops_cut: count(RAY_KINDS.len() + 1),
+    }
 }
 
 impl TracePass {

@@ -396,6 +396,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
             .collect::<serde_json::Map<_, _>>()
             .into();
         gt["non_finite_ray_origins"] = json!(run.non_finite_ray_origins);
+        gt["loops_cut"] = json!(run.loops_cut);
         gt["rays_counted"] = json!("on the GPU, where each ray is cast (a group's sum, one atomic add per kind)");
         gt["trace_ms"] = json!(run.trace_ms);
         gt["rays_per_second"] = json!(run.rays_per_second());
@@ -454,6 +455,10 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
     let cut = parameters["visibility"]["rays"]["loops_cut"].as_u64().unwrap_or(0);
     if cut > 0 && !quiet {
         eprintln!("warning: the driver ended the VPL loops of {cut} invocations early (lavapipe ends an invocation's loops after 65535 iterations): those pixels miss VPLs; fewer VPLs per pixel (--vpls, or a --pattern, which gives each pixel N/(n·m) of them) avoid it");
+    }
+    let cut = parameters["groundtruth"]["loops_cut"].as_u64().unwrap_or(0);
+    if cut > 0 && !quiet {
+        eprintln!("warning: the driver ended the ground truth's loops in {cut} invocations early (lavapipe ends an invocation's loops after 65535 iterations): those pixels' samples are wrong");
     }
     Ok(RenderRun {
         outputs,

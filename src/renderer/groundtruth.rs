@@ -94,6 +94,10 @@ pub struct GroundTruthRun {
     /// Ray origins that were not finite (shaders/common/ray_offset.glsl):
     /// 0 unless a point or normal was; the tests fail on any.
     pub non_finite_ray_origins: u64,
+    /// Invocations whose loops lavapipe cut short (its loop limiter,
+    /// shaders/common/loop_limit.glsl): 0 unless a pixel's samples and
+    /// their traversals passed it; the tests fail on any.
+    pub loops_cut: u64,
     /// Σ of the `trace` stage's GPU time over every frame, ms.
     pub trace_ms: f64,
     /// Over pixels whose indirect irradiance is above zero (lit): the
@@ -217,6 +221,7 @@ impl Renderer {
             rays: 0,
             rays_by_kind: [0; RAY_KINDS.len()],
             non_finite_ray_origins: 0,
+            loops_cut: 0,
             trace_ms: 0.0,
             relative_stderr: f64::INFINITY,
             lit_pixels: 0,
@@ -249,7 +254,9 @@ impl Renderer {
         }
         // Every frame has retired (one in flight, each finished above).
         let gt = self.groundtruth.as_ref().expect("checked above");
-        (run.rays_by_kind, run.non_finite_ray_origins) = read_ray_counts(&gt.ray_counts);
+        let counts = read_ray_counts(&gt.ray_counts);
+        (run.rays_by_kind, run.non_finite_ray_origins, run.loops_cut) =
+            (counts.by_kind, counts.non_finite_origins, counts.loops_cut);
         run.rays = run.rays_by_kind.iter().sum();
         // Pixels with geometry and no nonzero sample get the one-hit bound.
         let bytes = self.download(&[&gt.sum, &gt.sum_squares, &self.gbuffer.normal])?;

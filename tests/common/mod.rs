@@ -81,6 +81,9 @@ pub fn assert_finite_ray_origins(run: &RenderRun) {
     if let Some(n) = p["visibility"]["rays"]["loops_cut"].as_u64() {
         assert_eq!(n, 0, "the driver cut the VPL loops of {n} invocations short");
     }
+    if let Some(n) = p["groundtruth"]["loops_cut"].as_u64() {
+        assert_eq!(n, 0, "the driver cut the ground truth's loops of {n} invocations short");
+    }
 }
 
 /// The direct technique over the unit square y = 0 (x and z in [0, 1]),
