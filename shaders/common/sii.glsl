@@ -115,10 +115,7 @@ vec3 sii_sum(vec3 x, vec3 n) {
         Vpl v = sii_vpl(i);
         if (max(v.flux.r, max(v.flux.g, v.flux.b)) > 0.0) sii_defer(v, x, n);
         done += 1u;
-        if (++listed == VISIBILITY_BATCH) {
-            sum += visibility_flush(x, n);
-            listed = 0u;
-        }
+        visibility_step(x, n, listed, sum);
     }
     sum += visibility_flush(x, n);
 #else

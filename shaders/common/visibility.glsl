@@ -106,6 +106,14 @@ vec3 visibility_flush(vec3 x, vec3 n) {
     return sum;
 }
 
+// One more VPL of an estimator's loop passed (listed or not): the list is
+// traced once VISIBILITY_BATCH have, its visible sum added to `sum`.
+void visibility_step(vec3 x, vec3 n, inout uint listed, inout vec3 sum) {
+    if (++listed < VISIBILITY_BATCH) return;
+    sum += visibility_flush(x, n);
+    listed = 0u;
+}
+
 // Adds this invocation's rays to `stage`'s counters (`key`: a pixel index).
 void visibility_count(uint stage, uint key) {
     if (loop_limit_spent(visibility_rays_cast >> 31)) vpl_loops_cut += 1u;

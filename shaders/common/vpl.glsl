@@ -92,10 +92,7 @@ vec3 rsm_sum_rows(vec3 x, vec3 n, uint layer, uint row_begin, uint row_end) {
         for (int s = 0; s < width; ++s) {
             vpl_defer(x, n, ivec3(s, t, layer), 1.0);
             done += 1u;
-            if (++listed == VISIBILITY_BATCH) {
-                sum += visibility_flush(x, n);
-                listed = 0u;
-            }
+            visibility_step(x, n, listed, sum);
         }
     sum += visibility_flush(x, n);
 #else
