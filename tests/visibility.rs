@@ -160,16 +160,16 @@ fn energy(run: &RenderRun) -> f64 {
 
 #[test]
 fn interleaving_with_rays_is_unbiased() {
-    // Over 96 seeds the mean energy of the RSM gather with rays, at 1x1 and
+    // Over 48 seeds the mean energy of the RSM gather with rays, at 1x1 and
     // interleaved 2x2, equals exhaustive with rays (its converged value)
     // within 3 standard errors of the mean plus 0.5%, and the standard
-    // error is small enough (≤ 0.8%) for a 3% bias to show: 2048 samples a
-    // pixel at 1x1, 4096 split over the 2x2 sub-buffers (every pixel draws
+    // error is small enough (≤ 0.8%) for a 3% bias to show: 4096 samples a
+    // pixel at 1x1, 8192 split over the 2x2 sub-buffers (every pixel draws
     // the same offsets, so the image's energy is as noisy as one pixel's:
-    // 16 seeds of 2048 samples had 1.4% and 2.0%; 4096 samples in one
-    // pixel, each with its shadow ray's traversal through texel buffers,
-    // are more loop iterations than lavapipe runs in one 4x4 block of
-    // fragments: the count says so, and this test would fail). (SII here,
+    // 16 seeds of 2048 samples had 1.4% and 2.0%). Their shadow rays are
+    // traced in batches; traced one per sample through texel buffers, 4096
+    // samples a pixel passed lavapipe's loop limit in some 4x4 blocks of
+    // fragments (the count says so, and this test would fail). (SII here,
     // unbiased with unbounded splats and texel discs, had a standard error
     // of 8-10% over 16 seeds at 256-512 VPLs: its VPLs next to the seams
     // make the energy heavy-tailed, too noisy to test this way.)
@@ -191,8 +191,8 @@ fn interleaving_with_rays_is_unbiased() {
     ];
     let reference = energy(&render(&scene, "exhaustive", &base));
     assert!(reference > 0.0);
-    for (technique, pattern, vpls) in [("rsm", "1x1", "2048"), ("rsm", "2x2", "4096")] {
-        let energies: Vec<f64> = (1..=96u64)
+    for (technique, pattern, vpls) in [("rsm", "1x1", "4096"), ("rsm", "2x2", "8192")] {
+        let energies: Vec<f64> = (1..=48u64)
             .map(|seed| {
                 let seed = seed.to_string();
                 let extra = ["--pattern", pattern, "--vpls", vpls, "--seed", &seed, "--interleave", "always"];
