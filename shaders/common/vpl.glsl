@@ -206,7 +206,8 @@ GatherFrame gather_frame(uint li, vec3 x) {
 }
 
 // One sample from offset o of the cube RSM of the light `g` was made for:
-// its consistent (or paper) weight times E_p(x), before the 1/N.
+// its consistent (or paper) weight, before the 1/N, and its texel (weight 0:
+// none); gather_cube_sample: that weight times E_p(x).
 float gather_cube_weight(GatherFrame g, vec2 o, bool paper, out ivec3 sample_texel) {
     sample_texel = ivec3(0);
     float xi1 = length(o);

@@ -324,7 +324,7 @@ pub fn probe(gpu: &Arc<Gpu>, scene: &TraceScene, rays: &[(glam::Vec3, glam::Vec3
 fn texel_view(gpu: &Arc<Gpu>, buffer: &Buffer, format: vk::Format, name: &str) -> Result<Owned<vk::BufferView>> {
     let info = vk::BufferViewCreateInfo::default().buffer(buffer.handle).format(format).offset(0).range(vk::WHOLE_SIZE);
     // SAFETY: the buffer was created with UNIFORM_TEXEL_BUFFER usage, its size a
-    // multiple of the texel (`fits` checked the texel count against the limit).
+    // multiple of the texel (`texels_fit` checked the count against the limit).
     let view = unsafe { gpu.device.create_buffer_view(&info, None) }?;
     Ok(Owned::new(gpu, view, name, crate::vk::owned::destroy_buffer_view))
 }
