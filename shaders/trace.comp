@@ -64,6 +64,8 @@ struct TraceEmitter {
     float area_pdf;
 };
 layout(set = 1, binding = 15, std430) readonly buffer Emitters { TraceEmitter trace_emitters[]; };
+// rgb: Σ of the samples of group g (halton2's), in layer g.
+layout(set = 1, binding = 16, rgba32f) uniform image2DArray trace_group_sum;
 layout(push_constant) uniform TracePush {
     // Samples already in the sums (0: the first dispatch, which starts them).
     uint sample_base;
@@ -233,17 +235,25 @@ float radical_inverse(uint k, uint base) {
     return r;
 }
 
-// Sample k of pixel p from Halton's sequence in bases (b0, b1), rotated by
-// one uniform shift per pixel (stream `stream` of its first sample's key,
-// Cranley-Patterson): each sample is still uniform, so the mean stays
-// unbiased, while k samples fill the square far more evenly than random
-// ones. The sample variance then overstates the mean's error (the
-// standard error written is an upper bound). Scenes with emitters use it
-// for the cosine direction at x and the emitter point its direct light
-// chooses: there the noise of which surface x's ray meets dominates.
+// The samples of a pixel fall in TRACE_GROUPS independent groups: sample k
+// in group k mod TRACE_GROUPS, as the (k / TRACE_GROUPS)th point of
+// Halton's sequence, rotated by the group's own uniform shift
+// (Cranley-Patterson; stream `stream` of the key of the pixel's sample
+// g). Each sample is still uniform, so the mean stays unbiased, while a
+// group's points fill the square far more evenly than random ones; the
+// groups are independent, so the spread of their means is the mean's
+// standard error (trace_pixel), where the samples' own variance would
+// overstate it (3-4 times on the Cornell box). The cosine direction at x,
+// the ray from the light and the emitter point x's direct light chooses
+// use it. Four groups: eight spread the points too thin (measured on the
+// Cornell box at 256 spp: 4.3 times the variance of four; one group, 2.3
+// times less, but no error estimate); the standard error of one pixel then
+// has three degrees of freedom.
+#define TRACE_GROUPS 4u
 vec2 halton2(uvec2 p, uint k, uint stream, uint b0, uint b1) {
-    vec2 shift = key_random2(sample_key(p, frame.output_size.x, 0u, push.seed), stream);
-    return fract(vec2(radical_inverse(k, b0), radical_inverse(k, b1)) + shift);
+    uint group = k % TRACE_GROUPS, index = k / TRACE_GROUPS;
+    vec2 shift = key_random2(sample_key(p, frame.output_size.x, group, push.seed), stream);
+    return fract(vec2(radical_inverse(index, b0), radical_inverse(index, b1)) + shift);
 }
 
 // Three uniform numbers in [0, 1) for sample k of pixel p, streams `a` and `a + 1`.
@@ -365,7 +375,7 @@ vec3 sample_indirect(vec3 x, vec3 n, vec3 origin, uvec2 pixel, uint k, inout vec
     bool several = frame.light_count > 1u;
     vec2 choice = several ? random2(pixel, k, 2u) : vec2(0.0);
     // a) A cosine-weighted direction.
-    vec3 w = cosine_direction(n, push.emitters > 0u ? halton2(pixel, k, 8u, 2u, 3u) : random2(pixel, k, 0u));
+    vec3 w = cosine_direction(n, halton2(pixel, k, 8u, 2u, 3u));
     BvhHit h;
     cast_rays[RAY_BOUNCE] += 1u;
     bool hit = bvh_intersect(origin, w, 3.4e38, false, h);
@@ -404,7 +414,7 @@ vec3 sample_indirect(vec3 x, vec3 n, vec3 origin, uvec2 pixel, uint k, inout vec
     // Where strategy a chose one light too, both divide by its probability.
     float chosen = frame.trace_every_light != 0u ? 1.0 : lights.light[li].select_probability;
     vec3 lo, ld;
-    sample_light_ray(li, random2(pixel, k, 1u), lo, ld);
+    sample_light_ray(li, halton2(pixel, k, 10u, 11u, 13u), lo, ld);
     cast_rays[RAY_LIGHT] += 1u;
     if (bvh_intersect(lo, ld, 3.4e38, false, h)) {
         Surface y = surface_at(lo, ld, h);
@@ -443,6 +453,8 @@ void trace_pixel(ivec2 p) {
     // The largest channel of any one sample: a pixel whose samples are all
     // zero is given the standard error one such sample would have made.
     float peak = 0.0;
+    vec3 group_value[TRACE_GROUPS];
+    for (uint g = 0u; g < TRACE_GROUPS; ++g) group_value[g] = vec3(0.0);
     if (normal.w != 0.0) {
         vec3 x = texelFetch(gbuffer_position, p, 0).xyz;
         vec3 n = normalize(normal.xyz);
@@ -452,6 +464,7 @@ void trace_pixel(ivec2 p) {
             sum += value;
             sum_squares += value * value;
             peak = max(peak, max(value.r, max(value.g, value.b)));
+            group_value[(push.sample_base + i) % TRACE_GROUPS] += value;
         }
         // Every light, once (with emitters, once a dispatch: the same
         // bits each time); not one behind the side seen: the shadow ray
@@ -482,10 +495,28 @@ void trace_pixel(ivec2 p) {
     imageStore(trace_sum_squares, p, vec4(total_squares, peak));
     float n_samples = total.w;
     vec3 mean = total.rgb / n_samples;
-    // The sample variance (n − 1), and the mean's standard error.
+    // The mean's standard error from the spread of the groups' means (each
+    // an independent estimate: Σ (mean_g − mean)² / (G (G − 1)) over the G
+    // groups that hold samples; their counts differ by one at most, where
+    // --spp is not a multiple of TRACE_GROUPS), or with fewer than two
+    // groups the samples' variance (n − 1).
+    uint n_total = push.sample_base + push.samples;
+    vec3 spread = vec3(0.0);
+    uint groups = 0u;
+    for (uint g = 0u; g < TRACE_GROUPS; ++g) {
+        vec3 group_sum = group_value[g];
+        if (push.sample_base != 0u) group_sum += imageLoad(trace_group_sum, ivec3(p, g)).rgb;
+        imageStore(trace_group_sum, ivec3(p, g), vec4(group_sum, 0.0));
+        uint in_group = (n_total + TRACE_GROUPS - 1u - g) / TRACE_GROUPS;
+        if (in_group == 0u) continue;
+        vec3 d = group_sum / float(in_group) - mean;
+        spread += d * d;
+        groups += 1u;
+    }
     vec3 variance = max(total_squares - n_samples * mean * mean, 0.0) / max(n_samples - 1.0, 1.0);
+    vec3 mean_variance = groups >= 2u ? spread / float(groups * (groups - 1u)) : variance / n_samples;
     imageStore(indirect_irradiance, p, vec4(mean, 1.0));
-    imageStore(indirect_stderr, p, vec4(sqrt(variance / n_samples), 1.0));
+    imageStore(indirect_stderr, p, vec4(sqrt(mean_variance), 1.0));
 }
 
 void main() {

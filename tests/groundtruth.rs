@@ -36,17 +36,16 @@ fn corner_ground_truth_matches_the_exact_irradiance_within_its_standard_error() 
     let px = corner_pixels(&run);
     eprintln!("{} pixels", px.len());
     assert!(px.len() > 1500, "{} pixels", px.len());
-    // z-scores: unbiased with a right standard error, they are about N(0, 1).
-    let z: Vec<f64> = px.iter().map(|&(exact, got, se)| (got - exact) / se.max(1e-12)).collect();
-    let mean_z = z.iter().sum::<f64>() / z.len() as f64;
-    let within_3 = z.iter().filter(|z| z.abs() < 3.0).count() as f64 / z.len() as f64;
-    let rms_z = (z.iter().map(|z| z * z).sum::<f64>() / z.len() as f64).sqrt();
-    eprintln!("mean z {mean_z}, within 3 s.e. {within_3}, rms z {rms_z}");
-    // The mean of n z-scores has a standard error of 1/√n (a bias of 1% of a
-    // pixel's standard error over 2000 pixels is 0.45 of that).
-    assert!(mean_z.abs() < 4.0 / (z.len() as f64).sqrt() + 0.05, "mean z {mean_z}");
-    assert!(within_3 > 0.98, "{within_3} of the pixels within 3 standard errors");
-    assert!((0.8..1.25).contains(&rms_z), "rms z {rms_z}: the stated standard error is off");
+    // Unbiased with a right standard error (common::stated_errors: pooled,
+    // as a pixel's standard error has three degrees of freedom).
+    let pairs: Vec<(f64, f64)> = px.iter().map(|&(exact, got, se)| (got - exact, se)).collect();
+    let e = common::stated_errors(&pairs);
+    eprintln!("bias {} s.e., rms error {} s.e., within t3's 99 %: {}", e.bias, e.ratio, e.within);
+    // The mean error over n pixels has a standard error of 1/√n of theirs
+    // (a bias of 1% of a pixel's standard error over 2000 pixels is 0.45 of that).
+    assert!(e.bias.abs() < 4.0 / (e.n as f64).sqrt() + 0.05, "bias {} standard errors", e.bias);
+    assert!(e.within > 0.98, "{} of the pixels within t3's 99 % point", e.within);
+    assert!((0.8..1.25).contains(&e.ratio), "rms error {} standard errors: the stated standard error is off", e.ratio);
     // And the energy: the image's sum within 0.5% of the exact.
     let (got, exact): (f64, f64) = px.iter().fold((0.0, 0.0), |(a, b), p| (a + p.1, b + p.0));
     assert!((got / exact - 1.0).abs() < 5e-3, "energy {got} vs exact {exact}");
@@ -571,17 +570,15 @@ fn the_ground_truth_is_the_same_wherever_the_scene_sits() {
             let Some(exact) = corner_exact(local, n, 0.03) else { continue };
             let source = if n.x > 0.5 { CORNER_FLOOR_ALBEDO } else { CORNER_WALL_ALBEDO };
             let exact = exact * 0.7 / source as f64;
-            z.push((px3(&o.indirect, i)[0] as f64 - exact) / (px3(se, i)[0] as f64).max(1e-12));
+            z.push((px3(&o.indirect, i)[0] as f64 - exact, px3(se, i)[0] as f64));
         }
-        let n = z.len() as f64;
-        let mean = z.iter().sum::<f64>() / n;
-        let rms = (z.iter().map(|z| z * z).sum::<f64>() / n).sqrt();
-        eprintln!("offset {offset:?}: {} pixels, mean z {mean:.3}, rms z {rms:.3}", z.len());
-        assert!(z.len() > 400, "offset {offset:?}: {} pixels", z.len());
-        // Unbiased, with a right standard error: z about N(0, 1). A bias of
-        // 1% against standard errors of about 3% moves the mean by 0.3.
-        assert!(mean.abs() < 4.0 / n.sqrt() + 0.05, "offset {offset:?}: mean z {mean}");
-        assert!((0.8..1.25).contains(&rms), "offset {offset:?}: rms z {rms}");
+        let e = common::stated_errors(&z);
+        eprintln!("offset {offset:?}: {} pixels, bias {:.3} s.e., rms error {:.3} s.e.", e.n, e.bias, e.ratio);
+        assert!(e.n > 400, "offset {offset:?}: {} pixels", e.n);
+        // Unbiased, with a right standard error. A bias of 1% against
+        // standard errors of about 3% moves the bias by 0.3.
+        assert!(e.bias.abs() < 4.0 / (e.n as f64).sqrt() + 0.05, "offset {offset:?}: bias {}", e.bias);
+        assert!((0.8..1.25).contains(&e.ratio), "offset {offset:?}: rms error {} standard errors", e.ratio);
     }
 }
 
@@ -596,7 +593,11 @@ fn the_ground_truth_is_the_same_wherever_the_scene_sits() {
 /// to 3.9 mm (0.7 % of the box) and rays leave 4 steps (3 cm) off their
 /// surfaces, so the scene itself is not quite the same; the bounds there
 /// are wider. Measured on lavapipe: at 1e3 mean z −0.02, RMS z 0.99,
-/// energy 0.990; at 1e5 mean z −0.12, RMS z 1.35, energy 0.995. (The
+/// energy 0.990; at 1e5 mean z −0.12, RMS z 1.35, energy 0.995; with the
+/// low-discrepancy samples (issue 39: standard errors about 2.5 times
+/// smaller) at 1e3 bias −0.000, RMS 1.02, energy 0.996; at 1e5 bias
+/// −0.014, RMS 1.95, energy 1.002: there the scene's own rounding, not
+/// the noise, is most of the difference. (The
 /// offsets of 6e-5 × max|p| that came before were 6 m there.)
 #[test]
 fn the_cornell_box_s_ground_truth_is_the_same_wherever_it_sits() {
@@ -646,18 +647,22 @@ fn the_cornell_box_s_ground_truth_is_the_same_wherever_it_sits() {
             }
             for c in 0..3 {
                 let s = ((se[3 * i + c] as f64).powi(2) + (bse[3 * i + c] as f64).powi(2)).sqrt();
-                z.push((o.indirect[3 * i + c] as f64 - b[3 * i + c] as f64) / s.max(1e-12));
+                z.push((o.indirect[3 * i + c] as f64 - b[3 * i + c] as f64, s));
             }
         }
-        let n = z.len() as f64;
-        let mean = z.iter().sum::<f64>() / n;
-        let rms = (z.iter().map(|z| z * z).sum::<f64>() / n).sqrt();
+        let e = common::stated_errors(&z);
         let (sum, base_sum): (f64, f64) = (o.indirect.iter().map(|&v| v as f64).sum(), b.iter().map(|&v| v as f64).sum());
-        eprintln!("offset {offset:?}: {} samples, mean z {mean:.3}, rms z {rms:.3}, energy {:.4}", z.len(), sum / base_sum);
-        assert!(z.len() > 3 * 1900, "offset {offset:?}: {} pixels compared", z.len() / 3);
-        let (mean_bound, rms_bound) = if offset[0] < 1e4 { (0.1, 1.25) } else { (0.25, 1.6) };
-        assert!(mean.abs() < mean_bound, "offset {offset:?}: mean z {mean}");
-        assert!((0.8..rms_bound).contains(&rms), "offset {offset:?}: rms z {rms}");
+        eprintln!(
+            "offset {offset:?}: {} samples, bias {:.3} s.e., rms {:.3} s.e., energy {:.4}",
+            e.n,
+            e.bias,
+            e.ratio,
+            sum / base_sum
+        );
+        assert!(e.n > 3 * 1900, "offset {offset:?}: {} pixels compared", e.n / 3);
+        let (mean_bound, rms_bound) = if offset[0] < 1e4 { (0.1, 1.25) } else { (0.25, 2.4) };
+        assert!(e.bias.abs() < mean_bound, "offset {offset:?}: bias {} standard errors", e.bias);
+        assert!((0.8..rms_bound).contains(&e.ratio), "offset {offset:?}: rms difference {} standard errors", e.ratio);
         assert!((sum / base_sum - 1.0).abs() < 0.015, "offset {offset:?}: energy {:.4} of the origin's", sum / base_sum);
     }
 }

@@ -157,25 +157,27 @@ fn the_ground_truth_of_a_placed_corner_is_its_exact_irradiance() {
             let source = if n.x > 0.5 { CORNER_FLOOR_ALBEDO } else { CORNER_WALL_ALBEDO };
             let exact = exact * ALBEDO / source as f64;
             let traced = px3(&o.indirect, i)[0] as f64;
-            z.push((traced - exact) / (px3(se, i)[0] as f64).max(1e-12));
+            z.push((traced - exact, px3(se, i)[0] as f64));
             relative.push(traced / exact - 1.0);
         }
-        let n = z.len() as f64;
-        let mean = z.iter().sum::<f64>() / n;
-        let rms = (z.iter().map(|z| z * z).sum::<f64>() / n).sqrt();
+        let e = common::stated_errors(&z);
+        let (n, mean, rms) = (e.n as f64, e.bias, e.ratio);
         let bias = relative.iter().sum::<f64>() / n;
         let median_error = median(relative.iter().map(|e| e.abs()).collect());
         eprintln!(
-            "{}: {} pixels, mean z {mean:.3}, rms z {rms:.3}, mean error {bias:+.4}, median |error| {median_error:.4} (noise at 256 spp)",
+            "{}: {} pixels, bias {mean:.3} s.e., rms error {rms:.3} s.e., mean error {bias:+.4}, median |error| {median_error:.4} (noise at 256 spp)",
             p.name,
             z.len()
         );
         assert!(z.len() > 400, "{}: {} pixels", p.name, z.len());
-        // Unbiased with a right standard error (z about N(0, 1)): a bias
-        // of 1 % against standard errors of about 3 % moves the mean by 0.3
-        // (at 1e5, the scene's own −0.8 %: by 0.14).
-        assert!(mean.abs() < 4.0 / n.sqrt() + 0.05, "{}: mean z {mean}", p.name);
-        assert!((0.8..1.25).contains(&rms), "{}: rms z {rms}", p.name);
+        // Unbiased with a right standard error (common::stated_errors): a
+        // bias of 1 % against standard errors of about 3 % moves it by 0.3.
+        // At 1e5 the scene itself is not quite the corner (below: −0.8 %),
+        // which against the low-discrepancy samples' standard errors
+        // (about 2 % there) moves it by up to 0.34: that much more there.
+        let scene_own = if p.offset.abs().max_element() >= 1e5 { 0.4 } else { 0.0 };
+        assert!(mean.abs() < 4.0 / n.sqrt() + 0.05 + scene_own, "{}: bias {mean} standard errors", p.name);
+        assert!((0.8..1.25).contains(&rms), "{}: rms error {rms} standard errors", p.name);
         // And the mean relative error, whose noise is about 0.15 % here. At
         // 1e5 a float's step is 7.8 mm, 0.8 % of the corner: its vertices
         // round by up to 3.9 mm and rays leave 2 steps weighted by the

@@ -24,7 +24,14 @@ pub struct TraceImages<'a> {
     pub stderr: &'a Image,
     /// rgb: Σ the emitters' direct light, w: its samples.
     pub direct_sum: &'a Image,
+    /// rgb: Σ of each sample group's values, one layer per group
+    /// (`TRACE_GROUPS`): the standard error is their means' spread.
+    pub group_sum: &'a Image,
 }
+
+/// The independent groups a pixel's samples fall in (shaders/trace.comp's
+/// TRACE_GROUPS), each its own randomised Halton sequence.
+pub const TRACE_GROUPS: u32 = 4;
 
 pub struct TracePass {
     pass: ComputePass,
@@ -105,7 +112,7 @@ impl TracePass {
         for (b, image) in
             [(8, images.sum), (9, images.sum_squares), (10, images.direct), (11, images.indirect), (12, images.stderr)]
                 .into_iter()
-                .chain([(14, images.direct_sum)])
+                .chain([(14, images.direct_sum), (16, images.group_sum)])
         {
             resources.push((b, Resource::StorageImage(image.view)));
         }

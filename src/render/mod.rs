@@ -363,7 +363,7 @@ pub fn render_on(gpu: &std::sync::Arc<Gpu>, job: &RenderJob, quiet: bool, keep_r
     }
     if let Some(stats) = renderer.trace_stats() {
         parameters["groundtruth"] = json!({
-            "estimator": "E(x) = ∫ (ρ(y)/π) E_d(y) V cosθ_x dω at each G-buffer pixel x: per sample, a cosine-weighted direction about x's normal and a ray from the light (a point light's sphere, a spot's cone in proportion to its falloff, a sun's rectangle over the scene) connected to x by a visibility ray, combined by multiple importance sampling (balance heuristic); at each surface y the light's irradiance by SPEC §3 (lighting.glsl) with a shadow ray, times the albedo at y (base colour factor × texture, bilinear at level 0, clamped to [0, 1])",
+            "estimator": "E(x) = ∫ (ρ(y)/π) E_d(y) V cosθ_x dω at each G-buffer pixel x: per sample, a cosine-weighted direction about x's normal and a ray from the light (a point light's sphere, a spot's cone in proportion to its falloff, a sun's rectangle over the scene) connected to x by a visibility ray, combined by multiple importance sampling (balance heuristic); at each surface y the light's irradiance by SPEC §3 (lighting.glsl) with a shadow ray, times the albedo at y (base colour factor × texture, bilinear at level 0, clamped to [0, 1]); the two directions from Halton's sequence in 4 independently rotated groups of samples, whose means' spread is the standard error",
             "direct": "direct.exr is the light's irradiance at each pixel with one shadow ray (no shadow map)",
             "stderr": "indirect_stderr.exr: per pixel and channel, the sample standard deviation over √N",
             "spp_max": settings.spp,

@@ -6,11 +6,11 @@
 use super::{target, Renderer};
 use crate::domain::Settings;
 use crate::formats::IRRADIANCE_FORMAT;
-use crate::passes::trace::{ray_count_buffer, read_ray_counts, TraceImages, TracePass, RAY_KINDS};
+use crate::passes::trace::{ray_count_buffer, read_ray_counts, TraceImages, TracePass, RAY_KINDS, TRACE_GROUPS};
 use crate::passes::Samplers;
 use crate::timings::{TimingsAccumulator, KEPT_FRAMES};
 use crate::trace::TraceScene;
-use crate::vk::{Buffer, Gpu, Image, SetLayout};
+use crate::vk::{Buffer, Gpu, Image, ImageDesc, SetLayout};
 use crate::Result;
 use ash::vk as avk;
 use std::sync::Arc;
@@ -23,6 +23,8 @@ pub(super) struct GroundTruth {
     /// The emitters' direct light summed over samples (rgb; w: samples):
     /// at output size where the scene has emitters, else 1x1 and unread.
     pub(super) direct_sum: Image,
+    /// Σ of each sample group's values (passes::trace::TRACE_GROUPS layers).
+    pub(super) group_sum: Image,
     /// The rays cast, by kind, counted on the GPU (passes::trace::RAY_KINDS).
     pub(super) ray_counts: Buffer,
     /// The standard error written for a pixel with geometry whose samples
@@ -54,8 +56,17 @@ impl GroundTruth {
         let stderr = target(gpu, "trace.stderr", IRRADIANCE_FORMAT, w, h, storage)?;
         let (dw, dh) = if traced.emitter_count > 0 { (w, h) } else { (1, 1) };
         let direct_sum = target(gpu, "trace.direct_sum", IRRADIANCE_FORMAT, dw, dh, storage)?;
-        let images =
-            TraceImages { sum: &sum, sum_squares: &sum_squares, direct, indirect, stderr: &stderr, direct_sum: &direct_sum };
+        let groups = ImageDesc { layers: TRACE_GROUPS, array: true, ..ImageDesc::new_2d(IRRADIANCE_FORMAT, w, h, storage) };
+        let group_sum = Image::new(gpu, "trace.group_sum", groups)?;
+        let images = TraceImages {
+            sum: &sum,
+            sum_squares: &sum_squares,
+            direct,
+            indirect,
+            stderr: &stderr,
+            direct_sum: &direct_sum,
+            group_sum: &group_sum,
+        };
         let ray_counts = ray_count_buffer(gpu)?;
         let pass = TracePass::new(gpu, frame_layout, samplers, gbuffer, &traced, &images, &ray_counts, s.spp, s.seed)?;
         let min_distance = s.direct_min_distance * scene.bounds.diagonal();
@@ -67,6 +78,7 @@ impl GroundTruth {
             sum_squares,
             stderr,
             direct_sum,
+            group_sum,
             ray_counts,
             zero_pixel_stderr: None,
             largest_sample,

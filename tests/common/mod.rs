@@ -331,3 +331,33 @@ pub fn csv_fields(line: &str) -> Vec<String> {
     out.push(cur);
     out
 }
+
+/// How far estimates are from what they estimate, against the standard
+/// errors stated with them (pairs of error and standard error). The ground
+/// truth states a pixel's standard error from the spread of four
+/// independent groups' means (shaders/trace.comp): three degrees of
+/// freedom, so error / standard error follows Student's t with 3, whose
+/// tails are heavy (its variance is 3), and one pixel's z says little. The
+/// checks pool instead: `bias` is the mean error over the RMS standard error
+/// (about N(0, 1/n) when unbiased), `ratio` the RMS error over the RMS
+/// standard error (about 1 when the stated errors are right, whatever
+/// their degrees of freedom), `within` the share of errors within t₃'s
+/// two-sided 99 % point (5.84) of their own standard error.
+pub struct StatedErrors {
+    pub n: usize,
+    pub bias: f64,
+    pub ratio: f64,
+    pub within: f64,
+}
+
+pub fn stated_errors(pairs: &[(f64, f64)]) -> StatedErrors {
+    let n = pairs.len();
+    let mean = |f: &dyn Fn(&(f64, f64)) -> f64| pairs.iter().map(f).sum::<f64>() / n.max(1) as f64;
+    let rms_se = mean(&|&(_, se)| se * se).sqrt().max(1e-300);
+    StatedErrors {
+        n,
+        bias: mean(&|&(e, _)| e) / rms_se,
+        ratio: mean(&|&(e, _)| e * e).sqrt() / rms_se,
+        within: mean(&|&(e, se)| if e.abs() <= 5.84 * se { 1.0 } else { 0.0 }),
+    }
+}
