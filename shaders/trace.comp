@@ -246,9 +246,9 @@ float radical_inverse(uint k, uint base) {
 // overstate it (3-4 times on the Cornell box). The cosine direction at x,
 // the ray from the light and the emitter point x's direct light chooses
 // use it. Four groups: eight spread the points too thin (measured on the
-// Cornell box at 256 spp: 4.3 times the variance of four; one group, 2.3
-// times less, but no error estimate); the standard error of one pixel then
-// has three degrees of freedom.
+// Cornell box at 256 spp: 4.1 times the variance of four; one group,
+// 1.8-2.3 times less, but no error estimate); the standard error of one
+// pixel then has three degrees of freedom.
 #define TRACE_GROUPS 4u
 vec2 halton2(uvec2 p, uint k, uint stream, uint b0, uint b1) {
     uint group = k % TRACE_GROUPS, index = k / TRACE_GROUPS;
