@@ -42,9 +42,10 @@
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 1, binding = 0) uniform sampler2D gbuffer_position;
 layout(set = 1, binding = 1) uniform sampler2D gbuffer_normal;
-// rgb: Σ values, w: samples; rgb: Σ values², w: the largest channel of any sample.
+// rgb: Σ values, w: samples; w: the largest channel of any sample (the
+// standard error comes from trace_group_sum).
 layout(set = 1, binding = 8, rgba32f) uniform image2D trace_sum;
-layout(set = 1, binding = 9, rgba32f) uniform image2D trace_sum_squares;
+layout(set = 1, binding = 9, rgba32f) uniform image2D trace_peak;
 layout(set = 1, binding = 10, rgba32f) uniform writeonly image2D direct_irradiance;
 layout(set = 1, binding = 11, rgba32f) uniform writeonly image2D indirect_irradiance;
 layout(set = 1, binding = 12, rgba32f) uniform writeonly image2D indirect_stderr;
@@ -448,7 +449,7 @@ void add_count(uint kind, uint n) {
 
 void trace_pixel(ivec2 p) {
     vec4 normal = texelFetch(gbuffer_normal, p, 0);
-    vec3 sum = vec3(0.0), sum_squares = vec3(0.0);
+    vec3 sum = vec3(0.0);
     vec3 direct = vec3(0.0), emitted = vec3(0.0);
     // The largest channel of any one sample: a pixel whose samples are all
     // zero is given the standard error one such sample would have made.
@@ -462,7 +463,6 @@ void trace_pixel(ivec2 p) {
         for (uint i = 0u; i < push.samples; ++i) {
             vec3 value = sample_indirect(x, n, origin, uvec2(p), push.sample_base + i, emitted);
             sum += value;
-            sum_squares += value * value;
             peak = max(peak, max(value.r, max(value.g, value.b)));
             group_value[(push.sample_base + i) % TRACE_GROUPS] += value;
         }
@@ -482,24 +482,21 @@ void trace_pixel(ivec2 p) {
         imageStore(direct_irradiance, p, vec4(direct + emitted_total.rgb / max(emitted_total.w, 1.0), 1.0));
     }
     vec4 total = vec4(sum, float(push.samples));
-    vec3 total_squares = sum_squares;
     if (push.sample_base != 0u) {
         total += imageLoad(trace_sum, p);
-        vec4 before = imageLoad(trace_sum_squares, p);
-        total_squares += before.rgb;
-        peak = max(peak, before.w);
+        peak = max(peak, imageLoad(trace_peak, p).w);
     } else if (push.emitters == 0u) {
         imageStore(direct_irradiance, p, vec4(direct, 1.0));
     }
     imageStore(trace_sum, p, total);
-    imageStore(trace_sum_squares, p, vec4(total_squares, peak));
+    imageStore(trace_peak, p, vec4(0.0, 0.0, 0.0, peak));
     float n_samples = total.w;
     vec3 mean = total.rgb / n_samples;
     // The mean's standard error from the spread of the groups' means (each
     // an independent estimate: Σ (mean_g − mean)² / (G (G − 1)) over the G
     // groups that hold samples; their counts differ by one at most, where
-    // --spp is not a multiple of TRACE_GROUPS), or with fewer than two
-    // groups the samples' variance (n − 1).
+    // --spp is not a multiple of TRACE_GROUPS). Two samples or more (--spp
+    // holds at least 2) fill two groups or more; one would state 0.
     uint n_total = push.sample_base + push.samples;
     vec3 spread = vec3(0.0);
     uint groups = 0u;
@@ -513,8 +510,7 @@ void trace_pixel(ivec2 p) {
         spread += d * d;
         groups += 1u;
     }
-    vec3 variance = max(total_squares - n_samples * mean * mean, 0.0) / max(n_samples - 1.0, 1.0);
-    vec3 mean_variance = groups >= 2u ? spread / float(groups * (groups - 1u)) : variance / n_samples;
+    vec3 mean_variance = groups >= 2u ? spread / float(groups * (groups - 1u)) : vec3(0.0);
     imageStore(indirect_irradiance, p, vec4(mean, 1.0));
     imageStore(indirect_stderr, p, vec4(sqrt(mean_variance), 1.0));
 }

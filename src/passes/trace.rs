@@ -16,9 +16,9 @@ use std::sync::Arc;
 
 /// The images the trace writes, all at output resolution, RGBA32F.
 pub struct TraceImages<'a> {
-    /// rgb: Σ samples, w: their count; rgb: Σ samples².
+    /// rgb: Σ samples, w: their count; w: the largest channel of any sample.
     pub sum: &'a Image,
-    pub sum_squares: &'a Image,
+    pub peak: &'a Image,
     pub direct: &'a Image,
     pub indirect: &'a Image,
     pub stderr: &'a Image,
@@ -109,10 +109,9 @@ impl TracePass {
         let s = samplers.nearest.raw;
         let mut resources = vec![(0, Resource::Sampled(gbuffer[0].view, s)), (1, Resource::Sampled(gbuffer[1].view, s))];
         resources.extend(scene.resources());
-        for (b, image) in
-            [(8, images.sum), (9, images.sum_squares), (10, images.direct), (11, images.indirect), (12, images.stderr)]
-                .into_iter()
-                .chain([(14, images.direct_sum), (16, images.group_sum)])
+        for (b, image) in [(8, images.sum), (9, images.peak), (10, images.direct), (11, images.indirect), (12, images.stderr)]
+            .into_iter()
+            .chain([(14, images.direct_sum), (16, images.group_sum)])
         {
             resources.push((b, Resource::StorageImage(image.view)));
         }

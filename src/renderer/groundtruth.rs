@@ -18,7 +18,7 @@ use std::sync::Arc;
 pub(super) struct GroundTruth {
     pub(super) scene: TraceScene,
     pub(super) sum: Image,
-    pub(super) sum_squares: Image,
+    pub(super) peak: Image,
     pub(super) stderr: Image,
     /// The emitters' direct light summed over samples (rgb; w: samples):
     /// at output size where the scene has emitters, else 1x1 and unread.
@@ -52,7 +52,7 @@ impl GroundTruth {
         let storage = avk::ImageUsageFlags::STORAGE;
         let (w, h) = (s.width, s.height);
         let sum = target(gpu, "trace.sum", IRRADIANCE_FORMAT, w, h, storage)?;
-        let sum_squares = target(gpu, "trace.sum_squares", IRRADIANCE_FORMAT, w, h, storage)?;
+        let peak = target(gpu, "trace.peak", IRRADIANCE_FORMAT, w, h, storage)?;
         let stderr = target(gpu, "trace.stderr", IRRADIANCE_FORMAT, w, h, storage)?;
         let (dw, dh) = if traced.emitter_count > 0 { (w, h) } else { (1, 1) };
         let direct_sum = target(gpu, "trace.direct_sum", IRRADIANCE_FORMAT, dw, dh, storage)?;
@@ -60,7 +60,7 @@ impl GroundTruth {
         let group_sum = Image::new(gpu, "trace.group_sum", groups)?;
         let images = TraceImages {
             sum: &sum,
-            sum_squares: &sum_squares,
+            peak: &peak,
             direct,
             indirect,
             stderr: &stderr,
@@ -75,7 +75,7 @@ impl GroundTruth {
         Ok(GroundTruth {
             scene: traced,
             sum,
-            sum_squares,
+            peak,
             stderr,
             direct_sum,
             group_sum,
@@ -271,11 +271,11 @@ impl Renderer {
             (counts.by_kind, counts.non_finite_origins, counts.loops_cut);
         run.rays = run.rays_by_kind.iter().sum();
         // Pixels with geometry and no nonzero sample get the one-hit bound.
-        let bytes = self.download(&[&gt.sum, &gt.sum_squares, &self.gbuffer.normal])?;
+        let bytes = self.download(&[&gt.sum, &gt.peak, &self.gbuffer.normal])?;
         let rgba = |i: usize| super::readback::decode_rgba(IRRADIANCE_FORMAT, &bytes[i]);
-        let (sum, squares) = (rgba(0)?, rgba(1)?);
+        let (sum, peaks) = (rgba(0)?, rgba(1)?);
         let normal = super::readback::decode_rgba(self.gbuffer.normal.desc.format, &bytes[2])?;
-        let peak = squares.chunks_exact(4).map(|c| c[3]).fold(0.0f32, f32::max);
+        let peak = peaks.chunks_exact(4).map(|c| c[3]).fold(0.0f32, f32::max);
         run.zero_pixels =
             sum.chunks_exact(4).zip(normal.chunks_exact(4)).filter(|(s, n)| n[3] != 0.0 && s[..3] == [0.0; 3]).count();
         if run.zero_pixels > 0 {

@@ -75,8 +75,7 @@ impl Renderer {
         }
         if let Some(gt) = &self.groundtruth {
             // The ground truth: its own direct light (shadow rays) and indirect light.
-            let written =
-                [&gt.sum, &gt.sum_squares, &self.direct.irradiance, &self.indirect, &gt.stderr, &gt.direct_sum, &gt.group_sum];
+            let written = [&gt.sum, &gt.peak, &self.direct.irradiance, &self.indirect, &gt.stderr, &gt.direct_sum, &gt.group_sum];
             let uses: Vec<_> = [(&self.gbuffer.position, SampledCompute), (&self.gbuffer.normal, SampledCompute)]
                 .into_iter()
                 .chain(written.iter().map(|&i| (i, StorageCompute)))
